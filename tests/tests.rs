@@ -5,5 +5,4 @@ mod control;
 mod dynamics;
 mod experiments;
 mod gait;
-mod integrator;
 mod rl;

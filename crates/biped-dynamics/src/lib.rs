@@ -31,13 +31,16 @@ pub mod actuation;
 pub mod dynamics;
 pub mod error;
 pub mod impact;
-pub mod integrate;
 pub mod kinematics;
 pub mod model;
 pub mod params;
 pub mod sim;
 pub mod state;
 pub mod trajectory;
+
+/// The event-locating integrator, re-exported from the `hybrid-ode` crate (it knows
+/// nothing of bipeds; the simulator builds its hybrid system on it).
+pub use hybrid_ode as integrate;
 
 pub use actuation::{Actuation, ActuatorTorques, Observation, Passive, StepStart};
 pub use dynamics::{Accelerations, JointTorques, Locks};

@@ -1,6 +1,28 @@
-//! Generic event-locating ODE integration (DOP853 with dense output).
+//! # hybrid-ode
 //!
-//! This module knows nothing about bipeds. It integrates an ODE `y' = f(t, y)` of fixed
+//! ```
+//! use hybrid_ode::{Direction, Dop853, GuardSpec, HybridOde, StopCause, Tolerances};
+//!
+//! /// A ball falling under gravity; the guard is its height.
+//! struct Ball;
+//! impl HybridOde<2> for Ball {
+//!     fn rhs(&self, _t: f64, y: &[f64; 2], dy: &mut [f64; 2]) { dy[0] = y[1]; dy[1] = -9.81; }
+//!     fn num_guards(&self) -> usize { 1 }
+//!     fn guard_spec(&self, _i: usize) -> GuardSpec { GuardSpec::new(Direction::Falling) }
+//!     fn guards(&self, _t: f64, y: &[f64; 2], out: &mut [f64]) { out[0] = y[0]; }
+//! }
+//!
+//! let mut ig = Dop853::<2>::new(Tolerances::default()).unwrap();
+//! let end = ig.advance(&Ball, 0.0, &[1.0, 0.0], 10.0).unwrap();
+//! assert_eq!(end.cause, StopCause::Guard(0));
+//! assert!((end.t - (2.0f64 / 9.81).sqrt()).abs() < 1e-12);
+//! ```
+//!
+//! Generic event-locating ODE integration (DOP853 with dense output) for hybrid
+//! systems: flows interrupted by guard crossings that a caller's mode machine handles.
+//!
+//! This crate knows nothing about bipeds (the `biped-dynamics` crate builds its walker
+//! on it and re-exports it as `biped_dynamics::integrate`). It integrates an ODE `y' = f(t, y)` of fixed
 //! dimension `N` ([`HybridOde`]) from `(t0, y0)` until the first located crossing of one
 //! of the system's guard (event) functions, or until `t_end`, and says why it stopped
 //! ([`SegmentEnd`], [`StopCause`]). The simulator owns the mode machine: it applies the
@@ -42,12 +64,12 @@
 //!
 //! # Why hand-written
 //!
-//! No Rust crate locates several directed events with dense output reliably (see the
-//! "Event-locating integrator" verdict in `ENGINEERING.md`): `differential-equations`
+//! No Rust crate (as of 2026) locates several directed events with dense output
+//! reliably: `differential-equations`
 //! locates one scalar event per solve without an index, diffsol has indexed roots but no
 //! direction filter, and `ode_solvers`, `russell_ode` and `peroxide` have no root
 //! finding. The simulator's correctness depends on exactly the sign rules documented
-//! here, so they are owned and tested in this crate.
+//! here, so they are owned and tested here.
 //!
 //! # Performance
 //!

@@ -1,11 +1,11 @@
 //! Integration tests: integrator.
 //!
-//! The hand-written DOP853 of `biped_dynamics::integrate`, on problems with exact
+//! The hand-written DOP853 of `hybrid-ode`, on problems with exact
 //! answers: order and accuracy, dense output, directed event location, grazing, error
 //! paths, warm start. Tolerances are justified next to each assertion.
 
 use approx::{assert_abs_diff_eq, assert_relative_eq};
-use biped_dynamics::integrate::*;
+use hybrid_ode::*;
 use proptest::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
 

@@ -1,0 +1,145 @@
+//! Hybrid systems with closed-form answers, driven the way a simulator drives the
+//! integrator: advance to a guard, apply a reset map, advance again.
+//!
+//! - a bouncing ball with restitution e: bounce times form a geometric series;
+//! - a pendulum released against a wall at the vertical: each swing to the wall takes a
+//!   quarter of the nonlinear period, 4·K(k)·√(l/g) / 4, with K the complete elliptic
+//!   integral (computed independently here by the arithmetic-geometric mean).
+
+use approx::assert_abs_diff_eq;
+use hybrid_ode::{Direction, Dop853, GuardSpec, HybridOde, StopCause, Tolerances};
+
+const G: f64 = 9.81;
+
+/// Ball of height z and velocity v falling under gravity; the guard is the height.
+struct BouncingBall;
+
+impl HybridOde<2> for BouncingBall {
+    fn rhs(&self, _t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+        dy[0] = y[1];
+        dy[1] = -G;
+    }
+    fn num_guards(&self) -> usize {
+        1
+    }
+    fn guard_spec(&self, _i: usize) -> GuardSpec {
+        GuardSpec::new(Direction::Falling)
+    }
+    fn guards(&self, _t: f64, y: &[f64; 2], out: &mut [f64]) {
+        out[0] = y[0];
+    }
+}
+
+/// Bounce times of a ball dropped from rest at height h with restitution e:
+/// t_1 = √(2h/g), then each flight lasts 2·e^k·v_1/g with v_1 = g·t_1.
+fn bounce_times(h: f64, e: f64, n: usize) -> Vec<f64> {
+    let t1 = (2.0 * h / G).sqrt();
+    let v1 = G * t1;
+    let mut out = vec![t1];
+    for k in 1..n {
+        let last = out[k - 1];
+        out.push(last + 2.0 * e.powi(k as i32) * v1 / G);
+    }
+    out
+}
+
+#[test]
+fn bouncing_ball_bounces_at_the_geometric_series() {
+    let (h, e) = (1.0, 0.8);
+    let expected = bounce_times(h, e, 8);
+    let mut ig = Dop853::<2>::new(Tolerances::default()).unwrap();
+    let (mut t, mut y) = (0.0, [h, 0.0]);
+    for (k, t_exact) in expected.iter().enumerate() {
+        let end = ig.advance(&BouncingBall, t, &y, 100.0).unwrap();
+        assert_eq!(end.cause, StopCause::Guard(0), "bounce {k}");
+        // Quadratic flights are integrated exactly; each location is good to ~1e-15 s
+        // and the errors add (and are scaled by e < 1) over 8 bounces: 1e-12 s.
+        assert_abs_diff_eq!(end.t, *t_exact, epsilon = 1e-12);
+        // The returned state is on the far side (z ≤ 0), at the guard to 1e-12 m.
+        assert!(end.y[0] <= 0.0 && end.y[0] > -1e-12, "z = {}", end.y[0]);
+        // Reset map: the velocity reverses and shrinks by e.
+        (t, y) = (end.t, [end.y[0], -e * end.y[1]]);
+    }
+}
+
+#[test]
+fn bouncing_ball_restarted_on_the_far_side_does_not_refire() {
+    // Without a reset the ball is below ground at the restart: the guard must wait until
+    // it has come back to the near side, which never happens, so the segment runs out.
+    let mut ig = Dop853::<2>::new(Tolerances::default()).unwrap();
+    let first = ig.advance(&BouncingBall, 0.0, &[1.0, 0.0], 10.0).unwrap();
+    let again = ig.advance(&BouncingBall, first.t, &first.y, 2.0).unwrap();
+    assert_eq!(again.cause, StopCause::EndTime);
+    assert_eq!(again.t, 2.0);
+}
+
+/// Pendulum of length l: φ'' = −(g/l)·sin φ. The wall is at φ = 0 (the vertical),
+/// reached from φ > 0; the guard is φ itself.
+struct PendulumWithWall {
+    length: f64,
+}
+
+impl HybridOde<2> for PendulumWithWall {
+    fn rhs(&self, _t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+        dy[0] = y[1];
+        dy[1] = -(G / self.length) * y[0].sin();
+    }
+    fn num_guards(&self) -> usize {
+        1
+    }
+    fn guard_spec(&self, _i: usize) -> GuardSpec {
+        GuardSpec::new(Direction::Falling)
+    }
+    fn guards(&self, _t: f64, y: &[f64; 2], out: &mut [f64]) {
+        out[0] = y[0];
+    }
+}
+
+/// Complete elliptic integral of the first kind K(k) = π / (2·AGM(1, √(1 − k²))).
+fn elliptic_k(k: f64) -> f64 {
+    let (mut a, mut b) = (1.0_f64, (1.0 - k * k).sqrt());
+    for _ in 0..40 {
+        let (an, bn) = (0.5 * (a + b), (a * b).sqrt());
+        (a, b) = (an, bn);
+    }
+    std::f64::consts::PI / (2.0 * a)
+}
+
+/// Time for a pendulum released at rest from φ0 to reach the vertical: a quarter of
+/// the nonlinear period, K(sin(φ0/2))·√(l/g).
+fn quarter_period(length: f64, phi0: f64) -> f64 {
+    elliptic_k((0.5 * phi0).sin()) * (length / G).sqrt()
+}
+
+#[test]
+fn pendulum_reaches_the_wall_after_a_nonlinear_quarter_period() {
+    let sys = PendulumWithWall { length: 0.7 };
+    let mut ig = Dop853::<2>::new(Tolerances::default()).unwrap();
+    for phi0 in [0.1, 0.8, 1.5, 2.5] {
+        let end = ig.advance(&sys, 0.0, &[phi0, 0.0], 10.0).unwrap();
+        assert_eq!(end.cause, StopCause::Guard(0));
+        // rtol 1e-10 over about one time unit of smooth motion: the located time is good
+        // to a few 1e-11 s; energy conservation fixes the speed at the wall.
+        assert_abs_diff_eq!(end.t, quarter_period(sys.length, phi0), epsilon = 1e-9);
+        let speed = (2.0 * G / sys.length * (1.0 - phi0.cos())).sqrt();
+        assert_abs_diff_eq!(end.y[1], -speed, epsilon = 1e-8 * speed.max(1.0));
+    }
+}
+
+#[test]
+fn pendulum_bouncing_elastically_on_the_wall_keeps_its_period() {
+    // Elastic wall (φ̇ → −φ̇): every flight wall → turning point → wall lasts two
+    // quarter periods. Ten bounces accumulate ten location errors.
+    let sys = PendulumWithWall { length: 0.5 };
+    let phi0 = 1.0;
+    let quarter = quarter_period(sys.length, phi0);
+    let mut ig = Dop853::<2>::new(Tolerances::default()).unwrap();
+    let (mut t, mut y) = (0.0, [phi0, 0.0]);
+    for k in 0..10 {
+        let end = ig.advance(&sys, t, &y, 100.0).unwrap();
+        assert_eq!(end.cause, StopCause::Guard(0), "bounce {k}");
+        let expected = quarter * (1.0 + 2.0 * k as f64);
+        assert_abs_diff_eq!(end.t, expected, epsilon = 1e-8);
+        (t, y) = (end.t, [end.y[0], -end.y[1]]);
+    }
+}

@@ -1,0 +1,4 @@
+//! The crate's one integration-test binary (one binary keeps link time low).
+
+mod hybrid_systems;
+mod integrator;
