@@ -80,10 +80,14 @@ fn controller(t: ControlVector) -> IntermittentController {
 }
 
 /// Control vectors that between them produce every kind of switch, stumbles included
-/// (found by exploration: (1.5, 0.3, 2, 0) stumbles on its 2nd step, (0, 0, 1, 0) on its
-/// 3rd).
+/// (found by exploration under model revision 4: (1.5, 0.3, 2, 0) stumbles at the pass on
+/// its 2nd step; (0.4, 0.1, 1, 0), (0, 0.1, 2, 0) and (1.5, 0.1, 1, 0) at the pass, on
+/// their 3rd, 3rd and 4th; at least two of these leave the new swing foot a hair ahead).
 fn varied_taus() -> Vec<ControlVector> {
     vec![
+        tau([0.4, 0.1, 1.0, 0.0]),
+        tau([0.0, 0.1, 2.0, 0.0]),
+        tau([1.5, 0.1, 1.0, 0.0]),
         walking_tau(),
         tau([0.4, 0.3, 2.0, 0.0]),
         tau([1.5, 0.1, 2.0, 2.0]),
@@ -258,7 +262,7 @@ fn flex_ends_at_once_after_a_stumble() {
         for tr in traces.iter().filter(|tr| tr.start.stumble) {
             let lead0 = model.swing_lead(&tr.before.q);
             if lead0 <= 0.0 {
-                continue; // a stumble within the 1e-9 m threshold: the foot is not ahead
+                continue; // a stumble within the 0.1 mm threshold: the foot is not ahead
             }
             found += 1;
             let t_n = tr.start.t;

@@ -5,7 +5,7 @@ use approx::assert_abs_diff_eq;
 use biped_dynamics::integrate::{DenseStep, Dop853, GuardSpec, HybridOde, Tolerances};
 use biped_dynamics::{
     JointTorques, Knees, Locks, Model, ModelParams, Passive, Run, STATE_DIM, SimEvent, SimObserver,
-    StepOutcome, StepRecord, Variant, Walker,
+    SimOptions, StepOutcome, StepRecord, Variant, Walker,
 };
 use proptest::prelude::*;
 use std::f64::consts::FRAC_PI_6;
@@ -211,15 +211,23 @@ impl SimObserver for Recorder {
 fn check_step(model: &Model, before: &Run, rec: &StepRecord, obs: &Recorder, e0: f64) {
     let s = rec.state;
     let rad = model.foot_radius();
-    // The heel strike was located with the swing sole on the ground: in the new
-    // labelling the old stance foot's clearance is minus the pre-impact clearance.
+    // The heel strike was located with the swing sole at the contact tolerance δ
+    // (knee-free, model §4: c falls through δ; knee-locked: the compass guard, c = 0), to
+    // the event accuracy |g| ≤ 1e-12: in the new labelling the old stance foot's
+    // clearance is minus the pre-impact clearance (the walker dropped by it).
+    let located = match model.variant() {
+        Variant::KneeFree => SimOptions::default().contact_tolerance,
+        Variant::KneeLocked => 0.0,
+    };
     let clearance = model.swing_clearance(&s.q);
     assert!(
-        clearance.abs() < 1e-10,
-        "pre-impact clearance {clearance:.3e}"
+        (clearance + located).abs() <= 1e-12,
+        "pre-impact clearance {:.3e}, expected {located:e}",
+        -clearance
     );
-    // Positions are unchanged by the impact: the whole pose in the old labelling
-    // (old rolling origin, q swapped back) equals the pose in the new one.
+    // Positions are unchanged by the impact but for the drop by the located clearance:
+    // the whole pose in the old labelling (old rolling origin, q swapped back) equals
+    // the pose in the new one raised by it.
     let q_old = [s.q[3], s.q[2], s.q[1], s.q[0]];
     let old = model.pose(&q_old, before.state.roll_origin - rad * q_old[0]);
     let new = model.pose(&s.q, s.stance_centre_x(model));
@@ -232,7 +240,7 @@ fn check_step(model: &Model, before: &Run, rec: &StepRecord, obs: &Recorder, e0:
     ];
     for (a, b) in pairs {
         assert_abs_diff_eq!(a[0], b[0], epsilon = 1e-10);
-        assert_abs_diff_eq!(a[1], b[1], epsilon = 1e-10);
+        assert_abs_diff_eq!(a[1], b[1] + located, epsilon = 1e-12);
     }
     assert_abs_diff_eq!(rec.x_hip, old.hip[0], epsilon = 1e-10);
     // Observables read right after the impact.
@@ -392,7 +400,9 @@ fn forced_step_balances_work_and_impact_losses() {
         e0 + rec.work.joints_signed - rec.stats.impact_loss,
         epsilon = 1e-9 * scale
     );
-    assert!(model.swing_clearance(&rec.state.q).abs() < 1e-10);
+    // Located at c = δ to 1e-12 (model §4): the new swing foot starts at −δ.
+    let delta = SimOptions::default().contact_tolerance;
+    assert!((model.swing_clearance(&rec.state.q) + delta).abs() <= 1e-12);
     let q_old = [
         rec.state.q[3],
         rec.state.q[2],

@@ -23,10 +23,13 @@ fn maps() -> Vec<StrideMap> {
 
 /// Completeness of the 3-coordinate section: walking continuously (the full hybrid state
 /// carried from step to step, time and rolling origin included) and mapping the encoded
-/// post-impact state through P give the same next section state. The tolerance 1e-8 is the
-/// reproducibility of one step with the analysis tolerances (rtol 1e-11) after the
-/// rounding-level changes decode makes (t = 0, x = 0, exact mirror posture), amplified by
-/// the integrator's adaptive step sequence.
+/// post-impact state through P give the same next section state. Knee-locked, the tolerance
+/// 1e-8 is the reproducibility of one step with the analysis tolerances (rtol 1e-11) after
+/// the rounding-level changes decode makes (t = 0, x = 0, exact mirror posture), amplified
+/// by the integrator's adaptive step sequence. Knee-free, decode puts the swing sole on the
+/// ground (c = 0, a valid full-state start of model §5), while after a touchdown the
+/// simulator's new swing sole is at c = −δ (the δ drop of model §4): a posture offset of
+/// δ/(L sin(θ/2)) ≈ 6e-9 rad, which one step amplifies to ~1.3e-8; 5e-8 bounds it.
 #[test]
 fn minimal_section_state_is_complete_for_both_variants() {
     for map in maps() {
@@ -49,8 +52,12 @@ fn minimal_section_state_is_complete_for_both_variants() {
             let x = section::encode(&model, &r.state).unwrap();
             let mapped = map.apply(&prev).unwrap().x;
             let err = (mapped - x).abs().max();
+            let tol = match model.variant() {
+                Variant::KneeLocked => 1e-8,
+                Variant::KneeFree => 5e-8,
+            };
             assert!(
-                err < 1e-8,
+                err < tol,
                 "{:?} step {n}: |P(x_n) - x_n+1| = {err:e}",
                 model.variant()
             );

@@ -50,5 +50,5 @@ pub use sim::{
     Failure, FailureRecord, Leg, Run, STATE_DIM, SimEvent, SimObserver, SimOptions, StanceLock,
     StepOutcome, StepRecord, StepStats, Walker, Work,
 };
-pub use state::{KneeState, Knees, WalkerState};
+pub use state::{FULL_STATE_TOLERANCE, FullState, KneeState, Knees, WalkerState};
 pub use trajectory::{TrajectoryRecorder, TrajectorySample};

@@ -22,7 +22,7 @@ use crate::impact::swap_legs;
 use crate::integrate::{DenseStep, Direction, Dop853, GuardSpec, HybridOde, StopCause, Tolerances};
 use crate::model::Model;
 use crate::params::Variant;
-use crate::state::{KneeState, Knees, WalkerState};
+use crate::state::{FullState, KneeState, Knees, WalkerState};
 use serde::{Deserialize, Serialize};
 
 /// Dimension of the integrated state: q (4), q̇ (4), W_act, W_dist, signed joint work.
@@ -51,11 +51,22 @@ pub struct SimOptions {
     pub stall_time: f64,
     /// Stance knee latch model.
     pub stance_lock: StanceLock,
-    /// The swing foot counts as lifted (heel strike armed) once its clearance exceeds
-    /// this [m]; it is a numerical-noise bound, far below any physical lift.
-    pub lift_threshold: f64,
-    /// A touchdown with the swing foot less than this far ahead is a stumble [m] (**card**: 1e-9).
+    /// Touchdown arming height h_arm [m] (**card** §4, revision 4: 1 mm). A knee-free
+    /// step's touchdown is armed once the swing sole's clearance c rises through it; a
+    /// step that starts with c ≥ h_arm is armed from its start.
+    pub arming_height: f64,
+    /// Contact tolerance δ [m] (**card** §4: 1e-9). Once armed, the swing foot touches
+    /// down where c falls through δ (so a tangential touch is a touchdown); an unarmed
+    /// foot that falls through c₀ − δ scuffs (`Failure::Scuff`).
+    pub contact_tolerance: f64,
+    /// A touchdown with the swing foot at most this far ahead of the stance foot is a
+    /// stumble [m] (**card** §4: 0.1 mm, which absorbs the δ-offset of a tangential
+    /// touch at the pass).
     pub stumble_threshold: f64,
+    /// Whether the force guards (stance lift-off, knee unlock) take part in grazing
+    /// detection (card §4, event accuracy: `true`). Each sample costs a dynamics solve
+    /// (ten per integrator step); the kinematic guards are always grazing.
+    pub grazing_force_guards: bool,
     /// A heel strike whose old stance contact moves into the ground faster than this is
     /// `NoLiftOff` [m/s] (a rounding guard around the card's zero).
     pub lift_off_tolerance: f64,
@@ -74,8 +85,10 @@ impl Default for SimOptions {
             fall_fraction: 0.8,
             stall_time: 3.0,
             stance_lock: StanceLock::Unilateral,
-            lift_threshold: 1e-12,
-            stumble_threshold: 1e-9,
+            arming_height: 1e-3,
+            contact_tolerance: 1e-9,
+            stumble_threshold: 1e-4,
+            grazing_force_guards: true,
             lift_off_tolerance: 1e-12,
             chatter_events: 64,
             chatter_window: 1e-9,
@@ -104,11 +117,29 @@ impl SimOptions {
         if !(self.stall_time.is_finite() && self.stall_time > 0.0) {
             return bad("stall_time", self.stall_time, "must be positive");
         }
-        if !(self.lift_threshold.is_finite() && self.lift_threshold > 0.0) {
-            return bad("lift_threshold", self.lift_threshold, "must be positive");
+        if !(self.contact_tolerance.is_finite() && self.contact_tolerance >= 0.0) {
+            return bad(
+                "contact_tolerance",
+                self.contact_tolerance,
+                "must be finite and ≥ 0",
+            );
+        }
+        if !(self.arming_height.is_finite() && self.arming_height > self.contact_tolerance) {
+            return bad(
+                "arming_height",
+                self.arming_height,
+                "must be finite and greater than contact_tolerance",
+            );
         }
         if !(self.stumble_threshold.is_finite() && self.stumble_threshold >= 0.0) {
             return bad("stumble_threshold", self.stumble_threshold, "must be ≥ 0");
+        }
+        if !(self.lift_off_tolerance.is_finite() && self.lift_off_tolerance >= 0.0) {
+            return bad(
+                "lift_off_tolerance",
+                self.lift_off_tolerance,
+                "must be finite and ≥ 0",
+            );
         }
         if !(self.chatter_window.is_finite() && self.chatter_window > 0.0) {
             return bad("chatter_window", self.chatter_window, "must be positive");
@@ -134,6 +165,9 @@ pub enum Failure {
     NoLiftOff,
     /// A step lasted longer than the stall time (3 s).
     Stalled,
+    /// Knee-free: the swing foot came back through c₀ − δ before its touchdown armed
+    /// (it scuffed along the ground instead of stepping; card §4, revision 4).
+    Scuff,
 }
 
 impl Failure {
@@ -144,6 +178,7 @@ impl Failure {
             Failure::StanceLiftOff => "stance_lift_off",
             Failure::NoLiftOff => "no_lift_off",
             Failure::Stalled => "stalled",
+            Failure::Scuff => "scuff",
         }
     }
 }
@@ -257,8 +292,8 @@ pub enum SimEvent {
         /// Stumble flag.
         stumble: bool,
     },
-    /// The swing foot left the ground (heel strike armed).
-    Lift {
+    /// Knee-free: the swing sole's clearance rose through h_arm (touchdown armed).
+    Armed {
         /// Time [s].
         t: f64,
     },
@@ -349,6 +384,16 @@ impl Run {
             started_by_stumble: false,
         })
     }
+
+    /// A run from a caller-given full state (model §5; required when κ_min ≠ 0), checked
+    /// by [`WalkerState::from_full_state`].
+    pub fn from_full_state(model: &Model, full: &FullState) -> Result<Run, SimError> {
+        Ok(Run {
+            state: WalkerState::from_full_state(model, full)?,
+            step_index: 0,
+            started_by_stumble: false,
+        })
+    }
 }
 
 /// The simulator: a validated model, options and a warm-started integrator.
@@ -364,8 +409,12 @@ pub struct Walker {
 enum GuardKind {
     Fall,
     StanceLiftOff,
+    /// Knee-free, unarmed: c falls through c₀ − δ.
+    Scuff,
+    /// Knee-free, armed: c falls through δ; knee-locked: the compass-gait guard.
     HeelStrike,
-    Lift,
+    /// Knee-free, unarmed: c rises through h_arm.
+    Arm,
     KneeExtensionStop(Leg),
     KneeFlexionStop(Leg),
     Unlock(Leg),
@@ -382,7 +431,12 @@ struct Segment<'a, A: Actuation> {
     knees: Knees,
     step_start: f64,
     fall_height: f64,
-    lift_threshold: f64,
+    arming_height: f64,
+    contact_tolerance: f64,
+    /// c₀ − δ: the Scuff level of this step.
+    scuff_level: f64,
+    /// Whether the force guards (lift-off, unlock) take part in grazing detection.
+    graze_forces: bool,
     kinds: [GuardKind; MAX_GUARDS],
     n_guards: usize,
     n_switch: usize,
@@ -394,7 +448,7 @@ impl<'a, A: Actuation> Segment<'a, A> {
         options: &SimOptions,
         act: &'a A,
         knees: Knees,
-        lifted: bool,
+        touchdown: Touchdown,
         step_start: f64,
     ) -> Self {
         let mut kinds = [GuardKind::Fall; MAX_GUARDS];
@@ -408,10 +462,11 @@ impl<'a, A: Actuation> Segment<'a, A> {
         push(GuardKind::Fall);
         push(GuardKind::StanceLiftOff);
         let free = model.variant() == Variant::KneeFree;
-        if !free || lifted {
+        if !free || touchdown.armed {
             push(GuardKind::HeelStrike);
         } else {
-            push(GuardKind::Lift);
+            push(GuardKind::Scuff);
+            push(GuardKind::Arm);
         }
         if free {
             for (leg, state) in [(Leg::Stance, knees.stance), (Leg::Swing, knees.swing)] {
@@ -448,7 +503,10 @@ impl<'a, A: Actuation> Segment<'a, A> {
             knees,
             step_start,
             fall_height: options.fall_fraction * model.leg_length(),
-            lift_threshold: options.lift_threshold,
+            arming_height: options.arming_height,
+            contact_tolerance: options.contact_tolerance,
+            scuff_level: touchdown.scuff_level,
+            graze_forces: options.grazing_force_guards,
             kinds,
             n_guards: n,
             n_switch,
@@ -481,6 +539,70 @@ fn knee_rate(qd: &[f64; 4], leg: Leg) -> f64 {
     knee_angle(qd, leg)
 }
 
+impl<A: Actuation> Segment<'_, A> {
+    /// The value of a guard that depends on the configuration, the rates and time only
+    /// (no dynamics solve); `None` for the force guards.
+    fn kinematic_guard(
+        &self,
+        kind: GuardKind,
+        q: &[f64; 4],
+        geometry: (f64, f64),
+        switches: &[f64],
+    ) -> Option<f64> {
+        let (clearance, hip_height) = geometry;
+        let knee = self.model.params().knee;
+        Some(match kind {
+            GuardKind::Fall => hip_height - self.fall_height,
+            GuardKind::HeelStrike => match self.model.variant() {
+                // Compass-gait guard of card §4: g = φ_sw + φ_st (thighs).
+                Variant::KneeLocked => q[1] + q[2],
+                // Armed touchdown: c falls through δ (a tangential touch counts).
+                Variant::KneeFree => clearance - self.contact_tolerance,
+            },
+            GuardKind::Scuff => clearance - self.scuff_level,
+            GuardKind::Arm => clearance - self.arming_height,
+            GuardKind::KneeExtensionStop(leg) => knee_angle(q, leg) - knee.min,
+            GuardKind::KneeFlexionStop(leg) => knee_angle(q, leg) - knee.max,
+            GuardKind::Switch(k) => switches[k],
+            GuardKind::StanceLiftOff | GuardKind::Unlock(_) => return None,
+        })
+    }
+
+    fn switch_values(&self, t: f64, q: &[f64; 4], qd: &[f64; 4]) -> [f64; MAX_GUARDS] {
+        let mut switches = [0.0; MAX_GUARDS];
+        if self.n_switch > 0 {
+            self.act
+                .switch_functions(&self.observation(t, q, qd), &mut switches[..self.n_switch]);
+        }
+        switches
+    }
+
+    /// Every guard at (t, y); the dynamics solve only if `forces`.
+    fn evaluate(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64], forces: bool) {
+        let (q, qd) = split(y);
+        // One trigonometric evaluation serves the dynamics solve and the geometric guards.
+        let trig = crate::dynamics::Trig::new(&q);
+        let acc = forces.then(|| {
+            let u = self.act.torques(&self.observation(t, &q, &qd)).total();
+            self.model.accelerations_trig(&trig, &qd, &u, self.locks)
+        });
+        let (clearance, _, hip_height) = self.model.guard_geometry(&trig);
+        let switches = self.switch_values(t, &q, &qd);
+        for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
+            if let Some(v) = self.kinematic_guard(*kind, &q, (clearance, hip_height), &switches) {
+                out[i] = v;
+                continue;
+            }
+            let Some(acc) = acc else { continue };
+            out[i] = acc.map_or(f64::NAN, |a| match *kind {
+                GuardKind::StanceLiftOff => a.normal_force,
+                GuardKind::Unlock(Leg::Stance) => a.stance_stop_torque,
+                _ => a.swing_stop_torque,
+            });
+        }
+    }
+}
+
 impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
     fn rhs(&self, t: f64, y: &[f64; STATE_DIM], dy: &mut [f64; STATE_DIM]) {
         let (q, qd) = split(y);
@@ -506,29 +628,35 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
     }
 
     fn guard_spec(&self, i: usize) -> GuardSpec {
-        let dir = |direction| GuardSpec {
+        // Card §4 (event accuracy): a guard that crosses its level and comes back within
+        // one integrator step counts, so every guard is grazing; the force guards only
+        // when `graze_forces` (their samples cost a dynamics solve each).
+        let spec = |direction| GuardSpec {
             direction,
-            grazing: false,
+            grazing: true,
         };
         match self.kinds[i] {
-            GuardKind::Fall | GuardKind::StanceLiftOff => dir(Direction::Falling),
-            GuardKind::HeelStrike => GuardSpec {
+            GuardKind::Fall | GuardKind::Scuff | GuardKind::HeelStrike => spec(Direction::Falling),
+            GuardKind::StanceLiftOff => GuardSpec {
                 direction: Direction::Falling,
-                grazing: self.model.variant() == Variant::KneeFree,
+                grazing: self.graze_forces,
             },
-            GuardKind::Lift => dir(Direction::Rising),
-            GuardKind::KneeExtensionStop(_) => dir(Direction::Falling),
-            GuardKind::KneeFlexionStop(_) => dir(Direction::Rising),
+            GuardKind::Arm => spec(Direction::Rising),
+            GuardKind::KneeExtensionStop(_) => spec(Direction::Falling),
+            GuardKind::KneeFlexionStop(_) => spec(Direction::Rising),
             GuardKind::Unlock(leg) => {
                 let at_min = match leg {
                     Leg::Stance => self.knees.stance,
                     Leg::Swing => self.knees.swing,
                 } == KneeState::AtExtensionStop;
-                dir(if at_min {
-                    Direction::Falling
-                } else {
-                    Direction::Rising
-                })
+                GuardSpec {
+                    direction: if at_min {
+                        Direction::Falling
+                    } else {
+                        Direction::Rising
+                    },
+                    grazing: self.graze_forces,
+                }
             }
             GuardKind::Switch(k) => self.act.switch_spec(k),
         }
@@ -538,89 +666,55 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
         8 // q and q̇; the work quadratures (|u·rate| has kinks) follow the step
     }
 
-    fn grazing_guards(&self, _t: f64, y: &[f64; STATE_DIM], out: &mut [f64]) {
-        // Only the heel-strike guard is grazing: the foot clearance, no dynamics solve.
-        if let Some(i) = self.kinds[..self.n_guards]
-            .iter()
-            .position(|k| *k == GuardKind::HeelStrike)
-        {
-            let (q, _) = split(y);
-            out[i] = match self.model.variant() {
-                Variant::KneeLocked => q[1] + q[2],
-                Variant::KneeFree => self.model.swing_clearance(&q),
-            };
-        }
+    fn grazing_guards(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64]) {
+        // The kinematic guards need no dynamics solve; the force guards are sampled too
+        // when they are grazing.
+        self.evaluate(t, y, out, self.graze_forces);
     }
 
     fn guard(&self, i: usize, t: f64, y: &[f64; STATE_DIM]) -> f64 {
-        let (q, qd) = split(y);
-        let knee = self.model.params().knee;
-        match self.kinds[i] {
-            GuardKind::Fall => self.model.hip_height(&q) - self.fall_height,
-            GuardKind::HeelStrike => match self.model.variant() {
-                Variant::KneeLocked => q[1] + q[2],
-                Variant::KneeFree => self.model.swing_clearance(&q),
-            },
-            GuardKind::Lift => self.model.swing_clearance(&q) - self.lift_threshold,
-            GuardKind::KneeExtensionStop(leg) => knee_angle(&q, leg) - knee.min,
-            GuardKind::KneeFlexionStop(leg) => knee_angle(&q, leg) - knee.max,
-            GuardKind::Switch(k) => {
-                let mut switches = [0.0; MAX_GUARDS];
-                self.act.switch_functions(
-                    &self.observation(t, &q, &qd),
-                    &mut switches[..self.n_switch],
-                );
-                switches[k]
-            }
-            // The force guards need the dynamics solve: evaluate them all.
-            GuardKind::StanceLiftOff | GuardKind::Unlock(_) => {
-                let mut out = [0.0; MAX_GUARDS];
-                self.guards(t, y, &mut out[..self.n_guards]);
-                out[i]
+        let kind = self.kinds[i];
+        if !matches!(kind, GuardKind::StanceLiftOff | GuardKind::Unlock(_)) {
+            let (q, qd) = split(y);
+            let geometry = match kind {
+                GuardKind::Fall => (0.0, self.model.hip_height(&q)),
+                GuardKind::HeelStrike | GuardKind::Scuff | GuardKind::Arm => {
+                    (self.model.swing_clearance(&q), 0.0)
+                }
+                _ => (0.0, 0.0),
+            };
+            let switches = match kind {
+                GuardKind::Switch(_) => self.switch_values(t, &q, &qd),
+                _ => [0.0; MAX_GUARDS],
+            };
+            if let Some(v) = self.kinematic_guard(kind, &q, geometry, &switches) {
+                return v;
             }
         }
+        // The force guards need the dynamics solve: evaluate them all.
+        let mut out = [0.0; MAX_GUARDS];
+        self.evaluate(t, y, &mut out[..self.n_guards], true);
+        out[i]
     }
 
     fn guards(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64]) {
-        let (q, qd) = split(y);
-        let obs = self.observation(t, &q, &qd);
-        let u = self.act.torques(&obs).total();
-        // One trigonometric evaluation serves the dynamics solve and the geometric guards.
-        let trig = crate::dynamics::Trig::new(&q);
-        let acc = self.model.accelerations_trig(&trig, &qd, &u, self.locks);
-        let (clearance, _, hip_height) = self.model.guard_geometry(&trig);
-        let knee = self.model.params().knee;
-        let mut switches = [0.0; MAX_GUARDS];
-        if self.n_switch > 0 {
-            self.act
-                .switch_functions(&obs, &mut switches[..self.n_switch]);
-        }
-        for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
-            out[i] = match *kind {
-                GuardKind::Fall => hip_height - self.fall_height,
-                GuardKind::StanceLiftOff => acc.map_or(f64::NAN, |a| a.normal_force),
-                GuardKind::HeelStrike => match self.model.variant() {
-                    // Compass-gait guard of card §4: g = φ_sw + φ_st (thighs).
-                    Variant::KneeLocked => q[1] + q[2],
-                    Variant::KneeFree => clearance,
-                },
-                GuardKind::Lift => clearance - self.lift_threshold,
-                GuardKind::KneeExtensionStop(leg) => knee_angle(&q, leg) - knee.min,
-                GuardKind::KneeFlexionStop(leg) => knee_angle(&q, leg) - knee.max,
-                GuardKind::Unlock(leg) => acc.map_or(f64::NAN, |a| match leg {
-                    Leg::Stance => a.stance_stop_torque,
-                    Leg::Swing => a.swing_stop_torque,
-                }),
-                GuardKind::Switch(k) => switches[k],
-            };
-        }
+        self.evaluate(t, y, out, true);
     }
+}
+
+/// The knee-free touchdown rule of one step (card §4, revision 4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Touchdown {
+    /// Whether the clearance has risen through h_arm (or started above it).
+    armed: bool,
+    /// c₀ − δ, c₀ = min(0, c at the step start): an unarmed foot below it has scuffed.
+    scuff_level: f64,
 }
 
 /// Internal per-step bookkeeping.
 struct StepContext {
     start: f64,
-    lifted: bool,
+    touchdown: Touchdown,
     work: Work,
     stats: StepStats,
     recent: [f64; 64],
@@ -686,7 +780,10 @@ impl Walker {
         }
         let mut cx = StepContext {
             start: run.state.t,
-            lifted: false,
+            touchdown: Touchdown {
+                armed: false,
+                scuff_level: -self.options.contact_tolerance,
+            },
             work: Work::default(),
             stats: StepStats::default(),
             recent: [f64::NEG_INFINITY; 64],
@@ -694,16 +791,7 @@ impl Walker {
         };
         self.integrator.reset_step_size();
         self.settle(&mut run.state, act, &mut cx, observer)?;
-        // A swing foot that leaves the ground at once arms the heel strike from the
-        // start: the grazing search catches a return within the first integrator step,
-        // and a foot moving up cannot fire the falling guard at the start. Otherwise the
-        // lift guard arms it later.
-        cx.lifted = self.model.variant() == Variant::KneeFree
-            && self
-                .model
-                .swing_contact_velocity(&run.state.q, &run.state.qd)[1]
-                > 0.0
-            && self.model.swing_clearance(&run.state.q) >= 0.0;
+        cx.touchdown = self.touchdown_rule(&run.state);
         loop {
             if let Some(failure) = self.instant_failure(&run.state, act) {
                 return Ok(self.fail(run, failure, &cx, observer));
@@ -716,7 +804,7 @@ impl Walker {
                     &self.options,
                     act,
                     run.state.knees,
-                    cx.lifted,
+                    cx.touchdown,
                     cx.start,
                 );
                 let model = &self.model;
@@ -761,6 +849,17 @@ impl Walker {
                 }
             }
             self.settle(&mut run.state, act, &mut cx, observer)?;
+        }
+    }
+
+    /// The touchdown rule at the start of a step (card §4): knee-free, armed from the
+    /// start if the swing sole is at least h_arm up, else unarmed with the Scuff level
+    /// c₀ − δ, c₀ = min(0, c). (After a touchdown c = −δ: the walker dropped by δ.)
+    fn touchdown_rule(&self, s: &WalkerState) -> Touchdown {
+        let c = self.model.swing_clearance(&s.q);
+        Touchdown {
+            armed: self.model.variant() == Variant::KneeFree && c >= self.options.arming_height,
+            scuff_level: c.min(0.0) - self.options.contact_tolerance,
         }
     }
 
@@ -859,10 +958,11 @@ impl Walker {
                 cx,
                 observer,
             ))),
+            GuardKind::Scuff => Ok(Handled::Done(self.fail(run, Failure::Scuff, cx, observer))),
             GuardKind::HeelStrike => self.heel_strike(run, act, cx, observer),
-            GuardKind::Lift => {
-                cx.lifted = true;
-                observer.on_event(&SimEvent::Lift { t });
+            GuardKind::Arm => {
+                cx.touchdown.armed = true;
+                observer.on_event(&SimEvent::Armed { t });
                 Ok(Handled::Continue)
             }
             // Stop arrivals and unlocks are resolved by `settle`, which sees the
@@ -913,7 +1013,6 @@ impl Walker {
                 observer,
             )));
         }
-        cx.stats.impact_loss += imp.energy_loss;
         let new_centre_x = model.pose(&s.q, s.stance_centre_x(model)).swing_centre[0];
         let q = swap_legs(&s.q);
         let qd = swap_legs(&imp.post.qd);
@@ -927,6 +1026,12 @@ impl Walker {
                 swing: s.knees.stance,
             },
         };
+        // Described about its new contact, the walker drops by the located clearance
+        // (δ in the knee-free variant; card §4): that potential energy, ~6e-8 J, is part
+        // of the impact's energy change.
+        let drop = model.potential_energy(&s.q, s.stance_centre_x(model))
+            - model.potential_energy(&state.q, state.stance_centre_x(model));
+        cx.stats.impact_loss += imp.energy_loss + drop;
         let record = StepRecord {
             index: run.step_index + 1,
             t: s.t,

@@ -42,7 +42,7 @@
 //! `tests/gait` checks completeness numerically: mapping a simulated post-impact state
 //! through `decode(encode(·))` reproduces the simulator's next heel strike.
 
-use biped_dynamics::{KneeState, Knees, Model, Variant, WalkerState};
+use biped_dynamics::{FullState, Knees, Model, Variant, WalkerState};
 use nalgebra::Vector3;
 
 use crate::error::AnalysisError;
@@ -92,18 +92,22 @@ pub fn decode(model: &Model, x: &SectionState) -> Result<WalkerState, AnalysisEr
         Variant::KneeFree => contact_stance_angle(model, theta)?,
     };
     let swing = stance - theta;
-    let q = [stance - kmin, stance, swing, swing - kmin];
-    let qd = [x[1], x[1], x[2], x[2]];
-    Ok(WalkerState {
-        t: 0.0,
-        q,
-        qd,
-        roll_origin: model.foot_radius() * q[0],
-        knees: Knees {
-            stance: KneeState::AtExtensionStop,
-            swing: KneeState::AtExtensionStop,
-        },
-    })
+    // A full-state start (model §5): with a knee offset the (θ, ω) start does not apply.
+    // The checks of `WalkerState::from_full_state` hold on the section (knees exactly at
+    // κ_min with rigid rates, the swing sole on the ground).
+    let full = FullState {
+        angles: [stance, stance - kmin, swing, swing - kmin],
+        rates: [x[1], x[1], x[2], x[2]],
+    };
+    let state =
+        WalkerState::from_full_state(model, &full).map_err(|e| AnalysisError::OffSection {
+            reason: format!(
+                "section state {:?} is not a valid full state: {e}",
+                x.as_slice()
+            ),
+        })?;
+    debug_assert_eq!(state.knees, Knees::STRAIGHT);
+    Ok(state)
 }
 
 /// The post-impact thigh angles (φ_st, φ_sw) of section state `x` (a convenience for
@@ -150,7 +154,7 @@ fn contact_stance_angle(model: &Model, theta: f64) -> Result<f64, AnalysisError>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use biped_dynamics::ModelParams;
+    use biped_dynamics::{KneeState, ModelParams};
     use proptest::prelude::*;
 
     fn model(variant: Variant, kmin: f64) -> Model {

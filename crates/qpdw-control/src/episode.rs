@@ -1,9 +1,10 @@
-//! The walking episode: from an initial condition (θ, ω) of card §5, one step at a time
+//! The walking episode: from an initial condition (θ, ω) of model §5 (or a full state,
+//! for a model with a knee offset), one step at a time
 //! under the intermittent controller, with the observables of card §6 (θ_n, ω_n, t_n,
 //! x_n, steps walked, stumbles, distance, W_act, W_grav, W_dist, c_mt).
 
 use biped_dynamics::{
-    FailureRecord, Model, Run, SimOptions, StepOutcome, StepRecord, TrajectoryRecorder,
+    FailureRecord, FullState, Model, Run, SimOptions, StepOutcome, StepRecord, TrajectoryRecorder,
     TrajectorySample, Walker, Work,
 };
 use serde::{Deserialize, Serialize};
@@ -133,6 +134,28 @@ impl WalkingEpisode {
         omega: f64,
     ) -> Result<Self, ControlError> {
         let run = Run::from_initial(&model, theta, omega)?;
+        Self::from_run(model, options, run)
+    }
+
+    /// A new episode from a caller-given full state in the convention of model §3
+    /// (stance thigh, stance shank, swing thigh, swing shank angles and their rates),
+    /// checked as model §5 says; the start for a model with a knee offset (κ_min ≠ 0).
+    /// Default simulation options.
+    pub fn from_full_state(model: Model, state: FullState) -> Result<Self, ControlError> {
+        Self::from_full_state_with_options(model, SimOptions::default(), state)
+    }
+
+    /// As [`WalkingEpisode::from_full_state`] with explicit simulation options.
+    pub fn from_full_state_with_options(
+        model: Model,
+        options: SimOptions,
+        state: FullState,
+    ) -> Result<Self, ControlError> {
+        let run = Run::from_full_state(&model, &state)?;
+        Self::from_run(model, options, run)
+    }
+
+    fn from_run(model: Model, options: SimOptions, run: Run) -> Result<Self, ControlError> {
         let variant = model.variant();
         let walker = Walker::with_options(model, options)?;
         let s = run.state;

@@ -237,9 +237,13 @@ impl Actuation for IntermittentController {
         } else {
             Direction::Rising
         };
+        // Model §4 (event accuracy): a dip within one integrator step must not be
+        // stepped over. The two state-dependent switches (the foot pass, the swing
+        // thigh turning down) are sampled inside every step; the time switches are
+        // monotone in time and cannot dip.
         GuardSpec {
             direction,
-            grazing: false,
+            grazing: matches!(i, switch::FOOT_PASS | switch::SWING_DOWN),
         }
     }
 

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use biped_dynamics::{ModelParams, Variant};
+use biped_dynamics::{FullState, ModelParams, Variant};
 use clap::{Parser, Subcommand, ValueEnum};
 use qpdw_control::{
     ControlVector, DisturbanceSchedule, StepResult, WalkerEnvConfig, WalkingEpisode,
@@ -137,12 +137,33 @@ enum Command {
         /// Model variant.
         #[arg(long, value_enum)]
         variant: VariantArg,
-        /// Initial inter-thigh angle θ [rad].
-        #[arg(long, allow_negative_numbers = true)]
-        theta: f64,
+        /// Initial inter-thigh angle θ [rad] (the model §5 start, κ_min = 0).
+        #[arg(
+            long,
+            allow_negative_numbers = true,
+            required_unless_present = "state",
+            requires = "omega",
+            conflicts_with = "state"
+        )]
+        theta: Option<f64>,
         /// Initial angular velocity ω [rad/s].
-        #[arg(long, allow_negative_numbers = true)]
-        omega: f64,
+        #[arg(
+            long,
+            allow_negative_numbers = true,
+            requires = "theta",
+            conflicts_with = "state"
+        )]
+        omega: Option<f64>,
+        /// Full-state start instead of (θ, ω) (model §5; needed when κ_min ≠ 0):
+        /// φ1,φ2,φ3,φ4,φ̇1,φ̇2,φ̇3,φ̇4 = stance thigh, stance shank, swing thigh, swing
+        /// shank angles [rad] (model §3 convention) and their rates [rad/s].
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            value_name = "PHI1,..,PHI4,RATE1,..,RATE4"
+        )]
+        state: Option<Vec<f64>>,
         /// Slope ε [rad] (default: the parameter file's, else 0.03).
         #[arg(long, allow_negative_numbers = true)]
         slope: Option<f64>,
@@ -438,6 +459,7 @@ fn run(cli: Cli) -> Result<()> {
             variant,
             theta,
             omega,
+            state,
             slope,
             tau,
             max_steps,
@@ -446,8 +468,7 @@ fn run(cli: Cli) -> Result<()> {
         } => simulate(
             &params,
             *variant,
-            *theta,
-            *omega,
+            start_of(*theta, *omega, state.as_deref())?,
             *slope,
             tau.as_deref(),
             *max_steps,
@@ -483,12 +504,38 @@ fn run(cli: Cli) -> Result<()> {
     Ok(())
 }
 
+/// How a `simulate` run starts.
+#[derive(Clone, Copy, Debug)]
+enum Start {
+    /// The model §5 (θ, ω) start.
+    ThetaOmega(f64, f64),
+    /// A full state (model §3 convention).
+    Full(FullState),
+}
+
+fn start_of(theta: Option<f64>, omega: Option<f64>, state: Option<&[f64]>) -> Result<Start> {
+    match (theta, omega, state) {
+        (_, _, Some(v)) => {
+            let a: [f64; 8] = v.try_into().map_err(|_| {
+                anyhow::anyhow!("--state needs 8 comma-separated numbers (4 angles, 4 rates)")
+            })?;
+            Ok(Start::Full(FullState::from_array(a)))
+        }
+        (Some(theta), Some(omega), None) => {
+            if !theta.is_finite() || !omega.is_finite() {
+                bail!("--theta and --omega must be finite numbers");
+            }
+            Ok(Start::ThetaOmega(theta, omega))
+        }
+        _ => bail!("give either --theta and --omega, or --state"),
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn simulate(
     params: &ModelParams,
     variant: VariantArg,
-    theta: f64,
-    omega: f64,
+    start: Start,
     slope: Option<f64>,
     tau: Option<&[f64]>,
     max_steps: usize,
@@ -508,11 +555,12 @@ fn simulate(
         Some(t) => tau_of(t)?,
         None => ControlVector::ZERO,
     };
-    if !theta.is_finite() || !omega.is_finite() {
-        bail!("--theta and --omega must be finite numbers");
-    }
-    let mut ep = WalkingEpisode::new(model, theta, omega)?
-        .with_disturbances(DisturbanceSchedule::on_steps(disturb_steps.iter().copied()))?;
+    let episode = match start {
+        Start::ThetaOmega(theta, omega) => WalkingEpisode::new(model, theta, omega),
+        Start::Full(full) => WalkingEpisode::from_full_state(model, full),
+    };
+    let mut ep =
+        episode?.with_disturbances(DisturbanceSchedule::on_steps(disturb_steps.iter().copied()))?;
     let mut outcome: Option<String> = None;
     while outcome.is_none() && ep.points().len() <= max_steps {
         match ep.step(tau) {
