@@ -13,3 +13,4 @@ mod motion;
 mod params;
 mod reference;
 mod strategies;
+mod revision4;

@@ -296,6 +296,8 @@ pub enum SimEvent {
     Armed {
         /// Time [s].
         t: f64,
+        /// The clearance c at that instant [m] (h_arm to the event accuracy, 1e-12 m).
+        clearance: f64,
     },
     /// Knee-locked variant: a touchdown guard crossing that is not a heel strike.
     IgnoredTouchdown {
@@ -962,7 +964,8 @@ impl Walker {
             GuardKind::HeelStrike => self.heel_strike(run, act, cx, observer),
             GuardKind::Arm => {
                 cx.touchdown.armed = true;
-                observer.on_event(&SimEvent::Armed { t });
+                let clearance = self.model.swing_clearance(&run.state.q);
+                observer.on_event(&SimEvent::Armed { t, clearance });
                 Ok(Handled::Continue)
             }
             // Stop arrivals and unlocks are resolved by `settle`, which sees the
