@@ -64,6 +64,22 @@ pub enum ParamsError {
         /// The operating system's message.
         message: String,
     },
+    /// A parameter file is larger than the limit (it is not read to the end).
+    #[error("parameter file {path} is larger than {limit} bytes")]
+    TooLarge {
+        /// File path.
+        path: String,
+        /// The limit [bytes].
+        limit: u64,
+    },
+    /// The document or one of its groups is not a JSON object with named fields.
+    #[error("parameter `{field}` must be a JSON object with named fields, got {found}")]
+    NotAnObject {
+        /// The group (`thigh`, ...), or "(the document)".
+        field: &'static str,
+        /// What was found instead ("an array", ...).
+        found: &'static str,
+    },
     /// A parameter file is not valid card-§10 JSON.
     #[error("invalid parameter JSON: {message}")]
     Parse {

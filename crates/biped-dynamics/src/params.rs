@@ -11,6 +11,24 @@ use std::path::Path;
 use crate::error::ParamsError;
 use crate::model::Model;
 
+/// Largest parameter file read [bytes] (1 MiB; a card-§10 file is a few hundred bytes).
+pub const MAX_PARAMS_FILE_BYTES: u64 = 1 << 20;
+
+/// Admissible gravity g [m/s²]: from a small asteroid's to 100 g.
+pub const GRAVITY_RANGE: (f64, f64) = (1e-2, 1e3);
+/// Admissible |slope ε| [rad]: strictly below π/4 (45°), beyond which no walker of
+/// this family stands.
+pub const MAX_ABS_SLOPE: f64 = std::f64::consts::FRAC_PI_4;
+/// Admissible segment length [m] (thigh, shank).
+pub const LENGTH_RANGE: (f64, f64) = (1e-3, 100.0);
+/// Largest mass of any body [kg] (hip, segment, foot); zero is allowed (massless
+/// parts), negative is not.
+pub const MAX_MASS: f64 = 1e6;
+/// Largest segment inertia about its own centre of mass [kg·m²]; zero is allowed.
+pub const MAX_INERTIA: f64 = 1e6;
+/// Largest |knee stop| [rad] (a knee angle beyond ±π is not a knee).
+pub const MAX_ABS_KNEE: f64 = std::f64::consts::PI;
+
 /// A rigid rod-like segment (thigh or shank).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -142,20 +160,53 @@ impl ModelParams {
 
     /// Reads a card-§10 JSON file; missing fields keep the defaults. The result is
     /// unchecked: call [`ModelParams::check`].
+    ///
+    /// At most [`MAX_PARAMS_FILE_BYTES`] are read: a larger file (or an endless one such
+    /// as `/dev/zero`) is refused with [`ParamsError::TooLarge`] without reading it all.
     pub fn from_json_file(path: impl AsRef<Path>) -> Result<Self, ParamsError> {
+        use std::io::Read;
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| ParamsError::Io {
+        let io_err = |e: std::io::Error| ParamsError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
+        };
+        let file = std::fs::File::open(path).map_err(io_err)?;
+        let mut bytes = Vec::new();
+        file.take(MAX_PARAMS_FILE_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(io_err)?;
+        if bytes.len() as u64 > MAX_PARAMS_FILE_BYTES {
+            return Err(ParamsError::TooLarge {
+                path: path.display().to_string(),
+                limit: MAX_PARAMS_FILE_BYTES,
+            });
+        }
+        let text = String::from_utf8(bytes).map_err(|e| ParamsError::Parse {
+            message: format!("{}: not UTF-8 text ({e})", path.display()),
         })?;
         Self::from_json_str(&text)
     }
 
     /// Parses card-§10 JSON text; missing fields keep the defaults.
+    ///
+    /// The document and its groups (`thigh`, `shank`, `foot`, `knee`) must be JSON
+    /// objects with named fields: serde would otherwise read an array such as
+    /// `[9.81, 0.03, 4.0]` positionally, silently assigning numbers to whatever fields
+    /// come first.
     pub fn from_json_str(text: &str) -> Result<Self, ParamsError> {
-        serde_json::from_str(text).map_err(|e| ParamsError::Parse {
+        let parse = |e: serde_json::Error| ParamsError::Parse {
             message: e.to_string(),
-        })
+        };
+        let value: serde_json::Value = serde_json::from_str(text).map_err(parse)?;
+        require_object("(the document)", &value)?;
+        if let Some(map) = value.as_object() {
+            for group in ["thigh", "shank", "foot", "knee"] {
+                if let Some(v) = map.get(group) {
+                    require_object(group, v)?;
+                }
+            }
+        }
+        serde_json::from_value(value).map_err(parse)
     }
 
     /// The point-foot compass gait of card §10: foot radius and mass 0, shank massless,
@@ -208,25 +259,28 @@ impl ModelParams {
     /// Validates the parameters for `variant` and builds the [`Model`] that simulates.
     ///
     /// Rejects non-finite values, negative masses and inertias, non-positive lengths,
-    /// a centre of mass off its segment, a foot radius not smaller than the shank, knee
-    /// limits out of order, a slope of ±π/2 or more, and a mass matrix that is singular
-    /// in `variant` (for instance a massless shank with free knees).
+    /// values outside the documented physical ranges ([`GRAVITY_RANGE`],
+    /// [`MAX_ABS_SLOPE`], [`LENGTH_RANGE`], [`MAX_MASS`], [`MAX_INERTIA`],
+    /// [`MAX_ABS_KNEE`]), a centre of mass off its segment, a foot radius not smaller
+    /// than the shank, knee limits out of order, and a mass matrix that is singular in
+    /// `variant` (for instance a massless shank with free knees). Each range is checked
+    /// before the mass matrix, so an absurd value (`hip_mass` = 1e300) is named as such
+    /// rather than reported as a singular matrix.
     pub fn check(self, variant: Variant) -> Result<Model, ParamsError> {
-        finite("gravity", self.gravity)?;
-        non_negative("gravity", self.gravity)?;
+        within("gravity", self.gravity, GRAVITY_RANGE, "0.01 ≤ gravity ≤ 1000 m/s²")?;
         finite("slope", self.slope)?;
-        if self.slope.abs() >= std::f64::consts::FRAC_PI_2 {
+        if self.slope.abs() >= MAX_ABS_SLOPE {
             return Err(ParamsError::OutOfRange {
                 field: "slope",
                 value: self.slope,
-                expected: "|slope| < π/2",
+                expected: "|slope| < π/4 rad",
             });
         }
-        non_negative("hip_mass", self.hip_mass)?;
+        mass("hip_mass", self.hip_mass)?;
         check_segment("thigh", &self.thigh)?;
         check_segment("shank", &self.shank)?;
         non_negative("foot.radius", self.foot.radius)?;
-        non_negative("foot.mass", self.foot.mass)?;
+        mass("foot.mass", self.foot.mass)?;
         if self.foot.radius >= self.shank.length {
             return Err(ParamsError::OutOfRange {
                 field: "foot.radius",
@@ -234,8 +288,9 @@ impl ModelParams {
                 expected: "smaller than shank.length",
             });
         }
-        finite("knee.min", self.knee.min)?;
-        finite("knee.max", self.knee.max)?;
+        let knee = (-MAX_ABS_KNEE, MAX_ABS_KNEE);
+        within("knee.min", self.knee.min, knee, "|knee.min| ≤ π rad")?;
+        within("knee.max", self.knee.max, knee, "|knee.max| ≤ π rad")?;
         if self.knee.max <= self.knee.min {
             return Err(ParamsError::OutOfRange {
                 field: "knee.max",
@@ -254,6 +309,44 @@ impl ModelParams {
         model.check_mass_matrix()?;
         Ok(model)
     }
+}
+
+/// Refuses a JSON value that is not an object (names the group and what it was).
+fn require_object(field: &'static str, value: &serde_json::Value) -> Result<(), ParamsError> {
+    use serde_json::Value;
+    let found = match value {
+        Value::Object(_) => return Ok(()),
+        Value::Array(_) => "an array",
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+    };
+    Err(ParamsError::NotAnObject { field, found })
+}
+
+/// `value` finite and in the closed interval `range` (`expected` says so in words).
+fn within(
+    field: &'static str,
+    value: f64,
+    range: (f64, f64),
+    expected: &'static str,
+) -> Result<(), ParamsError> {
+    finite(field, value)?;
+    if value < range.0 || value > range.1 {
+        return Err(ParamsError::OutOfRange {
+            field,
+            value,
+            expected,
+        });
+    }
+    Ok(())
+}
+
+/// A mass: finite, not negative, at most [`MAX_MASS`].
+fn mass(field: &'static str, value: f64) -> Result<(), ParamsError> {
+    non_negative(field, value)?;
+    within(field, value, (0.0, MAX_MASS), "0 ≤ mass ≤ 1e6 kg")
 }
 
 fn finite(field: &'static str, value: f64) -> Result<(), ParamsError> {
@@ -283,13 +376,15 @@ fn positive(field: &'static str, value: f64) -> Result<(), ParamsError> {
 }
 
 fn check_segment(name: &'static str, s: &Segment) -> Result<(), ParamsError> {
-    let (length, mass, com, inertia) = match name {
+    let (length, mass_field, com, inertia) = match name {
         "thigh" => ("thigh.length", "thigh.mass", "thigh.com", "thigh.inertia"),
         _ => ("shank.length", "shank.mass", "shank.com", "shank.inertia"),
     };
     positive(length, s.length)?;
-    non_negative(mass, s.mass)?;
+    within(length, s.length, LENGTH_RANGE, "0.001 ≤ length ≤ 100 m")?;
+    mass(mass_field, s.mass)?;
     non_negative(inertia, s.inertia)?;
+    within(inertia, s.inertia, (0.0, MAX_INERTIA), "0 ≤ inertia ≤ 1e6 kg·m²")?;
     finite(com, s.com)?;
     if s.com < 0.0 || s.com > s.length {
         return Err(ParamsError::OutOfRange {

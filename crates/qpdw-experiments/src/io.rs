@@ -47,6 +47,14 @@ pub enum IoError {
         #[source]
         source: serde_json::Error,
     },
+    /// A file is larger than the reader's limit (it was not read to the end).
+    #[error("{path} is larger than the limit of {limit} bytes")]
+    TooLarge {
+        /// The file concerned.
+        path: PathBuf,
+        /// The limit [bytes].
+        limit: u64,
+    },
     /// A record could not be serialised to, or parsed from, CSV.
     #[error("CSV error in {path}: {source}")]
     Csv {
@@ -172,6 +180,111 @@ pub fn read_json<T: DeserializeOwned>(path: impl AsRef<Path>) -> Result<T, IoErr
         path: path.to_path_buf(),
         source,
     })
+}
+
+/// Reads at most `limit` bytes of a file; a longer file (or an endless one, such as
+/// `/dev/zero`) is refused with [`IoError::TooLarge`] after reading `limit + 1` bytes, so
+/// memory stays bounded whatever the file.
+pub fn read_bytes_limited(path: impl AsRef<Path>, limit: u64) -> Result<Vec<u8>, IoError> {
+    use std::io::Read;
+    let path = path.as_ref();
+    let file = File::open(path).map_err(|e| io_err(path, e))?;
+    let mut bytes = Vec::new();
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| io_err(path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(IoError::TooLarge {
+            path: path.to_path_buf(),
+            limit,
+        });
+    }
+    Ok(bytes)
+}
+
+/// A results directory filled out of sight: writers use [`StagedDir::path`], a sibling
+/// of the target (`out` → `.out.partial-PID`, same file system), and only
+/// [`StagedDir::commit`] moves the files into the target. Dropped without a commit (any
+/// error), the staging directory is removed, so a failed run leaves no result files.
+#[derive(Debug)]
+pub struct StagedDir {
+    target: PathBuf,
+    staging: PathBuf,
+    committed: bool,
+}
+
+impl StagedDir {
+    /// Stages results for `target`; nothing is created until a writer writes.
+    pub fn new(target: impl AsRef<Path>) -> StagedDir {
+        let target = target.as_ref().to_path_buf();
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into());
+        let staging =
+            target.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+        StagedDir {
+            target,
+            staging,
+            committed: false,
+        }
+    }
+
+    /// Where writers write.
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Where the results end up.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Where a staged file `staged` will be after the commit (for messages).
+    pub fn final_path(&self, staged: &Path) -> PathBuf {
+        staged
+            .strip_prefix(&self.staging)
+            .map_or_else(|_| staged.to_path_buf(), |rel| self.target.join(rel))
+    }
+
+    /// Moves every staged file into the target (each by an atomic rename, replacing a
+    /// file of the same name; other files of the target stay) and removes the staging
+    /// directory. With nothing staged it does nothing.
+    pub fn commit(mut self) -> Result<(), IoError> {
+        self.committed = true;
+        if !self.staging.exists() {
+            return Ok(());
+        }
+        move_tree(&self.staging, &self.target)?;
+        fs::remove_dir_all(&self.staging).map_err(|e| io_err(&self.staging, e))
+    }
+}
+
+impl Drop for StagedDir {
+    fn drop(&mut self) {
+        if !self.committed {
+            // Best effort: the run already failed; its partial results must not remain.
+            let _ = fs::remove_dir_all(&self.staging);
+        }
+    }
+}
+
+/// Renames every file under `from` to the same relative path under `to`.
+fn move_tree(from: &Path, to: &Path) -> Result<(), IoError> {
+    ensure_dir(to)?;
+    for entry in fs::read_dir(from).map_err(|e| io_err(from, e))? {
+        let entry = entry.map_err(|e| io_err(from, e))?;
+        let src = entry.path();
+        let dst = to.join(entry.file_name());
+        let kind = entry.file_type().map_err(|e| io_err(&src, e))?;
+        if kind.is_dir() {
+            move_tree(&src, &dst)?;
+        } else {
+            fs::rename(&src, &dst).map_err(|e| io_err(&dst, e))?;
+        }
+    }
+    sync_parent_dir(&to.join("x"));
+    Ok(())
 }
 
 /// Reads a whole text file.

@@ -14,7 +14,6 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::ExperimentError;
-use crate::io;
 
 /// The learner variants compared by the learning experiment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -181,22 +180,11 @@ impl SeedRun {
     }
 }
 
-/// A checkpoint: the learner's JSON state and the history so far.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Checkpoint {
-    /// The training settings (a resume must use the same).
-    pub config: TrainConfig,
-    /// The seed.
-    pub seed: u64,
-    /// pg-rl's serialized learner.
-    pub learner: String,
-    /// History so far.
-    pub run: SeedRun,
-}
+pub use crate::checkpoint::Checkpoint;
 
-/// Where a seed's checkpoint lives.
+/// Where a seed's checkpoint lives (see [`crate::checkpoint`]).
 pub fn checkpoint_path(dir: &Path, preset: Preset, seed: u64) -> PathBuf {
-    dir.join(format!("checkpoint_{}_seed{seed}.json", preset.name()))
+    crate::checkpoint::path(dir, preset, seed)
 }
 
 fn learner_err(e: impl std::fmt::Display) -> ExperimentError {
@@ -212,17 +200,13 @@ pub fn train_seed(
     checkpoint_dir: Option<&Path>,
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<SeedRun, ExperimentError> {
+    crate::limits::train(1, config.episodes, config.checkpoint_every, 1)?;
     let mut env = WalkerEnv::new(model.clone(), config.env)?;
     let path = checkpoint_dir.map(|d| checkpoint_path(d, config.preset, seed));
+    let identity = crate::checkpoint::RunIdentity::new(model, config, seed);
     let (mut learner, mut run) = match path.as_deref().filter(|p| p.exists()) {
         Some(p) => {
-            let cp: Checkpoint = io::read_json(p)?;
-            if cp.config != *config || cp.seed != seed {
-                return Err(ExperimentError::Config {
-                    field: "resume",
-                    reason: format!("checkpoint {} has other settings", p.display()),
-                });
-            }
+            let cp = Checkpoint::load(p, &identity)?;
             let learner = ActorCritic::<4>::from_json(&cp.learner).map_err(learner_err)?;
             (learner, cp.run)
         }
@@ -236,23 +220,21 @@ pub fn train_seed(
             },
         ),
     };
+    // The environment counts its own numerical failures from zero: add those of the
+    // episodes before a resume, so the total is that of an uninterrupted run.
+    let failures_before = run.numerical_failures;
     while run.episodes.len() < config.episodes {
         let stat = run_one_episode(&mut learner, &mut env, run.episodes.len())?;
         run.episodes.push(stat);
-        run.numerical_failures = env.numerical_failures();
+        run.numerical_failures = failures_before + env.numerical_failures();
         on_episode();
         let n = run.episodes.len();
         if let Some(p) = &path
             && config.checkpoint_every > 0
             && (n % config.checkpoint_every == 0 || n == config.episodes)
         {
-            let cp = Checkpoint {
-                config: config.clone(),
-                seed,
-                learner: learner.to_json().map_err(learner_err)?,
-                run: run.clone(),
-            };
-            io::write_json_atomic(p, &cp)?;
+            let state = learner.to_json().map_err(learner_err)?;
+            Checkpoint::new(identity.clone(), state, run.clone())?.save(p)?;
         }
     }
     Ok(run)
@@ -291,6 +273,7 @@ pub fn train_many(
     checkpoint_dir: Option<&Path>,
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<Vec<SeedRun>, ExperimentError> {
+    crate::limits::train(seeds.len(), config.episodes, config.checkpoint_every, 1)?;
     seeds
         .par_iter()
         .map(|&s| train_seed(model, config, s, checkpoint_dir, on_episode))

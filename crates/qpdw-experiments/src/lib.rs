@@ -13,9 +13,11 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod checkpoint;
 pub mod figures;
 pub mod io;
 pub mod learning;
+pub mod limits;
 pub mod plot;
 pub mod progress;
 pub mod report;
@@ -49,6 +51,12 @@ pub enum ExperimentError {
     /// Drawing a figure failed.
     #[error(transparent)]
     Plot(#[from] plot::PlotError),
+    /// A size or number outside its documented range (see [`limits`]).
+    #[error(transparent)]
+    Limit(#[from] limits::LimitError),
+    /// A checkpoint could not be used (missing, damaged, or of another run).
+    #[error(transparent)]
+    Checkpoint(#[from] checkpoint::CheckpointError),
     /// An experiment setting is invalid.
     #[error("invalid setting `{field}`: {reason}")]
     Config {
@@ -65,4 +73,21 @@ pub fn error_reason(e: &ControlError) -> String {
         ControlError::Sim(s) => s.reason_name().to_string(),
         other => format!("error: {other}"),
     }
+}
+
+/// An error and its chain of sources on one line (`outer: inner: innermost`), skipping a
+/// source whose message the text already holds (errors that print their source in their
+/// own message would otherwise repeat it, e.g. the OS message of an I/O error).
+pub fn error_chain(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        let msg = s.to_string();
+        if !text.contains(&msg) {
+            text.push_str(": ");
+            text.push_str(&msg);
+        }
+        source = s.source();
+    }
+    text.replace('\n', " ")
 }

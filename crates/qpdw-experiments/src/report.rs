@@ -78,7 +78,25 @@ pub struct Timings {
 }
 
 /// Runs everything and writes the report. Returns the path of `results.md`.
+///
+/// The configuration is checked against [`crate::limits`] before anything runs; the
+/// report is written to a staging directory beside `config.dir` and moved into place
+/// only when every part succeeded ([`io::StagedDir`]), so a failed report leaves the old
+/// one intact and no partial files.
 pub fn run(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, ExperimentError> {
+    crate::limits::seed_range(config.base_seed, config.seeds)?;
+    crate::limits::train(config.seeds, config.episodes, 0, config.presets.len())?;
+    crate::limits::pushes_within(&config.push_steps, 50)?;
+    let staged = io::StagedDir::new(&config.dir);
+    let mut staged_config = config.clone();
+    staged_config.dir = staged.path().to_path_buf();
+    build(params, &staged_config)?;
+    staged.commit()?;
+    Ok(config.dir.join("results.md"))
+}
+
+/// Runs everything and writes the report into `config.dir` directly.
+fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, ExperimentError> {
     let out = Outputs::under(&config.dir);
     io::ensure_dir(&out.data)?;
     io::ensure_dir(&out.figures)?;

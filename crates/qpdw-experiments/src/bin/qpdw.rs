@@ -13,7 +13,7 @@ use qpdw_control::{
 use qpdw_experiments::figures::{self, Outputs};
 use qpdw_experiments::learning::{self, Preset, TrainConfig};
 use qpdw_experiments::report::{self, ReportConfig};
-use qpdw_experiments::{io, walks};
+use qpdw_experiments::{checkpoint, io, limits, walks};
 use serde_json::json;
 
 #[derive(Parser, Debug)]
@@ -81,6 +81,9 @@ enum Command {
         /// Continue from existing checkpoints (results identical to an uninterrupted run).
         #[arg(long)]
         resume: bool,
+        /// Discard existing checkpoints of this preset and these seeds and start afresh.
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
     },
     /// The learned gait (§4.2): 50 deterministic steps; Fig. 9 and 10.
     Gait(GaitArgs),
@@ -181,7 +184,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", qpdw_experiments::error_chain(e.as_ref()));
             ExitCode::from(2)
         }
     }
@@ -236,15 +239,83 @@ fn learned_tau(
     Ok(ControlVector::from_array(m)?)
 }
 
+/// Every size and number of the command line against its documented bound
+/// ([`limits`]), before anything is read, computed or written.
+fn check_limits(cli: &Cli) -> Result<()> {
+    match &cli.command {
+        Command::Train {
+            seeds,
+            episodes,
+            checkpoint_every,
+            ..
+        } => {
+            limits::seed_range(cli.seed, *seeds)?;
+            limits::train(*seeds, *episodes, *checkpoint_every, 1)?;
+        }
+        Command::Report {
+            seeds,
+            episodes,
+            presets,
+            ..
+        } => {
+            limits::seed_range(cli.seed, *seeds)?;
+            let n = presets.as_ref().map_or(Preset::ALL.len(), Vec::len);
+            limits::train(*seeds, *episodes, 0, n)?;
+        }
+        Command::Simulate {
+            theta,
+            omega,
+            slope,
+            max_steps,
+            disturb_steps,
+            ..
+        } => {
+            limits::simulate(*theta, *omega, *max_steps, disturb_steps)?;
+            slope.map(limits::slope).transpose()?;
+        }
+        Command::Basin { n, max_steps, .. } => limits::basin(*n, *max_steps)?,
+        Command::Continuation { to, .. } => {
+            let settings = qpdw_experiments::analysis::ContinuationRunSettings::default();
+            limits::continuation_to(*to, settings.continuation.start)?;
+        }
+        Command::Disturbance { steps, .. } => limits::pushes_within(steps, 50)?,
+        _ => {}
+    }
+    let tau = match &cli.command {
+        Command::Gait(g) | Command::Energy(g) | Command::Slopes(g) => g.tau.as_ref(),
+        Command::Disturbance { gait, .. } => gait.tau.as_ref(),
+        Command::LimitCycle { tau, .. }
+        | Command::Continuation { tau, .. }
+        | Command::Basin { tau, .. }
+        | Command::Simulate { tau, .. } => tau.as_ref(),
+        _ => None,
+    };
+    tau.map(|t| tau_of(t)).transpose()?;
+    Ok(())
+}
+
+/// An optional number for text output (`n/a` when undefined).
+fn opt(x: Option<f64>) -> String {
+    x.map_or_else(|| "n/a".to_string(), |v| format!("{v:.4}"))
+}
+
 fn run(cli: Cli) -> Result<()> {
+    check_limits(&cli)?;
     if let Some(n) = cli.threads {
+        let threads = limits::threads(n, limits::available_cores())?;
+        if let Some(w) = &threads.warning {
+            eprintln!("warning: {w}");
+        }
         rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
+            .num_threads(threads.count)
             .build_global()
             .context("cannot set the thread count")?;
     }
     let params = load_params(&cli)?;
-    let out = Outputs::under(&cli.out);
+    // Results go to a staging directory, moved into --out only when the command
+    // succeeded: a failed run leaves no result files (checkpoints are not staged).
+    let staged = io::StagedDir::new(&cli.out);
+    let out = Outputs::under(staged.path());
     if !matches!(
         cli.command,
         Command::Simulate { .. } | Command::Report { .. }
@@ -279,6 +350,7 @@ fn run(cli: Cli) -> Result<()> {
             episodes,
             checkpoint_every,
             resume,
+            force,
         } => {
             let preset = Preset::from_name(preset).with_context(|| {
                 format!(
@@ -286,6 +358,9 @@ fn run(cli: Cli) -> Result<()> {
                     Preset::ALL.map(|p| p.name()).join(", ")
                 )
             })?;
+            let cp_dir = cli.out.join("checkpoints");
+            let seed_list = limits::seed_range(cli.seed, *seeds)?;
+            checkpoint::prepare(&cp_dir, preset, &seed_list, *resume, *force)?;
             let env = env_of(&params)?;
             let model = learning::knee_free(&params)?;
             let tc = TrainConfig {
@@ -294,18 +369,7 @@ fn run(cli: Cli) -> Result<()> {
                 env,
                 checkpoint_every: *checkpoint_every,
             };
-            let cp_dir = cli.out.join("checkpoints");
             io::ensure_dir(&cp_dir)?;
-            let seed_list: Vec<u64> = (cli.seed..cli.seed + *seeds as u64).collect();
-            if !resume {
-                for &s in &seed_list {
-                    let p = learning::checkpoint_path(&cp_dir, preset, s);
-                    if p.exists() {
-                        std::fs::remove_file(&p)
-                            .with_context(|| format!("removing {}", p.display()))?;
-                    }
-                }
-            }
             let bar = qpdw_experiments::progress::bar(
                 (*seeds * *episodes) as u64,
                 preset.name(),
@@ -329,8 +393,9 @@ fn run(cli: Cli) -> Result<()> {
                 );
             }
             println!(
-                "deterministic τ̄ walks ≥ 20 steps: {:.0} % of seeds at 500 episodes, {:.0} % at the end",
+                "deterministic τ̄ walks ≥ 20 steps: {:.0} % of seeds at {} episodes, {:.0} % at the end",
                 100.0 * summary.deterministic_rate_500,
+                (*episodes).min(500),
                 100.0 * summary.deterministic_rate_end
             );
         }
@@ -341,14 +406,14 @@ fn run(cli: Cli) -> Result<()> {
             let e = walks::energy(&params, &w.summary);
             io::write_json_atomic(out.data.join("energy.json"), &e)?;
             println!(
-                "τ = {:?}: {} steps ({}), ⟨θ_n⟩ = {:?}, c_mt = {:?} (actuator {:?}, gravity {:?})",
+                "τ = {:?}: {} steps ({}), ⟨θ_n⟩ = {}, c_mt = {} (actuator {}, gravity {})",
                 tau.to_array(),
                 w.summary.steps_walked,
                 w.summary.outcome.name(),
-                walks::steady_theta(&w.summary.steps),
-                e.c_mt,
-                e.c_act,
-                e.c_grav
+                opt(walks::steady_theta(&w.summary.steps)),
+                opt(e.c_mt),
+                opt(e.c_act),
+                opt(e.c_grav)
             );
         }
         Command::Slopes(args) => {
@@ -376,7 +441,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Reward => {
             let files = qpdw_experiments::reward_landscape::write_fig3(&out.figures)
                 .map_err(|e| anyhow::anyhow!("{e}"))?;
-            println!("wrote {}", files.svg.display());
+            println!("wrote {}", staged.final_path(&files.svg).display());
         }
         Command::LimitCycle { variant, tau } => {
             let fp = match variant {
@@ -418,7 +483,8 @@ fn run(cli: Cli) -> Result<()> {
                     pd.parameter
                 );
             }
-            println!("wrote {}", out.figures.join("bifurcation.svg").display());
+            let svg = staged.final_path(&out.figures.join("bifurcation.svg"));
+            println!("wrote {}", svg.display());
         }
         Command::Basin { tau, n, max_steps } => {
             use qpdw_experiments::analysis::{BasinRunSettings, GaitSpec, run_basin};
@@ -432,7 +498,8 @@ fn run(cli: Cli) -> Result<()> {
             settings.grid.max_steps = *max_steps;
             let r = run_basin(&params, &settings, &out)?;
             println!("{:?}", r.basin.counts);
-            println!("wrote {}", out.figures.join("basin.svg").display());
+            let svg = staged.final_path(&out.figures.join("basin.svg"));
+            println!("wrote {}", svg.display());
         }
         Command::Simulate {
             variant,
@@ -480,6 +547,7 @@ fn run(cli: Cli) -> Result<()> {
             println!("wrote {}", path.display());
         }
     }
+    staged.commit()?;
     Ok(())
 }
 
@@ -542,8 +610,12 @@ fn simulate(
         println!("{}", serde_json::to_string(&obj)?);
     } else {
         println!(
-            "{outcome}: {} steps ({} stumbles), distance {:.4} m, W_act {:.4} J, c_mt {:?}",
-            s.steps_walked, s.stumbles, s.distance, s.w_act, s.c_mt
+            "{outcome}: {} steps ({} stumbles), distance {:.4} m, W_act {:.4} J, c_mt {}",
+            s.steps_walked,
+            s.stumbles,
+            s.distance,
+            s.w_act,
+            opt(s.c_mt)
         );
     }
     Ok(())

@@ -1,0 +1,456 @@
+//! Training checkpoints that cannot mix or drop data (format 2).
+//!
+//! A checkpoint records everything that defines its run, the [`RunIdentity`]: the
+//! physical parameters and model variant, the whole [`TrainConfig`] (preset, episodes,
+//! environment, …), the preset's whole learner configuration and the seed. Beside it are
+//! the length of the history and two checksums (64-bit FNV-1a over canonical JSON: keys
+//! sorted, shortest round-trip numbers):
+//!
+//! * `identity_checksum` over the identity: it is computed from the serialized config
+//!   types, so a setting added to any of them later is covered without touching this
+//!   module;
+//! * `checksum` over the whole checkpoint (with this field empty): a history that was
+//!   cut, edited or truncated no longer matches.
+//!
+//! Loading verifies, in order: the size (bounded by the run's episode count), the JSON,
+//! the format, the checksums, the identity against the run being resumed (a mismatch
+//! names the first differing field, e.g. `params.hip_mass`), and the history's shape.
+//! FNV-1a detects accidents and careless edits; it is not a signature against a
+//! deliberate forger (who could recompute it), and is not meant to be.
+
+use std::path::{Path, PathBuf};
+
+use biped_dynamics::{Model, ModelParams, Variant};
+use pg_rl::LearnerConfig;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::io::{self, IoError};
+use crate::learning::{Preset, SeedRun, TrainConfig};
+
+/// The checkpoint format written by this version.
+pub const FORMAT: u32 = 2;
+
+/// Largest checkpoint read for a run of `episodes` episodes: 1 MiB plus 1 KiB per
+/// episode (a compact episode record is about 300 bytes), so `/dev/zero` or a runaway
+/// file cannot exhaust memory.
+pub fn read_limit(episodes: usize) -> u64 {
+    (1u64 << 20).saturating_add(1024u64.saturating_mul(episodes as u64))
+}
+
+/// Everything that defines a training run of one seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunIdentity {
+    /// The physical parameters of the model trained on.
+    pub params: ModelParams,
+    /// The model variant.
+    pub variant: Variant,
+    /// The training settings (preset, episodes, environment, checkpoint interval).
+    pub train: TrainConfig,
+    /// The preset's whole learner configuration (so a preset whose meaning changed
+    /// between versions is caught too).
+    pub learner: LearnerConfig<4>,
+    /// The seed.
+    pub seed: u64,
+}
+
+impl RunIdentity {
+    /// The identity of training `seed` on `model` with `config`.
+    pub fn new(model: &Model, config: &TrainConfig, seed: u64) -> RunIdentity {
+        RunIdentity {
+            params: *model.params(),
+            variant: model.variant(),
+            train: config.clone(),
+            learner: config.preset.config(),
+            seed,
+        }
+    }
+
+    /// The checksum of the identity (see the module docs).
+    pub fn checksum(&self) -> Result<String, CheckpointError> {
+        checksum_of(self)
+    }
+}
+
+/// A checkpoint: the identity, the learner's state and the history so far.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Checkpoint {
+    /// Always [`FORMAT`].
+    pub format: u32,
+    /// What run this is.
+    pub identity: RunIdentity,
+    /// Checksum of `identity`.
+    pub identity_checksum: String,
+    /// Episodes in `run` (a cut history no longer matches).
+    pub history_len: usize,
+    /// pg-rl's serialized learner.
+    pub learner: String,
+    /// History so far.
+    pub run: SeedRun,
+    /// Checksum of the whole checkpoint with this field empty.
+    pub checksum: String,
+}
+
+/// Why a checkpoint could not be used, or why a run refuses to touch checkpoints.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CheckpointError {
+    /// Reading or writing failed (includes a file over the size limit).
+    #[error("checkpoint: {0}")]
+    Io(#[from] IoError),
+    /// The file is not a complete JSON document of the checkpoint shape (e.g. cut short).
+    #[error("checkpoint {path} is damaged or truncated")]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// The parser's error.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// Written by another version.
+    #[error(
+        "checkpoint {path} has format {found}, this version reads format {FORMAT} only: start afresh with --force"
+    )]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// The format found (1: before parameters were recorded).
+        found: u64,
+    },
+    /// The checksum does not match the content.
+    #[error("checkpoint {path} fails its checksum ({what}): it was edited or damaged")]
+    Checksum {
+        /// The file.
+        path: PathBuf,
+        /// Which checksum.
+        what: &'static str,
+    },
+    /// The checkpoint belongs to another run.
+    #[error(
+        "checkpoint {path} is of another run: `{field}` is {checkpoint} there, {run} here"
+    )]
+    Mismatch {
+        /// The file.
+        path: PathBuf,
+        /// The first differing field (a JSON path such as `params.hip_mass`).
+        field: String,
+        /// Its value in the checkpoint.
+        checkpoint: String,
+        /// Its value in this run.
+        run: String,
+    },
+    /// The history is inconsistent with the record.
+    #[error("checkpoint {path} has an inconsistent history: {reason}")]
+    History {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// `--resume` with no checkpoint of this preset and these seeds.
+    #[error("nothing to resume: no checkpoint of preset `{preset}` for these seeds in {dir}")]
+    NothingToResume {
+        /// The checkpoint directory.
+        dir: PathBuf,
+        /// The preset.
+        preset: &'static str,
+    },
+    /// A fresh run would overwrite checkpoints.
+    #[error(
+        "{count} checkpoint(s) of preset `{preset}` for these seeds exist in {dir}: pass --resume to continue them or --force to discard them"
+    )]
+    Exists {
+        /// The checkpoint directory.
+        dir: PathBuf,
+        /// The preset.
+        preset: &'static str,
+        /// How many.
+        count: usize,
+    },
+    /// `--resume` and `--force` together.
+    #[error("--resume and --force contradict each other: choose one")]
+    ResumeAndForce,
+    /// Serializing a value to JSON failed.
+    #[error("checkpoint: cannot serialize: {0}")]
+    Serialize(#[source] serde_json::Error),
+}
+
+/// Where a seed's checkpoint lives.
+pub fn path(dir: &Path, preset: Preset, seed: u64) -> PathBuf {
+    dir.join(format!("checkpoint_{}_seed{seed}.json", preset.name()))
+}
+
+/// Before a run starts: with `resume`, at least one checkpoint of `preset` for `seeds`
+/// must exist in `dir`; without it, existing ones are an error unless `force`, which
+/// deletes them (only those of `preset` and `seeds`).
+pub fn prepare(
+    dir: &Path,
+    preset: Preset,
+    seeds: &[u64],
+    resume: bool,
+    force: bool,
+) -> Result<(), CheckpointError> {
+    if resume && force {
+        return Err(CheckpointError::ResumeAndForce);
+    }
+    let existing: Vec<PathBuf> = seeds
+        .iter()
+        .map(|&s| path(dir, preset, s))
+        .filter(|p| p.exists())
+        .collect();
+    match (resume, existing.is_empty(), force) {
+        (true, true, _) => Err(CheckpointError::NothingToResume {
+            dir: dir.to_path_buf(),
+            preset: preset.name(),
+        }),
+        (false, false, false) => Err(CheckpointError::Exists {
+            dir: dir.to_path_buf(),
+            preset: preset.name(),
+            count: existing.len(),
+        }),
+        (false, false, true) => {
+            for p in &existing {
+                std::fs::remove_file(p).map_err(|source| IoError::Io {
+                    path: p.clone(),
+                    source,
+                })?;
+            }
+            Ok(())
+        }
+        _ => Ok(()),
+    }
+}
+
+impl Checkpoint {
+    /// A checkpoint of `run` for `identity` with the learner state `learner`.
+    pub fn new(
+        identity: RunIdentity,
+        learner: String,
+        run: SeedRun,
+    ) -> Result<Checkpoint, CheckpointError> {
+        let mut cp = Checkpoint {
+            format: FORMAT,
+            identity_checksum: identity.checksum()?,
+            identity,
+            history_len: run.episodes.len(),
+            learner,
+            run,
+            checksum: String::new(),
+        };
+        cp.checksum = checksum_of(&cp)?;
+        Ok(cp)
+    }
+
+    /// Writes the checkpoint atomically (compact JSON).
+    pub fn save(&self, path: &Path) -> Result<(), CheckpointError> {
+        let bytes = serde_json::to_vec(self).map_err(CheckpointError::Serialize)?;
+        Ok(io::write_bytes_atomic(path, &bytes)?)
+    }
+
+    /// Reads and verifies the checkpoint at `path` for the run `expected` (see the
+    /// module docs for what is checked).
+    pub fn load(path: &Path, expected: &RunIdentity) -> Result<Checkpoint, CheckpointError> {
+        let bytes = io::read_bytes_limited(path, read_limit(expected.train.episodes))?;
+        let corrupt = |source| CheckpointError::Corrupt {
+            path: path.to_path_buf(),
+            source,
+        };
+        let value: Value = serde_json::from_slice(&bytes).map_err(corrupt)?;
+        let found = value.get("format").and_then(Value::as_u64).unwrap_or(1);
+        if found != u64::from(FORMAT) {
+            return Err(CheckpointError::Format {
+                path: path.to_path_buf(),
+                found,
+            });
+        }
+        let cp: Checkpoint = serde_json::from_value(value).map_err(corrupt)?;
+        cp.verify(path, expected)?;
+        Ok(cp)
+    }
+
+    fn verify(&self, path: &Path, expected: &RunIdentity) -> Result<(), CheckpointError> {
+        let bad_sum = |what| CheckpointError::Checksum {
+            path: path.to_path_buf(),
+            what,
+        };
+        let mut blank = self.clone();
+        blank.checksum = String::new();
+        if checksum_of(&blank)? != self.checksum {
+            return Err(bad_sum("checksum"));
+        }
+        if self.identity.checksum()? != self.identity_checksum {
+            return Err(bad_sum("identity_checksum"));
+        }
+        if let Some((field, checkpoint, run)) =
+            first_difference(&to_value(&self.identity)?, &to_value(expected)?, "")
+        {
+            return Err(CheckpointError::Mismatch {
+                path: path.to_path_buf(),
+                field,
+                checkpoint,
+                run,
+            });
+        }
+        self.verify_history(path)
+    }
+
+    fn verify_history(&self, path: &Path) -> Result<(), CheckpointError> {
+        let bad = |reason: String| {
+            Err(CheckpointError::History {
+                path: path.to_path_buf(),
+                reason,
+            })
+        };
+        let run = &self.run;
+        let n = run.episodes.len();
+        if n != self.history_len {
+            return bad(format!("{n} episodes, history_len says {}", self.history_len));
+        }
+        if n > self.identity.train.episodes {
+            return bad(format!(
+                "{n} episodes, more than the run's {}",
+                self.identity.train.episodes
+            ));
+        }
+        if run.seed != self.identity.seed || run.preset != self.identity.train.preset {
+            return bad(format!(
+                "the history is of seed {} / preset `{}`",
+                run.seed,
+                run.preset.name()
+            ));
+        }
+        if let Some((i, e)) = run.episodes.iter().enumerate().find(|(i, e)| e.episode != *i) {
+            return bad(format!("entry {i} is numbered episode {}", e.episode));
+        }
+        if run.numerical_failures > n {
+            return bad(format!(
+                "{} numerical failures in {n} episodes",
+                run.numerical_failures
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn to_value<T: Serialize>(x: &T) -> Result<Value, CheckpointError> {
+    serde_json::to_value(x).map_err(CheckpointError::Serialize)
+}
+
+/// `fnv1a64:` and 16 hex digits of the FNV-1a hash of `x`'s canonical JSON.
+fn checksum_of<T: Serialize>(x: &T) -> Result<String, CheckpointError> {
+    let mut text = String::new();
+    canonical(&to_value(x)?, &mut text);
+    Ok(format!("fnv1a64:{:016x}", fnv1a64(text.as_bytes())))
+}
+
+/// 64-bit FNV-1a (offset basis and prime of the reference definition).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// Canonical JSON: object keys sorted, no whitespace, serde_json's shortest round-trip
+/// numbers (independent of whether serde_json keeps insertion order).
+fn canonical(v: &Value, out: &mut String) {
+    match v {
+        Value::Object(map) => {
+            let mut keys: Vec<&String> = map.keys().collect();
+            keys.sort();
+            out.push('{');
+            for (i, k) in keys.into_iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                out.push_str(&Value::String(k.clone()).to_string());
+                out.push(':');
+                canonical(&map[k], out);
+            }
+            out.push('}');
+        }
+        Value::Array(items) => {
+            out.push('[');
+            for (i, item) in items.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                canonical(item, out);
+            }
+            out.push(']');
+        }
+        other => out.push_str(&other.to_string()),
+    }
+}
+
+/// The first leaf (in key order) where `a` and `b` differ: its path and both values.
+fn first_difference(a: &Value, b: &Value, at: &str) -> Option<(String, String, String)> {
+    let join = |k: &str| {
+        if at.is_empty() {
+            k.to_string()
+        } else {
+            format!("{at}.{k}")
+        }
+    };
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            keys.into_iter().find_map(|k| match (x.get(k), y.get(k)) {
+                (Some(p), Some(q)) => first_difference(p, q, &join(k)),
+                (p, q) => Some((join(k), show(p), show(q))),
+            })
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
+            .iter()
+            .zip(y)
+            .enumerate()
+            .find_map(|(i, (p, q))| first_difference(p, q, &format!("{at}[{i}]"))),
+        _ if a == b => None,
+        _ => Some((at.to_string(), a.to_string(), b.to_string())),
+    }
+}
+
+fn show(v: Option<&Value>) -> String {
+    v.map_or_else(|| "absent".to_string(), Value::to_string)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn fnv1a64_matches_the_reference_vectors() {
+        assert_eq!(fnv1a64(b""), 0xcbf29ce484222325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
+        assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
+    }
+
+    #[test]
+    fn canonical_json_ignores_key_order() {
+        let (mut a, mut b) = (String::new(), String::new());
+        canonical(&json!({"b": 1, "a": [1.5, {"y": 2, "x": 3}]}), &mut a);
+        canonical(&json!({"a": [1.5, {"x": 3, "y": 2}], "b": 1}), &mut b);
+        assert_eq!(a, b);
+        assert_eq!(a, r#"{"a":[1.5,{"x":3,"y":2}],"b":1}"#);
+    }
+
+    #[test]
+    fn the_first_difference_is_named_by_its_path() {
+        let a = json!({"params": {"hip_mass": 4.0, "slope": 0.03}, "seed": 1});
+        let b = json!({"params": {"hip_mass": 5.0, "slope": 0.03}, "seed": 1});
+        assert_eq!(
+            first_difference(&a, &b, ""),
+            Some(("params.hip_mass".into(), "4.0".into(), "5.0".into()))
+        );
+        assert_eq!(first_difference(&a, &a, ""), None);
+        let c = json!({"params": {"hip_mass": 4.0, "slope": 0.03}});
+        assert_eq!(
+            first_difference(&a, &c, "").map(|d| d.0),
+            Some("seed".into())
+        );
+    }
+}

@@ -1,0 +1,274 @@
+//! The input contract of the experiments: a documented upper bound on every size, and
+//! the admissible range of every number given on the command line, checked **before**
+//! anything is allocated, computed or written (docs/reliability.md).
+//!
+//! Each bound keeps the worst accepted request within hours of CPU time and a few
+//! hundred MB of memory on a two-core machine (about 4000 simulated steps/s per core,
+//! 2–4 ms per learning episode, about 100 bytes of history per episode). A value out of
+//! range is a [`LimitError`] naming the setting, the value and the allowed range.
+
+use std::fmt::Display;
+
+/// Most seeds of one `train` or `report` run.
+pub const MAX_SEEDS: usize = 1024;
+/// Most learning episodes per seed.
+pub const MAX_EPISODES: usize = 100_000;
+/// Most learning episodes of one run in total (seeds × episodes × presets): about an
+/// hour on two cores and ~100 MB of history.
+pub const MAX_TOTAL_EPISODES: usize = 1_000_000;
+/// Most heel strikes of one `simulate` run (a few seconds; ~2 KB of JSON per step).
+pub const MAX_SIM_STEPS: usize = 10_000;
+/// Most pushed steps of one run.
+pub const MAX_PUSHES: usize = 1_000;
+/// Largest |ω| of an initial condition [rad/s] (the card's ωˢ is about 1).
+pub const MAX_ABS_OMEGA: f64 = 100.0;
+/// Most grid points per axis of `basin`.
+pub const MAX_BASIN_N: usize = 500;
+/// Largest step cap per start of `basin`.
+pub const MAX_BASIN_STEPS: usize = 1_000;
+/// Most simulated steps of one basin scan (n² × step cap): about 40 CPU-minutes.
+pub const MAX_BASIN_WORK: usize = 10_000_000;
+/// Highest slope an upward continuation may reach [rad] (17°; a few hundred points at
+/// the default step of 0.001 rad).
+pub const MAX_CONTINUATION_SLOPE: f64 = 0.3;
+
+/// A setting outside its documented range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LimitError {
+    /// The value is outside the allowed range.
+    #[error("`{field}` = {value} is out of range: allowed {allowed}")]
+    OutOfRange {
+        /// Setting name (as on the command line, without the dashes).
+        field: &'static str,
+        /// The value given.
+        value: String,
+        /// The allowed range, in words.
+        allowed: String,
+    },
+}
+
+/// A float as typed, short (`1e300`, not 301 digits).
+fn real(x: f64) -> String {
+    format!("{x:?}")
+}
+
+fn out_of_range(field: &'static str, value: impl Display, allowed: impl Display) -> LimitError {
+    LimitError::OutOfRange {
+        field,
+        value: value.to_string(),
+        allowed: allowed.to_string(),
+    }
+}
+
+/// `lo ≤ value ≤ hi` for a count.
+pub fn count(field: &'static str, value: usize, lo: usize, hi: usize) -> Result<(), LimitError> {
+    if value < lo || value > hi {
+        return Err(out_of_range(field, value, format!("{lo} ≤ {field} ≤ {hi}")));
+    }
+    Ok(())
+}
+
+/// The seeds `first, first + 1, …` (`n` of them), refusing a range that would wrap past
+/// `u64::MAX` or hold more than [`MAX_SEEDS`].
+pub fn seed_range(first: u64, n: usize) -> Result<Vec<u64>, LimitError> {
+    count("seeds", n, 1, MAX_SEEDS)?;
+    let last = first.checked_add(n as u64 - 1).ok_or_else(|| {
+        out_of_range(
+            "seed",
+            first,
+            format!("seed + seeds − 1 ≤ {} (the seed range must not wrap)", u64::MAX),
+        )
+    })?;
+    Ok((first..=last).collect())
+}
+
+/// A learning run: seeds, episodes per seed, checkpoint interval, presets trained.
+pub fn train(
+    seeds: usize,
+    episodes: usize,
+    checkpoint_every: usize,
+    presets: usize,
+) -> Result<(), LimitError> {
+    count("seeds", seeds, 1, MAX_SEEDS)?;
+    count("episodes", episodes, 1, MAX_EPISODES)?;
+    count("checkpoint-every", checkpoint_every, 0, episodes)?;
+    count("presets", presets, 1, 64)?;
+    let total = seeds
+        .checked_mul(episodes)
+        .and_then(|x| x.checked_mul(presets));
+    if total.is_none_or(|t| t > MAX_TOTAL_EPISODES) {
+        return Err(out_of_range(
+            "episodes",
+            episodes,
+            format!("seeds × episodes × presets ≤ {MAX_TOTAL_EPISODES} (here {seeds} × {episodes} × {presets})"),
+        ));
+    }
+    Ok(())
+}
+
+/// An initial condition (θ, ω) of card §5.
+pub fn initial_condition(theta: f64, omega: f64) -> Result<(), LimitError> {
+    if !(theta.is_finite() && theta.abs() < std::f64::consts::PI) {
+        return Err(out_of_range("theta", real(theta), "a finite θ with |θ| < π rad"));
+    }
+    if !(omega.is_finite() && omega.abs() <= MAX_ABS_OMEGA) {
+        return Err(out_of_range(
+            "omega",
+            real(omega),
+            format!("a finite ω with |ω| ≤ {MAX_ABS_OMEGA} rad/s"),
+        ));
+    }
+    Ok(())
+}
+
+/// A `simulate` run: initial condition, step cap and pushed steps.
+pub fn simulate(
+    theta: f64,
+    omega: f64,
+    max_steps: usize,
+    pushes: &[usize],
+) -> Result<(), LimitError> {
+    initial_condition(theta, omega)?;
+    count("max-steps", max_steps, 1, MAX_SIM_STEPS)?;
+    pushes_within(pushes, max_steps)
+}
+
+/// Pushed steps: at most [`MAX_PUSHES`] of them, each within the step cap.
+pub fn pushes_within(pushes: &[usize], max_steps: usize) -> Result<(), LimitError> {
+    count("disturb-steps", pushes.len(), 0, MAX_PUSHES)?;
+    if let Some(&bad) = pushes.iter().find(|&&s| s > max_steps) {
+        return Err(out_of_range(
+            "disturb-steps",
+            bad,
+            format!("a step ≤ the step cap {max_steps}"),
+        ));
+    }
+    Ok(())
+}
+
+/// A `slope` given on the command line (the parameter check gives the same range; this
+/// names the flag).
+pub fn slope(value: f64) -> Result<(), LimitError> {
+    let max = biped_dynamics::params::MAX_ABS_SLOPE;
+    if !(value.is_finite() && value.abs() < max) {
+        return Err(out_of_range("slope", real(value), "|slope| < π/4 rad"));
+    }
+    Ok(())
+}
+
+/// A basin scan of `n` × `n` starts with a step cap of `max_steps` each.
+pub fn basin(n: usize, max_steps: usize) -> Result<(), LimitError> {
+    count("n", n, 1, MAX_BASIN_N)?;
+    count("max-steps", max_steps, 1, MAX_BASIN_STEPS)?;
+    if n * n * max_steps > MAX_BASIN_WORK {
+        return Err(out_of_range(
+            "max-steps",
+            max_steps,
+            format!("n² × max-steps ≤ {MAX_BASIN_WORK} (here n = {n})"),
+        ));
+    }
+    Ok(())
+}
+
+/// The end `to` of an upward slope continuation starting at `start`.
+pub fn continuation_to(to: f64, start: f64) -> Result<(), LimitError> {
+    if !(to.is_finite() && to > start && to <= MAX_CONTINUATION_SLOPE) {
+        return Err(out_of_range(
+            "to",
+            real(to),
+            format!("{start} < to ≤ {MAX_CONTINUATION_SLOPE} rad (the upward continuation starts at {start})"),
+        ));
+    }
+    Ok(())
+}
+
+/// The worker threads to start for a request of `requested`, capped at the cores
+/// available (`available`); a warning says so when the request was cut.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Threads {
+    /// Threads to start.
+    pub count: usize,
+    /// Set when the request was more than the cores available.
+    pub warning: Option<String>,
+}
+
+/// See [`Threads`]; zero threads is refused.
+pub fn threads(requested: usize, available: usize) -> Result<Threads, LimitError> {
+    let available = available.max(1);
+    if requested == 0 {
+        return Err(out_of_range(
+            "threads",
+            requested,
+            format!("1 ≤ threads (at most {available} are used: the cores available)"),
+        ));
+    }
+    if requested > available {
+        return Ok(Threads {
+            count: available,
+            warning: Some(format!(
+                "--threads {requested} is more than the {available} cores available: using {available}"
+            )),
+        });
+    }
+    Ok(Threads {
+        count: requested,
+        warning: None,
+    })
+}
+
+/// The cores available to this process (1 if unknown).
+pub fn available_cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seed_ranges_refuse_zero_wrap_and_excess() {
+        assert_eq!(seed_range(5, 3).unwrap(), vec![5, 6, 7]);
+        assert_eq!(seed_range(u64::MAX, 1).unwrap(), vec![u64::MAX]);
+        assert!(seed_range(0, 0).is_err());
+        assert!(seed_range(u64::MAX, 2).is_err());
+        assert!(seed_range(0, MAX_SEEDS + 1).is_err());
+        assert!(seed_range(0, usize::MAX).is_err());
+    }
+
+    #[test]
+    fn train_budget_names_the_setting() {
+        assert!(train(16, 1000, 50, 1).is_ok());
+        let e = train(16, 0, 0, 1).unwrap_err().to_string();
+        assert!(e.contains("episodes") && e.contains("= 0"), "{e}");
+        assert!(train(1024, 100_000, 0, 1).is_err(), "over the total budget");
+        assert!(train(1, 10, 11, 1).is_err(), "checkpoint interval beyond the run");
+        assert!(train(usize::MAX, usize::MAX, 0, usize::MAX).is_err());
+    }
+
+    #[test]
+    fn threads_are_capped_with_a_warning() {
+        assert_eq!(threads(1, 2).unwrap().count, 1);
+        let t = threads(10_000, 2).unwrap();
+        assert_eq!(t.count, 2);
+        assert!(t.warning.unwrap().contains("10000"));
+        assert!(threads(0, 2).is_err());
+    }
+
+    #[test]
+    fn numbers_are_refused_outside_their_ranges() {
+        assert!(simulate(0.5, 1.0, 50, &[10]).is_ok());
+        assert!(simulate(0.5, 1e300, 50, &[]).is_err());
+        assert!(simulate(4.0, 1.0, 50, &[]).is_err());
+        assert!(simulate(0.5, 1.0, 1_000_000_000, &[]).is_err());
+        assert!(simulate(0.5, 1.0, 50, &[51]).is_err());
+        assert!(continuation_to(0.08, 0.03).is_ok());
+        for bad in [-1.0, 0.03, 2.0, f64::NAN] {
+            assert!(continuation_to(bad, 0.03).is_err(), "{bad}");
+        }
+        assert!(basin(100, 20).is_ok());
+        assert!(basin(usize::MAX, 20).is_err());
+        assert!(basin(500, 1000).is_err(), "over the work budget");
+        assert!(slope(0.03).is_ok() && slope(1.0).is_err());
+    }
+}
