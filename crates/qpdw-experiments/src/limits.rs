@@ -92,7 +92,8 @@ pub fn train(
 ) -> Result<(), LimitError> {
     count("seeds", seeds, 1, MAX_SEEDS)?;
     count("episodes", episodes, 1, MAX_EPISODES)?;
-    count("checkpoint-every", checkpoint_every, 0, episodes)?;
+    // An interval beyond the run is fine: the last episode always writes a checkpoint.
+    count("checkpoint-every", checkpoint_every, 0, MAX_EPISODES)?;
     count("presets", presets, 1, 64)?;
     let total = seeds
         .checked_mul(episodes)
@@ -242,7 +243,8 @@ mod tests {
         let e = train(16, 0, 0, 1).unwrap_err().to_string();
         assert!(e.contains("episodes") && e.contains("= 0"), "{e}");
         assert!(train(1024, 100_000, 0, 1).is_err(), "over the total budget");
-        assert!(train(1, 10, 11, 1).is_err(), "checkpoint interval beyond the run");
+        assert!(train(1, 10, 50, 1).is_ok(), "the default interval on a short run");
+        assert!(train(1, 10, MAX_EPISODES + 1, 1).is_err());
         assert!(train(usize::MAX, usize::MAX, 0, usize::MAX).is_err());
     }
 

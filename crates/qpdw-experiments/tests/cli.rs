@@ -1,7 +1,11 @@
-//! The `qpdw` binary's scripting interface (`qpdw simulate ... --json`) and its exit
-//! statuses.
+//! The `qpdw` binary's scripting interface (`qpdw simulate ... --json`), its exit
+//! statuses, and its input contract under hostile and careless input
+//! (docs/reliability.md): exit status 2, one line on stderr naming the problem, nothing
+//! written to `--out`.
 
-use std::process::Command;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 
 fn qpdw(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_qpdw"))
@@ -132,4 +136,200 @@ fn bad_arguments_exit_with_status_2() {
             "a clear message on stderr for {args:?}"
         );
     }
+}
+
+/// Hang guard: a refused command returns at once; this generous limit only stops a
+/// hung test (it is no speed assertion).
+const KILL_AFTER: Duration = Duration::from_secs(300);
+
+/// A fresh scratch directory for one case.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("qpdw-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Runs `qpdw` in `cwd` with `args`, killing it after [`KILL_AFTER`].
+fn qpdw_guarded(cwd: &Path, args: &[String]) -> std::process::Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_qpdw"))
+        .args(args)
+        .current_dir(cwd)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the qpdw binary runs");
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > KILL_AFTER {
+            let _ = child.kill();
+            panic!("qpdw {args:?} still ran after {KILL_AFTER:?}: killed");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// Every file under `dir` (relative paths), sorted.
+fn files_under(dir: &Path) -> Vec<String> {
+    let mut found = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                found.push(p.strip_prefix(dir).unwrap().display().to_string());
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+/// One hostile or careless invocation.
+struct Case {
+    /// Class of the issue (1 unbounded work … 6 unbounded reads; 7 cosmetic).
+    class: u8,
+    /// Arguments (`{dir}` is replaced by the case's scratch directory); `--out
+    /// {dir}/out` is appended.
+    args: &'static str,
+    /// Files to create first (relative path, content).
+    setup: &'static [(&'static str, &'static str)],
+    /// What stderr must mention.
+    names: &'static str,
+}
+
+const CASES: &[Case] = &[
+    // 1. Unbounded work: refused up front.
+    Case { class: 1, args: "simulate --variant free --theta 0.5 --omega 1 --max-steps 1000000000", setup: &[], names: "max-steps" },
+    Case { class: 1, args: "basin --n 501", setup: &[], names: "`n`" },
+    Case { class: 1, args: "basin --n 400 --max-steps 1000", setup: &[], names: "max-steps" },
+    Case { class: 1, args: "train --seeds 1024 --episodes 100000", setup: &[], names: "episodes" },
+    Case { class: 1, args: "--threads 0 stage1", setup: &[], names: "threads" },
+    Case { class: 1, args: "report --seeds 1000 --episodes 1000", setup: &[], names: "episodes" },
+    // 2. Sizes that used to overflow or abort an allocation.
+    Case { class: 2, args: "train --seeds 18446744073709551615", setup: &[], names: "seeds" },
+    Case { class: 2, args: "train --episodes 18446744073709551615", setup: &[], names: "episodes" },
+    Case { class: 2, args: "basin --n 18446744073709551615", setup: &[], names: "`n`" },
+    Case { class: 2, args: "train --seeds 1000000000", setup: &[], names: "seeds" },
+    // 3. Nonsense.
+    Case { class: 3, args: "train --episodes 0", setup: &[], names: "episodes" },
+    Case { class: 3, args: "--params {dir}/p.json stage1", setup: &[("p.json", "[9.81,0.03,4.0]")], names: "JSON object" },
+    Case { class: 3, args: "--params {dir}/p.json stage1", setup: &[("p.json", r#"{"thigh": [0.33, 0.5]}"#)], names: "thigh" },
+    Case { class: 3, args: "--params {dir}/p.json stage1", setup: &[("p.json", r#"{"gravity": 0}"#)], names: "gravity" },
+    Case { class: 3, args: "--params {dir}/p.json stage1", setup: &[("p.json", r#"{"hip_mass": 1e300}"#)], names: "hip_mass" },
+    Case { class: 3, args: "--params {dir}/p.json stage1", setup: &[("p.json", r#"{"thigh": {"length": 1e9}}"#)], names: "thigh.length" },
+    Case { class: 3, args: "simulate --variant free --theta 0.5 --omega 1e300", setup: &[], names: "omega" },
+    Case { class: 3, args: "simulate --variant free --theta 0.5 --omega 1 --slope 1.2", setup: &[], names: "slope" },
+    Case { class: 3, args: "continuation --to=-1", setup: &[], names: "`to`" },
+    Case { class: 3, args: "continuation --to 2.0", setup: &[], names: "`to`" },
+    Case { class: 3, args: "gait --tau 1,2", setup: &[], names: "--tau" },
+    Case { class: 3, args: "train --preset fastest", setup: &[], names: "fastest" },
+    // 4. Runs that used to fail after writing results.
+    Case { class: 4, args: "train --seeds 0", setup: &[], names: "seeds" },
+    Case { class: 4, args: "--seed 18446744073709551615 train --seeds 2", setup: &[], names: "seed" },
+    Case { class: 4, args: "--seed 18446744073709551615 report --seeds 2", setup: &[], names: "seed" },
+    // 5. Resume that would mix or drop data.
+    Case { class: 5, args: "train --resume", setup: &[], names: "nothing to resume" },
+    Case { class: 5, args: "train --seeds 2 --episodes 10", setup: &[("out/checkpoints/checkpoint_recommended_seed1.json", "{}")], names: "--force" },
+    Case { class: 5, args: "train --seeds 1 --episodes 10 --resume", setup: &[("out/checkpoints/checkpoint_recommended_seed0.json", "{\"format\": 2, \"ident")], names: "truncated" },
+    Case { class: 5, args: "train --seeds 1 --episodes 10 --resume", setup: &[("out/checkpoints/checkpoint_recommended_seed0.json", "{\"config\": {}}")], names: "format 1" },
+    // 6. Unbounded reads.
+    Case { class: 6, args: "--params /dev/zero stage1", setup: &[], names: "larger than 1048576 bytes" },
+    // 7. I/O errors say the OS message once.
+    Case { class: 7, args: "--params {dir}/missing.json stage1", setup: &[], names: "missing.json" },
+];
+
+#[test]
+fn hostile_input_is_refused_with_status_2_one_line_and_nothing_written() {
+    let mut classes = std::collections::BTreeSet::new();
+    for (i, case) in CASES.iter().enumerate() {
+        let dir = scratch(&format!("case{i}"));
+        for (rel, content) in case.setup {
+            let p = dir.join(rel);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(&p, content).unwrap();
+        }
+        let before = files_under(&dir.join("out"));
+        let mut args: Vec<String> = case
+            .args
+            .replace("{dir}", &dir.display().to_string())
+            .split(' ')
+            .map(String::from)
+            .collect();
+        args.extend(["--quiet".into(), "--out".into(), dir.join("out").display().to_string()]);
+        let out = qpdw_guarded(&dir, &args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let ctx = format!("case {i} (class {}) `{}`: stderr {stderr:?}", case.class, case.args);
+        assert_eq!(out.status.code(), Some(2), "{ctx}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {ctx}");
+        assert!(stderr.contains(case.names), "should name `{}`: {ctx}", case.names);
+        assert!(
+            stderr.matches("os error").count() <= 1,
+            "the OS message once: {ctx}"
+        );
+        assert!(out.stdout.is_empty(), "no output on stdout: {ctx}");
+        assert_eq!(files_under(&dir.join("out")), before, "nothing written: {ctx}");
+        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().contains(".partial-"))
+            .collect();
+        assert!(leftovers.is_empty(), "no staging directory left: {ctx}");
+        classes.insert(case.class);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    assert_eq!(classes.len(), 7, "every class has a case");
+}
+
+#[test]
+fn too_many_threads_are_capped_with_a_warning() {
+    let dir = scratch("threads");
+    let args: Vec<String> = "--threads 10000 simulate --variant free --theta 0.5 --omega 1.1 --max-steps 2"
+        .split(' ')
+        .map(String::from)
+        .collect();
+    let out = qpdw_guarded(&dir, &args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("warning") && stderr.contains("10000"), "{stderr}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(!stdout.contains("Some("), "plain numbers in text output: {stdout}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_finished_training_keeps_its_checkpoints_and_needs_force_to_restart() {
+    let dir = scratch("force");
+    let run = |extra: &str| {
+        let mut args: Vec<String> = format!("--quiet train --seeds 1 --episodes 4 --checkpoint-every 2 {extra}")
+            .split_whitespace()
+            .map(String::from)
+            .collect();
+        args.extend(["--out".into(), dir.join("out").display().to_string()]);
+        qpdw_guarded(&dir, &args)
+    };
+    let first = run("");
+    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    let stdout = String::from_utf8_lossy(&first.stdout);
+    assert!(stdout.contains("at 4 episodes"), "the rate is at the run's end: {stdout}");
+    let files = files_under(&dir.join("out"));
+    assert!(files.iter().any(|f| f.ends_with("checkpoint_recommended_seed0.json")), "{files:?}");
+    assert!(files.iter().any(|f| f.starts_with("data")), "{files:?}");
+    let again = run("");
+    assert_eq!(again.status.code(), Some(2), "existing checkpoints are not silently deleted");
+    assert_eq!(files_under(&dir.join("out")), files, "and nothing changed");
+    let resumed = run("--resume");
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    assert_eq!(resumed.stdout, first.stdout, "resuming a finished run gives its results");
+    let forced = run("--force");
+    assert!(forced.status.success(), "{}", String::from_utf8_lossy(&forced.stderr));
+    assert_eq!(forced.stdout, first.stdout, "a forced fresh run is deterministic");
+    let _ = std::fs::remove_dir_all(&dir);
 }
