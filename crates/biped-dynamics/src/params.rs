@@ -395,3 +395,59 @@ fn check_segment(name: &'static str, s: &Segment) -> Result<(), ParamsError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn positional_arrays_are_refused_naming_the_group() {
+        let err = ModelParams::from_json_str("[9.81, 0.03, 4.0]").unwrap_err();
+        assert!(
+            matches!(err, ParamsError::NotAnObject { found: "an array", .. }),
+            "{err}"
+        );
+        let err = ModelParams::from_json_str(r#"{"thigh": [0.33, 0.5, 0.165, 0.01]}"#)
+            .unwrap_err();
+        assert!(
+            matches!(err, ParamsError::NotAnObject { field: "thigh", .. }),
+            "{err}"
+        );
+        assert!(ModelParams::from_json_str(r#"{"foot": {"radius": 0.1}}"#).is_ok());
+    }
+
+    #[test]
+    fn non_physical_values_name_their_field_before_the_mass_matrix() {
+        let cases: [(&str, fn(&mut ModelParams)); 6] = [
+            ("gravity", |p| p.gravity = 0.0),
+            ("gravity", |p| p.gravity = 1e4),
+            ("hip_mass", |p| p.hip_mass = 1e300),
+            ("thigh.length", |p| p.thigh.length = 1e9),
+            ("shank.inertia", |p| p.shank.inertia = 1e7),
+            ("slope", |p| p.slope = 0.8),
+        ];
+        for (field, edit) in cases {
+            let mut p = ModelParams::default();
+            edit(&mut p);
+            let err = p.check(Variant::KneeFree).unwrap_err();
+            assert!(
+                matches!(err, ParamsError::OutOfRange { field: f, .. } if f == field),
+                "{field}: {err}"
+            );
+        }
+        // The ranges admit the card's walker and the massless point-foot compass gait.
+        assert!(ModelParams::default().check(Variant::KneeFree).is_ok());
+        let compass = ModelParams::point_foot_compass(1.0, 10.0, 5.0, 0.5, 0.0, 9.81, 0.05);
+        assert!(compass.check(Variant::KneeLocked).is_ok());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn an_endless_file_is_not_read_to_the_end() {
+        let err = ModelParams::from_json_file("/dev/zero").unwrap_err();
+        assert!(
+            matches!(err, ParamsError::TooLarge { limit, .. } if limit == MAX_PARAMS_FILE_BYTES),
+            "{err}"
+        );
+    }
+}

@@ -214,20 +214,30 @@ pub struct StagedDir {
 }
 
 impl StagedDir {
-    /// Stages results for `target`; nothing is created until a writer writes.
-    pub fn new(target: impl AsRef<Path>) -> StagedDir {
+    /// Stages results for `target`, creating the staging directory at once so that an
+    /// unusable output location (a file where the directory should be, no permission)
+    /// is reported before any work starts.
+    pub fn new(target: impl AsRef<Path>) -> Result<StagedDir, IoError> {
         let target = target.as_ref().to_path_buf();
+        if target.exists() && !target.is_dir() {
+            return Err(io_err(
+                &target,
+                std::io::Error::new(std::io::ErrorKind::AlreadyExists, "exists and is not a directory"),
+            ));
+        }
         let name = target
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "out".into());
         let staging =
             target.with_file_name(format!(".{name}.partial-{}", std::process::id()));
-        StagedDir {
+        let staged = StagedDir {
             target,
             staging,
             committed: false,
-        }
+        };
+        ensure_dir(&staged.staging)?;
+        Ok(staged)
     }
 
     /// Where writers write.
@@ -251,12 +261,12 @@ impl StagedDir {
     /// file of the same name; other files of the target stay) and removes the staging
     /// directory. With nothing staged it does nothing.
     pub fn commit(mut self) -> Result<(), IoError> {
-        self.committed = true;
-        if !self.staging.exists() {
-            return Ok(());
+        if has_files(&self.staging) {
+            move_tree(&self.staging, &self.target)?;
         }
-        move_tree(&self.staging, &self.target)?;
-        fs::remove_dir_all(&self.staging).map_err(|e| io_err(&self.staging, e))
+        fs::remove_dir_all(&self.staging).map_err(|e| io_err(&self.staging, e))?;
+        self.committed = true;
+        Ok(())
     }
 }
 
@@ -267,6 +277,16 @@ impl Drop for StagedDir {
             let _ = fs::remove_dir_all(&self.staging);
         }
     }
+}
+
+/// Whether any file lies under `dir` (empty subdirectories do not count: a command
+/// that wrote nothing leaves `--out` untouched).
+fn has_files(dir: &Path) -> bool {
+    fs::read_dir(dir).is_ok_and(|entries| {
+        entries
+            .flatten()
+            .any(|e| e.file_type().is_ok_and(|t| !t.is_dir()) || has_files(&e.path()))
+    })
 }
 
 /// Renames every file under `from` to the same relative path under `to`.
@@ -458,6 +478,61 @@ mod tests {
         write_json_atomic(&path, &vec![1.5_f64]).unwrap();
         assert_eq!(read_json::<Vec<f64>>(&path).unwrap(), vec![1.5]);
         fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn staged_results_appear_only_on_commit() {
+        let dir = scratch("staged");
+        let target = dir.join("out");
+        let staged = StagedDir::new(&target).unwrap();
+        write_text_atomic(staged.path().join("data/a.json"), "1").unwrap();
+        assert!(!target.exists(), "nothing in the target before the commit");
+        assert_eq!(
+            staged.final_path(&staged.path().join("data/a.json")),
+            target.join("data/a.json")
+        );
+        staged.commit().unwrap();
+        assert_eq!(read_text(target.join("data/a.json")).unwrap(), "1");
+
+        // A failed run (dropped without commit) leaves the target as it was.
+        let staged = StagedDir::new(&target).unwrap();
+        write_text_atomic(staged.path().join("data/a.json"), "2").unwrap();
+        write_text_atomic(staged.path().join("b.csv"), "x").unwrap();
+        drop(staged);
+        assert_eq!(read_text(target.join("data/a.json")).unwrap(), "1");
+        assert!(!target.join("b.csv").exists());
+        let left: Vec<_> = fs::read_dir(&dir).unwrap().flatten().collect();
+        assert_eq!(left.len(), 1, "only the target remains: {left:?}");
+
+        // A command that wrote nothing creates nothing; a file as target is refused.
+        StagedDir::new(dir.join("empty")).unwrap().commit().unwrap();
+        assert!(!dir.join("empty").exists());
+        write_text_atomic(dir.join("file"), "x").unwrap();
+        assert!(StagedDir::new(dir.join("file")).is_err());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bounded_reads_stop_at_the_limit() {
+        let dir = scratch("limited");
+        let path = dir.join("f");
+        write_bytes_atomic(&path, &[b'x'; 10]).unwrap();
+        assert_eq!(read_bytes_limited(&path, 10).unwrap().len(), 10);
+        assert!(matches!(
+            read_bytes_limited(&path, 9),
+            Err(IoError::TooLarge { limit: 9, .. })
+        ));
+        #[cfg(unix)]
+        assert!(read_bytes_limited("/dev/zero", 1 << 20).is_err());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_os_message_is_said_once() {
+        let err = read_json::<Vec<f64>>("/nonexistent/x.json").unwrap_err();
+        let text = crate::error_chain(&err);
+        assert_eq!(text.matches("os error").count(), 1, "{text}");
+        assert!(text.contains("/nonexistent/x.json"), "{text}");
     }
 
     #[test]

@@ -87,7 +87,7 @@ pub fn run(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Exper
     crate::limits::seed_range(config.base_seed, config.seeds)?;
     crate::limits::train(config.seeds, config.episodes, 0, config.presets.len())?;
     crate::limits::pushes_within(&config.push_steps, 50)?;
-    let staged = io::StagedDir::new(&config.dir);
+    let staged = io::StagedDir::new(&config.dir)?;
     let mut staged_config = config.clone();
     staged_config.dir = staged.path().to_path_buf();
     build(params, &staged_config)?;

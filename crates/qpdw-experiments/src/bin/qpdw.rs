@@ -314,7 +314,7 @@ fn run(cli: Cli) -> Result<()> {
     let params = load_params(&cli)?;
     // Results go to a staging directory, moved into --out only when the command
     // succeeded: a failed run leaves no result files (checkpoints are not staged).
-    let staged = io::StagedDir::new(&cli.out);
+    let staged = io::StagedDir::new(&cli.out)?;
     let out = Outputs::under(staged.path());
     if !matches!(
         cli.command,
