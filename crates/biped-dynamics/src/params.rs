@@ -267,7 +267,12 @@ impl ModelParams {
     /// before the mass matrix, so an absurd value (`hip_mass` = 1e300) is named as such
     /// rather than reported as a singular matrix.
     pub fn check(self, variant: Variant) -> Result<Model, ParamsError> {
-        within("gravity", self.gravity, GRAVITY_RANGE, "0.01 ≤ gravity ≤ 1000 m/s²")?;
+        within(
+            "gravity",
+            self.gravity,
+            GRAVITY_RANGE,
+            "0.01 ≤ gravity ≤ 1000 m/s²",
+        )?;
         finite("slope", self.slope)?;
         if self.slope.abs() >= MAX_ABS_SLOPE {
             return Err(ParamsError::OutOfRange {
@@ -384,7 +389,12 @@ fn check_segment(name: &'static str, s: &Segment) -> Result<(), ParamsError> {
     within(length, s.length, LENGTH_RANGE, "0.001 ≤ length ≤ 100 m")?;
     mass(mass_field, s.mass)?;
     non_negative(inertia, s.inertia)?;
-    within(inertia, s.inertia, (0.0, MAX_INERTIA), "0 ≤ inertia ≤ 1e6 kg·m²")?;
+    within(
+        inertia,
+        s.inertia,
+        (0.0, MAX_INERTIA),
+        "0 ≤ inertia ≤ 1e6 kg·m²",
+    )?;
     finite(com, s.com)?;
     if s.com < 0.0 || s.com > s.length {
         return Err(ParamsError::OutOfRange {
@@ -404,11 +414,16 @@ mod tests {
     fn positional_arrays_are_refused_naming_the_group() {
         let err = ModelParams::from_json_str("[9.81, 0.03, 4.0]").unwrap_err();
         assert!(
-            matches!(err, ParamsError::NotAnObject { found: "an array", .. }),
+            matches!(
+                err,
+                ParamsError::NotAnObject {
+                    found: "an array",
+                    ..
+                }
+            ),
             "{err}"
         );
-        let err = ModelParams::from_json_str(r#"{"thigh": [0.33, 0.5, 0.165, 0.01]}"#)
-            .unwrap_err();
+        let err = ModelParams::from_json_str(r#"{"thigh": [0.33, 0.5, 0.165, 0.01]}"#).unwrap_err();
         assert!(
             matches!(err, ParamsError::NotAnObject { field: "thigh", .. }),
             "{err}"
@@ -416,9 +431,12 @@ mod tests {
         assert!(ModelParams::from_json_str(r#"{"foot": {"radius": 0.1}}"#).is_ok());
     }
 
+    /// An edit of the default parameters.
+    type Edit = fn(&mut ModelParams);
+
     #[test]
     fn non_physical_values_name_their_field_before_the_mass_matrix() {
-        let cases: [(&str, fn(&mut ModelParams)); 6] = [
+        let cases: [(&str, Edit); 6] = [
             ("gravity", |p| p.gravity = 0.0),
             ("gravity", |p| p.gravity = 1e4),
             ("hip_mass", |p| p.hip_mass = 1e300),

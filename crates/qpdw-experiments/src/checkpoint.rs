@@ -128,9 +128,7 @@ pub enum CheckpointError {
         what: &'static str,
     },
     /// The checkpoint belongs to another run.
-    #[error(
-        "checkpoint {path} is of another run: `{field}` is {checkpoint} there, {run} here"
-    )]
+    #[error("checkpoint {path} is of another run: `{field}` is {checkpoint} there, {run} here")]
     Mismatch {
         /// The file.
         path: PathBuf,
@@ -306,7 +304,10 @@ impl Checkpoint {
         let run = &self.run;
         let n = run.episodes.len();
         if n != self.history_len {
-            return bad(format!("{n} episodes, history_len says {}", self.history_len));
+            return bad(format!(
+                "{n} episodes, history_len says {}",
+                self.history_len
+            ));
         }
         if n > self.identity.train.episodes {
             return bad(format!(
@@ -321,7 +322,12 @@ impl Checkpoint {
                 run.preset.name()
             ));
         }
-        if let Some((i, e)) = run.episodes.iter().enumerate().find(|(i, e)| e.episode != *i) {
+        if let Some((i, e)) = run
+            .episodes
+            .iter()
+            .enumerate()
+            .find(|(i, e)| e.episode != *i)
+        {
             return bad(format!("entry {i} is numbered episode {}", e.episode));
         }
         if run.numerical_failures > n {

@@ -222,15 +222,17 @@ impl StagedDir {
         if target.exists() && !target.is_dir() {
             return Err(io_err(
                 &target,
-                std::io::Error::new(std::io::ErrorKind::AlreadyExists, "exists and is not a directory"),
+                std::io::Error::new(
+                    std::io::ErrorKind::AlreadyExists,
+                    "exists and is not a directory",
+                ),
             ));
         }
         let name = target
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "out".into());
-        let staging =
-            target.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+        let staging = target.with_file_name(format!(".{name}.partial-{}", std::process::id()));
         let staged = StagedDir {
             target,
             staging,

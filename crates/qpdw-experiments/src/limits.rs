@@ -77,7 +77,10 @@ pub fn seed_range(first: u64, n: usize) -> Result<Vec<u64>, LimitError> {
         out_of_range(
             "seed",
             first,
-            format!("seed + seeds − 1 ≤ {} (the seed range must not wrap)", u64::MAX),
+            format!(
+                "seed + seeds − 1 ≤ {} (the seed range must not wrap)",
+                u64::MAX
+            ),
         )
     })?;
     Ok((first..=last).collect())
@@ -102,7 +105,9 @@ pub fn train(
         return Err(out_of_range(
             "episodes",
             episodes,
-            format!("seeds × episodes × presets ≤ {MAX_TOTAL_EPISODES} (here {seeds} × {episodes} × {presets})"),
+            format!(
+                "seeds × episodes × presets ≤ {MAX_TOTAL_EPISODES} (here {seeds} × {episodes} × {presets})"
+            ),
         ));
     }
     Ok(())
@@ -111,7 +116,11 @@ pub fn train(
 /// An initial condition (θ, ω) of card §5.
 pub fn initial_condition(theta: f64, omega: f64) -> Result<(), LimitError> {
     if !(theta.is_finite() && theta.abs() < std::f64::consts::PI) {
-        return Err(out_of_range("theta", real(theta), "a finite θ with |θ| < π rad"));
+        return Err(out_of_range(
+            "theta",
+            real(theta),
+            "a finite θ with |θ| < π rad",
+        ));
     }
     if !(omega.is_finite() && omega.abs() <= MAX_ABS_OMEGA) {
         return Err(out_of_range(
@@ -178,7 +187,9 @@ pub fn continuation_to(to: f64, start: f64) -> Result<(), LimitError> {
         return Err(out_of_range(
             "to",
             real(to),
-            format!("{start} < to ≤ {MAX_CONTINUATION_SLOPE} rad (the upward continuation starts at {start})"),
+            format!(
+                "{start} < to ≤ {MAX_CONTINUATION_SLOPE} rad (the upward continuation starts at {start})"
+            ),
         ));
     }
     Ok(())
@@ -243,7 +254,10 @@ mod tests {
         let e = train(16, 0, 0, 1).unwrap_err().to_string();
         assert!(e.contains("episodes") && e.contains("= 0"), "{e}");
         assert!(train(1024, 100_000, 0, 1).is_err(), "over the total budget");
-        assert!(train(1, 10, 50, 1).is_ok(), "the default interval on a short run");
+        assert!(
+            train(1, 10, 50, 1).is_ok(),
+            "the default interval on a short run"
+        );
         assert!(train(1, 10, MAX_EPISODES + 1, 1).is_err());
         assert!(train(usize::MAX, usize::MAX, 0, usize::MAX).is_err());
     }

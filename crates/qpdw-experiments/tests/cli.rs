@@ -207,43 +207,204 @@ struct Case {
 
 const CASES: &[Case] = &[
     // 1. Unbounded work: refused up front.
-    Case { class: 1, args: "simulate --variant free --theta 0.5 --omega 1 --max-steps 1000000000", setup: &[], names: "max-steps" },
-    Case { class: 1, args: "basin --n 501", setup: &[], names: "`n`" },
-    Case { class: 1, args: "basin --n 400 --max-steps 1000", setup: &[], names: "max-steps" },
-    Case { class: 1, args: "train --seeds 1024 --episodes 100000", setup: &[], names: "episodes" },
-    Case { class: 1, args: "--threads 0 stage1", setup: &[], names: "threads" },
-    Case { class: 1, args: "report --seeds 1000 --episodes 1000", setup: &[], names: "episodes" },
+    Case {
+        class: 1,
+        args: "simulate --variant free --theta 0.5 --omega 1 --max-steps 1000000000",
+        setup: &[],
+        names: "max-steps",
+    },
+    Case {
+        class: 1,
+        args: "basin --n 501",
+        setup: &[],
+        names: "`n`",
+    },
+    Case {
+        class: 1,
+        args: "basin --n 400 --max-steps 1000",
+        setup: &[],
+        names: "max-steps",
+    },
+    Case {
+        class: 1,
+        args: "train --seeds 1024 --episodes 100000",
+        setup: &[],
+        names: "episodes",
+    },
+    Case {
+        class: 1,
+        args: "--threads 0 stage1",
+        setup: &[],
+        names: "threads",
+    },
+    Case {
+        class: 1,
+        args: "report --seeds 1000 --episodes 1000",
+        setup: &[],
+        names: "episodes",
+    },
     // 2. Sizes that used to overflow or abort an allocation.
-    Case { class: 2, args: "train --seeds 18446744073709551615", setup: &[], names: "seeds" },
-    Case { class: 2, args: "train --episodes 18446744073709551615", setup: &[], names: "episodes" },
-    Case { class: 2, args: "basin --n 18446744073709551615", setup: &[], names: "`n`" },
-    Case { class: 2, args: "train --seeds 1000000000", setup: &[], names: "seeds" },
+    Case {
+        class: 2,
+        args: "train --seeds 18446744073709551615",
+        setup: &[],
+        names: "seeds",
+    },
+    Case {
+        class: 2,
+        args: "train --episodes 18446744073709551615",
+        setup: &[],
+        names: "episodes",
+    },
+    Case {
+        class: 2,
+        args: "basin --n 18446744073709551615",
+        setup: &[],
+        names: "`n`",
+    },
+    Case {
+        class: 2,
+        args: "train --seeds 1000000000",
+        setup: &[],
+        names: "seeds",
+    },
     // 3. Nonsense.
-    Case { class: 3, args: "train --episodes 0", setup: &[], names: "episodes" },
-    Case { class: 3, args: "--params {dir}/p.json stage1", setup: &[("p.json", "[9.81,0.03,4.0]")], names: "JSON object" },
-    Case { class: 3, args: "--params {dir}/p.json stage1", setup: &[("p.json", r#"{"thigh": [0.33, 0.5]}"#)], names: "thigh" },
-    Case { class: 3, args: "--params {dir}/p.json stage1", setup: &[("p.json", r#"{"gravity": 0}"#)], names: "gravity" },
-    Case { class: 3, args: "--params {dir}/p.json stage1", setup: &[("p.json", r#"{"hip_mass": 1e300}"#)], names: "hip_mass" },
-    Case { class: 3, args: "--params {dir}/p.json stage1", setup: &[("p.json", r#"{"thigh": {"length": 1e9}}"#)], names: "thigh.length" },
-    Case { class: 3, args: "simulate --variant free --theta 0.5 --omega 1e300", setup: &[], names: "omega" },
-    Case { class: 3, args: "simulate --variant free --theta 0.5 --omega 1 --slope 1.2", setup: &[], names: "slope" },
-    Case { class: 3, args: "continuation --to=-1", setup: &[], names: "`to`" },
-    Case { class: 3, args: "continuation --to 2.0", setup: &[], names: "`to`" },
-    Case { class: 3, args: "gait --tau 1,2", setup: &[], names: "--tau" },
-    Case { class: 3, args: "train --preset fastest", setup: &[], names: "fastest" },
+    Case {
+        class: 3,
+        args: "train --episodes 0",
+        setup: &[],
+        names: "episodes",
+    },
+    Case {
+        class: 3,
+        args: "--params {dir}/p.json stage1",
+        setup: &[("p.json", "[9.81,0.03,4.0]")],
+        names: "JSON object",
+    },
+    Case {
+        class: 3,
+        args: "--params {dir}/p.json stage1",
+        setup: &[("p.json", r#"{"thigh": [0.33, 0.5]}"#)],
+        names: "thigh",
+    },
+    Case {
+        class: 3,
+        args: "--params {dir}/p.json stage1",
+        setup: &[("p.json", r#"{"gravity": 0}"#)],
+        names: "gravity",
+    },
+    Case {
+        class: 3,
+        args: "--params {dir}/p.json stage1",
+        setup: &[("p.json", r#"{"hip_mass": 1e300}"#)],
+        names: "hip_mass",
+    },
+    Case {
+        class: 3,
+        args: "--params {dir}/p.json stage1",
+        setup: &[("p.json", r#"{"thigh": {"length": 1e9}}"#)],
+        names: "thigh.length",
+    },
+    Case {
+        class: 3,
+        args: "simulate --variant free --theta 0.5 --omega 1e300",
+        setup: &[],
+        names: "omega",
+    },
+    Case {
+        class: 3,
+        args: "simulate --variant free --theta 0.5 --omega 1 --slope 1.2",
+        setup: &[],
+        names: "slope",
+    },
+    Case {
+        class: 3,
+        args: "continuation --to=-1",
+        setup: &[],
+        names: "`to`",
+    },
+    Case {
+        class: 3,
+        args: "continuation --to 2.0",
+        setup: &[],
+        names: "`to`",
+    },
+    Case {
+        class: 3,
+        args: "gait --tau 1,2",
+        setup: &[],
+        names: "--tau",
+    },
+    Case {
+        class: 3,
+        args: "train --preset fastest",
+        setup: &[],
+        names: "fastest",
+    },
     // 4. Runs that used to fail after writing results.
-    Case { class: 4, args: "train --seeds 0", setup: &[], names: "seeds" },
-    Case { class: 4, args: "--seed 18446744073709551615 train --seeds 2", setup: &[], names: "seed" },
-    Case { class: 4, args: "--seed 18446744073709551615 report --seeds 2", setup: &[], names: "seed" },
+    Case {
+        class: 4,
+        args: "train --seeds 0",
+        setup: &[],
+        names: "seeds",
+    },
+    Case {
+        class: 4,
+        args: "--seed 18446744073709551615 train --seeds 2",
+        setup: &[],
+        names: "seed",
+    },
+    Case {
+        class: 4,
+        args: "--seed 18446744073709551615 report --seeds 2",
+        setup: &[],
+        names: "seed",
+    },
     // 5. Resume that would mix or drop data.
-    Case { class: 5, args: "train --resume", setup: &[], names: "nothing to resume" },
-    Case { class: 5, args: "train --seeds 2 --episodes 10", setup: &[("out/checkpoints/checkpoint_recommended_seed1.json", "{}")], names: "--force" },
-    Case { class: 5, args: "train --seeds 1 --episodes 10 --resume", setup: &[("out/checkpoints/checkpoint_recommended_seed0.json", "{\"format\": 2, \"ident")], names: "truncated" },
-    Case { class: 5, args: "train --seeds 1 --episodes 10 --resume", setup: &[("out/checkpoints/checkpoint_recommended_seed0.json", "{\"config\": {}}")], names: "format 1" },
+    Case {
+        class: 5,
+        args: "train --resume",
+        setup: &[],
+        names: "nothing to resume",
+    },
+    Case {
+        class: 5,
+        args: "train --seeds 2 --episodes 10",
+        setup: &[("out/checkpoints/checkpoint_recommended_seed1.json", "{}")],
+        names: "--force",
+    },
+    Case {
+        class: 5,
+        args: "train --seeds 1 --episodes 10 --resume",
+        setup: &[(
+            "out/checkpoints/checkpoint_recommended_seed0.json",
+            "{\"format\": 2, \"ident",
+        )],
+        names: "truncated",
+    },
+    Case {
+        class: 5,
+        args: "train --seeds 1 --episodes 10 --resume",
+        setup: &[(
+            "out/checkpoints/checkpoint_recommended_seed0.json",
+            "{\"config\": {}}",
+        )],
+        names: "format 1",
+    },
     // 6. Unbounded reads.
-    Case { class: 6, args: "--params /dev/zero stage1", setup: &[], names: "larger than 1048576 bytes" },
+    Case {
+        class: 6,
+        args: "--params /dev/zero stage1",
+        setup: &[],
+        names: "larger than 1048576 bytes",
+    },
     // 7. I/O errors say the OS message once.
-    Case { class: 7, args: "--params {dir}/missing.json stage1", setup: &[], names: "missing.json" },
+    Case {
+        class: 7,
+        args: "--params {dir}/missing.json stage1",
+        setup: &[],
+        names: "missing.json",
+    },
 ];
 
 #[test]
@@ -263,19 +424,34 @@ fn hostile_input_is_refused_with_status_2_one_line_and_nothing_written() {
             .split(' ')
             .map(String::from)
             .collect();
-        args.extend(["--quiet".into(), "--out".into(), dir.join("out").display().to_string()]);
+        args.extend([
+            "--quiet".into(),
+            "--out".into(),
+            dir.join("out").display().to_string(),
+        ]);
         let out = qpdw_guarded(&dir, &args);
         let stderr = String::from_utf8_lossy(&out.stderr);
-        let ctx = format!("case {i} (class {}) `{}`: stderr {stderr:?}", case.class, case.args);
+        let ctx = format!(
+            "case {i} (class {}) `{}`: stderr {stderr:?}",
+            case.class, case.args
+        );
         assert_eq!(out.status.code(), Some(2), "{ctx}");
         assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {ctx}");
-        assert!(stderr.contains(case.names), "should name `{}`: {ctx}", case.names);
+        assert!(
+            stderr.contains(case.names),
+            "should name `{}`: {ctx}",
+            case.names
+        );
         assert!(
             stderr.matches("os error").count() <= 1,
             "the OS message once: {ctx}"
         );
         assert!(out.stdout.is_empty(), "no output on stdout: {ctx}");
-        assert_eq!(files_under(&dir.join("out")), before, "nothing written: {ctx}");
+        assert_eq!(
+            files_under(&dir.join("out")),
+            before,
+            "nothing written: {ctx}"
+        );
         let leftovers: Vec<_> = std::fs::read_dir(&dir)
             .unwrap()
             .flatten()
@@ -291,16 +467,23 @@ fn hostile_input_is_refused_with_status_2_one_line_and_nothing_written() {
 #[test]
 fn too_many_threads_are_capped_with_a_warning() {
     let dir = scratch("threads");
-    let args: Vec<String> = "--threads 10000 simulate --variant free --theta 0.5 --omega 1.1 --max-steps 2"
-        .split(' ')
-        .map(String::from)
-        .collect();
+    let args: Vec<String> =
+        "--threads 10000 simulate --variant free --theta 0.5 --omega 1.1 --max-steps 2"
+            .split(' ')
+            .map(String::from)
+            .collect();
     let out = qpdw_guarded(&dir, &args);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
-    assert!(stderr.contains("warning") && stderr.contains("10000"), "{stderr}");
+    assert!(
+        stderr.contains("warning") && stderr.contains("10000"),
+        "{stderr}"
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(!stdout.contains("Some("), "plain numbers in text output: {stdout}");
+    assert!(
+        !stdout.contains("Some("),
+        "plain numbers in text output: {stdout}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -308,28 +491,59 @@ fn too_many_threads_are_capped_with_a_warning() {
 fn a_finished_training_keeps_its_checkpoints_and_needs_force_to_restart() {
     let dir = scratch("force");
     let run = |extra: &str| {
-        let mut args: Vec<String> = format!("--quiet train --seeds 1 --episodes 4 --checkpoint-every 2 {extra}")
-            .split_whitespace()
-            .map(String::from)
-            .collect();
+        let mut args: Vec<String> =
+            format!("--quiet train --seeds 1 --episodes 4 --checkpoint-every 2 {extra}")
+                .split_whitespace()
+                .map(String::from)
+                .collect();
         args.extend(["--out".into(), dir.join("out").display().to_string()]);
         qpdw_guarded(&dir, &args)
     };
     let first = run("");
-    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
     let stdout = String::from_utf8_lossy(&first.stdout);
-    assert!(stdout.contains("at 4 episodes"), "the rate is at the run's end: {stdout}");
+    assert!(
+        stdout.contains("at 4 episodes"),
+        "the rate is at the run's end: {stdout}"
+    );
     let files = files_under(&dir.join("out"));
-    assert!(files.iter().any(|f| f.ends_with("checkpoint_recommended_seed0.json")), "{files:?}");
+    assert!(
+        files
+            .iter()
+            .any(|f| f.ends_with("checkpoint_recommended_seed0.json")),
+        "{files:?}"
+    );
     assert!(files.iter().any(|f| f.starts_with("data")), "{files:?}");
     let again = run("");
-    assert_eq!(again.status.code(), Some(2), "existing checkpoints are not silently deleted");
+    assert_eq!(
+        again.status.code(),
+        Some(2),
+        "existing checkpoints are not silently deleted"
+    );
     assert_eq!(files_under(&dir.join("out")), files, "and nothing changed");
     let resumed = run("--resume");
-    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
-    assert_eq!(resumed.stdout, first.stdout, "resuming a finished run gives its results");
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    assert_eq!(
+        resumed.stdout, first.stdout,
+        "resuming a finished run gives its results"
+    );
     let forced = run("--force");
-    assert!(forced.status.success(), "{}", String::from_utf8_lossy(&forced.stderr));
-    assert_eq!(forced.stdout, first.stdout, "a forced fresh run is deterministic");
+    assert!(
+        forced.status.success(),
+        "{}",
+        String::from_utf8_lossy(&forced.stderr)
+    );
+    assert_eq!(
+        forced.stdout, first.stdout,
+        "a forced fresh run is deterministic"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -34,7 +34,9 @@ fn number(typical: f64) -> BoxedStrategy<Value> {
 fn group(fields: &'static [(&'static str, f64)]) -> BoxedStrategy<Value> {
     let object = fields
         .iter()
-        .map(|&(name, typical)| proptest::option::weighted(0.7, number(typical)).prop_map(move |v| (name, v)))
+        .map(|&(name, typical)| {
+            proptest::option::weighted(0.7, number(typical)).prop_map(move |v| (name, v))
+        })
         .collect::<Vec<_>>()
         .prop_map(|entries| {
             let map: Map<String, Value> = entries
@@ -51,7 +53,12 @@ fn group(fields: &'static [(&'static str, f64)]) -> BoxedStrategy<Value> {
     .boxed()
 }
 
-const SEGMENT: &[(&str, f64)] = &[("length", 0.33), ("mass", 0.5), ("com", 0.165), ("inertia", 0.0045)];
+const SEGMENT: &[(&str, f64)] = &[
+    ("length", 0.33),
+    ("mass", 0.5),
+    ("com", 0.165),
+    ("inertia", 0.0045),
+];
 
 /// A whole parameter file as JSON text.
 fn params_file() -> impl Strategy<Value = String> {
@@ -64,7 +71,12 @@ fn params_file() -> impl Strategy<Value = String> {
     );
     (top, nested).prop_map(|(mut top, (thigh, shank, foot, knee))| {
         if let Value::Object(map) = &mut top {
-            for (name, v) in [("thigh", thigh), ("shank", shank), ("foot", foot), ("knee", knee)] {
+            for (name, v) in [
+                ("thigh", thigh),
+                ("shank", shank),
+                ("foot", foot),
+                ("knee", knee),
+            ] {
                 if let Some(v) = v {
                     map.insert(name.into(), v);
                 }

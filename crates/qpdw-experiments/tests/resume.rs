@@ -37,11 +37,17 @@ fn killed_run(name: &str) -> (PathBuf, PathBuf) {
     let cfg = config(Preset::Recommended);
     let count = std::sync::atomic::AtomicUsize::new(0);
     let killed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        learning::train_seed(&model(&ModelParams::default()), &cfg, SEED, Some(&dir), &|| {
-            if count.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1 == 5 {
-                panic!("simulated kill");
-            }
-        })
+        learning::train_seed(
+            &model(&ModelParams::default()),
+            &cfg,
+            SEED,
+            Some(&dir),
+            &|| {
+                if count.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1 == 5 {
+                    panic!("simulated kill");
+                }
+            },
+        )
     }));
     assert!(killed.is_err());
     let path = learning::checkpoint_path(&dir, cfg.preset, SEED);
@@ -96,7 +102,11 @@ fn a_checkpoint_relabelled_as_another_preset_or_seed_is_refused() {
         matches!(&err, ExperimentError::Checkpoint(CheckpointError::Mismatch { field, .. }) if field.contains("preset") || field.starts_with("learner")),
         "{err}"
     );
-    std::fs::copy(&path, learning::checkpoint_path(&dir, Preset::Recommended, SEED + 1)).unwrap();
+    std::fs::copy(
+        &path,
+        learning::checkpoint_path(&dir, Preset::Recommended, SEED + 1),
+    )
+    .unwrap();
     let err = resume(&dir, &ModelParams::default(), Preset::Recommended, SEED + 1);
     assert!(
         matches!(&err, ExperimentError::Checkpoint(CheckpointError::Mismatch { field, .. }) if field == "seed"),
@@ -111,7 +121,10 @@ fn an_edited_seed_or_preset_inside_the_file_is_refused() {
     edit(&path, |v| v["identity"]["seed"] = Value::from(SEED + 1));
     let err = resume(&dir, &ModelParams::default(), Preset::Recommended, SEED);
     assert!(
-        matches!(&err, ExperimentError::Checkpoint(CheckpointError::Checksum { .. })),
+        matches!(
+            &err,
+            ExperimentError::Checkpoint(CheckpointError::Checksum { .. })
+        ),
         "{err}"
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -119,7 +132,10 @@ fn an_edited_seed_or_preset_inside_the_file_is_refused() {
     edit(&path, |v| v["run"]["preset"] = Value::from("paper"));
     let err = resume(&dir, &ModelParams::default(), Preset::Recommended, SEED);
     assert!(
-        matches!(&err, ExperimentError::Checkpoint(CheckpointError::Checksum { .. })),
+        matches!(
+            &err,
+            ExperimentError::Checkpoint(CheckpointError::Checksum { .. })
+        ),
         "{err}"
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -128,7 +144,9 @@ fn an_edited_seed_or_preset_inside_the_file_is_refused() {
 #[test]
 fn an_edited_or_cut_history_is_refused() {
     let (dir, path) = killed_run("history");
-    edit(&path, |v| v["run"]["episodes"][1]["steps"] = Value::from(20));
+    edit(&path, |v| {
+        v["run"]["episodes"][1]["steps"] = Value::from(20)
+    });
     let err = resume(&dir, &ModelParams::default(), Preset::Recommended, SEED);
     assert!(err.to_string().contains("checksum"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
@@ -150,17 +168,27 @@ fn a_truncated_or_old_format_checkpoint_is_refused() {
     std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
     let err = resume(&dir, &ModelParams::default(), Preset::Recommended, SEED);
     assert!(
-        matches!(&err, ExperimentError::Checkpoint(CheckpointError::Corrupt { .. })),
+        matches!(
+            &err,
+            ExperimentError::Checkpoint(CheckpointError::Corrupt { .. })
+        ),
         "{err}"
     );
     std::fs::write(&path, b"").unwrap();
     let err = resume(&dir, &ModelParams::default(), Preset::Recommended, SEED);
     assert!(err.to_string().contains("truncated"), "{err}");
 
-    std::fs::write(&path, br#"{"config": {}, "seed": 3, "learner": "", "run": {}}"#).unwrap();
+    std::fs::write(
+        &path,
+        br#"{"config": {}, "seed": 3, "learner": "", "run": {}}"#,
+    )
+    .unwrap();
     let err = resume(&dir, &ModelParams::default(), Preset::Recommended, SEED);
     assert!(
-        matches!(&err, ExperimentError::Checkpoint(CheckpointError::Format { found: 1, .. })),
+        matches!(
+            &err,
+            ExperimentError::Checkpoint(CheckpointError::Format { found: 1, .. })
+        ),
         "{err}"
     );
     let _ = std::fs::remove_dir_all(&dir);
