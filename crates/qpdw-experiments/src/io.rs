@@ -238,7 +238,8 @@ impl StagedDir {
             staging,
             committed: false,
         };
-        ensure_dir(&staged.staging)?;
+        // Report the output location the user named, not the staging directory.
+        fs::create_dir_all(&staged.staging).map_err(|e| io_err(&staged.target, e))?;
         Ok(staged)
     }
 
