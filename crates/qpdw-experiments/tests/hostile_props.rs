@@ -204,3 +204,59 @@ proptest! {
         }
     }
 }
+
+/// Random numbers as text, as a careless user or a script might pass them.
+fn arg_number() -> impl Strategy<Value = String> {
+    prop_oneof![
+        (-4.0f64..4.0).prop_map(|x| format!("{x}")),
+        any::<f64>().prop_map(|x| format!("{x:e}")),
+        Just("nan".to_string()),
+        Just("-inf".to_string()),
+        Just("1e300".to_string()),
+        Just("".to_string()),
+        Just("0x10".to_string()),
+    ]
+}
+
+proptest! {
+    // Each case starts the binary: a few dozen, not thousands (the library functions
+    // above cover the bulk). Valid step caps are kept small so each run is short.
+    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn the_binary_never_panics_on_random_simulate_arguments(
+        theta in arg_number(),
+        omega in arg_number(),
+        steps in prop_oneof![(0usize..40).prop_map(|n| n.to_string()), any::<u64>().prop_map(|n| n.to_string()), Just("-1".to_string())],
+        tau in prop::collection::vec(arg_number(), 0..6),
+        threads in prop_oneof![Just(None), (0usize..100_000).prop_map(Some)],
+    ) {
+        let mut args = vec![];
+        if let Some(t) = threads {
+            args.extend(["--threads".to_string(), t.to_string()]);
+        }
+        args.extend([
+            "simulate".to_string(), "--variant".into(), "free".into(),
+            format!("--theta={theta}"), format!("--omega={omega}"),
+            format!("--max-steps={steps}"), "--json".into(),
+        ]);
+        if !tau.is_empty() {
+            args.push(format!("--tau={}", tau.join(",")));
+        }
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_qpdw"))
+            .args(&args)
+            .stdin(std::process::Stdio::null())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        prop_assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        match out.status.code() {
+            Some(0) => {
+                let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+                prop_assert!(v.get("outcome").is_some());
+            }
+            Some(2) => prop_assert!(out.stdout.is_empty(), "{args:?}"),
+            other => prop_assert!(false, "{args:?}: status {other:?}, {stderr}"),
+        }
+    }
+}
