@@ -31,6 +31,11 @@ pub const MAX_BASIN_WORK: usize = 10_000_000;
 /// Highest slope an upward continuation may reach [rad] (17°; a few hundred points at
 /// the default step of 0.001 rad).
 pub const MAX_CONTINUATION_SLOPE: f64 = 0.3;
+/// Largest torque of a control vector [N·m] (τ_HipAmp, τ_KneFlx, τ_KneExt; the
+/// learned ones are about 1 N·m on a 6 kg walker).
+pub const MAX_TORQUE: f64 = 100.0;
+/// Longest hip pulse τ_HipDur [s] (a step lasts well under a second).
+pub const MAX_PULSE_DURATION: f64 = 10.0;
 
 /// A setting outside its documented range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -155,6 +160,34 @@ pub fn pushes_within(pushes: &[usize], max_steps: usize) -> Result<(), LimitErro
         ));
     }
     Ok(())
+}
+
+/// A control vector τ = amp,dur,flex,ext given on the command line: four finite,
+/// non-negative numbers, torques ≤ [`MAX_TORQUE`], the pulse ≤ [`MAX_PULSE_DURATION`].
+pub fn tau(v: &[f64]) -> Result<[f64; 4], LimitError> {
+    let a: [f64; 4] = v.try_into().map_err(|_| {
+        out_of_range(
+            "tau",
+            format!("{v:?}"),
+            "4 comma-separated numbers amp,dur,flex,ext",
+        )
+    })?;
+    const FIELDS: [(&str, f64, &str); 4] = [
+        ("tau.hip_amplitude", MAX_TORQUE, "N·m"),
+        ("tau.hip_duration", MAX_PULSE_DURATION, "s"),
+        ("tau.knee_flex", MAX_TORQUE, "N·m"),
+        ("tau.knee_extend", MAX_TORQUE, "N·m"),
+    ];
+    for (&x, (field, max, unit)) in a.iter().zip(FIELDS) {
+        if !(x.is_finite() && (0.0..=max).contains(&x)) {
+            return Err(out_of_range(
+                field,
+                real(x),
+                format!("0 ≤ {field} ≤ {max} {unit}"),
+            ));
+        }
+    }
+    Ok(a)
 }
 
 /// A `slope` given on the command line (the parameter check gives the same range; this
@@ -286,5 +319,11 @@ mod tests {
         assert!(basin(usize::MAX, 20).is_err());
         assert!(basin(500, 1000).is_err(), "over the work budget");
         assert!(slope(0.03).is_ok() && slope(1.0).is_err());
+        assert_eq!(tau(&[1.0, 0.2, 0.9, 0.5]).unwrap(), [1.0, 0.2, 0.9, 0.5]);
+        assert!(tau(&[1.0, 0.2]).is_err());
+        let e = tau(&[1.0, 0.2, 1e300, 0.5]).unwrap_err().to_string();
+        assert!(e.contains("tau.knee_flex") && e.contains("1e300"), "{e}");
+        assert!(tau(&[-1.0, 0.0, 0.0, 0.0]).is_err());
+        assert!(tau(&[1.0, 11.0, 0.0, 0.0]).is_err());
     }
 }

@@ -333,7 +333,13 @@ const CASES: &[Case] = &[
         class: 3,
         args: "gait --tau 1,2",
         setup: &[],
-        names: "--tau",
+        names: "tau",
+    },
+    Case {
+        class: 3,
+        args: "simulate --variant free --theta 0.5 --omega 1 --tau 1e300,0.2,0.9,0.5",
+        setup: &[],
+        names: "tau.hip_amplitude",
     },
     Case {
         class: 3,

@@ -202,10 +202,7 @@ fn load_params(cli: &Cli) -> Result<ModelParams> {
 }
 
 fn tau_of(v: &[f64]) -> Result<ControlVector> {
-    let a: [f64; 4] = v
-        .try_into()
-        .map_err(|_| anyhow::anyhow!("--tau needs 4 comma-separated numbers"))?;
-    Ok(ControlVector::from_array(a)?)
+    Ok(ControlVector::from_array(limits::tau(v)?)?)
 }
 
 /// (θˢ, ωˢ) from stage 1 on these parameters.
