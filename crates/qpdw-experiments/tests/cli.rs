@@ -397,6 +397,18 @@ const CASES: &[Case] = &[
         )],
         names: "format 1",
     },
+    Case {
+        class: 3,
+        args: "simulate --variant free --theta 0.5 --omega 1 --max-steps -5",
+        setup: &[],
+        names: "--max-steps",
+    },
+    Case {
+        class: 3,
+        args: "simulate --variant sideways --theta 0.5 --omega 1",
+        setup: &[],
+        names: "sideways",
+    },
     // 6. Unbounded reads.
     Case {
         class: 6,
