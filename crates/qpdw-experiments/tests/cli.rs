@@ -399,7 +399,7 @@ const CASES: &[Case] = &[
     },
     Case {
         class: 3,
-        args: "simulate --variant free --theta 0.5 --omega 1 --max-steps -5",
+        args: "simulate --variant free --theta 0.5 --omega 1 --max-steps=-5",
         setup: &[],
         names: "--max-steps",
     },
