@@ -47,6 +47,14 @@ pub enum IoError {
         #[source]
         source: serde_json::Error,
     },
+    /// A file is larger than the reader's limit (it was not read to the end).
+    #[error("{path} is larger than the limit of {limit} bytes")]
+    TooLarge {
+        /// The file concerned.
+        path: PathBuf,
+        /// The limit [bytes].
+        limit: u64,
+    },
     /// A record could not be serialised to, or parsed from, CSV.
     #[error("CSV error in {path}: {source}")]
     Csv {
@@ -172,6 +180,134 @@ pub fn read_json<T: DeserializeOwned>(path: impl AsRef<Path>) -> Result<T, IoErr
         path: path.to_path_buf(),
         source,
     })
+}
+
+/// Reads at most `limit` bytes of a file; a longer file (or an endless one, such as
+/// `/dev/zero`) is refused with [`IoError::TooLarge`] after reading `limit + 1` bytes, so
+/// memory stays bounded whatever the file.
+pub fn read_bytes_limited(path: impl AsRef<Path>, limit: u64) -> Result<Vec<u8>, IoError> {
+    use std::io::Read;
+    let path = path.as_ref();
+    let file = File::open(path).map_err(|e| io_err(path, e))?;
+    let mut bytes = Vec::new();
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| io_err(path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(IoError::TooLarge {
+            path: path.to_path_buf(),
+            limit,
+        });
+    }
+    Ok(bytes)
+}
+
+/// A results directory filled out of sight: writers use [`StagedDir::path`], a sibling
+/// of the target (`out` → `.out.partial-PID`, same file system), and only
+/// [`StagedDir::commit`] moves the files into the target. Dropped without a commit (any
+/// error), the staging directory is removed, so a failed run leaves no result files.
+#[derive(Debug)]
+pub struct StagedDir {
+    target: PathBuf,
+    staging: PathBuf,
+    committed: bool,
+}
+
+impl StagedDir {
+    /// Stages results for `target`, creating the staging directory at once so that an
+    /// unusable output location (a file where the directory should be, no permission)
+    /// is reported before any work starts.
+    pub fn new(target: impl AsRef<Path>) -> Result<StagedDir, IoError> {
+        let target = target.as_ref().to_path_buf();
+        if target.exists() && !target.is_dir() {
+            return Err(io_err(
+                &target,
+                std::io::Error::new(
+                    std::io::ErrorKind::AlreadyExists,
+                    "exists and is not a directory",
+                ),
+            ));
+        }
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into());
+        let staging = target.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+        let staged = StagedDir {
+            target,
+            staging,
+            committed: false,
+        };
+        // Report the output location the user named, not the staging directory.
+        fs::create_dir_all(&staged.staging).map_err(|e| io_err(&staged.target, e))?;
+        Ok(staged)
+    }
+
+    /// Where writers write.
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Where the results end up.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Where a staged file `staged` will be after the commit (for messages).
+    pub fn final_path(&self, staged: &Path) -> PathBuf {
+        staged
+            .strip_prefix(&self.staging)
+            .map_or_else(|_| staged.to_path_buf(), |rel| self.target.join(rel))
+    }
+
+    /// Moves every staged file into the target (each by an atomic rename, replacing a
+    /// file of the same name; other files of the target stay) and removes the staging
+    /// directory. With nothing staged it does nothing.
+    pub fn commit(mut self) -> Result<(), IoError> {
+        if has_files(&self.staging) {
+            move_tree(&self.staging, &self.target)?;
+        }
+        fs::remove_dir_all(&self.staging).map_err(|e| io_err(&self.staging, e))?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for StagedDir {
+    fn drop(&mut self) {
+        if !self.committed {
+            // Best effort: the run already failed; its partial results must not remain.
+            let _ = fs::remove_dir_all(&self.staging);
+        }
+    }
+}
+
+/// Whether any file lies under `dir` (empty subdirectories do not count: a command
+/// that wrote nothing leaves `--out` untouched).
+fn has_files(dir: &Path) -> bool {
+    fs::read_dir(dir).is_ok_and(|entries| {
+        entries
+            .flatten()
+            .any(|e| e.file_type().is_ok_and(|t| !t.is_dir()) || has_files(&e.path()))
+    })
+}
+
+/// Renames every file under `from` to the same relative path under `to`.
+fn move_tree(from: &Path, to: &Path) -> Result<(), IoError> {
+    ensure_dir(to)?;
+    for entry in fs::read_dir(from).map_err(|e| io_err(from, e))? {
+        let entry = entry.map_err(|e| io_err(from, e))?;
+        let src = entry.path();
+        let dst = to.join(entry.file_name());
+        let kind = entry.file_type().map_err(|e| io_err(&src, e))?;
+        if kind.is_dir() {
+            move_tree(&src, &dst)?;
+        } else {
+            fs::rename(&src, &dst).map_err(|e| io_err(&dst, e))?;
+        }
+    }
+    sync_parent_dir(&to.join("x"));
+    Ok(())
 }
 
 /// Reads a whole text file.
@@ -345,6 +481,61 @@ mod tests {
         write_json_atomic(&path, &vec![1.5_f64]).unwrap();
         assert_eq!(read_json::<Vec<f64>>(&path).unwrap(), vec![1.5]);
         fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn staged_results_appear_only_on_commit() {
+        let dir = scratch("staged");
+        let target = dir.join("out");
+        let staged = StagedDir::new(&target).unwrap();
+        write_text_atomic(staged.path().join("data/a.json"), "1").unwrap();
+        assert!(!target.exists(), "nothing in the target before the commit");
+        assert_eq!(
+            staged.final_path(&staged.path().join("data/a.json")),
+            target.join("data/a.json")
+        );
+        staged.commit().unwrap();
+        assert_eq!(read_text(target.join("data/a.json")).unwrap(), "1");
+
+        // A failed run (dropped without commit) leaves the target as it was.
+        let staged = StagedDir::new(&target).unwrap();
+        write_text_atomic(staged.path().join("data/a.json"), "2").unwrap();
+        write_text_atomic(staged.path().join("b.csv"), "x").unwrap();
+        drop(staged);
+        assert_eq!(read_text(target.join("data/a.json")).unwrap(), "1");
+        assert!(!target.join("b.csv").exists());
+        let left: Vec<_> = fs::read_dir(&dir).unwrap().flatten().collect();
+        assert_eq!(left.len(), 1, "only the target remains: {left:?}");
+
+        // A command that wrote nothing creates nothing; a file as target is refused.
+        StagedDir::new(dir.join("empty")).unwrap().commit().unwrap();
+        assert!(!dir.join("empty").exists());
+        write_text_atomic(dir.join("file"), "x").unwrap();
+        assert!(StagedDir::new(dir.join("file")).is_err());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bounded_reads_stop_at_the_limit() {
+        let dir = scratch("limited");
+        let path = dir.join("f");
+        write_bytes_atomic(&path, &[b'x'; 10]).unwrap();
+        assert_eq!(read_bytes_limited(&path, 10).unwrap().len(), 10);
+        assert!(matches!(
+            read_bytes_limited(&path, 9),
+            Err(IoError::TooLarge { limit: 9, .. })
+        ));
+        #[cfg(unix)]
+        assert!(read_bytes_limited("/dev/zero", 1 << 20).is_err());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_os_message_is_said_once() {
+        let err = read_json::<Vec<f64>>("/nonexistent/x.json").unwrap_err();
+        let text = crate::error_chain(&err);
+        assert_eq!(text.matches("os error").count(), 1, "{text}");
+        assert!(text.contains("/nonexistent/x.json"), "{text}");
     }
 
     #[test]
