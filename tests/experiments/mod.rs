@@ -7,6 +7,8 @@ use qpdw_experiments::learning::{self, Preset, SeedRun, TrainConfig};
 use qpdw_experiments::stage1::{Stage1Row, choose_best};
 use qpdw_experiments::walks::{RECOVERY_TOLERANCE, recovery_steps};
 
+mod animate;
+
 fn env() -> WalkerEnvConfig {
     WalkerEnvConfig {
         omega0: 65.0 * std::f64::consts::PI / 180.0,

@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod animate;
 pub mod figures;
 pub mod io;
 pub mod learning;

@@ -58,6 +58,36 @@ struct GaitArgs {
     tau: Option<Vec<f64>>,
 }
 
+/// `qpdw animate`: what to walk and how to play it.
+#[derive(clap::Args, Debug, Clone)]
+struct AnimateArgs {
+    /// Control vector amp,dur,flex,ext (knee-free default: the learned τ̄ as for `gait`;
+    /// knee-locked default: 0).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    tau: Option<Vec<f64>>,
+    /// Model variant.
+    #[arg(long, value_enum, default_value = "free")]
+    variant: VariantArg,
+    /// Initial inter-thigh angle θ [rad] (default: stage 1's θ = π/6).
+    #[arg(long, allow_negative_numbers = true)]
+    theta: Option<f64>,
+    /// Initial angular velocity ω [rad/s] (default: stage 1's ωˢ).
+    #[arg(long, allow_negative_numbers = true)]
+    omega: Option<f64>,
+    /// Steps pushed by the paper's disturbance.
+    #[arg(long, value_delimiter = ',')]
+    disturb_steps: Vec<usize>,
+    /// Step cap.
+    #[arg(long, default_value_t = 50)]
+    max_steps: usize,
+    /// Playback speed, 0.1 to 2 (1 = real time).
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+    /// Frames per second sampled from the integrator's dense output.
+    #[arg(long, default_value_t = 60.0)]
+    fps: f64,
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Stage 1 (§2.1): knee-locked scan of ω from 0 to π at θ = π/6.
@@ -159,6 +189,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Animated SVG or single-file HTML viewer of one walk: --out FILE.svg|FILE.html
+    /// (with a directory, both OUT/animation.svg and OUT/animation.html).
+    Animate(AnimateArgs),
     /// Everything: writes DIR/results.md, DIR/figures, DIR/data (DIR = docs by default).
     Report {
         /// Output root.
@@ -247,7 +280,7 @@ fn run(cli: Cli) -> Result<()> {
     let out = Outputs::under(&cli.out);
     if !matches!(
         cli.command,
-        Command::Simulate { .. } | Command::Report { .. }
+        Command::Simulate { .. } | Command::Report { .. } | Command::Animate(_)
     ) {
         io::ensure_dir(&out.data)?;
         io::ensure_dir(&out.figures)?;
@@ -454,6 +487,7 @@ fn run(cli: Cli) -> Result<()> {
             disturb_steps,
             *json,
         )?,
+        Command::Animate(args) => animate(&params, args, cli.seed, &cli.out)?,
         Command::Report {
             dir,
             seeds,
@@ -481,6 +515,60 @@ fn run(cli: Cli) -> Result<()> {
         }
     }
     Ok(())
+}
+
+fn animate(params: &ModelParams, a: &AnimateArgs, seed: u64, out: &std::path::Path) -> Result<()> {
+    use qpdw_experiments::animate::{self, AnimationSpec, RenderOptions};
+    let variant = match a.variant {
+        VariantArg::Locked => Variant::KneeLocked,
+        VariantArg::Free => Variant::KneeFree,
+    };
+    let env = match (a.theta, a.omega) {
+        (Some(theta), Some(omega)) => WalkerEnvConfig {
+            theta0: theta,
+            omega0: omega,
+            ..WalkerEnvConfig::default()
+        },
+        (theta, omega) => {
+            let e = env_of(params)?;
+            WalkerEnvConfig {
+                theta0: theta.unwrap_or(e.theta0),
+                omega0: omega.unwrap_or(e.omega0),
+                ..e
+            }
+        }
+    };
+    let tau = match (&a.tau, variant) {
+        (None, Variant::KneeLocked) => ControlVector::ZERO,
+        (tau, _) => learned_tau(params, &env, &GaitArgs { tau: tau.clone() }, seed)?,
+    };
+    let spec = AnimationSpec {
+        variant,
+        disturb_steps: a.disturb_steps.clone(),
+        fps: a.fps,
+        title: format!("qpdw walk: {} walker", variant_name(variant)),
+        ..AnimationSpec::new(env.theta0, env.omega0, tau, a.max_steps)
+    };
+    let options = RenderOptions {
+        speed: a.speed,
+        ..RenderOptions::default()
+    };
+    let (anim, files) = animate::save_all(params, &spec, &options, out)?;
+    println!(
+        "{} steps ({}), {:.3} m in {:.2} s",
+        anim.steps_walked, anim.outcome, anim.distance, anim.end_time
+    );
+    for (path, bytes) in files {
+        println!("wrote {} ({:.0} kB)", path.display(), bytes as f64 / 1000.0);
+    }
+    Ok(())
+}
+
+fn variant_name(v: Variant) -> &'static str {
+    match v {
+        Variant::KneeLocked => "knee-locked",
+        _ => "knee-free",
+    }
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -1,0 +1,535 @@
+//! Watching a walk: an animated SVG ([`svg::to_svg`]) and a single-file HTML viewer
+//! ([`html::to_html`]) of any run, drawn from an [`Animation`] recorded from the
+//! integrator's dense output ([`record`]).
+//!
+//! The renderers are pure functions from an [`Animation`] and [`RenderOptions`] to the
+//! file's text; only [`save`] touches the file system. Frames are stored per *physical*
+//! leg: leg A is the initial stance leg, leg B the initial swing leg (the simulator's
+//! stance/swing labels swap at every heel strike; the drawing must not).
+
+pub mod html;
+pub mod svg;
+
+use std::path::{Path, PathBuf};
+
+use biped_dynamics::{Model, ModelParams, Variant, WalkerState};
+use qpdw_control::{ControlVector, DisturbanceSchedule, StepResult, WalkingEpisode};
+use serde::{Deserialize, Serialize};
+
+use crate::{ExperimentError, io};
+
+/// What to simulate for an animation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AnimationSpec {
+    /// Knee-locked or knee-free walker.
+    pub variant: Variant,
+    /// Initial inter-thigh angle θ [rad] (card §5).
+    pub theta: f64,
+    /// Initial angular velocity ω [rad/s].
+    pub omega: f64,
+    /// Control vector (τ = 0: the passive walker).
+    pub tau: ControlVector,
+    /// Step cap.
+    pub max_steps: usize,
+    /// Steps pushed by the paper's hip disturbance (§4.4).
+    pub disturb_steps: Vec<usize>,
+    /// Frames per second sampled from the dense output (the HTML viewer uses them all).
+    pub fps: f64,
+    /// Caption drawn above the walker.
+    pub title: String,
+}
+
+impl AnimationSpec {
+    /// A knee-free walk from (θ, ω) under `tau` for `max_steps` steps, 60 frames per second.
+    pub fn new(theta: f64, omega: f64, tau: ControlVector, max_steps: usize) -> Self {
+        AnimationSpec {
+            variant: Variant::KneeFree,
+            theta,
+            omega,
+            tau,
+            max_steps,
+            disturb_steps: Vec::new(),
+            fps: 60.0,
+            title: String::new(),
+        }
+    }
+}
+
+/// Link lengths and the slope: all the drawing needs besides the frames.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Geometry {
+    /// Thigh length (hip to knee) [m].
+    pub thigh: f64,
+    /// Shank length (knee to ankle, the sole's lowest point along the shank) [m].
+    pub shank: f64,
+    /// Foot radius R [m]; the arc centre is R above the ankle along the shank.
+    pub radius: f64,
+    /// Slope ε [rad].
+    pub slope: f64,
+}
+
+/// One instant of the walk, per physical leg (index 0 = leg A, the initial stance leg).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Frame {
+    /// Time [s].
+    pub t: f64,
+    /// The step in progress: heel strikes before this instant (the exact heel-strike
+    /// frame already belongs to the new step).
+    pub step: usize,
+    /// Hip H in slope coordinates [m].
+    pub hip: [f64; 2],
+    /// Absolute thigh angles φ of legs A and B [rad] (e(φ) = (sin φ, −cos φ)).
+    pub thigh: [f64; 2],
+    /// Absolute shank angles of legs A and B [rad].
+    pub shank: [f64; 2],
+}
+
+/// The named points of both legs at one frame, in slope coordinates [m].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegPoints {
+    /// Hip H.
+    pub hip: [f64; 2],
+    /// Knees of legs A and B.
+    pub knee: [[f64; 2]; 2],
+    /// Ankles of legs A and B.
+    pub ankle: [[f64; 2]; 2],
+    /// Foot arc centres of legs A and B.
+    pub foot_centre: [[f64; 2]; 2],
+}
+
+fn along(p: [f64; 2], length: f64, phi: f64) -> [f64; 2] {
+    [p[0] + length * phi.sin(), p[1] - length * phi.cos()]
+}
+
+impl Frame {
+    /// Knees, ankles and foot centres from the hip and the segment angles.
+    pub fn points(&self, g: &Geometry) -> LegPoints {
+        let knee = [0, 1].map(|l| along(self.hip, g.thigh, self.thigh[l]));
+        let ankle = [0, 1].map(|l| along(knee[l], g.shank, self.shank[l]));
+        let foot_centre = [0, 1].map(|l| along(knee[l], g.shank - g.radius, self.shank[l]));
+        LegPoints {
+            hip: self.hip,
+            knee,
+            ankle,
+            foot_centre,
+        }
+    }
+
+    /// The stance leg (0 = A, 1 = B): legs alternate at every heel strike.
+    pub fn stance_leg(&self) -> usize {
+        self.step % 2
+    }
+}
+
+/// Heel strike n (n = 0: the initial condition) and its return-map observables.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepMark {
+    /// n.
+    pub n: usize,
+    /// t_n [s].
+    pub t: f64,
+    /// θ_n [rad].
+    pub theta: f64,
+    /// ω_n [rad/s].
+    pub omega: f64,
+    /// Whether heel strike n was a stumble.
+    pub stumble: bool,
+    /// Whether step n (from heel strike n to n + 1) was pushed.
+    pub pushed: bool,
+    /// x of the new stance foot's contact point (the footprint) [m].
+    pub contact_x: f64,
+}
+
+/// A hip push acting during step `step` from `start` to `end` [s].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PushWindow {
+    /// The pushed step.
+    pub step: usize,
+    /// Start [s].
+    pub start: f64,
+    /// End [s] (the push's end, or the heel strike that cut it short).
+    pub end: f64,
+}
+
+/// A recorded walk ready to draw.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Animation {
+    /// Caption.
+    pub title: String,
+    /// Walker variant.
+    pub variant: Variant,
+    /// Control vector.
+    pub tau: [f64; 4],
+    /// Link lengths and slope.
+    pub geometry: Geometry,
+    /// Frames in time order: t = 0, every 1/fps of the dense output, every heel strike
+    /// exactly, and the final instant.
+    pub frames: Vec<Frame>,
+    /// Heel strikes (n = 0 first).
+    pub steps: Vec<StepMark>,
+    /// Pushes.
+    pub pushes: Vec<PushWindow>,
+    /// How the walk ended (`max_steps`, `fall`, ...).
+    pub outcome: String,
+    /// Duration of the walk [s].
+    pub end_time: f64,
+    /// Successful heel strikes.
+    pub steps_walked: usize,
+    /// Distance walked by the hip [m].
+    pub distance: f64,
+}
+
+/// A frame of the exact state `s` in step `step`.
+fn frame_of(model: &Model, s: &WalkerState, step: usize) -> Frame {
+    frame_from(
+        s.t,
+        step,
+        &s.q,
+        model.pose(&s.q, s.stance_centre_x(model)).hip,
+    )
+}
+
+/// Physical-leg frame from the simulator's stance-first angles `q`.
+fn frame_from(t: f64, step: usize, q: &[f64; 4], hip: [f64; 2]) -> Frame {
+    let (stance, swing) = ([q[1], q[0]], [q[2], q[3]]);
+    let (a, b) = if step % 2 == 0 {
+        (stance, swing)
+    } else {
+        (swing, stance)
+    };
+    Frame {
+        t,
+        step,
+        hip,
+        thigh: [a[0], b[0]],
+        shank: [a[1], b[1]],
+    }
+}
+
+fn check_spec(spec: &AnimationSpec) -> Result<(), ExperimentError> {
+    if !(spec.fps.is_finite() && (1.0..=1000.0).contains(&spec.fps)) {
+        return Err(ExperimentError::Config {
+            field: "fps",
+            reason: format!("{} is not in [1, 1000]", spec.fps),
+        });
+    }
+    if spec.max_steps == 0 {
+        return Err(ExperimentError::Config {
+            field: "max_steps",
+            reason: "0: at least one step is needed".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The exact events of a walk: states at every heel strike and at the end.
+struct Events {
+    strikes: Vec<(WalkerState, bool)>,
+    end: Option<WalkerState>,
+    outcome: String,
+}
+
+fn run_steps(ep: &mut WalkingEpisode, spec: &AnimationSpec) -> Events {
+    let mut ev = Events {
+        strikes: Vec::new(),
+        end: None,
+        outcome: "max_steps".into(),
+    };
+    while ev.strikes.len() < spec.max_steps {
+        match ep.step(spec.tau) {
+            Ok(StepResult::Walked(cs)) => ev.strikes.push((cs.record.state, cs.record.stumble)),
+            Ok(StepResult::Failed(f)) => {
+                ev.end = Some(f.state);
+                ev.outcome = f.failure.name().to_string();
+                return ev;
+            }
+            Err(e) => {
+                // A numerical breakdown ends the walk at the last recorded sample.
+                ev.outcome = crate::error_reason(&e);
+                return ev;
+            }
+        }
+    }
+    ev.end = ev.strikes.last().map(|s| s.0);
+    ev
+}
+
+/// Simulates `spec` on `params` and records its animation.
+pub fn record(params: &ModelParams, spec: &AnimationSpec) -> Result<Animation, ExperimentError> {
+    check_spec(spec)?;
+    let model = params.check(spec.variant)?;
+    let schedule = DisturbanceSchedule::on_steps(spec.disturb_steps.iter().copied());
+    let push = schedule.push;
+    let mut ep = WalkingEpisode::new(model.clone(), spec.theta, spec.omega)?
+        .with_disturbances(schedule.clone())?
+        .with_trajectory(1.0 / spec.fps)?;
+    let initial = ep.run().state;
+    let ev = run_steps(&mut ep, spec);
+    let summary = ep.summary();
+
+    // Exact frames: the start, every heel strike (already in the new step) and the end.
+    let mut exact = vec![frame_of(&model, &initial, 0)];
+    for (k, (s, _)) in ev.strikes.iter().enumerate() {
+        exact.push(frame_of(&model, s, k + 1));
+    }
+    let strike_times: Vec<f64> = ev.strikes.iter().map(|(s, _)| s.t).collect();
+    let end_time = ev
+        .end
+        .map_or_else(|| ep.trajectory().last().map_or(0.0, |s| s.t), |s| s.t);
+    if let (Some(s), false) = (ev.end, ev.outcome == "max_steps") {
+        exact.push(frame_of(&model, &s, ev.strikes.len()));
+    }
+    // Dense samples, labelled by the heel strikes strictly before them (a sample on a
+    // boundary comes from the earlier segment), away from the exact frames.
+    let gap = 0.25 / spec.fps;
+    let samples = ep.trajectory().iter().filter_map(|s| {
+        let near = exact.iter().any(|f| (f.t - s.t).abs() < gap);
+        let step = strike_times.iter().filter(|&&t| t < s.t).count();
+        (!near && s.t <= end_time).then(|| frame_from(s.t, step, &s.q, s.pose.hip))
+    });
+    let mut frames: Vec<Frame> = samples.chain(exact.iter().copied()).collect();
+    frames.sort_by(|a, b| a.t.total_cmp(&b.t));
+
+    let mut steps = vec![StepMark {
+        n: 0,
+        t: initial.t,
+        theta: initial.theta(),
+        omega: initial.omega(&model),
+        stumble: false,
+        pushed: schedule.disturbs(0),
+        contact_x: initial.stance_centre_x(&model),
+    }];
+    for (k, (s, stumble)) in ev.strikes.iter().enumerate() {
+        steps.push(StepMark {
+            n: k + 1,
+            t: s.t,
+            theta: s.theta(),
+            omega: s.omega(&model),
+            stumble: *stumble,
+            pushed: schedule.disturbs(k + 1),
+            contact_x: s.stance_centre_x(&model),
+        });
+    }
+    let pushes = steps
+        .iter()
+        .filter(|m| m.pushed)
+        .filter_map(|m| {
+            let next = strike_times.get(m.n).copied().unwrap_or(end_time);
+            let start = m.t + push.delay;
+            let end = (start + push.duration).min(next);
+            (start < next).then_some(PushWindow {
+                step: m.n,
+                start,
+                end,
+            })
+        })
+        .collect();
+    Ok(Animation {
+        title: spec.title.clone(),
+        variant: spec.variant,
+        tau: spec.tau.to_array(),
+        geometry: Geometry {
+            thigh: params.thigh.length,
+            shank: params.shank.length,
+            radius: params.foot.radius,
+            slope: params.slope,
+        },
+        frames,
+        steps,
+        pushes,
+        outcome: ev.outcome,
+        end_time,
+        steps_walked: summary.steps_walked,
+        distance: summary.distance,
+    })
+}
+
+/// The file format of an animation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Format {
+    /// Animated SVG (SMIL), plays in a browser and inside Markdown.
+    Svg,
+    /// Single-file HTML viewer with controls and the return plot.
+    Html,
+}
+
+impl Format {
+    /// The format named by a file's extension (`.svg` or `.html`/`.htm`).
+    pub fn from_path(path: &Path) -> Result<Format, ExperimentError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("svg") => Ok(Format::Svg),
+            Some("html" | "htm") => Ok(Format::Html),
+            _ => Err(ExperimentError::Config {
+                field: "out",
+                reason: format!("{}: expected a .svg or .html file", path.display()),
+            }),
+        }
+    }
+}
+
+/// How an animation is played and drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RenderOptions {
+    /// Playback speed (1 = real time), 0.1 to 2.
+    pub speed: f64,
+    /// Frame rate of the SVG (at most the recorded one; heel strikes are always kept).
+    pub svg_fps: f64,
+    /// Seconds the final posture is held before the SVG loops.
+    pub hold: f64,
+    /// Drawing width [px].
+    pub width: u32,
+    /// Drawing height [px].
+    pub height: u32,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            speed: 1.0,
+            svg_fps: 30.0,
+            hold: 1.0,
+            width: 800,
+            height: 360,
+        }
+    }
+}
+
+impl RenderOptions {
+    /// Checks every field, naming a bad one.
+    pub fn check(&self) -> Result<(), ExperimentError> {
+        let bad = |field: &'static str, v: f64, range: &str| ExperimentError::Config {
+            field,
+            reason: format!("{v} is not in {range}"),
+        };
+        if !(self.speed.is_finite() && (0.1..=2.0).contains(&self.speed)) {
+            return Err(bad("speed", self.speed, "[0.1, 2]"));
+        }
+        if !(self.svg_fps.is_finite() && (1.0..=240.0).contains(&self.svg_fps)) {
+            return Err(bad("svg_fps", self.svg_fps, "[1, 240]"));
+        }
+        if !(self.hold.is_finite() && (0.0..=60.0).contains(&self.hold)) {
+            return Err(bad("hold", self.hold, "[0, 60]"));
+        }
+        for (field, v) in [("width", self.width), ("height", self.height)] {
+            if !(100..=10_000).contains(&v) {
+                return Err(bad(field, f64::from(v), "[100, 10000]"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The animation's file text in `format`.
+pub fn render(
+    anim: &Animation,
+    format: Format,
+    options: &RenderOptions,
+) -> Result<String, ExperimentError> {
+    match format {
+        Format::Svg => svg::to_svg(anim, options),
+        Format::Html => html::to_html(anim, options),
+    }
+}
+
+/// Records `spec`, renders it in the format of `path`'s extension and writes it
+/// atomically. Returns the animation and the file's size in bytes.
+pub fn save(
+    params: &ModelParams,
+    spec: &AnimationSpec,
+    options: &RenderOptions,
+    path: &Path,
+) -> Result<(Animation, usize), ExperimentError> {
+    let format = Format::from_path(path)?;
+    options.check()?;
+    let anim = record(params, spec)?;
+    let text = render(&anim, format, options)?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        io::ensure_dir(dir)?;
+    }
+    io::write_text_atomic(path, &text)?;
+    Ok((anim, text.len()))
+}
+
+/// As [`save`] for `out` a `.svg` or `.html` file; for any other `out` (a directory),
+/// writes both `out/animation.svg` and `out/animation.html` from one recording.
+/// Returns the animation and every file written with its size in bytes.
+pub fn save_all(
+    params: &ModelParams,
+    spec: &AnimationSpec,
+    options: &RenderOptions,
+    out: &Path,
+) -> Result<(Animation, Vec<(PathBuf, usize)>), ExperimentError> {
+    options.check()?;
+    let targets = match Format::from_path(out) {
+        Ok(f) => vec![(out.to_path_buf(), f)],
+        Err(_) => vec![
+            (out.join("animation.svg"), Format::Svg),
+            (out.join("animation.html"), Format::Html),
+        ],
+    };
+    let anim = record(params, spec)?;
+    let mut written = Vec::new();
+    for (path, format) in targets {
+        let text = render(&anim, format, options)?;
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            io::ensure_dir(dir)?;
+        }
+        io::write_text_atomic(&path, &text)?;
+        written.push((path, text.len()));
+    }
+    Ok((anim, written))
+}
+
+/// `x` with at most `decimals` decimals, without trailing zeros (`-0` written `0`).
+pub(crate) fn num(x: f64, decimals: usize) -> String {
+    let s = format!("{x:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" { "0".into() } else { s }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_short_and_rounded() {
+        assert_eq!(num(1.2300, 4), "1.23");
+        assert_eq!(num(-0.00001, 3), "0");
+        assert_eq!(num(12.0, 3), "12");
+        assert_eq!(num(-1.23456789, 5), "-1.23457");
+    }
+
+    #[test]
+    fn format_follows_the_extension() {
+        assert_eq!(
+            Format::from_path(Path::new("a/b.SVG")).unwrap(),
+            Format::Svg
+        );
+        assert_eq!(
+            Format::from_path(Path::new("b.html")).unwrap(),
+            Format::Html
+        );
+        assert!(Format::from_path(Path::new("b.png")).is_err());
+        assert!(Format::from_path(Path::new("b")).is_err());
+    }
+
+    #[test]
+    fn options_name_the_bad_field() {
+        let o = RenderOptions {
+            speed: 3.0,
+            ..RenderOptions::default()
+        };
+        let e = o.check().unwrap_err().to_string();
+        assert!(e.contains("speed") && e.contains('3'), "{e}");
+        assert!(RenderOptions::default().check().is_ok());
+    }
+}

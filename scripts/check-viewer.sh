@@ -1,0 +1,95 @@
+#!/usr/bin/env bash
+# Real-browser check of `qpdw animate`: headless Chromium (Debian's package, installed if
+# missing; needs root for that) takes screenshots of the HTML viewer at two instants (the
+# viewer honours `#t=SECONDS`) and of the animated SVG, then checks that no image is blank
+# and that the two instants differ. Usage: scripts/check-viewer.sh [OUT_DIR]
+# (default docs/figures). TAU overrides the control vector (default: the learned τ̄ named
+# in docs/results.md).
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+OUT=${1:-$ROOT/docs/figures}
+mkdir -p "$OUT"
+if ! command -v chromium >/dev/null 2>&1; then
+  if [ "$(id -u)" -ne 0 ]; then
+    echo "check-viewer: chromium is missing and installing it needs root" >&2
+    exit 1
+  fi
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
+fi
+TAU=${TAU:-$(grep -o -- '--tau [0-9.,-]*' "$ROOT/docs/results.md" 2>/dev/null | head -1 | cut -d' ' -f2 || true)}
+TAU=${TAU:-2.17,0.126,0.90,0.158}
+WORK=$(mktemp -d)
+trap 'rm -rf "$WORK"' EXIT
+cd "$ROOT"
+cargo build --release -q -p qpdw-experiments --bin qpdw
+QPDW=$ROOT/target/release/qpdw
+"$QPDW" animate --tau "$TAU" --disturb-steps 4,8 --max-steps 12 --out "$WORK/walk.html"
+"$QPDW" animate --tau "$TAU" --max-steps 12 --out "$WORK/walk.svg"
+
+shot() { # URL PNG WIDTH,HEIGHT
+  chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
+    --disable-background-networking --disable-component-update --disable-sync \
+    --user-data-dir="$(mktemp -d -p "$WORK")" --hide-scrollbars --window-size="$3" \
+    --virtual-time-budget=2000 --screenshot="$2" "$1" >"$WORK/chromium.log" 2>&1 || {
+    cat "$WORK/chromium.log" >&2
+    return 1
+  }
+}
+shot "file://$WORK/walk.html#t=0.5" "$OUT/viewer_t0.5.png" 1240,780
+shot "file://$WORK/walk.html#t=4.0" "$OUT/viewer_t4.png" 1240,780
+# The SVG plays for 2 s of virtual time before the screenshot.
+shot "file://$WORK/walk.svg" "$OUT/animation_svg.png" 800,360
+
+python3 - "$OUT/viewer_t0.5.png" "$OUT/viewer_t4.png" "$OUT/animation_svg.png" <<'PY'
+import struct, sys, zlib
+
+def decode(path):
+    """8-bit RGB/RGBA PNG → (width, height, rows of RGB tuples)."""
+    data = open(path, "rb").read()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path}: not a PNG"
+    pos, idat, hdr = 8, b"", None
+    while pos < len(data):
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + n]
+        if kind == b"IHDR":
+            hdr = struct.unpack(">IIBBBBB", body)
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + n
+    w, h, depth, colour = hdr[0], hdr[1], hdr[2], hdr[3]
+    assert depth == 8 and colour in (2, 6), f"{path}: unsupported PNG ({depth}, {colour})"
+    bpp = 3 if colour == 2 else 4
+    raw, stride, prev, rows, i = zlib.decompress(idat), w * bpp, bytearray(w * bpp), [], 0
+    for _ in range(h):
+        f, line = raw[i], bytearray(raw[i + 1:i + 1 + stride])
+        i += 1 + stride
+        for x in range(stride):
+            a = line[x - bpp] if x >= bpp else 0
+            b = prev[x]
+            c = prev[x - bpp] if x >= bpp else 0
+            if f == 1: line[x] = (line[x] + a) & 255
+            elif f == 2: line[x] = (line[x] + b) & 255
+            elif f == 3: line[x] = (line[x] + (a + b) // 2) & 255
+            elif f == 4:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                pr = a if pa <= pb and pa <= pc else (b if pb <= pc else c)
+                line[x] = (line[x] + pr) & 255
+        rows.append([tuple(line[x:x + 3]) for x in range(0, stride, bpp)])
+        prev = line
+    return w, h, rows
+
+images = [decode(p) for p in sys.argv[1:]]
+for path, (w, h, rows) in zip(sys.argv[1:], images):
+    pixels = [p for r in rows for p in r]
+    colours = len(set(pixels))
+    dark = sum(1 for p in pixels if sum(p) < 600) / len(pixels)
+    print(f"{path}: {w}x{h}, {colours} colours, {100 * dark:.1f} % non-light pixels")
+    assert colours >= 20 and dark >= 0.01, f"{path} looks blank"
+(_, _, a), (_, _, b) = images[0], images[1]
+changed = sum(1 for ra, rb in zip(a, b) for pa, pb in zip(ra, rb) if pa != pb)
+print(f"viewer at t=0.5 s and t=4 s differ in {changed} pixels")
+assert changed >= 500, "the two instants look the same"
+print("check-viewer: ok")
+PY
