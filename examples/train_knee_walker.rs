@@ -8,13 +8,15 @@
 //! This example demonstrates: stage 1 (finding ωˢ with the knee-locked walker), online
 //! learning of the intermittent controller's τ̄ with `pg-rl` on the knee-free walker,
 //! and the deterministic evaluation of the learned gait (steps, ⟨θ_n⟩, c_mt) with the
-//! figures of the paper's Fig. 8–10.
+//! figures of the paper's Fig. 8–10, and the learned gait animated
+//! (`figures/learned_gait.html`, a viewer to open in a browser, and `learned_gait.svg`).
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use qpdw::biped_dynamics::ModelParams;
 use qpdw::qpdw_control::{ControlVector, WalkerEnvConfig};
+use qpdw::qpdw_experiments::animate::{self, AnimationSpec, RenderOptions};
 use qpdw::qpdw_experiments::figures::{self, Outputs};
 use qpdw::qpdw_experiments::learning::{self, Preset, TrainConfig};
 use qpdw::qpdw_experiments::{progress, stage1, walks};
@@ -89,6 +91,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         walks::steady_theta(&gait.summary.steps).map_or("–".into(), |t| format!("{t:.3} rad")),
         energy.c_mt.map_or("–".into(), |c| format!("{c:.3}"))
     );
+    // The learned gait animated: open the HTML file in a browser to watch it.
+    let spec = AnimationSpec {
+        title: format!("Learned gait (recommended learner, seed {seed}, 500 episodes)"),
+        ..AnimationSpec::new(env.theta0, env.omega0, tau, 50)
+    };
+    let (_, files) = animate::save_pair(
+        &params,
+        &spec,
+        &RenderOptions::default(),
+        &out.figures,
+        "learned_gait",
+    )?;
+    for (path, bytes) in &files {
+        println!("animation: {} ({} kB)", path.display(), bytes / 1000);
+    }
     println!(
         "figures in {} (total {:.2} s)",
         out.figures.display(),

@@ -57,7 +57,7 @@ fn posture(model: &Model, state: &WalkerState, step: usize) -> [[f64; 2]; 5] {
     let p: Pose = model.pose(&state.q, state.stance_centre_x(model));
     let stance = [p.stance_knee, p.stance_ankle];
     let swing = [p.swing_knee, p.swing_ankle];
-    let (a, b) = if step % 2 == 0 {
+    let (a, b) = if step.is_multiple_of(2) {
         (stance, swing)
     } else {
         (swing, stance)

@@ -95,6 +95,8 @@ pub fn run(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Exper
     };
     let mut md = String::new();
     header(&mut md, params, config);
+    // The animations go here, at the top, once the learned gait is known.
+    let animations_at = md.len();
 
     // Stage 1.
     let s1 = figures::stage1(params, &out)?;
@@ -196,6 +198,7 @@ pub fn run(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Exper
     let tau = ControlVector::from_array(tau_bar)?;
     let gait = figures::gait(params, &env, tau, &out)?;
     lap("learned gait", &mut timings);
+    let animations = section_animations(params, &env, tau, &out, *preset, run.seed)?;
     section_gait(&mut md, *preset, run.seed, &tau, &gait, summary);
     section_energy(&mut md, params, &gait);
 
@@ -287,6 +290,7 @@ pub fn run(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Exper
             &format!("`qpdw {name} {tau_arg}`"),
         );
     }
+    md.insert_str(animations_at, &animations);
     let path = config.dir.join("results.md");
     io::write_text_atomic(&path, &md)?;
     Ok(path)
@@ -491,6 +495,55 @@ fn f3(x: f64) -> String {
 
 fn opt3(x: Option<f64>) -> String {
     x.map_or("–".to_string(), f3)
+}
+
+/// The learned gait and the passive knee walker's failure as animated SVGs (and the
+/// learned gait's HTML viewer), with the Markdown that shows them.
+fn section_animations(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    tau: ControlVector,
+    out: &Outputs,
+    preset: Preset,
+    seed: u64,
+) -> Result<String, ExperimentError> {
+    use crate::animate::{self, AnimationSpec, RenderOptions};
+    let options = RenderOptions::default();
+    let learned = AnimationSpec {
+        title: format!(
+            "Learned gait ({} learner, seed {seed}, τ̄ after 500 episodes)",
+            preset.name()
+        ),
+        ..AnimationSpec::new(env.theta0, env.omega0, tau, 50)
+    };
+    let (gait, _) = animate::save_pair(params, &learned, &options, &out.figures, "learned_gait")?;
+    let passive = AnimationSpec {
+        title: "Passive knee walker (τ = 0)".into(),
+        ..AnimationSpec::new(env.theta0, env.omega0, ControlVector::ZERO, 50)
+    };
+    let p = animate::record(params, &passive)?;
+    let svg = animate::svg::to_svg(&p, &options)?;
+    io::write_text_atomic(out.figures.join("passive_knee.svg"), &svg)?;
+    let t = tau.to_array();
+    Ok(format!(
+        "![the learned gait, animated](figures/learned_gait.svg)\n\n\
+         The learned gait in real time: {} steps ({}), {:.2} m in {:.1} s. Open \
+         [`figures/learned_gait.html`](figures/learned_gait.html) in a browser for the \
+         viewer (play/pause, time slider, speed, step-by-step, θ_n/ω_n return maps), or \
+         write it with `qpdw animate --tau {:.4},{:.4},{:.4},{:.4} --out walk.html`.\n\n\
+         ![the passive knee walker, animated](figures/passive_knee.svg)\n\n\
+         The passive knee walker (τ = 0) from the same start: {} after {} steps.\n\n",
+        gait.steps_walked,
+        gait.outcome,
+        gait.distance,
+        gait.end_time,
+        t[0],
+        t[1],
+        t[2],
+        t[3],
+        p.outcome.replace('_', " "),
+        p.steps_walked,
+    ))
 }
 
 fn tau_str(t: &[f64; 4]) -> String {

@@ -192,7 +192,7 @@ fn frame_of(model: &Model, s: &WalkerState, step: usize) -> Frame {
 /// Physical-leg frame from the simulator's stance-first angles `q`.
 fn frame_from(t: f64, step: usize, q: &[f64; 4], hip: [f64; 2]) -> Frame {
     let (stance, swing) = ([q[1], q[0]], [q[2], q[3]]);
-    let (a, b) = if step % 2 == 0 {
+    let (a, b) = if step.is_multiple_of(2) {
         (stance, swing)
     } else {
         (swing, stance)
@@ -473,16 +473,44 @@ pub fn save_all(
         ],
     };
     let anim = record(params, spec)?;
+    let written = write_targets(&anim, options, targets)?;
+    Ok((anim, written))
+}
+
+/// Records `spec` once and writes both `dir/name.svg` and `dir/name.html`. Returns the
+/// animation and the files written with their sizes in bytes.
+pub fn save_pair(
+    params: &ModelParams,
+    spec: &AnimationSpec,
+    options: &RenderOptions,
+    dir: &Path,
+    name: &str,
+) -> Result<(Animation, Vec<(PathBuf, usize)>), ExperimentError> {
+    options.check()?;
+    let anim = record(params, spec)?;
+    let targets = vec![
+        (dir.join(format!("{name}.svg")), Format::Svg),
+        (dir.join(format!("{name}.html")), Format::Html),
+    ];
+    let written = write_targets(&anim, options, targets)?;
+    Ok((anim, written))
+}
+
+fn write_targets(
+    anim: &Animation,
+    options: &RenderOptions,
+    targets: Vec<(PathBuf, Format)>,
+) -> Result<Vec<(PathBuf, usize)>, ExperimentError> {
     let mut written = Vec::new();
     for (path, format) in targets {
-        let text = render(&anim, format, options)?;
+        let text = render(anim, format, options)?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             io::ensure_dir(dir)?;
         }
         io::write_text_atomic(&path, &text)?;
         written.push((path, text.len()));
     }
-    Ok((anim, written))
+    Ok(written)
 }
 
 /// `x` with at most `decimals` decimals, without trailing zeros (`-0` written `0`).

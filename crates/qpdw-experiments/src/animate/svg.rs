@@ -325,10 +325,9 @@ pub fn to_svg(anim: &Animation, options: &RenderOptions) -> Result<String, Exper
     if anim.outcome != "max_steps" {
         let _ = write!(
             s,
-            "<text x=\"{}\" y=\"{}\" font-size=\"28\" font-weight=\"bold\" \
-             text-anchor=\"middle\" fill=\"{PUSH_COLOUR}\" opacity=\"0\">{}{}</text>",
-            num(0.5 * w, 1),
-            num(0.3 * h, 1),
+            "<text x=\"{}\" y=\"34\" font-size=\"26\" font-weight=\"bold\" \
+             text-anchor=\"end\" fill=\"{PUSH_COLOUR}\" opacity=\"0\">{}{}</text>",
+            num(w - 14.0, 1),
             clock.blink(&[anim.end_time]),
             escape(&anim.outcome.replace('_', " "))
         );

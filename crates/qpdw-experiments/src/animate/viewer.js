@@ -114,8 +114,8 @@
     ctx.fillText("t = " + s.t.toFixed(3) + " s   step " + s.step + "   stance leg " + "AB"[s.step % 2], 12, 22);
     if (pushing(s.t)) { ctx.fillStyle = PUSH; ctx.fillText("push", 12, 42); }
     if (s.t >= T && D.outcome !== "max_steps") {
-      ctx.fillStyle = PUSH; ctx.font = "bold 28px sans-serif"; ctx.textAlign = "center";
-      ctx.fillText(D.outcome.replace(/_/g, " "), 0.5 * W, 0.3 * H); ctx.textAlign = "left";
+      ctx.fillStyle = PUSH; ctx.font = "bold 26px sans-serif"; ctx.textAlign = "right";
+      ctx.fillText(D.outcome.replace(/_/g, " "), W - 14, 34); ctx.textAlign = "left";
     }
   }
 

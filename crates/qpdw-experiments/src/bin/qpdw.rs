@@ -86,6 +86,9 @@ struct AnimateArgs {
     /// Frames per second sampled from the integrator's dense output.
     #[arg(long, default_value_t = 60.0)]
     fps: f64,
+    /// Caption (default: names the variant).
+    #[arg(long)]
+    title: Option<String>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -546,7 +549,10 @@ fn animate(params: &ModelParams, a: &AnimateArgs, seed: u64, out: &std::path::Pa
         variant,
         disturb_steps: a.disturb_steps.clone(),
         fps: a.fps,
-        title: format!("qpdw walk: {} walker", variant_name(variant)),
+        title: a
+            .title
+            .clone()
+            .unwrap_or_else(|| format!("qpdw walk: {} walker", variant_name(variant))),
         ..AnimationSpec::new(env.theta0, env.omega0, tau, a.max_steps)
     };
     let options = RenderOptions {
