@@ -137,9 +137,8 @@ fn assert_posture(got: [[f64; 2]; 5], want: [[f64; 2]; 5], what: &str) {
     }
 }
 
-fn check_svg(tau: [f64; 4], max_steps: usize, pushes: &[usize]) -> Animation {
+fn check_svg(s: AnimationSpec) -> Animation {
     let params = ModelParams::default();
-    let s = spec(tau, max_steps, pushes);
     let anim = animate::record(&params, &s).unwrap();
     let options = RenderOptions::default();
     let text = svg::to_svg(&anim, &options).unwrap();
@@ -197,16 +196,30 @@ fn check_svg(tau: [f64; 4], max_steps: usize, pushes: &[usize]) -> Animation {
 
 #[test]
 fn svg_of_the_learned_gait_starts_and_ends_in_the_simulated_postures() {
-    let anim = check_svg(LEARNED, 8, &[3]);
+    let anim = check_svg(spec(LEARNED, 8, &[3]));
     assert_eq!(anim.pushes.len(), 1);
 }
 
 #[test]
 fn svg_of_the_passive_walker_ends_in_its_failure_posture() {
-    let anim = check_svg([0.0; 4], 50, &[]);
+    let anim = check_svg(spec([0.0; 4], 50, &[]));
     // The passive knee walker does not walk 50 steps (paper §4.1).
     assert_ne!(anim.outcome, "max_steps");
     assert!(anim.steps_walked < 50);
+}
+
+#[test]
+fn svg_of_the_knee_locked_walker_keeps_its_knees_straight() {
+    let anim = check_svg(AnimationSpec {
+        variant: biped_dynamics::Variant::KneeLocked,
+        ..spec([0.0; 4], 6, &[])
+    });
+    let kmin = ModelParams::default().knee.min;
+    for f in &anim.frames {
+        for l in 0..2 {
+            approx::assert_abs_diff_eq!(f.thigh[l] - f.shank[l], kmin, epsilon = 1e-9);
+        }
+    }
 }
 
 #[test]
