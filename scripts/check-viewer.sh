@@ -41,6 +41,17 @@ shot "file://$WORK/walk.html#t=4.0" "$OUT/viewer_t4.png" 1240,780
 # The SVG plays for 2 s of virtual time before the screenshot.
 shot "file://$WORK/walk.svg" "$OUT/animation_svg.png" 800,360
 
+# The viewer's script ran: it filled in the readout for the instant of the URL hash.
+chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
+  --disable-background-networking --disable-component-update --disable-sync \
+  --user-data-dir="$(mktemp -d -p "$WORK")" --virtual-time-budget=2000 \
+  --dump-dom "file://$WORK/walk.html#t=4.0" >"$WORK/dom.html" 2>"$WORK/chromium.log"
+grep -o '<p id="readout">[^<]*' "$WORK/dom.html" | sed 's/<p id="readout">/viewer readout at t=4 s: /'
+grep -q '<p id="readout">step [0-9]' "$WORK/dom.html" || {
+  echo "check-viewer: the viewer's script did not run" >&2
+  exit 1
+}
+
 python3 - "$OUT/viewer_t0.5.png" "$OUT/viewer_t4.png" "$OUT/animation_svg.png" <<'PY'
 import struct, sys, zlib
 
