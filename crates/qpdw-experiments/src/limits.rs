@@ -137,14 +137,17 @@ pub fn initial_condition(theta: f64, omega: f64) -> Result<(), LimitError> {
     Ok(())
 }
 
-/// A `simulate` run: initial condition, step cap and pushed steps.
+/// A `simulate` run: the (θ, ω) initial condition when the run starts from one (a
+/// full-state start is checked by the simulator itself, model §5), step cap and pushed
+/// steps.
 pub fn simulate(
-    theta: f64,
-    omega: f64,
+    theta_omega: Option<(f64, f64)>,
     max_steps: usize,
     pushes: &[usize],
 ) -> Result<(), LimitError> {
-    initial_condition(theta, omega)?;
+    if let Some((theta, omega)) = theta_omega {
+        initial_condition(theta, omega)?;
+    }
     count("max-steps", max_steps, 1, MAX_SIM_STEPS)?;
     pushes_within(pushes, max_steps)
 }
@@ -306,11 +309,12 @@ mod tests {
 
     #[test]
     fn numbers_are_refused_outside_their_ranges() {
-        assert!(simulate(0.5, 1.0, 50, &[10]).is_ok());
-        assert!(simulate(0.5, 1e300, 50, &[]).is_err());
-        assert!(simulate(4.0, 1.0, 50, &[]).is_err());
-        assert!(simulate(0.5, 1.0, 1_000_000_000, &[]).is_err());
-        assert!(simulate(0.5, 1.0, 50, &[51]).is_err());
+        assert!(simulate(Some((0.5, 1.0)), 50, &[10]).is_ok());
+        assert!(simulate(Some((0.5, 1e300)), 50, &[]).is_err());
+        assert!(simulate(Some((4.0, 1.0)), 50, &[]).is_err());
+        assert!(simulate(Some((0.5, 1.0)), 1_000_000_000, &[]).is_err());
+        assert!(simulate(Some((0.5, 1.0)), 50, &[51]).is_err());
+        assert!(simulate(None, 50, &[]).is_ok());
         assert!(continuation_to(0.08, 0.03).is_ok());
         for bad in [-1.0, 0.03, 2.0, f64::NAN] {
             assert!(continuation_to(bad, 0.03).is_err(), "{bad}");

@@ -180,7 +180,7 @@ proptest! {
             prop_assert!((1..=limits::MAX_EPISODES).contains(&episodes));
             prop_assert!(seeds * episodes * presets <= limits::MAX_TOTAL_EPISODES);
         }
-        match limits::simulate(theta, omega, steps, &pushes) {
+        match limits::simulate(Some((theta, omega)), steps, &pushes) {
             Ok(()) => {
                 prop_assert!(theta.abs() < std::f64::consts::PI);
                 prop_assert!(omega.abs() <= limits::MAX_ABS_OMEGA);

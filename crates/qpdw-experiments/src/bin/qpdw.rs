@@ -58,6 +58,39 @@ struct GaitArgs {
     tau: Option<Vec<f64>>,
 }
 
+/// `qpdw animate`: what to walk and how to play it.
+#[derive(clap::Args, Debug, Clone)]
+struct AnimateArgs {
+    /// Control vector amp,dur,flex,ext (knee-free default: the learned τ̄ as for `gait`;
+    /// knee-locked default: 0).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    tau: Option<Vec<f64>>,
+    /// Model variant.
+    #[arg(long, value_enum, default_value = "free")]
+    variant: VariantArg,
+    /// Initial inter-thigh angle θ [rad] (default: stage 1's θ = π/6).
+    #[arg(long, allow_negative_numbers = true)]
+    theta: Option<f64>,
+    /// Initial angular velocity ω [rad/s] (default: stage 1's ωˢ).
+    #[arg(long, allow_negative_numbers = true)]
+    omega: Option<f64>,
+    /// Steps pushed by the paper's disturbance.
+    #[arg(long, value_delimiter = ',')]
+    disturb_steps: Vec<usize>,
+    /// Step cap.
+    #[arg(long, default_value_t = 50)]
+    max_steps: usize,
+    /// Playback speed, 0.1 to 2 (1 = real time).
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+    /// Frames per second sampled from the integrator's dense output.
+    #[arg(long, default_value_t = 60.0)]
+    fps: f64,
+    /// Caption (default: names the variant).
+    #[arg(long)]
+    title: Option<String>,
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Stage 1 (§2.1): knee-locked scan of ω from 0 to π at θ = π/6.
@@ -183,6 +216,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Animated SVG or single-file HTML viewer of one walk: --out FILE.svg|FILE.html
+    /// (with a directory, both OUT/animation.svg and OUT/animation.html).
+    Animate(AnimateArgs),
     /// Everything: writes DIR/results.md, DIR/figures, DIR/data (DIR = docs by default).
     Report {
         /// Output root.
@@ -298,7 +334,7 @@ fn check_limits(cli: &Cli) -> Result<()> {
             disturb_steps,
             ..
         } => {
-            limits::simulate(*theta, *omega, *max_steps, disturb_steps)?;
+            limits::simulate(theta.zip(*omega), *max_steps, disturb_steps)?;
             slope.map(limits::slope).transpose()?;
         }
         Command::Basin { n, max_steps, .. } => limits::basin(*n, *max_steps)?,
@@ -340,13 +376,18 @@ fn run(cli: Cli) -> Result<()> {
             .context("cannot set the thread count")?;
     }
     let params = load_params(&cli)?;
+    // `animate --out` names one file (written atomically), or a directory for both
+    // formats: nothing to stage.
+    if let Command::Animate(args) = &cli.command {
+        return animate(&params, args, cli.seed, &cli.out);
+    }
     // Results go to a staging directory, moved into --out only when the command
     // succeeded: a failed run leaves no result files (checkpoints are not staged).
     let staged = io::StagedDir::new(&cli.out)?;
     let out = Outputs::under(staged.path());
     if !matches!(
         cli.command,
-        Command::Simulate { .. } | Command::Report { .. }
+        Command::Simulate { .. } | Command::Report { .. } | Command::Animate(_)
     ) {
         io::ensure_dir(&out.data)?;
         io::ensure_dir(&out.figures)?;
@@ -549,6 +590,7 @@ fn run(cli: Cli) -> Result<()> {
             disturb_steps,
             *json,
         )?,
+        Command::Animate(args) => animate(&params, args, cli.seed, &cli.out)?,
         Command::Report {
             dir,
             seeds,
@@ -603,6 +645,63 @@ fn start_of(theta: Option<f64>, omega: Option<f64>, state: Option<&[f64]>) -> Re
             Ok(Start::ThetaOmega(theta, omega))
         }
         _ => bail!("give either --theta and --omega, or --state"),
+    }
+}
+
+fn animate(params: &ModelParams, a: &AnimateArgs, seed: u64, out: &std::path::Path) -> Result<()> {
+    use qpdw_experiments::animate::{self, AnimationSpec, RenderOptions};
+    let variant = match a.variant {
+        VariantArg::Locked => Variant::KneeLocked,
+        VariantArg::Free => Variant::KneeFree,
+    };
+    let env = match (a.theta, a.omega) {
+        (Some(theta), Some(omega)) => WalkerEnvConfig {
+            theta0: theta,
+            omega0: omega,
+            ..WalkerEnvConfig::default()
+        },
+        (theta, omega) => {
+            let e = env_of(params)?;
+            WalkerEnvConfig {
+                theta0: theta.unwrap_or(e.theta0),
+                omega0: omega.unwrap_or(e.omega0),
+                ..e
+            }
+        }
+    };
+    let tau = match (&a.tau, variant) {
+        (None, Variant::KneeLocked) => ControlVector::ZERO,
+        (tau, _) => learned_tau(params, &env, &GaitArgs { tau: tau.clone() }, seed)?,
+    };
+    let spec = AnimationSpec {
+        variant,
+        disturb_steps: a.disturb_steps.clone(),
+        fps: a.fps,
+        title: a
+            .title
+            .clone()
+            .unwrap_or_else(|| format!("qpdw walk: {} walker", variant_name(variant))),
+        ..AnimationSpec::new(env.theta0, env.omega0, tau, a.max_steps)
+    };
+    let options = RenderOptions {
+        speed: a.speed,
+        ..RenderOptions::default()
+    };
+    let (anim, files) = animate::save_all(params, &spec, &options, out)?;
+    println!(
+        "{} steps ({}), {:.3} m in {:.2} s",
+        anim.steps_walked, anim.outcome, anim.distance, anim.end_time
+    );
+    for (path, bytes) in files {
+        println!("wrote {} ({:.0} kB)", path.display(), bytes as f64 / 1000.0);
+    }
+    Ok(())
+}
+
+fn variant_name(v: Variant) -> &'static str {
+    match v {
+        Variant::KneeLocked => "knee-locked",
+        _ => "knee-free",
     }
 }
 
