@@ -282,7 +282,7 @@ impl Checkpoint {
             return Err(bad_sum("identity_checksum"));
         }
         if let Some((field, checkpoint, run)) =
-            first_difference(&to_value(&self.identity)?, &to_value(expected)?, "")
+            identity_difference(&to_value(&self.identity)?, &to_value(expected)?)
         {
             return Err(CheckpointError::Mismatch {
                 path: path.to_path_buf(),
@@ -390,6 +390,21 @@ fn canonical(v: &Value, out: &mut String) {
     }
 }
 
+/// The first difference of two identities, looking at what a user sets first (seed,
+/// training settings with the preset, parameters, variant) before what follows from them
+/// (the preset's learner configuration), then at anything else.
+fn identity_difference(a: &Value, b: &Value) -> Option<(String, String, String)> {
+    const ORDER: [&str; 5] = ["seed", "train", "params", "variant", "learner"];
+    ORDER
+        .iter()
+        .find_map(|&k| match (a.get(k), b.get(k)) {
+            (Some(p), Some(q)) => first_difference(p, q, k),
+            (None, None) => None,
+            (p, q) => Some((k.to_string(), show(p), show(q))),
+        })
+        .or_else(|| first_difference(a, b, ""))
+}
+
 /// The first leaf (in key order) where `a` and `b` differ: its path and both values.
 fn first_difference(a: &Value, b: &Value, at: &str) -> Option<(String, String, String)> {
     let join = |k: &str| {
@@ -453,6 +468,13 @@ mod tests {
             Some(("params.hip_mass".into(), "4.0".into(), "5.0".into()))
         );
         assert_eq!(first_difference(&a, &a, ""), None);
+        // The preset is named rather than the learner settings that follow from it.
+        let x = json!({"learner": {"alpha_p": 0.15}, "train": {"preset": "recommended"}});
+        let y = json!({"learner": {"alpha_p": 0.01}, "train": {"preset": "paper"}});
+        assert_eq!(
+            identity_difference(&x, &y).map(|d| d.0),
+            Some("train.preset".into())
+        );
         let c = json!({"params": {"hip_mass": 4.0, "slope": 0.03}});
         assert_eq!(
             first_difference(&a, &c, "").map(|d| d.0),

@@ -99,7 +99,7 @@ fn a_checkpoint_relabelled_as_another_preset_or_seed_is_refused() {
     std::fs::copy(&path, learning::checkpoint_path(&dir, Preset::Paper, SEED)).unwrap();
     let err = resume(&dir, &ModelParams::default(), Preset::Paper, SEED);
     assert!(
-        matches!(&err, ExperimentError::Checkpoint(CheckpointError::Mismatch { field, .. }) if field.contains("preset") || field.starts_with("learner")),
+        matches!(&err, ExperimentError::Checkpoint(CheckpointError::Mismatch { field, .. }) if field == "train.preset"),
         "{err}"
     );
     std::fs::copy(
