@@ -367,4 +367,82 @@ fn invalid_settings_name_the_field() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("out") && e.contains("x.png"), "{e}");
+    let e = animate::save_all(&params, &s, &RenderOptions::default(), "x.png".as_ref())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("x.png"), "{e}");
+    // A directory gets both files, from one recording.
+    let dir = std::env::temp_dir().join(format!("qpdw-animate-{}", std::process::id()));
+    let (_, files) = animate::save_all(&params, &s, &RenderOptions::default(), &dir).unwrap();
+    let names: Vec<_> = files.iter().map(|(p, _)| p.file_name().unwrap()).collect();
+    assert_eq!(names, ["animation.svg", "animation.html"]);
+    for (path, bytes) in &files {
+        assert_eq!(std::fs::metadata(path).unwrap().len() as usize, *bytes);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Key times of every SMIL animation in `text` (each list must be usable by a browser).
+fn all_key_times(text: &str) -> Vec<(String, Vec<f64>, usize)> {
+    let doc = roxmltree::Document::parse(text).expect("well-formed XML");
+    doc.descendants()
+        .filter(|n| n.has_tag_name("animate") || n.has_tag_name("animateTransform"))
+        .map(|n| {
+            let keys = floats(n.attribute("keyTimes").unwrap());
+            let values = n.attribute("values").unwrap().split(';').count();
+            (n.attribute("calcMode").unwrap().to_string(), keys, values)
+        })
+        .collect()
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(12))]
+
+    /// Any walk, any playback settings: the SVG parses and every animation's key times
+    /// start at 0 and never decrease (strictly increase for the linear body and camera
+    /// animations, ending at 1), one value per key; the viewer's frames are in time order.
+    #[test]
+    fn every_walk_gives_valid_smil_and_ordered_frames(
+        theta in 0.3f64..0.8,
+        omega in 0.5f64..1.8,
+        amp in 0.0f64..3.0,
+        dur in 0.05f64..0.3,
+        flex in 0.0f64..1.5,
+        ext in 0.0f64..0.5,
+        max_steps in 1usize..7,
+        pushes in proptest::collection::vec(0usize..7, 0..3),
+        fps in 10.0f64..120.0,
+        svg_fps in 5.0f64..60.0,
+        speed in 0.1f64..2.0,
+        hold in 0.0f64..2.0,
+    ) {
+        let s = AnimationSpec {
+            disturb_steps: pushes,
+            fps,
+            ..AnimationSpec::new(
+                theta,
+                omega,
+                ControlVector::from_array([amp, dur, flex, ext]).unwrap(),
+                max_steps,
+            )
+        };
+        let anim = animate::record(&ModelParams::default(), &s).unwrap();
+        let options = RenderOptions { speed, svg_fps, hold, ..RenderOptions::default() };
+        let text = svg::to_svg(&anim, &options).unwrap();
+        for (mode, keys, values) in all_key_times(&text) {
+            proptest::prop_assert_eq!(keys[0], 0.0);
+            proptest::prop_assert_eq!(keys.len(), values);
+            proptest::prop_assert!(keys.iter().all(|k| (0.0..=1.0).contains(k)));
+            if mode == "linear" {
+                proptest::prop_assert!(keys.windows(2).all(|w| w[0] < w[1]), "{:?}", keys);
+                proptest::prop_assert_eq!(*keys.last().unwrap(), 1.0);
+            } else {
+                proptest::prop_assert!(keys.windows(2).all(|w| w[0] <= w[1]), "{:?}", keys);
+            }
+        }
+        proptest::prop_assert!(anim.frames.windows(2).all(|w| w[0].t < w[1].t));
+        approx::assert_abs_diff_eq!(anim.frames.last().unwrap().t, anim.end_time);
+        let data = html::extract_data(&html::to_html(&anim, &options).unwrap()).unwrap();
+        proptest::prop_assert_eq!(data.frames.len(), anim.frames.len());
+    }
 }

@@ -455,7 +455,8 @@ pub fn save(
     Ok((anim, text.len()))
 }
 
-/// As [`save`] for `out` a `.svg` or `.html` file; for any other `out` (a directory),
+/// As [`save`] for `out` a `.svg` or `.html` file; for a directory (a path without an
+/// extension, or an existing directory; other extensions are an error),
 /// writes both `out/animation.svg` and `out/animation.html` from one recording.
 /// Returns the animation and every file written with its size in bytes.
 pub fn save_all(
@@ -467,6 +468,8 @@ pub fn save_all(
     options.check()?;
     let targets = match Format::from_path(out) {
         Ok(f) => vec![(out.to_path_buf(), f)],
+        // A file name with another extension is a mistake, not a directory.
+        Err(e) if out.extension().is_some() && !out.is_dir() => return Err(e),
         Err(_) => vec![
             (out.join("animation.svg"), Format::Svg),
             (out.join("animation.html"), Format::Html),

@@ -105,7 +105,8 @@ impl Clock {
 
     fn new(frames: &[Frame], end_time: f64, options: &RenderOptions) -> Self {
         let (dur, scale) = Self::scale(end_time, options);
-        let held = options.hold > 0.0;
+        // A single frame still needs two keys (0 and 1).
+        let held = options.hold > 0.0 || frames.len() == 1;
         let mut keys: Vec<String> = frames.iter().map(|f| num(f.t * scale, 6)).collect();
         if held {
             keys.push("1".into());
