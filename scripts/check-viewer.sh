@@ -40,6 +40,15 @@ shot "file://$WORK/walk.html#t=0.5" "$OUT/viewer_t0.5.png" 1240,780
 shot "file://$WORK/walk.html#t=4.0" "$OUT/viewer_t4.png" 1240,780
 # The SVG plays for 2 s of virtual time before the screenshot.
 shot "file://$WORK/walk.svg" "$OUT/animation_svg.png" 800,360
+# Inside an <img> (as Markdown shows it) the SVG animates: two instants differ.
+echo '<!DOCTYPE html><html><body style="margin:0"><img src="walk.svg"></body></html>' >"$WORK/img.html"
+for budget in 300 2500; do
+  chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
+    --disable-background-networking --disable-component-update --disable-sync \
+    --user-data-dir="$(mktemp -d -p "$WORK")" --hide-scrollbars --window-size=800,360 \
+    --virtual-time-budget=$budget --screenshot="$WORK/img_$budget.png" \
+    "file://$WORK/img.html" >"$WORK/chromium.log" 2>&1
+done
 
 # The viewer's script ran: it filled in the readout for the instant of the URL hash.
 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
@@ -52,7 +61,8 @@ grep -q '<p id="readout">step [0-9]' "$WORK/dom.html" || {
   exit 1
 }
 
-python3 - "$OUT/viewer_t0.5.png" "$OUT/viewer_t4.png" "$OUT/animation_svg.png" <<'PY'
+python3 - "$OUT/viewer_t0.5.png" "$OUT/viewer_t4.png" "$OUT/animation_svg.png" \
+  "$WORK/img_300.png" "$WORK/img_2500.png" <<'PY'
 import struct, sys, zlib
 
 def decode(path):
@@ -98,9 +108,14 @@ for path, (w, h, rows) in zip(sys.argv[1:], images):
     dark = sum(1 for p in pixels if sum(p) < 600) / len(pixels)
     print(f"{path}: {w}x{h}, {colours} colours, {100 * dark:.1f} % non-light pixels")
     assert colours >= 20 and dark >= 0.01, f"{path} looks blank"
-(_, _, a), (_, _, b) = images[0], images[1]
-changed = sum(1 for ra, rb in zip(a, b) for pa, pb in zip(ra, rb) if pa != pb)
-print(f"viewer at t=0.5 s and t=4 s differ in {changed} pixels")
-assert changed >= 500, "the two instants look the same"
+def changed(a, b):
+    return sum(1 for ra, rb in zip(a[2], b[2]) for pa, pb in zip(ra, rb) if pa != pb)
+
+n = changed(images[0], images[1])
+print(f"viewer at t=0.5 s and t=4 s differ in {n} pixels")
+assert n >= 500, "the viewer's two instants look the same"
+n = changed(images[3], images[4])
+print(f"the SVG in an <img> after 0.3 s and 2.5 s differs in {n} pixels")
+assert n >= 500, "the SVG does not animate inside an <img>"
 print("check-viewer: ok")
 PY
