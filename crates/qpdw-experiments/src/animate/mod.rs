@@ -134,7 +134,8 @@ pub struct StepMark {
     pub omega: f64,
     /// Whether heel strike n was a stumble.
     pub stumble: bool,
-    /// Whether step n (from heel strike n to n + 1) was pushed.
+    /// Whether a push acted during step n (from heel strike n to n + 1): scheduled, and
+    /// the step lasted past the push's delay.
     pub pushed: bool,
     /// x of the new stance foot's contact point (the footprint) [m].
     pub contact_x: f64,
@@ -323,7 +324,11 @@ pub fn record(params: &ModelParams, spec: &AnimationSpec) -> Result<Animation, E
                 end,
             })
         })
-        .collect();
+        .collect::<Vec<_>>();
+    // A scheduled push whose step ended before the push began never acted.
+    for m in &mut steps {
+        m.pushed = pushes.iter().any(|p| p.step == m.n);
+    }
     Ok(Animation {
         title: spec.title.clone(),
         variant: spec.variant,
