@@ -134,7 +134,8 @@ pub struct StepMark {
     pub omega: f64,
     /// Whether heel strike n was a stumble.
     pub stumble: bool,
-    /// Whether step n (from heel strike n to n + 1) was pushed.
+    /// Whether a push acted during step n (from heel strike n to n + 1): scheduled, and
+    /// the step lasted past the push's delay.
     pub pushed: bool,
     /// x of the new stance foot's contact point (the footprint) [m].
     pub contact_x: f64,
@@ -323,7 +324,11 @@ pub fn record(params: &ModelParams, spec: &AnimationSpec) -> Result<Animation, E
                 end,
             })
         })
-        .collect();
+        .collect::<Vec<_>>();
+    // A scheduled push whose step ended before the push began never acted.
+    for m in &mut steps {
+        m.pushed = pushes.iter().any(|p| p.step == m.n);
+    }
     Ok(Animation {
         title: spec.title.clone(),
         variant: spec.variant,
@@ -455,7 +460,8 @@ pub fn save(
     Ok((anim, text.len()))
 }
 
-/// As [`save`] for `out` a `.svg` or `.html` file; for any other `out` (a directory),
+/// As [`save`] for `out` a `.svg` or `.html` file; for a directory (a path without an
+/// extension, or an existing directory; other extensions are an error),
 /// writes both `out/animation.svg` and `out/animation.html` from one recording.
 /// Returns the animation and every file written with its size in bytes.
 pub fn save_all(
@@ -467,6 +473,8 @@ pub fn save_all(
     options.check()?;
     let targets = match Format::from_path(out) {
         Ok(f) => vec![(out.to_path_buf(), f)],
+        // A file name with another extension is a mistake, not a directory.
+        Err(e) if out.extension().is_some() && !out.is_dir() => return Err(e),
         Err(_) => vec![
             (out.join("animation.svg"), Format::Svg),
             (out.join("animation.html"), Format::Html),
