@@ -1,0 +1,492 @@
+//! The Python-free core of the bindings: one walking episode per environment, stepped
+//! by [`WalkingEpisode::step`] under a [`ControlVector`], with the reward of eq. (8)
+//! from [`qpdw_control::reward`], and a batch of them stepped on a rayon pool.
+//!
+//! It adds no physics: it only tracks what Gymnasium needs around an episode (done
+//! flags, the observation vector, the info values) and checks actions against the
+//! action space before they reach the simulator.
+
+use biped_dynamics::{Model, ModelParams, Variant, WalkerState};
+use qpdw_control::{COMPONENT_NAMES, ControlError, ControlVector, StepResult, WalkingEpisode};
+use rayon::prelude::*;
+
+/// Default upper bounds of the action space, (τ_HipAmp [N·m], τ_HipDur [s],
+/// τ_KneFlx [N·m], τ_KneExt [N·m]). They are several times the paper's learned
+/// τ̄ = (0.70, 0.17, 0.93, 0.51); a hip pulse longer than 1 s outlasts every step.
+pub const TAU_HIGH: [f64; 4] = [5.0, 1.0, 5.0, 5.0];
+
+/// Length of the full observation: (θ, ω, q₀…q₃, q̇₀…q̇₃).
+pub const FULL_OBS_DIM: usize = 10;
+
+/// Which observation the environment returns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObsMode {
+    /// The paper's state s_n = (θ_n, ω_n).
+    Reduced,
+    /// (θ_n, ω_n) followed by the post-impact segment angles q and rates q̇.
+    Full,
+}
+
+impl ObsMode {
+    /// Length of the observation vector.
+    pub fn dim(self) -> usize {
+        match self {
+            ObsMode::Reduced => 2,
+            ObsMode::Full => FULL_OBS_DIM,
+        }
+    }
+}
+
+/// An error of the bindings: invalid input (a `ValueError` in Python) or misuse.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BindError {
+    /// The controller or the simulator rejected an input, or a simulation broke down.
+    #[error(transparent)]
+    Control(#[from] ControlError),
+    /// Invalid physical parameters.
+    #[error(transparent)]
+    Params(#[from] biped_dynamics::ParamsError),
+    /// An input of the bindings themselves (shape, bound, option) is invalid.
+    #[error("invalid `{field}` = {value}: {reason}")]
+    Input {
+        /// Field name (a parameter path such as `thigh.mass`, or an argument name).
+        field: String,
+        /// The offending value, as text.
+        value: String,
+        /// What is expected.
+        reason: String,
+    },
+    /// `step` was called before `reset` or after the episode ended.
+    #[error("step() called {0}: call reset() first")]
+    NeedsReset(&'static str),
+}
+
+impl BindError {
+    /// An [`BindError::Input`] error.
+    pub fn input(
+        field: impl Into<String>,
+        value: impl ToString,
+        reason: impl Into<String>,
+    ) -> Self {
+        BindError::Input {
+            field: field.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// The model variant named `name` (`free`/`knee_free` or `locked`/`knee_locked`).
+pub fn variant_of(name: &str) -> Result<Variant, BindError> {
+    match name {
+        "free" | "knee_free" => Ok(Variant::KneeFree),
+        "locked" | "knee_locked" => Ok(Variant::KneeLocked),
+        other => Err(BindError::input(
+            "variant",
+            other,
+            "expected \"free\" or \"locked\"",
+        )),
+    }
+}
+
+/// What one reset or step returns: the observation, reward, flags and info values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepOut {
+    /// Observation, full length; the first [`ObsMode::dim`] entries are used.
+    pub obs: [f64; FULL_OBS_DIM],
+    /// Reward of eq. (8) (0 on a failure and on a reset).
+    pub reward: f64,
+    /// The step ended in a failure (or a numerical breakdown).
+    pub terminated: bool,
+    /// The step reached the step cap.
+    pub truncated: bool,
+    /// `walking`, `max_steps`, a failure's name, a numerical breakdown's reason, or
+    /// `reset`.
+    pub outcome: &'static str,
+    /// Step index n after the step (0 after a reset).
+    pub n: usize,
+    /// Simulation time at the end of the step [s].
+    pub t: f64,
+    /// Duration of the step [s].
+    pub step_time: f64,
+    /// Whether the heel strike ending the step was a stumble.
+    pub stumble: bool,
+    /// Hip distance travelled since the start of the episode [m].
+    pub distance: f64,
+    /// Actuator work W_act since the start of the episode [J].
+    pub w_act: f64,
+    /// Actuator work of this step [J].
+    pub step_w_act: f64,
+}
+
+/// The full observation of `state`, whose (θ, ω) are given.
+fn full_obs(theta: f64, omega: f64, state: &WalkerState) -> [f64; FULL_OBS_DIM] {
+    let mut o = [0.0; FULL_OBS_DIM];
+    o[0] = theta;
+    o[1] = omega;
+    o[2..6].copy_from_slice(&state.q);
+    o[6..10].copy_from_slice(&state.qd);
+    o
+}
+
+/// The fixed settings of one environment.
+#[derive(Clone, Debug)]
+pub struct EnvSettings {
+    /// The default model (its parameters and variant).
+    pub model: Model,
+    /// Step cap: the episode is truncated at heel strike `max_steps`.
+    pub max_steps: usize,
+    /// Upper bounds of the action space.
+    pub tau_high: [f64; 4],
+    /// Observation kind.
+    pub obs: ObsMode,
+}
+
+impl EnvSettings {
+    /// Checked settings.
+    pub fn new(
+        params: ModelParams,
+        variant: Variant,
+        max_steps: usize,
+        tau_high: [f64; 4],
+        obs: ObsMode,
+    ) -> Result<Self, BindError> {
+        if max_steps == 0 {
+            return Err(BindError::input("max_steps", 0, "must be ≥ 1"));
+        }
+        for (i, &h) in tau_high.iter().enumerate() {
+            if !(h.is_finite() && h > 0.0) {
+                return Err(BindError::input(
+                    format!("tau_high.{}", COMPONENT_NAMES[i]),
+                    h,
+                    "must be finite and > 0",
+                ));
+            }
+        }
+        Ok(EnvSettings {
+            model: params.check(variant)?,
+            max_steps,
+            tau_high,
+            obs,
+        })
+    }
+
+    /// The action as a control vector, checked against the action space
+    /// (0 ≤ τ_i ≤ `tau_high`_i, finite).
+    pub fn action(&self, a: [f64; 4]) -> Result<ControlVector, BindError> {
+        let tau = ControlVector::from_array(a)?;
+        for (i, (&x, &h)) in a.iter().zip(&self.tau_high).enumerate() {
+            if x > h {
+                return Err(BindError::input(
+                    COMPONENT_NAMES[i],
+                    x,
+                    format!("above the action space's upper bound {h}"),
+                ));
+            }
+        }
+        Ok(tau)
+    }
+}
+
+/// One environment: the current [`WalkingEpisode`] and whether it has ended.
+#[derive(Clone, Debug)]
+pub struct EnvCore {
+    episode: Option<WalkingEpisode>,
+    done: bool,
+    last: Option<StepOut>,
+}
+
+impl Default for EnvCore {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl EnvCore {
+    /// An environment that has not been reset yet.
+    pub fn new() -> Self {
+        EnvCore {
+            episode: None,
+            done: true,
+            last: None,
+        }
+    }
+
+    /// Whether the episode has ended (or never started).
+    pub fn needs_reset(&self) -> bool {
+        self.done
+    }
+
+    /// Starts an episode of `model` from the card-§5 initial condition (θ, ω).
+    pub fn reset(&mut self, model: Model, theta: f64, omega: f64) -> Result<StepOut, BindError> {
+        let ep = WalkingEpisode::new(model, theta, omega)?;
+        let p = ep.current();
+        let out = StepOut {
+            obs: full_obs(p.theta, p.omega, &ep.run().state),
+            reward: 0.0,
+            terminated: false,
+            truncated: false,
+            outcome: "reset",
+            n: 0,
+            t: p.t,
+            step_time: 0.0,
+            stumble: false,
+            distance: 0.0,
+            w_act: 0.0,
+            step_w_act: 0.0,
+        };
+        self.episode = Some(ep);
+        self.done = false;
+        self.last = Some(out);
+        Ok(out)
+    }
+
+    /// One walking step under the checked control vector `tau`; a numerical breakdown
+    /// of the simulator ends the episode as a failure, as in
+    /// [`qpdw_control::WalkerEnvConfig::numerical_failure_is_terminal`].
+    pub fn step(&mut self, tau: ControlVector, max_steps: usize) -> Result<StepOut, BindError> {
+        let (Some(ep), Some(last)) = (self.episode.as_mut(), self.last) else {
+            return Err(BindError::NeedsReset("before reset()"));
+        };
+        if self.done {
+            return Err(BindError::NeedsReset("after the episode ended"));
+        }
+        let x0 = ep.points()[0].x_hip;
+        let work_before = ep.work().actuator;
+        let mut out = StepOut {
+            reward: 0.0,
+            terminated: true,
+            truncated: false,
+            ..last
+        };
+        match ep.step(tau) {
+            Ok(StepResult::Walked(s)) => {
+                let r = &s.record;
+                out.obs = full_obs(r.theta, r.omega, &r.state);
+                out.reward = qpdw_control::reward(last.obs[0], r.theta);
+                out.terminated = false;
+                out.truncated = r.index >= max_steps;
+                out.outcome = if out.truncated {
+                    "max_steps"
+                } else {
+                    "walking"
+                };
+                out.n = r.index;
+                out.t = r.t;
+                out.step_time = r.duration;
+                out.stumble = r.stumble;
+                out.distance = r.x_hip - x0;
+            }
+            Ok(StepResult::Failed(f)) => {
+                out.obs = full_obs(f.state.theta(), f.state.omega(ep.model()), &f.state);
+                out.outcome = f.failure.name();
+                out.step_time = f.t - last.t;
+                out.t = f.t;
+                out.stumble = false;
+                out.distance = f.x_hip - x0;
+            }
+            Err(ControlError::Sim(e)) if is_numerical(&e) => {
+                out.outcome = e.reason_name();
+                out.stumble = false;
+            }
+            Err(e) => return Err(e.into()),
+        }
+        out.w_act = ep.work().actuator;
+        out.step_w_act = out.w_act - work_before;
+        self.done = out.terminated || out.truncated;
+        self.last = Some(out);
+        Ok(out)
+    }
+}
+
+/// Whether a simulator error is a numerical breakdown of a valid run (rather than an
+/// invalid input).
+pub fn is_numerical(e: &biped_dynamics::SimError) -> bool {
+    !matches!(
+        e,
+        biped_dynamics::SimError::InvalidState { .. }
+            | biped_dynamics::SimError::InvalidOption { .. }
+    )
+}
+
+/// What the batch does with one environment in [`step_batch`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Slot {
+    /// Take one step with this action.
+    Step([f64; 4]),
+    /// Reset to the initial condition (θ, ω) with the default model.
+    Reset(f64, f64),
+}
+
+/// Steps (or resets) every environment on `pool`; all actions are checked before any
+/// environment moves, so a bad action leaves the batch untouched. Each environment is
+/// independent, so the results do not depend on the thread count.
+pub fn step_batch(
+    pool: &rayon::ThreadPool,
+    settings: &EnvSettings,
+    envs: &mut [EnvCore],
+    slots: &[Slot],
+) -> Result<Vec<StepOut>, BindError> {
+    if slots.len() != envs.len() {
+        return Err(BindError::input(
+            "actions",
+            slots.len(),
+            format!("expected one per environment ({})", envs.len()),
+        ));
+    }
+    let mut checked = Vec::with_capacity(slots.len());
+    for (i, slot) in slots.iter().enumerate() {
+        checked.push(match *slot {
+            Slot::Step(a) => {
+                if envs[i].needs_reset() {
+                    return Err(BindError::NeedsReset("on an ended sub-environment"));
+                }
+                Ok(settings.action(a)?)
+            }
+            Slot::Reset(theta, omega) => Err((theta, omega)),
+        });
+    }
+    pool.install(|| {
+        envs.par_iter_mut()
+            .zip(checked)
+            .map(|(env, c)| match c {
+                Ok(tau) => env.step(tau, settings.max_steps),
+                Err((theta, omega)) => env.reset(settings.model.clone(), theta, omega),
+            })
+            .collect()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use qpdw_control::WalkerEnvConfig;
+
+    fn settings(max_steps: usize) -> EnvSettings {
+        EnvSettings::new(
+            ModelParams::default(),
+            Variant::KneeFree,
+            max_steps,
+            TAU_HIGH,
+            ObsMode::Full,
+        )
+        .unwrap()
+    }
+
+    const TAU: [f64; 4] = [0.724, 0.160, 0.565, 0.068];
+
+    #[test]
+    fn steps_follow_the_walking_episode_and_eq8() {
+        let s = settings(20);
+        let c = WalkerEnvConfig::default();
+        let mut env = EnvCore::new();
+        let first = env.reset(s.model.clone(), c.theta0, c.omega0).unwrap();
+        let mut reference = WalkingEpisode::new(s.model.clone(), c.theta0, c.omega0).unwrap();
+        let tau = s.action(TAU).unwrap();
+        let mut theta = first.obs[0];
+        for _ in 0..5 {
+            let out = env.step(tau, 20).unwrap();
+            match reference.step(tau).unwrap() {
+                StepResult::Walked(r) => {
+                    assert_eq!(out.obs[0], r.record.theta);
+                    assert_eq!(out.obs[1], r.record.omega);
+                    assert_relative_eq!(
+                        out.reward,
+                        qpdw_control::reward(theta, r.record.theta),
+                        epsilon = 0.0
+                    );
+                    theta = r.record.theta;
+                }
+                StepResult::Failed(f) => {
+                    assert!(out.terminated);
+                    assert_eq!(out.outcome, f.failure.name());
+                    return;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn truncates_at_the_cap_and_then_needs_reset() {
+        let s = settings(2);
+        let c = WalkerEnvConfig::default();
+        let mut env = EnvCore::new();
+        assert!(matches!(
+            env.step(ControlVector::ZERO, 2),
+            Err(BindError::NeedsReset(_))
+        ));
+        env.reset(s.model.clone(), c.theta0, c.omega0).unwrap();
+        let tau = s.action(TAU).unwrap();
+        let mut last = env.step(tau, 2).unwrap();
+        while !(last.terminated || last.truncated) {
+            last = env.step(tau, 2).unwrap();
+        }
+        if last.truncated {
+            assert_eq!(last.n, 2);
+            assert_eq!(last.outcome, "max_steps");
+        }
+        assert!(env.needs_reset());
+        assert!(env.step(tau, 2).is_err());
+    }
+
+    #[test]
+    fn actions_outside_the_space_are_rejected_naming_the_component() {
+        let s = settings(20);
+        let e = s.action([0.1, 2.0, 0.0, 0.0]).unwrap_err();
+        assert!(e.to_string().contains("hip_duration"), "{e}");
+        let e = s.action([0.1, 0.1, f64::NAN, 0.0]).unwrap_err();
+        assert!(e.to_string().contains("knee_flex"), "{e}");
+        let e = s.action([-0.1, 0.1, 0.0, 0.0]).unwrap_err();
+        assert!(e.to_string().contains("hip_amplitude"), "{e}");
+    }
+
+    #[test]
+    fn batch_results_do_not_depend_on_the_thread_count() {
+        let s = settings(20);
+        let c = WalkerEnvConfig::default();
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut envs = vec![EnvCore::new(); 3];
+            let resets: Vec<_> = (0..3)
+                .map(|i| Slot::Reset(c.theta0 + 0.01 * i as f64, c.omega0))
+                .collect();
+            let mut outs = step_batch(&pool, &s, &mut envs, &resets).unwrap();
+            for _ in 0..3 {
+                let slots: Vec<_> = envs
+                    .iter()
+                    .map(|e| {
+                        if e.needs_reset() {
+                            Slot::Reset(c.theta0, c.omega0)
+                        } else {
+                            Slot::Step(TAU)
+                        }
+                    })
+                    .collect();
+                outs.extend(step_batch(&pool, &s, &mut envs, &slots).unwrap());
+            }
+            outs
+        };
+        assert_eq!(run(1), run(2));
+    }
+
+    #[test]
+    fn a_bad_action_leaves_the_batch_untouched() {
+        let s = settings(20);
+        let c = WalkerEnvConfig::default();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let mut envs = vec![EnvCore::new(); 2];
+        let reset = [Slot::Reset(c.theta0, c.omega0); 2];
+        step_batch(&pool, &s, &mut envs, &reset).unwrap();
+        let before = envs.clone();
+        let bad = [Slot::Step(TAU), Slot::Step([0.0, -1.0, 0.0, 0.0])];
+        assert!(step_batch(&pool, &s, &mut envs, &bad).is_err());
+        assert_eq!(format!("{before:?}"), format!("{envs:?}"));
+    }
+}

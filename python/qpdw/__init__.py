@@ -1,0 +1,59 @@
+"""Quasi-passive dynamic walking (Shibata et al. 2007) from Python.
+
+The kneed round-foot biped of the ``qpdw`` Rust workspace as a Gymnasium environment:
+one environment step is one walking step under one control vector
+τ = (τ_HipAmp, τ_HipDur, τ_KneFlx, τ_KneExt); the simulation itself runs in Rust.
+
+- :class:`KneeWalkerEnv` — the ``gymnasium.Env``, registered as ``qpdw/KneeWalker-v0``
+  when this package is imported;
+- :class:`KneeWalkerVectorEnv` — ``num_envs`` walkers stepped together in Rust on a
+  thread pool, with the GIL released;
+- :func:`simulate` — the ``qpdw simulate`` run (step records and, optionally, the
+  sampled trajectory as NumPy arrays);
+- :func:`default_params` — the model's default parameters as the dict that ``params``
+  arguments accept (missing keys keep these defaults).
+"""
+
+import gymnasium as gym
+
+from . import _qpdw
+from ._qpdw import (
+    COMPONENT_NAMES,
+    MAX_STEPS,
+    OMEGA0,
+    TAU_HIGH,
+    THETA0,
+    default_params,
+    simulate,
+)
+from .env import KneeWalkerEnv
+from .vector import KneeWalkerVectorEnv
+
+ENV_ID = "qpdw/KneeWalker-v0"
+
+__all__ = [
+    "COMPONENT_NAMES",
+    "ENV_ID",
+    "MAX_STEPS",
+    "OMEGA0",
+    "TAU_HIGH",
+    "THETA0",
+    "KneeWalkerEnv",
+    "KneeWalkerVectorEnv",
+    "default_params",
+    "register_envs",
+    "simulate",
+]
+
+
+def register_envs() -> None:
+    """Registers ``qpdw/KneeWalker-v0`` (single and vector entry points) once."""
+    if ENV_ID not in gym.registry:
+        gym.register(
+            id=ENV_ID,
+            entry_point="qpdw.env:KneeWalkerEnv",
+            vector_entry_point="qpdw.vector:KneeWalkerVectorEnv",
+        )
+
+
+register_envs()

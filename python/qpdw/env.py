@@ -1,0 +1,135 @@
+"""The single Gymnasium environment :class:`KneeWalkerEnv`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from . import _qpdw
+
+#: Keys accepted in ``reset(options=...)``.
+RESET_OPTIONS = frozenset({"theta", "omega", "slope", "params"})
+
+
+def observation_space(full_obs: bool) -> spaces.Box:
+    """(θ_n, ω_n), or with ``full_obs`` also the post-impact segment angles q and rates q̇."""
+    dim = _qpdw.FULL_OBS_DIM if full_obs else 2
+    low = np.full(dim, -np.inf)
+    high = np.full(dim, np.inf)
+    low[0], high[0] = -np.pi, np.pi
+    return spaces.Box(low=low, high=high, dtype=np.float64)
+
+
+def action_space(tau_high) -> spaces.Box:
+    """The four τ components, each in [0, tau_high]."""
+    return spaces.Box(low=0.0, high=np.asarray(tau_high, dtype=np.float64), dtype=np.float64)
+
+
+def check_noise(init_noise) -> tuple[float, float]:
+    """The half-widths (θ [rad], ω [rad/s]) of the uniform initial-state noise."""
+    try:
+        a, b = (float(x) for x in init_noise)
+    except (TypeError, ValueError):
+        raise ValueError(f"invalid `init_noise` = {init_noise!r}: expected two numbers") from None
+    for name, x in (("init_noise.theta", a), ("init_noise.omega", b)):
+        if not (np.isfinite(x) and x >= 0.0):
+            raise ValueError(f"invalid `{name}` = {x}: must be finite and >= 0")
+    return a, b
+
+
+def check_options(options: dict[str, Any] | None) -> dict[str, Any]:
+    """The reset options, rejecting unknown keys."""
+    opts = dict(options or {})
+    unknown = set(opts) - RESET_OPTIONS - {"reset_mask"}
+    if unknown:
+        raise ValueError(
+            f"unknown reset option(s) {sorted(unknown)}; expected {sorted(RESET_OPTIONS)}"
+        )
+    return opts
+
+
+def draw_start(rng: np.random.Generator, theta: float, omega: float, noise) -> tuple[float, float]:
+    """(θ, ω) plus uniform noise of half-widths ``noise``; draws nothing when it is off."""
+    if noise[0] > 0.0 or noise[1] > 0.0:
+        u = rng.uniform(-1.0, 1.0, size=2)
+        theta = theta + noise[0] * u[0]
+        omega = omega + noise[1] * u[1]
+    return float(theta), float(omega)
+
+
+class KneeWalkerEnv(gym.Env):
+    """The kneed round-foot walker of Shibata et al. (2007), one walking step per env step.
+
+    - **action**: τ = (τ_HipAmp [N·m], τ_HipDur [s], τ_KneFlx [N·m], τ_KneExt [N·m]),
+      a ``Box`` from 0 to ``tau_high`` (default :data:`qpdw.TAU_HIGH` = (5, 1, 5, 5));
+      an action outside it (negative, NaN, above the bound, wrong shape) raises
+      ``ValueError``.
+    - **observation**: (θ_n, ω_n) right after heel strike n; with ``full_obs=True`` also
+      the segment angles q₀…q₃ and rates q̇₀…q̇₃ (stance shank, stance thigh, swing thigh,
+      swing shank).
+    - **reward**: eq. (8), r_n = θ_{n+1}·exp(−(θ_{n+1} − θ_n)²); 0 on a failure.
+    - **terminated** on any failure (fall, stance lift-off, ..., or a numerical
+      breakdown), **truncated** at heel strike ``max_steps`` (default 20, the paper's).
+    - **info**: ``outcome`` (``walking``, ``max_steps``, the failure's name, or ``reset``),
+      ``n``, ``t``, ``step_time`` [s], ``stumble``, ``distance`` [m] and ``w_act`` [J]
+      since the episode start, ``step_w_act`` [J].
+
+    ``reset(seed=..., options={"theta": ..., "omega": ..., "slope": ..., "params": {...}})``
+    overrides the start and the model for that episode (``params`` is laid over the
+    environment's). ``init_noise=(dθ, dω)`` adds uniform noise of these half-widths to
+    every start, drawn from ``self.np_random`` (so seeded by ``reset(seed=...)``); it is
+    off by default, and the environment is then deterministic.
+
+    Rendering is not available (``render_mode`` must be ``None``): an env step spans a
+    whole walking step; use :func:`qpdw.simulate` with ``trajectory=`` for the motion.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        *,
+        params: dict | None = None,
+        variant: str = "free",
+        max_steps: int = _qpdw.MAX_STEPS,
+        theta: float = _qpdw.THETA0,
+        omega: float = _qpdw.OMEGA0,
+        tau_high=None,
+        full_obs: bool = False,
+        init_noise=(0.0, 0.0),
+        render_mode: str | None = None,
+    ) -> None:
+        if render_mode is not None:
+            raise ValueError(f"invalid `render_mode` = {render_mode!r}: this environment does not render")
+        self.render_mode = None
+        self._core = _qpdw.WalkerCore(params, variant, max_steps, tau_high, full_obs)
+        self.action_space = action_space(self._core.tau_high)
+        self.observation_space = observation_space(full_obs)
+        self.theta0 = float(theta)
+        self.omega0 = float(omega)
+        self.init_noise = check_noise(init_noise)
+        self.max_steps = int(max_steps)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Starts an episode at (θ, ω) (the constructor's, or ``options``), plus the noise."""
+        super().reset(seed=seed)
+        opts = check_options(options)
+        theta, omega = draw_start(
+            self.np_random,
+            opts.get("theta", self.theta0),
+            opts.get("omega", self.omega0),
+            self.init_noise,
+        )
+        return self._core.reset(theta, omega, opts.get("params"), opts.get("slope"))
+
+    def step(self, action):
+        """One walking step under τ = ``action``."""
+        return self._core.step(action)
+
+    @property
+    def params(self) -> dict:
+        """The environment's model parameters (as a dict)."""
+        return self._core.params
