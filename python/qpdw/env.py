@@ -16,11 +16,9 @@ RESET_OPTIONS = frozenset({"theta", "omega", "slope", "params"})
 
 def observation_space(full_obs: bool) -> spaces.Box:
     """(θ_n, ω_n), or with ``full_obs`` also the post-impact segment angles q and rates q̇."""
+    # Unbounded: after a fall the legs may have swung round to any angle.
     dim = _qpdw.FULL_OBS_DIM if full_obs else 2
-    low = np.full(dim, -np.inf)
-    high = np.full(dim, np.inf)
-    low[0], high[0] = -np.pi, np.pi
-    return spaces.Box(low=low, high=high, dtype=np.float64)
+    return spaces.Box(low=-np.inf, high=np.inf, shape=(dim,), dtype=np.float64)
 
 
 def action_space(tau_high) -> spaces.Box:
