@@ -9,7 +9,7 @@
 3. Simulated seconds per wall second, and the same for MuJoCo's Gymnasium environments
    if ``gymnasium[mujoco]`` is installed.
 
-Usage: ``python python/bench.py [--episodes 200] [--num-envs 64] [--vector-steps 200]``.
+Usage: ``python python/benchmarks/bench.py [--episodes 200] [--num-envs 64] [--vector-steps 200]``.
 """
 
 import argparse
@@ -79,12 +79,17 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--num-envs", type=int, default=64)
     ap.add_argument("--vector-steps", type=int, default=200)
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args()
 
     python_steps(5)  # warm-up
-    best_py = min(python_steps(args.episodes) for _ in range(args.repeats))
-    best_rs = min(_qpdw.rust_step_timing(TAU, args.episodes, qpdw.MAX_STEPS) for _ in range(args.repeats))
+    # Interleaved, best of `repeats`: the machine is shared, and the minimum is the
+    # measurement least disturbed by other load.
+    py_runs, rs_runs = [], []
+    for _ in range(args.repeats):
+        py_runs.append(python_steps(args.episodes))
+        rs_runs.append(_qpdw.rust_step_timing(TAU, args.episodes, qpdw.MAX_STEPS))
+    best_py, best_rs = min(py_runs), min(rs_runs)
     py_us = best_py[0] / best_py[1] * 1e6
     rs_us = best_rs[0] / best_rs[1] * 1e6
     print(f"env.step (unwrapped, Python): {py_us:8.1f} µs/step over {best_py[1]} steps")
