@@ -8,6 +8,10 @@ cd "$(dirname "$0")"
 PY="${PYTHON:-python3}"
 VENV="${QPDW_VENV:-$PWD/.venv}"
 
+# The PyO3 glue is behind the crate's `python` feature, which the workspace-wide
+# `cargo clippy` does not enable: lint it here.
+cargo clippy -p qpdw-py --features python --all-targets --quiet -- -D warnings
+
 "$PY" -m venv --clear "$VENV"
 # The maturin build backend runs the `maturin` executable from PATH.
 export PATH="$VENV/bin:$PATH"

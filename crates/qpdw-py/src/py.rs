@@ -1,0 +1,625 @@
+//! The PyO3 glue (feature `python`): the classes and functions of `qpdw._qpdw`.
+
+use std::time::Instant;
+
+use biped_dynamics::{ModelParams, Variant};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use qpdw_control::{COMPONENT_NAMES, ControlError, ControlVector, WalkerEnvConfig, WalkingEpisode};
+
+use crate::core::{
+    BindError, EnvCore, EnvSettings, ObsMode, Slot, StepOut, TAU_HIGH, step_batch, variant_of,
+};
+use crate::py_params::{params_from_py, value_to_py};
+use crate::run;
+
+impl From<BindError> for PyErr {
+    fn from(e: BindError) -> PyErr {
+        let runtime = match &e {
+            BindError::NeedsReset(_) => true,
+            BindError::Control(ControlError::Sim(s)) => crate::core::is_numerical(s),
+            _ => false,
+        };
+        if runtime {
+            PyRuntimeError::new_err(e.to_string())
+        } else {
+            PyValueError::new_err(e.to_string())
+        }
+    }
+}
+
+/// The base parameters and settings shared by both classes' constructors.
+fn settings_of(
+    params: Option<&Bound<'_, PyAny>>,
+    variant: &str,
+    max_steps: i64,
+    tau_high: Option<[f64; 4]>,
+    full_obs: bool,
+) -> Result<(ModelParams, EnvSettings), BindError> {
+    let base = match params {
+        Some(p) if !p.is_none() => params_from_py(&ModelParams::default(), p)?,
+        _ => ModelParams::default(),
+    };
+    let max_steps = usize::try_from(max_steps)
+        .map_err(|_| BindError::input("max_steps", max_steps, "must be ≥ 1"))?;
+    let obs = if full_obs {
+        ObsMode::Full
+    } else {
+        ObsMode::Reduced
+    };
+    let settings = EnvSettings::new(
+        base,
+        variant_of(variant)?,
+        max_steps,
+        tau_high.unwrap_or(TAU_HIGH),
+        obs,
+    )?;
+    Ok((base, settings))
+}
+
+/// The model of an episode whose reset options give `params` and/or `slope`: laid over
+/// the environment's base parameters; `None` when neither is given.
+fn episode_model(
+    base: &ModelParams,
+    variant: Variant,
+    params: Option<&Bound<'_, PyAny>>,
+    slope: Option<f64>,
+) -> Result<Option<biped_dynamics::Model>, BindError> {
+    let params = params.filter(|p| !p.is_none());
+    if params.is_none() && slope.is_none() {
+        return Ok(None);
+    }
+    let mut p = match params {
+        Some(d) => params_from_py(base, d)?,
+        None => *base,
+    };
+    if let Some(s) = slope {
+        p.slope = s;
+    }
+    Ok(Some(p.check(variant)?))
+}
+
+/// An action: a sequence (or 1-D array) of exactly four numbers.
+fn action_of(obj: &Bound<'_, PyAny>) -> Result<[f64; 4], BindError> {
+    let v: Vec<f64> = if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f64>>() {
+        a.as_array().to_vec()
+    } else if let Ok(a) = obj.cast::<PyUntypedArray>() {
+        if a.ndim() != 1 {
+            return Err(BindError::input(
+                "action",
+                format!("array of shape {:?}", a.shape()),
+                "expected shape (4,)",
+            ));
+        }
+        let f = a
+            .call_method1("astype", ("float64",))
+            .and_then(|f| f.extract::<PyReadonlyArray1<'_, f64>>())
+            .map_err(|e| BindError::input("action", "array", e.to_string()))?;
+        f.as_array().to_vec()
+    } else {
+        obj.extract()
+            .map_err(|_| BindError::input("action", obj.to_string(), "expected 4 numbers"))?
+    };
+    let n = v.len();
+    v.try_into()
+        .map_err(|_| BindError::input("action", format!("{n} numbers"), "expected shape (4,)"))
+}
+
+/// The observation of `out` as a NumPy vector of length `dim`.
+fn obs_py<'py>(py: Python<'py>, out: &StepOut, dim: usize) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, &out.obs[..dim])
+}
+
+/// The info dict of one step (the same keys after a reset).
+fn info_py<'py>(py: Python<'py>, out: &StepOut) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("outcome", out.outcome)?;
+    d.set_item("n", out.n)?;
+    d.set_item("t", out.t)?;
+    d.set_item("step_time", out.step_time)?;
+    d.set_item("stumble", out.stumble)?;
+    d.set_item("distance", out.distance)?;
+    d.set_item("w_act", out.w_act)?;
+    d.set_item("step_w_act", out.step_w_act)?;
+    Ok(d)
+}
+
+/// Reset or step result: (obs, reward, terminated, truncated, info).
+type StepTuple<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    f64,
+    bool,
+    bool,
+    Bound<'py, PyDict>,
+);
+
+/// One walking environment (the core of `qpdw.KneeWalkerEnv`).
+#[pyclass(module = "qpdw._qpdw")]
+#[derive(Debug)]
+pub struct WalkerCore {
+    base: ModelParams,
+    settings: EnvSettings,
+    env: EnvCore,
+}
+
+#[pymethods]
+impl WalkerCore {
+    /// A new environment; `params` is a card-§10 dict over the defaults.
+    #[new]
+    #[pyo3(signature = (params=None, variant="free", max_steps=20, tau_high=None, full_obs=false))]
+    fn new(
+        params: Option<&Bound<'_, PyAny>>,
+        variant: &str,
+        max_steps: i64,
+        tau_high: Option<[f64; 4]>,
+        full_obs: bool,
+    ) -> PyResult<Self> {
+        let (base, settings) = settings_of(params, variant, max_steps, tau_high, full_obs)?;
+        Ok(WalkerCore {
+            base,
+            settings,
+            env: EnvCore::new(),
+        })
+    }
+
+    /// Starts an episode at (θ, ω); `params`/`slope` override the model for it only.
+    #[pyo3(signature = (theta, omega, params=None, slope=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        theta: f64,
+        omega: f64,
+        params: Option<&Bound<'py, PyAny>>,
+        slope: Option<f64>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>)> {
+        let model = episode_model(&self.base, self.settings.model.variant(), params, slope)?
+            .unwrap_or_else(|| self.settings.model.clone());
+        let out = self.env.reset(model, theta, omega)?;
+        Ok((
+            obs_py(py, &out, self.settings.obs.dim()),
+            info_py(py, &out)?,
+        ))
+    }
+
+    /// One walking step under τ = `action`, with the GIL released.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<StepTuple<'py>> {
+        let tau = self.settings.action(action_of(action)?)?;
+        let (env, max_steps) = (&mut self.env, self.settings.max_steps);
+        let out = py.detach(move || env.step(tau, max_steps))?;
+        let obs = obs_py(py, &out, self.settings.obs.dim());
+        Ok((
+            obs,
+            out.reward,
+            out.terminated,
+            out.truncated,
+            info_py(py, &out)?,
+        ))
+    }
+
+    /// Length of the observation vector.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.settings.obs.dim()
+    }
+
+    /// Upper bounds of the action space.
+    #[getter]
+    fn tau_high(&self) -> [f64; 4] {
+        self.settings.tau_high
+    }
+
+    /// The environment's base parameters, as a dict.
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        params_py(py, &self.base)
+    }
+}
+
+/// `num_envs` walking environments stepped together (the core of
+/// `qpdw.KneeWalkerVectorEnv`).
+#[pyclass(module = "qpdw._qpdw")]
+#[derive(Debug)]
+pub struct VectorCore {
+    base: ModelParams,
+    settings: EnvSettings,
+    envs: Vec<EnvCore>,
+    pool: rayon::ThreadPool,
+}
+
+/// A batch of results as (obs (N, d), reward (N), terminated (N), truncated (N), info
+/// dict of per-environment lists/arrays).
+type BatchTuple<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyDict>,
+);
+
+fn batch_py<'py>(py: Python<'py>, outs: &[StepOut], dim: usize) -> PyResult<BatchTuple<'py>> {
+    let col = |f: fn(&StepOut) -> f64| outs.iter().map(f).collect::<Vec<f64>>().into_pyarray(py);
+    let flag = |f: fn(&StepOut) -> bool| outs.iter().map(f).collect::<Vec<bool>>().into_pyarray(py);
+    let obs: Vec<f64> = outs
+        .iter()
+        .flat_map(|o| o.obs[..dim].iter().copied())
+        .collect();
+    let obs = numpy::ndarray::Array2::from_shape_vec((outs.len(), dim), obs)
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?
+        .into_pyarray(py);
+    let info = PyDict::new(py);
+    info.set_item("outcome", PyList::new(py, outs.iter().map(|o| o.outcome))?)?;
+    let n: Vec<i64> = outs.iter().map(|o| o.n as i64).collect();
+    info.set_item("n", n.into_pyarray(py))?;
+    info.set_item("t", col(|o| o.t))?;
+    info.set_item("step_time", col(|o| o.step_time))?;
+    info.set_item("stumble", flag(|o| o.stumble))?;
+    info.set_item("distance", col(|o| o.distance))?;
+    info.set_item("w_act", col(|o| o.w_act))?;
+    info.set_item("step_w_act", col(|o| o.step_w_act))?;
+    Ok((
+        obs,
+        col(|o| o.reward),
+        flag(|o| o.terminated),
+        flag(|o| o.truncated),
+        info,
+    ))
+}
+
+/// Reads an (N, 2) array of initial conditions.
+fn starts_of(starts: &PyReadonlyArray2<'_, f64>, n: usize) -> Result<Vec<(f64, f64)>, BindError> {
+    let a = starts.as_array();
+    if a.shape() != [n, 2] {
+        return Err(BindError::input(
+            "starts",
+            format!("shape {:?}", a.shape()),
+            format!("expected ({n}, 2)"),
+        ));
+    }
+    Ok(a.outer_iter().map(|r| (r[0], r[1])).collect())
+}
+
+#[pymethods]
+impl VectorCore {
+    /// `num_envs` environments with the settings of `WalkerCore`, stepped on a pool of
+    /// `num_threads` threads (default: one per core).
+    #[new]
+    #[pyo3(signature = (num_envs, params=None, variant="free", max_steps=20, tau_high=None, full_obs=false, num_threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        num_envs: i64,
+        params: Option<&Bound<'_, PyAny>>,
+        variant: &str,
+        max_steps: i64,
+        tau_high: Option<[f64; 4]>,
+        full_obs: bool,
+        num_threads: Option<i64>,
+    ) -> PyResult<Self> {
+        let n = usize::try_from(num_envs)
+            .ok()
+            .filter(|&n| n > 0)
+            .ok_or_else(|| BindError::input("num_envs", num_envs, "must be ≥ 1"))?;
+        let threads = match num_threads {
+            None => 0,
+            Some(t) => usize::try_from(t)
+                .ok()
+                .filter(|&t| t > 0)
+                .ok_or_else(|| BindError::input("num_threads", t, "must be ≥ 1"))?,
+        };
+        let (base, settings) = settings_of(params, variant, max_steps, tau_high, full_obs)?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| PyRuntimeError::new_err(format!("cannot build the thread pool: {e}")))?;
+        Ok(VectorCore {
+            base,
+            settings,
+            envs: vec![EnvCore::new(); n],
+            pool,
+        })
+    }
+
+    /// Resets the environments where `mask` is true (all without a mask) to the rows of
+    /// `starts` (N, 2); `params`/`slope` override the model for these episodes. Returns
+    /// the batch of the reset environments only, in index order.
+    #[pyo3(signature = (starts, mask=None, params=None, slope=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        starts: PyReadonlyArray2<'py, f64>,
+        mask: Option<PyReadonlyArray1<'py, bool>>,
+        params: Option<&Bound<'py, PyAny>>,
+        slope: Option<f64>,
+    ) -> PyResult<BatchTuple<'py>> {
+        let n = self.envs.len();
+        let starts = starts_of(&starts, n)?;
+        let mask: Vec<bool> = match &mask {
+            Some(m) if m.as_array().len() == n => m.as_array().to_vec(),
+            Some(m) => {
+                return Err(BindError::input(
+                    "reset_mask",
+                    m.as_array().len(),
+                    format!("expected length {n}"),
+                )
+                .into());
+            }
+            None => vec![true; n],
+        };
+        let model = episode_model(&self.base, self.settings.model.variant(), params, slope)?
+            .unwrap_or_else(|| self.settings.model.clone());
+        let mut outs = Vec::new();
+        for ((env, &(theta, omega)), _) in self
+            .envs
+            .iter_mut()
+            .zip(&starts)
+            .zip(&mask)
+            .filter(|(_, m)| **m)
+        {
+            outs.push(env.reset(model.clone(), theta, omega)?);
+        }
+        batch_py(py, &outs, self.settings.obs.dim())
+    }
+
+    /// Steps every environment under its row of `actions` (N, 4), except those where
+    /// `reset_mask` is true, which restart at their row of `starts` (N, 2) instead; the
+    /// walkers move in Rust on the pool with the GIL released.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f64>,
+        reset_mask: PyReadonlyArray1<'py, bool>,
+        starts: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<BatchTuple<'py>> {
+        let n = self.envs.len();
+        let a = actions.as_array();
+        if a.shape() != [n, 4] {
+            return Err(BindError::input(
+                "actions",
+                format!("shape {:?}", a.shape()),
+                format!("expected ({n}, 4)"),
+            )
+            .into());
+        }
+        let starts = starts_of(&starts, n)?;
+        let mask = reset_mask.as_array();
+        if mask.len() != n {
+            return Err(
+                BindError::input("reset_mask", mask.len(), format!("expected length {n}")).into(),
+            );
+        }
+        let slots: Vec<Slot> = (0..n)
+            .map(|i| {
+                if mask[i] {
+                    Slot::Reset(starts[i].0, starts[i].1)
+                } else {
+                    Slot::Step([a[[i, 0]], a[[i, 1]], a[[i, 2]], a[[i, 3]]])
+                }
+            })
+            .collect();
+        let (pool, settings, envs) = (&self.pool, &self.settings, &mut self.envs);
+        let outs = py.detach(move || step_batch(pool, settings, envs, &slots))?;
+        batch_py(py, &outs, self.settings.obs.dim())
+    }
+
+    /// Number of environments.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Threads of the pool.
+    #[getter]
+    fn num_threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    /// Length of one observation vector.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.settings.obs.dim()
+    }
+
+    /// Upper bounds of the action space.
+    #[getter]
+    fn tau_high(&self) -> [f64; 4] {
+        self.settings.tau_high
+    }
+}
+
+fn params_py<'py>(py: Python<'py>, p: &ModelParams) -> PyResult<Bound<'py, PyAny>> {
+    let v = serde_json::to_value(p).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    value_to_py(py, &v)
+}
+
+/// The card's default parameters (Table 1) as a nested dict.
+#[pyfunction]
+fn default_params(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    params_py(py, &ModelParams::default())
+}
+
+/// The `qpdw simulate` run: returns a dict with `outcome`, `steps` (a dict of NumPy
+/// arrays n, t, theta, omega, x_hip, stumble), the summary values, and with
+/// `trajectory` = an interval [s] also the sampled trajectory as arrays.
+#[pyfunction]
+#[pyo3(signature = (theta, omega, *, tau=None, variant="free", slope=None, max_steps=50, disturb_steps=None, params=None, trajectory=None))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    theta: f64,
+    omega: f64,
+    tau: Option<&Bound<'py, PyAny>>,
+    variant: &str,
+    slope: Option<f64>,
+    max_steps: i64,
+    disturb_steps: Option<Vec<usize>>,
+    params: Option<&Bound<'py, PyAny>>,
+    trajectory: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let args = run::SimulateArgs {
+        params: match params {
+            Some(p) if !p.is_none() => params_from_py(&ModelParams::default(), p)?,
+            _ => ModelParams::default(),
+        },
+        variant: variant_of(variant)?,
+        theta,
+        omega,
+        slope,
+        tau: match tau {
+            Some(t) if !t.is_none() => action_of(t).map_err(|e| match e {
+                BindError::Input { value, reason, .. } => BindError::Input {
+                    field: "tau".into(),
+                    value,
+                    reason,
+                },
+                other => other,
+            })?,
+            _ => ControlVector::ZERO.to_array(),
+        },
+        max_steps: usize::try_from(max_steps)
+            .map_err(|_| BindError::input("max_steps", max_steps, "must be ≥ 0"))?,
+        disturb_steps: disturb_steps.unwrap_or_default(),
+        interval: trajectory,
+    };
+    let out = py.detach(|| run::simulate(&args))?;
+    simulate_py(py, &out)
+}
+
+fn simulate_py<'py>(py: Python<'py>, out: &run::SimulateOut) -> PyResult<Bound<'py, PyDict>> {
+    let s = &out.summary;
+    let d = PyDict::new(py);
+    d.set_item("outcome", &out.outcome)?;
+    let steps = PyDict::new(py);
+    let n: Vec<i64> = s.steps.iter().map(|p| p.n as i64).collect();
+    steps.set_item("n", n.into_pyarray(py))?;
+    let col = |f: fn(&qpdw_control::StepPoint) -> f64| {
+        s.steps.iter().map(f).collect::<Vec<_>>().into_pyarray(py)
+    };
+    steps.set_item("t", col(|p| p.t))?;
+    steps.set_item("theta", col(|p| p.theta))?;
+    steps.set_item("omega", col(|p| p.omega))?;
+    steps.set_item("x_hip", col(|p| p.x_hip))?;
+    steps.set_item(
+        "stumble",
+        s.steps
+            .iter()
+            .map(|p| p.stumble)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item("steps", steps)?;
+    d.set_item("steps_walked", s.steps_walked)?;
+    d.set_item("stumbles", s.stumbles)?;
+    d.set_item("distance", s.distance)?;
+    d.set_item("end_time", s.end_time)?;
+    d.set_item("w_act", s.w_act)?;
+    d.set_item("w_grav", s.w_grav)?;
+    d.set_item("w_dist", s.w_dist)?;
+    d.set_item("c_mt", s.c_mt)?;
+    d.set_item("impact_loss", s.impact_loss)?;
+    d.set_item("pulling_knee_impacts", s.pulling_knee_impacts)?;
+    if !out.trajectory.is_empty() {
+        d.set_item("trajectory", trajectory_py(py, &out.trajectory)?)?;
+    }
+    Ok(d)
+}
+
+/// Reads one named point of a pose.
+type PointOf = fn(&biped_dynamics::Pose) -> [f64; 2];
+
+/// The trajectory samples as arrays: t (K,), q and qd (K, 4), and every named point of
+/// the pose (K, 2).
+fn trajectory_py<'py>(
+    py: Python<'py>,
+    tr: &[biped_dynamics::TrajectorySample],
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let k = tr.len();
+    let mat = |w: usize,
+               f: &dyn Fn(&biped_dynamics::TrajectorySample) -> Vec<f64>|
+     -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let v: Vec<f64> = tr.iter().flat_map(f).collect();
+        Ok(numpy::ndarray::Array2::from_shape_vec((k, w), v)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?
+            .into_pyarray(py))
+    };
+    d.set_item(
+        "t",
+        tr.iter().map(|s| s.t).collect::<Vec<_>>().into_pyarray(py),
+    )?;
+    d.set_item("q", mat(4, &|s| s.q.to_vec())?)?;
+    d.set_item("qd", mat(4, &|s| s.qd.to_vec())?)?;
+    let points: [(&str, PointOf); 8] = [
+        ("hip", |p| p.hip),
+        ("stance_knee", |p| p.stance_knee),
+        ("swing_knee", |p| p.swing_knee),
+        ("stance_ankle", |p| p.stance_ankle),
+        ("swing_ankle", |p| p.swing_ankle),
+        ("stance_centre", |p| p.stance_centre),
+        ("swing_centre", |p| p.swing_centre),
+        ("contact", |p| p.contact),
+    ];
+    for (name, f) in points {
+        d.set_item(name, mat(2, &|s| f(&s.pose).to_vec())?)?;
+    }
+    Ok(d)
+}
+
+/// Times the bare Rust walking step ([`WalkingEpisode::step`], default simulation
+/// options) from the environment's default start under `tau`: `episodes` episodes of at
+/// most `max_steps` steps. Returns (seconds, steps taken). For the speed comparison in
+/// `python/bench.py`.
+#[pyfunction]
+fn rust_step_timing(
+    py: Python<'_>,
+    tau: [f64; 4],
+    episodes: usize,
+    max_steps: usize,
+) -> PyResult<(f64, usize)> {
+    let model = ModelParams::default()
+        .check(Variant::KneeFree)
+        .map_err(BindError::from)?;
+    let tau = ControlVector::from_array(tau).map_err(BindError::from)?;
+    let c = WalkerEnvConfig::default();
+    let run = || -> Result<(f64, usize), BindError> {
+        let start = Instant::now();
+        let mut steps = 0;
+        for _ in 0..episodes {
+            let mut ep = WalkingEpisode::new(model.clone(), c.theta0, c.omega0)?;
+            for _ in 0..max_steps {
+                steps += 1;
+                match ep.step(tau) {
+                    Ok(qpdw_control::StepResult::Walked(_)) => {}
+                    _ => break,
+                }
+            }
+        }
+        Ok((start.elapsed().as_secs_f64(), steps))
+    };
+    Ok(py.detach(run)?)
+}
+
+/// The extension module.
+#[pymodule]
+fn _qpdw(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let c = WalkerEnvConfig::default();
+    m.add("TAU_HIGH", TAU_HIGH)?;
+    m.add("COMPONENT_NAMES", COMPONENT_NAMES)?;
+    m.add("THETA0", c.theta0)?;
+    m.add("OMEGA0", c.omega0)?;
+    m.add("MAX_STEPS", c.max_steps)?;
+    m.add("FULL_OBS_DIM", crate::core::FULL_OBS_DIM)?;
+    m.add_class::<WalkerCore>()?;
+    m.add_class::<VectorCore>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(default_params, m)?)?;
+    m.add_function(wrap_pyfunction!(rust_step_timing, m)?)?;
+    Ok(())
+}
