@@ -67,6 +67,7 @@ class KneeWalkerVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._autoreset = np.zeros(self.num_envs, dtype=np.bool_)
         self._started = False
+        self._obs = np.zeros(self.observation_space.shape)
 
     @property
     def num_threads(self) -> int:
@@ -122,8 +123,6 @@ class KneeWalkerVectorEnv(VectorEnv):
             mask = np.asarray(mask)
             if mask.shape != (self.num_envs,) or mask.dtype != np.bool_ or not mask.any():
                 raise ValueError("invalid `reset_mask`: expected a bool array of shape (num_envs,) with a True value")
-        elif not self._started:
-            pass
         for i, s in enumerate(seeds):
             if s is not None and (mask is None or mask[i]):
                 self._rngs[i], _ = seeding.np_random(s)

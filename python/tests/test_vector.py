@@ -111,3 +111,18 @@ def test_vector_reset_options_reach_every_environment():
     single = qpdw.KneeWalkerEnv()
     single.reset(options={"theta": 0.4, "omega": 1.2, "slope": 0.02})
     np.testing.assert_array_equal(env.step(np.array([WALK, WALK]))[0][0], single.step(WALK)[0])
+
+
+def test_masked_reset_matches_sync_vector_env():
+    sync = SyncVectorEnv([lambda: qpdw.KneeWalkerEnv(**KW) for _ in range(3)], autoreset_mode=AutoresetMode.DISABLED)
+    native = qpdw.KneeWalkerVectorEnv(3, autoreset_mode=AutoresetMode.DISABLED, **KW)
+    mask = np.array([False, True, False])
+    out = []
+    for env in (sync, native):
+        first = env.reset(seed=[1, 2, 3])
+        step = env.step(np.array([WALK, PASSIVE, WALK]))
+        again = env.reset(seed=[None, 5, None], options={"reset_mask": mask})
+        out.append((first, step, again, env.step(np.array([WALK, WALK, WALK]))))
+    for a, b in zip(*out):
+        for x, y in zip(a, b):
+            assert_same(x, y)
