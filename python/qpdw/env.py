@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from . import _qpdw
+from . import _qpdw, render
 
 #: Keys accepted in ``reset(options=...)``.
 RESET_OPTIONS = frozenset({"theta", "omega", "slope", "params"})
@@ -81,11 +81,12 @@ class KneeWalkerEnv(gym.Env):
     every start, drawn from ``self.np_random`` (so seeded by ``reset(seed=...)``); it is
     off by default, and the environment is then deterministic.
 
-    Rendering is not available (``render_mode`` must be ``None``): an env step spans a
-    whole walking step; use :func:`qpdw.simulate` with ``trajectory=`` for the motion.
+    ``render_mode="rgb_array"``: :meth:`render` draws the walker (a 240 × 320 RGB array)
+    in the state of the last observation, one frame per walking step; for the motion
+    within a step use :func:`qpdw.simulate` with ``trajectory=``.
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
 
     def __init__(
         self,
@@ -100,9 +101,9 @@ class KneeWalkerEnv(gym.Env):
         init_noise=(0.0, 0.0),
         render_mode: str | None = None,
     ) -> None:
-        if render_mode is not None:
-            raise ValueError(f"invalid `render_mode` = {render_mode!r}: this environment does not render")
-        self.render_mode = None
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"invalid `render_mode` = {render_mode!r}: expected None or 'rgb_array'")
+        self.render_mode = render_mode
         self._core = _qpdw.WalkerCore(params, variant, max_steps, tau_high, full_obs)
         self.action_space = action_space(self._core.tau_high)
         self.observation_space = observation_space(full_obs)
@@ -126,6 +127,15 @@ class KneeWalkerEnv(gym.Env):
     def step(self, action):
         """One walking step under τ = ``action``."""
         return self._core.step(action)
+
+    def render(self):
+        """The walker as an RGB array (``render_mode="rgb_array"``), else ``None``."""
+        if self.render_mode != "rgb_array":
+            return None
+        pose = self._core.pose()
+        if pose is None:
+            raise RuntimeError("render() called before reset(): call reset() first")
+        return render.draw(pose)
 
     @property
     def params(self) -> dict:

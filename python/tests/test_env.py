@@ -146,3 +146,19 @@ def test_observations_stay_in_the_space_under_random_actions(variant):
             assert np.isfinite(reward)
             done = terminated or truncated
         assert env.observation_space.contains(obs)
+
+
+def test_rgb_array_render_draws_the_walker():
+    env = gym.make(qpdw.ENV_ID, render_mode="rgb_array")
+    check_env(env.unwrapped)  # includes Gymnasium's render checks
+    env.reset(seed=0)
+    first = env.render()
+    assert first.shape == (240, 320, 3) and first.dtype == np.uint8
+    drawn = (first != 255).any(axis=2)
+    assert drawn.sum() > 500  # legs, soles, ground and hip are there
+    assert (first == 0).all(axis=2).any()  # the black hip mass
+    env.step(WALK)
+    assert not np.array_equal(env.render(), first)  # the pose after the heel strike
+    assert qpdw.KneeWalkerEnv().render() is None
+    with pytest.raises(RuntimeError, match="reset"):
+        qpdw.KneeWalkerEnv(render_mode="rgb_array").render()

@@ -6,7 +6,7 @@
 //! flags, the observation vector, the info values) and checks actions against the
 //! action space before they reach the simulator.
 
-use biped_dynamics::{Model, ModelParams, Variant, WalkerState};
+use biped_dynamics::{Model, ModelParams, Pose, Variant, WalkerState};
 use qpdw_control::{COMPONENT_NAMES, ControlError, ControlVector, StepResult, WalkingEpisode};
 use rayon::prelude::*;
 
@@ -194,6 +194,8 @@ pub struct EnvCore {
     episode: Option<WalkingEpisode>,
     done: bool,
     last: Option<StepOut>,
+    /// The state the last observation was read from (for drawing it).
+    state: Option<WalkerState>,
 }
 
 impl Default for EnvCore {
@@ -209,7 +211,15 @@ impl EnvCore {
             episode: None,
             done: true,
             last: None,
+            state: None,
         }
+    }
+
+    /// Every named point of the walker in the state of the last observation (slope
+    /// coordinates); `None` before the first reset.
+    pub fn pose(&self) -> Option<Pose> {
+        let (ep, s) = (self.episode.as_ref()?, self.state.as_ref()?);
+        Some(ep.model().pose(&s.q, s.stance_centre_x(ep.model())))
     }
 
     /// Whether the episode has ended (or never started).
@@ -235,6 +245,7 @@ impl EnvCore {
             w_act: 0.0,
             step_w_act: 0.0,
         };
+        self.state = Some(ep.run().state);
         self.episode = Some(ep);
         self.done = false;
         self.last = Some(out);
@@ -276,6 +287,7 @@ impl EnvCore {
                 out.step_time = r.duration;
                 out.stumble = r.stumble;
                 out.distance = r.x_hip - x0;
+                self.state = Some(r.state);
             }
             Ok(StepResult::Failed(f)) => {
                 out.obs = full_obs(f.state.theta(), f.state.omega(ep.model()), &f.state);
@@ -284,6 +296,7 @@ impl EnvCore {
                 out.t = f.t;
                 out.stumble = false;
                 out.distance = f.x_hip - x0;
+                self.state = Some(f.state);
             }
             Err(ControlError::Sim(e)) if is_numerical(&e) => {
                 out.outcome = e.reason_name();

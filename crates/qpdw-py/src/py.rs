@@ -217,6 +217,19 @@ impl WalkerCore {
         self.settings.tau_high
     }
 
+    /// The named points (x, y) of the walker in the state of the last observation, in
+    /// slope coordinates; `None` before the first reset.
+    fn pose<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(p) = self.env.pose() else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        for (name, f) in POINTS {
+            d.set_item(name, f(&p))?;
+        }
+        Ok(Some(d))
+    }
+
     /// The environment's base parameters, as a dict.
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
@@ -534,6 +547,18 @@ fn simulate_py<'py>(py: Python<'py>, out: &run::SimulateOut) -> PyResult<Bound<'
 /// Reads one named point of a pose.
 type PointOf = fn(&biped_dynamics::Pose) -> [f64; 2];
 
+/// The named points of a pose, by their Python names.
+const POINTS: [(&str, PointOf); 8] = [
+    ("hip", |p| p.hip),
+    ("stance_knee", |p| p.stance_knee),
+    ("swing_knee", |p| p.swing_knee),
+    ("stance_ankle", |p| p.stance_ankle),
+    ("swing_ankle", |p| p.swing_ankle),
+    ("stance_centre", |p| p.stance_centre),
+    ("swing_centre", |p| p.swing_centre),
+    ("contact", |p| p.contact),
+];
+
 /// The trajectory samples as arrays: t (K,), q and qd (K, 4), and every named point of
 /// the pose (K, 2).
 fn trajectory_py<'py>(
@@ -556,17 +581,7 @@ fn trajectory_py<'py>(
     )?;
     d.set_item("q", mat(4, &|s| s.q.to_vec())?)?;
     d.set_item("qd", mat(4, &|s| s.qd.to_vec())?)?;
-    let points: [(&str, PointOf); 8] = [
-        ("hip", |p| p.hip),
-        ("stance_knee", |p| p.stance_knee),
-        ("swing_knee", |p| p.swing_knee),
-        ("stance_ankle", |p| p.stance_ankle),
-        ("swing_ankle", |p| p.swing_ankle),
-        ("stance_centre", |p| p.stance_centre),
-        ("swing_centre", |p| p.swing_centre),
-        ("contact", |p| p.contact),
-    ];
-    for (name, f) in points {
+    for (name, f) in POINTS {
         d.set_item(name, mat(2, &|s| f(&s.pose).to_vec())?)?;
     }
     Ok(d)
