@@ -421,6 +421,22 @@ mod tests {
     }
 
     #[test]
+    fn the_pose_is_that_of_the_last_observed_state() {
+        let s = settings(20);
+        let c = WalkerEnvConfig::default();
+        let mut env = EnvCore::new();
+        assert!(env.pose().is_none());
+        env.reset(s.model.clone(), c.theta0, c.omega0).unwrap();
+        let start = env.pose().unwrap();
+        // Card §5: the stance contact of the initial condition is at x = 0.
+        assert_relative_eq!(start.contact[0], 0.0, epsilon = 1e-12);
+        let out = env.step(s.action(TAU).unwrap(), 20).unwrap();
+        let after = env.pose().unwrap();
+        // Right after a heel strike the hip has moved on by the step's distance.
+        assert_relative_eq!(after.hip[0] - start.hip[0], out.distance, epsilon = 1e-12);
+    }
+
+    #[test]
     fn truncates_at_the_cap_and_then_needs_reset() {
         let s = settings(2);
         let c = WalkerEnvConfig::default();
@@ -501,5 +517,15 @@ mod tests {
         let bad = [Slot::Step(TAU), Slot::Step([0.0, -1.0, 0.0, 0.0])];
         assert!(step_batch(&pool, &s, &mut envs, &bad).is_err());
         assert_eq!(format!("{before:?}"), format!("{envs:?}"));
+    }
+
+    proptest::proptest! {
+        /// An action is accepted exactly when it lies in the action space.
+        #[test]
+        fn actions_are_accepted_iff_inside_the_box(a in proptest::array::uniform4(-1.0f64..6.0)) {
+            let s = settings(20);
+            let inside = a.iter().zip(&TAU_HIGH).all(|(&x, &h)| (0.0..=h).contains(&x));
+            proptest::prop_assert_eq!(s.action(a).is_ok(), inside);
+        }
     }
 }
