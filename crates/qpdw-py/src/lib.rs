@@ -1,0 +1,26 @@
+//! # qpdw-py
+//!
+//! The extension module `qpdw._qpdw` of the Python package `qpdw` (see `python/` and
+//! `docs/python.md`): a thin PyO3 layer over [`qpdw_control`]. The Gymnasium classes
+//! are written in Python on top of:
+//!
+//! - `WalkerCore`: one environment ([`core::EnvCore`]): reset to (θ, ω), step under τ;
+//! - `VectorCore`: `num_envs` of them, stepped on a rayon pool with the GIL released
+//!   ([`core::step_batch`]);
+//! - `simulate`: the `qpdw simulate` run ([`run::simulate`]).
+//!
+//! Every error becomes a Python exception: `ValueError` for invalid input (naming the
+//! field), `RuntimeError` for misuse (stepping an ended episode) and numerical
+//! breakdowns outside an environment.
+//!
+//! The Python glue is behind the feature `python` (which `python/pyproject.toml` asks
+//! maturin for), so that the workspace builds and tests without a Python installation;
+//! [`core`] and [`run`] are the Python-free logic that `cargo test` covers.
+
+pub mod core;
+pub mod run;
+
+#[cfg(feature = "python")]
+mod py;
+#[cfg(feature = "python")]
+mod py_params;
