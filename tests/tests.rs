@@ -1,8 +1,9 @@
-//! The workspace's one integration-test binary (one binary keeps link time low on 2-core CI).
-//! Each module belongs to one crate's concern.
+//! The root package's integration tests: the ones that cross crates (the controller on
+//! the dynamics, learning on the walker, experiments). Each crate carries the tests of
+//! its own API in its own `tests/` folder, as one binary (one binary per crate keeps
+//! link time low on 2-core CI).
 
 mod control;
-mod dynamics;
 mod experiments;
-mod gait;
+mod revision4;
 mod rl;

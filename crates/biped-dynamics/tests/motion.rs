@@ -328,26 +328,6 @@ fn knee_free_heel_strikes_are_located_on_the_ground() {
     }
 }
 
-/// Diagnostic (run with `--ignored --nocapture`): worst energy drift over a sweep.
-#[test]
-#[ignore]
-fn report_energy_drift() {
-    let mut s = super::strategies::Sweep(3);
-    for (variant, locks) in [
-        (Variant::KneeFree, Locks::NONE),
-        (Variant::KneeLocked, Locks::BOTH),
-    ] {
-        let model = ModelParams::default().check(variant).unwrap();
-        let mut worst = 0.0f64;
-        for _ in 0..400 {
-            let (q, mut qd) = (s.config(), s.rates());
-            lock_rates(&mut qd, locks);
-            worst = worst.max(energy_drift(&model, locks, q, qd));
-        }
-        eprintln!("{variant:?}: worst relative drift over 2 s: {worst:.2e}");
-    }
-}
-
 /// Constant joint torques (smooth, so no switching functions are needed).
 struct ConstantTorques(JointTorques);
 
@@ -416,8 +396,8 @@ fn forced_step_balances_work_and_impact_losses() {
     assert_abs_diff_eq!(rec.x_hip, old.hip[0], epsilon = 1e-10);
 }
 
-/// Regression for the knee-mode settle cycling at a stop torque's zero crossing
-/// (reported to the lead; un-ignore once fixed). The swing knee at its flexion stop
+/// Regression for the knee-mode settle cycling at a stop torque's zero crossing (fixed:
+/// the lock decision now uses one formula for the sign). The swing knee at its flexion stop
 /// unlocks when the stop torque crosses zero; at that state the torque is +1.1e-16
 /// (≥ 0: unlock) while the free knee's acceleration is +2.7e-15 (into the stop: lock),
 /// a rounding-level disagreement of two formulas for the same sign, and `settle`

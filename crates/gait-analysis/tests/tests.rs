@@ -1,4 +1,4 @@
-//! Integration tests: gait analysis (crate `gait-analysis`): the Poincaré section and
+//! Integration tests of `gait-analysis` (the crate's one test binary): the Poincaré section and
 //! map, fixed points and multipliers, continuation, basins, the card walker's gaits, and
 //! the validation ladder against the published walkers.
 

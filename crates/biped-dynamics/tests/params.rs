@@ -1,7 +1,9 @@
 //! Parameters (card Table 1 and §10): defaults, the JSON file format, and validation
 //! errors that name the field and the value.
 
-use biped_dynamics::{ModelParams, ParamsError, Passive, Run, StepOutcome, Variant, Walker};
+use biped_dynamics::{
+    ModelParams, ParamsError, Passive, Run, SimError, StepOutcome, Variant, Walker,
+};
 
 #[test]
 fn defaults_are_the_cards_table_1() {
@@ -112,7 +114,11 @@ fn a_singular_mass_matrix_is_rejected_for_its_variant_only() {
 #[test]
 fn invalid_initial_conditions_are_typed_errors() {
     let model = ModelParams::default().check(Variant::KneeFree).unwrap();
-    assert!(Run::from_initial(&model, f64::NAN, 1.0).is_err());
-    assert!(Run::from_initial(&model, 0.5, f64::INFINITY).is_err());
-    assert!(Run::from_initial(&model, 4.0, 1.0).is_err());
+    let field_of = |theta: f64, omega: f64| match Run::from_initial(&model, theta, omega) {
+        Err(SimError::InvalidState { field, .. }) => field,
+        other => panic!("({theta}, {omega}) should be an invalid state, got {other:?}"),
+    };
+    assert_eq!(field_of(f64::NAN, 1.0), "theta");
+    assert_eq!(field_of(0.5, f64::INFINITY), "omega");
+    assert_eq!(field_of(4.0, 1.0), "theta");
 }
