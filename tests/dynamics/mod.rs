@@ -12,5 +12,5 @@ mod lagrangian;
 mod motion;
 mod params;
 mod reference;
-mod strategies;
 mod revision4;
+mod strategies;

@@ -58,8 +58,15 @@ fn passive_walker_scuffs_instead_of_micro_steps() {
         let c0 = model.swing_clearance(&start.q).min(0.0);
         let mut ep = WalkingEpisode::new(model.clone(), FRAC_PI_6, omega).unwrap();
         let s = ep.walk(ControlVector::ZERO, 20).unwrap();
-        assert_eq!(s.outcome, WalkOutcome::Failed(Failure::Scuff), "ω = {omega}");
-        assert_eq!(s.steps_walked, 0, "ω = {omega}: no touchdown before the scuff");
+        assert_eq!(
+            s.outcome,
+            WalkOutcome::Failed(Failure::Scuff),
+            "ω = {omega}"
+        );
+        assert_eq!(
+            s.steps_walked, 0,
+            "ω = {omega}: no touchdown before the scuff"
+        );
         // The failure instant is the crossing of c₀ − δ, located to 1e-12 m.
         let run = ep.run();
         let c = model.swing_clearance(&run.state.q);
@@ -194,7 +201,13 @@ fn tangential_touch_at_the_pass_is_a_deterministic_stumble() {
     )
     .unwrap();
     let mut reference: Option<(WalkOutcome, usize, Vec<bool>, f64)> = None;
-    for (dt, dw) in [(0.0, 0.0), (1e-12, 0.0), (-1e-12, 0.0), (0.0, 1e-12), (0.0, -1e-12)] {
+    for (dt, dw) in [
+        (0.0, 0.0),
+        (1e-12, 0.0),
+        (-1e-12, 0.0),
+        (0.0, 1e-12),
+        (0.0, -1e-12),
+    ] {
         let model = knee_free();
         let mut ep = WalkingEpisode::new(model.clone(), FRAC_PI_6 + dt, OMEGA_S + dw).unwrap();
         let mut knees_at_pass = None;
@@ -209,7 +222,10 @@ fn tangential_touch_at_the_pass_is_a_deterministic_stumble() {
         let (knees, q) = knees_at_pass.expect("heel strike 2");
         assert_eq!(knees, Knees::STRAIGHT);
         let theta2 = s.steps[2].theta;
-        assert!(theta2.abs() < 1e-6, "parallel legs at the pass: θ₂ = {theta2}");
+        assert!(
+            theta2.abs() < 1e-6,
+            "parallel legs at the pass: θ₂ = {theta2}"
+        );
         assert!(s.steps[2].stumble);
         // After the swap the new swing foot is the old stance foot: the old swing foot
         // touched down within 0.1 mm of it.
@@ -366,18 +382,19 @@ fn full_state_start_reproduces_the_theta_omega_start() {
     for model in [knee_free(), knee_locked()] {
         for (theta, omega) in [(FRAC_PI_6, OMEGA_S), (0.4, 0.9)] {
             let a = WalkerState::initial(&model, theta, omega).unwrap();
-            let b = WalkerState::from_full_state(&model, &FullState::straight(theta, omega))
-                .unwrap();
+            let b =
+                WalkerState::from_full_state(&model, &FullState::straight(theta, omega)).unwrap();
             assert_eq!(a, b);
             assert_eq!(FullState::of(&a), FullState::straight(theta, omega));
             let sa = WalkingEpisode::new(model.clone(), theta, omega)
                 .unwrap()
                 .walk(tau, 10)
                 .unwrap();
-            let sb = WalkingEpisode::from_full_state(model.clone(), FullState::straight(theta, omega))
-                .unwrap()
-                .walk(tau, 10)
-                .unwrap();
+            let sb =
+                WalkingEpisode::from_full_state(model.clone(), FullState::straight(theta, omega))
+                    .unwrap()
+                    .walk(tau, 10)
+                    .unwrap();
             assert_eq!(sa, sb);
         }
     }
@@ -399,7 +416,10 @@ fn full_state_start_reproduces_the_theta_omega_start() {
     assert!(!matches!(out, StepOutcome::Failed(f) if f.failure == Failure::Scuff));
     assert!(!events.0.iter().any(|e| matches!(e, SimEvent::Armed { .. })));
     assert!(
-        events.0.iter().any(|e| matches!(e, SimEvent::HeelStrike { .. })),
+        events
+            .0
+            .iter()
+            .any(|e| matches!(e, SimEvent::HeelStrike { .. })),
         "{out:?}"
     );
 }
@@ -500,21 +520,74 @@ fn revision_4_options_have_the_model_defaults_and_are_validated() {
         other => panic!("expected a refusal, got {other:?}"),
     };
     for (o, field) in [
-        (SimOptions { arming_height: f64::NAN, ..d }, "arming_height"),
-        (SimOptions { arming_height: 1e-9, ..d }, "arming_height"),
-        (SimOptions { arming_height: -1e-3, ..d }, "arming_height"),
-        (SimOptions { contact_tolerance: -1e-9, ..d }, "contact_tolerance"),
-        (SimOptions { contact_tolerance: f64::INFINITY, ..d }, "contact_tolerance"),
-        (SimOptions { stumble_threshold: f64::NAN, ..d }, "stumble_threshold"),
-        (SimOptions { stall_time: 0.0, ..d }, "stall_time"),
-        (SimOptions { stall_time: f64::NAN, ..d }, "stall_time"),
+        (
+            SimOptions {
+                arming_height: f64::NAN,
+                ..d
+            },
+            "arming_height",
+        ),
+        (
+            SimOptions {
+                arming_height: 1e-9,
+                ..d
+            },
+            "arming_height",
+        ),
+        (
+            SimOptions {
+                arming_height: -1e-3,
+                ..d
+            },
+            "arming_height",
+        ),
+        (
+            SimOptions {
+                contact_tolerance: -1e-9,
+                ..d
+            },
+            "contact_tolerance",
+        ),
+        (
+            SimOptions {
+                contact_tolerance: f64::INFINITY,
+                ..d
+            },
+            "contact_tolerance",
+        ),
+        (
+            SimOptions {
+                stumble_threshold: f64::NAN,
+                ..d
+            },
+            "stumble_threshold",
+        ),
+        (
+            SimOptions {
+                stall_time: 0.0,
+                ..d
+            },
+            "stall_time",
+        ),
+        (
+            SimOptions {
+                stall_time: f64::NAN,
+                ..d
+            },
+            "stall_time",
+        ),
     ] {
         assert_eq!(bad(o), field);
     }
     // A shorter stall time ends a slow step there (the failure instant is t_n + T).
-    let o = SimOptions { stall_time: 0.05, ..d };
+    let o = SimOptions {
+        stall_time: 0.05,
+        ..d
+    };
     let mut ep = WalkingEpisode::with_options(knee_free(), o, FRAC_PI_6, OMEGA_S).unwrap();
-    let s = ep.walk(ControlVector::new(0.70, 0.25, 0.93, 0.51).unwrap(), 5).unwrap();
+    let s = ep
+        .walk(ControlVector::new(0.70, 0.25, 0.93, 0.51).unwrap(), 5)
+        .unwrap();
     assert_eq!(s.outcome, WalkOutcome::Failed(Failure::Stalled));
     assert_eq!(s.end_time, 0.05);
 }

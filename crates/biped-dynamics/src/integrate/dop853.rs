@@ -908,6 +908,13 @@ impl<const N: usize> Dop853<N> {
                     samples[0][..ng].copy_from_slice(&g_a[..ng]);
                     samples[NS - 1][..ng].copy_from_slice(&g_b[..ng]);
                     for j in 1..NS - 1 {
+                        // Guards the system leaves unevaluated read as the chord between
+                        // the step's ends, which has no interior minimum: they are not
+                        // screened (never stale values from an earlier step).
+                        let th = THETAS[j - 1];
+                        for i in 0..ng {
+                            samples[j][i] = g_a[i] + th * (g_b[i] - g_a[i]);
+                        }
                         let yh = herm.eval(ts[j]);
                         sys.grazing_guards(ts[j], &yh, &mut samples[j][..ng]);
                     }
