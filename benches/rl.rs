@@ -2,7 +2,7 @@
 //! the paper's 4-D action. Target ≤ 200 ns.
 //!
 //! One learner per case persists across iterations. Each iteration samples τ with
-//! whole-vector redraw and learns from a fixed transition between two θ cells of the card's
+//! whole-vector redraw and learns from a fixed transition between two θ cells of the model's
 //! grid, with a reward alternating ±0.5 so that δ stays of order 1 (a constant reward would
 //! drive δ geometrically to 0 and then through subnormals); τ̄ is put back to the case's
 //! value after the update (`set_mean`, a few ns, included) so the acceptance rate stays put.

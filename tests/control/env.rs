@@ -1,4 +1,4 @@
-//! Test 6: the pg-rl environment (`WalkerEnv: pg_rl::Environment<4>`, card §8): reset
+//! Test 6: the pg-rl environment (`WalkerEnv: pg_rl::Environment<4>`, model §8): reset
 //! returns (θˢ, ωˢ) exactly, a failed step is `Terminated` with reward 0, the step cap is
 //! `Truncated`, and the reward is eq. (8).
 

@@ -1,4 +1,4 @@
-//! Test 1: every phase switch happens exactly at its defining condition (card §7).
+//! Test 1: every phase switch happens exactly at its defining condition (model §7).
 //!
 //! The state at a switch is the one the simulator hands to `Actuation::on_switch` (and
 //! restarts the integration from), captured by [`Spy`]; the dense output of every
@@ -250,7 +250,7 @@ fn switches_happen_exactly_at_their_conditions() {
     );
 }
 
-/// After a stumble the swing foot is ahead already: Flex ends at once (card §7), at the
+/// After a stumble the swing foot is ahead already: Flex ends at once (model §7), at the
 /// step start, without a foot-pass switch; Coast ends at once too if the thigh already
 /// swings down.
 #[test]
@@ -303,7 +303,7 @@ fn begin_step_phase_logic_and_torques() {
         t: 2.0,
         stumble: true,
     };
-    // Swing foot ahead: the card-§5 posture with θ < 0 (swing thigh in front).
+    // Swing foot ahead: the model-§5 posture with θ < 0 (swing thigh in front).
     let ahead = WalkerState::initial(&model, -0.4, 0.0).unwrap().q;
     assert!(model.swing_lead(&ahead) > 0.0);
     let behind = WalkerState::initial(&model, 0.4, 0.0).unwrap().q;

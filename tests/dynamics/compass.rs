@@ -151,7 +151,7 @@ fn check_against(p: ModelParams, a: f64, b: f64, ad: f64, bd: f64, u_h: f64) {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
-    /// The card's walker with both knees locked is the round-foot compass walker.
+    /// The model's walker with both knees locked is the round-foot compass walker.
     #[test]
     fn locked_model_is_the_round_foot_compass_walker(
         a in -0.8f64..0.8, b in -0.8f64..0.8, ad in -3.0f64..3.0, bd in -3.0f64..3.0,
@@ -177,7 +177,7 @@ proptest! {
         check_against(p, a, b, ad, bd, u_h);
     }
 
-    /// The point-foot compass gait of card §10 (massless shank, R = 0; here with the
+    /// The point-foot compass gait of model §10 (massless shank, R = 0; here with the
     /// classic parameters of Goswami et al.: m_H = 10, m = 5, a = b = 0.5, l = 1).
     #[test]
     fn point_foot_compass_is_the_classic_compass_gait(

@@ -87,7 +87,7 @@ proptest! {
         let vp = [v[pt::ST_CENTRE][0] + r_ * qd[0], v[pt::ST_CENTRE][1]];
         assert_abs_diff_eq!(vp[0], 0.0, epsilon = 1e-12);
         assert_abs_diff_eq!(vp[1], 0.0, epsilon = 1e-12);
-        // ω of card §6 from the reference's hip position and velocity.
+        // ω of model §6 from the reference's hip position and velocity.
         let rr = [mine[pt::HIP][0] - centre_x, mine[pt::HIP][1]];
         let omega = -cross(rr, v[pt::HIP]) / (rr[0] * rr[0] + rr[1] * rr[1]);
         assert_abs_diff_eq!(model.omega(&q, &qd), omega, epsilon = 1e-10);
@@ -157,7 +157,7 @@ proptest! {
     }
 
     /// Test 2b: the crate's q̈ (no locks, random torques) satisfies the independent
-    /// Euler–Lagrange equations d/dt ∂L/∂q̇ − ∂L/∂q = Q(u), with Q from the card's
+    /// Euler–Lagrange equations d/dt ∂L/∂q̇ − ∂L/∂q = Q(u), with Q from the model's
     /// joint-angle definitions by virtual work. Measured worst residual ≈ 7e-9 N·m
     /// (q̈ up to ~1e3 rad/s², terms up to ~60 N·m); tolerance 1e-7.
     #[test]

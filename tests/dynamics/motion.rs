@@ -118,7 +118,7 @@ fn pendulum_like_motion_conserves_energy() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
-    /// Test 8: the card-§5 initial condition. θ and ω come back exactly (ω observable
+    /// Test 8: the model-§5 initial condition. θ and ω come back exactly (ω observable
     /// to 1e-14 relative: a few roundings), knees straight at their stops, stance
     /// contact at x = 0, both feet on the ground and the posture symmetric about the
     /// slope normal through the hip (closed-form positions: 1e-14 m), every body turning
@@ -160,7 +160,7 @@ proptest! {
             assert_abs_diff_eq!(v[i][0], omega * d[1], epsilon = 1e-10);
             assert_abs_diff_eq!(v[i][1], -omega * d[0], epsilon = 1e-10);
         }
-        // ω of card §6 from the reference's hip.
+        // ω of model §6 from the reference's hip.
         let rr = [hip[0] - contact[0], hip[1]];
         let w = -cross(rr, v[pt::HIP]) / (rr[0] * rr[0] + rr[1] * rr[1]);
         assert_abs_diff_eq!(w, omega, epsilon = 1e-10);

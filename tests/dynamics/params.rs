@@ -1,4 +1,4 @@
-//! Parameters (card Table 1 and §10): defaults, the JSON file format, and validation
+//! Parameters (model Table 1 and §10): defaults, the JSON file format, and validation
 //! errors that name the field and the value.
 
 use biped_dynamics::{ModelParams, ParamsError, Passive, Run, StepOutcome, Variant, Walker};

@@ -1,5 +1,5 @@
 //! An independent reference implementation of the walker's mechanics, written from the
-//! model card (`shared/spec/MODEL.md` §2–§4) only: positions by walking the chain
+//! model specification (docs/model.md §2–§4, its rules, not its derivation) only: positions by walking the chain
 //! segment by segment, velocities and accelerations by finite differences of those
 //! positions, kinetic energy as ½Σm v² + ½ΣI ω², potential energy as −Σ m g·p, and every
 //! Lagrangian term by numerical differentiation. Nothing here uses the crate's pose,
@@ -462,7 +462,7 @@ impl Reference {
     }
 }
 
-/// Generalized forces of the joint torques, by virtual work written from the card's
+/// Generalized forces of the joint torques, by virtual work written from the model's
 /// definitions (hip h = φ₃ − φ₂, knees κ = φ_thigh − φ_shank): Q = Σ u_j ∂(angle j)/∂q.
 pub fn generalized(hip: f64, stance_knee: f64, swing_knee: f64) -> [f64; 4] {
     let dh = [0.0, -1.0, 1.0, 0.0];

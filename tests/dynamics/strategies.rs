@@ -6,7 +6,7 @@ use std::f64::consts::FRAC_PI_4;
 
 use super::reference::Reference;
 
-/// The card's model (knee-free variant) and the independent reference for it.
+/// The model's model (knee-free variant) and the independent reference for it.
 pub fn models() -> (Model, Reference) {
     let p = ModelParams::default();
     (p.check(Variant::KneeFree).unwrap(), Reference::new(p))

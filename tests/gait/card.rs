@@ -1,4 +1,4 @@
-//! The card walker's gaits (issue 5, item 5).
+//! The model walker's gaits (issue 5, item 5).
 
 use biped_dynamics::{ModelParams, Variant};
 use gait_analysis::card::{closed_loop_fixed_point, passive_limit_cycle};

@@ -1,5 +1,5 @@
 //! Integration tests: gait analysis (crate `gait-analysis`): the Poincaré section and
-//! map, fixed points and multipliers, continuation, basins, the card walker's gaits, and
+//! map, fixed points and multipliers, continuation, basins, the model walker's gaits, and
 //! the validation ladder against the published walkers.
 
 mod basin;

@@ -1,5 +1,5 @@
 //! The validation ladder (issue 5, item 4): the model against the published walkers, with
-//! the parameters in card §10 JSON (`gait_analysis::references`). Each test asserts the
+//! the parameters in model §10 JSON (`gait_analysis::references`). Each test asserts the
 //! comparison verdicts *as documented*: a reference that is met must pass at its published
 //! tolerance, and one that is not met must fail it, with the documented cause checked.
 
@@ -162,7 +162,7 @@ fn mcgeer_kneed_round_foot_walker() {
     let real = fp.multipliers.iter().find(|m| m.im == 0.0).unwrap();
     assert!(real.modulus < 0.1);
     assert!((fp.theta[0] - 0.7108).abs() < 1e-3);
-    // Moduli not met (documented: the card's knee latch at heel strike, the shank offset).
+    // Moduli not met (documented: the model's knee latch at heel strike, the shank offset).
     let cs = mcgeer1990::compare().unwrap();
     assert!(!cs.iter().any(|c| c.pass), "{cs:#?}");
 }

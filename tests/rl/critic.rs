@@ -3,7 +3,7 @@
 use pg_rl::{Axis, Discretizer, StateError, TabularCritic};
 use proptest::prelude::*;
 
-/// The model card's §8 grid for θˢ = π/6: cell 0 is θ < 0, cells 1..=8 split [0, 2θˢ]
+/// The model's §8 grid for θˢ = π/6: cell 0 is θ < 0, cells 1..=8 split [0, 2θˢ]
 /// (closed on the right at 2θˢ), cell 9 is θ > 2θˢ; θˢ is exactly a boundary and goes up.
 #[test]
 fn card_theta_grid() {

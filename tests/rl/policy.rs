@@ -106,7 +106,7 @@ proptest! {
         }
     }
 
-    /// For the paper's bounds [0, ∞) the truncated score is the model card's
+    /// For the paper's bounds [0, ∞) the truncated score is the model's
     /// eᵢ = (τᵢ − τ̄ᵢ)/σᵢ² − φ(τ̄ᵢ/σᵢ)/(σᵢ Φ(τ̄ᵢ/σᵢ)) (to rounding: a few ulps of the terms).
     #[test]
     fn truncated_score_matches_model_card(

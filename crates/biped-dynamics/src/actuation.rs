@@ -11,7 +11,7 @@ use crate::integrate::GuardSpec;
 use crate::model::Model;
 
 /// Torques split by their origin, so that actuator work and disturbance work are
-/// accounted separately (card §6: W_act excludes a disturbance's work).
+/// accounted separately (model §6: W_act excludes a disturbance's work).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ActuatorTorques {
     /// The controller's torques (their absolute work is W_act).
@@ -72,7 +72,7 @@ pub struct StepStart {
     pub index: usize,
     /// Start time [s].
     pub t: f64,
-    /// Whether the heel strike that started it was a stumble (card §4).
+    /// Whether the heel strike that started it was a stumble (model §4).
     pub stumble: bool,
 }
 

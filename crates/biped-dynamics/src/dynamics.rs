@@ -44,7 +44,7 @@ impl Locks {
     }
 }
 
-/// Joint torques [N·m], defined by the work they do (card §3).
+/// Joint torques [N·m], defined by the work they do (model §3).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct JointTorques {
     /// Hip torque u_h (work u_h·ḣ, ḣ = φ̇_swing thigh − φ̇_stance thigh).

@@ -5,7 +5,7 @@
 
 use crate::integrate::IntegrateError;
 
-/// An invalid physical parameter (card §10): names the field and the value.
+/// An invalid physical parameter (model §10): names the field and the value.
 #[non_exhaustive]
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ParamsError {
@@ -64,7 +64,7 @@ pub enum ParamsError {
         /// The operating system's message.
         message: String,
     },
-    /// A parameter file is not valid card-§10 JSON.
+    /// A parameter file is not valid model-§10 JSON.
     #[error("invalid parameter JSON: {message}")]
     Parse {
         /// The parser's message (it names the line and the unknown or mistyped field).

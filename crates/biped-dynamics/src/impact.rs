@@ -1,4 +1,4 @@
-//! Impact maps: heel strike and knee-stop impacts (card §4), both perfectly inelastic.
+//! Impact maps: heel strike and knee-stop impacts (model §4), both perfectly inelastic.
 //!
 //! Both are solved the same way, in *free* coordinates u = (ẋ_C, ẏ_C, φ̇₁…φ̇₄) where the
 //! stance foot's arc centre C is released from the ground: the extended mass matrix Mₑ
@@ -72,7 +72,7 @@ pub struct KneeStopImpact {
     /// Post-impact segment rates (the stance contact keeps rolling).
     pub qd: [f64; 4],
     /// Ground impulse on the stance foot [N·s] (along, normal); a negative normal
-    /// component means the ground had to pull (card §4: counted and reported).
+    /// component means the ground had to pull (model §4: counted and reported).
     pub contact_impulse: Point,
     /// Knee impulses [N·s·m] (stance, swing), zero for a knee not constrained.
     pub knee_impulse: [f64; 2],
@@ -235,7 +235,7 @@ impl Model {
         Some((post, lambda, loss))
     }
 
-    /// Heel strike of the swing foot (card §4): the new contact material point stops
+    /// Heel strike of the swing foot (model §4): the new contact material point stops
     /// (no slip, no rebound), the old stance foot receives no impulse, knees in
     /// `rigid` stay rigid. `None` if the impact system is singular.
     pub fn heel_strike(

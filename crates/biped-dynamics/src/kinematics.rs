@@ -1,5 +1,5 @@
 //! Kinematics: positions and velocities of the named points (hip H, knees K, ankles A,
-//! foot arc centres C, stance contact P) and the observables of card §6 that depend on
+//! foot arc centres C, stance contact P) and the observables of model §6 that depend on
 //! the configuration alone (θ, ω, hip height, foot clearance and lead).
 //!
 //! Every point is p = C_stance + Σᵢ cᵢ e(φᵢ), with C_stance = (x_C, R) and
@@ -127,12 +127,12 @@ impl Model {
         x
     }
 
-    /// Inter-thigh angle θ = φ_thigh,stance − φ_thigh,swing (card §3).
+    /// Inter-thigh angle θ = φ_thigh,stance − φ_thigh,swing (model §3).
     pub fn theta(q: &[f64; 4]) -> f64 {
         q[1] - q[2]
     }
 
-    /// Angular velocity of the body about the stance contact (card §6):
+    /// Angular velocity of the body about the stance contact (model §6):
     /// ω = (r_y v_Hx − r_x v_Hy)/|r|², r = H − P. Positive moves downhill.
     pub fn omega(&self, q: &[f64; 4], qd: &[f64; 4]) -> f64 {
         let t = Trig::new(q);

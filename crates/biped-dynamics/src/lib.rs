@@ -1,9 +1,9 @@
 //! # biped-dynamics
 //!
 //! Exact hybrid dynamics of the planar 5-link kneed walker with rolling round feet of
-//! the model card (`shared/spec/MODEL.md`; derivation in `docs/model.md`):
+//! the model specification (docs/model.md, revision 4, with the derivation):
 //!
-//! - [`ModelParams`] (card Table 1 / §10 JSON) → [`ModelParams::check`] → [`Model`];
+//! - [`ModelParams`] (model Table 1 / §10 JSON) → [`ModelParams::check`] → [`Model`];
 //! - hand-written Lagrangian terms ([`Model::mass_matrix`], [`Model::bias`],
 //!   [`Model::gravity_terms`]) and the constrained solve with knee stops
 //!   ([`Model::accelerations`]), the ground force, energies;

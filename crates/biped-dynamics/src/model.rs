@@ -1,7 +1,7 @@
 //! The validated model: the rigid-body chain of the rolling-foot walker written as point
 //! masses and link inertias, with the constants of its Lagrangian precomputed.
 //!
-//! Generalized coordinates (absolute segment angles, card §3 convention, e(φ) =
+//! Generalized coordinates (absolute segment angles, model §3 convention, e(φ) =
 //! (sin φ, −cos φ) from proximal to distal end):
 //!
 //! | index | angle |

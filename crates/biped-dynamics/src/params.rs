@@ -1,8 +1,8 @@
-//! Physical parameters (model card §2 and §10): the unchecked, serde-loadable
+//! Physical parameters (model specification §2 and §10): the unchecked, serde-loadable
 //! [`ModelParams`], and [`ModelParams::check`], which turns them into a validated
 //! [`Model`](crate::Model) that can simulate.
 //!
-//! Defaults are the card's Table 1. A JSON file in the card's §10 shape overrides any
+//! Defaults are the model's Table 1. A JSON file in the model's §10 shape overrides any
 //! subset of fields; missing fields keep their defaults.
 
 use serde::{Deserialize, Serialize};
@@ -19,10 +19,10 @@ pub struct Segment {
     pub length: f64,
     /// Mass [kg] (**paper**: 0.50).
     pub mass: f64,
-    /// Distance of the centre of mass from the proximal joint [m] (**card**: mid-length).
+    /// Distance of the centre of mass from the proximal joint [m] (**model**: mid-length).
     pub com: f64,
     /// Moment of inertia about the segment's own centre of mass [kg·m²]
-    /// (**card**: uniform rod, m l²/12).
+    /// (**model**: uniform rod, m l²/12).
     pub inertia: f64,
 }
 
@@ -77,19 +77,19 @@ impl Default for KneeLimits {
     }
 }
 
-/// Every physical parameter of the walker, unchecked (card §10's JSON shape).
+/// Every physical parameter of the walker, unchecked (model §10's JSON shape).
 ///
 /// ```
 /// use biped_dynamics::{ModelParams, Variant};
 /// let p: ModelParams = serde_json::from_str(r#"{ "slope": 0.04 }"#).unwrap();
-/// assert_eq!(p.hip_mass, 4.0); // missing fields keep the card's defaults
+/// assert_eq!(p.hip_mass, 4.0); // missing fields keep the model's defaults
 /// let model = p.check(Variant::KneeFree).unwrap();
 /// assert_eq!(model.params().slope, 0.04);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ModelParams {
-    /// Gravitational acceleration [m/s²] (**card**: 9.81).
+    /// Gravitational acceleration [m/s²] (**model**: 9.81).
     pub gravity: f64,
     /// Slope angle ε [rad], positive downhill in the walking direction (**paper**: 0.03).
     pub slope: f64,
@@ -119,7 +119,7 @@ impl Default for ModelParams {
     }
 }
 
-/// Which joints move (card §5).
+/// Which joints move (model §5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Variant {
@@ -130,7 +130,7 @@ pub enum Variant {
 }
 
 impl ModelParams {
-    /// Total mass [kg] (card: 6.04 with the defaults).
+    /// Total mass [kg] (model: 6.04 with the defaults).
     pub fn total_mass(&self) -> f64 {
         self.hip_mass + 2.0 * (self.thigh.mass + self.shank.mass + self.foot.mass)
     }
@@ -140,7 +140,7 @@ impl ModelParams {
         self.thigh.length + self.shank.length
     }
 
-    /// Reads a card-§10 JSON file; missing fields keep the defaults. The result is
+    /// Reads a model-§10 JSON file; missing fields keep the defaults. The result is
     /// unchecked: call [`ModelParams::check`].
     pub fn from_json_file(path: impl AsRef<Path>) -> Result<Self, ParamsError> {
         let path = path.as_ref();
@@ -151,14 +151,14 @@ impl ModelParams {
         Self::from_json_str(&text)
     }
 
-    /// Parses card-§10 JSON text; missing fields keep the defaults.
+    /// Parses model-§10 JSON text; missing fields keep the defaults.
     pub fn from_json_str(text: &str) -> Result<Self, ParamsError> {
         serde_json::from_str(text).map_err(|e| ParamsError::Parse {
             message: e.to_string(),
         })
     }
 
-    /// The point-foot compass gait of card §10: foot radius and mass 0, shank massless,
+    /// The point-foot compass gait of model §10: foot radius and mass 0, shank massless,
     /// the whole leg mass `leg_mass` at distance `com_from_hip` from the hip on the thigh
     /// (inertia `leg_inertia` about that centre), legs of length `leg_length`, the shank
     /// taking a vanishing share of the length. Run it knee-locked.

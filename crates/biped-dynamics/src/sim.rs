@@ -1,15 +1,25 @@
 //! The hybrid simulator: runs the walker from one heel strike to the next (one *step*),
 //! locating every guard exactly on the integrator's dense output and applying the
-//! discrete transitions of card §4 (heel strike, knee-stop impacts, knee unlock,
+//! discrete transitions of model §4 (heel strike, knee-stop impacts, knee unlock,
 //! controller switches, failures).
 //!
 //! # Simultaneous events
 //! Guards are ordered by priority and events that fire at the same instant are handled
-//! in this order: Fall, StanceLiftOff, heel strike, swing-foot lift, knee reaching a
-//! stop, knee unlock, controller switches (in the controller's own order). After every
-//! discrete change the simulator *settles* the knees at that same instant: a locked
+//! in this order: Fall, StanceLiftOff, Scuff, heel strike (touchdown), arming, knee
+//! reaching a stop, knee unlock, controller switches (in the controller's own order).
+//!
+//! # Touchdown (model §4, revision 4)
+//! A knee-free step starts unarmed (its swing sole at c = 0 at the (θ, ω) start, −δ after
+//! a touchdown); the touchdown arms when the clearance c rises through h_arm
+//! ([`SimOptions::arming_height`], 1 mm), or from the start if c ≥ h_arm there. Armed, a
+//! touchdown is c falling through δ ([`SimOptions::contact_tolerance`], 1e-9 m); unarmed, c
+//! falling through c₀ − δ is [`Failure::Scuff`]. Every guard is grazing (model §4, event
+//! accuracy), so a dip through its level inside one integrator step is found.
+//!
+//! # Settling
+//! After every discrete change the simulator *settles* the knees at that same instant: a locked
 //! knee whose stop would have to pull unlocks, a free knee at a stop that moves or
-//! accelerates into it locks (with an impact if it moves). This is how the card's
+//! accelerates into it locks (with an impact if it moves). This is how the model's
 //! "unlocks the instant that torque crosses zero, including at a torque switch" is
 //! realised: a switch that flips the sign of a stop torque unlocks the knee at the
 //! switch itself, and a step that starts with the swing knee flexing unlocks it at the
@@ -32,7 +42,7 @@ pub const STATE_DIM: usize = 11;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum StanceLock {
-    /// The card's unilateral stop: unlocks when its torque would have to pull.
+    /// The model's unilateral stop: unlocks when its torque would have to pull.
     #[default]
     Unilateral,
     /// A latch: once at the stop the stance knee stays straight whatever the torque
@@ -40,35 +50,35 @@ pub enum StanceLock {
     Bilateral,
 }
 
-/// Simulation options (numerics and failure thresholds). `Default` is the card's.
+/// Simulation options (numerics and failure thresholds). `Default` is the model's.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimOptions {
     /// Integrator tolerances.
     pub tolerances: Tolerances,
     /// Fall when the hip height drops below this fraction of the leg length (**paper**: 0.8).
     pub fall_fraction: f64,
-    /// Stalled when a step lasts longer than this [s] (**card**: 3).
+    /// Stalled when a step lasts longer than this [s] (**model**: 3).
     pub stall_time: f64,
     /// Stance knee latch model.
     pub stance_lock: StanceLock,
-    /// Touchdown arming height h_arm [m] (**card** §4, revision 4: 1 mm). A knee-free
+    /// Touchdown arming height h_arm [m] (**model** §4, revision 4: 1 mm). A knee-free
     /// step's touchdown is armed once the swing sole's clearance c rises through it; a
     /// step that starts with c ≥ h_arm is armed from its start.
     pub arming_height: f64,
-    /// Contact tolerance δ [m] (**card** §4: 1e-9). Once armed, the swing foot touches
+    /// Contact tolerance δ [m] (**model** §4: 1e-9). Once armed, the swing foot touches
     /// down where c falls through δ (so a tangential touch is a touchdown); an unarmed
     /// foot that falls through c₀ − δ scuffs (`Failure::Scuff`).
     pub contact_tolerance: f64,
     /// A touchdown with the swing foot at most this far ahead of the stance foot is a
-    /// stumble [m] (**card** §4: 0.1 mm, which absorbs the δ-offset of a tangential
+    /// stumble [m] (**model** §4: 0.1 mm, which absorbs the δ-offset of a tangential
     /// touch at the pass).
     pub stumble_threshold: f64,
     /// Whether the force guards (stance lift-off, knee unlock) take part in grazing
-    /// detection (card §4, event accuracy: `true`). Each sample costs a dynamics solve
+    /// detection (model §4, event accuracy: `true`). Each sample costs a dynamics solve
     /// (ten per integrator step); the kinematic guards are always grazing.
     pub grazing_force_guards: bool,
     /// A heel strike whose old stance contact moves into the ground faster than this is
-    /// `NoLiftOff` [m/s] (a rounding guard around the card's zero).
+    /// `NoLiftOff` [m/s] (a rounding guard around the model's zero).
     pub lift_off_tolerance: f64,
     /// Chattering: this many discrete events ...
     pub chatter_events: usize,
@@ -153,7 +163,7 @@ impl SimOptions {
     }
 }
 
-/// Why a walk ended (card §6). Not an error: a normal result of a simulation.
+/// Why a walk ended (model §6). Not an error: a normal result of a simulation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Failure {
@@ -166,12 +176,12 @@ pub enum Failure {
     /// A step lasted longer than the stall time (3 s).
     Stalled,
     /// Knee-free: the swing foot came back through c₀ − δ before its touchdown armed
-    /// (it scuffed along the ground instead of stepping; card §4, revision 4).
+    /// (it scuffed along the ground instead of stepping; model §4, revision 4).
     Scuff,
 }
 
 impl Failure {
-    /// The card's name in snake case (`fall`, `stance_lift_off`, ...).
+    /// The model's name in snake case (`fall`, `stance_lift_off`, ...).
     pub fn name(self) -> &'static str {
         match self {
             Failure::Fall => "fall",
@@ -212,13 +222,13 @@ pub struct StepStats {
     pub impact_loss: f64,
     /// Knee-stop impacts.
     pub knee_impacts: usize,
-    /// Knee-stop impacts whose ground impulse would have had to pull (card §4).
+    /// Knee-stop impacts whose ground impulse would have had to pull (model §4).
     pub pulling_knee_impacts: usize,
     /// Discrete events handled.
     pub events: usize,
 }
 
-/// A completed step: the state right after the heel strike that ends it (card §6).
+/// A completed step: the state right after the heel strike that ends it (model §6).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StepRecord {
     /// n: the index of the heel strike (1 for the first).
@@ -250,7 +260,7 @@ pub struct StepRecord {
 pub struct FailureRecord {
     /// Why.
     pub failure: Failure,
-    /// The failure instant (card §6: the crossing, the impact, or t_n + 3 s) [s].
+    /// The failure instant (model §6: the crossing, the impact, or t_n + 3 s) [s].
     pub t: f64,
     /// x(H) at that instant [m].
     pub x_hip: f64,
@@ -378,7 +388,7 @@ pub struct Run {
 }
 
 impl Run {
-    /// A run from the card-§5 initial condition (θ, ω).
+    /// A run from the model-§5 initial condition (θ, ω).
     pub fn from_initial(model: &Model, theta: f64, omega: f64) -> Result<Run, SimError> {
         Ok(Run {
             state: WalkerState::initial(model, theta, omega)?,
@@ -556,7 +566,7 @@ impl<A: Actuation> Segment<'_, A> {
         Some(match kind {
             GuardKind::Fall => hip_height - self.fall_height,
             GuardKind::HeelStrike => match self.model.variant() {
-                // Compass-gait guard of card §4: g = φ_sw + φ_st (thighs).
+                // Compass-gait guard of model §4: g = φ_sw + φ_st (thighs).
                 Variant::KneeLocked => q[1] + q[2],
                 // Armed touchdown: c falls through δ (a tangential touch counts).
                 Variant::KneeFree => clearance - self.contact_tolerance,
@@ -704,7 +714,7 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
     }
 }
 
-/// The knee-free touchdown rule of one step (card §4, revision 4).
+/// The knee-free touchdown rule of one step (model §4, revision 4).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Touchdown {
     /// Whether the clearance has risen through h_arm (or started above it).
@@ -854,7 +864,7 @@ impl Walker {
         }
     }
 
-    /// The touchdown rule at the start of a step (card §4): knee-free, armed from the
+    /// The touchdown rule at the start of a step (model §4): knee-free, armed from the
     /// start if the swing sole is at least h_arm up, else unarmed with the Scuff level
     /// c₀ − δ, c₀ = min(0, c). (After a touchdown c = −δ: the walker dropped by δ.)
     fn touchdown_rule(&self, s: &WalkerState) -> Touchdown {
@@ -1030,7 +1040,7 @@ impl Walker {
             },
         };
         // Described about its new contact, the walker drops by the located clearance
-        // (δ in the knee-free variant; card §4): that potential energy, ~6e-8 J, is part
+        // (δ in the knee-free variant; model §4): that potential energy, ~6e-8 J, is part
         // of the impact's energy change.
         let drop = model.potential_energy(&s.q, s.stance_centre_x(model))
             - model.potential_energy(&state.q, state.stance_centre_x(model));

@@ -186,7 +186,7 @@ pub struct WalkerState {
 }
 
 impl WalkerState {
-    /// The initial condition (θ, ω) of card §5: straight legs at ±θ/2 about the slope
+    /// The initial condition (θ, ω) of model §5: straight legs at ±θ/2 about the slope
     /// normal through the hip, both feet on the ground, the front foot the stance foot,
     /// every body rotating rigidly about the stance contact with forward angular
     /// velocity ω. The stance contact is at x = 0.
@@ -288,7 +288,7 @@ impl WalkerState {
         Model::theta(&self.q)
     }
 
-    /// Angular velocity about the stance contact ω [rad/s] (card §6).
+    /// Angular velocity about the stance contact ω [rad/s] (model §6).
     pub fn omega(&self, model: &Model) -> f64 {
         model.omega(&self.q, &self.qd)
     }

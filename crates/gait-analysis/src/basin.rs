@@ -1,4 +1,4 @@
-//! Basin of attraction of a gait over a grid of card-§5 initial conditions (θ, ω).
+//! Basin of attraction of a gait over a grid of model-§5 initial conditions (θ, ω).
 //!
 //! Every cell starts a run from `Run::from_initial(model, θ, ω)` and walks up to
 //! [`BasinSettings::max_steps`] steps. It has **reached** the gait at the first heel strike
@@ -12,7 +12,7 @@
 //! |---|---|
 //! | 0 | [`BasinOutcome::Converged`]: reached the gait within `max_steps` |
 //! | 1 | [`BasinOutcome::Walked`]: walked `max_steps` steps without reaching it |
-//! | 2 | [`BasinOutcome::Fell`]: the card's `Fall` |
+//! | 2 | [`BasinOutcome::Fell`]: the model's `Fall` |
 //! | 3 | [`BasinOutcome::OtherFailure`]: `StanceLiftOff`, `NoLiftOff` or `Stalled` |
 //! | 4 | [`BasinOutcome::Error`]: a numerical breakdown ([`biped_dynamics::SimError`]) |
 //!
@@ -67,12 +67,12 @@ pub struct BasinSettings {
     /// Step cap N per run.
     pub max_steps: usize,
     /// "Reached" tolerance on every section coordinate (default 1e-3 rad, rad/s: about
-    /// 0.15 % of θ* and ω* of the card's gaits).
+    /// 0.15 % of θ* and ω* of the model's gaits).
     pub tolerance: f64,
 }
 
 impl BasinSettings {
-    /// The card walker's default scan: θ ∈ [0.1, 1.0] rad, ω ∈ [0, 3] rad/s, 100 × 100,
+    /// The model walker's default scan: θ ∈ [0.1, 1.0] rad, ω ∈ [0, 3] rad/s, 100 × 100,
     /// N = 20, tolerance 1e-3.
     pub fn card_default() -> BasinSettings {
         BasinSettings {
@@ -118,7 +118,7 @@ pub enum BasinOutcome {
     Converged,
     /// Walked the whole step cap without reaching the gait.
     Walked,
-    /// Fell (card `Fall`).
+    /// Fell (model `Fall`).
     Fell,
     /// Another walking failure (`StanceLiftOff`, `NoLiftOff`, `Stalled`).
     OtherFailure,
@@ -204,7 +204,7 @@ impl Basin {
     }
 }
 
-/// Runs one card-§5 start (θ, ω) and classifies it.
+/// Runs one model-§5 start (θ, ω) and classifies it.
 pub fn classify_start(
     map: &StrideMap,
     target: &FixedPoint,
@@ -271,7 +271,7 @@ pub fn classify_start(
 }
 
 /// The basin of `target` under `map` (its model, torque law and simulator options; the
-/// card's default options are the natural choice here, they are what the experiments
+/// model's default options are the natural choice here, they are what the experiments
 /// run) over the grid of `settings`.
 pub fn basin(
     map: &StrideMap,

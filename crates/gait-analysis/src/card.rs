@@ -1,8 +1,8 @@
-//! The card walker's gaits: the passive knee-locked limit cycle of stage 1 and the
+//! The model walker's gaits: the passive knee-locked limit cycle of stage 1 and the
 //! closed-loop knee-free fixed point of a deterministic control vector τ (the quantitative
 //! version of the paper's return-map argument, Fig. 15 and Table 3).
 //!
-//! Both start Newton from a *settled* state: the walker is run from card-§5 starts
+//! Both start Newton from a *settled* state: the walker is run from model-§5 starts
 //! (θ, ω) for [`GuessSettings::warmup`] steps, and the last post-impact state is the
 //! guess. The first start that walks the warm-up and converges wins; the starts are tried
 //! in the given order, so the result is deterministic.
@@ -44,7 +44,7 @@ impl Default for GuessSettings {
     }
 }
 
-/// Walks `map` from the card-§5 start (θ, ω) for `warmup` steps and returns the last
+/// Walks `map` from the model-§5 start (θ, ω) for `warmup` steps and returns the last
 /// post-impact section state.
 pub fn settled_guess(
     map: &StrideMap,
@@ -107,7 +107,7 @@ pub fn fixed_point_from_starts(
     })
 }
 
-/// The passive knee-locked limit cycle of the card walker (stage 1) at `model`'s
+/// The passive knee-locked limit cycle of the model walker (stage 1) at `model`'s
 /// parameters (the model is re-validated knee-locked), with the default guess starts.
 pub fn passive_limit_cycle(model: &Model) -> Result<FixedPoint, AnalysisError> {
     let model = model.with_variant(Variant::KneeLocked)?;
@@ -115,7 +115,7 @@ pub fn passive_limit_cycle(model: &Model) -> Result<FixedPoint, AnalysisError> {
     fixed_point_from_starts(&map, &GuessSettings::default(), &NewtonSettings::default())
 }
 
-/// The closed-loop fixed point of the card's intermittent controller with the same
+/// The closed-loop fixed point of the model's intermittent controller with the same
 /// deterministic τ on every step (e.g. the learned τ̄ before and after learning), for
 /// `model` in its own variant, with the default guess starts and Newton settings.
 ///

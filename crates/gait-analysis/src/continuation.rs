@@ -64,7 +64,7 @@ pub enum Parameter {
 }
 
 impl Parameter {
-    /// The card-§10 field name.
+    /// The model-§10 field name.
     pub fn name(self) -> &'static str {
         match self {
             Parameter::Slope => "slope",

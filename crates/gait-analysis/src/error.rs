@@ -27,7 +27,7 @@ pub enum AnalysisError {
     StepFailed {
         /// Section state the failing step started from.
         x: [f64; 3],
-        /// The card's failure kind.
+        /// The model's failure kind.
         failure: Failure,
         /// Number of map steps completed before the failing one.
         steps: usize,

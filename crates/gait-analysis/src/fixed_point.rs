@@ -8,7 +8,7 @@
 //!   coordinates (they are all O(0.1…1) in rad and rad/s). The error has two parts: the
 //!   truncation h²/6·P‴ and the noise ε_P/h of the map itself (the integrator's adaptive
 //!   step sequence changes with x, so P is smooth only to about its rounding). Measured on
-//!   the card walker's two gaits and on Goswami's compass gait (against a Richardson
+//!   the model walker's two gaits and on Goswami's compass gait (against a Richardson
 //!   reference at h = 2e-4; crate tests): the truncation error is 2–3e-6 at h = 1e-4 and
 //!   falls as h² to ~1e-9 at h = 3e-6, where the noise takes over (ε_P ≈ 1e-15…2e-13 with
 //!   [`crate::map::analysis_tolerances`]). Newton uses h = 1e-4 (2e-6 is ample for the
@@ -281,9 +281,9 @@ pub struct FixedPoint {
     pub control: Control,
     /// The orbit x*_0 … x*_{k−1} in section coordinates (θ, φ̇_st, φ̇_sw).
     pub orbit: Vec<[f64; 3]>,
-    /// θ of each orbit point \[rad\] (card §6's θ_n).
+    /// θ of each orbit point \[rad\] (model §6's θ_n).
     pub theta: Vec<f64>,
-    /// ω of each orbit point \[rad/s\] (card §6's ω_n).
+    /// ω of each orbit point \[rad/s\] (model §6's ω_n).
     pub omega: Vec<f64>,
     /// Duration of the step starting at each orbit point \[s\].
     pub step_durations: Vec<f64>,

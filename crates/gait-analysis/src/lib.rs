@@ -1,7 +1,7 @@
 //! # gait-analysis
 //!
-//! Quantitative gait analysis of the quasi-passive walker of the model card
-//! (`shared/spec/MODEL.md`), on top of [`biped_dynamics`] and [`qpdw_control`]:
+//! Quantitative gait analysis of the quasi-passive walker of the model
+//! specification (docs/model.md), on top of [`biped_dynamics`] and [`qpdw_control`]:
 //!
 //! - [`section`]: the Poincaré section right after heel strike in minimal coordinates
 //!   x = (θ, φ̇_st, φ̇_sw), with the completeness argument for both variants;
@@ -11,8 +11,8 @@
 //!   differences (with a Richardson check), Floquet multipliers and a stability verdict;
 //! - [`continuation`](mod@continuation): natural-parameter continuation (slope first), period-doubling
 //!   detection and branch switching, and the brute-force bifurcation diagram;
-//! - [`basin`](mod@basin): basins of attraction over card-§5 initial conditions (θ, ω), in parallel;
-//! - [`card`]: the card walker's passive limit cycle and the closed-loop fixed point of a
+//! - [`basin`](mod@basin): basins of attraction over model-§5 initial conditions (θ, ω), in parallel;
+//! - [`model`]: the model walker's passive limit cycle and the closed-loop fixed point of a
 //!   control vector ([`card::closed_loop_fixed_point`]);
 //! - [`references`]: published walkers (Garcia 1998, Goswami 1998, Hsu Chen 2007,
 //!   McGeer 1990) with citations, justified tolerances and the comparisons.

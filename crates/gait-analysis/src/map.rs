@@ -23,7 +23,7 @@ use crate::section::{self, SectionState};
 pub enum Control {
     /// No torque at all (`biped_dynamics::Passive`).
     Passive,
-    /// The card's intermittent controller (card §7) with the same τ on every step.
+    /// The model's intermittent controller (model §7) with the same τ on every step.
     Intermittent(ControlVector),
 }
 
@@ -46,7 +46,7 @@ pub fn analysis_tolerances() -> Tolerances {
     }
 }
 
-/// Simulator options for the analysis: the card's defaults with [`analysis_tolerances`].
+/// Simulator options for the analysis: the model's defaults with [`analysis_tolerances`].
 pub fn analysis_options() -> SimOptions {
     SimOptions {
         tolerances: analysis_tolerances(),
@@ -127,7 +127,7 @@ impl StrideMap {
     }
 
     /// Runs one step of `run` with `walker` and this map's torque law, returning the
-    /// simulator's outcome (for callers that walk many steps from card-§5 starts).
+    /// simulator's outcome (for callers that walk many steps from model-§5 starts).
     pub fn step_run(
         &self,
         walker: &mut Walker,

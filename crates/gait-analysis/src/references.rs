@@ -1,6 +1,6 @@
 //! Published numbers of the walkers this model family contains, each with its citation
 //! and a tolerance justified by how the number was obtained, and the comparisons of the
-//! model against them (parameters written in the card's §10 JSON format).
+//! model against them (parameters written in the model's §10 JSON format).
 //!
 //! | walker | what is compared | verdict (see each module) |
 //! |---|---|---|
@@ -70,15 +70,15 @@ impl Comparison {
 
 /// Garcia, Chatterjee, Ruina & Coleman (1998), the simplest walking model.
 ///
-/// **Model in card §10 form**: point feet (radius 0), hip mass 1, massless thigh and shank
+/// **Model in model §10 form**: point feet (radius 0), hip mass 1, massless thigh and shank
 /// (each half the unit leg), foot mass β at the ankle, g = l = 1, γ = 0.009, knee-locked.
-/// The stall time is raised to 20 time units (a step lasts 3.88 √(l/g); the card's 3 s
+/// The stall time is raised to 20 time units (a step lasts 3.88 √(l/g); the model's 3 s
 /// would stop it). The reduced mass matrix needs β > 0; the walker's swing leg becomes
 /// ill-conditioned as β → 0 (its inertia is β), so the map's noise grows like ε/β: at
 /// β = 1e-7 Newton stops at a residual of 3e-10 (accepted as the noise floor).
 ///
 /// **Convention**: Garcia's θ is the stance leg's angle from the slope normal at the start
-/// of a step (after heel strike), positive with the stance foot ahead; with the card's
+/// of a step (after heel strike), positive with the stance foot ahead; with the model's
 /// e(φ) = (sin φ, −cos φ) that is φ_st, so θ_G = θ_card/2 and θ̇_G = φ̇_st: section state
 /// (2θ_G, θ̇_G, θ̇_G cos 2θ_G) in the β → 0 limit ([`garcia1998::to_section`]).
 ///
@@ -147,7 +147,7 @@ pub mod garcia1998 {
         justification: FP_JUST,
     };
 
-    /// The walker in card §10 JSON (foot mass `beta`).
+    /// The walker in model §10 JSON (foot mass `beta`).
     pub fn json(beta: f64) -> String {
         format!(
             r#"{{"gravity": 1.0, "slope": {SLOPE:?}, "hip_mass": 1.0,
@@ -159,7 +159,7 @@ pub mod garcia1998 {
 
     /// The walker's parameters (foot mass `beta`).
     pub fn params(beta: f64) -> ModelParams {
-        ModelParams::from_json_str(&json(beta)).expect("valid card-§10 JSON")
+        ModelParams::from_json_str(&json(beta)).expect("valid model-§10 JSON")
     }
 
     /// Simulator options: the analysis tolerances and a 20-unit stall time.
@@ -176,13 +176,13 @@ pub mod garcia1998 {
         StrideMap::with_options(model, Control::Passive, options())
     }
 
-    /// Garcia's (θ, θ̇) at the start of a step as a card section state (β → 0 limit for
+    /// Garcia's (θ, θ̇) at the start of a step as a model section state (β → 0 limit for
     /// the swing rate, φ̇_sw = θ̇ cos 2θ).
     pub fn to_section(theta: f64, theta_dot: f64) -> SectionState {
         Vector3::new(2.0 * theta, theta_dot, theta_dot * (2.0 * theta).cos())
     }
 
-    /// Garcia's (θ, θ̇) of a card section state.
+    /// Garcia's (θ, θ̇) of a model section state.
     pub fn from_section(x: &SectionState) -> (f64, f64) {
         (0.5 * x[0], x[1])
     }
@@ -345,7 +345,7 @@ pub mod garcia1998 {
 /// Goswami, Thuilot & Espiau, the compass-like biped (point masses m = 5 kg at a = b = 0.5 m
 /// on each unit leg, hip mass m_H = 10 kg, g = 9.81 m/s²), at slope 0.0525 rad.
 ///
-/// **Model in card §10 form**: point feet, the thigh (0.5 m) carries the leg's mass at its
+/// **Model in model §10 form**: point feet, the thigh (0.5 m) carries the leg's mass at its
 /// distal end (b = 0.5 m from the hip), zero inertia, massless shank of 0.5 m, knee-locked.
 ///
 /// **Convention**: the half inter-leg angle is θ*/2 (the source measures leg angles from
@@ -392,7 +392,7 @@ pub mod goswami1998 {
         justification: "stated as 'near 4.37 deg', read off a slope sweep whose resolution is not given: we allow half of a 0.1 deg sweep step",
     };
 
-    /// The walker in card §10 JSON at `slope`.
+    /// The walker in model §10 JSON at `slope`.
     pub fn json(slope: f64) -> String {
         format!(
             r#"{{"gravity": 9.81, "slope": {slope:?}, "hip_mass": 10.0,
@@ -404,10 +404,10 @@ pub mod goswami1998 {
 
     /// Parameters at `slope`.
     pub fn params(slope: f64) -> ModelParams {
-        ModelParams::from_json_str(&json(slope)).expect("valid card-§10 JSON")
+        ModelParams::from_json_str(&json(slope)).expect("valid model-§10 JSON")
     }
 
-    /// Initial guess (the source's fixed point converted to the card's section).
+    /// Initial guess (the source's fixed point converted to the model's section).
     pub fn guess() -> SectionState {
         Vector3::new(0.542, -1.092, -0.377)
     }
@@ -460,7 +460,7 @@ pub mod goswami1998 {
 /// mass), b₁ = 0.125 (centre to knee), thigh a₂ = 0.175 (knee to centre), b₂ = 0.325
 /// (centre to hip), m_H = 0.5, m_t = 0.5, m_s = 0.05 kg, point masses, γ = 0.0504, g = 9.8
 /// (as in the simulation code distributed with the model, Tedrake's `kneedCompassGait.m`,
-/// whose own link ratios differ and do not reproduce the fixed point). In card §10 form:
+/// whose own link ratios differ and do not reproduce the fixed point). In model §10 form:
 /// thigh com 0.325 from the hip, shank com 0.125 from the knee, zero inertias, point feet
 /// without mass, knee stops [0, 3] rad (the source has no flexion stop), knee-free with the
 /// **bilateral** stance lock (the source's stance leg is one rigid link).
@@ -525,7 +525,7 @@ pub mod hsu_chen2007 {
         justification: EIG_JUST,
     };
 
-    /// The walker in card §10 JSON.
+    /// The walker in model §10 JSON.
     pub fn json() -> String {
         format!(
             r#"{{"gravity": 9.8, "slope": {SLOPE:?}, "hip_mass": 0.5,
@@ -538,7 +538,7 @@ pub mod hsu_chen2007 {
 
     /// Parameters.
     pub fn params() -> ModelParams {
-        ModelParams::from_json_str(&json()).expect("valid card-§10 JSON")
+        ModelParams::from_json_str(&json()).expect("valid model-§10 JSON")
     }
 
     /// Simulator options: analysis tolerances, bilateral stance lock.
@@ -692,17 +692,17 @@ pub mod hsu_chen2007 {
 /// radius of gyration 0.135, centre 0.20 below the hip; shank 0.54 (knee to the sole),
 /// mass 0.062, radius of gyration 0.186, centre 0.24 below the knee and 0.01 forward of the
 /// shank line; hip mass 0.676; foot radius 0.2 with its centre on a knee–foot line
-/// hyperextended by ε_K = 0.2 rad. In card §10 form: the knee's extension stop at
+/// hyperextended by ε_K = 0.2 rad. In model §10 form: the knee's extension stop at
 /// κ_min = −0.2 (the shank axis through the foot centre, rotated forward by ε_K), knee-free,
-/// the card's unilateral stance lock (it never releases on this gait).
+/// the model's unilateral stance lock (it never releases on this gait).
 ///
 /// **Results**: a stable gait (θ* = 0.7108, step 2.69 √(l/g)) with multipliers
 /// 0.523∠±1.123 rad and 0.033, against McGeer's 0.447∠±0.947, 0.073, −0.001: the same
 /// structure (a complex pair well inside the circle and small real multipliers), moduli
 /// not met. Causes, in the **model**: (1) McGeer releases the new swing knee at heel strike
-/// with its own rate (a fourth section coordinate, his −0.001 multiplier), the card latches
+/// with its own rate (a fourth section coordinate, his −0.001 multiplier), the model latches
 /// it through the impact (three coordinates); (2) the shank's 0.01 fore-aft centre offset
-/// cannot be expressed in card §10 (centres lie on the segment axes); and in the
+/// cannot be expressed in model §10 (centres lie on the segment axes); and in the
 /// **source**: (3) the parameters come from a secondary transcription, and the published
 /// multipliers were digitised from a figure.
 pub mod mcgeer1990 {
@@ -736,7 +736,7 @@ pub mod mcgeer1990 {
         justification: JUST,
     };
 
-    /// The walker in card §10 JSON.
+    /// The walker in model §10 JSON.
     pub fn json() -> String {
         format!(
             r#"{{"gravity": 1.0, "slope": {SLOPE:?}, "hip_mass": 0.676,
@@ -749,7 +749,7 @@ pub mod mcgeer1990 {
 
     /// Parameters.
     pub fn params() -> ModelParams {
-        ModelParams::from_json_str(&json()).expect("valid card-§10 JSON")
+        ModelParams::from_json_str(&json()).expect("valid model-§10 JSON")
     }
 
     /// Simulator options: analysis tolerances, a 30-unit stall time (a step lasts 2.7).
@@ -784,7 +784,7 @@ pub mod mcgeer1990 {
             .map(|m| m.re)
             .fold(f64::NAN, f64::max);
         let r = "mcgeer1990";
-        let note = "NOT MET (model and source): the card latches the new swing knee through heel strike (McGeer releases it: a 4th coordinate), the shank's 0.01 centre offset is not representable, parameters are a secondary transcription; stable with the same multiplier structure";
+        let note = "NOT MET (model and source): the model latches the new swing knee through heel strike (McGeer releases it: a 4th coordinate), the shank's 0.01 centre offset is not representable, parameters are a secondary transcription; stable with the same multiplier structure";
         Ok(vec![
             Comparison::new(r, &PAIR_MODULUS, pair.map_or(f64::NAN, |m| m.modulus), note),
             Comparison::new(

@@ -7,7 +7,7 @@
 //!
 //! x = (θ, φ̇_st, φ̇_sw) = (inter-thigh angle, stance-thigh rate, swing-thigh rate),
 //!
-//! read right after the impact and the leg swap (card §6: θ = φ_thigh,st − φ_thigh,sw).
+//! read right after the impact and the leg swap (model §6: θ = φ_thigh,st − φ_thigh,sw).
 //!
 //! # Why three coordinates are complete
 //!
@@ -15,7 +15,7 @@
 //! two knee lock states, time, the controller phase). Of these:
 //!
 //! * **time** does not enter: the passive walker is autonomous and the intermittent
-//!   controller (card §7) measures every time from the step start t_n;
+//!   controller (model §7) measures every time from the step start t_n;
 //! * **the rolling origin** only translates the walker along the slope, and nothing in the
 //!   dynamics, the guards or the controller depends on x;
 //! * **the controller phase** is reset by `begin_step` from the state itself (Flex, or
@@ -23,7 +23,7 @@
 //! * **the knees** are both at their extension stops: in the knee-locked variant by
 //!   definition; in the knee-free variant because the new stance knee is the old swing knee,
 //!   which extends and locks before touchdown on every gait this crate analyses, and the new
-//!   swing knee is the old stance knee, held at its stop (card §4: a knee at a stop is latched
+//!   swing knee is the old stance knee, held at its stop (model §4: a knee at a stop is latched
 //!   through the impact, so its rate is the thigh's afterwards). [`encode`] checks this and
 //!   returns [`AnalysisError::OffSection`] when it does not hold: a gait whose swing knee is
 //!   still free at touchdown lives on a different (7-dimensional) chart, outside this crate;
@@ -31,7 +31,7 @@
 //!   configuration is (φ_st, φ_sw) and the rates are (φ̇_st, φ̇_sw);
 //! * **the contact constraint** removes one configuration coordinate: both feet are on the
 //!   ground. In the knee-locked variant the section is the simulator's guard
-//!   φ_st + φ_sw = 0 (card §4), so φ_st = θ/2 and φ_sw = −θ/2 exactly. In the knee-free
+//!   φ_st + φ_sw = 0 (model §4), so φ_st = θ/2 and φ_sw = −θ/2 exactly. In the knee-free
 //!   variant the section is the swing foot's contact y(C_sw) = R; with straight legs
 //!   (κ_min = 0) that is again φ_st = −φ_sw = θ/2, and for a bent stop (κ_min ≠ 0) the
 //!   stance-thigh angle solving the contact condition is found by Newton's method from θ/2

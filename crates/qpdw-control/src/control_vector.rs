@@ -1,4 +1,4 @@
-//! The control vector τ of one step (paper §2.2, card §7).
+//! The control vector τ of one step (paper §2.2, model §7).
 
 use serde::{Deserialize, Serialize};
 

@@ -1,4 +1,4 @@
-//! Disturbances (paper §4.4, card §7): an extra hip torque pulse on chosen steps.
+//! Disturbances (paper §4.4, model §7): an extra hip torque pulse on chosen steps.
 
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;

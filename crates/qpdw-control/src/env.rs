@@ -1,5 +1,5 @@
 //! The walking episode as a [`pg_rl::Environment`]: state s_n = (θ_n, ω_n), action τ,
-//! reward of eq. (8) (card §8), terminated on a failure, truncated at the step cap.
+//! reward of eq. (8) (model §8), terminated on a failure, truncated at the step cap.
 
 use biped_dynamics::{Model, SimOptions};
 use pg_rl::{Environment, Status, Step};
@@ -16,7 +16,7 @@ pub fn reward(theta_n: f64, theta_next: f64) -> f64 {
     theta_next * (-d * d).exp()
 }
 
-/// Settings of the learning environment (card §8).
+/// Settings of the learning environment (model §8).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WalkerEnvConfig {

@@ -1,6 +1,6 @@
 //! The walking episode: from an initial condition (θ, ω) of model §5 (or a full state,
 //! for a model with a knee offset), one step at a time
-//! under the intermittent controller, with the observables of card §6 (θ_n, ω_n, t_n,
+//! under the intermittent controller, with the observables of model §6 (θ_n, ω_n, t_n,
 //! x_n, steps walked, stumbles, distance, W_act, W_grav, W_dist, c_mt).
 
 use biped_dynamics::{
@@ -16,7 +16,7 @@ use crate::disturbance::DisturbanceSchedule;
 use crate::error::ControlError;
 use crate::intermittent::{IntermittentController, SwitchTimes};
 
-/// One step's observables (card §6), as read right after the impact that starts it.
+/// One step's observables (model §6), as read right after the impact that starts it.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StepPoint {
     /// n (0 = the initial condition).
@@ -74,7 +74,7 @@ impl WalkOutcome {
     }
 }
 
-/// Summary of a whole walk (card §6 observables).
+/// Summary of a whole walk (model §6 observables).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WalkSummary {
     /// How it ended.
@@ -99,7 +99,7 @@ pub struct WalkSummary {
     pub c_mt: Option<f64>,
     /// Kinetic energy lost in impacts [J].
     pub impact_loss: f64,
-    /// Knee-stop impacts whose ground impulse would have had to pull (card §4).
+    /// Knee-stop impacts whose ground impulse would have had to pull (model §4).
     pub pulling_knee_impacts: usize,
 }
 
@@ -121,7 +121,7 @@ pub struct WalkingEpisode {
 
 impl WalkingEpisode {
     /// A new episode of `model` (its variant decides knee-locked or knee-free) from the
-    /// card-§5 initial condition (θ, ω), with default simulation options.
+    /// model-§5 initial condition (θ, ω), with default simulation options.
     pub fn new(model: Model, theta: f64, omega: f64) -> Result<Self, ControlError> {
         Self::with_options(model, SimOptions::default(), theta, omega)
     }
@@ -297,7 +297,7 @@ impl WalkingEpisode {
         Ok(self.summary())
     }
 
-    /// Summary of the walk so far (card §6). If it has not failed, it ends at the last
+    /// Summary of the walk so far (model §6). If it has not failed, it ends at the last
     /// heel strike.
     pub fn summary(&self) -> WalkSummary {
         let last = self.current();

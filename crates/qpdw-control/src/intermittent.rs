@@ -1,4 +1,4 @@
-//! The intermittent rectangular-torque controller (paper §2.2, card §7) and its
+//! The intermittent rectangular-torque controller (paper §2.2, model §7) and its
 //! per-step phase machine. It implements [`biped_dynamics::Actuation`]: every phase
 //! switch is a switching function that the simulator locates exactly.
 //!

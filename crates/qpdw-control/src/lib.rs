@@ -1,13 +1,13 @@
 //! # qpdw-control
 //!
 //! The intermittent controller of Shibata et al. (2007), §2.2, exactly as the model
-//! card's §7 fixes it, on top of [`biped_dynamics`]:
+//! model's §7 fixes it, on top of [`biped_dynamics`]:
 //!
 //! - [`ControlVector`] τ = (τ_HipAmp, τ_HipDur, τ_KneFlx, τ_KneExt), checked ≥ 0;
 //! - [`IntermittentController`]: the per-step phase machine (hip pulse; swing knee
 //!   Flex → Coast → Extend; stance knee hold), whose every switch is a located event;
 //! - [`DisturbanceSchedule`]: the paper's −1 N·m hip push (§4.4);
-//! - [`WalkingEpisode`]: step-by-step walking with the card's §6 observables, optional
+//! - [`WalkingEpisode`]: step-by-step walking with the model's §6 observables, optional
 //!   dense trajectory recording, and the summary (distance, W_act, W_grav, c_mt);
 //! - [`WalkerEnv`]: the episode as a [`pg_rl::Environment`] (state (θ_n, ω_n), reward
 //!   of eq. 8).

@@ -1,7 +1,7 @@
 //! Gait analysis experiments (issue 5), on [`gait_analysis`]: limit cycles with their
 //! Floquet multipliers, continuation in a parameter with the bifurcation diagram, and
 //! basins of attraction. Each `run_*` function takes a settings struct (serde, with the
-//! card walker's defaults), writes JSON (and CSV where a table helps) into
+//! model walker's defaults), writes JSON (and CSV where a table helps) into
 //! [`Outputs::data`] and SVG figures into [`Outputs::figures`], and returns its report.
 //!
 //! | function | data | figures |
@@ -27,7 +27,7 @@ use crate::plot::{
 };
 use crate::{ExperimentError, io};
 
-/// The card's closed-loop reference control vector τ = (1.0, 0.2, 0.9, 0.5), which walks
+/// The model's closed-loop reference control vector τ = (1.0, 0.2, 0.9, 0.5), which walks
 /// stably at θ_n ≈ 0.66.
 pub const REFERENCE_TAU: [f64; 4] = [1.0, 0.2, 0.9, 0.5];
 
@@ -247,7 +247,7 @@ pub fn multiplier_plot(title: &str, fixed_points: &[(String, &FixedPoint)]) -> S
 pub struct ContinuationRunSettings {
     /// The gait continued.
     pub gait: GaitSpec,
-    /// Continuation from the card's value upwards (its `start` is also where the initial
+    /// Continuation from the model's value upwards (its `start` is also where the initial
     /// fixed point is found).
     pub continuation: ContinuationSettings,
     /// Also continue from `start` down to this value.
@@ -263,7 +263,7 @@ pub struct ContinuationRunSettings {
 }
 
 impl Default for ContinuationRunSettings {
-    /// The passive knee-locked card walker in the slope: 0.03 → 0.08 and 0.03 → 0.005 in
+    /// The passive knee-locked model walker in the slope: 0.03 → 0.08 and 0.03 → 0.005 in
     /// steps of 0.001 rad (periods up to 4), and 150 brute-force columns (150 + 50 steps).
     fn default() -> Self {
         ContinuationRunSettings {
@@ -478,7 +478,7 @@ pub struct BasinRunSettings {
 }
 
 impl Default for BasinRunSettings {
-    /// The closed-loop card walker with [`REFERENCE_TAU`] on the 100 × 100 grid of
+    /// The closed-loop model walker with [`REFERENCE_TAU`] on the 100 × 100 grid of
     /// [`BasinSettings::card_default`] (θ ∈ [0.1, 1], ω ∈ [0, 3], N = 20, 1e-3).
     fn default() -> Self {
         BasinRunSettings {
@@ -510,8 +510,8 @@ pub struct BasinReport {
 /// failure (orange), numerical error (red).
 const BASIN_COLORS: [Rgb; 5] = [PALETTE[2], PALETTE[0], PALETTE[7], PALETTE[1], PALETTE[3]];
 
-/// The basin of the gait of `settings` over card-§5 starts (θ, ω): the fixed point with
-/// the analysis tolerances, the scan with the card's default simulator options (what the
+/// The basin of the gait of `settings` over model-§5 starts (θ, ω): the fixed point with
+/// the analysis tolerances, the scan with the model's default simulator options (what the
 /// experiments run); writes `basin.json`, `basin.svg` (categorical) and `basin_steps.svg`
 /// (the heel strike at which the gait is reached).
 pub fn run_basin(
@@ -607,7 +607,7 @@ mod tests {
             ..ContinuationRunSettings::default()
         };
         let r = run_continuation(&ModelParams::default(), &s, &out).unwrap();
-        // The card walker's first period doubling lies at 0.0533 rad.
+        // The model walker's first period doubling lies at 0.0533 rad.
         assert_eq!(r.up.period_doublings.len(), 1);
         assert!((r.up.period_doublings[0].parameter - 0.0533).abs() < 5e-4);
         assert_eq!(r.brute_force.len(), 5);

@@ -1,7 +1,7 @@
 //! # qpdw-experiments
 //!
 //! Every experiment of Shibata et al. (2007) on the exact hybrid walker of the model
-//! card, composed from [`biped_dynamics`], [`qpdw_control`] and [`pg_rl`], with figures,
+//! model, composed from [`biped_dynamics`], [`qpdw_control`] and [`pg_rl`], with figures,
 //! many-seed statistics and the `qpdw` command-line tool (`src/bin/qpdw.rs`).
 //!
 //! Dependencies beyond the workspace's core (and why): `plotters` (SVG figures without

@@ -5,7 +5,7 @@
 //! The exponential rewards a step that repeats the previous inter-leg angle (a periodic
 //! gait), the factor θ_{n+1} rewards long strides and punishes steps in place or backwards
 //! (θ_{n+1} ≤ 0 gives r ≤ 0). A step that ends in a failure gets [`FAILURE_REWARD`] = 0
-//! instead (model card §8).
+//! instead (model specification §8).
 //!
 //! For a fixed θ_n the reward is largest at the θ_{n+1} where ∂r/∂θ_{n+1} =
 //! exp(−d²)·(1 − 2θ_{n+1}d) = 0 with d = θ_{n+1} − θ_n, i.e. 2θ_{n+1}² − 2θ_nθ_{n+1} − 1 = 0,
@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use crate::io::{self, IoError};
 use crate::plot::{Heatmap, LegendPosition, PlotError, Series};
 
-/// Reward of a step that ends in a failure (fall, stall, lift-off error): 0 (model card §8;
+/// Reward of a step that ends in a failure (fall, stall, lift-off error): 0 (model specification §8;
 /// such a step is terminal and V of the terminal state is 0).
 pub const FAILURE_REWARD: f64 = 0.0;
 

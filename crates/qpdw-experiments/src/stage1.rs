@@ -1,4 +1,4 @@
-//! Stage 1 (paper §2.1, card §8): the knee-locked walker from θˢ = π/6, scanning the
+//! Stage 1 (paper §2.1, model §8): the knee-locked walker from θˢ = π/6, scanning the
 //! initial angular velocity ω from 0 to π in steps of π/180; the ω that walks furthest
 //! (50-step cap; exact ties go to the smaller ω) is ωˢ, the initial condition of stage 2.
 
@@ -17,7 +17,7 @@ pub struct Stage1Config {
     pub theta: f64,
     /// Number of ω grid intervals over [0, π] (**paper**: 180, i.e. steps of π/180).
     pub divisions: usize,
-    /// Step cap per run (**card**: 50).
+    /// Step cap per run (**model**: 50).
     pub max_steps: usize,
 }
 

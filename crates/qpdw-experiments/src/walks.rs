@@ -29,7 +29,7 @@ pub struct RecordedWalk {
     pub slope: f64,
     /// Control vector (deterministic).
     pub tau: ControlVector,
-    /// Summary (card §6 observables).
+    /// Summary (model §6 observables).
     pub summary: WalkSummary,
     /// Trajectory samples at `interval`.
     pub trajectory: Vec<TrajectorySample>,
@@ -104,7 +104,7 @@ pub fn steady_theta(steps: &[StepPoint]) -> Option<f64> {
     crate::stats::mean(&tail)
 }
 
-/// Energy (card §6, paper Table 2).
+/// Energy (model §6, paper Table 2).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Energy {
     /// Distance walked [m].

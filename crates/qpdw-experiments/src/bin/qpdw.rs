@@ -1,4 +1,4 @@
-//! `qpdw`: every experiment of Shibata et al. (2007) on the card's walker, from the
+//! `qpdw`: every experiment of Shibata et al. (2007) on the model's walker, from the
 //! command line. `qpdw report` runs them all and writes docs/results.md.
 
 use std::path::PathBuf;
@@ -20,10 +20,10 @@ use serde_json::json;
 #[command(
     name = "qpdw",
     version,
-    about = "Quasi-passive dynamic walking: the experiments of Shibata et al. (2007) on the model card's exact hybrid walker"
+    about = "Quasi-passive dynamic walking: the experiments of Shibata et al. (2007) on the exact hybrid walker of the model specification (docs/model.md)"
 )]
 struct Cli {
-    /// Physical parameters (model card §10 JSON); missing fields keep the defaults.
+    /// Physical parameters (model specification §10 JSON); missing fields keep the defaults.
     #[arg(long, global = true, value_name = "FILE.json")]
     params: Option<PathBuf>,
     /// Seed (the first seed of multi-seed runs).
