@@ -92,13 +92,26 @@ pub fn decode(model: &Model, x: &SectionState) -> Result<WalkerState, AnalysisEr
         Variant::KneeFree => contact_stance_angle(model, theta)?,
     };
     let swing = stance - theta;
-    // A full-state start (model §5): with a knee offset the (θ, ω) start does not apply.
-    // The checks of `WalkerState::from_full_state` hold on the section (knees exactly at
-    // κ_min with rigid rates, the swing sole on the ground).
     let full = FullState {
         angles: [stance, stance - kmin, swing, swing - kmin],
         rates: [x[1], x[1], x[2], x[2]],
     };
+    if model.variant() == Variant::KneeLocked {
+        // The knee-locked section is the compass guard φ_st + φ_sw = 0 (model §4), where
+        // a knee offset may leave the swing sole below the ground (ignored knee-locked):
+        // not a full-state start of model §5, so the state is written directly.
+        let q = [stance - kmin, stance, swing, swing - kmin];
+        return Ok(WalkerState {
+            t: 0.0,
+            q,
+            qd: [x[1], x[1], x[2], x[2]],
+            roll_origin: model.foot_radius() * q[0],
+            knees: Knees::STRAIGHT,
+        });
+    }
+    // Knee-free: a full-state start (model §5), which a knee offset requires (the (θ, ω)
+    // start is refused then). Its checks hold on the section: knees at κ_min with rigid
+    // rates, the swing sole on the ground.
     let state =
         WalkerState::from_full_state(model, &full).map_err(|e| AnalysisError::OffSection {
             reason: format!(
