@@ -1,14 +1,16 @@
-//! Trains the knee walker with the recommended learner for 500 episodes (one seed), then
-//! evaluates the learned deterministic controller and writes its figures.
+//! Trains the knee walker with the stable learner for 500 episodes (one seed), then
+//! evaluates the controller it returns (walk, spectral radius, push recovery, c_mt) and
+//! writes its figures.
 //!
 //! ```sh
 //! cargo run --release --example train_knee_walker [-- SEED [OUT_DIR]]
 //! ```
 //!
 //! This example demonstrates: stage 1 (finding ωˢ with the knee-locked walker), online
-//! learning of the intermittent controller's τ̄ with `pg-rl` on the knee-free walker,
-//! and the deterministic evaluation of the learned gait (steps, ⟨θ_n⟩, c_mt) with the
-//! figures of the paper's Fig. 8–10.
+//! learning of the intermittent controller's τ̄ with `pg-rl` on the knee-free walker
+//! (evaluating τ̄ every 10 episodes and keeping the best), and the deterministic
+//! evaluation of the returned gait (steps, ⟨θ_n⟩, c_mt, spectral radius of the
+//! step-to-step map, recovery after the card's pushes) with the figures of Fig. 8–10.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -17,7 +19,7 @@ use qpdw::biped_dynamics::ModelParams;
 use qpdw::qpdw_control::{ControlVector, WalkerEnvConfig};
 use qpdw::qpdw_experiments::figures::{self, Outputs};
 use qpdw::qpdw_experiments::learning::{self, Preset, TrainConfig};
-use qpdw::qpdw_experiments::{progress, stage1, walks};
+use qpdw::qpdw_experiments::{progress, stability, stage1, walks};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -42,18 +44,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
 
     let config = TrainConfig {
-        preset: Preset::Recommended,
+        preset: Preset::Stable,
         episodes: 500,
         env,
         checkpoint_every: 0,
     };
-    let model = learning::knee_free(&params)?;
-    let bar = progress::bar(config.episodes as u64, "training (recommended)", true);
+    let bar = progress::bar(config.episodes as u64, "training (stable)", true);
     let t_train = Instant::now();
-    let run = learning::train_seed(&model, &config, seed, None, &|| bar.inc(1))?;
+    let (run, judged) = stability::learn_tau(&params, &config, seed, None, &|| bar.inc(1))?;
     bar.finish_and_clear();
     let train_time = t_train.elapsed();
-    let tau_bar = run.mean_after(run.episodes.len()).unwrap_or([0.0; 4]);
+    let tau_bar = run.returned;
     println!(
         "trained {} episodes (seed {seed}) in {:.2} s; first 20-step episode: {:?}",
         run.episodes.len(),
@@ -61,7 +62,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         run.first_success(env.max_steps).map(|i| i + 1)
     );
     println!(
-        "learned τ̄ = (τ_HipAmp {:.3} N·m, τ_HipDur {:.3} s, τ_KneFlx {:.3} N·m, τ_KneExt {:.3} N·m)",
+        "returned τ̄ (best evaluation, after {} episodes) = (τ_HipAmp {:.3} N·m, τ_HipDur {:.3} s, τ_KneFlx {:.3} N·m, τ_KneExt {:.3} N·m)",
+        run.returned_episode
+            .map_or("all".into(), |e| e.to_string()),
         tau_bar[0], tau_bar[1], tau_bar[2], tau_bar[3]
     );
 
@@ -69,14 +72,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(&out.figures)?;
     let summary = figures::summarize_learning(&params, &config, std::slice::from_ref(&run))?;
     figures::write_learning(
-        Preset::Recommended,
+        Preset::Stable,
         std::slice::from_ref(&run),
         &summary,
         &out,
         true,
     )?;
     figures::fig8(
-        &[(Preset::Recommended, vec![run.clone()])],
+        &[(Preset::Stable, vec![run.clone()])],
         &out.figures.join("fig8_learning.svg"),
     )?;
     let tau = ControlVector::from_array(tau_bar)?;
@@ -88,6 +91,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         gait.summary.outcome.name(),
         walks::steady_theta(&gait.summary.steps).map_or("–".into(), |t| format!("{t:.3} rad")),
         energy.c_mt.map_or("–".into(), |c| format!("{c:.3}"))
+    );
+    println!(
+        "stability: spectral radius of the step-to-step map {} ; mean recovery after the pushes on steps {:?}: {} ({} of {} pushes recovered)",
+        match (judged.spectral_radius, judged.period) {
+            (Some(r), Some(p)) => format!(
+                "{r:.3} (period {p}, {})",
+                if r < 1.0 { "stable" } else { "unstable" }
+            ),
+            _ => "– (no gait found: unstable)".into(),
+        },
+        stability::PUSH_STEPS,
+        judged
+            .mean_recovery
+            .map_or("– (none recovered)".into(), |m| format!("{m:.2} steps")),
+        judged.recovered,
+        stability::PUSH_STEPS.len()
     );
     println!(
         "figures in {} (total {:.2} s)",

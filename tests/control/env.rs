@@ -16,6 +16,7 @@ fn config(max_steps: usize) -> WalkerEnvConfig {
         omega0: OMEGA0,
         max_steps,
         numerical_failure_is_terminal: true,
+        regularity: 1.0,
     }
 }
 
@@ -154,4 +155,53 @@ fn step_before_reset_is_an_error() {
             ..
         })
     ));
+}
+
+/// The regularity weight κ: κ = 1 is eq. (8) bit for bit; a larger κ pays less for a
+/// stride that differs from the last, the same for a regular one; the environment uses
+/// its configured κ, deterministically, and refuses a negative or non-finite one.
+#[test]
+fn the_regularity_weight_scales_the_stride_change_penalty() {
+    use qpdw_control::regular_reward;
+    for (a, b) in [(0.5, 0.7), (0.6, 0.6), (0.7, 0.45)] {
+        assert_eq!(regular_reward(a, b, 1.0).to_bits(), reward(a, b).to_bits());
+    }
+    assert_eq!(regular_reward(0.6, 0.6, 50.0), 0.6);
+    assert_relative_eq!(
+        regular_reward(0.5, 0.7, 25.0),
+        0.7 * (-1.0_f64).exp(),
+        max_relative = 1e-15
+    );
+    assert!(regular_reward(0.55, 0.6, 20.0) < regular_reward(0.55, 0.6, 1.0));
+    let run = |kappa: f64| {
+        let cfg = WalkerEnvConfig {
+            regularity: kappa,
+            ..config(5)
+        };
+        let mut env = WalkerEnv::new(knee_free(), cfg).unwrap();
+        env.reset(&mut rng()).unwrap();
+        let action = walking_tau().to_array();
+        let rewards: Vec<u64> = (0..5)
+            .map(|_| env.step(&action).unwrap().reward.to_bits())
+            .collect();
+        let pts = env.episode().unwrap().points().to_vec();
+        (rewards, pts)
+    };
+    let (r10, pts) = run(10.0);
+    assert_eq!(r10, run(10.0).0, "bitwise deterministic");
+    for n in 0..5 {
+        let expected = regular_reward(pts[n].theta, pts[n + 1].theta, 10.0);
+        assert_eq!(r10[n], expected.to_bits());
+    }
+    assert_ne!(r10, run(1.0).0, "κ changes the reward of the transient steps");
+    for bad in [-1.0, f64::NAN, f64::INFINITY] {
+        let cfg = WalkerEnvConfig {
+            regularity: bad,
+            ..config(5)
+        };
+        assert!(matches!(
+            WalkerEnv::new(knee_free(), cfg),
+            Err(ControlError::InvalidConfig { field: "regularity", .. })
+        ));
+    }
 }

@@ -16,15 +16,23 @@ fn env() -> WalkerEnvConfig {
 
 fn config(episodes: usize, checkpoint_every: usize) -> TrainConfig {
     TrainConfig {
-        preset: Preset::Recommended,
+        preset: Preset::Stable,
         episodes,
         env: env(),
         checkpoint_every,
     }
 }
 
-/// Every f64 of a run, as bits, for bitwise comparison.
+/// Every f64 of a run (episodes, evaluations, the returned controller), as bits, for
+/// bitwise comparison.
 fn bits(runs: &[SeedRun]) -> Vec<u64> {
+    let selection = runs.iter().flat_map(|r| {
+        let mut v: Vec<u64> = r.returned.iter().map(|x| x.to_bits()).collect();
+        v.push(r.returned_episode.map_or(u64::MAX, |e| e as u64));
+        v.extend(r.evaluations.iter().map(|e| e.score.to_bits()));
+        v
+    });
+    let selection: Vec<u64> = selection.collect();
     runs.iter()
         .flat_map(|r| r.episodes.iter())
         .flat_map(|e| {
@@ -37,6 +45,7 @@ fn bits(runs: &[SeedRun]) -> Vec<u64> {
             v.extend(e.sigma.iter().map(|x| x.to_bits()));
             v
         })
+        .chain(selection)
         .collect()
 }
 
@@ -171,4 +180,56 @@ fn recovery_counts_steps_until_theta_is_back_within_tolerance() {
     let steps = points(&[a, b, a, 0.56, 0.72, b, a]);
     assert_eq!(recovery_steps(&steps, 2, usize::MAX, &[a, b]), Some(3));
     assert_eq!(recovery_steps(&steps, 2, usize::MAX, &[]), None);
+}
+
+/// The stable preset (issue 10): on four seeds, the controller it returns after 500
+/// episodes walks the 50-step cap deterministically from (θˢ, ωˢ) and its gait is stable
+/// (spectral radius below 1), and it was selected by an evaluation inside training.
+#[test]
+fn the_stable_preset_returns_a_walking_stable_controller() {
+    let params = ModelParams::default();
+    let cfg = TrainConfig {
+        episodes: 500,
+        ..config(500, 0)
+    };
+    let model = learning::knee_free(&params).unwrap();
+    let runs = learning::train_many(&model, &cfg, &[0, 1, 2, 3], None, &|| {}).unwrap();
+    for r in &runs {
+        let judged = qpdw_experiments::stability::judge(&params, &cfg.env, r.returned, Some(r), None)
+            .unwrap();
+        assert_eq!(judged.steps, 50, "seed {}: {judged:?}", r.seed);
+        let rho = judged.spectral_radius.expect("a walking gait has a fixed point");
+        assert!(rho < 1.0, "seed {}: spectral radius {rho}", r.seed);
+        let at = r.returned_episode.expect("selected by an evaluation");
+        let e = r.evaluations.iter().find(|e| e.episode == at).unwrap();
+        assert!(
+            r.evaluations.iter().all(|o| o.score <= e.score),
+            "the returned controller has the best score"
+        );
+        assert_eq!(r.mean_after(at).unwrap(), r.returned, "τ̄ after that episode");
+    }
+}
+
+/// The selection score orders walking before stability: a controller that falls scores
+/// its steps; one that walks the cap scores more than the cap, the more the more stable.
+#[test]
+fn the_selection_score_ranks_walking_first_then_stability() {
+    let params = ModelParams::default();
+    let model = learning::knee_free(&params).unwrap();
+    let env = env();
+    let passive = learning::score_controller(&model, &env, [0.0; 4], None).unwrap();
+    assert!(passive.steps < 50);
+    assert_eq!(passive.score, passive.steps as f64);
+    assert!(passive.pushed_steps.is_none());
+    let stable = learning::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+    assert_eq!(stable.steps, 50);
+    assert!(stable.score > 50.0 && stable.score < 51.0, "{stable:?}");
+    let rho = stable.spectral_radius.unwrap();
+    assert!(rho < 0.5, "the card's stable example gait: {rho}");
+    // Deterministic to the bit; pruning the radius below a better best changes nothing
+    // but the (then lower) score.
+    let again = learning::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+    assert_eq!(again.score.to_bits(), stable.score.to_bits());
+    let pruned = learning::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], Some(51.0)).unwrap();
+    assert!(pruned.spectral_radius.is_none() && pruned.score < 51.0);
 }

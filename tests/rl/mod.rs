@@ -8,4 +8,5 @@ mod normal;
 mod persist;
 mod policy;
 mod schedule;
+mod selection;
 mod update;

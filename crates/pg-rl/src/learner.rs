@@ -180,6 +180,18 @@ impl<const N: usize> ActorCritic<N> {
         &mut self.rng
     }
 
+    /// Restarts exploration: τ̄, σ, the critic, D and the episode-length average go back
+    /// to their configured initial values, as in a fresh learner; the generator and the
+    /// episode and step counters continue (so a restarted run stays deterministic and
+    /// explores differently from the first attempt).
+    pub fn restart(&mut self) {
+        let (policy, critic) = Self::parts(&self.config);
+        self.policy = policy;
+        self.critic = critic;
+        self.trace = [0.0; N];
+        self.length_average = 0.0;
+    }
+
     /// Starts an episode: D ← 0.
     pub fn begin_episode(&mut self) {
         self.trace = [0.0; N];

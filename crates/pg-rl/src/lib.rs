@@ -40,6 +40,8 @@
 //! * [`learner`]: [`ActorCritic`] with [`act`](ActorCritic::act) /
 //!   [`learn`](ActorCritic::learn) for driving the loop yourself, and JSON persistence;
 //! * [`episode`]: [`ActorCritic::run_episode`], [`EpisodeRecord`], [`Observer`];
+//! * [`selection`]: [`Selector`], periodic deterministic evaluation that keeps the best
+//!   controller, and exploration restarts ([`ActorCritic::restart`]) on stagnation;
 //! * [`normal`]: tail-accurate erf/erfc/erfcx and normal-distribution helpers;
 //! * [`toy`]: problems with known answers.
 //!
@@ -84,6 +86,7 @@ pub mod error;
 pub mod learner;
 pub mod normal;
 pub mod policy;
+pub mod selection;
 mod serde_util;
 pub mod toy;
 
@@ -96,3 +99,4 @@ pub use episode::{EpisodeEnd, EpisodeOptions, EpisodeRecord, Observer, StepRecor
 pub use error::{ConfigError, EpisodeError, LearnError, PersistError, PolicyError, StateError};
 pub use learner::{ActorCritic, FORMAT_VERSION, Transition, Update};
 pub use policy::{Bounds, GaussianPolicy, PolicyConfig, Score};
+pub use selection::{Candidate, RestartPoint, SelectionConfig, Selector};

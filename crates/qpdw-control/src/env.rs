@@ -12,8 +12,20 @@ use crate::error::ControlError;
 
 /// The paper's reward, eq. (8): r_n = θ_{n+1}·exp(−(θ_{n+1} − θ_n)²).
 pub fn reward(theta_n: f64, theta_next: f64) -> f64 {
+    regular_reward(theta_n, theta_next, 1.0)
+}
+
+/// Eq. (8) with a regularity weight κ: r_n = θ_{n+1}·exp(−κ(θ_{n+1} − θ_n)²). κ = 1 is
+/// the paper's reward; a larger κ pays less for a stride that differs from the last, so
+/// an alternating (flip) or slowly settling gait earns less than a regular one of the
+/// same stride.
+pub fn regular_reward(theta_n: f64, theta_next: f64, kappa: f64) -> f64 {
     let d = theta_next - theta_n;
-    theta_next * (-d * d).exp()
+    theta_next * (-kappa * d * d).exp()
+}
+
+fn default_regularity() -> f64 {
+    1.0
 }
 
 /// Settings of the learning environment (card §8).
@@ -30,6 +42,9 @@ pub struct WalkerEnvConfig {
     /// with reward 0 instead of an error that stops training. Counted in
     /// [`WalkerEnv::numerical_failures`].
     pub numerical_failure_is_terminal: bool,
+    /// Regularity weight κ of the reward ([`regular_reward`]; **paper**: 1). Finite, ≥ 0.
+    #[serde(default = "default_regularity")]
+    pub regularity: f64,
 }
 
 impl Default for WalkerEnvConfig {
@@ -39,6 +54,7 @@ impl Default for WalkerEnvConfig {
             omega0: 58.0 * std::f64::consts::PI / 180.0,
             max_steps: 20,
             numerical_failure_is_terminal: true,
+            regularity: 1.0,
         }
     }
 }
@@ -70,6 +86,13 @@ impl WalkerEnv {
                 field: "max_steps",
                 value: 0.0,
                 reason: "must be ≥ 1",
+            });
+        }
+        if !(config.regularity.is_finite() && config.regularity >= 0.0) {
+            return Err(ControlError::InvalidConfig {
+                field: "regularity",
+                value: config.regularity,
+                reason: "must be finite and ≥ 0",
             });
         }
         // Validates θ, ω and the options once, up front.
@@ -140,7 +163,7 @@ impl Environment<4> for WalkerEnv {
                 };
                 Ok(Step {
                     state,
-                    reward: reward(before.theta, s.record.theta),
+                    reward: regular_reward(before.theta, s.record.theta, self.config.regularity),
                     status,
                 })
             }

@@ -31,7 +31,7 @@ pub mod intermittent;
 
 pub use control_vector::{COMPONENT_NAMES, ControlVector};
 pub use disturbance::{DisturbanceSchedule, HipPush};
-pub use env::{WalkerEnv, WalkerEnvConfig, reward};
+pub use env::{WalkerEnv, WalkerEnvConfig, regular_reward, reward};
 pub use episode::{
     ControlledStep, Failure, StepPoint, StepResult, WalkOutcome, WalkSummary, WalkingEpisode, walk,
 };

@@ -8,13 +8,15 @@
 use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Model, ModelParams, Variant};
-use pg_rl::{ActorCritic, Bounds, LearnerConfig, Score, SigmaSchedule};
+use pg_rl::{
+    ActorCritic, Bounds, Candidate, LearnerConfig, RestartPoint, Score, SelectionConfig, Selector, SigmaSchedule,
+};
 use qpdw_control::{ControlVector, DisturbanceSchedule, WalkerEnv, WalkerEnvConfig, walk};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::ExperimentError;
-use crate::io;
+use crate::{io, walks};
 
 /// The learner variants compared by the learning experiment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -34,16 +36,38 @@ pub enum Preset {
     /// as the moving-average episode length grows from 4 towards 12 steps) and knee
     /// learning rates × 0.3.
     Recommended,
+    /// The stable learner (issue 10; the default): `recommended` with τ̄_HipDur learning
+    /// [`STABLE_HIP_DURATION_RATE`]× faster (which leaves the stumbling optimum of a short
+    /// hip pulse), and a deterministic evaluation of τ̄ every [`STABLE_EVALUATE_EVERY`]
+    /// episodes that keeps the best controller, scored by [`score_controller`]: steps
+    /// walked (cap 50), then survival of the card's pushes, recovery from them and the
+    /// gait's spectral radius. Reward weight κ = [`STABLE_REGULARITY`] (the paper's) and
+    /// no restarts ([`STABLE_PATIENCE`]): both were measured and did not help (see
+    /// docs/results.md).
+    Stable,
 }
+
+/// The stable preset's regularity weight κ of the reward (the paper's is 1).
+pub const STABLE_REGULARITY: f64 = 1.0;
+/// The stable preset evaluates τ̄ after every this many episodes.
+pub const STABLE_EVALUATE_EVERY: u64 = 10;
+/// The stable preset restarts after this many episodes without a better evaluation.
+pub const STABLE_PATIENCE: Option<u64> = None;
+/// The stable preset's learning-rate multiplier of τ̄_HipDur (the recommended one's is 1).
+pub const STABLE_HIP_DURATION_RATE: f64 = 3.0;
+
+/// Step cap of the deterministic evaluations (the issue's "walks 50 steps").
+pub const EVALUATION_CAP: usize = 50;
 
 impl Preset {
     /// Every preset, in report order.
-    pub const ALL: [Preset; 5] = [
+    pub const ALL: [Preset; 6] = [
         Preset::Paper,
         Preset::Truncated,
         Preset::Natural,
         Preset::NaturalBounded,
         Preset::Recommended,
+        Preset::Stable,
     ];
 
     /// The preset's kebab-case name (as on the command line).
@@ -54,6 +78,7 @@ impl Preset {
             Preset::Natural => "natural",
             Preset::NaturalBounded => "natural-bounded",
             Preset::Recommended => "recommended",
+            Preset::Stable => "stable",
         }
     }
 
@@ -72,6 +97,10 @@ impl Preset {
             Preset::Recommended => {
                 "natural-bounded, α_p = 0.15, adaptive σ (episode-length driven), knee rates × 0.3"
             }
+            Preset::Stable => {
+                "recommended + τ̄_HipDur rate × 3 + evaluation every 10 episodes keeping the best \
+                 τ̄ (steps, then pushes: survival, recovery; spectral radius) (the default)"
+            }
         }
     }
 
@@ -86,14 +115,19 @@ impl Preset {
                 c.natural_gradient = true;
                 c.alpha_p = 0.1;
             }
-            Preset::NaturalBounded | Preset::Recommended => {
+            Preset::NaturalBounded | Preset::Recommended | Preset::Stable => {
                 c.natural_gradient = true;
                 c.alpha_p = 0.1;
                 c.policy.score = Score::Truncated;
                 c.policy.mean_bounds[1] = Bounds::new(0.0, 0.3);
-                if self == Preset::Recommended {
+                if matches!(self, Preset::Recommended | Preset::Stable) {
                     c.alpha_p = 0.15;
                     c.lr_scale = [1.0, 1.0, 0.3, 0.3];
+                    if self == Preset::Stable {
+                        // The hip pulse's duration learns 3× faster: seeds no longer stay
+                        // in the stumbling optimum of a short pulse (τ_HipDur 0.03–0.06 s).
+                        c.lr_scale[1] = STABLE_HIP_DURATION_RATE;
+                    }
                     c.sigma_schedule = SigmaSchedule::Adaptive {
                         horizon: 12.0,
                         onset: 4.0,
@@ -105,6 +139,40 @@ impl Preset {
         }
         c
     }
+
+    /// Everything that defines the preset's training: learner, reward weight, selection.
+    pub fn spec(self) -> LearnerSpec {
+        let (regularity, selection) = match self {
+            Preset::Stable => (
+                STABLE_REGULARITY,
+                Some(SelectionConfig {
+                    every: STABLE_EVALUATE_EVERY,
+                    patience: STABLE_PATIENCE,
+                    target: EVALUATION_CAP as f64,
+                    restart: RestartPoint::Best,
+                }),
+            ),
+            _ => (1.0, None),
+        };
+        LearnerSpec {
+            learner: self.config(),
+            regularity,
+            selection,
+        }
+    }
+}
+
+/// A learner variant in full: what [`train_spec`] trains (a [`Preset`] names one).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearnerSpec {
+    /// The actor-critic.
+    pub learner: LearnerConfig<4>,
+    /// Regularity weight κ of the reward ([`WalkerEnvConfig::regularity`]).
+    pub regularity: f64,
+    /// Periodic evaluation, best-controller selection and restarts (`None`: the learner
+    /// returns its final τ̄).
+    pub selection: Option<SelectionConfig>,
 }
 
 /// Settings of a training run.
@@ -124,7 +192,7 @@ pub struct TrainConfig {
 impl Default for TrainConfig {
     fn default() -> Self {
         TrainConfig {
-            preset: Preset::Recommended,
+            preset: Preset::Stable,
             episodes: 1000,
             env: WalkerEnvConfig::default(),
             checkpoint_every: 0,
@@ -164,6 +232,20 @@ pub struct SeedRun {
     pub episodes: Vec<EpisodeStat>,
     /// Episodes that hit a numerical breakdown treated as a failure.
     pub numerical_failures: usize,
+    /// The controller the learner returns: the best evaluated τ̄ with selection, else
+    /// the final τ̄.
+    #[serde(default)]
+    pub returned: [f64; 4],
+    /// Episodes completed when the returned controller was evaluated (`None`: the final
+    /// τ̄, no selection).
+    #[serde(default)]
+    pub returned_episode: Option<usize>,
+    /// Every deterministic evaluation during training, in order.
+    #[serde(default)]
+    pub evaluations: Vec<ControllerScore>,
+    /// Exploration restarts.
+    #[serde(default)]
+    pub restarts: usize,
 }
 
 impl SeedRun {
@@ -192,6 +274,9 @@ pub struct Checkpoint {
     pub learner: String,
     /// History so far.
     pub run: SeedRun,
+    /// The selection state (presets with selection).
+    #[serde(default)]
+    pub selector: Option<Selector<4>>,
 }
 
 /// Where a seed's checkpoint lives.
@@ -212,9 +297,9 @@ pub fn train_seed(
     checkpoint_dir: Option<&Path>,
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<SeedRun, ExperimentError> {
-    let mut env = WalkerEnv::new(model.clone(), config.env)?;
     let path = checkpoint_dir.map(|d| checkpoint_path(d, config.preset, seed));
-    let (mut learner, mut run) = match path.as_deref().filter(|p| p.exists()) {
+    let spec = config.preset.spec();
+    let resumed = match path.as_deref().filter(|p| p.exists()) {
         Some(p) => {
             let cp: Checkpoint = io::read_json(p)?;
             if cp.config != *config || cp.seed != seed {
@@ -224,24 +309,15 @@ pub fn train_seed(
                 });
             }
             let learner = ActorCritic::<4>::from_json(&cp.learner).map_err(learner_err)?;
-            (learner, cp.run)
+            Some((learner, cp.run, cp.selector))
         }
-        None => (
-            ActorCritic::from_config(config.preset.config(), seed).map_err(learner_err)?,
-            SeedRun {
-                seed,
-                preset: config.preset,
-                episodes: Vec::with_capacity(config.episodes),
-                numerical_failures: 0,
-            },
-        ),
+        None => None,
     };
-    while run.episodes.len() < config.episodes {
-        let stat = run_one_episode(&mut learner, &mut env, run.episodes.len())?;
-        run.episodes.push(stat);
-        run.numerical_failures = env.numerical_failures();
+    let mut state = TrainingState::new(model, &spec, config, seed, resumed)?;
+    while state.run.episodes.len() < config.episodes {
+        state.episode(model, config)?;
         on_episode();
-        let n = run.episodes.len();
+        let n = state.run.episodes.len();
         if let Some(p) = &path
             && config.checkpoint_every > 0
             && (n % config.checkpoint_every == 0 || n == config.episodes)
@@ -249,13 +325,237 @@ pub fn train_seed(
             let cp = Checkpoint {
                 config: config.clone(),
                 seed,
-                learner: learner.to_json().map_err(learner_err)?,
-                run: run.clone(),
+                learner: state.learner.to_json().map_err(learner_err)?,
+                run: state.run.clone(),
+                selector: state.selector.clone(),
             };
             io::write_json_atomic(p, &cp)?;
         }
     }
-    Ok(run)
+    Ok(state.finish())
+}
+
+/// Trains one seed with an explicit [`LearnerSpec`] (no checkpoints); `config.preset`
+/// only labels the run. The tuning entry point: [`train_seed`] is this with the preset's
+/// spec.
+pub fn train_spec(
+    model: &Model,
+    spec: &LearnerSpec,
+    config: &TrainConfig,
+    seed: u64,
+) -> Result<SeedRun, ExperimentError> {
+    let mut state = TrainingState::new(model, spec, config, seed, None)?;
+    while state.run.episodes.len() < config.episodes {
+        state.episode(model, config)?;
+    }
+    Ok(state.finish())
+}
+
+/// A training run in progress: learner, environment, history and selection.
+struct TrainingState {
+    learner: ActorCritic<4>,
+    env: WalkerEnv,
+    run: SeedRun,
+    selector: Option<Selector<4>>,
+    failures_before: usize,
+}
+
+impl TrainingState {
+    fn new(
+        model: &Model,
+        spec: &LearnerSpec,
+        config: &TrainConfig,
+        seed: u64,
+        resumed: Option<(ActorCritic<4>, SeedRun, Option<Selector<4>>)>,
+    ) -> Result<Self, ExperimentError> {
+        let env_config = WalkerEnvConfig {
+            regularity: spec.regularity,
+            ..config.env
+        };
+        let env = WalkerEnv::new(model.clone(), env_config)?;
+        let fresh_selector = || {
+            spec.selection
+                .map(Selector::new)
+                .transpose()
+                .map_err(learner_err)
+        };
+        let (learner, run, selector) = match resumed {
+            Some(r) => r,
+            None => (
+                ActorCritic::from_config(spec.learner.clone(), seed).map_err(learner_err)?,
+                SeedRun {
+                    seed,
+                    preset: config.preset,
+                    episodes: Vec::with_capacity(config.episodes),
+                    numerical_failures: 0,
+                    returned: [0.0; 4],
+                    returned_episode: None,
+                    evaluations: Vec::new(),
+                    restarts: 0,
+                },
+                fresh_selector()?,
+            ),
+        };
+        Ok(TrainingState {
+            learner,
+            env,
+            // A resumed run counts its numerical failures on from the checkpoint's.
+            failures_before: run.numerical_failures,
+            run,
+            selector,
+        })
+    }
+
+    /// One learning episode, then the evaluation and restart if due.
+    fn episode(&mut self, model: &Model, config: &TrainConfig) -> Result<(), ExperimentError> {
+        let index = self.run.episodes.len();
+        let stat = run_one_episode(&mut self.learner, &mut self.env, index)?;
+        self.run.episodes.push(stat);
+        self.run.numerical_failures = self.failures_before + self.env.numerical_failures();
+        let done = self.run.episodes.len() as u64;
+        if let Some(sel) = self.selector.as_mut()
+            && sel.due(done)
+        {
+            let mean = self.learner.mean_action();
+            let best = sel.best().map(|b| b.score);
+            let mut score = score_controller(model, &config.env, mean, best)?;
+            score.episode = done as usize;
+            sel.offer(Candidate {
+                episode: done,
+                mean,
+                score: score.score,
+            });
+            self.run.evaluations.push(score);
+            if let Some(from) = sel.should_restart(done) {
+                self.learner.restart();
+                if let Some(mean) = from {
+                    self.learner.set_mean(mean).map_err(learner_err)?;
+                }
+                sel.restarted(done);
+                self.run.restarts += 1;
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(mut self) -> SeedRun {
+        match self.selector.as_ref().and_then(|s| s.best()) {
+            Some(best) => {
+                self.run.returned = best.mean;
+                self.run.returned_episode = Some(best.episode as usize);
+            }
+            None => {
+                self.run.returned = self.learner.mean_action();
+                self.run.returned_episode = None;
+            }
+        }
+        self.run
+    }
+}
+
+/// One deterministic evaluation of a controller τ̄ (see [`score_controller`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerScore {
+    /// Episodes completed when it was evaluated (0 outside training).
+    pub episode: usize,
+    /// Steps walked undisturbed from (θˢ, ωˢ), cap [`EVALUATION_CAP`].
+    pub steps: usize,
+    /// Steps walked with the card's pushes on [`EVALUATION_PUSHES`] (only evaluated when
+    /// the undisturbed walk reaches the cap).
+    pub pushed_steps: Option<usize>,
+    /// Mean recovery cost over the pushes: the steps until θ_n is back on the undisturbed
+    /// walk's attractor ([`walks::recovery_steps`]), [`RECOVERY_CAP`] for a push not
+    /// recovered (only when the pushed walk was run).
+    pub recovery_cost: Option<f64>,
+    /// Spectral radius of the gait ([`crate::stability::gait_of`]; only when the pushed
+    /// walk was run; `None` then means no gait was found).
+    pub spectral_radius: Option<f64>,
+    /// The score: steps, + [`SCORE_PUSHED`]·pushed_steps/cap, +
+    /// [`SCORE_RECOVERY`]·(cap_r − cost)/(cap_r − 1) with cap_r = [`RECOVERY_CAP`], +
+    /// [`SCORE_RADIUS`]·clamp((1 − ρ)/(1 − ρ_s), 0, 1) with ρ_s = [`SATURATING_RADIUS`]
+    /// (no gait, or not computed: 0). The three weights sum to less than 1, so walking
+    /// one step further always outranks them.
+    pub score: f64,
+}
+
+/// Pushes of the evaluation's disturbed walk (the card's push, §7, on these steps).
+pub const EVALUATION_PUSHES: [usize; 4] = [10, 20, 30, 40];
+/// Spectral radius at and below which the score's stability term is full (smaller radii
+/// are not preferred further: recovery then decides).
+pub const SATURATING_RADIUS: f64 = 0.5;
+/// Score weight of surviving the pushes.
+pub const SCORE_PUSHED: f64 = 0.2;
+/// Score weight of a fast recovery (the largest: it is the paper's measure of stability).
+pub const SCORE_RECOVERY: f64 = 0.5;
+/// Score weight of a small spectral radius.
+pub const SCORE_RADIUS: f64 = 0.29;
+/// Recovery cost of a push that is not recovered.
+pub const RECOVERY_CAP: f64 = 10.0;
+
+/// Scores τ̄ for the selection (higher is better): walking the cap first, then surviving
+/// the card's pushes, then recovering from them quickly (what the paper's Table 3
+/// measures) and a small spectral radius of the gait (period 1, or 2 past a flip). The
+/// spectral radius guards against a gait whose θ_n wanders over a wide set (period 4,
+/// chaotic): the recovery test counts it as back as soon as θ_n is near any value of
+/// that set.
+///
+/// The spectral radius (the expensive part: a Newton solve) is only computed when the
+/// candidate could still beat `best`, the best score so far; otherwise the score leaves
+/// its term out (it stays below `best` either way, so the selection is the same).
+pub fn score_controller(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    mean: [f64; 4],
+    best: Option<f64>,
+) -> Result<ControllerScore, ExperimentError> {
+    let steady = evaluate(model, env, mean, EVALUATION_CAP)?;
+    let steps = steady.steps_walked;
+    let mut score = ControllerScore {
+        episode: 0,
+        steps,
+        pushed_steps: None,
+        recovery_cost: None,
+        spectral_radius: None,
+        score: steps as f64,
+    };
+    if steps < EVALUATION_CAP {
+        return Ok(score);
+    }
+    let pushed = walk(
+        model.clone(),
+        env.theta0,
+        env.omega0,
+        ControlVector::from_array(mean)?,
+        EVALUATION_CAP,
+        DisturbanceSchedule::on_steps(EVALUATION_PUSHES),
+    )?;
+    let attractor: Vec<f64> = steady
+        .steps
+        .iter()
+        .filter(|p| p.n >= walks::STEADY_FROM)
+        .map(|p| p.theta)
+        .collect();
+    let costs: Vec<f64> = EVALUATION_PUSHES
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| {
+            let next = EVALUATION_PUSHES.get(i + 1).copied().unwrap_or(usize::MAX);
+            walks::recovery_steps(&pushed.steps, k, next, &attractor)
+                .map_or(RECOVERY_CAP, |m| (m as f64).min(RECOVERY_CAP))
+        })
+        .collect();
+    let cost = costs.iter().sum::<f64>() / costs.len() as f64;
+    score.pushed_steps = Some(pushed.steps_walked);
+    score.recovery_cost = Some(cost);
+    score.score += SCORE_PUSHED * pushed.steps_walked as f64 / EVALUATION_CAP as f64
+        + SCORE_RECOVERY * (RECOVERY_CAP - cost) / (RECOVERY_CAP - 1.0);
+    if best.is_some_and(|b| score.score + SCORE_RADIUS <= b) {
+        return Ok(score);
+    }
+    let rho = crate::stability::gait_of(model, mean)?.map(|g| g.spectral_radius);
+    score.spectral_radius = rho;
+    score.score += SCORE_RADIUS * rho.map_or(0.0, |r| ((1.0 - r) / (1.0 - SATURATING_RADIUS)).clamp(0.0, 1.0));
+    Ok(score)
 }
 
 fn run_one_episode(

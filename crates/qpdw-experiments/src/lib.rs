@@ -20,6 +20,7 @@ pub mod plot;
 pub mod progress;
 pub mod report;
 pub mod reward_landscape;
+pub mod stability;
 pub mod stage1;
 pub mod stats;
 pub mod walks;

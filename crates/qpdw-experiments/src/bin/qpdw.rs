@@ -52,8 +52,8 @@ enum VariantArg {
 
 #[derive(clap::Args, Debug, Clone)]
 struct GaitArgs {
-    /// Control vector τ = amp,dur,flex,ext (default: train the recommended learner for
-    /// 500 episodes with --seed and use its τ̄).
+    /// Control vector τ = amp,dur,flex,ext (default: train the stable learner for
+    /// 500 episodes with --seed and use the controller it returns).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     tau: Option<Vec<f64>>,
 }
@@ -67,7 +67,7 @@ enum Command {
     /// Learning (§4.2): train seeds in parallel; Fig. 8.
     Train {
         /// Learner preset.
-        #[arg(long, default_value = "recommended")]
+        #[arg(long, default_value = "stable")]
         preset: String,
         /// Number of seeds (seeds are --seed, --seed + 1, ...).
         #[arg(long, default_value_t = 16)]
@@ -81,6 +81,10 @@ enum Command {
         /// Continue from existing checkpoints (results identical to an uninterrupted run).
         #[arg(long)]
         resume: bool,
+        /// Print one JSON object on stdout: preset, episodes and per seed the returned
+        /// τ, first 20-step episode, deterministic steps (cap 50) and spectral radius.
+        #[arg(long)]
+        json: bool,
     },
     /// The learned gait (§4.2): 50 deterministic steps; Fig. 9 and 10.
     Gait(GaitArgs),
@@ -225,14 +229,14 @@ fn learned_tau(
     }
     let model = learning::knee_free(params)?;
     let tc = TrainConfig {
-        preset: Preset::Recommended,
+        preset: Preset::Stable,
         episodes: 500,
         env: *env,
         checkpoint_every: 0,
     };
     let run = learning::train_seed(&model, &tc, seed, None, &|| {})?;
-    let m = run.mean_after(run.episodes.len()).unwrap_or([0.0; 4]);
-    eprintln!("learned τ̄ (recommended, seed {seed}, 500 episodes) = {m:?}");
+    let m = run.returned;
+    eprintln!("learned τ (stable, seed {seed}, 500 episodes, returned controller) = {m:?}");
     Ok(ControlVector::from_array(m)?)
 }
 
@@ -279,6 +283,7 @@ fn run(cli: Cli) -> Result<()> {
             episodes,
             checkpoint_every,
             resume,
+            json,
         } => {
             let preset = Preset::from_name(preset).with_context(|| {
                 format!(
@@ -309,7 +314,7 @@ fn run(cli: Cli) -> Result<()> {
             let bar = qpdw_experiments::progress::bar(
                 (*seeds * *episodes) as u64,
                 preset.name(),
-                !cli.quiet,
+                !cli.quiet && !json,
             );
             let runs =
                 learning::train_many(&model, &tc, &seed_list, Some(&cp_dir), &|| bar.inc(1))?;
@@ -320,19 +325,27 @@ fn run(cli: Cli) -> Result<()> {
                 &[(preset, runs.clone())],
                 &out.figures.join("fig8_learning.svg"),
             )?;
-            for r in &runs {
+            let report = qpdw_experiments::stability::train_report(&params, &tc, &runs)?;
+            if *json {
+                println!("{}", serde_json::to_string(&report)?);
+            } else {
+                for s in &report.seeds {
+                    println!(
+                        "seed {}: first 20-step episode {:?}, returned τ = {:?}: {} steps, spectral radius {}",
+                        s.seed,
+                        s.first_success,
+                        s.tau,
+                        s.steps,
+                        s.spectral_radius
+                            .map_or("– (no gait)".into(), |r| format!("{r:.3}"))
+                    );
+                }
                 println!(
-                    "seed {}: first 20-step episode {:?}, τ̄ = {:?}",
-                    r.seed,
-                    r.first_success(env.max_steps).map(|i| i + 1),
-                    r.mean_after(r.episodes.len()).unwrap_or_default()
+                    "returned controller walks 50 steps: {} of {} seeds",
+                    report.seeds.iter().filter(|s| s.steps >= 50).count(),
+                    report.seeds.len()
                 );
             }
-            println!(
-                "deterministic τ̄ walks ≥ 20 steps: {:.0} % of seeds at 500 episodes, {:.0} % at the end",
-                100.0 * summary.deterministic_rate_500,
-                100.0 * summary.deterministic_rate_end
-            );
         }
         Command::Gait(args) | Command::Energy(args) => {
             let env = env_of(&params)?;

@@ -1,0 +1,187 @@
+//! Choosing the controller a training run returns: periodic deterministic evaluation of
+//! the mean action τ̄, keeping the best evaluated one (as RL libraries' evaluation
+//! callbacks keep the best model), and exploration restarts when the evaluations stagnate.
+//!
+//! The learner's last τ̄ is not necessarily its best: an online learner can pass through
+//! a good controller and leave it again, or settle in a local optimum. A [`Selector`] is
+//! offered a score for τ̄ every [`SelectionConfig::every`] episodes (higher is better; what
+//! the score measures is the caller's business, e.g. steps walked and then a stability
+//! measure) and remembers the best candidate; [`Selector::should_restart`] says when no
+//! evaluation has improved on the best for [`SelectionConfig::patience`] episodes while the
+//! best is still below [`SelectionConfig::target`], so the caller can restart exploration
+//! ([`ActorCritic::restart`](crate::ActorCritic::restart)).
+//!
+//! Everything here is deterministic: ties keep the earlier candidate, and the whole state
+//! serializes (for checkpoints) and continues bit for bit.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ConfigError;
+use crate::serde_util::arr;
+
+/// When τ̄ is evaluated and when exploration restarts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SelectionConfig {
+    /// Evaluate τ̄ after every this many episodes (≥ 1).
+    pub every: u64,
+    /// Restart after this many episodes without an improvement of the best score (`None`:
+    /// never restart).
+    pub patience: Option<u64>,
+    /// No restart from the initial τ̄ once the best score reaches this value (e.g. "walks
+    /// the step cap"); from then on a [`RestartPoint::Best`] restart continues from the
+    /// best candidate instead.
+    pub target: f64,
+    /// Where a restart puts τ̄.
+    #[serde(default)]
+    pub restart: RestartPoint,
+}
+
+/// Where an exploration restart puts τ̄.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RestartPoint {
+    /// Always the configured initial τ̄ (a fresh attempt); no restarts once the target is
+    /// reached.
+    #[default]
+    Initial,
+    /// No restart while the best score is below the target; the best candidate's τ̄ after
+    /// (exploring afresh around the best controller found, with the initial σ).
+    Best,
+}
+
+impl SelectionConfig {
+    /// Validates the fields.
+    ///
+    /// # Errors
+    /// [`ConfigError::BadCount`] for `every` = 0 or `patience` = 0,
+    /// [`ConfigError::OutOfRange`] for a NaN `target`.
+    pub fn check(&self) -> Result<(), ConfigError> {
+        if self.every == 0 {
+            return Err(ConfigError::BadCount {
+                field: "selection.every".to_owned(),
+                value: 0,
+                expected: "at least 1",
+            });
+        }
+        if self.patience == Some(0) {
+            return Err(ConfigError::BadCount {
+                field: "selection.patience".to_owned(),
+                value: 0,
+                expected: "at least 1",
+            });
+        }
+        if self.target.is_nan() {
+            return Err(ConfigError::OutOfRange {
+                field: "selection.target".to_owned(),
+                value: self.target,
+                expected: "not NaN",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// One evaluated controller.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Candidate<const N: usize> {
+    /// Episodes completed when it was evaluated.
+    pub episode: u64,
+    /// The evaluated mean action τ̄.
+    #[serde(with = "arr")]
+    pub mean: [f64; N],
+    /// Its score (higher is better).
+    pub score: f64,
+}
+
+/// Keeps the best evaluated controller and decides restarts (see the module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Selector<const N: usize> {
+    config: SelectionConfig,
+    best: Option<Candidate<N>>,
+    /// Episode of the last improvement of the best score, or of the last restart.
+    last_progress: u64,
+    restarts: u64,
+}
+
+impl<const N: usize> Selector<N> {
+    /// A selector with no candidate yet.
+    ///
+    /// # Errors
+    /// As [`SelectionConfig::check`].
+    pub fn new(config: SelectionConfig) -> Result<Self, ConfigError> {
+        config.check()?;
+        Ok(Self {
+            config,
+            best: None,
+            last_progress: 0,
+            restarts: 0,
+        })
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &SelectionConfig {
+        &self.config
+    }
+
+    /// Whether τ̄ is to be evaluated after `episodes` completed episodes.
+    #[must_use]
+    pub fn due(&self, episodes: u64) -> bool {
+        episodes > 0 && episodes.is_multiple_of(self.config.every)
+    }
+
+    /// Offers an evaluated controller; returns whether it became the best. A NaN score
+    /// never does; an equal score keeps the earlier candidate.
+    pub fn offer(&mut self, candidate: Candidate<N>) -> bool {
+        let better = match &self.best {
+            None => !candidate.score.is_nan(),
+            Some(b) => candidate.score > b.score,
+        };
+        if better {
+            self.best = Some(candidate);
+            self.last_progress = candidate.episode;
+        }
+        better
+    }
+
+    /// The best candidate so far.
+    #[must_use]
+    pub fn best(&self) -> Option<&Candidate<N>> {
+        self.best.as_ref()
+    }
+
+    /// Whether exploration should restart after `episodes` completed episodes, and from
+    /// where: `None` unless restarts are enabled and neither an improvement nor a restart
+    /// happened in the last `patience` episodes; then, as [`RestartPoint`] says,
+    /// `Some(None)` for the initial τ̄ or `Some(Some(τ̄_best))` for the best candidate's.
+    #[must_use]
+    pub fn should_restart(&self, episodes: u64) -> Option<Option<[f64; N]>> {
+        let patience = self.config.patience?;
+        if episodes < self.last_progress + patience {
+            return None;
+        }
+        match &self.best {
+            Some(b) if b.score >= self.config.target => match self.config.restart {
+                RestartPoint::Initial => None,
+                RestartPoint::Best => Some(Some(b.mean)),
+            },
+            _ => match self.config.restart {
+                RestartPoint::Initial => Some(None),
+                RestartPoint::Best => None,
+            },
+        }
+    }
+
+    /// Records a restart after `episodes` completed episodes (the patience counts anew).
+    pub fn restarted(&mut self, episodes: u64) {
+        self.last_progress = episodes;
+        self.restarts += 1;
+    }
+
+    /// Restarts so far.
+    #[must_use]
+    pub fn restarts(&self) -> u64 {
+        self.restarts
+    }
+}

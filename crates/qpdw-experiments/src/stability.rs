@@ -1,0 +1,314 @@
+//! The controller a training run returns, judged as the issue-10 criteria judge it:
+//! does it walk the 50-step cap deterministically from (θˢ, ωˢ), how stable is its gait
+//! (spectral radius of the step-to-step map, period 1 or 2), how fast does it recover from
+//! the card's pushes, and how large is its basin over (θ, ω) starts.
+//!
+//! [`learn_tau`] is the one entry point the binary, the example and the report share:
+//! train a seed and evaluate what it returns.
+
+use biped_dynamics::{Model, ModelParams, Variant};
+use gait_analysis::basin::GridAxis;
+use gait_analysis::{AnalysisError, BasinSettings, FixedPoint, StrideMap};
+use qpdw_control::{ControlVector, WalkerEnvConfig};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::learning::{self, EVALUATION_CAP, Preset, SeedRun, TrainConfig};
+use crate::{ExperimentError, stats, walks};
+
+/// The card's pushed steps (§7; Table 3).
+pub const PUSH_STEPS: [usize; 4] = [10, 20, 30, 40];
+
+/// The gait of a fixed τ: the period-1 fixed point of the step-to-step map, or, past a
+/// flip (a multiplier below −1), the period-2 gait born there. `None` if there is no gait
+/// (the walker falls from every guess start, or Newton does not converge).
+pub fn gait_of(model: &Model, tau: [f64; 4]) -> Result<Option<FixedPoint>, ExperimentError> {
+    let tau = ControlVector::from_array(tau)?;
+    let fp = match gait_analysis::closed_loop_fixed_point(model, tau) {
+        Ok(fp) => fp,
+        Err(AnalysisError::NoGait { .. } | AnalysisError::NoConvergence { .. }) => {
+            return Ok(None);
+        }
+        Err(e) => return Err(crate::analysis::analysis_error(e)),
+    };
+    if fp.multipliers.first().is_some_and(|m| m.re < -1.0) {
+        return Ok(period_two(model, tau, &fp).or(Some(fp)));
+    }
+    Ok(Some(fp))
+}
+
+/// The period-2 gait next to a flip-unstable period-1 point: iterate the map from a
+/// slightly perturbed x* (the perturbation grows along the −1 direction) and solve
+/// P²(x) = x from there. `None` if the iteration or Newton fails.
+fn period_two(model: &Model, tau: ControlVector, fp: &FixedPoint) -> Option<FixedPoint> {
+    let control = gait_analysis::Control::intermittent(tau.to_array()).ok()?;
+    let map = StrideMap::new(model.clone(), control);
+    let mut x = fp.x();
+    x[0] += 1e-3;
+    let (orbit, err) = map.orbit(&x, 200);
+    if err.is_some() {
+        return None;
+    }
+    gait_analysis::find_fixed_point(
+        &map,
+        orbit.last()?,
+        2,
+        &gait_analysis::NewtonSettings::default(),
+    )
+    .ok()
+}
+
+/// How a returned controller does.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReturnedController {
+    /// The seed that learned it.
+    pub seed: u64,
+    /// τ = (HipAmp, HipDur, KneFlx, KneExt).
+    pub tau: [f64; 4],
+    /// Episodes completed when it was selected (`None`: the final τ̄).
+    pub selected_at: Option<usize>,
+    /// First episode (1-based) that walked the training step cap.
+    pub first_success: Option<usize>,
+    /// First evaluation (episodes completed) whose τ̄ walked the 50-step cap.
+    pub first_walking_evaluation: Option<usize>,
+    /// Deterministic steps from (θˢ, ωˢ), cap 50.
+    pub steps: usize,
+    /// How that walk ended.
+    pub outcome: String,
+    /// Period of the gait found (1 or 2).
+    pub period: Option<usize>,
+    /// Spectral radius of the gait's map (`None`: no gait found; counts as unstable).
+    pub spectral_radius: Option<f64>,
+    /// Mean recovery steps over the recovered pushes of [`PUSH_STEPS`].
+    pub mean_recovery: Option<f64>,
+    /// Pushes recovered.
+    pub recovered: usize,
+    /// Fraction of the basin grid's starts that reach the gait (if scanned).
+    pub basin: Option<f64>,
+    /// c_mt of the undisturbed walk.
+    pub c_mt: Option<f64>,
+    /// Exploration restarts during training.
+    pub restarts: usize,
+}
+
+/// A `count × count` basin grid over the report's (θ, ω) window (θ ∈ [0.1, 1] rad,
+/// ω ∈ [0, 3] rad/s, 20-step cap, tolerance 1e-3).
+pub fn basin_grid(count: usize) -> BasinSettings {
+    let mut g = BasinSettings::card_default();
+    g.theta = GridAxis {
+        count,
+        ..g.theta
+    };
+    g.omega = GridAxis {
+        count,
+        ..g.omega
+    };
+    g
+}
+
+/// Judges a controller τ (learned by `run`, if given): walk, gait, pushes and, with
+/// `basin`, the basin fraction over that grid.
+pub fn judge(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    tau: [f64; 4],
+    run: Option<&SeedRun>,
+    basin: Option<&BasinSettings>,
+) -> Result<ReturnedController, ExperimentError> {
+    let model = params.check(Variant::KneeFree)?;
+    let walk = learning::evaluate(&model, env, tau, EVALUATION_CAP)?;
+    let gait = if walk.steps_walked > 0 {
+        gait_of(&model, tau)?
+    } else {
+        None
+    };
+    let control = ControlVector::from_array(tau)?;
+    let dist = walks::disturbance(params, env.theta0, env.omega0, control, &PUSH_STEPS, 50)?;
+    let basin = match (&gait, basin) {
+        (Some(fp), Some(grid)) => {
+            let map = StrideMap::new(model.clone(), gait_analysis::Control::intermittent(tau).map_err(crate::analysis::analysis_error)?);
+            let b = gait_analysis::basin(&map, fp, grid).map_err(crate::analysis::analysis_error)?;
+            Some(b.counts.converged as f64 / b.cells.len().max(1) as f64)
+        }
+        _ => None,
+    };
+    let cap = env.max_steps;
+    Ok(ReturnedController {
+        seed: run.map_or(0, |r| r.seed),
+        tau,
+        selected_at: run.and_then(|r| r.returned_episode),
+        first_success: run.and_then(|r| r.first_success(cap).map(|i| i + 1)),
+        first_walking_evaluation: run.and_then(|r| {
+            r.evaluations
+                .iter()
+                .find(|e| e.steps >= EVALUATION_CAP)
+                .map(|e| e.episode)
+        }),
+        steps: walk.steps_walked,
+        outcome: walk.outcome.name().to_string(),
+        period: gait.as_ref().map(|g| g.period),
+        spectral_radius: gait.as_ref().map(|g| g.spectral_radius),
+        mean_recovery: dist.mean_recovery,
+        recovered: dist.recovery.iter().filter(|r| r.is_some()).count(),
+        basin,
+        c_mt: walk.c_mt,
+        restarts: run.map_or(0, |r| r.restarts),
+    })
+}
+
+/// Trains one seed (no checkpoints) and judges the controller it returns: the shared
+/// entry point of `qpdw train`, the example and the report.
+pub fn learn_tau(
+    params: &ModelParams,
+    config: &TrainConfig,
+    seed: u64,
+    basin: Option<&BasinSettings>,
+    on_episode: &(dyn Fn() + Sync),
+) -> Result<(SeedRun, ReturnedController), ExperimentError> {
+    let model = params.check(Variant::KneeFree)?;
+    let run = learning::train_seed(&model, config, seed, None, on_episode)?;
+    let judged = judge(params, &config.env, run.returned, Some(&run), basin)?;
+    Ok((run, judged))
+}
+
+/// One preset over one seed set, judged by the issue-10 criteria.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PresetStudy {
+    /// The preset.
+    pub preset: Preset,
+    /// Episodes per seed.
+    pub episodes: usize,
+    /// One row per seed, in seed order.
+    pub rows: Vec<ReturnedController>,
+    /// Seeds whose returned controller walks the 50-step cap.
+    pub walking: usize,
+    /// Median spectral radius over the seeds (no gait counts as unstable, +∞; `None`,
+    /// null in JSON, when the median itself is unstable).
+    pub median_spectral_radius: Option<f64>,
+    /// Mean over the seeds with a recovered push of their mean recovery.
+    pub mean_recovery: Option<f64>,
+    /// Median basin fraction over the seeds (no gait counts as 0).
+    pub median_basin: Option<f64>,
+}
+
+/// Judges every seed's returned controller and aggregates.
+pub fn study_runs(
+    params: &ModelParams,
+    config: &TrainConfig,
+    runs: &[SeedRun],
+    basin: Option<&BasinSettings>,
+) -> Result<PresetStudy, ExperimentError> {
+    let rows: Vec<ReturnedController> = runs
+        .par_iter()
+        .map(|r| judge(params, &config.env, r.returned, Some(r), basin))
+        .collect::<Result<_, _>>()?;
+    Ok(aggregate(config.preset, config.episodes, rows, basin.is_some()))
+}
+
+/// Aggregates judged rows (nulls count as unstable / empty basin).
+pub fn aggregate(
+    preset: Preset,
+    episodes: usize,
+    rows: Vec<ReturnedController>,
+    with_basin: bool,
+) -> PresetStudy {
+    let rho: Vec<f64> = rows
+        .iter()
+        .map(|r| r.spectral_radius.unwrap_or(f64::INFINITY))
+        .collect();
+    let rec: Vec<f64> = rows.iter().filter_map(|r| r.mean_recovery).collect();
+    let basin: Vec<f64> = rows.iter().map(|r| r.basin.unwrap_or(0.0)).collect();
+    PresetStudy {
+        preset,
+        episodes,
+        walking: rows.iter().filter(|r| r.steps >= EVALUATION_CAP).count(),
+        median_spectral_radius: median_with_infinity(&rho),
+        mean_recovery: stats::mean(&rec),
+        median_basin: if with_basin {
+            stats::median(&basin)
+        } else {
+            None
+        },
+        rows,
+    }
+}
+
+/// Trains `preset` on every seed (in parallel, seed order kept) and studies the result.
+pub fn study(
+    params: &ModelParams,
+    config: &TrainConfig,
+    seeds: &[u64],
+    basin: Option<&BasinSettings>,
+) -> Result<PresetStudy, ExperimentError> {
+    let model = params.check(Variant::KneeFree)?;
+    let runs = learning::train_many(&model, config, seeds, None, &|| {})?;
+    study_runs(params, config, &runs, basin)
+}
+
+/// The median, with +∞ allowed in the data: an infinite middle value gives `None`
+/// (instead of the NaN that interpolating ∞ − ∞ would give).
+pub fn median_with_infinity(xs: &[f64]) -> Option<f64> {
+    let m = stats::median(&xs.iter().map(|x| x.min(f64::MAX)).collect::<Vec<_>>())?;
+    (m < f64::MAX / 2.0).then_some(m)
+}
+
+/// One seed of [`TrainReport`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainSeed {
+    /// The seed.
+    pub seed: u64,
+    /// The controller the learner returns, (HipAmp, HipDur, KneFlx, KneExt).
+    pub tau: [f64; 4],
+    /// First episode (1-based) that reached the training step cap (20).
+    pub first_success: Option<usize>,
+    /// Deterministic steps of `tau` from (θˢ, ωˢ) under the 50-step cap.
+    pub steps: usize,
+    /// Spectral radius of `tau`'s gait (period 1 or 2); `None` (null): no gait found,
+    /// which counts as unstable.
+    pub spectral_radius: Option<f64>,
+}
+
+/// What `qpdw train --json` prints: one object per run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainReport {
+    /// Preset name.
+    pub preset: String,
+    /// Episodes per seed.
+    pub episodes: usize,
+    /// One entry per seed, in seed order.
+    pub seeds: Vec<TrainSeed>,
+}
+
+/// The [`TrainReport`] of finished runs (each returned controller walked and analysed; in
+/// parallel, seed order kept).
+pub fn train_report(
+    params: &ModelParams,
+    config: &TrainConfig,
+    runs: &[SeedRun],
+) -> Result<TrainReport, ExperimentError> {
+    let model = params.check(Variant::KneeFree)?;
+    let seeds = runs
+        .par_iter()
+        .map(|r| {
+            let steps = learning::evaluate(&model, &config.env, r.returned, EVALUATION_CAP)?
+                .steps_walked;
+            let gait = if steps > 0 {
+                gait_of(&model, r.returned)?
+            } else {
+                None
+            };
+            Ok(TrainSeed {
+                seed: r.seed,
+                tau: r.returned,
+                first_success: r.first_success(config.env.max_steps).map(|i| i + 1),
+                steps,
+                spectral_radius: gait.map(|g| g.spectral_radius),
+            })
+        })
+        .collect::<Result<_, ExperimentError>>()?;
+    Ok(TrainReport {
+        preset: config.preset.name().to_string(),
+        episodes: config.episodes,
+        seeds,
+    })
+}
