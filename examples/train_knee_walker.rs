@@ -18,7 +18,7 @@ use std::time::Instant;
 use qpdw::biped_dynamics::ModelParams;
 use qpdw::qpdw_control::{ControlVector, WalkerEnvConfig};
 use qpdw::qpdw_experiments::figures::{self, Outputs};
-use qpdw::qpdw_experiments::learning::{self, Preset, TrainConfig};
+use qpdw::qpdw_experiments::learning::{Preset, TrainConfig};
 use qpdw::qpdw_experiments::{progress, stability, stage1, walks};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod baselines;
 pub mod figures;
 pub mod io;
 pub mod learning;

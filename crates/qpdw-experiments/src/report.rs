@@ -34,6 +34,13 @@ pub struct ReportConfig {
     pub table3_episodes: Vec<usize>,
     /// Show progress bars (they hide themselves when stderr is not a terminal).
     pub progress: bool,
+    /// First seed of the held-out set of the returned-controller study (issue 10; the
+    /// tuning set is `base_seed..`).
+    pub held_out_base: u64,
+    /// Episodes of the returned-controller study (the issue's budget: 500).
+    pub study_episodes: usize,
+    /// Basin grid points per axis of the study (presets with selection only; 0: none).
+    pub study_basin: usize,
 }
 
 impl Default for ReportConfig {
@@ -47,6 +54,9 @@ impl Default for ReportConfig {
             push_steps: vec![10, 20, 30, 40],
             table3_episodes: vec![440, 480, 500, 700, 900],
             progress: true,
+            held_out_base: 100,
+            study_episodes: 500,
+            study_basin: 60,
         }
     }
 }
@@ -177,6 +187,16 @@ pub fn run(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Exper
     figures::fig8(&all, &out.figures.join("fig8_learning.svg"))?;
     section_learning(&mut md, &summaries, config);
 
+    // The returned controllers (issue 10): every preset, 500 episodes, both seed sets.
+    let studies = returned_studies(params, &env, &seeds, config)?;
+    io::write_json_atomic(out.data.join("returned_controllers.json"), &studies)?;
+    lap("returned controllers (both seed sets)", &mut timings);
+    section_returned(&mut md, &studies, config);
+    let black = black_boxes(params, &env, &seeds, config)?;
+    io::write_json_atomic(out.data.join("black_box.json"), &black)?;
+    lap("black-box learners and the most stable gait", &mut timings);
+    section_black_box(&mut md, &black, &studies);
+
     // The learned gait: the last preset's first seed whose τ̄ after 500 episodes walks
     // the 50-step cap.
     let (preset, runs) = all.last().ok_or(ExperimentError::Config {
@@ -184,19 +204,27 @@ pub fn run(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Exper
         reason: "at least one preset is needed".into(),
     })?;
     let summary = summaries.last().expect("one summary per preset");
-    let chosen = summary
-        .deterministic_steps_500
+    // The learned gait: the controller the last preset returns after the study's 500
+    // episodes, for the first tuning seed whose returned controller walks the cap.
+    let last_study = studies
         .iter()
-        .position(|&s| s >= 50)
+        .rev()
+        .find(|(p, _, _)| p == preset)
+        .map(|(_, tuning, _)| tuning);
+    let chosen = last_study
+        .and_then(|st| st.rows.iter().position(|r| r.steps >= 50))
         .unwrap_or(0);
     let run = &runs[chosen];
-    let tau_bar = run
-        .mean_after(500.min(run.episodes.len()))
-        .unwrap_or([0.0; 4]);
+    let tau_bar = match last_study.and_then(|st| st.rows.get(chosen)) {
+        Some(row) => row.tau,
+        None => run.mean_after(500.min(run.episodes.len())).unwrap_or([0.0; 4]),
+    };
     let tau = ControlVector::from_array(tau_bar)?;
     let gait = figures::gait(params, &env, tau, &out)?;
     lap("learned gait", &mut timings);
-    section_gait(&mut md, *preset, run.seed, &tau, &gait, summary);
+    let walking_returned = last_study.map_or(0, |st| st.walking);
+    section_gait(&mut md, *preset, run.seed, &tau, &gait, (walking_returned, seeds.len()));
+    let _ = summary;
     section_energy(&mut md, params, &gait);
 
     let (main, sweep) = figures::slopes(params, &env, tau, &out)?;
@@ -229,7 +257,7 @@ pub fn run(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Exper
 
     // Gait analysis: limit cycles and Floquet multipliers (the quantitative version of
     // the paper's return-map argument, Fig. 15 and Table 3).
-    let cycles = limit_cycles(params, &table3)?;
+    let cycles = limit_cycles(params, &table3, tau_bar)?;
     io::write_json_atomic(out.data.join("limit_cycles.json"), &cycles)?;
     lap("limit cycles and multipliers", &mut timings);
     section_cycles(&mut md, &cycles);
@@ -308,6 +336,7 @@ pub struct CycleRow {
 fn limit_cycles(
     params: &ModelParams,
     table3: &[Table3Row],
+    returned: [f64; 4],
 ) -> Result<Vec<CycleRow>, ExperimentError> {
     use rayon::prelude::*;
     let locked = params.check(biped_dynamics::Variant::KneeLocked)?;
@@ -315,6 +344,10 @@ fn limit_cycles(
     let mut jobs: Vec<(String, Option<[f64; 4]>)> =
         vec![("passive knee-locked walker (stage 1)".into(), None)];
     jobs.push(("knee-free, τ = 0 (before learning)".into(), Some([0.0; 4])));
+    jobs.push((
+        "knee-free, returned controller (section 4)".into(),
+        Some(returned),
+    ));
     for r in table3 {
         jobs.push((
             format!("knee-free, τ̄ after {} episodes", r.episodes),
@@ -689,13 +722,8 @@ fn section_gait(
     seed: u64,
     tau: &ControlVector,
     w: &walks::RecordedWalk,
-    s: &LearningSummary,
+    (reached, total): (usize, usize),
 ) {
-    let reached = s
-        .deterministic_steps_500
-        .iter()
-        .filter(|&&x| x >= 50)
-        .count();
     let _ = writeln!(
         md,
         "## 4. The learned gait (paper §4.2)\n\n\
@@ -716,7 +744,7 @@ fn section_gait(
         preset.name(),
         seed,
         reached,
-        s.seeds.len(),
+        total,
         tau_str(&tau.to_array()),
         w.summary.steps_walked,
         w.summary.outcome.name(),
@@ -866,5 +894,193 @@ fn section_timings(md: &mut String, t: &Timings, single: f64, preset: Preset, se
         seed,
         preset.name(),
         single
+    );
+}
+
+/// One preset's returned-controller study on the tuning and the held-out seeds.
+pub type ReturnedStudy = (
+    Preset,
+    crate::stability::PresetStudy,
+    crate::stability::PresetStudy,
+);
+
+/// Every preset of the report, `study_episodes` episodes, on the tuning seeds and the
+/// held-out seeds; basins only for presets with selection (the costly part).
+fn returned_studies(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    seeds: &[u64],
+    config: &ReportConfig,
+) -> Result<Vec<ReturnedStudy>, ExperimentError> {
+    let held: Vec<u64> = seeds
+        .iter()
+        .map(|s| s - config.base_seed + config.held_out_base)
+        .collect();
+    let mut out = Vec::new();
+    for &preset in &config.presets {
+        let tc = TrainConfig {
+            preset,
+            episodes: config.study_episodes,
+            env: *env,
+            checkpoint_every: 0,
+        };
+        let grid = (config.study_basin > 0 && preset.spec().selection.is_some())
+            .then(|| crate::stability::basin_grid(config.study_basin));
+        let tuning = crate::stability::study(params, &tc, seeds, grid.as_ref())?;
+        let held_out = crate::stability::study(params, &tc, &held, grid.as_ref())?;
+        out.push((preset, tuning, held_out));
+    }
+    Ok(out)
+}
+
+fn radius_str(x: Option<f64>) -> String {
+    x.map_or("unstable (no gait)".into(), f3)
+}
+
+fn section_returned(md: &mut String, studies: &[ReturnedStudy], c: &ReportConfig) {
+    let _ = writeln!(
+        md,
+        "### The returned controller (issue 10)\n\n\
+         Command: `qpdw train --preset NAME --seeds 16 --episodes {} --json` (add `--seed {}` for\n\
+         the held-out set). What each preset *returns* after {} episodes — its final τ̄, or\n\
+         with selection the best τ̄ of its periodic deterministic evaluations — judged from\n\
+         (θˢ, ωˢ): walks the 50-step cap; spectral radius of the gait's step-to-step map\n\
+         (period 1, or 2 past a flip; median over the seeds, a seed without a gait counting\n\
+         as unstable); mean recovery after the card's pushes on steps 10, 20, 30, 40 (mean\n\
+         over seeds of the mean over recovered pushes); median basin fraction over a\n\
+         {}×{} grid of starts (θ ∈ [0.1, 1], ω ∈ [0, 3], presets with selection only).\n\
+         Tuning seeds {}..{}, held-out seeds {}..{}.\n\n\
+         | preset | walks 50 (tuning) | held out | median ρ (tuning) | held out | mean recovery (tuning) | held out | median basin (tuning) | held out |\n\
+         |---|---|---|---|---|---|---|---|---|",
+        c.study_episodes,
+        c.held_out_base,
+        c.study_episodes,
+        c.study_basin,
+        c.study_basin,
+        c.base_seed,
+        c.base_seed + c.seeds as u64 - 1,
+        c.held_out_base,
+        c.held_out_base + c.seeds as u64 - 1
+    );
+    let pct = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{:.0} %", 100.0 * v));
+    for (p, a, b) in studies {
+        let _ = writeln!(
+            md,
+            "| `{}` | {}/{} | {}/{} | {} | {} | {} | {} | {} | {} |",
+            p.name(),
+            a.walking,
+            a.rows.len(),
+            b.walking,
+            b.rows.len(),
+            radius_str(a.median_spectral_radius),
+            radius_str(b.median_spectral_radius),
+            opt3(a.mean_recovery),
+            opt3(b.mean_recovery),
+            pct(a.median_basin),
+            pct(b.median_basin)
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nIssue-10 targets: walks in ≥ 15 of 16 seeds, median ρ ≤ 0.5, mean recovery ≤ 2.5\n\
+         steps, basin ≥ 10 %. Per-seed rows (τ, episode selected, first walking evaluation,\n\
+         period, ρ, recovery, basin, c_mt) are in `data/returned_controllers.json`.\n"
+    );
+}
+
+/// The black-box learners and the model-based reference.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct BlackBoxReport {
+    /// Random search and sep-CMA-ES over the tuning seeds.
+    pub learners: Vec<crate::baselines::BlackBoxStudy>,
+    /// The most stable walking gait found by Nelder–Mead on the spectral radius.
+    pub most_stable: crate::baselines::MostStable,
+}
+
+fn black_boxes(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    seeds: &[u64],
+    config: &ReportConfig,
+) -> Result<BlackBoxReport, ExperimentError> {
+    use crate::baselines::{BlackBox, most_stable, study_black_box};
+    let learners = [BlackBox::RandomSearch, BlackBox::CmaEs]
+        .iter()
+        .map(|&l| study_black_box(params, env, l, seeds, config.study_episodes))
+        .collect::<Result<Vec<_>, _>>()?;
+    let starts = [
+        crate::analysis::REFERENCE_TAU,
+        [0.9, 0.2, 0.9, 0.5],
+        [2.0, 0.1, 0.9, 0.1],
+    ];
+    Ok(BlackBoxReport {
+        learners,
+        most_stable: most_stable(params, env, &starts, 60)?,
+    })
+}
+
+fn section_black_box(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStudy]) {
+    let _ = writeln!(
+        md,
+        "### Beyond the paper: black-box learners and the most stable gait\n\n\
+         The same budget — 500 episodes of ≤ 20 steps from (θˢ, ωˢ), one τ per episode,\n\
+         return = Σ r (eq. 8) — given to random search (τ uniform in [0, 3] × [0, 0.3] ×\n\
+         [0, 1.5] × [0, 1.5]) and to sep-CMA-ES (diagonal covariance, λ = 8, from the box\n\
+         centre), each returning its best-return τ; tuning seeds. *First walk*: the first\n\
+         episode whose τ walks the 50-step cap deterministically (for the actor-critic: the\n\
+         first evaluation of τ̄ that does, every 10 episodes).\n\n\
+         | learner | returned τ walks 50 | median first walk [episodes] | median ρ | mean recovery |\n|---|---|---|---|---|"
+    );
+    for (p, a, _) in studies {
+        if p.spec().selection.is_none() {
+            continue;
+        }
+        let firsts: Vec<f64> = a
+            .rows
+            .iter()
+            .filter_map(|r| r.first_walking_evaluation.map(|e| e as f64))
+            .collect();
+        let _ = writeln!(
+            md,
+            "| actor-critic `{}` | {}/{} | {} | {} | {} |",
+            p.name(),
+            a.walking,
+            a.rows.len(),
+            opt3(stats::median(&firsts)),
+            radius_str(a.median_spectral_radius),
+            opt3(a.mean_recovery)
+        );
+    }
+    for l in &b.learners {
+        let _ = writeln!(
+            md,
+            "| {} | {}/{} | {} | {} | {} |",
+            l.learner.name(),
+            l.walking,
+            l.runs.len(),
+            opt3(l.median_first_walk),
+            radius_str(l.median_spectral_radius),
+            opt3(l.mean_recovery)
+        );
+    }
+    let m = &b.most_stable;
+    let _ = writeln!(
+        md,
+        "\n**Model-based reference**: Nelder–Mead on the spectral radius of the gait (gait\n\
+         analysis; τ that does not walk the 50-step cap is penalised), from the card's\n\
+         reference τ and two others, {} evaluations: τ = {} walks {} steps, period {}, ρ = {},\n\
+         mean recovery {} steps, c_mt = {}: the most stable intermittent gait found for the\n\
+         card's walker. A black-box search over a box that contains many walking τ finds a\n\
+         walker within a few episodes; the actor-critic, which starts from the passive\n\
+         walker τ̄ = 0 and moves by small gradient steps, needs hundreds; none of the\n\
+         return-maximising learners aims at stability, which is why the selection of the\n\
+         returned controller has to.\n",
+        m.evaluations,
+        tau_str(&m.tau),
+        m.judged.steps,
+        m.judged.period.map_or("–".into(), |p| p.to_string()),
+        radius_str(m.judged.spectral_radius),
+        opt3(m.judged.mean_recovery),
+        opt3(m.judged.c_mt)
     );
 }
