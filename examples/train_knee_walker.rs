@@ -8,7 +8,7 @@
 //!
 //! This example demonstrates: stage 1 (finding ωˢ with the knee-locked walker), online
 //! learning of the intermittent controller's τ̄ with `pg-rl` on the knee-free walker
-//! (evaluating τ̄ every 10 episodes and keeping the best), and the deterministic
+//! (evaluating τ̄ every 20 episodes and keeping the best), and the deterministic
 //! evaluation of the returned gait (steps, ⟨θ_n⟩, c_mt, spectral radius of the
 //! step-to-step map, recovery after the card's pushes) with the figures of Fig. 8–10.
 
@@ -63,9 +63,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!(
         "returned τ̄ (best evaluation, after {} episodes) = (τ_HipAmp {:.3} N·m, τ_HipDur {:.3} s, τ_KneFlx {:.3} N·m, τ_KneExt {:.3} N·m)",
-        run.returned_episode
-            .map_or("all".into(), |e| e.to_string()),
-        tau_bar[0], tau_bar[1], tau_bar[2], tau_bar[3]
+        run.returned_episode.map_or("all".into(), |e| e.to_string()),
+        tau_bar[0],
+        tau_bar[1],
+        tau_bar[2],
+        tau_bar[3]
     );
 
     std::fs::create_dir_all(&out.data)?;

@@ -193,7 +193,11 @@ fn the_regularity_weight_scales_the_stride_change_penalty() {
         let expected = regular_reward(pts[n].theta, pts[n + 1].theta, 10.0);
         assert_eq!(r10[n], expected.to_bits());
     }
-    assert_ne!(r10, run(1.0).0, "κ changes the reward of the transient steps");
+    assert_ne!(
+        r10,
+        run(1.0).0,
+        "κ changes the reward of the transient steps"
+    );
     for bad in [-1.0, f64::NAN, f64::INFINITY] {
         let cfg = WalkerEnvConfig {
             regularity: bad,
@@ -201,7 +205,10 @@ fn the_regularity_weight_scales_the_stride_change_penalty() {
         };
         assert!(matches!(
             WalkerEnv::new(knee_free(), cfg),
-            Err(ControlError::InvalidConfig { field: "regularity", .. })
+            Err(ControlError::InvalidConfig {
+                field: "regularity",
+                ..
+            })
         ));
     }
 }

@@ -52,7 +52,8 @@ fn bits(runs: &[SeedRun]) -> Vec<u64> {
 #[test]
 fn training_is_identical_for_any_thread_count() {
     let model = learning::knee_free(&ModelParams::default()).unwrap();
-    let cfg = config(12, 0);
+    // 21 episodes: the stable preset's first evaluation (after 20) is compared too.
+    let cfg = config(21, 0);
     let seeds = [3, 4, 5];
     let run_with = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
@@ -75,15 +76,16 @@ fn resume_after_a_kill_equals_an_uninterrupted_run() {
     let model = learning::knee_free(&ModelParams::default()).unwrap();
     let dir = std::env::temp_dir().join(format!("qpdw-resume-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let cfg = config(15, 5);
+    let cfg = config(25, 5);
     let path = learning::checkpoint_path(&dir, cfg.preset, 9);
     let _ = std::fs::remove_file(&path);
 
-    // "Kill" the run after 12 episodes: the last checkpoint is at episode 10.
+    // "Kill" the run after 22 episodes: the last checkpoint is at episode 20, right
+    // after the stable preset's first evaluation (its selector state is in it).
     let count = std::sync::atomic::AtomicUsize::new(0);
     let killed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         learning::train_seed(&model, &cfg, 9, Some(&dir), &|| {
-            if count.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1 == 12 {
+            if count.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1 == 22 {
                 panic!("simulated kill");
             }
         })
@@ -97,7 +99,8 @@ fn resume_after_a_kill_equals_an_uninterrupted_run() {
 
     let resumed = learning::train_seed(&model, &cfg, 9, Some(&dir), &|| {}).unwrap();
     let fresh = learning::train_seed(&model, &cfg, 9, None, &|| {}).unwrap();
-    assert_eq!(resumed.episodes.len(), 15);
+    assert_eq!(resumed.episodes.len(), 25);
+    assert_eq!(resumed.evaluations.len(), 1);
     assert_eq!(bits(&[resumed]), bits(&[fresh]));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -195,10 +198,13 @@ fn the_stable_preset_returns_a_walking_stable_controller() {
     let model = learning::knee_free(&params).unwrap();
     let runs = learning::train_many(&model, &cfg, &[0, 1, 2, 3], None, &|| {}).unwrap();
     for r in &runs {
-        let judged = qpdw_experiments::stability::judge(&params, &cfg.env, r.returned, Some(r), None)
-            .unwrap();
+        let judged =
+            qpdw_experiments::stability::judge(&params, &cfg.env, r.returned, Some(r), None)
+                .unwrap();
         assert_eq!(judged.steps, 50, "seed {}: {judged:?}", r.seed);
-        let rho = judged.spectral_radius.expect("a walking gait has a fixed point");
+        let rho = judged
+            .spectral_radius
+            .expect("a walking gait has a fixed point");
         assert!(rho < 1.0, "seed {}: spectral radius {rho}", r.seed);
         let at = r.returned_episode.expect("selected by an evaluation");
         let e = r.evaluations.iter().find(|e| e.episode == at).unwrap();
@@ -206,7 +212,11 @@ fn the_stable_preset_returns_a_walking_stable_controller() {
             r.evaluations.iter().all(|o| o.score <= e.score),
             "the returned controller has the best score"
         );
-        assert_eq!(r.mean_after(at).unwrap(), r.returned, "τ̄ after that episode");
+        assert_eq!(
+            r.mean_after(at).unwrap(),
+            r.returned,
+            "τ̄ after that episode"
+        );
     }
 }
 
@@ -230,6 +240,7 @@ fn the_selection_score_ranks_walking_first_then_stability() {
     // but the (then lower) score.
     let again = learning::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], None).unwrap();
     assert_eq!(again.score.to_bits(), stable.score.to_bits());
-    let pruned = learning::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], Some(51.0)).unwrap();
+    let pruned =
+        learning::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], Some(51.0)).unwrap();
     assert!(pruned.spectral_radius.is_none() && pruned.score < 51.0);
 }

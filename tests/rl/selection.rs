@@ -49,14 +49,26 @@ fn the_best_is_kept_ties_keep_the_earlier_and_nan_never_wins() {
 fn restarts_from_the_initial_mean_stop_at_the_target() {
     let mut s = Selector::<1>::new(config(Some(30), RestartPoint::Initial)).unwrap();
     s.offer(cand(10, 5.0));
-    assert_eq!(s.should_restart(30), None, "only 20 episodes without progress");
+    assert_eq!(
+        s.should_restart(30),
+        None,
+        "only 20 episodes without progress"
+    );
     assert_eq!(s.should_restart(40), Some(None));
     s.restarted(40);
     assert_eq!(s.restarts(), 1);
-    assert_eq!(s.should_restart(60), None, "the patience counts anew after a restart");
+    assert_eq!(
+        s.should_restart(60),
+        None,
+        "the patience counts anew after a restart"
+    );
     assert_eq!(s.should_restart(70), Some(None));
     s.offer(cand(80, 50.0));
-    assert_eq!(s.should_restart(200), None, "no restart once the target is reached");
+    assert_eq!(
+        s.should_restart(200),
+        None,
+        "no restart once the target is reached"
+    );
 }
 
 #[test]

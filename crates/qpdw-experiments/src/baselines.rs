@@ -12,7 +12,7 @@
 //! All deterministic by seed (one `Xoshiro256PlusPlus` per seed).
 
 use biped_dynamics::{Model, ModelParams, Variant};
-use qpdw_control::{ControlVector, WalkerEnvConfig, regular_reward, walk, DisturbanceSchedule};
+use qpdw_control::{ControlVector, DisturbanceSchedule, WalkerEnvConfig, regular_reward, walk};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{Rng, RngExt, SeedableRng};
 use rand_distr::StandardNormal;
@@ -60,7 +60,11 @@ pub struct BlackBoxRun {
 }
 
 /// One episode: τ from (θˢ, ωˢ) for ≤ `env.max_steps` steps; (return, steps).
-fn episode(model: &Model, env: &WalkerEnvConfig, tau: [f64; 4]) -> Result<(f64, usize), ExperimentError> {
+fn episode(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    tau: [f64; 4],
+) -> Result<(f64, usize), ExperimentError> {
     let s = walk(
         model.clone(),
         env.theta0,
@@ -148,10 +152,16 @@ pub fn run_black_box(
 
 /// sep-CMA-ES maximising the return, standard weights and learning rates (Hansen's
 /// tutorial, with c_μ scaled by (n + 2)/3 for the diagonal variant).
-fn sep_cma_es<R: Rng>(t: &mut Tracker<'_>, rng: &mut R, budget: usize) -> Result<(), ExperimentError> {
+fn sep_cma_es<R: Rng>(
+    t: &mut Tracker<'_>,
+    rng: &mut R,
+    budget: usize,
+) -> Result<(), ExperimentError> {
     const N: usize = 4;
     let (lambda, mu) = (8usize, 4usize);
-    let raw: Vec<f64> = (0..mu).map(|i| (mu as f64 + 0.5).ln() - ((i + 1) as f64).ln()).collect();
+    let raw: Vec<f64> = (0..mu)
+        .map(|i| (mu as f64 + 0.5).ln() - ((i + 1) as f64).ln())
+        .collect();
     let sum: f64 = raw.iter().sum();
     let w: Vec<f64> = raw.iter().map(|x| x / sum).collect();
     let mueff = 1.0 / w.iter().map(|x| x * x).sum::<f64>();
@@ -194,7 +204,11 @@ fn sep_cma_es<R: Rng>(t: &mut Tracker<'_>, rng: &mut R, budget: usize) -> Result
             < 1.4 + 2.0 / (n + 1.0);
         for i in 0..N {
             pc[i] = (1.0 - cc) * pc[i]
-                + if hs { (cc * (2.0 - cc) * mueff).sqrt() * yw[i] } else { 0.0 };
+                + if hs {
+                    (cc * (2.0 - cc) * mueff).sqrt() * yw[i]
+                } else {
+                    0.0
+                };
             let rank_mu: f64 = (0..mu).map(|k| w[k] * pop[k].1[i] * pop[k].1[i]).sum();
             diag[i] = ((1.0 - c1 - cmu) * diag[i] + c1 * pc[i] * pc[i] + cmu * rank_mu).max(1e-12);
         }
@@ -239,16 +253,25 @@ pub fn study_black_box(
         .par_iter()
         .map(|&s| run_black_box(params, env, learner, s, budget))
         .collect::<Result<_, _>>()?;
-    let firsts: Vec<f64> = runs.iter().filter_map(|r| r.first_walk.map(|f| f as f64)).collect();
+    let firsts: Vec<f64> = runs
+        .iter()
+        .filter_map(|r| r.first_walk.map(|f| f as f64))
+        .collect();
     let rho: Vec<f64> = runs
         .iter()
         .map(|r| r.returned.spectral_radius.unwrap_or(f64::INFINITY))
         .collect();
-    let rec: Vec<f64> = runs.iter().filter_map(|r| r.returned.mean_recovery).collect();
+    let rec: Vec<f64> = runs
+        .iter()
+        .filter_map(|r| r.returned.mean_recovery)
+        .collect();
     Ok(BlackBoxStudy {
         learner,
         budget,
-        walking: runs.iter().filter(|r| r.returned.steps >= EVALUATION_CAP).count(),
+        walking: runs
+            .iter()
+            .filter(|r| r.returned.steps >= EVALUATION_CAP)
+            .count(),
         median_first_walk: stats::median(&firsts),
         median_spectral_radius: stability::median_with_infinity(&rho),
         mean_recovery: stats::mean(&rec),
@@ -269,7 +292,11 @@ pub struct MostStable {
 
 /// Objective of [`most_stable`]: the spectral radius if τ walks the 50-step cap, else
 /// 10 + the steps missing (so walking always wins); τ outside the box is clamped.
-fn radius_objective(model: &Model, env: &WalkerEnvConfig, tau: [f64; 4]) -> Result<f64, ExperimentError> {
+fn radius_objective(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    tau: [f64; 4],
+) -> Result<f64, ExperimentError> {
     let tau = clamp_box(tau);
     let steps = crate::learning::evaluate(model, env, tau, EVALUATION_CAP)?.steps_walked;
     if steps < EVALUATION_CAP {
@@ -304,9 +331,11 @@ pub fn most_stable(
         }
         for _ in 0..iterations {
             simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-            let c: [f64; 4] = std::array::from_fn(|i| simplex[..4].iter().map(|p| p.0[i]).sum::<f64>() / 4.0);
+            let c: [f64; 4] =
+                std::array::from_fn(|i| simplex[..4].iter().map(|p| p.0[i]).sum::<f64>() / 4.0);
             let worst = simplex[4];
-            let at = |t: f64| -> [f64; 4] { std::array::from_fn(|i| c[i] + t * (worst.0[i] - c[i])) };
+            let at =
+                |t: f64| -> [f64; 4] { std::array::from_fn(|i| c[i] + t * (worst.0[i] - c[i])) };
             let xr = at(-1.0);
             let fr = f(xr)?;
             if fr < simplex[0].1 {

@@ -9,9 +9,12 @@ use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Model, ModelParams, Variant};
 use pg_rl::{
-    ActorCritic, Bounds, Candidate, LearnerConfig, RestartPoint, Score, SelectionConfig, Selector, SigmaSchedule,
+    ActorCritic, Bounds, Candidate, LearnerConfig, RestartPoint, Score, SelectionConfig, Selector,
+    SigmaSchedule,
 };
-use qpdw_control::{ControlVector, DisturbanceSchedule, WalkerEnv, WalkerEnvConfig, walk};
+use qpdw_control::{
+    ControlVector, DisturbanceSchedule, WalkerEnv, WalkerEnvConfig, WalkingEpisode, walk,
+};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -50,7 +53,7 @@ pub enum Preset {
 /// The stable preset's regularity weight κ of the reward (the paper's is 1).
 pub const STABLE_REGULARITY: f64 = 1.0;
 /// The stable preset evaluates τ̄ after every this many episodes.
-pub const STABLE_EVALUATE_EVERY: u64 = 10;
+pub const STABLE_EVALUATE_EVERY: u64 = 20;
 /// The stable preset restarts after this many episodes without a better evaluation.
 pub const STABLE_PATIENCE: Option<u64> = None;
 /// The stable preset's learning-rate multiplier of τ̄_HipDur (the recommended one's is 1).
@@ -98,7 +101,7 @@ impl Preset {
                 "natural-bounded, α_p = 0.15, adaptive σ (episode-length driven), knee rates × 0.3"
             }
             Preset::Stable => {
-                "recommended + τ̄_HipDur rate × 3 + evaluation every 10 episodes keeping the best \
+                "recommended + τ̄_HipDur rate × 3 + evaluation every 20 episodes keeping the best \
                  τ̄ (steps, then pushes: survival, recovery; spectral radius) (the default)"
             }
         }
@@ -470,7 +473,7 @@ pub struct ControllerScore {
     /// Spectral radius of the gait ([`crate::stability::gait_of`]; only when the pushed
     /// walk was run; `None` then means no gait was found).
     pub spectral_radius: Option<f64>,
-    /// The score: steps, + [`SCORE_PUSHED`]·pushed_steps/cap, +
+    /// The score: steps, + [`SCORE_PUSHED`]·pushed_steps/[`PUSHED_CAP`], +
     /// [`SCORE_RECOVERY`]·(cap_r − cost)/(cap_r − 1) with cap_r = [`RECOVERY_CAP`], +
     /// [`SCORE_RADIUS`]·clamp((1 − ρ)/(1 − ρ_s), 0, 1) with ρ_s = [`SATURATING_RADIUS`]
     /// (no gait, or not computed: 0). The three weights sum to less than 1, so walking
@@ -479,7 +482,10 @@ pub struct ControllerScore {
 }
 
 /// Pushes of the evaluation's disturbed walk (the card's push, §7, on these steps).
-pub const EVALUATION_PUSHES: [usize; 4] = [10, 20, 30, 40];
+pub const EVALUATION_PUSHES: [usize; 2] = [10, 20];
+/// Step cap of the evaluation's pushed walk (10 steps after the last push: a push not
+/// recovered by then costs [`RECOVERY_CAP`] anyway).
+pub const PUSHED_CAP: usize = 30;
 /// Spectral radius at and below which the score's stability term is full (smaller radii
 /// are not preferred further: recovery then decides).
 pub const SATURATING_RADIUS: f64 = 0.5;
@@ -508,7 +514,13 @@ pub fn score_controller(
     mean: [f64; 4],
     best: Option<f64>,
 ) -> Result<ControllerScore, ExperimentError> {
-    let steady = evaluate(model, env, mean, EVALUATION_CAP)?;
+    // The pushed walk is the undisturbed one up to the first push: it continues from a
+    // copy of the undisturbed episode at that step instead of walking it twice.
+    let tau = ControlVector::from_array(mean)?;
+    let mut undisturbed = WalkingEpisode::new(model.clone(), env.theta0, env.omega0)?;
+    undisturbed.walk(tau, EVALUATION_PUSHES[0])?;
+    let branch = undisturbed.clone();
+    let steady = undisturbed.walk(tau, EVALUATION_CAP)?;
     let steps = steady.steps_walked;
     let mut score = ControllerScore {
         episode: 0,
@@ -521,14 +533,9 @@ pub fn score_controller(
     if steps < EVALUATION_CAP {
         return Ok(score);
     }
-    let pushed = walk(
-        model.clone(),
-        env.theta0,
-        env.omega0,
-        ControlVector::from_array(mean)?,
-        EVALUATION_CAP,
-        DisturbanceSchedule::on_steps(EVALUATION_PUSHES),
-    )?;
+    let pushed = branch
+        .with_disturbances(DisturbanceSchedule::on_steps(EVALUATION_PUSHES))?
+        .walk(tau, PUSHED_CAP)?;
     let attractor: Vec<f64> = steady
         .steps
         .iter()
@@ -547,14 +554,17 @@ pub fn score_controller(
     let cost = costs.iter().sum::<f64>() / costs.len() as f64;
     score.pushed_steps = Some(pushed.steps_walked);
     score.recovery_cost = Some(cost);
-    score.score += SCORE_PUSHED * pushed.steps_walked as f64 / EVALUATION_CAP as f64
+    score.score += SCORE_PUSHED * pushed.steps_walked as f64 / PUSHED_CAP as f64
         + SCORE_RECOVERY * (RECOVERY_CAP - cost) / (RECOVERY_CAP - 1.0);
     if best.is_some_and(|b| score.score + SCORE_RADIUS <= b) {
         return Ok(score);
     }
     let rho = crate::stability::gait_of(model, mean)?.map(|g| g.spectral_radius);
     score.spectral_radius = rho;
-    score.score += SCORE_RADIUS * rho.map_or(0.0, |r| ((1.0 - r) / (1.0 - SATURATING_RADIUS)).clamp(0.0, 1.0));
+    score.score += SCORE_RADIUS
+        * rho.map_or(0.0, |r| {
+            ((1.0 - r) / (1.0 - SATURATING_RADIUS)).clamp(0.0, 1.0)
+        });
     Ok(score)
 }
 

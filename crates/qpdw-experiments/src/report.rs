@@ -217,13 +217,22 @@ pub fn run(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Exper
     let run = &runs[chosen];
     let tau_bar = match last_study.and_then(|st| st.rows.get(chosen)) {
         Some(row) => row.tau,
-        None => run.mean_after(500.min(run.episodes.len())).unwrap_or([0.0; 4]),
+        None => run
+            .mean_after(500.min(run.episodes.len()))
+            .unwrap_or([0.0; 4]),
     };
     let tau = ControlVector::from_array(tau_bar)?;
     let gait = figures::gait(params, &env, tau, &out)?;
     lap("learned gait", &mut timings);
     let walking_returned = last_study.map_or(0, |st| st.walking);
-    section_gait(&mut md, *preset, run.seed, &tau, &gait, (walking_returned, seeds.len()));
+    section_gait(
+        &mut md,
+        *preset,
+        run.seed,
+        &tau,
+        &gait,
+        (walking_returned, seeds.len()),
+    );
     let _ = summary;
     section_energy(&mut md, params, &gait);
 
@@ -1028,7 +1037,7 @@ fn section_black_box(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStu
          [0, 1.5] × [0, 1.5]) and to sep-CMA-ES (diagonal covariance, λ = 8, from the box\n\
          centre), each returning its best-return τ; tuning seeds. *First walk*: the first\n\
          episode whose τ walks the 50-step cap deterministically (for the actor-critic: the\n\
-         first evaluation of τ̄ that does, every 10 episodes).\n\n\
+         first evaluation of τ̄ that does, every 20 episodes).\n\n\
          | learner | returned τ walks 50 | median first walk [episodes] | median ρ | mean recovery |\n|---|---|---|---|---|"
     );
     for (p, a, _) in studies {

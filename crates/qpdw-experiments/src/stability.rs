@@ -95,14 +95,8 @@ pub struct ReturnedController {
 /// ω ∈ [0, 3] rad/s, 20-step cap, tolerance 1e-3).
 pub fn basin_grid(count: usize) -> BasinSettings {
     let mut g = BasinSettings::card_default();
-    g.theta = GridAxis {
-        count,
-        ..g.theta
-    };
-    g.omega = GridAxis {
-        count,
-        ..g.omega
-    };
+    g.theta = GridAxis { count, ..g.theta };
+    g.omega = GridAxis { count, ..g.omega };
     g
 }
 
@@ -126,8 +120,13 @@ pub fn judge(
     let dist = walks::disturbance(params, env.theta0, env.omega0, control, &PUSH_STEPS, 50)?;
     let basin = match (&gait, basin) {
         (Some(fp), Some(grid)) => {
-            let map = StrideMap::new(model.clone(), gait_analysis::Control::intermittent(tau).map_err(crate::analysis::analysis_error)?);
-            let b = gait_analysis::basin(&map, fp, grid).map_err(crate::analysis::analysis_error)?;
+            let map = StrideMap::new(
+                model.clone(),
+                gait_analysis::Control::intermittent(tau)
+                    .map_err(crate::analysis::analysis_error)?,
+            );
+            let b =
+                gait_analysis::basin(&map, fp, grid).map_err(crate::analysis::analysis_error)?;
             Some(b.counts.converged as f64 / b.cells.len().max(1) as f64)
         }
         _ => None,
@@ -202,7 +201,12 @@ pub fn study_runs(
         .par_iter()
         .map(|r| judge(params, &config.env, r.returned, Some(r), basin))
         .collect::<Result<_, _>>()?;
-    Ok(aggregate(config.preset, config.episodes, rows, basin.is_some()))
+    Ok(aggregate(
+        config.preset,
+        config.episodes,
+        rows,
+        basin.is_some(),
+    ))
 }
 
 /// Aggregates judged rows (nulls count as unstable / empty basin).
@@ -290,8 +294,8 @@ pub fn train_report(
     let seeds = runs
         .par_iter()
         .map(|r| {
-            let steps = learning::evaluate(&model, &config.env, r.returned, EVALUATION_CAP)?
-                .steps_walked;
+            let steps =
+                learning::evaluate(&model, &config.env, r.returned, EVALUATION_CAP)?.steps_walked;
             let gait = if steps > 0 {
                 gait_of(&model, r.returned)?
             } else {

@@ -133,3 +133,48 @@ fn bad_arguments_exit_with_status_2() {
         );
     }
 }
+
+/// `qpdw train --json` prints exactly one JSON object on stdout: preset, episodes and per
+/// seed the returned τ, first 20-step episode, deterministic steps and spectral radius.
+#[test]
+fn train_json_has_the_documented_shape() {
+    let dir = std::env::temp_dir().join(format!("qpdw-cli-train-{}", std::process::id()));
+    let out = qpdw(&[
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+        "--seed",
+        "5",
+        "train",
+        "--seeds",
+        "2",
+        "--episodes",
+        "20",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.trim().lines().count(), 1, "one line: {text}");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("one JSON object");
+    assert_eq!(v["preset"], "stable");
+    assert_eq!(v["episodes"], 20);
+    let seeds = v["seeds"].as_array().unwrap();
+    assert_eq!(seeds.len(), 2);
+    assert_eq!(seeds[0]["seed"], 5);
+    assert_eq!(seeds[1]["seed"], 6);
+    for s in seeds {
+        let tau = s["tau"].as_array().unwrap();
+        assert_eq!(tau.len(), 4);
+        assert!(tau.iter().all(|x| x.as_f64().unwrap() >= 0.0));
+        assert!(s["first_success"].is_null() || s["first_success"].as_u64().is_some());
+        assert!(s["steps"].as_u64().unwrap() <= 50);
+        assert!(s["spectral_radius"].is_null() || s["spectral_radius"].as_f64().is_some());
+        let keys: Vec<&String> = s.as_object().unwrap().keys().collect();
+        assert_eq!(keys.len(), 5, "exactly the documented fields: {keys:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
