@@ -152,7 +152,7 @@ impl Preset {
                     every: STABLE_EVALUATE_EVERY,
                     patience: STABLE_PATIENCE,
                     target: EVALUATION_CAP as f64,
-                    restart: RestartPoint::Best,
+                    restart: RestartPoint::Initial,
                 }),
             ),
             _ => (1.0, None),
