@@ -535,6 +535,10 @@ fn opt3(x: Option<f64>) -> String {
     x.map_or("–".to_string(), f3)
 }
 
+fn opt0(x: Option<f64>) -> String {
+    x.map_or("–".to_string(), |v| format!("{v:.0}"))
+}
+
 fn tau_str(t: &[f64; 4]) -> String {
     format!("({:.2}, {:.3}, {:.2}, {:.2})", t[0], t[1], t[2], t[3])
 }
@@ -1055,7 +1059,7 @@ fn section_black_box(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStu
             p.name(),
             a.walking,
             a.rows.len(),
-            opt3(stats::median(&firsts)),
+            opt0(stats::median(&firsts)),
             radius_str(a.median_spectral_radius),
             opt3(a.mean_recovery)
         );
@@ -1067,7 +1071,7 @@ fn section_black_box(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStu
             l.learner.name(),
             l.walking,
             l.runs.len(),
-            opt3(l.median_first_walk),
+            opt0(l.median_first_walk),
             radius_str(l.median_spectral_radius),
             opt3(l.mean_recovery)
         );
@@ -1079,11 +1083,11 @@ fn section_black_box(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStu
          analysis; τ that does not walk the 50-step cap is penalised), from the card's\n\
          reference τ and two others, {} evaluations: τ = {} walks {} steps, period {}, ρ = {},\n\
          mean recovery {} steps, c_mt = {}: the most stable intermittent gait found for the\n\
-         card's walker. A black-box search over a box that contains many walking τ finds a\n\
-         walker within a few episodes; the actor-critic, which starts from the passive\n\
-         walker τ̄ = 0 and moves by small gradient steps, needs hundreds; none of the\n\
-         return-maximising learners aims at stability, which is why the selection of the\n\
-         returned controller has to.\n",
+         card's walker. The black-box searches sample the whole box from the first episode,\n\
+         the actor-critic starts from the passive walker τ̄ = 0 and moves by small gradient\n\
+         steps (compare the first-walk column); none of the return-maximising learners aims\n\
+         at stability, which is why the actor-critic's selection of the returned controller\n\
+         scores it.\n",
         m.evaluations,
         tau_str(&m.tau),
         m.judged.steps,
