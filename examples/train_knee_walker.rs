@@ -99,7 +99,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         match (judged.spectral_radius, judged.period) {
             (Some(r), Some(p)) => format!(
                 "{r:.3} (period {p}, {})",
-                if r < 1.0 { "stable" } else { "unstable" }
+                if r < 1.0 {
+                    "stable"
+                } else {
+                    "an unstable orbit: the walk settles on another attractor"
+                }
             ),
             _ => "– (no gait found: unstable)".into(),
         },
