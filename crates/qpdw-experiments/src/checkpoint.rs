@@ -21,12 +21,12 @@
 use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Model, ModelParams, Variant};
-use pg_rl::LearnerConfig;
+use pg_rl::Selector;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::io::{self, IoError};
-use crate::learning::{Preset, SeedRun, TrainConfig};
+use crate::learning::{LearnerSpec, Preset, SeedRun, TrainConfig};
 
 /// The checkpoint format written by this version.
 pub const FORMAT: u32 = 2;
@@ -48,9 +48,10 @@ pub struct RunIdentity {
     pub variant: Variant,
     /// The training settings (preset, episodes, environment, checkpoint interval).
     pub train: TrainConfig,
-    /// The preset's whole learner configuration (so a preset whose meaning changed
-    /// between versions is caught too).
-    pub learner: LearnerConfig<4>,
+    /// The preset's whole learner specification: actor-critic configuration, reward
+    /// regularity and selection settings (so a preset whose meaning changed between
+    /// versions is caught too).
+    pub learner: LearnerSpec,
     /// The seed.
     pub seed: u64,
 }
@@ -62,7 +63,7 @@ impl RunIdentity {
             params: *model.params(),
             variant: model.variant(),
             train: config.clone(),
-            learner: config.preset.config(),
+            learner: config.preset.spec(),
             seed,
         }
     }
@@ -89,6 +90,9 @@ pub struct Checkpoint {
     pub learner: String,
     /// History so far.
     pub run: SeedRun,
+    /// The selection state: the evaluations so far and the best controller (presets
+    /// with periodic evaluation; `None` otherwise).
+    pub selector: Option<Selector<4>>,
     /// Checksum of the whole checkpoint with this field empty.
     pub checksum: String,
 }
@@ -227,6 +231,7 @@ impl Checkpoint {
         identity: RunIdentity,
         learner: String,
         run: SeedRun,
+        selector: Option<Selector<4>>,
     ) -> Result<Checkpoint, CheckpointError> {
         let mut cp = Checkpoint {
             format: FORMAT,
@@ -235,6 +240,7 @@ impl Checkpoint {
             history_len: run.episodes.len(),
             learner,
             run,
+            selector,
             checksum: String::new(),
         };
         cp.checksum = checksum_of(&cp)?;

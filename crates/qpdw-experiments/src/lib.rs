@@ -14,6 +14,7 @@
 
 pub mod analysis;
 pub mod animate;
+pub mod baselines;
 pub mod checkpoint;
 pub mod figures;
 pub mod io;
@@ -23,6 +24,7 @@ pub mod plot;
 pub mod progress;
 pub mod report;
 pub mod reward_landscape;
+pub mod stability;
 pub mod stage1;
 pub mod stats;
 pub mod walks;
