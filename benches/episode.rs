@@ -1,6 +1,7 @@
 //! Criterion benches of the walking episode (issue 6):
 //! - a 20-step controlled knee-free episode with τ = (1.0, 0.2, 0.9, 0.5) from
 //!   (π/6, 65π/180) (target ≤ 1 ms), without and with 1 ms trajectory recording;
+//! - the same episode at the training accuracy (`Accuracy::Training`, rtol 1e-7);
 //! - one uncontrolled knee-locked step (the stage-1 scan's unit of work).
 //!
 //! Episode construction is in the `iter_batched` setup, so only the walking is timed.
@@ -8,7 +9,9 @@
 use std::f64::consts::{FRAC_PI_6, PI};
 use std::hint::black_box;
 
-use biped_dynamics::{ModelParams, Passive, Run, StepOutcome, Variant, Walker};
+use biped_dynamics::{
+    Accuracy, ModelParams, Passive, Run, SimOptions, StepOutcome, Variant, Walker,
+};
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use qpdw_control::{ControlVector, WalkOutcome, WalkingEpisode};
 
@@ -28,6 +31,23 @@ fn episode(c: &mut Criterion) {
     c.bench_function("episode/knee_free_20_steps", |b| {
         b.iter_batched(
             || WalkingEpisode::new(model.clone(), THETA0, OMEGA0).unwrap(),
+            |mut ep| {
+                let s = ep.walk(black_box(tau), 20).unwrap();
+                black_box(s.steps_walked)
+            },
+            BatchSize::SmallInput,
+        )
+    });
+
+    let training = SimOptions::with_accuracy(Accuracy::Training);
+    let check = WalkingEpisode::with_options(model.clone(), training, THETA0, OMEGA0)
+        .unwrap()
+        .walk(tau, 20)
+        .unwrap();
+    assert_eq!(check.outcome, WalkOutcome::MaxSteps);
+    c.bench_function("episode/knee_free_20_steps_training_accuracy", |b| {
+        b.iter_batched(
+            || WalkingEpisode::with_options(model.clone(), training, THETA0, OMEGA0).unwrap(),
             |mut ep| {
                 let s = ep.walk(black_box(tau), 20).unwrap();
                 black_box(s.steps_walked)

@@ -16,6 +16,7 @@ fn config(max_steps: usize) -> WalkerEnvConfig {
         omega0: OMEGA0,
         max_steps,
         numerical_failure_is_terminal: true,
+        ..WalkerEnvConfig::default()
     }
 }
 

@@ -591,3 +591,52 @@ fn revision_4_options_have_the_model_defaults_and_are_validated() {
     assert_eq!(s.outcome, WalkOutcome::Failed(Failure::Stalled));
     assert_eq!(s.end_time, 0.05);
 }
+
+/// The training accuracy (rtol 1e-7, not held to the event accuracy) follows the
+/// default one closely on a walking gait: every θ_n within 1e-5 over 50 steps (measured:
+/// 4e-8), same outcome; its name round-trips.
+#[test]
+fn training_accuracy_agrees_with_the_default_on_a_gait() {
+    use biped_dynamics::Accuracy;
+    let tau = ControlVector::new(0.70, 0.25, 0.93, 0.51).unwrap();
+    let walk = |a: Accuracy| {
+        WalkingEpisode::with_options(
+            knee_free(),
+            SimOptions::with_accuracy(a),
+            FRAC_PI_6,
+            OMEGA_S,
+        )
+        .unwrap()
+        .walk(tau, 50)
+        .unwrap()
+    };
+    let d = walk(Accuracy::Default);
+    let t = walk(Accuracy::Training);
+    assert_eq!(d, walk(Accuracy::Default), "deterministic");
+    assert_eq!(d.outcome, WalkOutcome::MaxSteps);
+    assert_eq!(t.outcome, d.outcome);
+    assert_eq!(t.steps.len(), d.steps.len());
+    for (a, b) in d.steps.iter().zip(&t.steps) {
+        assert!(
+            (a.theta - b.theta).abs() <= 1e-5,
+            "θ_{}: {} vs {}",
+            a.n,
+            a.theta,
+            b.theta
+        );
+    }
+    assert_eq!(
+        SimOptions::with_accuracy(Accuracy::Default),
+        SimOptions::default()
+    );
+    assert!(
+        SimOptions::with_accuracy(Accuracy::Training)
+            .tolerances
+            .rtol
+            > 1e-8
+    );
+    for a in Accuracy::ALL {
+        assert_eq!(Accuracy::from_name(a.name()), Some(a));
+    }
+    assert_eq!(Accuracy::from_name("fast"), None);
+}

@@ -47,8 +47,8 @@ pub use kinematics::{Point, Pose};
 pub use model::Model;
 pub use params::{Foot, KneeLimits, ModelParams, Segment, Variant};
 pub use sim::{
-    Failure, FailureRecord, Leg, Run, STATE_DIM, SimEvent, SimObserver, SimOptions, StanceLock,
-    StepOutcome, StepRecord, StepStats, Walker, Work,
+    Accuracy, Failure, FailureRecord, Leg, Run, STATE_DIM, SimEvent, SimObserver, SimOptions,
+    StanceLock, StepOutcome, StepRecord, StepStats, Walker, Work,
 };
 pub use state::{FULL_STATE_TOLERANCE, FullState, KneeState, Knees, WalkerState};
 pub use trajectory::{TrajectoryRecorder, TrajectorySample};

@@ -50,7 +50,55 @@ pub enum StanceLock {
     Bilateral,
 }
 
-/// Simulation options (numerics and failure thresholds). `Default` is the model's.
+/// A named accuracy of the simulator (model §4, event accuracy).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Accuracy {
+    /// The accuracy the model's observables are held to (rtol 1e-10, atol 1e-12, every
+    /// guard grazing, the force guards included): every guard located to |g| ≤ 1e-12,
+    /// observables to 1e-6.
+    #[default]
+    Default,
+    /// A faster accuracy for learning (rtol 1e-7, atol 1e-9; the force guards — stance
+    /// lift-off, knee unlock — are located exactly but not screened for dips inside an
+    /// integrator step). **Not** held to the model's event accuracy: an episode's θ_n
+    /// agree with the default accuracy to about 1e-5 over 50 steps, and near-flip gaits
+    /// may end differently.
+    Training,
+}
+
+impl Accuracy {
+    /// Every accuracy, the default first.
+    pub const ALL: [Accuracy; 2] = [Accuracy::Default, Accuracy::Training];
+
+    /// The snake-case name (`default`, `training`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Accuracy::Default => "default",
+            Accuracy::Training => "training",
+        }
+    }
+
+    /// The accuracy with this name.
+    pub fn from_name(name: &str) -> Option<Accuracy> {
+        Accuracy::ALL.into_iter().find(|a| a.name() == name)
+    }
+
+    /// The integrator tolerances of this accuracy.
+    pub fn tolerances(self) -> Tolerances {
+        match self {
+            Accuracy::Default => Tolerances::default(),
+            Accuracy::Training => Tolerances {
+                rtol: 1e-7,
+                atol: 1e-9,
+                ..Tolerances::default()
+            },
+        }
+    }
+}
+
+/// Simulation options (numerics and failure thresholds). `Default` is the model's, at
+/// [`Accuracy::Default`]; [`SimOptions::with_accuracy`] gives another named accuracy.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimOptions {
     /// Integrator tolerances.
@@ -108,6 +156,16 @@ impl Default for SimOptions {
 }
 
 impl SimOptions {
+    /// The model's options at a named accuracy (tolerances and grazing of the force
+    /// guards; every threshold keeps the model's default).
+    pub fn with_accuracy(accuracy: Accuracy) -> SimOptions {
+        SimOptions {
+            tolerances: accuracy.tolerances(),
+            grazing_force_guards: accuracy == Accuracy::Default,
+            ..SimOptions::default()
+        }
+    }
+
     /// Checks the options, naming a bad field.
     pub fn validate(&self) -> Result<(), SimError> {
         let bad = |field, value, reason| {

@@ -1,7 +1,7 @@
 //! The walking episode as a [`pg_rl::Environment`]: state s_n = (θ_n, ω_n), action τ,
 //! reward of eq. (8) (model §8), terminated on a failure, truncated at the step cap.
 
-use biped_dynamics::{Model, SimOptions};
+use biped_dynamics::{Accuracy, Model, SimOptions};
 use pg_rl::{Environment, Status, Step};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -30,6 +30,10 @@ pub struct WalkerEnvConfig {
     /// with reward 0 instead of an error that stops training. Counted in
     /// [`WalkerEnv::numerical_failures`].
     pub numerical_failure_is_terminal: bool,
+    /// Simulator accuracy of the learning episodes (default: the model's;
+    /// [`Accuracy::Training`] is faster and not held to the model's event accuracy).
+    /// Used by [`WalkerEnv::new`]; [`WalkerEnv::with_options`] takes explicit options.
+    pub accuracy: Accuracy,
 }
 
 impl Default for WalkerEnvConfig {
@@ -39,6 +43,7 @@ impl Default for WalkerEnvConfig {
             omega0: 58.0 * std::f64::consts::PI / 180.0,
             max_steps: 20,
             numerical_failure_is_terminal: true,
+            accuracy: Accuracy::Default,
         }
     }
 }
@@ -56,7 +61,7 @@ pub struct WalkerEnv {
 impl WalkerEnv {
     /// An environment for `model` (normally the knee-free variant).
     pub fn new(model: Model, config: WalkerEnvConfig) -> Result<Self, ControlError> {
-        Self::with_options(model, SimOptions::default(), config)
+        Self::with_options(model, SimOptions::with_accuracy(config.accuracy), config)
     }
 
     /// With explicit simulation options.

@@ -950,8 +950,14 @@ impl<const N: usize> Dop853<N> {
                 let mut probe = Probe::new(sys, dense, ng);
                 samples[0][..ng].copy_from_slice(&g_a[..ng]);
                 samples[NS - 1][..ng].copy_from_slice(&g_b[..ng]);
+                // Only the flagged guards, one by one (`HybridOde::guard`): a cheap
+                // kinematic guard must not pay for the full guard vector.
                 for j in 1..NS - 1 {
-                    samples[j] = *probe.all(ts[j]);
+                    let y = dense.eval(ts[j]);
+                    for i in bits(flagged) {
+                        samples[j][i] = sys.guard(i, ts[j], &y);
+                        probe.evals += 1;
+                    }
                 }
                 for i in bits(flagged) {
                     let mut best: Option<(f64, Bracket)> = None;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use biped_dynamics::{FullState, ModelParams, Variant};
+use biped_dynamics::{Accuracy, FullState, ModelParams, SimOptions, Variant};
 use clap::{Parser, Subcommand, ValueEnum};
 use qpdw_control::{
     ControlVector, DisturbanceSchedule, StepResult, WalkerEnvConfig, WalkingEpisode,
@@ -50,6 +50,23 @@ enum VariantArg {
     Free,
 }
 
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum AccuracyArg {
+    /// The model's accuracy (every observable to 1e-6, events to 1e-12).
+    Default,
+    /// Faster, for learning: rtol 1e-7, not held to the model's event accuracy.
+    Training,
+}
+
+impl AccuracyArg {
+    fn accuracy(self) -> Accuracy {
+        match self {
+            AccuracyArg::Default => Accuracy::Default,
+            AccuracyArg::Training => Accuracy::Training,
+        }
+    }
+}
+
 #[derive(clap::Args, Debug, Clone)]
 struct GaitArgs {
     /// Control vector τ = amp,dur,flex,ext (default: train the recommended learner for
@@ -81,6 +98,9 @@ enum Command {
         /// Continue from existing checkpoints (results identical to an uninterrupted run).
         #[arg(long)]
         resume: bool,
+        /// Simulator accuracy of the learning episodes (evaluations of τ̄ keep the default).
+        #[arg(long, value_enum, default_value = "default")]
+        accuracy: AccuracyArg,
     },
     /// The learned gait (§4.2): 50 deterministic steps; Fig. 9 and 10.
     Gait(GaitArgs),
@@ -179,6 +199,9 @@ enum Command {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+        /// Simulator accuracy.
+        #[arg(long, value_enum, default_value = "default")]
+        accuracy: AccuracyArg,
     },
     /// Everything: writes DIR/results.md, DIR/figures, DIR/data (DIR = docs by default).
     Report {
@@ -300,6 +323,7 @@ fn run(cli: Cli) -> Result<()> {
             episodes,
             checkpoint_every,
             resume,
+            accuracy,
         } => {
             let preset = Preset::from_name(preset).with_context(|| {
                 format!(
@@ -307,7 +331,10 @@ fn run(cli: Cli) -> Result<()> {
                     Preset::ALL.map(|p| p.name()).join(", ")
                 )
             })?;
-            let env = env_of(&params)?;
+            let env = WalkerEnvConfig {
+                accuracy: accuracy.accuracy(),
+                ..env_of(&params)?
+            };
             let model = learning::knee_free(&params)?;
             let tc = TrainConfig {
                 preset,
@@ -465,9 +492,10 @@ fn run(cli: Cli) -> Result<()> {
             max_steps,
             disturb_steps,
             json,
+            accuracy,
         } => simulate(
             &params,
-            *variant,
+            (*variant, accuracy.accuracy()),
             start_of(*theta, *omega, state.as_deref())?,
             *slope,
             tau.as_deref(),
@@ -534,7 +562,7 @@ fn start_of(theta: Option<f64>, omega: Option<f64>, state: Option<&[f64]>) -> Re
 #[allow(clippy::too_many_arguments)]
 fn simulate(
     params: &ModelParams,
-    variant: VariantArg,
+    (variant, accuracy): (VariantArg, Accuracy),
     start: Start,
     slope: Option<f64>,
     tau: Option<&[f64]>,
@@ -555,9 +583,12 @@ fn simulate(
         Some(t) => tau_of(t)?,
         None => ControlVector::ZERO,
     };
+    let options = SimOptions::with_accuracy(accuracy);
     let episode = match start {
-        Start::ThetaOmega(theta, omega) => WalkingEpisode::new(model, theta, omega),
-        Start::Full(full) => WalkingEpisode::from_full_state(model, full),
+        Start::ThetaOmega(theta, omega) => {
+            WalkingEpisode::with_options(model, options, theta, omega)
+        }
+        Start::Full(full) => WalkingEpisode::from_full_state_with_options(model, options, full),
     };
     let mut ep =
         episode?.with_disturbances(DisturbanceSchedule::on_steps(disturb_steps.iter().copied()))?;
