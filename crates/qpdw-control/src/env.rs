@@ -1,7 +1,7 @@
 //! The walking episode as a [`pg_rl::Environment`]: state s_n = (θ_n, ω_n), action τ,
 //! reward of eq. (8) (model §8), terminated on a failure, truncated at the step cap.
 
-use biped_dynamics::{Model, SimOptions};
+use biped_dynamics::{Accuracy, Model, SimOptions};
 use pg_rl::{Environment, Status, Step};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -45,6 +45,10 @@ pub struct WalkerEnvConfig {
     /// Regularity weight κ of the reward ([`regular_reward`]; **paper**: 1). Finite, ≥ 0.
     #[serde(default = "default_regularity")]
     pub regularity: f64,
+    /// Simulator accuracy of the learning episodes (default: the model's;
+    /// [`Accuracy::Training`] is faster and not held to the model's event accuracy).
+    /// Used by [`WalkerEnv::new`]; [`WalkerEnv::with_options`] takes explicit options.
+    pub accuracy: Accuracy,
 }
 
 impl Default for WalkerEnvConfig {
@@ -55,6 +59,7 @@ impl Default for WalkerEnvConfig {
             max_steps: 20,
             numerical_failure_is_terminal: true,
             regularity: 1.0,
+            accuracy: Accuracy::Default,
         }
     }
 }
@@ -72,7 +77,7 @@ pub struct WalkerEnv {
 impl WalkerEnv {
     /// An environment for `model` (normally the knee-free variant).
     pub fn new(model: Model, config: WalkerEnvConfig) -> Result<Self, ControlError> {
-        Self::with_options(model, SimOptions::default(), config)
+        Self::with_options(model, SimOptions::with_accuracy(config.accuracy), config)
     }
 
     /// With explicit simulation options.

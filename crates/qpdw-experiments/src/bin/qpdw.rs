@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use biped_dynamics::{FullState, ModelParams, Variant};
+use biped_dynamics::{Accuracy, FullState, ModelParams, SimOptions, Variant};
 use clap::{Parser, Subcommand, ValueEnum};
 use qpdw_control::{
     ControlVector, DisturbanceSchedule, StepResult, WalkerEnvConfig, WalkingEpisode,
@@ -48,6 +48,23 @@ enum VariantArg {
     Locked,
     /// Knee-free (stage 2).
     Free,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum AccuracyArg {
+    /// The model's accuracy (every observable to 1e-6, events to 1e-12).
+    Default,
+    /// Faster, for learning: rtol 1e-7, not held to the model's event accuracy.
+    Training,
+}
+
+impl AccuracyArg {
+    fn accuracy(self) -> Accuracy {
+        match self {
+            AccuracyArg::Default => Accuracy::Default,
+            AccuracyArg::Training => Accuracy::Training,
+        }
+    }
 }
 
 #[derive(clap::Args, Debug, Clone)]
@@ -121,6 +138,9 @@ enum Command {
         /// τ, first 20-step episode, deterministic steps (cap 50) and spectral radius.
         #[arg(long)]
         json: bool,
+        /// Simulator accuracy of the learning episodes (evaluations of τ̄ keep the default).
+        #[arg(long, value_enum, default_value = "default")]
+        accuracy: AccuracyArg,
     },
     /// The learned gait (§4.2): 50 deterministic steps; Fig. 9 and 10.
     Gait(GaitArgs),
@@ -219,6 +239,9 @@ enum Command {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+        /// Simulator accuracy.
+        #[arg(long, value_enum, default_value = "default")]
+        accuracy: AccuracyArg,
     },
     /// Animated SVG or single-file HTML viewer of one walk: --out FILE.svg|FILE.html
     /// (with a directory, both OUT/animation.svg and OUT/animation.html).
@@ -425,6 +448,7 @@ fn run(cli: Cli) -> Result<()> {
             resume,
             force,
             json,
+            accuracy,
         } => {
             let preset = Preset::from_name(preset).with_context(|| {
                 format!(
@@ -435,7 +459,10 @@ fn run(cli: Cli) -> Result<()> {
             let cp_dir = cli.out.join("checkpoints");
             let seed_list = limits::seed_range(cli.seed, *seeds)?;
             checkpoint::prepare(&cp_dir, preset, &seed_list, *resume, *force)?;
-            let env = env_of(&params)?;
+            let env = WalkerEnvConfig {
+                accuracy: accuracy.accuracy(),
+                ..env_of(&params)?
+            };
             let model = learning::knee_free(&params)?;
             let tc = TrainConfig {
                 preset,
@@ -592,9 +619,10 @@ fn run(cli: Cli) -> Result<()> {
             max_steps,
             disturb_steps,
             json,
+            accuracy,
         } => simulate(
             &params,
-            *variant,
+            (*variant, accuracy.accuracy()),
             start_of(*theta, *omega, state.as_deref())?,
             *slope,
             tau.as_deref(),
@@ -720,7 +748,7 @@ fn variant_name(v: Variant) -> &'static str {
 #[allow(clippy::too_many_arguments)]
 fn simulate(
     params: &ModelParams,
-    variant: VariantArg,
+    (variant, accuracy): (VariantArg, Accuracy),
     start: Start,
     slope: Option<f64>,
     tau: Option<&[f64]>,
@@ -741,9 +769,12 @@ fn simulate(
         Some(t) => tau_of(t)?,
         None => ControlVector::ZERO,
     };
+    let options = SimOptions::with_accuracy(accuracy);
     let episode = match start {
-        Start::ThetaOmega(theta, omega) => WalkingEpisode::new(model, theta, omega),
-        Start::Full(full) => WalkingEpisode::from_full_state(model, full),
+        Start::ThetaOmega(theta, omega) => {
+            WalkingEpisode::with_options(model, options, theta, omega)
+        }
+        Start::Full(full) => WalkingEpisode::from_full_state_with_options(model, options, full),
     };
     let mut ep =
         episode?.with_disturbances(DisturbanceSchedule::on_steps(disturb_steps.iter().copied()))?;
