@@ -22,7 +22,7 @@ TAU=${TAU:-2.17,0.126,0.90,0.158}
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 cd "$ROOT"
-cargo build --release -q -p qpdw-experiments --bin qpdw
+cargo build --release -q -p qpdw-cli --bin qpdw
 QPDW=$ROOT/target/release/qpdw
 "$QPDW" animate --tau "$TAU" --disturb-steps 4,8 --max-steps 12 --out "$WORK/walk.html"
 "$QPDW" animate --tau "$TAU" --max-steps 12 --out "$WORK/walk.svg"

@@ -23,7 +23,7 @@ def qpdw_cli() -> Path:
         pytest.skip("cargo or the Rust workspace is not available")
     env = dict(os.environ)
     subprocess.run(
-        [cargo, "build", "--release", "--quiet", "-p", "qpdw-experiments", "--bin", "qpdw"],
+        [cargo, "build", "--release", "--quiet", "-p", "qpdw-cli", "--bin", "qpdw"],
         cwd=REPO,
         check=True,
         env=env,

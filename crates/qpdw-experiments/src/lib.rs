@@ -1,15 +1,17 @@
 //! # qpdw-experiments
 //!
 //! Every experiment of Shibata et al. (2007) on the exact hybrid walker of the model
-//! model, composed from [`biped_dynamics`], [`qpdw_control`] and [`pg_rl`], with figures,
-//! many-seed statistics and the `qpdw` command-line tool (`src/bin/qpdw.rs`).
+//! (docs/model.md), composed from [`biped_dynamics`], [`qpdw_control`], [`pg_rl`] and
+//! [`gait_analysis`]: each experiment is a function from settings to a serializable
+//! result; figures and animations are drawn from results; [`report`] assembles
+//! docs/results.md from both. The `qpdw` command-line tool (crate `qpdw-cli`) is a thin
+//! layer over these functions.
 //!
 //! Dependencies beyond the workspace's core (and why): `plotters` (SVG figures without
-//! a system font stack or a Python toolchain), `clap` (the CLI's argument parsing and
-//! help), `indicatif` (progress bars that hide themselves when stderr is not a terminal,
-//! so CI logs stay quiet), `rayon` (parallel seeds and scans; results are collected in
-//! order and reduced serially, so they are identical for any thread count), `csv`
-//! (series for other tools), `anyhow` (error context in the binary only).
+//! a system font stack or a Python toolchain), `indicatif` (progress bars that hide
+//! themselves when stderr is not a terminal, so CI logs stay quiet), `rayon` (parallel
+//! seeds and scans; results are collected in order and reduced serially, so they are
+//! identical for any thread count), `csv` (series for other tools).
 #![warn(missing_docs)]
 
 pub mod analysis;
