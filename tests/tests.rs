@@ -3,7 +3,5 @@
 //! its own API in its own `tests/` folder, as one binary (one binary per crate keeps
 //! link time low on 2-core CI).
 
-mod control;
 mod experiments;
 mod revision4;
-mod rl;

@@ -1,4 +1,4 @@
-//! Integration tests: control (the `qpdw-control` crate, issue 6).
+//! Integration tests of `qpdw-control` (the crate's one test binary).
 //!
 //! 1. `switches`: every phase switch happens exactly at its defining condition (foot
 //!    pass, swing down, hip pulse end, disturbance window, Flex ending at once after a

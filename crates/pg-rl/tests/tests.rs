@@ -1,4 +1,4 @@
-//! Integration tests: rl (the `pg-rl` crate).
+//! Integration tests of `pg-rl` (the crate's one test binary).
 
 mod config;
 mod critic;
