@@ -98,7 +98,7 @@ fn animation_of(group: roxmltree::Node) -> (Vec<Vec<f64>>, Vec<f64>, f64) {
     (values, keys, dur)
 }
 
-/// Posture [m] at key `k` of the SVG's body animations (millimetres, degrees).
+/// Posture \[m\] at key `k` of the SVG's body animations (millimetres, degrees).
 fn svg_posture(doc: &roxmltree::Document, anim: &Animation, k: usize) -> [[f64; 2]; 5] {
     let values = |id: &str| {
         let g = doc

@@ -38,9 +38,9 @@ impl ActuatorTorques {
 pub struct Observation<'a> {
     /// The model.
     pub model: &'a Model,
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
-    /// Time at which the current step started [s].
+    /// Time at which the current step started \[s\].
     pub step_start: f64,
     /// Segment angles.
     pub q: &'a [f64; 4],
@@ -49,17 +49,17 @@ pub struct Observation<'a> {
 }
 
 impl Observation<'_> {
-    /// Time since the step started [s].
+    /// Time since the step started \[s\].
     pub fn step_time(&self) -> f64 {
         self.t - self.step_start
     }
 
-    /// Swing foot lead x(C_sw) − x(C_st) [m].
+    /// Swing foot lead x(C_sw) − x(C_st) \[m\].
     pub fn swing_lead(&self) -> f64 {
         self.model.swing_lead(self.q)
     }
 
-    /// Swing thigh angular velocity φ̇_thigh,swing [rad/s].
+    /// Swing thigh angular velocity φ̇_thigh,swing \[rad/s\].
     pub fn swing_thigh_rate(&self) -> f64 {
         self.qd[crate::model::SWING_THIGH]
     }
@@ -70,7 +70,7 @@ impl Observation<'_> {
 pub struct StepStart {
     /// Index of the step (0 at the initial condition).
     pub index: usize,
-    /// Start time [s].
+    /// Start time \[s\].
     pub t: f64,
     /// Whether the heel strike that started it was a stumble (model §4).
     pub stumble: bool,

@@ -44,7 +44,7 @@ impl Locks {
     }
 }
 
-/// Joint torques [N·m], defined by the work they do (model §3).
+/// Joint torques \[N·m\], defined by the work they do (model §3).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct JointTorques {
     /// Hip torque u_h (work u_h·ḣ, ḣ = φ̇_swing thigh − φ̇_stance thigh).
@@ -109,14 +109,14 @@ pub fn joint_angles(q: &[f64; 4]) -> [f64; 3] {
 pub struct Accelerations {
     /// Segment angular accelerations q̈ [rad/s²].
     pub qdd: [f64; 4],
-    /// Torque the stance knee's stop supplies [N·m] (positive pushes towards flexion);
+    /// Torque the stance knee's stop supplies \[N·m\] (positive pushes towards flexion);
     /// 0 when that knee is free.
     pub stance_stop_torque: f64,
-    /// Torque the swing knee's stop supplies [N·m]; 0 when that knee is free.
+    /// Torque the swing knee's stop supplies \[N·m\]; 0 when that knee is free.
     pub swing_stop_torque: f64,
-    /// Ground force on the stance foot normal to the slope [N] (positive pushes up).
+    /// Ground force on the stance foot normal to the slope \[N\] (positive pushes up).
     pub normal_force: f64,
-    /// Ground force on the stance foot along the slope [N].
+    /// Ground force on the stance foot along the slope \[N\].
     pub tangential_force: f64,
 }
 
@@ -299,7 +299,7 @@ impl Model {
         (ay + mg * self.cos_slope, ax - mg * self.sin_slope)
     }
 
-    /// Kinetic energy T = ½ q̇ᵀ M(q) q̇ [J] (rolling contact enforced).
+    /// Kinetic energy T = ½ q̇ᵀ M(q) q̇ \[J\] (rolling contact enforced).
     pub fn kinetic_energy(&self, q: &[f64; 4], qd: &[f64; 4]) -> f64 {
         let m = self.mass_matrix(q);
         let mut t = 0.0;
@@ -311,7 +311,7 @@ impl Model {
         0.5 * t
     }
 
-    /// Potential energy V = −Σ m_j g_vec·p_j [J], with the stance foot's arc centre at
+    /// Potential energy V = −Σ m_j g_vec·p_j \[J\], with the stance foot's arc centre at
     /// global slope coordinate x = `centre_x`.
     pub fn potential_energy(&self, q: &[f64; 4], centre_x: f64) -> f64 {
         let t = Trig::new(q);

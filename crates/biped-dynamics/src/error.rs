@@ -69,7 +69,7 @@ pub enum ParamsError {
     TooLarge {
         /// File path.
         path: String,
-        /// The limit [bytes].
+        /// The limit \[bytes\].
         limit: u64,
     },
     /// The document or one of its groups is not a JSON object with named fields.
@@ -119,7 +119,7 @@ pub enum SimError {
         t: f64,
         /// Events counted in the window.
         count: usize,
-        /// Window length [s].
+        /// Window length \[s\].
         window: f64,
     },
     /// An impact's linear system was singular.

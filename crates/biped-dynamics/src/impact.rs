@@ -18,9 +18,9 @@ use crate::model::Model;
 /// Velocities with the stance foot's arc centre free: (ẋ_C, ẏ_C) and q̇.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FreeVelocity {
-    /// Velocity of the stance foot's arc centre C [m/s].
+    /// Velocity of the stance foot's arc centre C \[m/s\].
     pub centre: Point,
-    /// Segment angular velocities [rad/s].
+    /// Segment angular velocities \[rad/s\].
     pub qd: [f64; 4],
 }
 
@@ -60,9 +60,9 @@ pub struct HeelStrikeImpact {
     /// Impulse of the ground on the new stance foot [N·s]: (along, normal to the slope).
     pub contact_impulse: Point,
     /// Vertical velocity of the old stance foot's contact material point after the
-    /// impact [m/s]; negative means it would move into the ground (`NoLiftOff`).
+    /// impact \[m/s\]; negative means it would move into the ground (`NoLiftOff`).
     pub old_contact_vertical_velocity: f64,
-    /// Kinetic energy lost [J] (≥ 0).
+    /// Kinetic energy lost \[J\] (≥ 0).
     pub energy_loss: f64,
 }
 
@@ -76,7 +76,7 @@ pub struct KneeStopImpact {
     pub contact_impulse: Point,
     /// Knee impulses [N·s·m] (stance, swing), zero for a knee not constrained.
     pub knee_impulse: [f64; 2],
-    /// Kinetic energy lost [J] (≥ 0).
+    /// Kinetic energy lost \[J\] (≥ 0).
     pub energy_loss: f64,
 }
 
@@ -104,7 +104,7 @@ impl Model {
         me
     }
 
-    /// Kinetic energy of a free velocity [J].
+    /// Kinetic energy of a free velocity \[J\].
     pub fn free_kinetic_energy(&self, q: &[f64; 4], v: &FreeVelocity) -> f64 {
         let me = self.free_mass_matrix(q);
         let u = v.to_vector();

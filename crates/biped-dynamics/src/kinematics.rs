@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::dynamics::Trig;
 use crate::model::Model;
 
-/// A point of the plane in slope coordinates [m] (x downhill along the surface, y up).
+/// A point of the plane in slope coordinates \[m\] (x downhill along the surface, y up).
 pub type Point = [f64; 2];
 
 /// Positions of every named point of the walker.
@@ -76,29 +76,29 @@ impl Model {
         }
     }
 
-    /// Hip velocity [m/s].
+    /// Hip velocity \[m/s\].
     pub fn hip_velocity(&self, q: &[f64; 4], qd: &[f64; 4]) -> Point {
         self.velocity_at(&self.hip, &Trig::new(q), qd)
     }
 
-    /// Swing foot arc-centre velocity [m/s].
+    /// Swing foot arc-centre velocity \[m/s\].
     pub fn swing_centre_velocity(&self, q: &[f64; 4], qd: &[f64; 4]) -> Point {
         self.velocity_at(&self.swing_centre, &Trig::new(q), qd)
     }
 
     /// Velocity of the swing foot's sole point directly below its arc centre (the
-    /// material point that touches the ground at heel strike) [m/s].
+    /// material point that touches the ground at heel strike) \[m/s\].
     pub fn swing_contact_velocity(&self, q: &[f64; 4], qd: &[f64; 4]) -> Point {
         let v = self.swing_centre_velocity(q, qd);
         [v[0] + self.radius * qd[3], v[1]]
     }
 
-    /// Hip height above the ground y(H) [m].
+    /// Hip height above the ground y(H) \[m\].
     pub fn hip_height(&self, q: &[f64; 4]) -> f64 {
         self.point_at(&self.hip, &Trig::new(q), 0.0)[1]
     }
 
-    /// Swing foot clearance y(C_sw) − R [m]: zero when the sole touches the ground.
+    /// Swing foot clearance y(C_sw) − R \[m\]: zero when the sole touches the ground.
     pub fn swing_clearance(&self, q: &[f64; 4]) -> f64 {
         let mut y = 0.0;
         for i in 0..4 {
@@ -118,7 +118,7 @@ impl Model {
         (clearance, lead, hip)
     }
 
-    /// Swing foot lead x(C_sw) − x(C_st) [m]: positive when the swing foot is ahead.
+    /// Swing foot lead x(C_sw) − x(C_st) \[m\]: positive when the swing foot is ahead.
     pub fn swing_lead(&self, q: &[f64; 4]) -> f64 {
         let mut x = 0.0;
         for i in 0..4 {

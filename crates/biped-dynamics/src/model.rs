@@ -128,17 +128,17 @@ impl Model {
         self.params.check(variant)
     }
 
-    /// Foot radius R [m].
+    /// Foot radius R \[m\].
     pub fn foot_radius(&self) -> f64 {
         self.radius
     }
 
-    /// Total mass [kg].
+    /// Total mass \[kg\].
     pub fn total_mass(&self) -> f64 {
         self.total_mass
     }
 
-    /// Straight leg length L [m].
+    /// Straight leg length L \[m\].
     pub fn leg_length(&self) -> f64 {
         self.params.leg_length()
     }

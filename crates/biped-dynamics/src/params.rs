@@ -1,6 +1,6 @@
 //! Physical parameters (model specification §2 and §10): the unchecked, serde-loadable
 //! [`ModelParams`], and [`ModelParams::check`], which turns them into a validated
-//! [`Model`](crate::Model) that can simulate.
+//! [`Model`] that can simulate.
 //!
 //! Defaults are the model's Table 1. A JSON file in the model's §10 shape overrides any
 //! subset of fields; missing fields keep their defaults.
@@ -11,35 +11,35 @@ use std::path::Path;
 use crate::error::ParamsError;
 use crate::model::Model;
 
-/// Largest parameter file read [bytes] (1 MiB; a card-§10 file is a few hundred bytes).
+/// Largest parameter file read \[bytes\] (1 MiB; a card-§10 file is a few hundred bytes).
 pub const MAX_PARAMS_FILE_BYTES: u64 = 1 << 20;
 
 /// Admissible gravity g [m/s²]: from a small asteroid's to 100 g.
 pub const GRAVITY_RANGE: (f64, f64) = (1e-2, 1e3);
-/// Admissible |slope ε| [rad]: strictly below π/4 (45°), beyond which no walker of
+/// Admissible |slope ε| \[rad\]: strictly below π/4 (45°), beyond which no walker of
 /// this family stands.
 pub const MAX_ABS_SLOPE: f64 = std::f64::consts::FRAC_PI_4;
-/// Admissible segment length [m] (thigh, shank).
+/// Admissible segment length \[m\] (thigh, shank).
 pub const LENGTH_RANGE: (f64, f64) = (1e-3, 100.0);
-/// Largest mass of any body [kg] (hip, segment, foot); zero is allowed (massless
+/// Largest mass of any body \[kg\] (hip, segment, foot); zero is allowed (massless
 /// parts), negative is not.
 pub const MAX_MASS: f64 = 1e6;
-/// Largest segment inertia about its own centre of mass [kg·m²]; zero is allowed.
+/// Largest segment inertia about its own centre of mass \[kg·m²\]; zero is allowed.
 pub const MAX_INERTIA: f64 = 1e6;
-/// Largest |knee stop| [rad] (a knee angle beyond ±π is not a knee).
+/// Largest |knee stop| \[rad\] (a knee angle beyond ±π is not a knee).
 pub const MAX_ABS_KNEE: f64 = std::f64::consts::PI;
 
 /// A rigid rod-like segment (thigh or shank).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Segment {
-    /// Length from the proximal to the distal joint [m] (**paper**: 0.33).
+    /// Length from the proximal to the distal joint \[m\] (**paper**: 0.33).
     pub length: f64,
-    /// Mass [kg] (**paper**: 0.50).
+    /// Mass \[kg\] (**paper**: 0.50).
     pub mass: f64,
-    /// Distance of the centre of mass from the proximal joint [m] (**model**: mid-length).
+    /// Distance of the centre of mass from the proximal joint \[m\] (**model**: mid-length).
     pub com: f64,
-    /// Moment of inertia about the segment's own centre of mass [kg·m²]
+    /// Moment of inertia about the segment's own centre of mass \[kg·m²\]
     /// (**model**: uniform rod, m l²/12).
     pub inertia: f64,
 }
@@ -60,10 +60,10 @@ impl Default for Segment {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Foot {
-    /// Radius of the circular sole [m] (**paper**: 0.13). Its centre lies on the shank
+    /// Radius of the circular sole \[m\] (**paper**: 0.13). Its centre lies on the shank
     /// axis, `radius` above the ankle.
     pub radius: f64,
-    /// Point mass at the ankle [kg] (**paper**: 0.020).
+    /// Point mass at the ankle \[kg\] (**paper**: 0.020).
     pub mass: f64,
 }
 
@@ -76,7 +76,7 @@ impl Default for Foot {
     }
 }
 
-/// The two knee stops, as knee angles κ = φ_thigh − φ_shank [rad].
+/// The two knee stops, as knee angles κ = φ_thigh − φ_shank \[rad\].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct KneeLimits {
@@ -109,9 +109,9 @@ impl Default for KneeLimits {
 pub struct ModelParams {
     /// Gravitational acceleration [m/s²] (**model**: 9.81).
     pub gravity: f64,
-    /// Slope angle ε [rad], positive downhill in the walking direction (**paper**: 0.03).
+    /// Slope angle ε \[rad\], positive downhill in the walking direction (**paper**: 0.03).
     pub slope: f64,
-    /// Point mass at the hip [kg] (**paper**: 4.0).
+    /// Point mass at the hip \[kg\] (**paper**: 4.0).
     pub hip_mass: f64,
     /// Both thighs.
     pub thigh: Segment,
@@ -148,12 +148,12 @@ pub enum Variant {
 }
 
 impl ModelParams {
-    /// Total mass [kg] (model: 6.04 with the defaults).
+    /// Total mass \[kg\] (model: 6.04 with the defaults).
     pub fn total_mass(&self) -> f64 {
         self.hip_mass + 2.0 * (self.thigh.mass + self.shank.mass + self.foot.mass)
     }
 
-    /// Straight leg length L = l_t + l_s [m].
+    /// Straight leg length L = l_t + l_s \[m\].
     pub fn leg_length(&self) -> f64 {
         self.thigh.length + self.shank.length
     }

@@ -105,20 +105,20 @@ pub struct SimOptions {
     pub tolerances: Tolerances,
     /// Fall when the hip height drops below this fraction of the leg length (**paper**: 0.8).
     pub fall_fraction: f64,
-    /// Stalled when a step lasts longer than this [s] (**model**: 3).
+    /// Stalled when a step lasts longer than this \[s\] (**model**: 3).
     pub stall_time: f64,
     /// Stance knee latch model.
     pub stance_lock: StanceLock,
-    /// Touchdown arming height h_arm [m] (**model** §4, revision 4: 1 mm). A knee-free
+    /// Touchdown arming height h_arm \[m\] (**model** §4, revision 4: 1 mm). A knee-free
     /// step's touchdown is armed once the swing sole's clearance c rises through it; a
     /// step that starts with c ≥ h_arm is armed from its start.
     pub arming_height: f64,
-    /// Contact tolerance δ [m] (**model** §4: 1e-9). Once armed, the swing foot touches
+    /// Contact tolerance δ \[m\] (**model** §4: 1e-9). Once armed, the swing foot touches
     /// down where c falls through δ (so a tangential touch is a touchdown); an unarmed
     /// foot that falls through c₀ − δ scuffs (`Failure::Scuff`).
     pub contact_tolerance: f64,
     /// A touchdown with the swing foot at most this far ahead of the stance foot is a
-    /// stumble [m] (**model** §4: 0.1 mm, which absorbs the δ-offset of a tangential
+    /// stumble \[m\] (**model** §4: 0.1 mm, which absorbs the δ-offset of a tangential
     /// touch at the pass).
     pub stumble_threshold: f64,
     /// Whether the force guards (stance lift-off, knee unlock) take part in grazing
@@ -126,11 +126,11 @@ pub struct SimOptions {
     /// (ten per integrator step); the kinematic guards are always grazing.
     pub grazing_force_guards: bool,
     /// A heel strike whose old stance contact moves into the ground faster than this is
-    /// `NoLiftOff` [m/s] (a rounding guard around the model's zero).
+    /// `NoLiftOff` \[m/s\] (a rounding guard around the model's zero).
     pub lift_off_tolerance: f64,
     /// Chattering: this many discrete events ...
     pub chatter_events: usize,
-    /// ... within this window [s] end the run with [`SimError::Chattering`].
+    /// ... within this window \[s\] end the run with [`SimError::Chattering`].
     pub chatter_window: f64,
     /// Hard cap on discrete events in one step.
     pub max_events_per_step: usize,
@@ -251,7 +251,7 @@ impl Failure {
     }
 }
 
-/// Work done during one step [J].
+/// Work done during one step \[J\].
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct Work {
     /// ∫ Σ |u·rate| dt of the controller's torques (W_act).
@@ -276,7 +276,7 @@ impl Work {
 /// Discrete events and impact bookkeeping within one step.
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct StepStats {
-    /// Kinetic energy lost in impacts (knee stops and the heel strike) [J].
+    /// Kinetic energy lost in impacts (knee stops and the heel strike) \[J\].
     pub impact_loss: f64,
     /// Knee-stop impacts.
     pub knee_impacts: usize,
@@ -291,15 +291,15 @@ pub struct StepStats {
 pub struct StepRecord {
     /// n: the index of the heel strike (1 for the first).
     pub index: usize,
-    /// t_n: time of the heel strike [s].
+    /// t_n: time of the heel strike \[s\].
     pub t: f64,
-    /// Duration of the step that ended here [s].
+    /// Duration of the step that ended here \[s\].
     pub duration: f64,
-    /// θ_n right after the impact [rad].
+    /// θ_n right after the impact \[rad\].
     pub theta: f64,
-    /// ω_n right after the impact [rad/s].
+    /// ω_n right after the impact \[rad/s\].
     pub omega: f64,
-    /// x(H) right after the impact [m].
+    /// x(H) right after the impact \[m\].
     pub x_hip: f64,
     /// Whether the touchdown was a stumble (swing foot not ahead).
     pub stumble: bool,
@@ -318,9 +318,9 @@ pub struct StepRecord {
 pub struct FailureRecord {
     /// Why.
     pub failure: Failure,
-    /// The failure instant (model §6: the crossing, the impact, or t_n + 3 s) [s].
+    /// The failure instant (model §6: the crossing, the impact, or t_n + 3 s) \[s\].
     pub t: f64,
-    /// x(H) at that instant [m].
+    /// x(H) at that instant \[m\].
     pub x_hip: f64,
     /// Work during the failed step up to that instant.
     pub work: Work,
@@ -355,26 +355,26 @@ pub enum Leg {
 pub enum SimEvent {
     /// Heel strike (before the legs swap).
     HeelStrike {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
         /// Stumble flag.
         stumble: bool,
     },
     /// Knee-free: the swing sole's clearance rose through h_arm (touchdown armed).
     Armed {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
-        /// The clearance c at that instant [m] (h_arm to the event accuracy, 1e-12 m).
+        /// The clearance c at that instant \[m\] (h_arm to the event accuracy, 1e-12 m).
         clearance: f64,
     },
     /// Knee-locked variant: a touchdown guard crossing that is not a heel strike.
     IgnoredTouchdown {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
     /// A knee locked at a stop.
     KneeLock {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
         /// Which knee.
         leg: Leg,
@@ -385,21 +385,21 @@ pub enum SimEvent {
     },
     /// A knee left its stop.
     KneeUnlock {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
         /// Which knee.
         leg: Leg,
     },
     /// Controller switching function fired.
     Switch {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
         /// Index of the switching function.
         index: usize,
     },
     /// The walk failed.
     Failed {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
         /// Why.
         failure: Failure,

@@ -62,9 +62,9 @@ pub const FULL_STATE_TOLERANCE: f64 = 1e-12;
 /// Leg 1 is the stance leg.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FullState {
-    /// (φ_thigh,st, φ_shank,st, φ_thigh,sw, φ_shank,sw) [rad].
+    /// (φ_thigh,st, φ_shank,st, φ_thigh,sw, φ_shank,sw) \[rad\].
     pub angles: [f64; 4],
-    /// (φ̇_thigh,st, φ̇_shank,st, φ̇_thigh,sw, φ̇_shank,sw) [rad/s].
+    /// (φ̇_thigh,st, φ̇_shank,st, φ̇_thigh,sw, φ̇_shank,sw) \[rad/s\].
     pub rates: [f64; 4],
 }
 
@@ -173,11 +173,11 @@ fn knee_start(
 /// The walker's full hybrid state at one instant.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WalkerState {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
-    /// Segment angles (stance shank, stance thigh, swing thigh, swing shank) [rad].
+    /// Segment angles (stance shank, stance thigh, swing thigh, swing shank) \[rad\].
     pub q: [f64; 4],
-    /// Segment angular velocities [rad/s].
+    /// Segment angular velocities \[rad/s\].
     pub qd: [f64; 4],
     /// Rolling origin: the stance foot's arc centre is at x = `roll_origin` − R q₀.
     pub roll_origin: f64,
@@ -273,27 +273,27 @@ impl WalkerState {
         })
     }
 
-    /// Global x of the stance foot's arc centre (and of the contact point P) [m].
+    /// Global x of the stance foot's arc centre (and of the contact point P) \[m\].
     pub fn stance_centre_x(&self, model: &Model) -> f64 {
         self.roll_origin - model.foot_radius() * self.q[0]
     }
 
-    /// Hip position (x, y) in slope coordinates [m].
+    /// Hip position (x, y) in slope coordinates \[m\].
     pub fn hip(&self, model: &Model) -> [f64; 2] {
         model.pose(&self.q, self.stance_centre_x(model)).hip
     }
 
-    /// Inter-thigh angle θ [rad].
+    /// Inter-thigh angle θ \[rad\].
     pub fn theta(&self) -> f64 {
         Model::theta(&self.q)
     }
 
-    /// Angular velocity about the stance contact ω [rad/s] (model §6).
+    /// Angular velocity about the stance contact ω \[rad/s\] (model §6).
     pub fn omega(&self, model: &Model) -> f64 {
         model.omega(&self.q, &self.qd)
     }
 
-    /// Total mechanical energy T + V [J].
+    /// Total mechanical energy T + V \[J\].
     pub fn energy(&self, model: &Model) -> f64 {
         model.kinetic_energy(&self.q, &self.qd)
             + model.potential_energy(&self.q, self.stance_centre_x(model))

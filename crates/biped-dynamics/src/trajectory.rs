@@ -12,7 +12,7 @@ use crate::sim::{STATE_DIM, SimObserver};
 /// One sample of the trajectory.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrajectorySample {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
     /// Segment angles (stance leg first, in the step's labelling).
     pub q: [f64; 4],

@@ -100,7 +100,7 @@ pub fn d2<const N: usize>(f: impl Fn(f64) -> [f64; N], h: f64) -> [f64; N] {
     out
 }
 
-/// Step of the finite differences in the configuration [rad] and in time [s]. With the
+/// Step of the finite differences in the configuration \[rad\] and in time \[s\]. With the
 /// 4th-order stencils the truncation error is ~h⁴·|f⁽⁵⁾|/30 ≈ 1e-13 and the rounding
 /// error ~ε·|f|/h ≈ 1e-13 (relative), so first derivatives are good to ~1e-12.
 pub const H: f64 = 1e-3;

@@ -12,7 +12,7 @@
 //! - [`continuation`](mod@continuation): natural-parameter continuation (slope first), period-doubling
 //!   detection and branch switching, and the brute-force bifurcation diagram;
 //! - [`basin`](mod@basin): basins of attraction over model-§5 initial conditions (θ, ω), in parallel;
-//! - [`model`]: the model walker's passive limit cycle and the closed-loop fixed point of a
+//! - [`card`]: the model walker's passive limit cycle and the closed-loop fixed point of a
 //!   control vector ([`card::closed_loop_fixed_point`]);
 //! - [`references`]: published walkers (Garcia 1998, Goswami 1998, Hsu Chen 2007,
 //!   McGeer 1990) with citations, justified tolerances and the comparisons.

@@ -85,10 +85,10 @@ struct AnimateArgs {
     /// Model variant.
     #[arg(long, value_enum, default_value = "free")]
     variant: VariantArg,
-    /// Initial inter-thigh angle θ [rad] (default: stage 1's θ = π/6).
+    /// Initial inter-thigh angle θ \[rad\] (default: stage 1's θ = π/6).
     #[arg(long, allow_negative_numbers = true)]
     theta: Option<f64>,
-    /// Initial angular velocity ω [rad/s] (default: stage 1's ωˢ).
+    /// Initial angular velocity ω \[rad/s\] (default: stage 1's ωˢ).
     #[arg(long, allow_negative_numbers = true)]
     omega: Option<f64>,
     /// Steps pushed by the paper's disturbance.
@@ -176,7 +176,7 @@ enum Command {
         /// Control vector amp,dur,flex,ext for the knee-free closed loop.
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         tau: Option<Vec<f64>>,
-        /// Highest slope of the upward continuation [rad].
+        /// Highest slope of the upward continuation \[rad\].
         #[arg(long, default_value_t = 0.08)]
         to: f64,
     },
@@ -197,7 +197,7 @@ enum Command {
         /// Model variant.
         #[arg(long, value_enum)]
         variant: VariantArg,
-        /// Initial inter-thigh angle θ [rad] (the model §5 start, κ_min = 0).
+        /// Initial inter-thigh angle θ \[rad\] (the model §5 start, κ_min = 0).
         #[arg(
             long,
             allow_negative_numbers = true,
@@ -206,7 +206,7 @@ enum Command {
             conflicts_with = "state"
         )]
         theta: Option<f64>,
-        /// Initial angular velocity ω [rad/s].
+        /// Initial angular velocity ω \[rad/s\].
         #[arg(
             long,
             allow_negative_numbers = true,
@@ -216,7 +216,7 @@ enum Command {
         omega: Option<f64>,
         /// Full-state start instead of (θ, ω) (model §5; needed when κ_min ≠ 0):
         /// φ1,φ2,φ3,φ4,φ̇1,φ̇2,φ̇3,φ̇4 = stance thigh, stance shank, swing thigh, swing
-        /// shank angles [rad] (model §3 convention) and their rates [rad/s].
+        /// shank angles \[rad\] (model §3 convention) and their rates \[rad/s\].
         #[arg(
             long,
             value_delimiter = ',',
@@ -224,7 +224,7 @@ enum Command {
             value_name = "PHI1,..,PHI4,RATE1,..,RATE4"
         )]
         state: Option<Vec<f64>>,
-        /// Slope ε [rad] (default: the parameter file's, else 0.03).
+        /// Slope ε \[rad\] (default: the parameter file's, else 0.03).
         #[arg(long, allow_negative_numbers = true)]
         slope: Option<f64>,
         /// Control vector amp,dur,flex,ext (default 0).

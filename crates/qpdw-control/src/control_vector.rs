@@ -9,13 +9,13 @@ use crate::error::ControlError;
 /// [`ControlVector::from_array`], which check it.
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct ControlVector {
-    /// Hip torque amplitude τ_HipAmp [N·m] (pushes the swing thigh forward).
+    /// Hip torque amplitude τ_HipAmp \[N·m\] (pushes the swing thigh forward).
     pub hip_amplitude: f64,
-    /// Hip pulse duration τ_HipDur [s] from the step start.
+    /// Hip pulse duration τ_HipDur \[s\] from the step start.
     pub hip_duration: f64,
-    /// Swing knee flexion torque τ_KneFlx [N·m] (Flex phase).
+    /// Swing knee flexion torque τ_KneFlx \[N·m\] (Flex phase).
     pub knee_flex: f64,
-    /// Swing knee extension torque τ_KneExt [N·m] (Extend phase, applied as −τ_KneExt).
+    /// Swing knee extension torque τ_KneExt \[N·m\] (Extend phase, applied as −τ_KneExt).
     pub knee_extend: f64,
 }
 

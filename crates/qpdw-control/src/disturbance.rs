@@ -9,11 +9,11 @@ use crate::error::ControlError;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HipPush {
-    /// Hip torque [N·m] (**paper**: −1, pulling the swing leg backward).
+    /// Hip torque \[N·m\] (**paper**: −1, pulling the swing leg backward).
     pub amplitude: f64,
-    /// Start, after the step start [s] (**paper**: 0.4).
+    /// Start, after the step start \[s\] (**paper**: 0.4).
     pub delay: f64,
-    /// Duration [s] (**paper**: 0.1). A heel strike inside the window ends it.
+    /// Duration \[s\] (**paper**: 0.1). A heel strike inside the window ends it.
     pub duration: f64,
 }
 

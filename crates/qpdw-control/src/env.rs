@@ -32,9 +32,9 @@ fn default_regularity() -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WalkerEnvConfig {
-    /// Initial inter-thigh angle θˢ [rad] (**paper**: π/6).
+    /// Initial inter-thigh angle θˢ \[rad\] (**paper**: π/6).
     pub theta0: f64,
-    /// Initial angular velocity ωˢ [rad/s] (stage 1's result; **paper**: 58π/180).
+    /// Initial angular velocity ωˢ \[rad/s\] (stage 1's result; **paper**: 58π/180).
     pub omega0: f64,
     /// Step cap of an episode (**paper**: 20).
     pub max_steps: usize,

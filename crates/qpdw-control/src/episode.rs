@@ -21,13 +21,13 @@ use crate::intermittent::{IntermittentController, SwitchTimes};
 pub struct StepPoint {
     /// n (0 = the initial condition).
     pub n: usize,
-    /// t_n [s].
+    /// t_n \[s\].
     pub t: f64,
-    /// θ_n [rad].
+    /// θ_n \[rad\].
     pub theta: f64,
-    /// ω_n [rad/s].
+    /// ω_n \[rad/s\].
     pub omega: f64,
-    /// x(H) [m].
+    /// x(H) \[m\].
     pub x_hip: f64,
     /// Whether heel strike n was a stumble (false for n = 0).
     pub stumble: bool,
@@ -85,19 +85,19 @@ pub struct WalkSummary {
     pub steps_walked: usize,
     /// Stumbles among them.
     pub stumbles: usize,
-    /// x(H) at the end minus x(H) at t = 0 [m].
+    /// x(H) at the end minus x(H) at t = 0 \[m\].
     pub distance: f64,
-    /// End time [s].
+    /// End time \[s\].
     pub end_time: f64,
-    /// Actuator work W_act [J].
+    /// Actuator work W_act \[J\].
     pub w_act: f64,
-    /// Gravity's work W_grav = m g d sin ε [J].
+    /// Gravity's work W_grav = m g d sin ε \[J\].
     pub w_grav: f64,
-    /// Disturbance work W_dist (absolute) [J].
+    /// Disturbance work W_dist (absolute) \[J\].
     pub w_dist: f64,
     /// Cost of transport (W_act + W_grav)/(m g d); `None` if d ≤ 0.
     pub c_mt: Option<f64>,
-    /// Kinetic energy lost in impacts [J].
+    /// Kinetic energy lost in impacts \[J\].
     pub impact_loss: f64,
     /// Knee-stop impacts whose ground impulse would have had to pull (model §4).
     pub pulling_knee_impacts: usize,

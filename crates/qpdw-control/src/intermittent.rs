@@ -70,7 +70,7 @@ pub mod switch {
     pub const COUNT: usize = 5;
 }
 
-/// Times of the phase switches of one step (absolute times [s]).
+/// Times of the phase switches of one step (absolute times \[s\]).
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct SwitchTimes {
     /// Step start t_n.
@@ -101,7 +101,7 @@ pub struct IntermittentController {
     times: SwitchTimes,
 }
 
-/// Stance knee holding torque magnitude [N·m] (**paper**: 1).
+/// Stance knee holding torque magnitude \[N·m\] (**paper**: 1).
 pub const STANCE_HOLD_TORQUE: f64 = 1.0;
 
 impl IntermittentController {

@@ -2,7 +2,7 @@
 //! Floquet multipliers, continuation in a parameter with the bifurcation diagram, and
 //! basins of attraction. Each `run_*` function takes a settings struct (serde, with the
 //! model walker's defaults), writes JSON (and CSV where a table helps) into
-//! [`Outputs::data`] and SVG figures into [`Outputs::figures`], and returns its report.
+//! `Outputs::data` and SVG figures into `Outputs::figures`, and returns its report.
 //!
 //! | function | data | figures |
 //! |---|---|---|

@@ -23,7 +23,7 @@ use crate::learning::EVALUATION_CAP;
 use crate::stability::{self, ReturnedController};
 use crate::{ExperimentError, stats};
 
-/// The search box of τ = (HipAmp [N·m], HipDur [s], KneFlx [N·m], KneExt [N·m]).
+/// The search box of τ = (HipAmp \[N·m\], HipDur \[s\], KneFlx \[N·m\], KneExt \[N·m\]).
 pub const SEARCH_BOX: [[f64; 2]; 4] = [[0.0, 3.0], [0.0, 0.3], [0.0, 1.5], [0.0, 1.5]];
 
 /// A black-box learner of τ.

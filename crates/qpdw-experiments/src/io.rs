@@ -52,7 +52,7 @@ pub enum IoError {
     TooLarge {
         /// The file concerned.
         path: PathBuf,
-        /// The limit [bytes].
+        /// The limit \[bytes\].
         limit: u64,
     },
     /// A record could not be serialised to, or parsed from, CSV.

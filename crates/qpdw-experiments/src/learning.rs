@@ -212,7 +212,7 @@ pub struct EpisodeStat {
     pub steps: usize,
     /// Undiscounted return.
     pub total_reward: f64,
-    /// Distance walked [m].
+    /// Distance walked \[m\].
     pub distance: f64,
     /// Stumbles.
     pub stumbles: usize,

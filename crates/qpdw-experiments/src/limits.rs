@@ -20,7 +20,7 @@ pub const MAX_TOTAL_EPISODES: usize = 1_000_000;
 pub const MAX_SIM_STEPS: usize = 10_000;
 /// Most pushed steps of one run.
 pub const MAX_PUSHES: usize = 1_000;
-/// Largest |ω| of an initial condition [rad/s] (the card's ωˢ is about 1).
+/// Largest |ω| of an initial condition \[rad/s\] (the card's ωˢ is about 1).
 pub const MAX_ABS_OMEGA: f64 = 100.0;
 /// Most grid points per axis of `basin`.
 pub const MAX_BASIN_N: usize = 500;
@@ -28,13 +28,13 @@ pub const MAX_BASIN_N: usize = 500;
 pub const MAX_BASIN_STEPS: usize = 1_000;
 /// Most simulated steps of one basin scan (n² × step cap): about 40 CPU-minutes.
 pub const MAX_BASIN_WORK: usize = 10_000_000;
-/// Highest slope an upward continuation may reach [rad] (17°; a few hundred points at
+/// Highest slope an upward continuation may reach \[rad\] (17°; a few hundred points at
 /// the default step of 0.001 rad).
 pub const MAX_CONTINUATION_SLOPE: f64 = 0.3;
-/// Largest torque of a control vector [N·m] (τ_HipAmp, τ_KneFlx, τ_KneExt; the
+/// Largest torque of a control vector \[N·m\] (τ_HipAmp, τ_KneFlx, τ_KneExt; the
 /// learned ones are about 1 N·m on a 6 kg walker).
 pub const MAX_TORQUE: f64 = 100.0;
-/// Longest hip pulse τ_HipDur [s] (a step lasts well under a second).
+/// Longest hip pulse τ_HipDur \[s\] (a step lasts well under a second).
 pub const MAX_PULSE_DURATION: f64 = 10.0;
 
 /// A setting outside its documented range.

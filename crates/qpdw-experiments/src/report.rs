@@ -78,7 +78,7 @@ pub struct Table3Row {
     pub recovered: (usize, usize),
 }
 
-/// Wall-clock timings of the report's parts [s].
+/// Wall-clock timings of the report's parts \[s\].
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Timings {
     /// Parts in order.

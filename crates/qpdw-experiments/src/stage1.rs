@@ -13,7 +13,7 @@ use crate::ExperimentError;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Stage1Config {
-    /// θˢ [rad] (**paper**: π/6).
+    /// θˢ \[rad\] (**paper**: π/6).
     pub theta: f64,
     /// Number of ω grid intervals over [0, π] (**paper**: 180, i.e. steps of π/180).
     pub divisions: usize,
@@ -36,11 +36,11 @@ impl Default for Stage1Config {
 pub struct Stage1Row {
     /// Grid index k (ω = kπ/divisions).
     pub k: usize,
-    /// ω [rad/s].
+    /// ω \[rad/s\].
     pub omega: f64,
     /// Steps walked.
     pub steps: usize,
-    /// Distance walked [m].
+    /// Distance walked \[m\].
     pub distance: f64,
     /// How the run ended (`max_steps`, `fall`, ... or a numerical reason).
     pub outcome: String,

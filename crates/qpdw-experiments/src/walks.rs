@@ -19,13 +19,13 @@ use crate::plot::{StickFrame, arc_points};
 /// Steady state starts at this step (earlier steps are the transient from (θˢ, ωˢ)).
 pub const STEADY_FROM: usize = 10;
 
-/// |θ_n − θ*| below which a pushed walker counts as recovered [rad].
+/// |θ_n − θ*| below which a pushed walker counts as recovered \[rad\].
 pub const RECOVERY_TOLERANCE: f64 = 0.01;
 
 /// A walk with its dense trajectory.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RecordedWalk {
-    /// Slope [rad].
+    /// Slope \[rad\].
     pub slope: f64,
     /// Control vector (deterministic).
     pub tau: ControlVector,
@@ -33,7 +33,7 @@ pub struct RecordedWalk {
     pub summary: WalkSummary,
     /// Trajectory samples at `interval`.
     pub trajectory: Vec<TrajectorySample>,
-    /// Sampling interval [s].
+    /// Sampling interval \[s\].
     pub interval: f64,
 }
 
@@ -107,11 +107,11 @@ pub fn steady_theta(steps: &[StepPoint]) -> Option<f64> {
 /// Energy (model §6, paper Table 2).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Energy {
-    /// Distance walked [m].
+    /// Distance walked \[m\].
     pub distance: f64,
-    /// W_act [J].
+    /// W_act \[J\].
     pub w_act: f64,
-    /// W_grav [J].
+    /// W_grav \[J\].
     pub w_grav: f64,
     /// c_mt = (W_act + W_grav)/(m g d).
     pub c_mt: Option<f64>,
@@ -138,7 +138,7 @@ pub fn energy(params: &ModelParams, s: &WalkSummary) -> Energy {
 /// One slope of the slope experiment.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SlopeRun {
-    /// Slope ε [rad].
+    /// Slope ε \[rad\].
     pub slope: f64,
     /// The walk.
     pub summary: WalkSummary,

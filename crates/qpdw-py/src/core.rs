@@ -10,8 +10,8 @@ use biped_dynamics::{Model, ModelParams, Pose, Variant, WalkerState};
 use qpdw_control::{COMPONENT_NAMES, ControlError, ControlVector, StepResult, WalkingEpisode};
 use rayon::prelude::*;
 
-/// Default upper bounds of the action space, (τ_HipAmp [N·m], τ_HipDur [s],
-/// τ_KneFlx [N·m], τ_KneExt [N·m]). They are several times the paper's learned
+/// Default upper bounds of the action space, (τ_HipAmp \[N·m\], τ_HipDur \[s\],
+/// τ_KneFlx \[N·m\], τ_KneExt \[N·m\]). They are several times the paper's learned
 /// τ̄ = (0.70, 0.17, 0.93, 0.51); a hip pulse longer than 1 s outlasts every step.
 pub const TAU_HIGH: [f64; 4] = [5.0, 1.0, 5.0, 5.0];
 
@@ -105,17 +105,17 @@ pub struct StepOut {
     pub outcome: &'static str,
     /// Step index n after the step (0 after a reset).
     pub n: usize,
-    /// Simulation time at the end of the step [s].
+    /// Simulation time at the end of the step \[s\].
     pub t: f64,
-    /// Duration of the step [s].
+    /// Duration of the step \[s\].
     pub step_time: f64,
     /// Whether the heel strike ending the step was a stumble.
     pub stumble: bool,
-    /// Hip distance travelled since the start of the episode [m].
+    /// Hip distance travelled since the start of the episode \[m\].
     pub distance: f64,
-    /// Actuator work W_act since the start of the episode [J].
+    /// Actuator work W_act since the start of the episode \[J\].
     pub w_act: f64,
-    /// Actuator work of this step [J].
+    /// Actuator work of this step \[J\].
     pub step_w_act: f64,
 }
 

@@ -460,7 +460,7 @@ fn default_params(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
 
 /// The `qpdw simulate` run: returns a dict with `outcome`, `steps` (a dict of NumPy
 /// arrays n, t, theta, omega, x_hip, stumble), the summary values, and with
-/// `trajectory` = an interval [s] also the sampled trajectory as arrays.
+/// `trajectory` = an interval \[s\] also the sampled trajectory as arrays.
 #[pyfunction]
 #[pyo3(signature = (theta, omega, *, tau=None, variant="free", slope=None, max_steps=50, disturb_steps=None, params=None, trajectory=None))]
 #[allow(clippy::too_many_arguments)]

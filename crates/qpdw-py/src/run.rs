@@ -15,11 +15,11 @@ pub struct SimulateArgs {
     pub params: ModelParams,
     /// Model variant.
     pub variant: Variant,
-    /// Initial inter-thigh angle θ [rad].
+    /// Initial inter-thigh angle θ \[rad\].
     pub theta: f64,
-    /// Initial angular velocity ω [rad/s].
+    /// Initial angular velocity ω \[rad/s\].
     pub omega: f64,
-    /// Slope ε [rad], overriding the parameters' slope.
+    /// Slope ε \[rad\], overriding the parameters' slope.
     pub slope: Option<f64>,
     /// Control vector (amp, dur, flex, ext).
     pub tau: [f64; 4],
@@ -27,7 +27,7 @@ pub struct SimulateArgs {
     pub max_steps: usize,
     /// Steps pushed by the paper's disturbance.
     pub disturb_steps: Vec<usize>,
-    /// Trajectory sampling interval [s]; `None` records none.
+    /// Trajectory sampling interval \[s\]; `None` records none.
     pub interval: Option<f64>,
 }
 

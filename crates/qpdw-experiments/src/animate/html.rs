@@ -46,11 +46,11 @@ pub struct ViewerData {
     pub pushes: Vec<PushWindow>,
     /// How the walk ended.
     pub outcome: String,
-    /// Duration [s].
+    /// Duration \[s\].
     pub end_time: f64,
     /// Successful heel strikes.
     pub steps_walked: usize,
-    /// Distance [m].
+    /// Distance \[m\].
     pub distance: f64,
     /// Initial playback speed.
     pub speed: f64,

@@ -23,9 +23,9 @@ use crate::{ExperimentError, io};
 pub struct AnimationSpec {
     /// Knee-locked or knee-free walker.
     pub variant: Variant,
-    /// Initial inter-thigh angle θ [rad] (card §5).
+    /// Initial inter-thigh angle θ \[rad\] (card §5).
     pub theta: f64,
-    /// Initial angular velocity ω [rad/s].
+    /// Initial angular velocity ω \[rad/s\].
     pub omega: f64,
     /// Control vector (τ = 0: the passive walker).
     pub tau: ControlVector,
@@ -58,33 +58,33 @@ impl AnimationSpec {
 /// Link lengths and the slope: all the drawing needs besides the frames.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Geometry {
-    /// Thigh length (hip to knee) [m].
+    /// Thigh length (hip to knee) \[m\].
     pub thigh: f64,
-    /// Shank length (knee to ankle, the sole's lowest point along the shank) [m].
+    /// Shank length (knee to ankle, the sole's lowest point along the shank) \[m\].
     pub shank: f64,
-    /// Foot radius R [m]; the arc centre is R above the ankle along the shank.
+    /// Foot radius R \[m\]; the arc centre is R above the ankle along the shank.
     pub radius: f64,
-    /// Slope ε [rad].
+    /// Slope ε \[rad\].
     pub slope: f64,
 }
 
 /// One instant of the walk, per physical leg (index 0 = leg A, the initial stance leg).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Frame {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
     /// The step in progress: heel strikes before this instant (the exact heel-strike
     /// frame already belongs to the new step).
     pub step: usize,
-    /// Hip H in slope coordinates [m].
+    /// Hip H in slope coordinates \[m\].
     pub hip: [f64; 2],
-    /// Absolute thigh angles φ of legs A and B [rad] (e(φ) = (sin φ, −cos φ)).
+    /// Absolute thigh angles φ of legs A and B \[rad\] (e(φ) = (sin φ, −cos φ)).
     pub thigh: [f64; 2],
-    /// Absolute shank angles of legs A and B [rad].
+    /// Absolute shank angles of legs A and B \[rad\].
     pub shank: [f64; 2],
 }
 
-/// The named points of both legs at one frame, in slope coordinates [m].
+/// The named points of both legs at one frame, in slope coordinates \[m\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LegPoints {
     /// Hip H.
@@ -126,29 +126,29 @@ impl Frame {
 pub struct StepMark {
     /// n.
     pub n: usize,
-    /// t_n [s].
+    /// t_n \[s\].
     pub t: f64,
-    /// θ_n [rad].
+    /// θ_n \[rad\].
     pub theta: f64,
-    /// ω_n [rad/s].
+    /// ω_n \[rad/s\].
     pub omega: f64,
     /// Whether heel strike n was a stumble.
     pub stumble: bool,
     /// Whether a push acted during step n (from heel strike n to n + 1): scheduled, and
     /// the step lasted past the push's delay.
     pub pushed: bool,
-    /// x of the new stance foot's contact point (the footprint) [m].
+    /// x of the new stance foot's contact point (the footprint) \[m\].
     pub contact_x: f64,
 }
 
-/// A hip push acting during step `step` from `start` to `end` [s].
+/// A hip push acting during step `step` from `start` to `end` \[s\].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PushWindow {
     /// The pushed step.
     pub step: usize,
-    /// Start [s].
+    /// Start \[s\].
     pub start: f64,
-    /// End [s] (the push's end, or the heel strike that cut it short).
+    /// End \[s\] (the push's end, or the heel strike that cut it short).
     pub end: f64,
 }
 
@@ -172,11 +172,11 @@ pub struct Animation {
     pub pushes: Vec<PushWindow>,
     /// How the walk ended (`max_steps`, `fall`, ...).
     pub outcome: String,
-    /// Duration of the walk [s].
+    /// Duration of the walk \[s\].
     pub end_time: f64,
     /// Successful heel strikes.
     pub steps_walked: usize,
-    /// Distance walked by the hip [m].
+    /// Distance walked by the hip \[m\].
     pub distance: f64,
 }
 
@@ -386,9 +386,9 @@ pub struct RenderOptions {
     pub svg_fps: f64,
     /// Seconds the final posture is held before the SVG loops.
     pub hold: f64,
-    /// Drawing width [px].
+    /// Drawing width \[px\].
     pub width: u32,
-    /// Drawing height [px].
+    /// Drawing height \[px\].
     pub height: u32,
 }
 

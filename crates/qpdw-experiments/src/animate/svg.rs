@@ -22,7 +22,7 @@ const MM: f64 = 1000.0;
 const LEG_COLOURS: [&str; 2] = ["#1f5fa8", "#e07b1a"];
 /// The hip-torque push marker colour.
 const PUSH_COLOUR: &str = "#c0182a";
-/// Half a second of camera smoothing either side [s].
+/// Half a second of camera smoothing either side \[s\].
 const CAMERA_WINDOW: f64 = 0.5;
 
 /// Ids of the body groups, in the order they are written (leg B behind leg A).
@@ -66,7 +66,7 @@ pub fn svg_frames(anim: &Animation, fps: f64, key_scale: f64) -> Vec<Frame> {
     kept
 }
 
-/// The camera's x [m] at each frame: the hip's x averaged over ±[`CAMERA_WINDOW`].
+/// The camera's x \[m\] at each frame: the hip's x averaged over ±[`CAMERA_WINDOW`].
 fn camera(frames: &[Frame]) -> Vec<f64> {
     let (mut lo, mut hi, mut sum) = (0usize, 0usize, 0.0);
     frames
@@ -87,7 +87,7 @@ fn camera(frames: &[Frame]) -> Vec<f64> {
 
 /// Timing shared by every animation of the file.
 struct Clock {
-    /// Playback duration of the whole loop [s].
+    /// Playback duration of the whole loop \[s\].
     dur: f64,
     /// Walk time → key time in [0, 1].
     scale: f64,
