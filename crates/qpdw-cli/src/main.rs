@@ -542,13 +542,14 @@ fn run(cli: Cli) -> Result<()> {
             let tau = learned_tau(&params, &env, gait, cli.seed)?;
             let r = figures::disturbance(&params, &env, tau, steps, &out)?;
             println!(
-                "θ* = {:?}; recovery steps per push {:?}; mean {:?}",
-                r.theta_star, r.recovery, r.mean_recovery
+                "θ* = {:?}; recovery steps per push {:?}; mean {}",
+                r.theta_star,
+                r.recovery,
+                r.mean_recovery.map_or("n/a".into(), |m| format!("{m:.2}"))
             );
         }
         Command::Reward => {
-            let files = qpdw_experiments::reward_landscape::write_fig3(&out.figures)
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            let files = qpdw_experiments::reward_landscape::write_fig3(&out.figures)?;
             println!("wrote {}", staged.final_path(&files.svg).display());
         }
         Command::LimitCycle { variant, tau } => {

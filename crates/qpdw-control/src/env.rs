@@ -147,11 +147,7 @@ impl Environment<4> for WalkerEnv {
         let tau = ControlVector::from_array(*action)?;
         let max_steps = self.config.max_steps;
         let terminal = self.config.numerical_failure_is_terminal;
-        let ep = self.episode.as_mut().ok_or(ControlError::InvalidConfig {
-            field: "episode",
-            value: 0.0,
-            reason: "step() called before reset()",
-        })?;
+        let ep = self.episode.as_mut().ok_or(ControlError::NotReset)?;
         let before = ep.current();
         let failed = Step {
             state: [f64::NAN, f64::NAN],

@@ -22,6 +22,9 @@ pub enum ControlError {
         /// What is expected.
         reason: &'static str,
     },
+    /// The environment was stepped before it was reset (or after a reset failed).
+    #[error("step() called before reset()")]
+    NotReset,
     /// The walker could not be simulated.
     #[error(transparent)]
     Sim(#[from] biped_dynamics::SimError),

@@ -273,8 +273,8 @@ pub fn checkpoint_path(dir: &Path, preset: Preset, seed: u64) -> PathBuf {
     crate::checkpoint::path(dir, preset, seed)
 }
 
-fn learner_err(e: impl std::fmt::Display) -> ExperimentError {
-    ExperimentError::Learner(e.to_string())
+fn learner_err(e: impl Into<crate::LearnerError>) -> ExperimentError {
+    ExperimentError::Learner(e.into())
 }
 
 /// Trains one seed (resuming from `checkpoint_dir` if a checkpoint for it exists).
@@ -561,7 +561,7 @@ fn run_one_episode(
     let summary = env
         .episode()
         .map(|e| e.summary())
-        .ok_or_else(|| learner_err("no episode was run"))?;
+        .ok_or_else(|| learner_err(crate::LearnerError::NoEpisode))?;
     Ok(EpisodeStat {
         episode: index,
         steps: summary.steps_walked,

@@ -47,9 +47,12 @@ pub enum ExperimentError {
     /// The controller or episode rejected an input.
     #[error(transparent)]
     Control(#[from] ControlError),
-    /// A learner configuration or run failed.
+    /// A learner configuration or run failed (pg-rl's typed error is the source).
     #[error("learner: {0}")]
-    Learner(String),
+    Learner(#[from] LearnerError),
+    /// The reward landscape (Fig. 3) could not be computed or written.
+    #[error("reward landscape (Fig. 3): {0}")]
+    Landscape(#[from] reward_landscape::LandscapeError),
     /// Reading or writing a file failed.
     #[error(transparent)]
     Io(#[from] io::IoError),
@@ -70,6 +73,24 @@ pub enum ExperimentError {
         /// Why.
         reason: String,
     },
+}
+
+/// Why the actor-critic failed, with pg-rl's typed errors kept as sources.
+#[non_exhaustive]
+#[derive(Debug, thiserror::Error)]
+pub enum LearnerError {
+    /// The learner or selection configuration is invalid.
+    #[error(transparent)]
+    Config(#[from] pg_rl::ConfigError),
+    /// A learner state could not be saved or restored.
+    #[error(transparent)]
+    Persist(#[from] pg_rl::PersistError),
+    /// An episode failed (environment, policy or update).
+    #[error(transparent)]
+    Episode(#[from] pg_rl::EpisodeError<ControlError>),
+    /// The environment reports no episode after one was run.
+    #[error("the environment ran no episode")]
+    NoEpisode,
 }
 
 /// The machine-readable name of a run that ended in an error (`chattering`, ...).

@@ -155,11 +155,7 @@ fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Experim
                 n: 101,
             },
         ),
-    )
-    .map_err(|e| ExperimentError::Config {
-        field: "fig3",
-        reason: e.to_string(),
-    })?;
+    )?;
 
     // Learning.
     let model = learning::knee_free(params)?;
