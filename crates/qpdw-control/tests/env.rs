@@ -150,10 +150,7 @@ fn step_before_reset_is_an_error() {
     let mut env = WalkerEnv::new(knee_free(), config(20)).unwrap();
     assert!(matches!(
         env.step(&walking_tau().to_array()),
-        Err(ControlError::InvalidConfig {
-            field: "episode",
-            ..
-        })
+        Err(ControlError::NotReset)
     ));
 }
 
