@@ -6,8 +6,8 @@ use std::f64::consts::FRAC_PI_6;
 use std::hint::black_box;
 
 use biped_dynamics::{
-    Actuation, ActuatorTorques, JointTorques, Locks, Model, ModelParams, Observation, Passive, Run,
-    StepOutcome, StepStart, Variant, Walker,
+    Actuation, ActuatorTorques, JointTorques, Locks, Model, ModelParams, Observation, Passive,
+    StepOutcome, StepStart, Variant, WalkProgress, Walker,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -105,7 +105,7 @@ fn bench_step<A: Actuation>(
     mut act: A,
 ) {
     let m = model(variant);
-    let start = Run::from_initial(&m, FRAC_PI_6, 1.0).unwrap();
+    let start = WalkProgress::from_initial(&m, FRAC_PI_6, 1.0).unwrap();
     let mut walker = Walker::new(m);
     // The bench must time a completed step, not a failure.
     let mut probe = start;

@@ -10,7 +10,7 @@ use std::f64::consts::{FRAC_PI_6, PI};
 use std::hint::black_box;
 
 use biped_dynamics::{
-    Accuracy, ModelParams, Passive, Run, SimOptions, StepOutcome, Variant, Walker,
+    Accuracy, ModelParams, Passive, SimOptions, StepOutcome, Variant, WalkProgress, Walker,
 };
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use qpdw_control::{ControlVector, WalkOutcome, WalkingEpisode};
@@ -78,7 +78,7 @@ fn episode(c: &mut Criterion) {
             || {
                 (
                     Walker::new(locked.clone()),
-                    Run::from_initial(&locked, THETA0, OMEGA0).unwrap(),
+                    WalkProgress::from_initial(&locked, THETA0, OMEGA0).unwrap(),
                 )
             },
             |(mut walker, mut run)| {

@@ -8,7 +8,9 @@
 //!     target/release/examples/episode_cost training     # instruction count
 //! ```
 
-use biped_dynamics::{Accuracy, ModelParams, Run, SimOptions, StepOutcome, Variant, Walker};
+use biped_dynamics::{
+    Accuracy, ModelParams, SimOptions, StepOutcome, Variant, WalkProgress, Walker,
+};
 use qpdw_control::{ControlVector, IntermittentController};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -19,7 +21,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .ok_or_else(|| format!("unknown accuracy `{name}` (default or training)"))?;
     let model = ModelParams::default().check(Variant::KneeFree)?;
     let tau = ControlVector::new(1.0, 0.2, 0.9, 0.5)?;
-    let mut run = Run::from_initial(&model, std::f64::consts::FRAC_PI_6, 65f64.to_radians())?;
+    let mut run =
+        WalkProgress::from_initial(&model, std::f64::consts::FRAC_PI_6, 65f64.to_radians())?;
     let mut walker = Walker::with_options(model, SimOptions::with_accuracy(accuracy))?;
     let mut controller = IntermittentController::new(tau, Variant::KneeFree);
     let mut steps = 0;

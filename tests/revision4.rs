@@ -6,8 +6,8 @@ use std::f64::consts::{FRAC_PI_6, PI};
 
 use biped_dynamics::{
     Actuation, ActuatorTorques, Failure, FullState, JointTorques, KneeState, Knees, Model,
-    ModelParams, Observation, Passive, Run, SimError, SimEvent, SimObserver, SimOptions,
-    StepOutcome, StepStart, Variant, Walker, WalkerState,
+    ModelParams, Observation, Passive, SimError, SimEvent, SimObserver, SimOptions, StepOutcome,
+    StepStart, Variant, WalkProgress, Walker, WalkerState,
 };
 use qpdw_control::{ControlVector, WalkOutcome, WalkingEpisode};
 
@@ -106,7 +106,7 @@ fn arming_is_located_at_the_arming_height() {
             arming_height: h_arm,
             ..SimOptions::default()
         };
-        let mut run = Run::from_initial(&model, FRAC_PI_6, OMEGA_S).unwrap();
+        let mut run = WalkProgress::from_initial(&model, FRAC_PI_6, OMEGA_S).unwrap();
         let mut walker = Walker::with_options(model.clone(), options).unwrap();
         let mut ctrl = qpdw_control::IntermittentController::new(tau, Variant::KneeFree);
         for step in 0..4 {
@@ -148,7 +148,7 @@ fn scuff_is_located_at_c0_minus_delta() {
         angles: [0.1, 0.1, a, a - model.params().knee.min],
         rates: [0.0; 4],
     };
-    let mut run = Run::from_full_state(&model, &full).unwrap();
+    let mut run = WalkProgress::from_full_state(&model, &full).unwrap();
     let c_start = model.swing_clearance(&run.state.q);
     assert!((c_start - 5e-4).abs() < 1e-12);
     let mut walker = Walker::new(model.clone());
@@ -253,7 +253,7 @@ fn grazing_run(v: f64, contact_tolerance: f64) -> (StepOutcome, Model) {
         angles: [0.1, 0.1, 0.3, 0.3],
         rates: [-1.0, -1.0, -v, -v],
     };
-    let mut run = Run::from_full_state(&model, &full).unwrap();
+    let mut run = WalkProgress::from_full_state(&model, &full).unwrap();
     let options = SimOptions {
         contact_tolerance,
         ..SimOptions::default()
@@ -410,7 +410,7 @@ fn full_state_start_reproduces_the_theta_omega_start() {
     assert_eq!(s.knees.swing, KneeState::Free);
     assert_eq!(s.knees.stance, KneeState::AtExtensionStop);
     let mut walker = Walker::new(model.clone());
-    let mut run = Run::from_full_state(&model, &full).unwrap();
+    let mut run = WalkProgress::from_full_state(&model, &full).unwrap();
     let mut events = Events::default();
     let out = walker.step(&mut run, &mut Passive, &mut events).unwrap();
     assert!(!matches!(out, StepOutcome::Failed(f) if f.failure == Failure::Scuff));

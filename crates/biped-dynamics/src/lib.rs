@@ -13,9 +13,9 @@
 //!   law ([`Actuation`]) and reports a [`StepOutcome`]: a heel strike or a [`Failure`].
 //!
 //! ```
-//! use biped_dynamics::{ModelParams, Passive, Run, StepOutcome, Variant, Walker};
+//! use biped_dynamics::{ModelParams, Passive, WalkProgress, StepOutcome, Variant, Walker};
 //! let model = ModelParams::default().check(Variant::KneeLocked).unwrap();
-//! let mut run = Run::from_initial(&model, std::f64::consts::FRAC_PI_6, 1.0).unwrap();
+//! let mut run = WalkProgress::from_initial(&model, std::f64::consts::FRAC_PI_6, 1.0).unwrap();
 //! let mut walker = Walker::new(model);
 //! match walker.step(&mut run, &mut Passive, &mut ()).unwrap() {
 //!     StepOutcome::HeelStrike(step) => assert!(step.t > 0.0),
@@ -48,10 +48,10 @@ pub use error::{ParamsError, SimError};
 pub use impact::{FreeVelocity, HeelStrikeImpact, KneeStopImpact};
 pub use kinematics::{Point, Pose};
 pub use model::Model;
-pub use params::{Foot, KneeLimits, ModelParams, Segment, Variant};
+pub use params::{Foot, KneeLimits, ModelParams, PointFootCompass, Segment, Variant};
 pub use sim::{
-    Accuracy, Failure, FailureRecord, Leg, Run, STATE_DIM, SimEvent, SimObserver, SimOptions,
-    StanceLock, StepOutcome, StepRecord, StepStats, Walker, Work,
+    Accuracy, Failure, FailureRecord, Leg, STATE_DIM, SimEvent, SimObserver, SimOptions,
+    StanceLock, StepOutcome, StepRecord, StepStats, WalkProgress, Walker, Work,
 };
 pub use state::{FULL_STATE_TOLERANCE, FullState, KneeState, Knees, WalkerState};
 pub use trajectory::{TrajectoryRecorder, TrajectorySample};

@@ -147,6 +147,27 @@ pub enum Variant {
     KneeFree,
 }
 
+/// A point-foot compass walker (the special case of model §10): foot radius and mass 0,
+/// a massless shank, the whole leg mass on the thigh. Named fields instead of seven
+/// positional numbers; [`ModelParams::point_foot_compass`] turns it into parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PointFootCompass {
+    /// Leg length, hip to foot \[m\].
+    pub leg_length: f64,
+    /// Hip (body) point mass \[kg\].
+    pub hip_mass: f64,
+    /// Mass of one leg \[kg\].
+    pub leg_mass: f64,
+    /// Distance of the leg's centre of mass from the hip \[m\].
+    pub com_from_hip: f64,
+    /// Inertia of one leg about its centre of mass \[kg·m²\].
+    pub leg_inertia: f64,
+    /// Gravity \[m/s²\].
+    pub gravity: f64,
+    /// Slope ε \[rad\].
+    pub slope: f64,
+}
+
 impl ModelParams {
     /// Total mass \[kg\] (model: 6.04 with the defaults).
     pub fn total_mass(&self) -> f64 {
@@ -209,32 +230,22 @@ impl ModelParams {
         serde_json::from_value(value).map_err(parse)
     }
 
-    /// The point-foot compass gait of model §10: foot radius and mass 0, shank massless,
-    /// the whole leg mass `leg_mass` at distance `com_from_hip` from the hip on the thigh
-    /// (inertia `leg_inertia` about that centre), legs of length `leg_length`, the shank
-    /// taking a vanishing share of the length. Run it knee-locked.
-    pub fn point_foot_compass(
-        leg_length: f64,
-        hip_mass: f64,
-        leg_mass: f64,
-        com_from_hip: f64,
-        leg_inertia: f64,
-        gravity: f64,
-        slope: f64,
-    ) -> Self {
+    /// The point-foot compass gait of model §10 described by `compass` (see
+    /// [`PointFootCompass`]). Run it knee-locked.
+    pub fn point_foot_compass(compass: &PointFootCompass) -> Self {
         // The thigh carries the whole leg; the shank is a massless extension so that the
         // chain keeps its shape (the model has no zero-length shank, and the foot radius
         // must be smaller than the shank).
-        let shank_length = 0.5 * leg_length;
+        let shank_length = 0.5 * compass.leg_length;
         ModelParams {
-            gravity,
-            slope,
-            hip_mass,
+            gravity: compass.gravity,
+            slope: compass.slope,
+            hip_mass: compass.hip_mass,
             thigh: Segment {
-                length: leg_length - shank_length,
-                mass: leg_mass,
-                com: com_from_hip,
-                inertia: leg_inertia,
+                length: compass.leg_length - shank_length,
+                mass: compass.leg_mass,
+                com: compass.com_from_hip,
+                inertia: compass.leg_inertia,
             },
             shank: Segment {
                 length: shank_length,
@@ -455,7 +466,15 @@ mod tests {
         }
         // The ranges admit the card's walker and the massless point-foot compass gait.
         assert!(ModelParams::default().check(Variant::KneeFree).is_ok());
-        let compass = ModelParams::point_foot_compass(1.0, 10.0, 5.0, 0.5, 0.0, 9.81, 0.05);
+        let compass = ModelParams::point_foot_compass(&PointFootCompass {
+            leg_length: 1.0,
+            hip_mass: 10.0,
+            leg_mass: 5.0,
+            com_from_hip: 0.5,
+            leg_inertia: 0.0,
+            gravity: 9.81,
+            slope: 0.05,
+        });
         assert!(compass.check(Variant::KneeLocked).is_ok());
     }
 

@@ -434,9 +434,10 @@ impl<O: SimObserver + ?Sized> SimObserver for &mut O {
     }
 }
 
-/// A run in progress: the hybrid state plus the step counter.
+/// How far a walk has come: the hybrid state at the start of the next step, that step's
+/// index, and whether a stumble started it. [`Walker::step`] advances it by one step.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Run {
+pub struct WalkProgress {
     /// Current state (the start of the next step).
     pub state: WalkerState,
     /// Index of the step about to run (0 at the initial condition).
@@ -445,10 +446,10 @@ pub struct Run {
     pub started_by_stumble: bool,
 }
 
-impl Run {
+impl WalkProgress {
     /// A run from the model-§5 initial condition (θ, ω).
-    pub fn from_initial(model: &Model, theta: f64, omega: f64) -> Result<Run, SimError> {
-        Ok(Run {
+    pub fn from_initial(model: &Model, theta: f64, omega: f64) -> Result<WalkProgress, SimError> {
+        Ok(WalkProgress {
             state: WalkerState::initial(model, theta, omega)?,
             step_index: 0,
             started_by_stumble: false,
@@ -457,8 +458,8 @@ impl Run {
 
     /// A run from a caller-given full state (model §5; required when κ_min ≠ 0), checked
     /// by [`WalkerState::from_full_state`].
-    pub fn from_full_state(model: &Model, full: &FullState) -> Result<Run, SimError> {
-        Ok(Run {
+    pub fn from_full_state(model: &Model, full: &FullState) -> Result<WalkProgress, SimError> {
+        Ok(WalkProgress {
             state: WalkerState::from_full_state(model, full)?,
             step_index: 0,
             started_by_stumble: false,
@@ -834,7 +835,7 @@ impl Walker {
     /// next heel strike or a failure. On a heel strike `run` advances to the new step.
     pub fn step<A: Actuation, O: SimObserver>(
         &mut self,
-        run: &mut Run,
+        run: &mut WalkProgress,
         act: &mut A,
         observer: &mut O,
     ) -> Result<StepOutcome, SimError> {
@@ -968,7 +969,7 @@ impl Walker {
 
     fn fail<O: SimObserver>(
         &self,
-        run: &Run,
+        run: &WalkProgress,
         failure: Failure,
         cx: &StepContext,
         observer: &mut O,
@@ -1014,7 +1015,7 @@ impl Walker {
     fn handle<A: Actuation, O: SimObserver>(
         &self,
         kind: GuardKind,
-        run: &mut Run,
+        run: &mut WalkProgress,
         act: &mut A,
         cx: &mut StepContext,
         observer: &mut O,
@@ -1052,7 +1053,7 @@ impl Walker {
 
     fn heel_strike<A: Actuation, O: SimObserver>(
         &self,
-        run: &mut Run,
+        run: &mut WalkProgress,
         act: &mut A,
         cx: &mut StepContext,
         observer: &mut O,

@@ -21,7 +21,7 @@
 //! Drake's `CompassGait`): M_aa = (m_H + m_l) L² + m_l (L − l_c)², M_ab = −m_l l_c L cos(a − b).
 
 use approx::assert_relative_eq;
-use biped_dynamics::{JointTorques, Locks, Model, ModelParams, Variant};
+use biped_dynamics::{JointTorques, Locks, Model, ModelParams, PointFootCompass, Variant};
 use proptest::prelude::*;
 
 struct Compass {
@@ -184,7 +184,7 @@ proptest! {
         a in -0.8f64..0.8, b in -0.8f64..0.8, ad in -3.0f64..3.0, bd in -3.0f64..3.0,
         u_h in -5.0f64..5.0,
     ) {
-        let p = ModelParams::point_foot_compass(1.0, 10.0, 5.0, 0.5, 0.0, 9.81, 0.0524);
+        let p = ModelParams::point_foot_compass(&PointFootCompass { leg_length: 1.0, hip_mass: 10.0, leg_mass: 5.0, com_from_hip: 0.5, leg_inertia: 0.0, gravity: 9.81, slope: 0.0524 });
         let c = Compass::new(&p);
         // The classic mass matrix, written out.
         let m = c.mass(a, b);

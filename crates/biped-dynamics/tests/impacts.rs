@@ -30,7 +30,7 @@
 //! closed-form `angular_momentum` is held to the same.
 
 use approx::assert_abs_diff_eq;
-use biped_dynamics::{FreeVelocity, Locks, Model, ModelParams, Variant};
+use biped_dynamics::{FreeVelocity, Locks, Model, ModelParams, PointFootCompass, Variant};
 use proptest::prelude::*;
 use std::f64::consts::FRAC_PI_4;
 
@@ -268,7 +268,7 @@ proptest! {
         point_foot in any::<bool>(),
     ) {
         let p = if point_foot {
-            ModelParams::point_foot_compass(0.66, 4.0, 1.0, 0.2, 0.01, 9.81, 0.03)
+            ModelParams::point_foot_compass(&PointFootCompass { leg_length: 0.66, hip_mass: 4.0, leg_mass: 1.0, com_from_hip: 0.2, leg_inertia: 0.01, gravity: 9.81, slope: 0.03 })
         } else {
             ModelParams::default()
         };

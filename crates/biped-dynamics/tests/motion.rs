@@ -4,8 +4,8 @@
 use approx::assert_abs_diff_eq;
 use biped_dynamics::integrate::{DenseStep, Dop853, GuardSpec, HybridOde, Tolerances};
 use biped_dynamics::{
-    JointTorques, Knees, Locks, Model, ModelParams, Passive, Run, STATE_DIM, SimEvent, SimObserver,
-    SimOptions, StepOutcome, StepRecord, Variant, Walker,
+    JointTorques, Knees, Locks, Model, ModelParams, Passive, STATE_DIM, SimEvent, SimObserver,
+    SimOptions, StepOutcome, StepRecord, Variant, WalkProgress, Walker,
 };
 use proptest::prelude::*;
 use std::f64::consts::FRAC_PI_6;
@@ -130,7 +130,7 @@ proptest! {
         let p = ModelParams::default();
         let model = p.check(variant).unwrap();
         let r = Reference::new(p);
-        let run = Run::from_initial(&model, theta, omega).unwrap();
+        let run = WalkProgress::from_initial(&model, theta, omega).unwrap();
         let s = run.state;
         prop_assert_eq!(run.step_index, 0);
         prop_assert_eq!(s.knees, Knees::STRAIGHT);
@@ -175,7 +175,7 @@ proptest! {
 #[test]
 fn initial_condition_at_rest() {
     let model = ModelParams::default().check(Variant::KneeFree).unwrap();
-    let run = Run::from_initial(&model, FRAC_PI_6, 0.0).unwrap();
+    let run = WalkProgress::from_initial(&model, FRAC_PI_6, 0.0).unwrap();
     assert_eq!(run.state.qd, [0.0; 4]);
     assert_eq!(
         model.swing_contact_velocity(&run.state.q, &run.state.qd)[1],
@@ -208,7 +208,7 @@ impl SimObserver for Recorder {
 }
 
 /// Test 9 and bookkeeping checks for one completed step that started from `before`.
-fn check_step(model: &Model, before: &Run, rec: &StepRecord, obs: &Recorder, e0: f64) {
+fn check_step(model: &Model, before: &WalkProgress, rec: &StepRecord, obs: &Recorder, e0: f64) {
     let s = rec.state;
     let rad = model.foot_radius();
     // The heel strike was located with the swing sole at the contact tolerance δ
@@ -287,7 +287,7 @@ fn check_step(model: &Model, before: &Run, rec: &StepRecord, obs: &Recorder, e0:
 /// Runs passive steps from (θ, ω), checking every completed step; returns how many.
 fn run_and_check(variant: Variant, theta: f64, omega: f64, steps: usize) -> usize {
     let model = ModelParams::default().check(variant).unwrap();
-    let mut run = Run::from_initial(&model, theta, omega).unwrap();
+    let mut run = WalkProgress::from_initial(&model, theta, omega).unwrap();
     let mut walker = Walker::new(model.clone());
     let mut done = 0;
     for _ in 0..steps {
@@ -357,7 +357,7 @@ fn forced_step_balances_work_and_impact_losses() {
         stance_knee: -1.0,
         swing_knee: 0.3,
     };
-    let mut run = Run::from_initial(&model, FRAC_PI_6, 1.0).unwrap();
+    let mut run = WalkProgress::from_initial(&model, FRAC_PI_6, 1.0).unwrap();
     let mut walker = Walker::new(model.clone());
     let e0 = run.state.energy(&model);
     let before = run;
@@ -411,7 +411,7 @@ fn knee_unlock_at_zero_stop_torque_does_not_cycle() {
         stance_knee: -1.0,
         swing_knee: 0.3,
     };
-    let mut run = Run::from_initial(&model, 0.3, 0.5).unwrap();
+    let mut run = WalkProgress::from_initial(&model, 0.3, 0.5).unwrap();
     let mut walker = Walker::new(model);
     let out = walker.step(&mut run, &mut ConstantTorques(u), &mut ());
     assert!(out.is_ok(), "{out:?}");

@@ -2,7 +2,8 @@
 //! errors that name the field and the value.
 
 use biped_dynamics::{
-    ModelParams, ParamsError, Passive, Run, SimError, StepOutcome, Variant, Walker,
+    ModelParams, ParamsError, Passive, PointFootCompass, SimError, StepOutcome, Variant,
+    WalkProgress, Walker,
 };
 
 #[test]
@@ -94,7 +95,15 @@ fn invalid_values_are_rejected_with_the_field_and_value() {
 fn a_singular_mass_matrix_is_rejected_for_its_variant_only() {
     // The point-foot compass gait: massless shanks and feet. With free knees the shanks
     // have no inertia (singular); with locked knees the 2-DOF compass walker is fine.
-    let p = ModelParams::point_foot_compass(1.0, 10.0, 5.0, 0.5, 0.0, 9.81, 0.0525);
+    let p = ModelParams::point_foot_compass(&PointFootCompass {
+        leg_length: 1.0,
+        hip_mass: 10.0,
+        leg_mass: 5.0,
+        com_from_hip: 0.5,
+        leg_inertia: 0.0,
+        gravity: 9.81,
+        slope: 0.0525,
+    });
     let err = p.check(Variant::KneeFree).unwrap_err();
     assert!(
         matches!(err, ParamsError::SingularMassMatrix { field: "shank", .. }),
@@ -104,7 +113,7 @@ fn a_singular_mass_matrix_is_rejected_for_its_variant_only() {
         .check(Variant::KneeLocked)
         .expect("the compass gait is regular");
     // ... and it runs: the compass gait takes a step from a reasonable start.
-    let mut run = Run::from_initial(&model, 0.5, 1.2).unwrap();
+    let mut run = WalkProgress::from_initial(&model, 0.5, 1.2).unwrap();
     let outcome = Walker::new(model)
         .step(&mut run, &mut Passive, &mut ())
         .unwrap();
@@ -114,7 +123,7 @@ fn a_singular_mass_matrix_is_rejected_for_its_variant_only() {
 #[test]
 fn invalid_initial_conditions_are_typed_errors() {
     let model = ModelParams::default().check(Variant::KneeFree).unwrap();
-    let field_of = |theta: f64, omega: f64| match Run::from_initial(&model, theta, omega) {
+    let field_of = |theta: f64, omega: f64| match WalkProgress::from_initial(&model, theta, omega) {
         Err(SimError::InvalidState { field, .. }) => field,
         other => panic!("({theta}, {omega}) should be an invalid state, got {other:?}"),
     };

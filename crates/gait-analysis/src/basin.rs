@@ -1,6 +1,6 @@
 //! Basin of attraction of a gait over a grid of model-§5 initial conditions (θ, ω).
 //!
-//! Every cell starts a run from `Run::from_initial(model, θ, ω)` and walks up to
+//! Every cell starts a run from `WalkProgress::from_initial(model, θ, ω)` and walks up to
 //! [`BasinSettings::max_steps`] steps. It has **reached** the gait at the first heel strike
 //! n (n = 0 is the initial condition itself, which is also a section state: both feet on
 //! the ground, knees straight) whose section state x_n = (θ_n, φ̇_st, φ̇_sw) is within
@@ -20,7 +20,7 @@
 //! ω rows, θ columns, as [`Basin::cells`] documents), so the result is identical for any
 //! thread count.
 
-use biped_dynamics::{Failure, Run, StepOutcome};
+use biped_dynamics::{Failure, StepOutcome, WalkProgress};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -223,7 +223,7 @@ pub fn classify_start(
         error: None,
     };
     let model = map.model();
-    let mut run = match Run::from_initial(model, theta, omega) {
+    let mut run = match WalkProgress::from_initial(model, theta, omega) {
         Ok(r) => r,
         Err(e) => {
             cell.outcome = BasinOutcome::Error;

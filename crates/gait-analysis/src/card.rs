@@ -7,7 +7,7 @@
 //! guess. The first start that walks the warm-up and converges wins; the starts are tried
 //! in the given order, so the result is deterministic.
 
-use biped_dynamics::{Model, Run, StepOutcome, Variant};
+use biped_dynamics::{Model, StepOutcome, Variant, WalkProgress};
 use qpdw_control::ControlVector;
 use serde::{Deserialize, Serialize};
 
@@ -53,7 +53,7 @@ pub fn settled_guess(
     warmup: usize,
 ) -> Result<section::SectionState, AnalysisError> {
     let model = map.model();
-    let mut run = Run::from_initial(model, theta, omega)?;
+    let mut run = WalkProgress::from_initial(model, theta, omega)?;
     let mut walker = map.walker();
     let mut act = map.actuation();
     let mut last = run.state;

@@ -38,7 +38,7 @@
 //! Period doublings only: a complex pair leaving the unit circle (Neimark–Sacker) or a
 //! multiplier reaching +1 (fold) is not located; the latter ends the branch.
 
-use biped_dynamics::{ModelParams, Run, SimOptions, StepOutcome, Variant};
+use biped_dynamics::{ModelParams, SimOptions, StepOutcome, Variant, WalkProgress};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -587,7 +587,7 @@ pub fn brute_force(
         let model = settings.parameter.apply(base, mu).check(variant)?;
         let map = StrideMap::with_options(model, control, options)?;
         let state = section::decode(map.model(), &from)?;
-        let mut run = Run {
+        let mut run = WalkProgress {
             state,
             step_index: 0,
             started_by_stumble: false,

@@ -9,7 +9,7 @@
 
 use biped_dynamics::integrate::Tolerances;
 use biped_dynamics::{
-    Actuation, Model, Passive, Run, SimOptions, StepOutcome, StepRecord, Variant, Walker,
+    Actuation, Model, Passive, SimOptions, StepOutcome, StepRecord, Variant, WalkProgress, Walker,
 };
 use qpdw_control::{ControlVector, IntermittentController};
 use serde::{Deserialize, Serialize};
@@ -131,7 +131,7 @@ impl StrideMap {
     pub fn step_run(
         &self,
         walker: &mut Walker,
-        run: &mut Run,
+        run: &mut WalkProgress,
         act: &mut dyn Actuation,
     ) -> Result<StepOutcome, AnalysisError> {
         Ok(walker.step(run, &mut &mut *act, &mut ())?)
@@ -140,7 +140,7 @@ impl StrideMap {
     /// P(x): one step from section state `x`.
     pub fn apply(&self, x: &SectionState) -> Result<MapStep, AnalysisError> {
         let state = section::decode(&self.model, x)?;
-        let mut run = Run {
+        let mut run = WalkProgress {
             state,
             step_index: 0,
             started_by_stumble: false,

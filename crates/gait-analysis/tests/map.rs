@@ -1,6 +1,6 @@
 //! The section is complete and the map is a pure function.
 
-use biped_dynamics::{ModelParams, Run, StepOutcome, Variant};
+use biped_dynamics::{ModelParams, StepOutcome, Variant, WalkProgress};
 use gait_analysis::map::{Control, StrideMap};
 use gait_analysis::section;
 use gait_analysis::{AnalysisError, NewtonSettings, find_fixed_point};
@@ -34,7 +34,7 @@ fn maps() -> Vec<StrideMap> {
 fn minimal_section_state_is_complete_for_both_variants() {
     for map in maps() {
         let model = map.model().clone();
-        let mut run = Run::from_initial(&model, std::f64::consts::FRAC_PI_6, 1.1).unwrap();
+        let mut run = WalkProgress::from_initial(&model, std::f64::consts::FRAC_PI_6, 1.1).unwrap();
         let mut walker = map.walker();
         let mut act = map.actuation();
         let mut prev = section::encode(&model, &run.state).unwrap();

@@ -30,9 +30,10 @@ pub enum EpisodeEnd {
     StepCap,
 }
 
-/// One step, as passed to [`Observer::on_step`].
+/// One step as the learner saw it (action, reward, TD error, critic cell, τ̄ after the
+/// update), as passed to [`Observer::on_step`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StepRecord<const N: usize> {
+pub struct LearningStep<const N: usize> {
     /// Index of the episode (0-based: the number of episodes completed before it).
     pub episode: u64,
     /// Index of the step within the episode (0-based).
@@ -83,7 +84,7 @@ pub trait Observer<const N: usize> {
         let _ = episode;
     }
     /// Called after each step's update.
-    fn on_step(&mut self, record: &StepRecord<N>) {
+    fn on_step(&mut self, record: &LearningStep<N>) {
         let _ = record;
     }
     /// Called once the episode has ended (after [`ActorCritic::end_episode`]).
@@ -98,7 +99,7 @@ impl<const N: usize, O: Observer<N> + ?Sized> Observer<N> for &mut O {
     fn on_episode_start(&mut self, episode: u64) {
         (**self).on_episode_start(episode);
     }
-    fn on_step(&mut self, record: &StepRecord<N>) {
+    fn on_step(&mut self, record: &LearningStep<N>) {
         (**self).on_step(record);
     }
     fn on_episode_end(&mut self, record: &EpisodeRecord<N>) {
@@ -111,7 +112,7 @@ impl<const N: usize, A: Observer<N>, B: Observer<N>> Observer<N> for (A, B) {
         self.0.on_episode_start(episode);
         self.1.on_episode_start(episode);
     }
-    fn on_step(&mut self, record: &StepRecord<N>) {
+    fn on_step(&mut self, record: &LearningStep<N>) {
         self.0.on_step(record);
         self.1.on_step(record);
     }
@@ -189,7 +190,7 @@ impl<const N: usize> ActorCritic<N> {
             if options.record_td_errors {
                 td_errors.push(update.td_error);
             }
-            observer.on_step(&StepRecord {
+            observer.on_step(&LearningStep {
                 episode,
                 step: steps,
                 action,

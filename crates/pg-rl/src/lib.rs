@@ -95,7 +95,7 @@ pub use config::{
 };
 pub use critic::{Axis, Discretizer, TabularCritic};
 pub use env::{Environment, StateVector, Status, Step};
-pub use episode::{EpisodeEnd, EpisodeOptions, EpisodeRecord, Observer, StepRecord};
+pub use episode::{EpisodeEnd, EpisodeOptions, EpisodeRecord, LearningStep, Observer};
 pub use error::{ConfigError, EpisodeError, LearnError, PersistError, PolicyError, StateError};
 pub use learner::{ActorCritic, FORMAT_VERSION, Transition, Update};
 pub use policy::{Bounds, GaussianPolicy, PolicyConfig, Score};

@@ -5,7 +5,7 @@ use std::convert::Infallible;
 use pg_rl::toy::{DelayedChain, QuadraticBandit};
 use pg_rl::{
     ActorCritic, Bounds, Environment, EpisodeEnd, EpisodeError, EpisodeOptions, EpisodeRecord,
-    LearnerConfig, Observer, SigmaSchedule, Status, Step, StepRecord,
+    LearnerConfig, LearningStep, Observer, SigmaSchedule, Status, Step,
 };
 use rand::{Rng, RngExt};
 
@@ -18,7 +18,7 @@ fn chain_learner(length: usize) -> (DelayedChain<1>, ActorCritic<1>) {
 #[derive(Default)]
 struct Count {
     starts: Vec<u64>,
-    steps: Vec<StepRecord<1>>,
+    steps: Vec<LearningStep<1>>,
     ends: Vec<EpisodeRecord<1>>,
 }
 
@@ -26,7 +26,7 @@ impl Observer<1> for Count {
     fn on_episode_start(&mut self, episode: u64) {
         self.starts.push(episode);
     }
-    fn on_step(&mut self, r: &StepRecord<1>) {
+    fn on_step(&mut self, r: &LearningStep<1>) {
         self.steps.push(r.clone());
     }
     fn on_episode_end(&mut self, r: &EpisodeRecord<1>) {

@@ -4,8 +4,8 @@
 //! x_n, steps walked, stumbles, distance, W_act, W_grav, W_dist, c_mt).
 
 use biped_dynamics::{
-    FailureRecord, FullState, Model, Run, SimOptions, StepOutcome, StepRecord, TrajectoryRecorder,
-    TrajectorySample, Walker, Work,
+    FailureRecord, FullState, Model, SimOptions, StepOutcome, StepRecord, TrajectoryRecorder,
+    TrajectorySample, WalkProgress, Walker, Work,
 };
 use serde::{Deserialize, Serialize};
 
@@ -107,7 +107,7 @@ pub struct WalkSummary {
 #[derive(Clone, Debug)]
 pub struct WalkingEpisode {
     walker: Walker,
-    run: Run,
+    run: WalkProgress,
     controller: IntermittentController,
     x_start: f64,
     points: Vec<StepPoint>,
@@ -133,7 +133,7 @@ impl WalkingEpisode {
         theta: f64,
         omega: f64,
     ) -> Result<Self, ControlError> {
-        let run = Run::from_initial(&model, theta, omega)?;
+        let run = WalkProgress::from_initial(&model, theta, omega)?;
         Self::from_run(model, options, run)
     }
 
@@ -151,11 +151,15 @@ impl WalkingEpisode {
         options: SimOptions,
         state: FullState,
     ) -> Result<Self, ControlError> {
-        let run = Run::from_full_state(&model, &state)?;
+        let run = WalkProgress::from_full_state(&model, &state)?;
         Self::from_run(model, options, run)
     }
 
-    fn from_run(model: Model, options: SimOptions, run: Run) -> Result<Self, ControlError> {
+    fn from_run(
+        model: Model,
+        options: SimOptions,
+        run: WalkProgress,
+    ) -> Result<Self, ControlError> {
         let variant = model.variant();
         let walker = Walker::with_options(model, options)?;
         let s = run.state;
@@ -213,7 +217,7 @@ impl WalkingEpisode {
     }
 
     /// The current run (state and step index).
-    pub fn run(&self) -> &Run {
+    pub fn run(&self) -> &WalkProgress {
         &self.run
     }
 

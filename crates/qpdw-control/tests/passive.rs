@@ -3,7 +3,7 @@
 //! are inactive constants, its torques exact zeros, so even the integrator's step-size
 //! sequence must be the same).
 
-use biped_dynamics::{Actuation, Passive, Run, StepOutcome, Variant, Walker};
+use biped_dynamics::{Actuation, Passive, StepOutcome, Variant, WalkProgress, Walker};
 use qpdw_control::{ControlVector, IntermittentController};
 
 use super::common::{
@@ -13,7 +13,7 @@ use super::common::{
 /// The flattened outcomes of a knee-locked run of at most `n` steps, and the step count.
 fn run_bits<A: Actuation>(mut act: A, n: usize) -> (Bits, usize) {
     let model = knee_locked();
-    let mut run = Run::from_initial(&model, THETA0, OMEGA0).unwrap();
+    let mut run = WalkProgress::from_initial(&model, THETA0, OMEGA0).unwrap();
     let mut walker = Walker::new(model);
     let mut bits = Bits::new();
     for k in 0..n {

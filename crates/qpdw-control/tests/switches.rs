@@ -7,7 +7,7 @@
 use std::collections::BTreeSet;
 
 use biped_dynamics::{
-    Actuation, Model, Observation, Run, SimEvent, StepOutcome, StepStart, Variant, Walker,
+    Actuation, Model, Observation, SimEvent, StepOutcome, StepStart, Variant, WalkProgress, Walker,
     WalkerState,
 };
 use qpdw_control::intermittent::switch::{FOOT_PASS, HIP_END, PUSH_END, PUSH_START, SWING_DOWN};
@@ -48,7 +48,7 @@ impl Trace {
 
 /// Runs `n` steps (or to a failure) of the knee-free walker from (θˢ, ωˢ).
 fn trace(ctrl: IntermittentController, model: Model, n: usize, dense: bool) -> Vec<Trace> {
-    let mut run = Run::from_initial(&model, THETA0, OMEGA0).unwrap();
+    let mut run = WalkProgress::from_initial(&model, THETA0, OMEGA0).unwrap();
     let mut walker = Walker::new(model);
     let mut spy = Spy::new(ctrl);
     let mut out = Vec::new();
