@@ -108,6 +108,36 @@ struct AnimateArgs {
     title: Option<String>,
 }
 
+/// `qpdw train`: which learner, how many seeds and episodes, checkpoints, output.
+#[derive(clap::Args, Debug, Clone)]
+struct TrainArgs {
+    /// Learner preset.
+    #[arg(long, default_value = "stable")]
+    preset: String,
+    /// Number of seeds (seeds are --seed, --seed + 1, ...).
+    #[arg(long, default_value_t = 16)]
+    seeds: usize,
+    /// Episodes per seed.
+    #[arg(long, default_value_t = 1000)]
+    episodes: usize,
+    /// Checkpoint every N episodes (atomic writes under OUT/checkpoints).
+    #[arg(long, default_value_t = 50)]
+    checkpoint_every: usize,
+    /// Continue from existing checkpoints (results identical to an uninterrupted run).
+    #[arg(long)]
+    resume: bool,
+    /// Discard existing checkpoints of this preset and these seeds and start afresh.
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
+    /// Print one JSON object on stdout: preset, episodes and per seed the returned
+    /// τ, first 20-step episode, deterministic steps (cap 50) and spectral radius.
+    #[arg(long)]
+    json: bool,
+    /// Simulator accuracy of the learning episodes (evaluations of τ̄ keep the default).
+    #[arg(long, value_enum, default_value = "default")]
+    accuracy: AccuracyArg,
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Stage 1 (§2.1): knee-locked scan of ω from 0 to π at θ = π/6.
@@ -115,33 +145,7 @@ enum Command {
     /// The passive knee walker (§4.1): τ = 0 from (θˢ, ωˢ); Fig. 6 and 7.
     Passive,
     /// Learning (§4.2): train seeds in parallel; Fig. 8.
-    Train {
-        /// Learner preset.
-        #[arg(long, default_value = "stable")]
-        preset: String,
-        /// Number of seeds (seeds are --seed, --seed + 1, ...).
-        #[arg(long, default_value_t = 16)]
-        seeds: usize,
-        /// Episodes per seed.
-        #[arg(long, default_value_t = 1000)]
-        episodes: usize,
-        /// Checkpoint every N episodes (atomic writes under OUT/checkpoints).
-        #[arg(long, default_value_t = 50)]
-        checkpoint_every: usize,
-        /// Continue from existing checkpoints (results identical to an uninterrupted run).
-        #[arg(long)]
-        resume: bool,
-        /// Discard existing checkpoints of this preset and these seeds and start afresh.
-        #[arg(long, conflicts_with = "resume")]
-        force: bool,
-        /// Print one JSON object on stdout: preset, episodes and per seed the returned
-        /// τ, first 20-step episode, deterministic steps (cap 50) and spectral radius.
-        #[arg(long)]
-        json: bool,
-        /// Simulator accuracy of the learning episodes (evaluations of τ̄ keep the default).
-        #[arg(long, value_enum, default_value = "default")]
-        accuracy: AccuracyArg,
-    },
+    Train(TrainArgs),
     /// The learned gait (§4.2): 50 deterministic steps; Fig. 9 and 10.
     Gait(GaitArgs),
     /// Energy (§4.3): c_mt of the learned gait.
@@ -334,14 +338,9 @@ fn learned_tau(
 /// ([`limits`]), before anything is read, computed or written.
 fn check_limits(cli: &Cli) -> Result<()> {
     match &cli.command {
-        Command::Train {
-            seeds,
-            episodes,
-            checkpoint_every,
-            ..
-        } => {
-            limits::seed_range(cli.seed, *seeds)?;
-            limits::train(*seeds, *episodes, *checkpoint_every, 1)?;
+        Command::Train(a) => {
+            limits::seed_range(cli.seed, a.seeds)?;
+            limits::train(a.seeds, a.episodes, a.checkpoint_every, 1)?;
         }
         Command::Report {
             seeds,
@@ -419,9 +418,16 @@ fn run(cli: Cli) -> Result<()> {
         io::ensure_dir(&out.data)?;
         io::ensure_dir(&out.figures)?;
     }
+    dispatch(&cli, &params, &out, &staged)?;
+    staged.commit()?;
+    Ok(())
+}
+
+/// Runs the subcommand into the staged output directory `out`.
+fn dispatch(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedDir) -> Result<()> {
     match &cli.command {
         Command::Stage1 => {
-            let r = figures::stage1(&params, &out)?;
+            let r = figures::stage1(params, out)?;
             println!(
                 "ωˢ = {:.4} rad/s ({:.0}°/s): {} steps, {:.3} m",
                 r.best.omega,
@@ -431,8 +437,8 @@ fn run(cli: Cli) -> Result<()> {
             );
         }
         Command::Passive => {
-            let env = env_of(&params)?;
-            let w = figures::passive(&params, &env, &out)?;
+            let env = env_of(params)?;
+            let w = figures::passive(params, &env, out)?;
             println!(
                 "passive knee walker: {} after {} steps, {:.3} m",
                 w.summary.outcome.name(),
@@ -440,78 +446,53 @@ fn run(cli: Cli) -> Result<()> {
                 w.summary.distance
             );
         }
-        Command::Train {
-            preset,
-            seeds,
-            episodes,
-            checkpoint_every,
-            resume,
-            force,
+        Command::Train(a) => train(cli, params, out, a)?,
+        Command::Gait(_)
+        | Command::Energy(_)
+        | Command::Slopes(_)
+        | Command::Disturbance { .. } => walk_experiment(cli, params, out)?,
+        Command::Reward => {
+            let files = qpdw_experiments::reward_landscape::write_fig3(&out.figures)?;
+            println!("wrote {}", staged.final_path(&files.svg).display());
+        }
+        Command::LimitCycle { .. } | Command::Continuation { .. } | Command::Basin { .. } => {
+            analysis(cli, params, out, staged)?
+        }
+        Command::Simulate {
+            variant,
+            theta,
+            omega,
+            state,
+            slope,
+            tau,
+            max_steps,
+            disturb_steps,
             json,
             accuracy,
-        } => {
-            let preset = Preset::from_name(preset).with_context(|| {
-                format!(
-                    "unknown preset `{preset}` (one of: {})",
-                    Preset::ALL.map(|p| p.name()).join(", ")
-                )
-            })?;
-            let cp_dir = cli.out.join("checkpoints");
-            let seed_list = limits::seed_range(cli.seed, *seeds)?;
-            checkpoint::prepare(&cp_dir, preset, &seed_list, *resume, *force)?;
-            let env = WalkerEnvConfig {
-                accuracy: accuracy.accuracy(),
-                ..env_of(&params)?
-            };
-            let model = learning::knee_free(&params)?;
-            let tc = TrainConfig {
-                preset,
-                episodes: *episodes,
-                env,
-                checkpoint_every: *checkpoint_every,
-            };
-            io::ensure_dir(&cp_dir)?;
-            let bar = qpdw_experiments::progress::bar(
-                (*seeds * *episodes) as u64,
-                preset.name(),
-                !cli.quiet && !json,
-            );
-            let runs =
-                learning::train_many(&model, &tc, &seed_list, Some(&cp_dir), &|| bar.inc(1))?;
-            bar.finish_and_clear();
-            let summary = figures::summarize_learning(&params, &tc, &runs)?;
-            figures::write_learning(preset, &runs, &summary, &out, true)?;
-            figures::fig8(
-                &[(preset, runs.clone())],
-                &out.figures.join("fig8_learning.svg"),
-            )?;
-            let report = qpdw_experiments::stability::train_report(&params, &tc, &runs)?;
-            if *json {
-                println!("{}", serde_json::to_string(&report)?);
-            } else {
-                for s in &report.seeds {
-                    println!(
-                        "seed {}: first 20-step episode {}, returned τ = {:?}: {} steps, spectral radius {}",
-                        s.seed,
-                        s.first_success.map_or("n/a".into(), |e| e.to_string()),
-                        s.tau,
-                        s.steps,
-                        s.spectral_radius
-                            .map_or("– (no gait)".into(), |r| format!("{r:.3}"))
-                    );
-                }
-                println!(
-                    "returned controller walks 50 steps: {} of {} seeds",
-                    report.seeds.iter().filter(|s| s.steps >= 50).count(),
-                    report.seeds.len()
-                );
-            }
-        }
+        } => simulate(
+            params,
+            (*variant, accuracy.accuracy()),
+            start_of(*theta, *omega, state.as_deref())?,
+            *slope,
+            tau.as_deref(),
+            *max_steps,
+            disturb_steps,
+            *json,
+        )?,
+        Command::Animate(args) => animate(params, args, cli.seed, &cli.out)?,
+        Command::Report { .. } => report_cmd(cli, params)?,
+    }
+    Ok(())
+}
+
+/// `qpdw gait`, `energy`, `slopes` and `disturbance`: walks of the learned controller.
+fn walk_experiment(cli: &Cli, params: &ModelParams, out: &Outputs) -> Result<()> {
+    match &cli.command {
         Command::Gait(args) | Command::Energy(args) => {
-            let env = env_of(&params)?;
-            let tau = learned_tau(&params, &env, args, cli.seed)?;
-            let w = figures::gait(&params, &env, tau, &out)?;
-            let e = walks::energy(&params, &w.summary);
+            let env = env_of(params)?;
+            let tau = learned_tau(params, &env, args, cli.seed)?;
+            let w = figures::gait(params, &env, tau, out)?;
+            let e = walks::energy(params, &w.summary);
             io::write_json_atomic(out.data.join("energy.json"), &e)?;
             println!(
                 "τ = {:?}: {} steps ({}), ⟨θ_n⟩ = {}, c_mt = {} (actuator {}, gravity {})",
@@ -525,9 +506,9 @@ fn run(cli: Cli) -> Result<()> {
             );
         }
         Command::Slopes(args) => {
-            let env = env_of(&params)?;
-            let tau = learned_tau(&params, &env, args, cli.seed)?;
-            let (main, _) = figures::slopes(&params, &env, tau, &out)?;
+            let env = env_of(params)?;
+            let tau = learned_tau(params, &env, args, cli.seed)?;
+            let (main, _) = figures::slopes(params, &env, tau, out)?;
             for r in main {
                 println!(
                     "ε = {:.2}: {} steps ({})",
@@ -538,9 +519,9 @@ fn run(cli: Cli) -> Result<()> {
             }
         }
         Command::Disturbance { gait, steps } => {
-            let env = env_of(&params)?;
-            let tau = learned_tau(&params, &env, gait, cli.seed)?;
-            let r = figures::disturbance(&params, &env, tau, steps, &out)?;
+            let env = env_of(params)?;
+            let tau = learned_tau(params, &env, gait, cli.seed)?;
+            let r = figures::disturbance(params, &env, tau, steps, out)?;
             println!(
                 "θ* = {:?}; recovery steps per push {:?}; mean {}",
                 r.theta_star,
@@ -548,18 +529,22 @@ fn run(cli: Cli) -> Result<()> {
                 r.mean_recovery.map_or("n/a".into(), |m| format!("{m:.2}"))
             );
         }
-        Command::Reward => {
-            let files = qpdw_experiments::reward_landscape::write_fig3(&out.figures)?;
-            println!("wrote {}", staged.final_path(&files.svg).display());
-        }
+        _ => {}
+    }
+    Ok(())
+}
+
+/// `qpdw limit-cycle`, `continuation` and `basin`: the gait-analysis experiments.
+fn analysis(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedDir) -> Result<()> {
+    match &cli.command {
         Command::LimitCycle { variant, tau } => {
             let fp = match variant {
                 VariantArg::Locked => {
                     gait_analysis::passive_limit_cycle(&params.check(Variant::KneeLocked)?)?
                 }
                 VariantArg::Free => {
-                    let env = env_of(&params)?;
-                    let tau = learned_tau(&params, &env, &GaitArgs { tau: tau.clone() }, cli.seed)?;
+                    let env = env_of(params)?;
+                    let tau = learned_tau(params, &env, &GaitArgs { tau: tau.clone() }, cli.seed)?;
                     gait_analysis::closed_loop_fixed_point(&params.check(Variant::KneeFree)?, tau)?
                 }
             };
@@ -584,7 +569,7 @@ fn run(cli: Cli) -> Result<()> {
                 settings.gait = GaitSpec::card_closed_loop(format!("closed loop, τ = {t:?}"), t);
             }
             settings.continuation.end = *to;
-            let r = run_continuation(&params, &settings, &out)?;
+            let r = run_continuation(params, &settings, out)?;
             for pd in &r.up.period_doublings {
                 println!(
                     "period doubling to period {} at slope {:.5} rad",
@@ -605,60 +590,107 @@ fn run(cli: Cli) -> Result<()> {
             settings.grid.theta.count = *n;
             settings.grid.omega.count = *n;
             settings.grid.max_steps = *max_steps;
-            let r = run_basin(&params, &settings, &out)?;
+            let r = run_basin(params, &settings, out)?;
             println!("{:?}", r.basin.counts);
             let svg = staged.final_path(&out.figures.join("basin.svg"));
             println!("wrote {}", svg.display());
         }
-        Command::Simulate {
-            variant,
-            theta,
-            omega,
-            state,
-            slope,
-            tau,
-            max_steps,
-            disturb_steps,
-            json,
-            accuracy,
-        } => simulate(
-            &params,
-            (*variant, accuracy.accuracy()),
-            start_of(*theta, *omega, state.as_deref())?,
-            *slope,
-            tau.as_deref(),
-            *max_steps,
-            disturb_steps,
-            *json,
-        )?,
-        Command::Animate(args) => animate(&params, args, cli.seed, &cli.out)?,
-        Command::Report {
-            dir,
-            seeds,
-            episodes,
-            presets,
-        } => {
-            let presets = match presets {
-                None => Preset::ALL.to_vec(),
-                Some(names) => names
-                    .iter()
-                    .map(|n| Preset::from_name(n).with_context(|| format!("unknown preset `{n}`")))
-                    .collect::<Result<Vec<_>>>()?,
-            };
-            let config = ReportConfig {
-                dir: dir.clone(),
-                seeds: *seeds,
-                base_seed: cli.seed,
-                episodes: *episodes,
-                presets,
-                progress: !cli.quiet,
-                ..ReportConfig::default()
-            };
-            let path = report::run(&params, &config)?;
-            println!("wrote {}", path.display());
-        }
+        _ => {}
     }
-    staged.commit()?;
+    Ok(())
+}
+
+/// `qpdw report`: every experiment, written to DIR/results.md with figures and data.
+fn report_cmd(cli: &Cli, params: &ModelParams) -> Result<()> {
+    let Command::Report {
+        dir,
+        seeds,
+        episodes,
+        presets,
+    } = &cli.command
+    else {
+        return Ok(());
+    };
+    let presets = match presets {
+        None => Preset::ALL.to_vec(),
+        Some(names) => names
+            .iter()
+            .map(|n| Preset::from_name(n).with_context(|| format!("unknown preset `{n}`")))
+            .collect::<Result<Vec<_>>>()?,
+    };
+    let config = ReportConfig {
+        dir: dir.clone(),
+        seeds: *seeds,
+        base_seed: cli.seed,
+        episodes: *episodes,
+        presets,
+        progress: !cli.quiet,
+        ..ReportConfig::default()
+    };
+    let path = report::run(params, &config)?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+/// `qpdw train`: trains the seeds (checkpointed), writes the learning data and Fig. 8,
+/// and prints what each seed's learner returns (text, or one JSON object).
+fn train(cli: &Cli, params: &ModelParams, out: &Outputs, a: &TrainArgs) -> Result<()> {
+    let preset = Preset::from_name(&a.preset).with_context(|| {
+        format!(
+            "unknown preset `{}` (one of: {})",
+            a.preset,
+            Preset::ALL.map(|p| p.name()).join(", ")
+        )
+    })?;
+    let cp_dir = cli.out.join("checkpoints");
+    let seed_list = limits::seed_range(cli.seed, a.seeds)?;
+    checkpoint::prepare(&cp_dir, preset, &seed_list, a.resume, a.force)?;
+    let env = WalkerEnvConfig {
+        accuracy: a.accuracy.accuracy(),
+        ..env_of(params)?
+    };
+    let model = learning::knee_free(params)?;
+    let tc = TrainConfig {
+        preset,
+        episodes: a.episodes,
+        env,
+        checkpoint_every: a.checkpoint_every,
+    };
+    io::ensure_dir(&cp_dir)?;
+    let bar = qpdw_experiments::progress::bar(
+        (a.seeds * a.episodes) as u64,
+        preset.name(),
+        !cli.quiet && !a.json,
+    );
+    let runs = learning::train_many(&model, &tc, &seed_list, Some(&cp_dir), &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let summary = figures::summarize_learning(params, &tc, &runs)?;
+    figures::write_learning(preset, &runs, &summary, out, true)?;
+    figures::fig8(
+        &[(preset, runs.clone())],
+        &out.figures.join("fig8_learning.svg"),
+    )?;
+    let report = qpdw_experiments::stability::train_report(params, &tc, &runs)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        for s in &report.seeds {
+            println!(
+                "seed {}: first 20-step episode {}, returned τ = {:?}: {} steps, spectral radius {}",
+                s.seed,
+                s.first_success.map_or("n/a".into(), |e| e.to_string()),
+                s.tau,
+                s.steps,
+                s.spectral_radius
+                    .map_or("– (no gait)".into(), |r| format!("{r:.3}"))
+            );
+        }
+        println!(
+            "returned controller walks 50 steps: {} of {} seeds",
+            report.seeds.iter().filter(|s| s.steps >= 50).count(),
+            report.seeds.len()
+        );
+    }
     Ok(())
 }
 
