@@ -191,6 +191,7 @@ impl ModelParams {
             path: path.display().to_string(),
             message: e.to_string(),
         };
+        refuse_pipe(path).map_err(io_err)?;
         let file = std::fs::File::open(path).map_err(io_err)?;
         let mut bytes = Vec::new();
         file.take(MAX_PARAMS_FILE_BYTES + 1)
@@ -417,6 +418,26 @@ fn check_segment(name: &'static str, s: &Segment) -> Result<(), ParamsError> {
     Ok(())
 }
 
+/// Refuses a named pipe or socket before it is opened: opening a FIFO blocks until a
+/// writer appears, which could be never (a regular file, `/dev/zero` or `/dev/stdin`
+/// redirected from a file are read, up to the size limit).
+pub fn refuse_pipe(path: &Path) -> std::io::Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let kind = std::fs::metadata(path)?.file_type();
+        if kind.is_fifo() || kind.is_socket() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "is a named pipe or socket, not a file (reading it could block forever)",
+            ));
+        }
+    }
+    #[cfg(not(unix))]
+    let _ = path;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -476,6 +497,24 @@ mod tests {
             slope: 0.05,
         });
         assert!(compass.check(Variant::KneeLocked).is_ok());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_named_pipe_is_refused_without_blocking() {
+        let fifo = std::env::temp_dir().join(format!("qpdw-params-fifo-{}", std::process::id()));
+        let _ = std::fs::remove_file(&fifo);
+        let made = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap();
+        assert!(made.success(), "mkfifo must work on a unix test machine");
+        let err = ModelParams::from_json_file(&fifo).unwrap_err();
+        let _ = std::fs::remove_file(&fifo);
+        assert!(
+            matches!(&err, ParamsError::Io { message, .. } if message.contains("named pipe")),
+            "{err}"
+        );
     }
 
     #[cfg(unix)]

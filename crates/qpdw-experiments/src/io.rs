@@ -188,6 +188,7 @@ pub fn read_json<T: DeserializeOwned>(path: impl AsRef<Path>) -> Result<T, IoErr
 pub fn read_bytes_limited(path: impl AsRef<Path>, limit: u64) -> Result<Vec<u8>, IoError> {
     use std::io::Read;
     let path = path.as_ref();
+    biped_dynamics::params::refuse_pipe(path).map_err(|e| io_err(path, e))?;
     let file = File::open(path).map_err(|e| io_err(path, e))?;
     let mut bytes = Vec::new();
     file.take(limit.saturating_add(1))
