@@ -305,6 +305,80 @@ fn radius_objective(
     Ok(stability::gait_of(model, tau)?.map_or(5.0, |g| g.spectral_radius))
 }
 
+/// Relative initial simplex size of [`polish`] (of the box width per component): a local
+/// search around the learned controller, not a new global one.
+pub const POLISH_STEP: f64 = 0.03;
+
+/// The model-based polish of a learned controller: Nelder–Mead on the spectral radius
+/// among τ that walk the 50-step cap ([`radius_objective`]), from `tau` with an initial
+/// simplex of [`POLISH_STEP`] × the box width, `iterations` iterations. Returns `tau`
+/// itself unless a walking τ of smaller radius was found (a `tau` that does not walk the
+/// cap is returned unchanged: the polish does not do the learning).
+pub fn polish(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    tau: [f64; 4],
+    iterations: usize,
+) -> Result<[f64; 4], ExperimentError> {
+    let mut f = |x: [f64; 4]| radius_objective(model, env, x);
+    let at_start = f(tau)?;
+    if at_start >= 10.0 || clamp_box(tau) != tau {
+        return Ok(tau);
+    }
+    let step: [f64; 4] =
+        std::array::from_fn(|i| POLISH_STEP * (SEARCH_BOX[i][1] - SEARCH_BOX[i][0]));
+    let (x, v) = nelder_mead(&mut f, tau, step, iterations)?;
+    Ok(if v < at_start { clamp_box(x) } else { tau })
+}
+
+/// Nelder–Mead minimisation of `f` from `start` (simplex: start and start + step_i e_i),
+/// `iterations` iterations; the best vertex and its value.
+fn nelder_mead(
+    f: &mut dyn FnMut([f64; 4]) -> Result<f64, ExperimentError>,
+    start: [f64; 4],
+    step: [f64; 4],
+    iterations: usize,
+) -> Result<([f64; 4], f64), ExperimentError> {
+    let mut simplex: Vec<([f64; 4], f64)> = Vec::with_capacity(5);
+    simplex.push((start, f(start)?));
+    for i in 0..4 {
+        let mut x = start;
+        x[i] += step[i];
+        let v = f(x)?;
+        simplex.push((x, v));
+    }
+    for _ in 0..iterations {
+        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let c: [f64; 4] =
+            std::array::from_fn(|i| simplex[..4].iter().map(|p| p.0[i]).sum::<f64>() / 4.0);
+        let worst = simplex[4];
+        let at = |t: f64| -> [f64; 4] { std::array::from_fn(|i| c[i] + t * (worst.0[i] - c[i])) };
+        let xr = at(-1.0);
+        let fr = f(xr)?;
+        if fr < simplex[0].1 {
+            let xe = at(-2.0);
+            let fe = f(xe)?;
+            simplex[4] = if fe < fr { (xe, fe) } else { (xr, fr) };
+        } else if fr < simplex[3].1 {
+            simplex[4] = (xr, fr);
+        } else {
+            let xc = at(0.5);
+            let fc = f(xc)?;
+            if fc < worst.1 {
+                simplex[4] = (xc, fc);
+            } else {
+                let x0 = simplex[0].0;
+                for p in simplex.iter_mut().skip(1) {
+                    p.0 = std::array::from_fn(|i| x0[i] + 0.5 * (p.0[i] - x0[i]));
+                    p.1 = f(p.0)?;
+                }
+            }
+        }
+    }
+    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+    Ok(simplex[0])
+}
+
 /// Nelder–Mead (standard coefficients 1, 2, ½, ½) on the spectral radius from each start,
 /// `iterations` iterations per start; the best result over the starts.
 pub fn most_stable(
@@ -316,51 +390,15 @@ pub fn most_stable(
     let model = params.check(Variant::KneeFree)?;
     let mut evaluations = 0usize;
     let mut best: Option<(f64, [f64; 4])> = None;
+    let step: [f64; 4] = std::array::from_fn(|i| 0.1 * (SEARCH_BOX[i][1] - SEARCH_BOX[i][0]));
     for &start in starts {
         let mut f = |x: [f64; 4]| {
             evaluations += 1;
             radius_objective(&model, env, x)
         };
-        let mut simplex: Vec<([f64; 4], f64)> = Vec::with_capacity(5);
-        simplex.push((start, f(start)?));
-        for i in 0..4 {
-            let mut x = start;
-            x[i] += 0.1 * (SEARCH_BOX[i][1] - SEARCH_BOX[i][0]);
-            let v = f(x)?;
-            simplex.push((x, v));
-        }
-        for _ in 0..iterations {
-            simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-            let c: [f64; 4] =
-                std::array::from_fn(|i| simplex[..4].iter().map(|p| p.0[i]).sum::<f64>() / 4.0);
-            let worst = simplex[4];
-            let at =
-                |t: f64| -> [f64; 4] { std::array::from_fn(|i| c[i] + t * (worst.0[i] - c[i])) };
-            let xr = at(-1.0);
-            let fr = f(xr)?;
-            if fr < simplex[0].1 {
-                let xe = at(-2.0);
-                let fe = f(xe)?;
-                simplex[4] = if fe < fr { (xe, fe) } else { (xr, fr) };
-            } else if fr < simplex[3].1 {
-                simplex[4] = (xr, fr);
-            } else {
-                let xc = at(0.5);
-                let fc = f(xc)?;
-                if fc < worst.1 {
-                    simplex[4] = (xc, fc);
-                } else {
-                    let x0 = simplex[0].0;
-                    for p in simplex.iter_mut().skip(1) {
-                        p.0 = std::array::from_fn(|i| x0[i] + 0.5 * (p.0[i] - x0[i]));
-                        p.1 = f(p.0)?;
-                    }
-                }
-            }
-        }
-        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-        if best.is_none_or(|(b, _)| simplex[0].1 < b) {
-            best = Some((simplex[0].1, clamp_box(simplex[0].0)));
+        let (x, v) = nelder_mead(&mut f, start, step, iterations)?;
+        if best.is_none_or(|(b, _)| v < b) {
+            best = Some((v, clamp_box(x)));
         }
     }
     let (_, tau) = best.ok_or(ExperimentError::Config {

@@ -161,6 +161,10 @@ impl Preset {
             learner: self.config(),
             regularity,
             selection,
+            evaluation: match self {
+                Preset::Stable => EvaluationConfig::stable(),
+                _ => EvaluationConfig::default(),
+            },
         }
     }
 }
@@ -176,6 +180,81 @@ pub struct LearnerSpec {
     /// Periodic evaluation, best-controller selection and restarts (`None`: the learner
     /// returns its final τ̄).
     pub selection: Option<SelectionConfig>,
+    /// How the selection scores a candidate τ̄ ([`score_controller`]) and whether the
+    /// selected τ̄ is polished after training (only used with `selection`).
+    #[serde(default)]
+    pub evaluation: EvaluationConfig,
+}
+
+/// The weights of [`score_controller`] and the optional model-based polish of the selected
+/// controller.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvaluationConfig {
+    /// Score weight of surviving the pushes.
+    pub pushed_weight: f64,
+    /// Score weight of a fast recovery.
+    pub recovery_weight: f64,
+    /// Score weight of a small spectral radius.
+    pub radius_weight: f64,
+    /// Spectral radius at and below which the radius term is full (0: every decrease of
+    /// ρ down to 0 still counts).
+    pub saturating_radius: f64,
+    /// Nelder–Mead iterations on the spectral radius from the selected τ̄ after training
+    /// (0: none; the returned controller is then the learner's own).
+    pub polish_iterations: usize,
+}
+
+impl Default for EvaluationConfig {
+    /// The first stable learner's weights (0.2, 0.5, 0.29, ρ_s = 0.5), no polish.
+    fn default() -> Self {
+        EvaluationConfig {
+            pushed_weight: SCORE_PUSHED,
+            recovery_weight: SCORE_RECOVERY,
+            radius_weight: SCORE_RADIUS,
+            saturating_radius: SATURATING_RADIUS,
+            polish_iterations: 0,
+        }
+    }
+}
+
+impl EvaluationConfig {
+    /// The stable preset's evaluation.
+    pub fn stable() -> Self {
+        EvaluationConfig::default()
+    }
+
+    /// Validates the weights: each finite and ≥ 0, summing to less than 1 (so one more
+    /// step walked always outranks them), and 0 ≤ ρ_s < 1.
+    pub fn check(&self) -> Result<(), ExperimentError> {
+        let weights = [
+            ("evaluation.pushed_weight", self.pushed_weight),
+            ("evaluation.recovery_weight", self.recovery_weight),
+            ("evaluation.radius_weight", self.radius_weight),
+        ];
+        for (field, w) in weights {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(ExperimentError::Config {
+                    field,
+                    reason: format!("{w} is not a finite weight ≥ 0"),
+                });
+            }
+        }
+        let sum: f64 = weights.iter().map(|w| w.1).sum();
+        if sum >= 1.0 {
+            return Err(ExperimentError::Config {
+                field: "evaluation.radius_weight",
+                reason: format!("the three weights sum to {sum}, not below 1"),
+            });
+        }
+        if !(0.0..1.0).contains(&self.saturating_radius) {
+            return Err(ExperimentError::Config {
+                field: "evaluation.saturating_radius",
+                reason: format!("{} is not in [0, 1)", self.saturating_radius),
+            });
+        }
+        Ok(())
+    }
 }
 
 /// Settings of a training run.
@@ -249,6 +328,10 @@ pub struct SeedRun {
     /// Exploration restarts.
     #[serde(default)]
     pub restarts: usize,
+    /// The learner's own selected τ̄ when a model-based polish changed it
+    /// ([`EvaluationConfig::polish_iterations`]; `returned` is then the polished one).
+    #[serde(default)]
+    pub unpolished: Option<[f64; 4]>,
 }
 
 impl SeedRun {
@@ -317,7 +400,7 @@ pub fn train_seed(
             .save(p)?;
         }
     }
-    Ok(state.finish())
+    state.finish(model, &config.env)
 }
 
 /// Trains one seed with an explicit [`LearnerSpec`] (no checkpoints); `config.preset`
@@ -333,7 +416,7 @@ pub fn train_spec(
     while state.run.episodes.len() < config.episodes {
         state.episode(model, config)?;
     }
-    Ok(state.finish())
+    state.finish(model, &config.env)
 }
 
 /// A training run in progress: learner, environment, history and selection.
@@ -343,6 +426,7 @@ struct TrainingState {
     run: SeedRun,
     selector: Option<Selector<4>>,
     failures_before: usize,
+    evaluation: EvaluationConfig,
 }
 
 impl TrainingState {
@@ -357,6 +441,7 @@ impl TrainingState {
             regularity: spec.regularity,
             ..config.env
         };
+        spec.evaluation.check()?;
         let env = WalkerEnv::new(model.clone(), env_config)?;
         let fresh_selector = || {
             spec.selection
@@ -377,6 +462,7 @@ impl TrainingState {
                     returned_episode: None,
                     evaluations: Vec::new(),
                     restarts: 0,
+                    unpolished: None,
                 },
                 fresh_selector()?,
             ),
@@ -388,6 +474,7 @@ impl TrainingState {
             failures_before: run.numerical_failures,
             run,
             selector,
+            evaluation: spec.evaluation,
         })
     }
 
@@ -403,7 +490,8 @@ impl TrainingState {
         {
             let mean = self.learner.mean_action();
             let best = sel.best().map(|b| b.score);
-            let mut score = score_controller(model, &config.env, mean, best)?;
+            let mut score =
+                score_controller_with(model, &config.env, &self.evaluation, mean, best)?;
             score.episode = done as usize;
             sel.offer(Candidate {
                 episode: done,
@@ -423,18 +511,28 @@ impl TrainingState {
         Ok(())
     }
 
-    fn finish(mut self) -> SeedRun {
+    /// The returned controller: the best evaluated τ̄ (polished if the spec says so), else
+    /// the final τ̄.
+    fn finish(mut self, model: &Model, env: &WalkerEnvConfig) -> Result<SeedRun, ExperimentError> {
         match self.selector.as_ref().and_then(|s| s.best()) {
             Some(best) => {
                 self.run.returned = best.mean;
                 self.run.returned_episode = Some(best.episode as usize);
+                let iterations = self.evaluation.polish_iterations;
+                if iterations > 0 {
+                    let polished = crate::baselines::polish(model, env, best.mean, iterations)?;
+                    if polished != best.mean {
+                        self.run.unpolished = Some(best.mean);
+                        self.run.returned = polished;
+                    }
+                }
             }
             None => {
                 self.run.returned = self.learner.mean_action();
                 self.run.returned_episode = None;
             }
         }
-        self.run
+        Ok(self.run)
     }
 }
 
@@ -496,6 +594,17 @@ pub fn score_controller(
     mean: [f64; 4],
     best: Option<f64>,
 ) -> Result<ControllerScore, ExperimentError> {
+    score_controller_with(model, env, &EvaluationConfig::default(), mean, best)
+}
+
+/// [`score_controller`] with explicit weights (the spec's [`EvaluationConfig`]).
+pub fn score_controller_with(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    weights: &EvaluationConfig,
+    mean: [f64; 4],
+    best: Option<f64>,
+) -> Result<ControllerScore, ExperimentError> {
     // The pushed walk is the undisturbed one up to the first push: it continues from a
     // copy of the undisturbed episode at that step instead of walking it twice.
     let tau = ControlVector::from_array(mean)?;
@@ -536,16 +645,16 @@ pub fn score_controller(
     let cost = costs.iter().sum::<f64>() / costs.len() as f64;
     score.pushed_steps = Some(pushed.steps_walked);
     score.recovery_cost = Some(cost);
-    score.score += SCORE_PUSHED * pushed.steps_walked as f64 / PUSHED_CAP as f64
-        + SCORE_RECOVERY * (RECOVERY_CAP - cost) / (RECOVERY_CAP - 1.0);
-    if best.is_some_and(|b| score.score + SCORE_RADIUS <= b) {
+    score.score += weights.pushed_weight * pushed.steps_walked as f64 / PUSHED_CAP as f64
+        + weights.recovery_weight * (RECOVERY_CAP - cost) / (RECOVERY_CAP - 1.0);
+    if best.is_some_and(|b| score.score + weights.radius_weight <= b) {
         return Ok(score);
     }
     let rho = crate::stability::gait_of(model, mean)?.map(|g| g.spectral_radius);
     score.spectral_radius = rho;
-    score.score += SCORE_RADIUS
+    score.score += weights.radius_weight
         * rho.map_or(0.0, |r| {
-            ((1.0 - r) / (1.0 - SATURATING_RADIUS)).clamp(0.0, 1.0)
+            ((1.0 - r) / (1.0 - weights.saturating_radius)).clamp(0.0, 1.0)
         });
     Ok(score)
 }
@@ -587,6 +696,21 @@ pub fn train_many(
     seeds
         .par_iter()
         .map(|&s| train_seed(model, config, s, checkpoint_dir, on_episode))
+        .collect()
+}
+
+/// Trains every seed with an explicit [`LearnerSpec`] ([`train_spec`]) in parallel, in
+/// seed order (identical for any thread count): the tuning entry point.
+pub fn train_spec_many(
+    model: &Model,
+    spec: &LearnerSpec,
+    config: &TrainConfig,
+    seeds: &[u64],
+) -> Result<Vec<SeedRun>, ExperimentError> {
+    crate::limits::train(seeds.len(), config.episodes, 0, 1)?;
+    seeds
+        .par_iter()
+        .map(|&s| train_spec(model, spec, config, s))
         .collect()
 }
 
