@@ -8,7 +8,7 @@
 //!
 //! This example demonstrates: stage 1 (finding ωˢ with the knee-locked walker), online
 //! learning of the intermittent controller's τ̄ with `pg-rl` on the knee-free walker
-//! (evaluating τ̄ every 20 episodes and keeping the best), and the deterministic
+//! (evaluating τ̄ every 10 episodes and keeping the best), and the deterministic
 //! evaluation of the returned gait (steps, ⟨θ_n⟩, c_mt, spectral radius of the
 //! step-to-step map, recovery after the card's pushes) with the figures of Fig. 8–10, and the
 //! returned gait animated (`figures/learned_gait.html`, a viewer to open in a browser,

@@ -5,12 +5,13 @@
 //! to the `recommended` preset (the cost criterion: ≤ 1.5×).
 //!
 //! ```sh
-//! cargo run --release --example tune_learner [-- [--episodes N] [--basin N] [--variants A,B,..]]
+//! cargo run --release --example tune_learner [-- [--episodes N] [--basin N] [--variants A,B,..] [--detail]]
 //! ```
 //!
 //! `--basin 0` skips the basin scans (the slow part: N × N starts per seed; the report's
-//! grid is 60). Variants: `recommended`, `stable` (the preset), and the measured
-//! alternatives listed by `--variants help`. Training runs on one thread (timed); the
+//! grid is 60). Variants: `recommended`, `stable` (the preset), `stable-r1` (the first
+//! round's), `polish` (stable + a Nelder–Mead polish on ρ), and `x:KEY=V/KEY=V..`, the
+//! stable preset with changed settings (see `custom`). `--detail` prints every seed. Training runs on one thread (timed); the
 //! judging runs on all threads. Results are deterministic by seed; the times are not.
 
 use std::time::Instant;
@@ -19,107 +20,62 @@ use qpdw::biped_dynamics::ModelParams;
 use qpdw::qpdw_control::WalkerEnvConfig;
 use qpdw::qpdw_experiments::learning::{self, EvaluationConfig, LearnerSpec, Preset, TrainConfig};
 use qpdw::qpdw_experiments::stability::{self, PresetStudy};
+use qpdw::qpdw_experiments::stage1;
 
-/// The named variants: the presets and the alternatives measured against them.
+/// A variant of the stable preset from `key=value` pairs separated by `/` (after `x:`):
+/// `alpha` (α_p), `amp`, `dur`, `knee` (learning-rate multipliers), `push`, `rec`, `rad`
+/// (score weights), `sat` (ρ_s), `polish` (iterations), `pushes` (count), `every` (evaluation period).
+fn custom(text: &str) -> Option<(Preset, LearnerSpec)> {
+    let mut s = Preset::Stable.spec();
+    for pair in text.split('/') {
+        let (k, v) = pair.split_once('=')?;
+        let v: f64 = v.parse().ok()?;
+        let e = &mut s.evaluation;
+        match k {
+            "alpha" => s.learner.alpha_p = v,
+            "amp" => s.learner.lr_scale[0] = v,
+            "dur" => s.learner.lr_scale[1] = v,
+            "knee" => {
+                s.learner.lr_scale[2] = v;
+                s.learner.lr_scale[3] = v;
+            }
+            "push" => e.pushed_weight = v,
+            "rec" => e.recovery_weight = v,
+            "rad" => e.radius_weight = v,
+            "sat" => e.saturating_radius = v,
+            "polish" => e.polish_iterations = v as usize,
+            "pushes" => e.push_count = v as usize,
+            "every" => s.selection.as_mut()?.every = v as u64,
+            _ => return None,
+        }
+    }
+    Some((Preset::Stable, s))
+}
+
+/// The named variants: the presets, the first round's stable preset and the polish.
 fn variant(name: &str) -> Option<(Preset, LearnerSpec)> {
+    if let Some(text) = name.strip_prefix("x:") {
+        return custom(text);
+    }
     let stable = Preset::Stable.spec();
-    let with = |evaluation: EvaluationConfig| LearnerSpec {
-        evaluation,
-        ..stable.clone()
-    };
-    let first = EvaluationConfig::default();
     Some(match name {
         "recommended" => (Preset::Recommended, Preset::Recommended.spec()),
-        "stable" => (Preset::Stable, stable.clone()),
-        // The first round's stable preset: weights 0.2 / 0.5 / 0.29, ρ_s = 0.5, no polish.
-        "stable-r1" => (Preset::Stable, with(first)),
-        // ρ weighted more strongly and not saturating at 0.5.
-        "radius" => (
-            Preset::Stable,
-            with(EvaluationConfig {
-                pushed_weight: 0.1,
-                recovery_weight: 0.3,
-                radius_weight: 0.59,
-                saturating_radius: 0.0,
-                ..first
-            }),
-        ),
-        // The first round's selection, then a model-based polish.
-        "polish" => (
-            Preset::Stable,
-            with(EvaluationConfig {
-                polish_iterations: 20,
-                ..first
-            }),
-        ),
-        "radius-polish" => (
-            Preset::Stable,
-            with(EvaluationConfig {
-                pushed_weight: 0.1,
-                recovery_weight: 0.3,
-                radius_weight: 0.59,
-                saturating_radius: 0.0,
-                polish_iterations: 20,
-            }),
-        ),
-        "hip-amp3" => (Preset::Stable, {
-            let mut s = stable.clone();
-            s.learner.lr_scale[0] = 3.0;
-            s
-        }),
-        "restart100" => (Preset::Stable, {
-            let mut s = stable.clone();
-            if let Some(sel) = s.selection.as_mut() {
-                sel.patience = Some(100);
-            }
-            s
-        }),
-        "warm" => (Preset::Stable, {
-            let mut s = stable.clone();
-            s.learner.policy.initial_mean = [0.5, 0.1, 0.2, 0.1];
-            s
-        }),
-        "warm-alpha3" => (Preset::Stable, {
-            let mut s = stable.clone();
-            s.learner.policy.initial_mean = [0.5, 0.1, 0.2, 0.1];
-            s.learner.alpha_p = 0.3;
-            s
-        }),
-        "warm-small" => (Preset::Stable, {
-            let mut s = stable.clone();
-            s.learner.policy.initial_mean = [0.3, 0.05, 0.15, 0.1];
-            s
-        }),
-        "alpha3-hip3" => (Preset::Stable, {
-            let mut s = stable.clone();
-            s.learner.alpha_p = 0.3;
-            s.learner.lr_scale[0] = 3.0;
-            s
-        }),
-        "alpha3" => (Preset::Stable, {
-            let mut s = stable.clone();
-            s.learner.alpha_p = 0.3;
-            s
-        }),
+        "stable" => (Preset::Stable, stable),
+        // The first round's stable preset (measured on revision 3): α_p = 0.15, rates
+        // (1, 3, 0.3, 0.3), evaluation every 20 episodes, weights 0.2 / 0.5 / 0.29 with
+        // ρ_s = 0.5 and two pushes.
+        "stable-r1" => custom("alpha=0.15/amp=1/knee=0.3/every=20").map(|(p, mut s)| {
+            s.evaluation = EvaluationConfig::default();
+            (p, s)
+        })?,
+        // The stable preset, then a model-based polish of the selected τ̄ (20 Nelder–Mead
+        // iterations on ρ).
+        "polish" => custom("polish=20")?,
         _ => return None,
     })
 }
 
-const VARIANTS: [&str; 13] = [
-    "warm-alpha3",
-    "warm-small",
-    "alpha3-hip3",
-    "hip-amp3",
-    "restart100",
-    "warm",
-    "alpha3",
-    "recommended",
-    "stable",
-    "stable-r1",
-    "radius",
-    "polish",
-    "radius-polish",
-];
+const VARIANTS: [&str; 4] = ["recommended", "stable", "stable-r1", "polish"];
 
 fn cell(x: Option<f64>, digits: usize) -> String {
     x.map_or("—".into(), |v| format!("{v:.digits$}"))
@@ -158,7 +114,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let params = ModelParams::default();
     let model = learning::knee_free(&params)?;
-    let env = WalkerEnvConfig::default();
+    // The start (θˢ, ωˢ) of `qpdw train` and the report: stage 1's ωˢ.
+    let s1 = stage1::run(&params, &stage1::Stage1Config::default())?;
+    let env = WalkerEnvConfig {
+        omega0: s1.best.omega,
+        ..WalkerEnvConfig::default()
+    };
     let grid = (basin > 0).then(|| stability::basin_grid(basin));
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     let sets: [(&str, Vec<u64>); 2] = [
@@ -166,9 +127,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("100..115", (100..116).collect()),
     ];
     println!(
-        "{episodes} episodes, basin grid {basin}×{basin}; time = training on one thread\n\n\
+        "{episodes} episodes, ωˢ = {:.1}°/s (stage 1), basin grid {basin}×{basin}; time = \
+         training on one thread\n\n\
          | variant | seeds | walks 50 | median ρ | mean recovery | median basin % | time s | × recommended |\n\
-         |---|---|---|---|---|---|---|---|"
+         |---|---|---|---|---|---|---|---|",
+        env.omega0.to_degrees()
     );
     for (label, seeds) in &sets {
         let mut base = None;

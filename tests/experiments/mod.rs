@@ -54,7 +54,7 @@ fn bits(runs: &[SeedRun]) -> Vec<u64> {
 #[test]
 fn training_is_identical_for_any_thread_count() {
     let model = learning::knee_free(&ModelParams::default()).unwrap();
-    // 21 episodes: the stable preset's first evaluation (after 20) is compared too.
+    // 21 episodes: the stable preset's first evaluations (after 10 and 20) are compared too.
     let cfg = config(21, 0);
     let seeds = [3, 4, 5];
     let run_with = |threads: usize| {
@@ -83,7 +83,7 @@ fn resume_after_a_kill_equals_an_uninterrupted_run() {
     let _ = std::fs::remove_file(&path);
 
     // "Kill" the run after 22 episodes: the last checkpoint is at episode 20, right
-    // after the stable preset's first evaluation (its selector state is in it).
+    // after one of the stable preset's evaluations (its selector state is in it).
     let count = std::sync::atomic::AtomicUsize::new(0);
     let killed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         learning::train_seed(&model, &cfg, 9, Some(&dir), &|| {
@@ -102,7 +102,10 @@ fn resume_after_a_kill_equals_an_uninterrupted_run() {
     let resumed = learning::train_seed(&model, &cfg, 9, Some(&dir), &|| {}).unwrap();
     let fresh = learning::train_seed(&model, &cfg, 9, None, &|| {}).unwrap();
     assert_eq!(resumed.episodes.len(), 25);
-    assert_eq!(resumed.evaluations.len(), 1);
+    assert_eq!(
+        resumed.evaluations.len(),
+        25 / learning::STABLE_EVALUATE_EVERY as usize
+    );
     assert_eq!(bits(&[resumed]), bits(&[fresh]));
     let _ = std::fs::remove_dir_all(&dir);
 }

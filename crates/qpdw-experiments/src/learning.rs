@@ -39,21 +39,32 @@ pub enum Preset {
     /// as the moving-average episode length grows from 4 towards 12 steps) and knee
     /// learning rates × 0.3.
     Recommended,
-    /// The stable learner (issue 10; the default): `recommended` with τ̄_HipDur learning
-    /// [`STABLE_HIP_DURATION_RATE`]× faster (which leaves the stumbling optimum of a short
-    /// hip pulse), and a deterministic evaluation of τ̄ every [`STABLE_EVALUATE_EVERY`]
-    /// episodes that keeps the best controller, scored by [`score_controller`]: steps
-    /// walked (cap 50), then survival of the card's pushes, recovery from them and the
-    /// gait's spectral radius. Reward weight κ = [`STABLE_REGULARITY`] (the paper's) and
-    /// no restarts ([`STABLE_PATIENCE`]): both were measured and did not help (see
-    /// docs/results.md).
+    /// The stable learner (issue 10; the default): `recommended` with α_p =
+    /// [`STABLE_ALPHA_P`], the hip learning rates × [`STABLE_HIP_AMPLITUDE_RATE`] and
+    /// × [`STABLE_HIP_DURATION_RATE`] and the knee rates × [`STABLE_KNEE_RATE`] (which
+    /// leave the stumbling optimum of a weak, short hip pulse), and a deterministic
+    /// evaluation of τ̄ every [`STABLE_EVALUATE_EVERY`] episodes that keeps the best
+    /// controller, scored by [`score_controller_with`] with [`EvaluationConfig::stable`]:
+    /// steps walked (cap 50), then recovery from the card's four pushes, the gait's
+    /// spectral radius and survival of the pushes. Reward weight κ = [`STABLE_REGULARITY`]
+    /// (the paper's) and no restarts ([`STABLE_PATIENCE`]): both were measured and did
+    /// not help (docs/results-notes.md). The returned controller is the learner's own (no
+    /// model-based polish).
     Stable,
 }
 
 /// The stable preset's regularity weight κ of the reward (the paper's is 1).
 pub const STABLE_REGULARITY: f64 = 1.0;
-/// The stable preset evaluates τ̄ after every this many episodes.
-pub const STABLE_EVALUATE_EVERY: u64 = 20;
+/// The stable preset evaluates τ̄ after every this many episodes (20 walked 14–15 of 16
+/// seeds, 10 walks 15–16: a walking τ̄ the learner passes through is caught more often).
+pub const STABLE_EVALUATE_EVERY: u64 = 10;
+/// The stable preset's policy learning rate α_p (the recommended one's is 0.15).
+pub const STABLE_ALPHA_P: f64 = 0.3;
+/// The stable preset's learning-rate multiplier of τ̄_HipAmp (the recommended one's is 1).
+pub const STABLE_HIP_AMPLITUDE_RATE: f64 = 3.0;
+/// The stable preset's learning-rate multiplier of both knee torques (the recommended
+/// one's is 0.3).
+pub const STABLE_KNEE_RATE: f64 = 1.0;
 /// The stable preset restarts after this many episodes without a better evaluation.
 pub const STABLE_PATIENCE: Option<u64> = None;
 /// The stable preset's learning-rate multiplier of τ̄_HipDur (the recommended one's is 1).
@@ -101,8 +112,9 @@ impl Preset {
                 "natural-bounded, α_p = 0.15, adaptive σ (episode-length driven), knee rates × 0.3"
             }
             Preset::Stable => {
-                "recommended + τ̄_HipDur rate × 3 + evaluation every 20 episodes keeping the best \
-                 τ̄ (steps, then pushes: survival, recovery; spectral radius) (the default)"
+                "recommended with α_p = 0.3, hip rates × 3, knee rates × 1 + evaluation every 10 \
+                 episodes keeping the best τ̄ (steps, then recovery from 4 pushes, spectral \
+                 radius, survival) (the default)"
             }
         }
     }
@@ -127,9 +139,16 @@ impl Preset {
                     c.alpha_p = 0.15;
                     c.lr_scale = [1.0, 1.0, 0.3, 0.3];
                     if self == Preset::Stable {
-                        // The hip pulse's duration learns 3× faster: seeds no longer stay
-                        // in the stumbling optimum of a short pulse (τ_HipDur 0.03–0.06 s).
-                        c.lr_scale[1] = STABLE_HIP_DURATION_RATE;
+                        // On the revision-4 walker τ̄ = 0 scuffs after one step: with the
+                        // recommended rates 7 of 16 seeds never leave τ̄ ≈ 0 (a weak, short
+                        // hip pulse) in 500 episodes; faster hip rates and α_p leave it.
+                        c.alpha_p = STABLE_ALPHA_P;
+                        c.lr_scale = [
+                            STABLE_HIP_AMPLITUDE_RATE,
+                            STABLE_HIP_DURATION_RATE,
+                            STABLE_KNEE_RATE,
+                            STABLE_KNEE_RATE,
+                        ];
                     }
                     c.sigma_schedule = SigmaSchedule::Adaptive {
                         horizon: 12.0,
@@ -203,6 +222,10 @@ pub struct EvaluationConfig {
     /// Nelder–Mead iterations on the spectral radius from the selected τ̄ after training
     /// (0: none; the returned controller is then the learner's own).
     pub polish_iterations: usize,
+    /// Pushes of the evaluation's pushed walk: on steps 10, 20, …, 10·count (1 to 4;
+    /// 4 is the card's Table-3 test that the final judgement uses); the pushed walk
+    /// ends 10 steps after the last one.
+    pub push_count: usize,
 }
 
 impl Default for EvaluationConfig {
@@ -214,14 +237,24 @@ impl Default for EvaluationConfig {
             radius_weight: SCORE_RADIUS,
             saturating_radius: SATURATING_RADIUS,
             polish_iterations: 0,
+            push_count: EVALUATION_PUSHES.len(),
         }
     }
 }
 
 impl EvaluationConfig {
-    /// The stable preset's evaluation.
+    /// The stable preset's evaluation: recovery from the card's four pushes weighted most
+    /// (0.65), the spectral radius 0.25 without saturation (ρ_s = 0: every decrease
+    /// counts), push survival 0.09; no polish.
     pub fn stable() -> Self {
-        EvaluationConfig::default()
+        EvaluationConfig {
+            pushed_weight: 0.09,
+            recovery_weight: 0.65,
+            radius_weight: 0.25,
+            saturating_radius: 0.0,
+            polish_iterations: 0,
+            push_count: 4,
+        }
     }
 
     /// Validates the weights: each finite and ≥ 0, summing to less than 1 (so one more
@@ -245,6 +278,12 @@ impl EvaluationConfig {
             return Err(ExperimentError::Config {
                 field: "evaluation.radius_weight",
                 reason: format!("the three weights sum to {sum}, not below 1"),
+            });
+        }
+        if !(1..=4).contains(&self.push_count) {
+            return Err(ExperimentError::Config {
+                field: "evaluation.push_count",
+                reason: format!("{} is not in 1..=4", self.push_count),
             });
         }
         if !(0.0..1.0).contains(&self.saturating_radius) {
@@ -607,9 +646,12 @@ pub fn score_controller_with(
 ) -> Result<ControllerScore, ExperimentError> {
     // The pushed walk is the undisturbed one up to the first push: it continues from a
     // copy of the undisturbed episode at that step instead of walking it twice.
+    weights.check()?;
+    let pushes: Vec<usize> = (1..=weights.push_count).map(|i| 10 * i).collect();
+    let pushed_cap = 10 * weights.push_count + 10;
     let tau = ControlVector::from_array(mean)?;
     let mut undisturbed = WalkingEpisode::new(model.clone(), env.theta0, env.omega0)?;
-    undisturbed.walk(tau, EVALUATION_PUSHES[0])?;
+    undisturbed.walk(tau, pushes[0])?;
     let branch = undisturbed.clone();
     let steady = undisturbed.walk(tau, EVALUATION_CAP)?;
     let steps = steady.steps_walked;
@@ -625,19 +667,19 @@ pub fn score_controller_with(
         return Ok(score);
     }
     let pushed = branch
-        .with_disturbances(DisturbanceSchedule::on_steps(EVALUATION_PUSHES))?
-        .walk(tau, PUSHED_CAP)?;
+        .with_disturbances(DisturbanceSchedule::on_steps(pushes.iter().copied()))?
+        .walk(tau, pushed_cap)?;
     let attractor: Vec<f64> = steady
         .steps
         .iter()
         .filter(|p| p.n >= walks::STEADY_FROM)
         .map(|p| p.theta)
         .collect();
-    let costs: Vec<f64> = EVALUATION_PUSHES
+    let costs: Vec<f64> = pushes
         .iter()
         .enumerate()
         .map(|(i, &k)| {
-            let next = EVALUATION_PUSHES.get(i + 1).copied().unwrap_or(usize::MAX);
+            let next = pushes.get(i + 1).copied().unwrap_or(usize::MAX);
             walks::recovery_steps(&pushed.steps, k, next, &attractor)
                 .map_or(RECOVERY_CAP, |m| (m as f64).min(RECOVERY_CAP))
         })
@@ -645,7 +687,7 @@ pub fn score_controller_with(
     let cost = costs.iter().sum::<f64>() / costs.len() as f64;
     score.pushed_steps = Some(pushed.steps_walked);
     score.recovery_cost = Some(cost);
-    score.score += weights.pushed_weight * pushed.steps_walked as f64 / PUSHED_CAP as f64
+    score.score += weights.pushed_weight * pushed.steps_walked as f64 / pushed_cap as f64
         + weights.recovery_weight * (RECOVERY_CAP - cost) / (RECOVERY_CAP - 1.0);
     if best.is_some_and(|b| score.score + weights.radius_weight <= b) {
         return Ok(score);

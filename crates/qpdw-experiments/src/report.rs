@@ -1112,7 +1112,7 @@ fn section_black_box(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStu
          [0, 1.5] × [0, 1.5]) and to sep-CMA-ES (diagonal covariance, λ = 8, from the box\n\
          centre), each returning its best-return τ; tuning seeds. *First walk*: the first\n\
          episode whose τ walks the 50-step cap deterministically (for the actor-critic: the\n\
-         first evaluation of τ̄ that does, every 20 episodes).\n\n\
+         first evaluation of τ̄ that does, every 10 episodes).\n\n\
          | learner | returned τ walks 50 | median first walk [episodes] | median ρ | mean recovery |\n|---|---|---|---|---|"
     );
     for (p, a, _) in studies {
