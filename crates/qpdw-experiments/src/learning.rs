@@ -779,3 +779,101 @@ pub fn evaluate(
         DisturbanceSchedule::none(),
     )?)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Invalid weights are typed errors naming the field; the presets' weights pass.
+    #[test]
+    fn evaluation_weights_are_checked() {
+        assert!(EvaluationConfig::default().check().is_ok());
+        assert!(EvaluationConfig::stable().check().is_ok());
+        let too_heavy = EvaluationConfig {
+            recovery_weight: 0.8,
+            ..EvaluationConfig::default()
+        };
+        assert!(matches!(
+            too_heavy.check(),
+            Err(ExperimentError::Config {
+                field: "evaluation.radius_weight",
+                ..
+            })
+        ));
+        let negative = EvaluationConfig {
+            pushed_weight: -0.1,
+            ..EvaluationConfig::default()
+        };
+        assert!(matches!(
+            negative.check(),
+            Err(ExperimentError::Config {
+                field: "evaluation.pushed_weight",
+                ..
+            })
+        ));
+        let pushes = EvaluationConfig {
+            push_count: 5,
+            ..EvaluationConfig::default()
+        };
+        assert!(matches!(
+            pushes.check(),
+            Err(ExperimentError::Config {
+                field: "evaluation.push_count",
+                ..
+            })
+        ));
+    }
+
+    /// The stable preset's score of the card's stable example gait: walks the cap, so it
+    /// scores in (50, 51), with a recovery cost and spectral radius computed; bitwise
+    /// repeatable; a falling controller scores exactly its steps.
+    #[test]
+    fn stable_score_orders_walking_first_and_is_repeatable() {
+        let model = knee_free(&ModelParams::default()).unwrap();
+        let env = WalkerEnvConfig {
+            omega0: 65f64.to_radians(),
+            ..WalkerEnvConfig::default()
+        };
+        let w = EvaluationConfig::stable();
+        let s = score_controller_with(&model, &env, &w, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+        assert_eq!(s.steps, EVALUATION_CAP);
+        assert!(s.score > 50.0 && s.score < 51.0, "{s:?}");
+        assert!(s.recovery_cost.is_some() && s.spectral_radius.is_some());
+        let again = score_controller_with(&model, &env, &w, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+        assert_eq!(s.score.to_bits(), again.score.to_bits());
+        let passive = score_controller_with(&model, &env, &w, [0.0; 4], None).unwrap();
+        assert!(passive.steps < EVALUATION_CAP);
+        assert_eq!(passive.score, passive.steps as f64);
+    }
+
+    /// The polish never returns a controller with a larger spectral radius, and it still
+    /// walks the cap; a controller that does not walk is returned unchanged.
+    #[test]
+    fn polish_keeps_walking_and_does_not_raise_the_radius() {
+        let model = knee_free(&ModelParams::default()).unwrap();
+        let env = WalkerEnvConfig {
+            omega0: 65f64.to_radians(),
+            ..WalkerEnvConfig::default()
+        };
+        let start = [0.9, 0.2, 0.9, 0.5];
+        let rho = |t: [f64; 4]| {
+            crate::stability::gait_of(&model, t)
+                .unwrap()
+                .map(|g| g.spectral_radius)
+        };
+        let polished = crate::baselines::polish(&model, &env, start, 4).unwrap();
+        assert_eq!(
+            evaluate(&model, &env, polished, EVALUATION_CAP)
+                .unwrap()
+                .steps_walked,
+            EVALUATION_CAP
+        );
+        if let (Some(after), Some(before)) = (rho(polished), rho(start)) {
+            assert!(after <= before, "{after} > {before}");
+        }
+        assert_eq!(
+            crate::baselines::polish(&model, &env, [0.0; 4], 4).unwrap(),
+            [0.0; 4]
+        );
+    }
+}
