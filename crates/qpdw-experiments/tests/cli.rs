@@ -376,14 +376,14 @@ const CASES: &[Case] = &[
     Case {
         class: 5,
         args: "train --seeds 2 --episodes 10",
-        setup: &[("out/checkpoints/checkpoint_recommended_seed1.json", "{}")],
+        setup: &[("out/checkpoints/checkpoint_stable_seed1.json", "{}")],
         names: "--force",
     },
     Case {
         class: 5,
         args: "train --seeds 1 --episodes 10 --resume",
         setup: &[(
-            "out/checkpoints/checkpoint_recommended_seed0.json",
+            "out/checkpoints/checkpoint_stable_seed0.json",
             "{\"format\": 2, \"ident",
         )],
         names: "truncated",
@@ -392,7 +392,7 @@ const CASES: &[Case] = &[
         class: 5,
         args: "train --seeds 1 --episodes 10 --resume",
         setup: &[(
-            "out/checkpoints/checkpoint_recommended_seed0.json",
+            "out/checkpoints/checkpoint_stable_seed0.json",
             "{\"config\": {}}",
         )],
         names: "format 1",
@@ -525,14 +525,14 @@ fn a_finished_training_keeps_its_checkpoints_and_needs_force_to_restart() {
     );
     let stdout = String::from_utf8_lossy(&first.stdout);
     assert!(
-        stdout.contains("at 4 episodes"),
-        "the rate is at the run's end: {stdout}"
+        stdout.contains("returned controller walks 50 steps: "),
+        "the returned-controller summary ends the run: {stdout}"
     );
     let files = files_under(&dir.join("out"));
     assert!(
         files
             .iter()
-            .any(|f| f.ends_with("checkpoint_recommended_seed0.json")),
+            .any(|f| f.ends_with("checkpoint_stable_seed0.json")),
         "{files:?}"
     );
     assert!(files.iter().any(|f| f.starts_with("data")), "{files:?}");
