@@ -17,6 +17,7 @@
 use std::time::Instant;
 
 use qpdw::biped_dynamics::ModelParams;
+use qpdw::pg_rl::RestartPoint;
 use qpdw::qpdw_control::WalkerEnvConfig;
 use qpdw::qpdw_experiments::learning::{self, EvaluationConfig, LearnerSpec, Preset, TrainConfig};
 use qpdw::qpdw_experiments::stability::{self, PresetStudy};
@@ -24,7 +25,8 @@ use qpdw::qpdw_experiments::stage1;
 
 /// A variant of the stable preset from `key=value` pairs separated by `/` (after `x:`):
 /// `alpha` (α_p), `amp`, `dur`, `knee` (learning-rate multipliers), `push`, `rec`, `rad`
-/// (score weights), `sat` (ρ_s), `polish` (iterations), `pushes` (count), `every` (evaluation period).
+/// (score weights), `sat` (ρ_s), `polish` (iterations), `pushes` (count), `every`, `patience`, `from_best` (1: restarts
+/// from the best τ̄) (evaluation period).
 fn custom(text: &str) -> Option<(Preset, LearnerSpec)> {
     let mut s = Preset::Stable.spec();
     for pair in text.split('/') {
@@ -46,6 +48,14 @@ fn custom(text: &str) -> Option<(Preset, LearnerSpec)> {
             "polish" => e.polish_iterations = v as usize,
             "pushes" => e.push_count = v as usize,
             "every" => s.selection.as_mut()?.every = v as u64,
+            "patience" => s.selection.as_mut()?.patience = Some(v as u64),
+            "from_best" => {
+                s.selection.as_mut()?.restart = if v > 0.0 {
+                    RestartPoint::Best
+                } else {
+                    RestartPoint::Initial
+                }
+            }
             _ => return None,
         }
     }
@@ -81,14 +91,35 @@ fn cell(x: Option<f64>, digits: usize) -> String {
     x.map_or("—".into(), |v| format!("{v:.digits$}"))
 }
 
-fn row(name: &str, seeds: &str, s: &PresetStudy, seconds: f64, base: Option<f64>) -> String {
+/// Mean over the seeds of the steps of their last 50 training episodes (how well the
+/// learner itself walks at the end, apart from the controller it returns).
+fn last_steps(runs: &[learning::SeedRun]) -> f64 {
+    let per: Vec<f64> = runs
+        .iter()
+        .map(|r| {
+            let tail = &r.episodes[r.episodes.len().saturating_sub(50)..];
+            tail.iter().map(|e| e.steps as f64).sum::<f64>() / tail.len().max(1) as f64
+        })
+        .collect();
+    per.iter().sum::<f64>() / per.len().max(1) as f64
+}
+
+fn row(
+    name: &str,
+    seeds: &str,
+    s: &PresetStudy,
+    runs: &[learning::SeedRun],
+    seconds: f64,
+    base: Option<f64>,
+) -> String {
     format!(
-        "| {name} | {seeds} | {}/{} | {} | {} | {} | {seconds:.1} | {} |",
+        "| {name} | {seeds} | {}/{} | {} | {} | {} | {:.1} | {seconds:.1} | {} |",
         s.walking,
         s.rows.len(),
         cell(s.median_spectral_radius, 3),
         cell(s.mean_recovery, 2),
         cell(s.median_basin.map(|b| 100.0 * b), 1),
+        last_steps(runs),
         cell(base.map(|b| seconds / b), 2),
     )
 }
@@ -129,8 +160,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "{episodes} episodes, ωˢ = {:.1}°/s (stage 1), basin grid {basin}×{basin}; time = \
          training on one thread\n\n\
-         | variant | seeds | walks 50 | median ρ | mean recovery | median basin % | time s | × recommended |\n\
-         |---|---|---|---|---|---|---|---|",
+         | variant | seeds | walks 50 | median ρ | mean recovery | median basin % | training steps, last 50 | time s | × recommended |\n\
+         |---|---|---|---|---|---|---|---|---|",
         env.omega0.to_degrees()
     );
     for (label, seeds) in &sets {
@@ -150,7 +181,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 base = Some(seconds);
             }
             let study = stability::study_runs(&params, &config, &runs, grid.as_ref())?;
-            println!("{}", row(name, label, &study, seconds, base));
+            println!("{}", row(name, label, &study, &runs, seconds, base));
             if detail {
                 for (r, j) in runs.iter().zip(&study.rows) {
                     let best = r.evaluations.iter().map(|e| e.steps).max().unwrap_or(0);
@@ -182,6 +213,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         &format!("{name} (unpolished)"),
                         label,
                         &before,
+                        &runs,
                         seconds,
                         base
                     )
