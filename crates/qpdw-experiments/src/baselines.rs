@@ -310,7 +310,7 @@ fn radius_objective(
 pub const POLISH_STEP: f64 = 0.03;
 
 /// The model-based polish of a learned controller: Nelder–Mead on the spectral radius
-/// among τ that walk the 50-step cap ([`radius_objective`]), from `tau` with an initial
+/// among τ that walk the 50-step cap (the objective of [`most_stable`]), from `tau` with an initial
 /// simplex of [`POLISH_STEP`] × the box width, `iterations` iterations. Returns `tau`
 /// itself unless a walking τ of smaller radius was found (a `tau` that does not walk the
 /// cap is returned unchanged: the polish does not do the learning).

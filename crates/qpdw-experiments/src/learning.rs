@@ -582,8 +582,8 @@ pub struct ControllerScore {
     pub episode: usize,
     /// Steps walked undisturbed from (θˢ, ωˢ), cap [`EVALUATION_CAP`].
     pub steps: usize,
-    /// Steps walked with the card's pushes on [`EVALUATION_PUSHES`] (only evaluated when
-    /// the undisturbed walk reaches the cap).
+    /// Steps walked with the card's pushes on steps 10, 20, … ([`EvaluationConfig::push_count`]
+    /// of them; only evaluated when the undisturbed walk reaches the cap).
     pub pushed_steps: Option<usize>,
     /// Mean recovery cost over the pushes: the steps until θ_n is back on the undisturbed
     /// walk's attractor ([`walks::recovery_steps`]), [`RECOVERY_CAP`] for a push not
@@ -592,18 +592,20 @@ pub struct ControllerScore {
     /// Spectral radius of the gait ([`crate::stability::gait_of`]; only when the pushed
     /// walk was run; `None` then means no gait was found).
     pub spectral_radius: Option<f64>,
-    /// The score: steps, + [`SCORE_PUSHED`]·pushed_steps/[`PUSHED_CAP`], +
-    /// [`SCORE_RECOVERY`]·(cap_r − cost)/(cap_r − 1) with cap_r = [`RECOVERY_CAP`], +
-    /// [`SCORE_RADIUS`]·clamp((1 − ρ)/(1 − ρ_s), 0, 1) with ρ_s = [`SATURATING_RADIUS`]
-    /// (no gait, or not computed: 0). The three weights sum to less than 1, so walking
-    /// one step further always outranks them.
+    /// The score: steps, + w_push·pushed_steps/pushed_cap (pushed_cap = 10 + 10·pushes), +
+    /// w_rec·(cap_r − cost)/(cap_r − 1) with cap_r = [`RECOVERY_CAP`], +
+    /// w_ρ·clamp((1 − ρ)/(1 − ρ_s), 0, 1) (no gait, or not computed: 0), with the weights
+    /// and ρ_s of the [`EvaluationConfig`] ([`score_controller`]: its default, the
+    /// constants below). The three weights sum to less than 1, so walking one step further
+    /// always outranks them.
     pub score: f64,
 }
 
-/// Pushes of the evaluation's disturbed walk (the card's push, §7, on these steps).
+/// Pushes of the default evaluation's disturbed walk (the card's push, §7, on these
+/// steps; the stable preset uses four, [`EvaluationConfig::stable`]).
 pub const EVALUATION_PUSHES: [usize; 2] = [10, 20];
-/// Step cap of the evaluation's pushed walk (10 steps after the last push: a push not
-/// recovered by then costs [`RECOVERY_CAP`] anyway).
+/// Step cap of the default evaluation's pushed walk (10 steps after the last push: a push
+/// not recovered by then costs [`RECOVERY_CAP`] anyway).
 pub const PUSHED_CAP: usize = 30;
 /// Spectral radius at and below which the score's stability term is full (smaller radii
 /// are not preferred further: recovery then decides).
