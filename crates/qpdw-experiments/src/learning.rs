@@ -39,21 +39,32 @@ pub enum Preset {
     /// as the moving-average episode length grows from 4 towards 12 steps) and knee
     /// learning rates × 0.3.
     Recommended,
-    /// The stable learner (issue 10; the default): `recommended` with τ̄_HipDur learning
-    /// [`STABLE_HIP_DURATION_RATE`]× faster (which leaves the stumbling optimum of a short
-    /// hip pulse), and a deterministic evaluation of τ̄ every [`STABLE_EVALUATE_EVERY`]
-    /// episodes that keeps the best controller, scored by [`score_controller`]: steps
-    /// walked (cap 50), then survival of the card's pushes, recovery from them and the
-    /// gait's spectral radius. Reward weight κ = [`STABLE_REGULARITY`] (the paper's) and
-    /// no restarts ([`STABLE_PATIENCE`]): both were measured and did not help (see
-    /// docs/results.md).
+    /// The stable learner (issue 10; the default): `recommended` with α_p =
+    /// [`STABLE_ALPHA_P`], the hip learning rates × [`STABLE_HIP_AMPLITUDE_RATE`] and
+    /// × [`STABLE_HIP_DURATION_RATE`] and the knee rates × [`STABLE_KNEE_RATE`] (which
+    /// leave the stumbling optimum of a weak, short hip pulse), and a deterministic
+    /// evaluation of τ̄ every [`STABLE_EVALUATE_EVERY`] episodes that keeps the best
+    /// controller, scored by [`score_controller_with`] with [`EvaluationConfig::stable`]:
+    /// steps walked (cap 50), then recovery from the card's four pushes, the gait's
+    /// spectral radius and survival of the pushes. Reward weight κ = [`STABLE_REGULARITY`]
+    /// (the paper's) and no restarts ([`STABLE_PATIENCE`]): both were measured and did
+    /// not help (docs/results-notes.md). The returned controller is the learner's own (no
+    /// model-based polish).
     Stable,
 }
 
 /// The stable preset's regularity weight κ of the reward (the paper's is 1).
 pub const STABLE_REGULARITY: f64 = 1.0;
-/// The stable preset evaluates τ̄ after every this many episodes.
-pub const STABLE_EVALUATE_EVERY: u64 = 20;
+/// The stable preset evaluates τ̄ after every this many episodes (20 walked 14–15 of 16
+/// seeds, 10 walks 15–16: a walking τ̄ the learner passes through is caught more often).
+pub const STABLE_EVALUATE_EVERY: u64 = 10;
+/// The stable preset's policy learning rate α_p (the recommended one's is 0.15).
+pub const STABLE_ALPHA_P: f64 = 0.3;
+/// The stable preset's learning-rate multiplier of τ̄_HipAmp (the recommended one's is 1).
+pub const STABLE_HIP_AMPLITUDE_RATE: f64 = 3.0;
+/// The stable preset's learning-rate multiplier of both knee torques (the recommended
+/// one's is 0.3).
+pub const STABLE_KNEE_RATE: f64 = 1.0;
 /// The stable preset restarts after this many episodes without a better evaluation.
 pub const STABLE_PATIENCE: Option<u64> = None;
 /// The stable preset's learning-rate multiplier of τ̄_HipDur (the recommended one's is 1).
@@ -101,8 +112,9 @@ impl Preset {
                 "natural-bounded, α_p = 0.15, adaptive σ (episode-length driven), knee rates × 0.3"
             }
             Preset::Stable => {
-                "recommended + τ̄_HipDur rate × 3 + evaluation every 20 episodes keeping the best \
-                 τ̄ (steps, then pushes: survival, recovery; spectral radius) (the default)"
+                "recommended with α_p = 0.3, hip rates × 3, knee rates × 1 + evaluation every 10 \
+                 episodes keeping the best τ̄ (steps, then recovery from 4 pushes, spectral \
+                 radius, survival) (the default)"
             }
         }
     }
@@ -127,9 +139,16 @@ impl Preset {
                     c.alpha_p = 0.15;
                     c.lr_scale = [1.0, 1.0, 0.3, 0.3];
                     if self == Preset::Stable {
-                        // The hip pulse's duration learns 3× faster: seeds no longer stay
-                        // in the stumbling optimum of a short pulse (τ_HipDur 0.03–0.06 s).
-                        c.lr_scale[1] = STABLE_HIP_DURATION_RATE;
+                        // On the revision-4 walker τ̄ = 0 scuffs after one step: with the
+                        // recommended rates 7 of 16 seeds never leave τ̄ ≈ 0 (a weak, short
+                        // hip pulse) in 500 episodes; faster hip rates and α_p leave it.
+                        c.alpha_p = STABLE_ALPHA_P;
+                        c.lr_scale = [
+                            STABLE_HIP_AMPLITUDE_RATE,
+                            STABLE_HIP_DURATION_RATE,
+                            STABLE_KNEE_RATE,
+                            STABLE_KNEE_RATE,
+                        ];
                     }
                     c.sigma_schedule = SigmaSchedule::Adaptive {
                         horizon: 12.0,
@@ -161,6 +180,10 @@ impl Preset {
             learner: self.config(),
             regularity,
             selection,
+            evaluation: match self {
+                Preset::Stable => EvaluationConfig::stable(),
+                _ => EvaluationConfig::default(),
+            },
         }
     }
 }
@@ -176,6 +199,101 @@ pub struct LearnerSpec {
     /// Periodic evaluation, best-controller selection and restarts (`None`: the learner
     /// returns its final τ̄).
     pub selection: Option<SelectionConfig>,
+    /// How the selection scores a candidate τ̄ ([`score_controller`]) and whether the
+    /// selected τ̄ is polished after training (only used with `selection`).
+    #[serde(default)]
+    pub evaluation: EvaluationConfig,
+}
+
+/// The weights of [`score_controller`] and the optional model-based polish of the selected
+/// controller.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvaluationConfig {
+    /// Score weight of surviving the pushes.
+    pub pushed_weight: f64,
+    /// Score weight of a fast recovery.
+    pub recovery_weight: f64,
+    /// Score weight of a small spectral radius.
+    pub radius_weight: f64,
+    /// Spectral radius at and below which the radius term is full (0: every decrease of
+    /// ρ down to 0 still counts).
+    pub saturating_radius: f64,
+    /// Nelder–Mead iterations on the spectral radius from the selected τ̄ after training
+    /// (0: none; the returned controller is then the learner's own).
+    pub polish_iterations: usize,
+    /// Pushes of the evaluation's pushed walk: on steps 10, 20, …, 10·count (1 to 4;
+    /// 4 is the card's Table-3 test that the final judgement uses); the pushed walk
+    /// ends 10 steps after the last one.
+    pub push_count: usize,
+}
+
+impl Default for EvaluationConfig {
+    /// The first stable learner's weights (0.2, 0.5, 0.29, ρ_s = 0.5), no polish.
+    fn default() -> Self {
+        EvaluationConfig {
+            pushed_weight: SCORE_PUSHED,
+            recovery_weight: SCORE_RECOVERY,
+            radius_weight: SCORE_RADIUS,
+            saturating_radius: SATURATING_RADIUS,
+            polish_iterations: 0,
+            push_count: EVALUATION_PUSHES.len(),
+        }
+    }
+}
+
+impl EvaluationConfig {
+    /// The stable preset's evaluation: recovery from the card's four pushes weighted most
+    /// (0.65), the spectral radius 0.25 without saturation (ρ_s = 0: every decrease
+    /// counts), push survival 0.09; no polish.
+    pub fn stable() -> Self {
+        EvaluationConfig {
+            pushed_weight: 0.09,
+            recovery_weight: 0.65,
+            radius_weight: 0.25,
+            saturating_radius: 0.0,
+            polish_iterations: 0,
+            push_count: 4,
+        }
+    }
+
+    /// Validates the weights: each finite and ≥ 0, summing to less than 1 (so one more
+    /// step walked always outranks them), and 0 ≤ ρ_s < 1.
+    pub fn check(&self) -> Result<(), ExperimentError> {
+        let weights = [
+            ("evaluation.pushed_weight", self.pushed_weight),
+            ("evaluation.recovery_weight", self.recovery_weight),
+            ("evaluation.radius_weight", self.radius_weight),
+        ];
+        for (field, w) in weights {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(ExperimentError::Config {
+                    field,
+                    reason: format!("{w} is not a finite weight ≥ 0"),
+                });
+            }
+        }
+        let sum: f64 = weights.iter().map(|w| w.1).sum();
+        if sum >= 1.0 {
+            return Err(ExperimentError::Config {
+                field: "evaluation.radius_weight",
+                reason: format!("the three weights sum to {sum}, not below 1"),
+            });
+        }
+        if !(1..=4).contains(&self.push_count) {
+            return Err(ExperimentError::Config {
+                field: "evaluation.push_count",
+                reason: format!("{} is not in 1..=4", self.push_count),
+            });
+        }
+        if !(0.0..1.0).contains(&self.saturating_radius) {
+            return Err(ExperimentError::Config {
+                field: "evaluation.saturating_radius",
+                reason: format!("{} is not in [0, 1)", self.saturating_radius),
+            });
+        }
+        Ok(())
+    }
 }
 
 /// Settings of a training run.
@@ -249,6 +367,10 @@ pub struct SeedRun {
     /// Exploration restarts.
     #[serde(default)]
     pub restarts: usize,
+    /// The learner's own selected τ̄ when a model-based polish changed it
+    /// ([`EvaluationConfig::polish_iterations`]; `returned` is then the polished one).
+    #[serde(default)]
+    pub unpolished: Option<[f64; 4]>,
 }
 
 impl SeedRun {
@@ -317,7 +439,7 @@ pub fn train_seed(
             .save(p)?;
         }
     }
-    Ok(state.finish())
+    state.finish(model, &config.env)
 }
 
 /// Trains one seed with an explicit [`LearnerSpec`] (no checkpoints); `config.preset`
@@ -333,7 +455,7 @@ pub fn train_spec(
     while state.run.episodes.len() < config.episodes {
         state.episode(model, config)?;
     }
-    Ok(state.finish())
+    state.finish(model, &config.env)
 }
 
 /// A training run in progress: learner, environment, history and selection.
@@ -343,6 +465,7 @@ struct TrainingState {
     run: SeedRun,
     selector: Option<Selector<4>>,
     failures_before: usize,
+    evaluation: EvaluationConfig,
 }
 
 impl TrainingState {
@@ -357,6 +480,7 @@ impl TrainingState {
             regularity: spec.regularity,
             ..config.env
         };
+        spec.evaluation.check()?;
         let env = WalkerEnv::new(model.clone(), env_config)?;
         let fresh_selector = || {
             spec.selection
@@ -377,6 +501,7 @@ impl TrainingState {
                     returned_episode: None,
                     evaluations: Vec::new(),
                     restarts: 0,
+                    unpolished: None,
                 },
                 fresh_selector()?,
             ),
@@ -388,6 +513,7 @@ impl TrainingState {
             failures_before: run.numerical_failures,
             run,
             selector,
+            evaluation: spec.evaluation,
         })
     }
 
@@ -403,7 +529,8 @@ impl TrainingState {
         {
             let mean = self.learner.mean_action();
             let best = sel.best().map(|b| b.score);
-            let mut score = score_controller(model, &config.env, mean, best)?;
+            let mut score =
+                score_controller_with(model, &config.env, &self.evaluation, mean, best)?;
             score.episode = done as usize;
             sel.offer(Candidate {
                 episode: done,
@@ -423,18 +550,28 @@ impl TrainingState {
         Ok(())
     }
 
-    fn finish(mut self) -> SeedRun {
+    /// The returned controller: the best evaluated τ̄ (polished if the spec says so), else
+    /// the final τ̄.
+    fn finish(mut self, model: &Model, env: &WalkerEnvConfig) -> Result<SeedRun, ExperimentError> {
         match self.selector.as_ref().and_then(|s| s.best()) {
             Some(best) => {
                 self.run.returned = best.mean;
                 self.run.returned_episode = Some(best.episode as usize);
+                let iterations = self.evaluation.polish_iterations;
+                if iterations > 0 {
+                    let polished = crate::baselines::polish(model, env, best.mean, iterations)?;
+                    if polished != best.mean {
+                        self.run.unpolished = Some(best.mean);
+                        self.run.returned = polished;
+                    }
+                }
             }
             None => {
                 self.run.returned = self.learner.mean_action();
                 self.run.returned_episode = None;
             }
         }
-        self.run
+        Ok(self.run)
     }
 }
 
@@ -445,8 +582,8 @@ pub struct ControllerScore {
     pub episode: usize,
     /// Steps walked undisturbed from (θˢ, ωˢ), cap [`EVALUATION_CAP`].
     pub steps: usize,
-    /// Steps walked with the card's pushes on [`EVALUATION_PUSHES`] (only evaluated when
-    /// the undisturbed walk reaches the cap).
+    /// Steps walked with the card's pushes on steps 10, 20, … ([`EvaluationConfig::push_count`]
+    /// of them; only evaluated when the undisturbed walk reaches the cap).
     pub pushed_steps: Option<usize>,
     /// Mean recovery cost over the pushes: the steps until θ_n is back on the undisturbed
     /// walk's attractor ([`walks::recovery_steps`]), [`RECOVERY_CAP`] for a push not
@@ -455,18 +592,20 @@ pub struct ControllerScore {
     /// Spectral radius of the gait ([`crate::stability::gait_of`]; only when the pushed
     /// walk was run; `None` then means no gait was found).
     pub spectral_radius: Option<f64>,
-    /// The score: steps, + [`SCORE_PUSHED`]·pushed_steps/[`PUSHED_CAP`], +
-    /// [`SCORE_RECOVERY`]·(cap_r − cost)/(cap_r − 1) with cap_r = [`RECOVERY_CAP`], +
-    /// [`SCORE_RADIUS`]·clamp((1 − ρ)/(1 − ρ_s), 0, 1) with ρ_s = [`SATURATING_RADIUS`]
-    /// (no gait, or not computed: 0). The three weights sum to less than 1, so walking
-    /// one step further always outranks them.
+    /// The score: steps, + w_push·pushed_steps/pushed_cap (pushed_cap = 10 + 10·pushes), +
+    /// w_rec·(cap_r − cost)/(cap_r − 1) with cap_r = [`RECOVERY_CAP`], +
+    /// w_ρ·clamp((1 − ρ)/(1 − ρ_s), 0, 1) (no gait, or not computed: 0), with the weights
+    /// and ρ_s of the [`EvaluationConfig`] ([`score_controller`]: its default, the
+    /// constants below). The three weights sum to less than 1, so walking one step further
+    /// always outranks them.
     pub score: f64,
 }
 
-/// Pushes of the evaluation's disturbed walk (the card's push, §7, on these steps).
+/// Pushes of the default evaluation's disturbed walk (the card's push, §7, on these
+/// steps; the stable preset uses four, [`EvaluationConfig::stable`]).
 pub const EVALUATION_PUSHES: [usize; 2] = [10, 20];
-/// Step cap of the evaluation's pushed walk (10 steps after the last push: a push not
-/// recovered by then costs [`RECOVERY_CAP`] anyway).
+/// Step cap of the default evaluation's pushed walk (10 steps after the last push: a push
+/// not recovered by then costs [`RECOVERY_CAP`] anyway).
 pub const PUSHED_CAP: usize = 30;
 /// Spectral radius at and below which the score's stability term is full (smaller radii
 /// are not preferred further: recovery then decides).
@@ -496,11 +635,25 @@ pub fn score_controller(
     mean: [f64; 4],
     best: Option<f64>,
 ) -> Result<ControllerScore, ExperimentError> {
+    score_controller_with(model, env, &EvaluationConfig::default(), mean, best)
+}
+
+/// [`score_controller`] with explicit weights (the spec's [`EvaluationConfig`]).
+pub fn score_controller_with(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    weights: &EvaluationConfig,
+    mean: [f64; 4],
+    best: Option<f64>,
+) -> Result<ControllerScore, ExperimentError> {
     // The pushed walk is the undisturbed one up to the first push: it continues from a
     // copy of the undisturbed episode at that step instead of walking it twice.
+    weights.check()?;
+    let pushes: Vec<usize> = (1..=weights.push_count).map(|i| 10 * i).collect();
+    let pushed_cap = 10 * weights.push_count + 10;
     let tau = ControlVector::from_array(mean)?;
     let mut undisturbed = WalkingEpisode::new(model.clone(), env.theta0, env.omega0)?;
-    undisturbed.walk(tau, EVALUATION_PUSHES[0])?;
+    undisturbed.walk(tau, pushes[0])?;
     let branch = undisturbed.clone();
     let steady = undisturbed.walk(tau, EVALUATION_CAP)?;
     let steps = steady.steps_walked;
@@ -516,19 +669,19 @@ pub fn score_controller(
         return Ok(score);
     }
     let pushed = branch
-        .with_disturbances(DisturbanceSchedule::on_steps(EVALUATION_PUSHES))?
-        .walk(tau, PUSHED_CAP)?;
+        .with_disturbances(DisturbanceSchedule::on_steps(pushes.iter().copied()))?
+        .walk(tau, pushed_cap)?;
     let attractor: Vec<f64> = steady
         .steps
         .iter()
         .filter(|p| p.n >= walks::STEADY_FROM)
         .map(|p| p.theta)
         .collect();
-    let costs: Vec<f64> = EVALUATION_PUSHES
+    let costs: Vec<f64> = pushes
         .iter()
         .enumerate()
         .map(|(i, &k)| {
-            let next = EVALUATION_PUSHES.get(i + 1).copied().unwrap_or(usize::MAX);
+            let next = pushes.get(i + 1).copied().unwrap_or(usize::MAX);
             walks::recovery_steps(&pushed.steps, k, next, &attractor)
                 .map_or(RECOVERY_CAP, |m| (m as f64).min(RECOVERY_CAP))
         })
@@ -536,16 +689,16 @@ pub fn score_controller(
     let cost = costs.iter().sum::<f64>() / costs.len() as f64;
     score.pushed_steps = Some(pushed.steps_walked);
     score.recovery_cost = Some(cost);
-    score.score += SCORE_PUSHED * pushed.steps_walked as f64 / PUSHED_CAP as f64
-        + SCORE_RECOVERY * (RECOVERY_CAP - cost) / (RECOVERY_CAP - 1.0);
-    if best.is_some_and(|b| score.score + SCORE_RADIUS <= b) {
+    score.score += weights.pushed_weight * pushed.steps_walked as f64 / pushed_cap as f64
+        + weights.recovery_weight * (RECOVERY_CAP - cost) / (RECOVERY_CAP - 1.0);
+    if best.is_some_and(|b| score.score + weights.radius_weight <= b) {
         return Ok(score);
     }
     let rho = crate::stability::gait_of(model, mean)?.map(|g| g.spectral_radius);
     score.spectral_radius = rho;
-    score.score += SCORE_RADIUS
+    score.score += weights.radius_weight
         * rho.map_or(0.0, |r| {
-            ((1.0 - r) / (1.0 - SATURATING_RADIUS)).clamp(0.0, 1.0)
+            ((1.0 - r) / (1.0 - weights.saturating_radius)).clamp(0.0, 1.0)
         });
     Ok(score)
 }
@@ -590,6 +743,21 @@ pub fn train_many(
         .collect()
 }
 
+/// Trains every seed with an explicit [`LearnerSpec`] ([`train_spec`]) in parallel, in
+/// seed order (identical for any thread count): the tuning entry point.
+pub fn train_spec_many(
+    model: &Model,
+    spec: &LearnerSpec,
+    config: &TrainConfig,
+    seeds: &[u64],
+) -> Result<Vec<SeedRun>, ExperimentError> {
+    crate::limits::train(seeds.len(), config.episodes, 0, 1)?;
+    seeds
+        .par_iter()
+        .map(|&s| train_spec(model, spec, config, s))
+        .collect()
+}
+
 /// The knee-free model of the learning experiments.
 pub fn knee_free(params: &ModelParams) -> Result<Model, ExperimentError> {
     Ok(params.check(Variant::KneeFree)?)
@@ -612,4 +780,102 @@ pub fn evaluate(
         max_steps,
         DisturbanceSchedule::none(),
     )?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Invalid weights are typed errors naming the field; the presets' weights pass.
+    #[test]
+    fn evaluation_weights_are_checked() {
+        assert!(EvaluationConfig::default().check().is_ok());
+        assert!(EvaluationConfig::stable().check().is_ok());
+        let too_heavy = EvaluationConfig {
+            recovery_weight: 0.8,
+            ..EvaluationConfig::default()
+        };
+        assert!(matches!(
+            too_heavy.check(),
+            Err(ExperimentError::Config {
+                field: "evaluation.radius_weight",
+                ..
+            })
+        ));
+        let negative = EvaluationConfig {
+            pushed_weight: -0.1,
+            ..EvaluationConfig::default()
+        };
+        assert!(matches!(
+            negative.check(),
+            Err(ExperimentError::Config {
+                field: "evaluation.pushed_weight",
+                ..
+            })
+        ));
+        let pushes = EvaluationConfig {
+            push_count: 5,
+            ..EvaluationConfig::default()
+        };
+        assert!(matches!(
+            pushes.check(),
+            Err(ExperimentError::Config {
+                field: "evaluation.push_count",
+                ..
+            })
+        ));
+    }
+
+    /// The stable preset's score of the card's stable example gait: walks the cap, so it
+    /// scores in (50, 51), with a recovery cost and spectral radius computed; bitwise
+    /// repeatable; a falling controller scores exactly its steps.
+    #[test]
+    fn stable_score_orders_walking_first_and_is_repeatable() {
+        let model = knee_free(&ModelParams::default()).unwrap();
+        let env = WalkerEnvConfig {
+            omega0: 65f64.to_radians(),
+            ..WalkerEnvConfig::default()
+        };
+        let w = EvaluationConfig::stable();
+        let s = score_controller_with(&model, &env, &w, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+        assert_eq!(s.steps, EVALUATION_CAP);
+        assert!(s.score > 50.0 && s.score < 51.0, "{s:?}");
+        assert!(s.recovery_cost.is_some() && s.spectral_radius.is_some());
+        let again = score_controller_with(&model, &env, &w, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+        assert_eq!(s.score.to_bits(), again.score.to_bits());
+        let passive = score_controller_with(&model, &env, &w, [0.0; 4], None).unwrap();
+        assert!(passive.steps < EVALUATION_CAP);
+        assert_eq!(passive.score, passive.steps as f64);
+    }
+
+    /// The polish never returns a controller with a larger spectral radius, and it still
+    /// walks the cap; a controller that does not walk is returned unchanged.
+    #[test]
+    fn polish_keeps_walking_and_does_not_raise_the_radius() {
+        let model = knee_free(&ModelParams::default()).unwrap();
+        let env = WalkerEnvConfig {
+            omega0: 65f64.to_radians(),
+            ..WalkerEnvConfig::default()
+        };
+        let start = [0.9, 0.2, 0.9, 0.5];
+        let rho = |t: [f64; 4]| {
+            crate::stability::gait_of(&model, t)
+                .unwrap()
+                .map(|g| g.spectral_radius)
+        };
+        let polished = crate::baselines::polish(&model, &env, start, 4).unwrap();
+        assert_eq!(
+            evaluate(&model, &env, polished, EVALUATION_CAP)
+                .unwrap()
+                .steps_walked,
+            EVALUATION_CAP
+        );
+        if let (Some(after), Some(before)) = (rho(polished), rho(start)) {
+            assert!(after <= before, "{after} > {before}");
+        }
+        assert_eq!(
+            crate::baselines::polish(&model, &env, [0.0; 4], 4).unwrap(),
+            [0.0; 4]
+        );
+    }
 }
