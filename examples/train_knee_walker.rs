@@ -59,10 +59,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let train_time = t_train.elapsed();
     let tau_bar = run.returned;
     println!(
-        "trained {} episodes (seed {seed}) in {:.2} s; first 20-step episode: {:?}",
+        "trained {} episodes (seed {seed}) in {:.2} s; first 20-step episode: {}",
         run.episodes.len(),
         train_time.as_secs_f64(),
-        run.first_success(env.max_steps).map(|i| i + 1)
+        run.first_success(env.max_steps)
+            .map_or("none".into(), |i| (i + 1).to_string())
     );
     println!(
         "returned τ̄ (best evaluation, after {} episodes) = (τ_HipAmp {:.3} N·m, τ_HipDur {:.3} s, τ_KneFlx {:.3} N·m, τ_KneExt {:.3} N·m)",
@@ -113,7 +114,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("animation: {} ({} kB)", path.display(), bytes / 1000);
     }
     println!(
-        "stability: spectral radius of the step-to-step map {} ; mean recovery after the pushes on steps {:?}: {} ({} of {} pushes recovered)",
+        "stability: spectral radius of the step-to-step map {}; mean recovery after the pushes on steps {:?}: {} ({} of {} pushes recovered)",
         match (judged.spectral_radius, judged.period) {
             (Some(r), Some(p)) => format!(
                 "{r:.3} (period {p}, {})",
