@@ -5,16 +5,14 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use biped_dynamics::{Accuracy, FullState, ModelParams, SimOptions, Variant};
+use biped_dynamics::{Accuracy, FullState, ModelParams, Variant};
 use clap::{Parser, Subcommand, ValueEnum};
-use qpdw_control::{
-    ControlVector, DisturbanceSchedule, StepResult, WalkerEnvConfig, WalkingEpisode,
-};
+use qpdw_control::{ControlVector, WalkerEnvConfig};
 use qpdw_experiments::figures::{self, Outputs};
 use qpdw_experiments::learning::{self, Preset, TrainConfig};
 use qpdw_experiments::report::{self, ReportConfig};
+use qpdw_experiments::simulate::{self, Start};
 use qpdw_experiments::{checkpoint, io, limits, walks};
-use serde_json::json;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -469,16 +467,21 @@ fn dispatch(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedD
             disturb_steps,
             json,
             accuracy,
-        } => simulate(
-            params,
-            (*variant, accuracy.accuracy()),
-            start_of(*theta, *omega, state.as_deref())?,
-            *slope,
-            tau.as_deref(),
-            *max_steps,
-            disturb_steps,
-            *json,
-        )?,
+        } => {
+            let spec = simulate::SimulateSpec {
+                variant: match variant {
+                    VariantArg::Locked => Variant::KneeLocked,
+                    VariantArg::Free => Variant::KneeFree,
+                },
+                accuracy: accuracy.accuracy(),
+                start: start_of(*theta, *omega, state.as_deref())?,
+                slope: *slope,
+                tau: tau.as_deref().map_or(Ok(ControlVector::ZERO), tau_of)?,
+                max_steps: *max_steps,
+                disturb_steps: disturb_steps.clone(),
+            };
+            simulate_cmd(params, &spec, *json)?
+        }
         Command::Animate(args) => animate(params, args, cli.seed, &cli.out)?,
         Command::Report { .. } => report_cmd(cli, params)?,
     }
@@ -694,15 +697,7 @@ fn train(cli: &Cli, params: &ModelParams, out: &Outputs, a: &TrainArgs) -> Resul
     Ok(())
 }
 
-/// How a `simulate` run starts.
-#[derive(Clone, Copy, Debug)]
-enum Start {
-    /// The model §5 (θ, ω) start.
-    ThetaOmega(f64, f64),
-    /// A full state (model §3 convention).
-    Full(FullState),
-}
-
+/// The start `simulate` was given: `--state`, or `--theta` and `--omega`.
 fn start_of(theta: Option<f64>, omega: Option<f64>, state: Option<&[f64]>) -> Result<Start> {
     match (theta, omega, state) {
         (_, _, Some(v)) => {
@@ -715,7 +710,7 @@ fn start_of(theta: Option<f64>, omega: Option<f64>, state: Option<&[f64]>) -> Re
             if !theta.is_finite() || !omega.is_finite() {
                 bail!("--theta and --omega must be finite numbers");
             }
-            Ok(Start::ThetaOmega(theta, omega))
+            Ok(Start::ThetaOmega { theta, omega })
         }
         _ => bail!("give either --theta and --omega, or --state"),
     }
@@ -778,74 +773,21 @@ fn variant_name(v: Variant) -> &'static str {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn simulate(
-    params: &ModelParams,
-    (variant, accuracy): (VariantArg, Accuracy),
-    start: Start,
-    slope: Option<f64>,
-    tau: Option<&[f64]>,
-    max_steps: usize,
-    disturb_steps: &[usize],
-    json_out: bool,
-) -> Result<()> {
-    let mut p = *params;
-    if let Some(s) = slope {
-        p.slope = s;
-    }
-    let variant = match variant {
-        VariantArg::Locked => Variant::KneeLocked,
-        VariantArg::Free => Variant::KneeFree,
-    };
-    let model = p.check(variant).context("invalid parameters")?;
-    let tau = match tau {
-        Some(t) => tau_of(t)?,
-        None => ControlVector::ZERO,
-    };
-    let options = SimOptions::with_accuracy(accuracy);
-    let episode = match start {
-        Start::ThetaOmega(theta, omega) => {
-            WalkingEpisode::with_options(model, options, theta, omega)
-        }
-        Start::Full(full) => WalkingEpisode::from_full_state_with_options(model, options, full),
-    };
-    let mut ep =
-        episode?.with_disturbances(DisturbanceSchedule::on_steps(disturb_steps.iter().copied()))?;
-    let mut outcome: Option<String> = None;
-    while outcome.is_none() && ep.points().len() <= max_steps {
-        match ep.step(tau) {
-            Ok(StepResult::Walked(_)) => {}
-            Ok(StepResult::Failed(f)) => outcome = Some(f.failure.name().to_string()),
-            Err(e) => outcome = Some(qpdw_experiments::error_reason(&e)),
-        }
-    }
-    let s = ep.summary();
-    let outcome = outcome.unwrap_or_else(|| "max_steps".to_string());
+/// `qpdw simulate`: one walk with a fixed τ (the library's [`simulate::simulate`]),
+/// printed as one line or as its JSON record.
+fn simulate_cmd(params: &ModelParams, spec: &simulate::SimulateSpec, json_out: bool) -> Result<()> {
+    let r = simulate::simulate(params, spec)?;
     if json_out {
-        let steps: Vec<_> = s
-            .steps
-            .iter()
-            .map(|p| json!({"n": p.n, "t": p.t, "theta": p.theta, "omega": p.omega, "x_hip": p.x_hip, "stumble": p.stumble}))
-            .collect();
-        let obj = json!({
-            "outcome": outcome,
-            "steps": steps,
-            "stumbles": s.stumbles,
-            "distance": s.distance,
-            "w_act": s.w_act,
-            "w_grav": s.w_grav,
-            "w_dist": s.w_dist,
-            "c_mt": s.c_mt,
-        });
-        println!("{}", serde_json::to_string(&obj)?);
+        println!("{}", serde_json::to_string(&r)?);
     } else {
         println!(
-            "{outcome}: {} steps ({} stumbles), distance {:.4} m, W_act {:.4} J, c_mt {}",
-            s.steps_walked,
-            s.stumbles,
-            s.distance,
-            s.w_act,
-            opt(s.c_mt)
+            "{}: {} steps ({} stumbles), distance {:.4} m, W_act {:.4} J, c_mt {}",
+            r.outcome,
+            r.steps_walked,
+            r.stumbles,
+            r.distance,
+            r.w_act,
+            opt(r.c_mt)
         );
     }
     Ok(())

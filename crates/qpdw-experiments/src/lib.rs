@@ -26,6 +26,7 @@ pub mod plot;
 pub mod progress;
 pub mod report;
 pub mod reward_landscape;
+pub mod simulate;
 pub mod stability;
 pub mod stage1;
 pub mod stats;
