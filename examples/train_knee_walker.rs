@@ -18,7 +18,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use qpdw::biped_dynamics::ModelParams;
-use qpdw::qpdw_control::{ControlVector, WalkerEnvConfig};
+use qpdw::qpdw_control::ControlVector;
 use qpdw::qpdw_experiments::animate::{self, AnimationSpec, RenderOptions};
 use qpdw::qpdw_experiments::figures::{self, Outputs};
 use qpdw::qpdw_experiments::learning::{Preset, TrainConfig};
@@ -41,10 +41,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         s1.best.omega.to_degrees(),
         s1.best.steps
     );
-    let env = WalkerEnvConfig {
-        omega0: s1.best.omega,
-        ..WalkerEnvConfig::default()
-    };
+    let env = s1.learning_env();
 
     let config = TrainConfig {
         preset: Preset::Stable,

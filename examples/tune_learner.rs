@@ -18,7 +18,6 @@ use std::time::Instant;
 
 use qpdw::biped_dynamics::ModelParams;
 use qpdw::pg_rl::RestartPoint;
-use qpdw::qpdw_control::WalkerEnvConfig;
 use qpdw::qpdw_experiments::learning::{self, EvaluationConfig, LearnerSpec, Preset, TrainConfig};
 use qpdw::qpdw_experiments::stability::{self, PresetStudy};
 use qpdw::qpdw_experiments::stage1;
@@ -146,11 +145,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let params = ModelParams::default();
     let model = learning::knee_free(&params)?;
     // The start (θˢ, ωˢ) of `qpdw train` and the report: stage 1's ωˢ.
-    let s1 = stage1::run(&params, &stage1::Stage1Config::default())?;
-    let env = WalkerEnvConfig {
-        omega0: s1.best.omega,
-        ..WalkerEnvConfig::default()
-    };
+    let env = stage1::learning_env(&params)?;
     let grid = (basin > 0).then(|| stability::basin_grid(basin));
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     let sets: [(&str, Vec<u64>); 2] = [

@@ -303,11 +303,7 @@ fn tau_of(v: &[f64]) -> Result<ControlVector> {
 
 /// (θˢ, ωˢ) from stage 1 on these parameters.
 fn env_of(params: &ModelParams) -> Result<WalkerEnvConfig> {
-    let s1 = qpdw_experiments::stage1::run(params, &Default::default())?;
-    Ok(WalkerEnvConfig {
-        omega0: s1.best.omega,
-        ..WalkerEnvConfig::default()
-    })
+    Ok(qpdw_experiments::stage1::learning_env(params)?)
 }
 
 fn learned_tau(

@@ -129,10 +129,7 @@ fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Experim
     // Stage 1.
     let s1 = figures::stage1(params, &out)?;
     lap("stage 1 scan", &mut timings);
-    let env = WalkerEnvConfig {
-        omega0: s1.best.omega,
-        ..WalkerEnvConfig::default()
-    };
+    let env = s1.learning_env();
     section_stage1(&mut md, &s1);
 
     // Passive knee walker.

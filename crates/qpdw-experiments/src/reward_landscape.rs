@@ -32,8 +32,8 @@ pub const FAILURE_REWARD: f64 = 0.0;
 /// assert!(reward(0.5, 0.0) == 0.0 && reward(0.5, -0.1) < 0.0);
 /// ```
 pub fn reward(theta_n: f64, theta_next: f64) -> f64 {
-    let d = theta_next - theta_n;
-    theta_next * (-d * d).exp()
+    // One definition of eq. 8: the environment's (κ = 1 there is exact: 1·d² = d²).
+    qpdw_control::reward(theta_n, theta_next)
 }
 
 /// The reward of one step: [`reward`] if the step ended in a heel strike at `theta_next`,

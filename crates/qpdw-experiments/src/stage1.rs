@@ -3,7 +3,7 @@
 //! (50-step cap; exact ties go to the smaller ω) is ωˢ, the initial condition of stage 2.
 
 use biped_dynamics::{ModelParams, Variant};
-use qpdw_control::{ControlVector, DisturbanceSchedule, walk};
+use qpdw_control::{ControlVector, DisturbanceSchedule, WalkerEnvConfig, walk};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -113,4 +113,21 @@ pub fn choose_best(rows: &[Stage1Row]) -> &Stage1Row {
         }
     }
     best
+}
+impl Stage1Result {
+    /// The environment of the learning episodes (paper §4.2): start (θˢ, ωˢ) with the
+    /// ωˢ stage 1 chose, every other setting the default. The one place where stage 1
+    /// becomes the learner's start.
+    pub fn learning_env(&self) -> WalkerEnvConfig {
+        WalkerEnvConfig {
+            omega0: self.best.omega,
+            ..WalkerEnvConfig::default()
+        }
+    }
+}
+
+/// Stage 1 on `params` with the default scan, turned into the learning episodes'
+/// environment ([`Stage1Result::learning_env`]).
+pub fn learning_env(params: &ModelParams) -> Result<WalkerEnvConfig, ExperimentError> {
+    Ok(run(params, &Stage1Config::default())?.learning_env())
 }
