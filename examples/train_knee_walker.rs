@@ -22,7 +22,7 @@ use qpdw::qpdw_control::ControlVector;
 use qpdw::qpdw_experiments::animate::{self, AnimationSpec, RenderOptions};
 use qpdw::qpdw_experiments::figures::{self, Outputs};
 use qpdw::qpdw_experiments::learning::{Preset, TrainConfig};
-use qpdw::qpdw_experiments::{progress, stability, stage1, walks};
+use qpdw::qpdw_experiments::{learning_summary, progress, stability, stage1, walks};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -73,7 +73,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     std::fs::create_dir_all(&out.data)?;
     std::fs::create_dir_all(&out.figures)?;
-    let summary = figures::summarize_learning(&params, &config, std::slice::from_ref(&run))?;
+    let summary =
+        learning_summary::summarize_learning(&params, &config, std::slice::from_ref(&run))?;
     figures::write_learning(
         Preset::Stable,
         std::slice::from_ref(&run),

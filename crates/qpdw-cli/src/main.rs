@@ -663,7 +663,7 @@ fn train(cli: &Cli, params: &ModelParams, out: &Outputs, a: &TrainArgs) -> Resul
     );
     let runs = learning::train_many(&model, &tc, &seed_list, Some(&cp_dir), &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let summary = figures::summarize_learning(params, &tc, &runs)?;
+    let summary = qpdw_experiments::learning_summary::summarize_learning(params, &tc, &runs)?;
     figures::write_learning(preset, &runs, &summary, out, true)?;
     figures::fig8(
         &[(preset, runs.clone())],

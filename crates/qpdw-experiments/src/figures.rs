@@ -1,14 +1,15 @@
 //! Each experiment run and written out: JSON (and CSV for series) into a data
 //! directory, SVG figures into a figure directory. The `qpdw` subcommands and
-//! `qpdw report` call these.
+//! `qpdw report` call these. (Statistics over learning runs are computed in
+//! [`crate::learning_summary`]; this module only writes and draws them.)
 
 use std::path::{Path, PathBuf};
 
 use biped_dynamics::ModelParams;
 use qpdw_control::{ControlVector, DisturbanceSchedule, WalkerEnvConfig};
-use serde::{Deserialize, Serialize};
 
-use crate::learning::{Preset, SeedRun, TrainConfig};
+use crate::learning::{Preset, SeedRun};
+use crate::learning_summary::LearningSummary;
 use crate::plot::{LinePlot, Marker, Panels, ScatterPlot, Series, StickDiagram, palette};
 use crate::stage1::{Stage1Config, Stage1Result};
 use crate::walks::{self, DisturbanceRun, RecordedWalk, SlopeRun};
@@ -126,105 +127,6 @@ fn hip_plot(w: &RecordedWalk, title: &str) -> LinePlot {
         .line("hip H", x, y)
         .x_label("x along the slope [m]")
         .y_label("hip height y(H) [m]")
-}
-
-/// Learning results of one preset over many seeds.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct LearningSummary {
-    /// Preset.
-    pub preset: Preset,
-    /// Seeds trained.
-    pub seeds: Vec<u64>,
-    /// Episodes per seed.
-    pub episodes: usize,
-    /// Per seed: first episode (1-based count) that walked the step cap.
-    pub first_success: Vec<Option<usize>>,
-    /// Fraction of seeds whose stochastic episodes walked the cap in ≥ half of the ±20
-    /// episodes around episode 500 / the last 41 episodes.
-    pub walking_rate_500: f64,
-    /// Same at the end of training.
-    pub walking_rate_end: f64,
-    /// Fraction of seeds whose deterministic τ̄ after 500 episodes walks ≥ 20 steps.
-    pub deterministic_rate_500: f64,
-    /// Same for τ̄ at the end of training.
-    pub deterministic_rate_end: f64,
-    /// Per seed τ̄ after 500 episodes.
-    pub mean_500: Vec<[f64; 4]>,
-    /// Per seed deterministic steps of τ̄ after 500 episodes (50-step cap).
-    pub deterministic_steps_500: Vec<usize>,
-    /// Mean over seeds of the steps in the last 50 episodes.
-    pub final_steps: f64,
-    /// Episodes that hit a numerical breakdown (counted as failures).
-    pub numerical_failures: usize,
-}
-
-/// Index of the episode after which τ̄ is read for "500 episodes" (clamped to the run).
-fn at(n: usize, run: &SeedRun) -> usize {
-    n.min(run.episodes.len())
-}
-
-/// Summarises one preset's runs (deterministic evaluations of τ̄ included).
-pub fn summarize_learning(
-    params: &ModelParams,
-    config: &TrainConfig,
-    runs: &[SeedRun],
-) -> Result<LearningSummary, ExperimentError> {
-    let model = crate::learning::knee_free(params)?;
-    let cap = config.env.max_steps;
-    let walking_around = |run: &SeedRun, centre: usize| -> bool {
-        let lo = centre.saturating_sub(20);
-        let hi = (centre + 21).min(run.episodes.len());
-        let window = &run.episodes[lo.min(hi)..hi];
-        let ok = window.iter().filter(|e| e.steps >= cap).count();
-        !window.is_empty() && 2 * ok >= window.len()
-    };
-    let n = runs.len().max(1) as f64;
-    let mut det500 = 0usize;
-    let mut det_end = 0usize;
-    let mut mean_500 = Vec::new();
-    let mut det_steps_500 = Vec::new();
-    for run in runs {
-        let m500 = run.mean_after(at(500, run)).unwrap_or([0.0; 4]);
-        let s500 = crate::learning::evaluate(&model, &config.env, m500, 50)?.steps_walked;
-        let m_end = run.mean_after(run.episodes.len()).unwrap_or([0.0; 4]);
-        let s_end = crate::learning::evaluate(&model, &config.env, m_end, 50)?.steps_walked;
-        det500 += usize::from(s500 >= 20);
-        det_end += usize::from(s_end >= 20);
-        mean_500.push(m500);
-        det_steps_500.push(s500);
-    }
-    let final_steps: Vec<f64> = runs
-        .iter()
-        .map(|r| {
-            let tail = &r.episodes[r.episodes.len().saturating_sub(50)..];
-            stats::mean(&tail.iter().map(|e| e.steps as f64).collect::<Vec<_>>()).unwrap_or(0.0)
-        })
-        .collect();
-    Ok(LearningSummary {
-        preset: config.preset,
-        seeds: runs.iter().map(|r| r.seed).collect(),
-        episodes: config.episodes,
-        first_success: runs
-            .iter()
-            .map(|r| r.first_success(cap).map(|i| i + 1))
-            .collect(),
-        walking_rate_500: runs
-            .iter()
-            .filter(|r| walking_around(r, at(500, r).saturating_sub(1)))
-            .count() as f64
-            / n,
-        walking_rate_end: runs
-            .iter()
-            .filter(|r| walking_around(r, r.episodes.len().saturating_sub(21)))
-            .count() as f64
-            / n,
-        deterministic_rate_500: det500 as f64 / n,
-        deterministic_rate_end: det_end as f64 / n,
-        mean_500,
-        deterministic_steps_500: det_steps_500,
-        final_steps: stats::mean(&final_steps).unwrap_or(0.0),
-        numerical_failures: runs.iter().map(|r| r.numerical_failures).sum(),
-    })
 }
 
 /// Writes one preset's results: the summary (JSON) and the across-seed band of steps

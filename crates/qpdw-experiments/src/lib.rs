@@ -21,6 +21,7 @@ pub mod checkpoint;
 pub mod figures;
 pub mod io;
 pub mod learning;
+pub mod learning_summary;
 pub mod limits;
 pub mod plot;
 pub mod progress;

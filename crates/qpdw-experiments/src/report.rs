@@ -10,8 +10,9 @@ use biped_dynamics::ModelParams;
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 use serde::{Deserialize, Serialize};
 
-use crate::figures::{self, LearningSummary, Outputs};
+use crate::figures::{self, Outputs};
 use crate::learning::{self, Preset, SeedRun, TrainConfig};
+use crate::learning_summary::{self, LearningSummary};
 use crate::walks;
 use crate::{ExperimentError, io, stats};
 
@@ -188,7 +189,7 @@ fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Experim
     for (i, &preset) in config.presets.iter().enumerate() {
         let preset_runs = runs[i * seeds.len()..(i + 1) * seeds.len()].to_vec();
         let tc = train_config(preset);
-        let summary = figures::summarize_learning(params, &tc, &preset_runs)?;
+        let summary = learning_summary::summarize_learning(params, &tc, &preset_runs)?;
         figures::write_learning(preset, &preset_runs, &summary, &out, false)?;
         summaries.push(summary);
         all.push((preset, preset_runs));
