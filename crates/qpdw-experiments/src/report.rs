@@ -139,21 +139,7 @@ fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Experim
     section_passive(&mut md, &passive, &env);
 
     // Reward landscape.
-    crate::reward_landscape::write_fig3_with(
-        &out.figures,
-        &crate::reward_landscape::RewardGrid::new(
-            &crate::reward_landscape::Axis {
-                min: -0.5,
-                max: 1.5,
-                n: 101,
-            },
-            &crate::reward_landscape::Axis {
-                min: -0.5,
-                max: 1.5,
-                n: 101,
-            },
-        ),
-    )?;
+    write_fig3(&out)?;
 
     // Learning.
     let model = learning::knee_free(params)?;
@@ -164,36 +150,15 @@ fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Experim
         env,
         checkpoint_every: 0,
     };
-    // Every (preset, seed) pair is one independent job: one flat parallel loop balances
-    // the two cores better than preset after preset. Results are collected in order.
-    let jobs: Vec<(Preset, u64)> = config
-        .presets
-        .iter()
-        .flat_map(|&p| seeds.iter().map(move |&s| (p, s)))
-        .collect();
-    let bar = crate::progress::bar(
-        (jobs.len() * config.episodes) as u64,
-        "training all presets",
-        config.progress,
-    );
-    let runs: Vec<SeedRun> = {
-        use rayon::prelude::*;
-        jobs.par_iter()
-            .map(|&(p, s)| learning::train_seed(&model, &train_config(p), s, None, &|| bar.inc(1)))
-            .collect::<Result<_, _>>()?
-    };
-    bar.finish_and_clear();
-    lap("learning (all presets)", &mut timings);
-    let mut all: Vec<(Preset, Vec<SeedRun>)> = Vec::new();
-    let mut summaries: Vec<LearningSummary> = Vec::new();
-    for (i, &preset) in config.presets.iter().enumerate() {
-        let preset_runs = runs[i * seeds.len()..(i + 1) * seeds.len()].to_vec();
-        let tc = train_config(preset);
-        let summary = learning_summary::summarize_learning(params, &tc, &preset_runs)?;
-        figures::write_learning(preset, &preset_runs, &summary, &out, false)?;
-        summaries.push(summary);
-        all.push((preset, preset_runs));
-    }
+    let (all, summaries) = learn_all(
+        params,
+        &model,
+        &seeds,
+        config,
+        &out,
+        &train_config,
+        |name| lap(name, &mut timings),
+    )?;
     lap(
         "learning summaries (deterministic evaluations)",
         &mut timings,
@@ -256,25 +221,7 @@ fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Experim
     section_slopes(&mut md, &main, &sweep);
 
     let dist = figures::disturbance(params, &env, tau, &config.push_steps, &out)?;
-    let mut table3 = Vec::new();
-    for &n in &config.table3_episodes {
-        let m = run
-            .mean_after(n.min(run.episodes.len()))
-            .unwrap_or([0.0; 4]);
-        let t = ControlVector::from_array(m)?;
-        let r = walks::disturbance(params, env.theta0, env.omega0, t, &config.push_steps, 50)?;
-        table3.push(Table3Row {
-            episodes: n,
-            tau: m,
-            steps: r.steady.steps_walked,
-            mean_theta: r.theta_star,
-            mean_recovery: r.mean_recovery,
-            recovered: (
-                r.recovery.iter().filter(|x| x.is_some()).count(),
-                r.recovery.len(),
-            ),
-        });
-    }
+    let table3 = table3_rows(params, &env, run, config)?;
     io::write_json_atomic(out.data.join("table3.json"), &table3)?;
     lap("disturbance", &mut timings);
     section_disturbance(&mut md, &dist, &table3, *preset, run.seed);
@@ -285,23 +232,7 @@ fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Experim
     io::write_json_atomic(out.data.join("limit_cycles.json"), &cycles)?;
     lap("limit cycles and multipliers", &mut timings);
     section_cycles(&mut md, &cycles);
-    // The report's grids are a little coarser than the subcommands' defaults to keep the
-    // whole report under two minutes (`qpdw continuation` / `qpdw basin` run the full ones).
-    let cont = crate::analysis::run_continuation(
-        params,
-        &crate::analysis::ContinuationRunSettings {
-            brute_force_count: 80,
-            ..crate::analysis::ContinuationRunSettings::default()
-        },
-        &out,
-    )?;
-    let mut basin_settings = crate::analysis::BasinRunSettings {
-        gait: crate::analysis::GaitSpec::card_closed_loop("closed loop, learned τ̄", tau.to_array()),
-        ..crate::analysis::BasinRunSettings::default()
-    };
-    basin_settings.grid.theta.count = 60;
-    basin_settings.grid.omega.count = 60;
-    let basin = crate::analysis::run_basin(params, &basin_settings, &out)?;
+    let (cont, basin) = continuation_and_basin(params, &tau, &out)?;
     lap("continuation and basin", &mut timings);
     section_bifurcation(&mut md, &cont, &basin);
 
@@ -321,7 +252,94 @@ fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Experim
     section_timings(&mut md, &timings, single, *preset, run.seed);
     io::write_json_atomic(out.data.join("timings.json"), &timings)?;
 
-    // The deterministic experiments all use the learned τ̄ of section 4: name it in their
+    name_tau_in_commands(&mut md, &tau);
+    md.insert_str(animations_at, &animations);
+    let path = config.dir.join("results.md");
+    io::write_text_atomic(&path, &md)?;
+    Ok(path)
+}
+
+/// Every preset's runs, in report order.
+type PresetRuns = Vec<(Preset, Vec<SeedRun>)>;
+
+/// Trains every preset on every seed (one flat parallel loop over (preset, seed) pairs
+/// balances the cores better than preset after preset; results are collected in order),
+/// writes each preset's learning data and returns the runs and their summaries.
+fn learn_all(
+    params: &ModelParams,
+    model: &biped_dynamics::Model,
+    seeds: &[u64],
+    config: &ReportConfig,
+    out: &Outputs,
+    train_config: &(dyn Fn(Preset) -> TrainConfig + Sync),
+    mut lap: impl FnMut(&str),
+) -> Result<(PresetRuns, Vec<LearningSummary>), ExperimentError> {
+    // Every (preset, seed) pair is one independent job: one flat parallel loop balances
+    // the two cores better than preset after preset. Results are collected in order.
+    let jobs: Vec<(Preset, u64)> = config
+        .presets
+        .iter()
+        .flat_map(|&p| seeds.iter().map(move |&s| (p, s)))
+        .collect();
+    let bar = crate::progress::bar(
+        (jobs.len() * config.episodes) as u64,
+        "training all presets",
+        config.progress,
+    );
+    let runs: Vec<SeedRun> = {
+        use rayon::prelude::*;
+        jobs.par_iter()
+            .map(|&(p, s)| learning::train_seed(model, &train_config(p), s, None, &|| bar.inc(1)))
+            .collect::<Result<_, _>>()?
+    };
+    bar.finish_and_clear();
+    lap("learning (all presets)");
+    let mut all: Vec<(Preset, Vec<SeedRun>)> = Vec::new();
+    let mut summaries: Vec<LearningSummary> = Vec::new();
+    for (i, &preset) in config.presets.iter().enumerate() {
+        let preset_runs = runs[i * seeds.len()..(i + 1) * seeds.len()].to_vec();
+        let tc = train_config(preset);
+        let summary = learning_summary::summarize_learning(params, &tc, &preset_runs)?;
+        figures::write_learning(preset, &preset_runs, &summary, out, false)?;
+        summaries.push(summary);
+        all.push((preset, preset_runs));
+    }
+    Ok((all, summaries))
+}
+
+/// Table 3: τ̄ of `run` after each of the configured episode counts, walked with the
+/// pushes.
+fn table3_rows(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    run: &SeedRun,
+    config: &ReportConfig,
+) -> Result<Vec<Table3Row>, ExperimentError> {
+    let mut table3 = Vec::new();
+    for &n in &config.table3_episodes {
+        let m = run
+            .mean_after(n.min(run.episodes.len()))
+            .unwrap_or([0.0; 4]);
+        let t = ControlVector::from_array(m)?;
+        let r = walks::disturbance(params, env.theta0, env.omega0, t, &config.push_steps, 50)?;
+        table3.push(Table3Row {
+            episodes: n,
+            tau: m,
+            steps: r.steady.steps_walked,
+            mean_theta: r.theta_star,
+            mean_recovery: r.mean_recovery,
+            recovered: (
+                r.recovery.iter().filter(|x| x.is_some()).count(),
+                r.recovery.len(),
+            ),
+        });
+    }
+    Ok(table3)
+}
+
+/// The deterministic experiments all use the learned τ̄ of section 4: their commands
+/// name it (without `--tau` they would learn their own).
+fn name_tau_in_commands(md: &mut String, tau: &ControlVector) {
     // commands (without --tau they would learn their own).
     let tau_arg = {
         let t = tau.to_array();
@@ -334,15 +352,57 @@ fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Experim
         "limit-cycle --tau a,b,c,d",
     ] {
         let name = cmd.split(' ').next().unwrap_or(cmd);
-        md = md.replace(
+        *md = md.replace(
             &format!("`qpdw {cmd}`"),
             &format!("`qpdw {name} {tau_arg}`"),
         );
     }
-    md.insert_str(animations_at, &animations);
-    let path = config.dir.join("results.md");
-    io::write_text_atomic(&path, &md)?;
-    Ok(path)
+}
+
+/// Fig. 3: the reward landscape over θ_n, θ_{n+1} ∈ [−0.5, 1.5] (101 × 101).
+fn write_fig3(out: &Outputs) -> Result<(), ExperimentError> {
+    let axis = crate::reward_landscape::Axis {
+        min: -0.5,
+        max: 1.5,
+        n: 101,
+    };
+    crate::reward_landscape::write_fig3_with(
+        &out.figures,
+        &crate::reward_landscape::RewardGrid::new(&axis, &axis),
+    )?;
+    Ok(())
+}
+
+/// Continuation in the slope (passive walker) and the basin of the learned controller.
+/// The report's grids are a little coarser than the subcommands' defaults to keep the
+/// report short (`qpdw continuation` / `qpdw basin` run the full ones).
+fn continuation_and_basin(
+    params: &ModelParams,
+    tau: &ControlVector,
+    out: &Outputs,
+) -> Result<
+    (
+        crate::analysis::ContinuationReport,
+        crate::analysis::BasinReport,
+    ),
+    ExperimentError,
+> {
+    let cont = crate::analysis::run_continuation(
+        params,
+        &crate::analysis::ContinuationRunSettings {
+            brute_force_count: 80,
+            ..crate::analysis::ContinuationRunSettings::default()
+        },
+        out,
+    )?;
+    let mut basin_settings = crate::analysis::BasinRunSettings {
+        gait: crate::analysis::GaitSpec::card_closed_loop("closed loop, learned τ̄", tau.to_array()),
+        ..crate::analysis::BasinRunSettings::default()
+    };
+    basin_settings.grid.theta.count = 60;
+    basin_settings.grid.omega.count = 60;
+    let basin = crate::analysis::run_basin(params, &basin_settings, out)?;
+    Ok((cont, basin))
 }
 
 /// One analysed gait: what it is, and its fixed point (or why there is none).
