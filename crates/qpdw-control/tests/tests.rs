@@ -9,6 +9,8 @@
 //! 5. `control_vector`: named errors, serde round trip, `check()` after deserializing.
 //! 6. `env`: the pg-rl environment (reset, termination, truncation, reward eq. 8).
 //! 7. `trajectory`: samples at t_k = k·dt; recording changes nothing.
+//! 8. `phase_machine`: the phase machine on crafted observations (switch specs, pulse
+//!    start, disturbance window, inactive switches ignored).
 
 mod common;
 mod control_vector;
@@ -16,5 +18,6 @@ mod determinism;
 mod energy;
 mod env;
 mod passive;
+mod phase_machine;
 mod switches;
 mod trajectory;
