@@ -350,4 +350,149 @@ mod tests {
         assert!(!may_cross(&[1.0, 1.0, 1.0]));
         assert!(!may_cross(&[-1.0, 0.0, -1.0, 2.0, 3.0]));
     }
+
+    /// Counts the evaluations of `phi` by [`find_crossing`] on `[a, b]`.
+    fn crossing_with_count(phi: impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64, usize) {
+        let mut n = 0;
+        let (t, f) = find_crossing(
+            |t| {
+                n += 1;
+                phi(t)
+            },
+            a,
+            phi(a),
+            b,
+            phi(b),
+            200,
+        );
+        (t, f, n)
+    }
+
+    /// Brent's method converges superlinearly on smooth simple roots: a handful of
+    /// evaluations where bisection needs about 52 for the same width. The bounds are the
+    /// counts of this implementation plus one (a slower interpolation step or a lost
+    /// secant branch shows as more evaluations).
+    #[test]
+    fn crossing_converges_superlinearly() {
+        let cases: [(fn(f64) -> f64, f64, f64, f64, usize); 3] = [
+            (|t| t.cos(), 0.0, 3.0, std::f64::consts::FRAC_PI_2, 7),
+            (|t| 0.5 - t * t * t, 0.0, 2.0, 0.5f64.cbrt(), 10),
+            (
+                |t| 1.0 - (5.0 * t).exp() / 100.0,
+                0.0,
+                2.0,
+                100f64.ln() / 5.0,
+                12,
+            ),
+        ];
+        for (phi, a, b, root, bound) in cases {
+            let (t, f, n) = crossing_with_count(phi, a, b);
+            assert!(f <= 0.0 && f == phi(t), "far side: φ({t}) = {f}");
+            assert!(
+                (t - root).abs() <= time_tolerance(t),
+                "t = {t}, root {root}"
+            );
+            assert!(n <= bound, "{n} evaluations > {bound}");
+        }
+        // A triple root defeats interpolation; the bisection fallback still bounds the
+        // work (200 allowed) and reaches the tolerance.
+        let (t, f, n) = crossing_with_count(|t| (0.3 - t).powi(3), 0.0, 1.0);
+        assert!(f <= 0.0 && (t - 0.3).abs() <= time_tolerance(t), "t = {t}");
+        assert!(n <= 130, "{n} evaluations");
+    }
+
+    /// A non-finite value stops the search at the far end of the last valid bracket.
+    #[test]
+    fn crossing_stops_at_last_valid_far_end_on_nan() {
+        let phi = |t: f64| if t < 0.2 { 1.0 - t } else { f64::NAN };
+        assert_eq!(find_crossing(phi, 0.0, 1.0, 1.0, -1.0, 50), (1.0, -1.0));
+        // Near side a = b_prev: the far end is the contrapoint c.
+        let phi = |t: f64| if t < 0.45 { 0.45 - t } else { f64::NAN };
+        let (t, f) = find_crossing(phi, 0.0, 0.45, 1.0, -0.1, 50);
+        assert!(f <= 0.0 && f.is_finite(), "({t}, {f})");
+    }
+
+    /// Counts the evaluations of `phi` by [`find_dip`] on `[0.3, 0.7]` from 0.45.
+    fn dip_with_count(phi: impl Fn(f64) -> f64) -> (Option<(f64, f64)>, usize) {
+        let mut n = 0;
+        let r = find_dip(
+            |t| {
+                n += 1;
+                phi(t)
+            },
+            0.3,
+            0.45,
+            phi(0.45),
+            0.7,
+            100,
+        );
+        (r, n)
+    }
+
+    /// Parabolic steps find narrow, shallow dips in a few evaluations, and a touch that
+    /// stays on the near side ends at the tolerance, far below the 100 allowed. Bounds:
+    /// this implementation's counts plus one.
+    #[test]
+    fn dip_search_is_parabolic_and_terminates() {
+        // Far side only within 1e-6 of 0.613.
+        let (r, n) = dip_with_count(|t| (t - 0.613).powi(2) - 1e-12);
+        let (t, f) = r.expect("narrow dip");
+        assert!(
+            f <= 0.0 && (t - 0.613).abs() <= 1e-6 && n <= 4,
+            "({t}, {f}), {n}"
+        );
+        let skew = |t: f64| (t - 0.58).powi(2) * (1.0 + 3.0 * (t - 0.58)) - 1e-10;
+        let (r, n) = dip_with_count(skew);
+        let (t, f) = r.expect("skewed dip");
+        assert!(f <= 0.0 && f == skew(t) && n <= 6, "({t}, {f}), {n}");
+        let (r, n) = dip_with_count(|t| (t - 0.58).powi(4) + 1e-12);
+        assert!(r.is_none() && n <= 17, "{r:?}, {n}");
+        let (r, n) = dip_with_count(|t| (t - 0.5).powi(2) + 1e-9);
+        assert!(r.is_none() && n <= 6, "{r:?}, {n}");
+        // Minimum near the right end of the interval.
+        let (r, _) = dip_with_count(|t| (t - 0.69).powi(2) - 1e-8);
+        let (t, f) = r.expect("dip near the end");
+        assert!(f <= 0.0 && (t - 0.69).abs() <= 1e-4);
+        // A non-finite value ends the search without a dip.
+        let (r, n) = dip_with_count(|t| if t == 0.45 { 1.0 } else { f64::NAN });
+        assert!(r.is_none() && n == 1, "{r:?}, {n}");
+    }
+
+    /// Boundaries of the local-minimum test: an equal right neighbour still counts, a
+    /// refinement that finds nothing lets the scan go on to a later transition.
+    #[test]
+    fn scanning_boundaries() {
+        assert!(may_cross(&[1.0, 0.5, 0.5]));
+        assert!(!may_cross(&[0.5, 0.5, 1.0]));
+        assert!(!may_cross(&[1.0, 0.5]));
+        let ts = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let mut calls = Vec::new();
+        let b = earliest_bracket(
+            &ts,
+            &[1.0, 0.5, 0.5, 2.0, -1.0],
+            Some(|lo, x0, f0, hi| {
+                calls.push((lo, x0, f0, hi));
+                None
+            }),
+        )
+        .unwrap();
+        assert_eq!(
+            b,
+            Bracket {
+                lo: 3.0,
+                phi_lo: 2.0,
+                hi: 4.0,
+                phi_hi: -1.0
+            }
+        );
+        assert_eq!(calls, vec![(0.0, 1.0, 0.5, 2.0)]);
+        // Only a near-side strict descent is a dip; no refinement for flat or rising parts.
+        let b = earliest_bracket(
+            &ts,
+            &[0.5, 0.5, 0.7, 0.0, 1.0],
+            Some(|_, _, _, _| -> Option<(f64, f64)> { panic!("no dip here") }),
+        )
+        .unwrap();
+        assert_eq!((b.lo, b.phi_lo, b.hi, b.phi_hi), (2.0, 0.7, 3.0, 0.0));
+    }
 }
