@@ -4,12 +4,14 @@
 //! from the model specification alone (`reference`), compared with the hand-derived terms
 //! (`lagrangian`), the impact maps (`impacts`), the continuous motion, the initial
 //! condition and the located events (`motion`), and a closed-form 2-DOF round-foot
-//! compass walker (`compass`).
+//! compass walker (`compass`); the option checks and small value types of the
+//! simulator (`options`).
 
 mod compass;
 mod impacts;
 mod lagrangian;
 mod motion;
+mod options;
 mod params;
 mod reference;
 mod strategies;
