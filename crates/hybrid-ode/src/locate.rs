@@ -374,8 +374,9 @@ mod tests {
     /// secant branch shows as more evaluations).
     #[test]
     fn crossing_converges_superlinearly() {
-        let cases: [(fn(f64) -> f64, f64, f64, f64, usize); 3] = [
-            (|t| t.cos(), 0.0, 3.0, std::f64::consts::FRAC_PI_2, 7),
+        use std::f64::consts::{FRAC_PI_2, LN_2};
+        let cases: [(fn(f64) -> f64, f64, f64, f64, usize); 9] = [
+            (|t| t.cos(), 0.0, 3.0, FRAC_PI_2, 7),
             (|t| 0.5 - t * t * t, 0.0, 2.0, 0.5f64.cbrt(), 10),
             (
                 |t| 1.0 - (5.0 * t).exp() / 100.0,
@@ -384,6 +385,12 @@ mod tests {
                 100f64.ln() / 5.0,
                 12,
             ),
+            (|t| t.cos(), 1.0, 3.0, FRAC_PI_2, 7),
+            (|t| (t + 2.0).cos(), -1.0, 1.0, FRAC_PI_2 - 2.0, 7),
+            (|t| -(10.0 * (t - 2.3)).atan(), 1.5, 4.0, 2.3, 9),
+            (|t| 4.0 - t * t, 1.0, 7.0, 2.0, 9),
+            (|t| (1.0 - t).exp() - 0.5, 0.5, 5.0, 1.0 + LN_2, 11),
+            (|t| (1000.3 - t).tanh(), 990.0, 1010.0, 1000.3, 8),
         ];
         for (phi, a, b, root, bound) in cases {
             let (t, f, n) = crossing_with_count(phi, a, b);
