@@ -465,6 +465,37 @@ mod tests {
         assert!(r.is_none() && n == 1, "{r:?}, {n}");
     }
 
+    /// The stopping test of the minimiser is relative, √ε·|x| + ε·|b − a|/3: on a flat
+    /// (quartic) touch the number of evaluations reflects that scaling; an absolute or
+    /// inverted tolerance stops far earlier or runs to the iteration cap at one of these
+    /// scales. The ranges are this implementation's counts ± 4.
+    #[test]
+    fn dip_tolerance_is_relative() {
+        for (a, x0, b, m, lo, hi) in [
+            (10.0, 11.5, 14.0, 12.3, 38, 46),
+            (0.01, 0.02, 0.05, 0.031, 29, 37),
+            (100.0, 120.0, 140.0, 131.0, 13, 21),
+        ] {
+            let phi = |t: f64| (t - m).powi(4) + 1e-12;
+            let mut n = 0;
+            let r = find_dip(
+                |t| {
+                    n += 1;
+                    phi(t)
+                },
+                a,
+                x0,
+                phi(x0),
+                b,
+                100,
+            );
+            assert!(
+                r.is_none() && (lo..=hi).contains(&n),
+                "[{a}, {b}]: {r:?}, {n}"
+            );
+        }
+    }
+
     /// Boundaries of the local-minimum test: an equal right neighbour still counts, a
     /// refinement that finds nothing lets the scan go on to a later transition.
     #[test]
