@@ -503,6 +503,36 @@ mod tests {
         assert!(may_cross(&[1.0, 0.5, 0.5]));
         assert!(!may_cross(&[0.5, 0.5, 1.0]));
         assert!(!may_cross(&[1.0, 0.5]));
+        // A descent without a rise after it is no dip; a last-pair transition is found.
+        assert!(!may_cross(&[1.0, 0.5, 0.2]));
+        assert!(may_cross(&[1.0, -1.0]));
+        let never = |_: f64, _: f64, _: f64, _: f64| -> Option<(f64, f64)> { panic!("no dip") };
+        assert_eq!(
+            earliest_bracket(&[0.0, 1.0], &[1.0, 0.5], Some(never)),
+            None
+        );
+        assert_eq!(
+            earliest_bracket(&[0.0, 1.0, 2.0], &[1.0, 0.5, 0.2], Some(never)),
+            None
+        );
+        assert_eq!(
+            earliest_bracket(&[0.0, 1.0], &[0.0, -1.0], Some(never)),
+            None
+        );
+        let dip = earliest_bracket(
+            &[0.0, 1.0, 2.0, 3.0],
+            &[0.9, 0.5, 0.2, 0.5],
+            Some(|_, _, _, _| Some((2.1, -1e-9))),
+        );
+        assert_eq!(
+            dip,
+            Some(Bracket {
+                lo: 1.0,
+                phi_lo: 0.5,
+                hi: 2.1,
+                phi_hi: -1e-9
+            })
+        );
         let ts = [0.0, 1.0, 2.0, 3.0, 4.0];
         let mut calls = Vec::new();
         let b = earliest_bracket(
