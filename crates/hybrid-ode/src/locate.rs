@@ -375,7 +375,9 @@ mod tests {
     #[test]
     fn crossing_converges_superlinearly() {
         use std::f64::consts::{FRAC_PI_2, LN_2};
-        let cases: [(fn(f64) -> f64, f64, f64, f64, usize); 9] = [
+        // (φ, a, b, root, evaluation bound)
+        type Case = (fn(f64) -> f64, f64, f64, f64, usize);
+        let cases: [Case; 9] = [
             (|t| t.cos(), 0.0, 3.0, FRAC_PI_2, 7),
             (|t| 0.5 - t * t * t, 0.0, 2.0, 0.5f64.cbrt(), 10),
             (
