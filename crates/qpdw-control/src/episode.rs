@@ -301,6 +301,26 @@ impl WalkingEpisode {
         Ok(self.summary())
     }
 
+    /// Like [`WalkingEpisode::walk`], but a numerical breakdown of the simulator ends the
+    /// walk as a failure would, instead of an error: returns how the walk ended
+    /// (`max_steps`, a failure's name such as `fall` or `scuff`, or the breakdown's name
+    /// such as `chattering`). The run of `qpdw simulate` and of the Python `simulate`.
+    pub fn walk_to_end(
+        &mut self,
+        tau: ControlVector,
+        max_steps: usize,
+    ) -> Result<String, ControlError> {
+        while self.points.len() <= max_steps {
+            match self.step(tau) {
+                Ok(StepResult::Walked(_)) => {}
+                Ok(StepResult::Failed(f)) => return Ok(f.failure.name().to_string()),
+                Err(ControlError::Sim(e)) => return Ok(e.reason_name().to_string()),
+                Err(e) => return Err(e),
+            }
+        }
+        Ok("max_steps".to_string())
+    }
+
     /// Summary of the walk so far (model §6). If it has not failed, it ends at the last
     /// heel strike.
     pub fn summary(&self) -> WalkSummary {

@@ -4,7 +4,7 @@
 //! the same record the command line prints.
 
 use biped_dynamics::{Accuracy, FullState, ModelParams, SimOptions, Variant};
-use qpdw_control::{ControlVector, DisturbanceSchedule, StepPoint, StepResult, WalkingEpisode};
+use qpdw_control::{ControlVector, DisturbanceSchedule, StepPoint, WalkingEpisode};
 use serde::{Deserialize, Serialize};
 
 use crate::ExperimentError;
@@ -119,19 +119,12 @@ pub fn simulate(
     };
     let pushes = DisturbanceSchedule::on_steps(spec.disturb_steps.iter().copied());
     let mut ep = episode?.with_disturbances(pushes)?;
-    let mut outcome: Option<String> = None;
-    while outcome.is_none() && ep.points().len() <= spec.max_steps {
-        match ep.step(spec.tau) {
-            Ok(StepResult::Walked(_)) => {}
-            Ok(StepResult::Failed(f)) => outcome = Some(f.failure.name().to_string()),
-            Err(e) => outcome = Some(crate::error_reason(&e)),
-        }
-    }
+    let outcome = ep.walk_to_end(spec.tau, spec.max_steps)?;
     let s = ep.summary();
     Ok(SimulationRecord {
         c_mt: s.c_mt,
         distance: s.distance,
-        outcome: outcome.unwrap_or_else(|| "max_steps".to_string()),
+        outcome,
         steps: s.steps.iter().map(SimulatedStep::from).collect(),
         stumbles: s.stumbles,
         w_act: s.w_act,

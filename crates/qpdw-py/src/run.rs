@@ -2,9 +2,7 @@
 //! [`WalkingEpisode::step`] as the command-line tool, with the same outcome names.
 
 use biped_dynamics::{ModelParams, TrajectorySample, Variant};
-use qpdw_control::{
-    ControlError, ControlVector, DisturbanceSchedule, StepResult, WalkSummary, WalkingEpisode,
-};
+use qpdw_control::{ControlVector, DisturbanceSchedule, WalkSummary, WalkingEpisode};
 
 use crate::core::BindError;
 
@@ -56,17 +54,9 @@ pub fn simulate(args: &SimulateArgs) -> Result<SimulateOut, BindError> {
     if let Some(dt) = args.interval {
         ep = ep.with_trajectory(dt)?;
     }
-    let mut outcome: Option<String> = None;
-    while outcome.is_none() && ep.points().len() <= args.max_steps {
-        match ep.step(tau) {
-            Ok(StepResult::Walked(_)) => {}
-            Ok(StepResult::Failed(f)) => outcome = Some(f.failure.name().to_string()),
-            Err(ControlError::Sim(e)) => outcome = Some(e.reason_name().to_string()),
-            Err(e) => return Err(e.into()),
-        }
-    }
+    let outcome = ep.walk_to_end(tau, args.max_steps)?;
     Ok(SimulateOut {
-        outcome: outcome.unwrap_or_else(|| "max_steps".to_string()),
+        outcome,
         summary: ep.summary(),
         trajectory: ep.trajectory().to_vec(),
     })
