@@ -35,12 +35,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let s = walker.integrator_stats();
     println!(
         "accuracy {name}: {steps} steps; per step {:.0} rhs evaluations, {:.0} guard evaluations, \
-         {:.1} accepted + {:.1} rejected integrator steps, {:.1} events",
+         {:.1} accepted + {:.1} rejected integrator steps, {:.1} events, {:.1} dense outputs, \
+         {:.1} event re-steps",
         s.rhs_evals as f64 / 20.0,
         s.guard_evals as f64 / 20.0,
         s.accepted_steps as f64 / 20.0,
         s.rejected_steps as f64 / 20.0,
         s.events as f64 / 20.0,
+        s.dense_outputs as f64 / 20.0,
+        s.event_steps as f64 / 20.0,
     );
     Ok(())
 }

@@ -9,7 +9,7 @@ use biped_dynamics::{
     ModelParams, Observation, Passive, SimError, SimEvent, SimObserver, SimOptions, StepOutcome,
     StepStart, Variant, WalkProgress, Walker, WalkerState,
 };
-use qpdw_control::{ControlVector, WalkOutcome, WalkingEpisode};
+use qpdw_control::{ControlVector, DisturbanceSchedule, WalkOutcome, WalkingEpisode};
 
 /// ωˢ of this model (stage 1 at the default parameters: 65°/s).
 const OMEGA_S: f64 = 65.0 * PI / 180.0;
@@ -595,6 +595,50 @@ fn revision_4_options_have_the_model_defaults_and_are_validated() {
 /// The training accuracy (rtol 1e-7, not held to the event accuracy) follows the
 /// default one closely on a walking gait: every θ_n within 1e-5 over 50 steps (measured:
 /// 4e-8), same outcome; its name round-trips.
+/// Issue 11: event states taken from the dense output instead of a re-step (the default
+/// since then) move no θ_n or ω_n of a 50-step walk by more than 1e-9, pushed or not.
+#[test]
+fn interpolated_event_states_agree_with_re_stepped_ones() {
+    use biped_dynamics::integrate::EventState;
+    assert_eq!(SimOptions::default().event_state, EventState::Interpolant);
+    let restep = SimOptions {
+        event_state: EventState::Restep,
+        ..SimOptions::default()
+    };
+    let walk = |options: SimOptions, tau: ControlVector, pushed: bool| {
+        let mut episode =
+            WalkingEpisode::with_options(knee_free(), options, FRAC_PI_6, OMEGA_S).unwrap();
+        if pushed {
+            episode = episode
+                .with_disturbances(DisturbanceSchedule::on_steps([5, 10]))
+                .unwrap();
+        }
+        episode.walk(tau, 50).unwrap()
+    };
+    let gaits = [
+        (ControlVector::new(0.70, 0.25, 0.93, 0.51).unwrap(), false),
+        (ControlVector::new(0.70, 0.25, 0.93, 0.51).unwrap(), true),
+        (ControlVector::new(1.0, 0.2, 0.9, 0.5).unwrap(), false),
+    ];
+    for (tau, pushed) in gaits {
+        let a = walk(restep, tau, pushed);
+        let b = walk(SimOptions::default(), tau, pushed);
+        assert_eq!(a.outcome, WalkOutcome::MaxSteps);
+        assert_eq!((b.outcome, b.steps.len()), (a.outcome, a.steps.len()));
+        for (x, y) in a.steps.iter().zip(&b.steps) {
+            assert!(
+                (x.theta - y.theta).abs() <= 1e-9 && (x.omega - y.omega).abs() <= 1e-9,
+                "τ {tau:?}, pushed {pushed}, step {}: θ {} vs {}, ω {} vs {}",
+                x.n,
+                x.theta,
+                y.theta,
+                x.omega,
+                y.omega
+            );
+        }
+    }
+}
+
 #[test]
 fn training_accuracy_agrees_with_the_default_on_a_gait() {
     use biped_dynamics::Accuracy;

@@ -580,6 +580,23 @@ fn check_guards(ng: usize, t: f64, g: &[f64; MAX_GUARDS]) -> Result<(), Integrat
     }
 }
 
+/// How the state at a located event is produced.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum EventState {
+    /// A real DOP853 step from the start of the accepted step to the event time (and a
+    /// few more, bounded, to push the fired guards onto their far side): the event state
+    /// carries the method's 8th-order accuracy, at 11 right-hand-side evaluations per
+    /// step taken.
+    #[default]
+    Restep,
+    /// The dense output (7th order) at the event time, pushed along the interpolant:
+    /// no extra right-hand-side evaluations. The guards are located on the same
+    /// interpolant, so they are as exact at the event as with [`EventState::Restep`];
+    /// the state itself carries the interpolation error (of the order of the
+    /// tolerances).
+    Interpolant,
+}
+
 /// Hand-written DOP853 (Dormand–Prince 8(5,3)) integrator with dense output and
 /// directed event location. See the [module documentation](super) for the algorithm.
 ///
@@ -592,6 +609,7 @@ pub struct Dop853<const N: usize> {
     /// Error norm of the last accepted step (for the PI step-size controller).
     err_old: f64,
     stats: Stats,
+    event_state: EventState,
 }
 
 impl<const N: usize> Dop853<N> {
@@ -603,7 +621,19 @@ impl<const N: usize> Dop853<N> {
             h_next: None,
             err_old: 1e-4,
             stats: Stats::default(),
+            event_state: EventState::Restep,
         })
+    }
+
+    /// The same integrator producing event states as `event_state` says.
+    pub fn with_event_state(mut self, event_state: EventState) -> Self {
+        self.event_state = event_state;
+        self
+    }
+
+    /// How event states are produced.
+    pub fn event_state_mode(&self) -> EventState {
+        self.event_state
     }
 
     /// The tolerances in use.
@@ -1119,6 +1149,12 @@ impl<const N: usize> Dop853<N> {
             if tt >= t_new {
                 *g = *g_new;
                 return *y_new;
+            }
+            if this.event_state == EventState::Interpolant {
+                let yd = dense.eval(tt);
+                sys.guards(tt, &yd, &mut g[..ng]);
+                this.stats.guard_evals += 1;
+                return yd;
             }
             let (ye, err) = rk_step(sys, t, y, tt - t, k, &tol, &mut this.stats);
             this.stats.event_steps += 1;

@@ -56,11 +56,15 @@
 //! * **Location**: Brent's root finder on the dense output, to a time tolerance of
 //!   `4·ε·max(1, |t|)`. The earliest crossing wins (ties to the lowest index); guards
 //!   crossing within [`SIMULTANEOUS_EVENT_WINDOW`] of it are reported in
-//!   [`SegmentEnd::fired`]. The returned state is then recomputed by an actual DOP853
-//!   step of length `t* − ta` from the start of the accepted step (more accurate than
-//!   the interpolant), and `t*` is nudged forward, using a bounded number of secant
-//!   steps on real steps, until the fired guards are on their far side at the returned
-//!   state, so that restarting from it does not fire them again.
+//!   [`SegmentEnd::fired`]. The returned state is then produced as
+//!   [`Dop853::with_event_state`] says: by default ([`EventState::Restep`]) an actual
+//!   DOP853 step of length `t* − ta` from the start of the accepted step (the method's
+//!   8th order rather than the interpolant's 7th), or the dense output itself
+//!   ([`EventState::Interpolant`]: no extra evaluations; the guards were located on
+//!   that interpolant, so they are as exact at the returned state). Then `t*` is nudged
+//!   forward, using a bounded number of secant steps, until the fired guards are on
+//!   their far side at the returned state, so that restarting from it does not fire
+//!   them again.
 //!
 //! # Why hand-written
 //!
@@ -77,7 +81,8 @@
 //! allocate. An accepted step costs 12 right-hand-side evaluations and one guard
 //! evaluation (plus ten guard evaluations on the Hermite interpolant if any guard is
 //! grazing); event location adds 3 evaluations for the dense output, tens of guard
-//! evaluations on the interpolant and one or two real steps (11 evaluations each).
+//! evaluations on the interpolant and, with [`EventState::Restep`], one or two real
+//! steps (11 evaluations each).
 //!
 //! # Limitations
 //!
@@ -96,7 +101,7 @@
 mod dop853;
 mod locate;
 
-pub use dop853::{DenseStep, Dop853};
+pub use dop853::{DenseStep, Dop853, EventState};
 
 /// Largest number of guard functions a system may declare (the width of
 /// [`SegmentEnd::fired`]).

@@ -7,7 +7,7 @@
 //!   integral (computed independently here by the arithmetic-geometric mean).
 
 use approx::assert_abs_diff_eq;
-use hybrid_ode::{Direction, Dop853, GuardSpec, HybridOde, StopCause, Tolerances};
+use hybrid_ode::{Direction, Dop853, EventState, GuardSpec, HybridOde, StopCause, Tolerances};
 
 const G: f64 = 9.81;
 
@@ -142,4 +142,46 @@ fn pendulum_bouncing_elastically_on_the_wall_keeps_its_period() {
         assert_abs_diff_eq!(end.t, expected, epsilon = 1e-8);
         (t, y) = (end.t, [end.y[0], -end.y[1]]);
     }
+}
+
+#[test]
+fn interpolated_event_states_keep_the_event_accuracy_at_fewer_evaluations() {
+    // The same ten elastic bounces with the event state taken from the dense output
+    // instead of a re-step: the wall is still located to |φ| ≤ 1e-12 on its far side,
+    // the times keep their closed form (same 1e-8 budget as above), the states agree
+    // with the re-stepped ones to the tolerances' order (rtol 1e-10 over ten flights:
+    // 1e-9), and no event re-step is taken.
+    let sys = PendulumWithWall { length: 0.5 };
+    let phi0 = 1.0;
+    let quarter = quarter_period(sys.length, phi0);
+    let run = |mode: EventState| {
+        let mut ig = Dop853::<2>::new(Tolerances::default())
+            .unwrap()
+            .with_event_state(mode);
+        assert_eq!(ig.event_state_mode(), mode);
+        let (mut t, mut y) = (0.0, [phi0, 0.0]);
+        let mut ends = Vec::new();
+        for _ in 0..10 {
+            let end = ig.advance(&sys, t, &y, 100.0).unwrap();
+            assert_eq!(end.cause, StopCause::Guard(0));
+            ends.push(end);
+            (t, y) = (end.t, [end.y[0], -end.y[1]]);
+        }
+        (ends, ig.stats())
+    };
+    let (stepped, stepped_stats) = run(EventState::Restep);
+    let (interpolated, stats) = run(EventState::Interpolant);
+    for (k, (a, b)) in stepped.iter().zip(&interpolated).enumerate() {
+        assert!(
+            b.y[0] <= 0.0 && b.y[0] > -1e-12,
+            "bounce {k}: φ = {}",
+            b.y[0]
+        );
+        assert_abs_diff_eq!(b.t, quarter * (1.0 + 2.0 * k as f64), epsilon = 1e-8);
+        assert_abs_diff_eq!(b.t, a.t, epsilon = 1e-9);
+        assert_abs_diff_eq!(b.y[1], a.y[1], epsilon = 1e-9);
+    }
+    assert_eq!(stats.event_steps, 0);
+    assert!(stepped_stats.event_steps >= 10);
+    assert!(stats.rhs_evals < stepped_stats.rhs_evals);
 }

@@ -437,7 +437,15 @@ fn disturbance_window_is_exact() {
         panic!()
     };
     assert_ne!(a1.theta, b1.theta);
-    assert_ne!(a1.work.actuator, b1.work.actuator);
+    assert_ne!(a1.duration, b1.duration);
+    // The control pulses of this τ are over before t_n + 0.4 s, so the push leaves the
+    // actuator's work alone (to the integrator's accuracy): W_dist is not booked as W_act.
+    assert!(
+        (a1.work.actuator - b1.work.actuator).abs() < 1e-9,
+        "W_act moved by the push: {} vs {}",
+        a1.work.actuator,
+        b1.work.actuator
+    );
 }
 
 /// A heel strike inside the window ends the push; a push with zero delay starts at the
