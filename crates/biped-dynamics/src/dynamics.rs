@@ -121,6 +121,13 @@ pub struct Accelerations {
 }
 
 /// Sines and cosines of the four segment angles, computed once per evaluation.
+///
+/// With `libm::sincos` (the Rust port of musl's, i.e. FreeBSD's fdlibm kernels, error
+/// < 1 ulp) rather than the platform's `f64::sin_cos`: the sines and cosines were a
+/// quarter of an episode's instructions, and glibc's `sincos` costs about 140
+/// instructions a call here against about 95 (callgrind, a million calls on
+/// [−1.5, 1.5]); fdlibm is also the same code on every platform, so results do not
+/// depend on the C library.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Trig {
     pub(crate) s: [f64; 4],
@@ -132,7 +139,7 @@ impl Trig {
         let mut s = [0.0; 4];
         let mut c = [0.0; 4];
         for i in 0..4 {
-            let (si, ci) = q[i].sin_cos();
+            let (si, ci) = libm::sincos(q[i]);
             s[i] = si;
             c[i] = ci;
         }

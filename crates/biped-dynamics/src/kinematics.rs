@@ -102,7 +102,7 @@ impl Model {
     pub fn swing_clearance(&self, q: &[f64; 4]) -> f64 {
         let mut y = 0.0;
         for i in 0..4 {
-            y -= self.swing_centre[i] * q[i].cos();
+            y -= self.swing_centre[i] * libm::cos(q[i]);
         }
         y
     }
@@ -122,7 +122,7 @@ impl Model {
     pub fn swing_lead(&self, q: &[f64; 4]) -> f64 {
         let mut x = 0.0;
         for i in 0..4 {
-            x += self.swing_centre[i] * q[i].sin();
+            x += self.swing_centre[i] * libm::sin(q[i]);
         }
         x
     }
