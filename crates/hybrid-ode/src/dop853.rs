@@ -610,6 +610,8 @@ pub struct Dop853<const N: usize> {
     err_old: f64,
     stats: Stats,
     event_state: EventState,
+    /// Buffers of the event loop (one allocation per integrator, none per call).
+    scratch: Box<Scratch<N>>,
 }
 
 impl<const N: usize> Dop853<N> {
@@ -622,6 +624,7 @@ impl<const N: usize> Dop853<N> {
             err_old: 1e-4,
             stats: Stats::default(),
             event_state: EventState::Restep,
+            scratch: Scratch::new(),
         })
     }
 
@@ -718,58 +721,6 @@ impl<const N: usize> Dop853<N> {
         Ok(y)
     }
 
-    /// Hairer's initial step-size heuristic (`HINIT` in `dop853.f`, order 8).
-    fn hinit<S: HybridOde<N>>(&mut self, sys: &S, t: f64, y: &[f64; N], f0: &[f64; N]) -> f64 {
-        let (atol, rtol, h_max) = (self.tol.atol, self.tol.rtol, self.tol.h_max);
-        // Only the error-controlled components: a quadrature that starts at 0 with a
-        // nonzero rate would otherwise make the first step absurdly small.
-        let n_err = sys.error_components().clamp(1, N);
-        let mut dnf = 0.0;
-        let mut dny = 0.0;
-        for i in 0..n_err {
-            let sk = atol + rtol * y[i].abs();
-            dnf += (f0[i] / sk).powi(2);
-            dny += (y[i] / sk).powi(2);
-        }
-        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
-            1e-6
-        } else {
-            (dny / dnf).sqrt() * 0.01
-        };
-        h = h.min(h_max);
-        // Explicit Euler step; shrink if it lands where f is not finite (bounded).
-        let mut f1 = [0.0; N];
-        let mut der2 = f64::NAN;
-        for _ in 0..12 {
-            let mut y1 = [0.0; N];
-            for i in 0..N {
-                y1[i] = y[i] + h * f0[i];
-            }
-            sys.rhs(t + h, &y1, &mut f1);
-            self.stats.rhs_evals += 1;
-            if all_finite(&f1) {
-                let mut s = 0.0;
-                for i in 0..n_err {
-                    let sk = atol + rtol * y[i].abs();
-                    s += ((f1[i] - f0[i]) / sk).powi(2);
-                }
-                der2 = s.sqrt() / h;
-                break;
-            }
-            h *= 0.1;
-        }
-        if !der2.is_finite() {
-            return h;
-        }
-        let der12 = der2.abs().max(dnf.sqrt());
-        let h1 = if der12 <= 1e-15 {
-            (1e-6f64).max(h * 1e-3)
-        } else {
-            (0.01 / der12).powf(1.0 / 8.0)
-        };
-        (100.0 * h).min(h1).min(h_max)
-    }
-
     fn run<S: HybridOde<N>, O: FnMut(&DenseStep<N>)>(
         &mut self,
         sys: &S,
@@ -778,242 +729,60 @@ impl<const N: usize> Dop853<N> {
         t_end: f64,
         mut observer: Option<&mut O>,
     ) -> Result<SegmentEnd<N>, IntegrateError> {
-        if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
-            return Err(IntegrateError::InvalidTimeSpan { t0, t_end });
-        }
-        if !all_finite(y0) {
-            return Err(IntegrateError::NonFinite { t: t0 });
-        }
-        let ng = sys.num_guards();
-        if ng > MAX_GUARDS {
-            return Err(IntegrateError::TooManyGuards { count: ng });
-        }
+        let ng = check_call(sys, t0, y0, t_end)?;
         if t_end == t0 {
-            return Ok(SegmentEnd {
-                t: t0,
-                y: *y0,
-                cause: StopCause::EndTime,
-                fired: 0,
-            });
+            return Ok(reached_end(t0, *y0));
         }
         let tol = self.tol;
-        let mut specs = [GuardSpec::new(Direction::Either); MAX_GUARDS];
-        let mut graze_mask = 0u64;
-        for (i, s) in specs.iter_mut().enumerate().take(ng) {
-            *s = sys.guard_spec(i);
-            if s.grazing {
-                graze_mask |= 1 << i;
-            }
-        }
-
-        let mut g_a = [0.0; MAX_GUARDS];
-        let mut g_b = [0.0; MAX_GUARDS];
-        if ng > 0 {
-            sys.guards(t0, y0, &mut g_a[..ng]);
-            self.stats.guard_evals += 1;
-            check_guards(ng, t0, &g_a)?;
-        }
-        let mut k = [[0.0; N]; 16];
-        sys.rhs(t0, y0, &mut k[0]);
-        self.stats.rhs_evals += 1;
-        if !all_finite(&k[0]) {
-            return Err(IntegrateError::NonFinite { t: t0 });
-        }
-
-        let mut t = t0;
-        let mut y = *y0;
+        let mut pass = Pass::new(
+            sys,
+            ng,
+            tol,
+            self.event_state,
+            &mut self.stats,
+            &mut self.scratch,
+        );
+        pass.start(t0, y0)?;
         let mut h = match self.h_next {
             Some(h) => h,
             None => {
-                let f0 = k[0];
-                self.hinit(sys, t0, y0, &f0)
+                let f0 = pass.w.k[0];
+                hinit(sys, &tol, pass.stats, t0, y0, &f0)
             }
         };
-        let mut reject = false;
-        let mut nonfinite = 0usize;
-        // Sample buffers for grazing guards (times, values per sample).
-        let mut ts = [0.0; NS];
-        let mut samples = [[0.0; MAX_GUARDS]; NS];
-        let mut brackets = [Bracket {
-            lo: 0.0,
-            phi_lo: 0.0,
-            hi: 0.0,
-            phi_hi: 0.0,
-        }; MAX_GUARDS];
-        let mut sense = [0.0f64; MAX_GUARDS];
-
+        let mut control = StepControl {
+            err_old: self.err_old,
+            reject: false,
+            nonfinite: 0,
+        };
+        let (mut t, mut y) = (t0, *y0);
         for _ in 0..tol.max_steps {
-            h = h.min(tol.h_max);
-            let h_proposed = h;
-            let mut last = false;
-            if t + 1.01 * h >= t_end {
-                h = t_end - t;
-                last = true;
-            }
-            if !last && (h < tol.h_min || 0.1 * h <= t.abs() * UROUND) {
-                return Err(IntegrateError::StepSizeCollapse { t, h });
-            }
-
-            let (y_new, err) = rk_step(sys, t, &y, h, &mut k, &tol, &mut self.stats);
-            let mut finite = err.is_finite();
-            let accept = finite && err <= 1.0;
-            if accept {
-                // FSAL evaluation at the new point.
-                sys.rhs(t + h, &y_new, &mut k[12]);
-                self.stats.rhs_evals += 1;
-                finite = all_finite(&k[12]);
-            }
-            if !finite {
-                nonfinite += 1;
-                self.stats.rejected_steps += 1;
-                h *= FAC_MIN;
-                reject = true;
-                if nonfinite >= MAX_NONFINITE || h < tol.h_min {
-                    return Err(IntegrateError::NonFinite { t });
+            let h_proposed = h.min(tol.h_max);
+            let last = t + 1.01 * h_proposed >= t_end;
+            h = clip_step(&tol, t, h_proposed, last.then_some(t_end))?;
+            let (y_new, err) = match pass.attempt(&mut control, t, &y, h)? {
+                Attempt::Accepted { y_new, err } => (y_new, err),
+                Attempt::Rejected { h_retry } => {
+                    h = h_retry;
+                    continue;
                 }
-                continue;
-            }
-            let fac11 = err.powf(EXPO);
-            if !accept {
-                self.stats.rejected_steps += 1;
-                h /= (1.0 / FAC_MIN).min(fac11 / SAFE);
-                reject = true;
-                continue;
-            }
-
-            // ---- accepted step [t, t_new] ----
-            nonfinite = 0;
-            self.stats.accepted_steps += 1;
-            let t_new = if last { t_end } else { t + h };
-            // PI control (Gustafsson; Hairer's β): damps the step-size oscillation that
-            // otherwise rejects every few steps while a knee swings into its stop.
-            let fac =
-                (1.0 / FAC_MAX).max((1.0 / FAC_MIN).min(fac11 / (self.err_old.powf(BETA) * SAFE)));
-            self.err_old = err.max(1e-4);
-            let mut h_new = (h / fac).min(tol.h_max);
-            if reject {
-                h_new = h_new.min(h);
-            }
-            reject = false;
-            if last {
-                // A step clipped to t_end says little about the natural step size.
-                h_new = h_new.max(h_proposed.min(tol.h_max));
-            }
-            self.h_next = Some(h_new);
-
-            if ng > 0 {
-                sys.guards(t_new, &y_new, &mut g_b[..ng]);
-                self.stats.guard_evals += 1;
-                check_guards(ng, t_new, &g_b)?;
-            }
-
-            // Phase A: endpoint sign changes (`brackets[i]`, `sense[i]` are valid for
-            // the guards in `cand`).
-            let mut cand = 0u64;
-            for i in 0..ng {
-                if let Some(s) = pair_crossing(specs[i].direction, g_a[i], g_b[i]) {
-                    cand |= 1 << i;
-                    sense[i] = s;
-                    brackets[i] = Bracket {
-                        lo: t,
-                        phi_lo: s * g_a[i],
-                        hi: t_new,
-                        phi_hi: s * g_b[i],
-                    };
-                }
-            }
-
-            // Phase B: grazing pre-screen on the free Hermite interpolant.
-            let mut flagged = 0u64;
-            if graze_mask != 0 {
-                ts[0] = t;
-                ts[NS - 1] = t_new;
-                for (j, th) in THETAS.iter().enumerate() {
-                    ts[j + 1] = t + th * h;
-                }
-                flagged = graze_mask & cand;
-                let screen = graze_mask & !cand;
-                if screen != 0 {
-                    let herm = Hermite::new(t, &y, &y_new, h, &k[0], &k[12]);
-                    samples[0][..ng].copy_from_slice(&g_a[..ng]);
-                    samples[NS - 1][..ng].copy_from_slice(&g_b[..ng]);
-                    for j in 1..NS - 1 {
-                        // Guards the system leaves unevaluated read as the chord between
-                        // the step's ends, which has no interior minimum: they are not
-                        // screened (never stale values from an earlier step).
-                        let th = THETAS[j - 1];
-                        for i in 0..ng {
-                            samples[j][i] = g_a[i] + th * (g_b[i] - g_a[i]);
-                        }
-                        let yh = herm.eval(ts[j]);
-                        sys.grazing_guards(ts[j], &yh, &mut samples[j][..ng]);
-                    }
-                    self.stats.guard_evals += (NS - 2) as u64;
-                    for i in bits(screen) {
-                        for s in senses(specs[i].direction) {
-                            let mut phis = [0.0; NS];
-                            for j in 0..NS {
-                                phis[j] = s * samples[j][i];
-                            }
-                            if locate::may_cross(&phis) {
-                                flagged |= 1 << i;
-                            }
-                        }
-                    }
-                }
-            }
-
-            let need_dense = cand != 0 || flagged != 0 || observer.is_some();
-            let dense = if need_dense {
-                let Some(mut d) = DenseStep::build(sys, t, &y, &y_new, h, &mut k, &mut self.stats)
-                else {
-                    return Err(IntegrateError::NonFinite { t });
-                };
-                d.t_b = t_new;
-                Some(d)
-            } else {
-                None
             };
 
-            // Phase C: grazing guards on the dense output (samples, then minimisation).
-            if let (true, Some(dense)) = (flagged != 0, dense.as_ref()) {
-                let mut probe = Probe::new(sys, dense, ng);
-                samples[0][..ng].copy_from_slice(&g_a[..ng]);
-                samples[NS - 1][..ng].copy_from_slice(&g_b[..ng]);
-                // Only the flagged guards, one by one (`HybridOde::guard`): a cheap
-                // kinematic guard must not pay for the full guard vector.
-                for j in 1..NS - 1 {
-                    let y = dense.eval(ts[j]);
-                    for i in bits(flagged) {
-                        samples[j][i] = sys.guard(i, ts[j], &y);
-                        probe.evals += 1;
-                    }
-                }
-                for i in bits(flagged) {
-                    let mut best: Option<(f64, Bracket)> = None;
-                    for s in senses(specs[i].direction) {
-                        let mut phis = [0.0; NS];
-                        for j in 0..NS {
-                            phis[j] = s * samples[j][i];
-                        }
-                        let refine = |lo: f64, x0: f64, f0: f64, hi: f64| {
-                            locate::find_dip(|tt| probe.phi(i, s, tt), lo, x0, f0, hi, MIN_MAX_ITER)
-                        };
-                        if let Some(b) = locate::earliest_bracket(&ts, &phis, Some(refine))
-                            && best.is_none_or(|(_, bb)| b.hi < bb.hi)
-                        {
-                            best = Some((s, b));
-                        }
-                    }
-                    if let Some((s, b)) = best {
-                        cand |= 1 << i;
-                        sense[i] = s;
-                        brackets[i] = b;
-                    }
-                }
-                self.stats.guard_evals += probe.evals;
-            }
-
+            // ---- accepted step [t, t_new] ----
+            pass.stats.accepted_steps += 1;
+            let t_new = if last { t_end } else { t + h };
+            let h_new = control.next_step_size(err, h, last.then_some(h_proposed), tol.h_max);
+            self.h_next = Some(h_new);
+            self.err_old = control.err_old;
+            pass.guards_at_end(t_new, &y_new)?;
+            let step = AcceptedStep {
+                t,
+                y: &y,
+                t_new,
+                y_new: &y_new,
+                h,
+            };
+            let (cand, dense) = pass.crossings(&step, observer.is_some())?;
             if cand == 0 {
                 // No crossing: hand the step to the observer and move on.
                 if let (Some(obs), Some(d)) = (observer.as_mut(), dense.as_ref()) {
@@ -1021,188 +790,678 @@ impl<const N: usize> Dop853<N> {
                 }
                 t = t_new;
                 y = y_new;
-                k[0] = k[12];
-                g_a[..ng].copy_from_slice(&g_b[..ng]);
+                pass.advance_start();
                 h = h_new;
                 if last {
-                    return Ok(SegmentEnd {
-                        t: t_end,
-                        y,
-                        cause: StopCause::EndTime,
-                        fired: 0,
-                    });
+                    return Ok(reached_end(t_end, y));
                 }
                 continue;
             }
             // A crossing was found, so the dense output was built.
-            let Some(mut dense) = dense else {
+            let Some(dense) = dense else {
                 return Err(IntegrateError::NonFinite { t });
             };
-
-            // ---- Phase D: locate the earliest crossing on the dense output ----
-            let mut t_cross = [f64::INFINITY; MAX_GUARDS];
-            let mut t_best = f64::INFINITY;
-            {
-                let mut probe = Probe::new(sys, &dense, ng);
-                for i in bits(cand) {
-                    let b = brackets[i];
-                    let s = sense[i];
-                    let limit = t_best + SIMULTANEOUS_EVENT_WINDOW;
-                    let (hi, phi_hi) = if limit < b.hi {
-                        // Only a crossing before `limit` can matter.
-                        if limit <= b.lo {
-                            continue;
-                        }
-                        let v = probe.phi(i, s, limit);
-                        if v > 0.0 {
-                            continue;
-                        }
-                        (limit, v)
-                    } else {
-                        (b.hi, b.phi_hi)
-                    };
-                    let (tr, _) = locate::find_crossing(
-                        |tt| probe.phi(i, s, tt),
-                        b.lo,
-                        b.phi_lo,
-                        hi,
-                        phi_hi,
-                        ROOT_MAX_ITER,
-                    );
-                    t_cross[i] = tr;
-                    t_best = t_best.min(tr);
-                }
-                self.stats.guard_evals += probe.evals;
-            }
-            let t_star = t_best;
-            let tie = 2.0 * locate::time_tolerance(t_star);
-            let mut fired = 0u64;
-            let mut cause = usize::MAX;
-            let mut cap = t_new;
-            for i in bits(cand) {
-                if t_cross[i] <= t_star + SIMULTANEOUS_EVENT_WINDOW {
-                    fired |= 1 << i;
-                    cap = cap.min(brackets[i].hi);
-                    if cause == usize::MAX && t_cross[i] <= t_star + tie {
-                        cause = i;
-                    }
-                }
-            }
-            if cause >= ng {
-                // Unreachable by construction (the earliest candidate satisfies the tie
-                // test); kept so that no input can make the event path panic.
-                cause = cand.trailing_zeros() as usize;
-                fired |= 1 << cause;
-            }
-            let cap = cap.max(t_star);
-
-            // ---- Phase E: real DOP853 step to t*, pushed onto the far side ----
-            let (t_ev, y_ev, fired) = self.event_state(
-                sys, ng, t, &y, &y_new, &g_b, t_new, &mut k, &dense, t_star, cap, cause, fired,
-                &sense,
-            );
-            dense.t_b = t_ev;
-            if let Some(obs) = observer.as_mut() {
-                obs(&dense);
-            }
-            self.stats.events += 1;
-            return Ok(SegmentEnd {
-                t: t_ev,
-                y: y_ev,
-                cause: StopCause::Guard(cause),
-                fired,
-            });
+            return Ok(pass.finish_on_event(&step, dense, cand, observer));
         }
         Err(IntegrateError::TooManySteps {
             t,
             steps: tol.max_steps,
         })
     }
+}
 
-    /// The state at the event: an actual DOP853 step of length `t* − t` from the start of
-    /// the accepted step, moved forward (bounded secant iterations on real steps, never
-    /// past `cap`) until the fired guards are on their far side. Returns the time, the
-    /// state and the fired mask (fired guards other than `cause` that could not be
-    /// brought to the far side are dropped; they will fire in the next segment).
-    #[allow(clippy::too_many_arguments)]
-    fn event_state<S: HybridOde<N>>(
-        &mut self,
-        sys: &S,
+/// The step size to try from `t`: `h`, or the rest of the interval when the step is the
+/// `last` one (`Some(t_end)`); a collapsed step size is an error.
+fn clip_step(tol: &Tolerances, t: f64, h: f64, last: Option<f64>) -> Result<f64, IntegrateError> {
+    match last {
+        Some(t_end) => Ok(t_end - t),
+        None if h < tol.h_min || 0.1 * h <= t.abs() * UROUND => {
+            Err(IntegrateError::StepSizeCollapse { t, h })
+        }
+        None => Ok(h),
+    }
+}
+
+/// The samples of guard `i` in normalised form `s·g_i` (far side ≤ 0).
+fn normalised(samples: &[[f64; MAX_GUARDS]; NS], i: usize, s: f64) -> [f64; NS] {
+    let mut phis = [0.0; NS];
+    for (phi, row) in phis.iter_mut().zip(samples) {
+        *phi = s * row[i];
+    }
+    phis
+}
+
+/// A segment that reached `t_end` without a crossing.
+fn reached_end<const N: usize>(t_end: f64, y: [f64; N]) -> SegmentEnd<N> {
+    SegmentEnd {
+        t: t_end,
+        y,
+        cause: StopCause::EndTime,
+        fired: 0,
+    }
+}
+
+/// Checks the arguments of a call; returns the number of guards.
+fn check_call<S: HybridOde<N>, const N: usize>(
+    sys: &S,
+    t0: f64,
+    y0: &[f64; N],
+    t_end: f64,
+) -> Result<usize, IntegrateError> {
+    if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
+        return Err(IntegrateError::InvalidTimeSpan { t0, t_end });
+    }
+    if !all_finite(y0) {
+        return Err(IntegrateError::NonFinite { t: t0 });
+    }
+    let ng = sys.num_guards();
+    if ng > MAX_GUARDS {
+        return Err(IntegrateError::TooManyGuards { count: ng });
+    }
+    Ok(ng)
+}
+
+/// Hairer's initial step-size heuristic (`HINIT` in `dop853.f`, order 8); `f0` is
+/// `f(t, y)`.
+fn hinit<S: HybridOde<N>, const N: usize>(
+    sys: &S,
+    tol: &Tolerances,
+    stats: &mut Stats,
+    t: f64,
+    y: &[f64; N],
+    f0: &[f64; N],
+) -> f64 {
+    let (atol, rtol, h_max) = (tol.atol, tol.rtol, tol.h_max);
+    // Only the error-controlled components: a quadrature that starts at 0 with a
+    // nonzero rate would otherwise make the first step absurdly small.
+    let n_err = sys.error_components().clamp(1, N);
+    let mut dnf = 0.0;
+    let mut dny = 0.0;
+    for i in 0..n_err {
+        let sk = atol + rtol * y[i].abs();
+        dnf += (f0[i] / sk).powi(2);
+        dny += (y[i] / sk).powi(2);
+    }
+    let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+        1e-6
+    } else {
+        (dny / dnf).sqrt() * 0.01
+    };
+    h = h.min(h_max);
+    // Explicit Euler step; shrink if it lands where f is not finite (bounded).
+    let mut f1 = [0.0; N];
+    let mut der2 = f64::NAN;
+    for _ in 0..12 {
+        let mut y1 = [0.0; N];
+        for i in 0..N {
+            y1[i] = y[i] + h * f0[i];
+        }
+        sys.rhs(t + h, &y1, &mut f1);
+        stats.rhs_evals += 1;
+        if all_finite(&f1) {
+            let mut s = 0.0;
+            for i in 0..n_err {
+                let sk = atol + rtol * y[i].abs();
+                s += ((f1[i] - f0[i]) / sk).powi(2);
+            }
+            der2 = s.sqrt() / h;
+            break;
+        }
+        h *= 0.1;
+    }
+    if !der2.is_finite() {
+        return h;
+    }
+    let der12 = der2.abs().max(dnf.sqrt());
+    let h1 = if der12 <= 1e-15 {
+        (1e-6f64).max(h * 1e-3)
+    } else {
+        (0.01 / der12).powf(1.0 / 8.0)
+    };
+    (100.0 * h).min(h1).min(h_max)
+}
+
+/// Step-size control state of one call: the PI controller's memory and the rejection
+/// bookkeeping.
+struct StepControl {
+    /// Error norm of the last accepted step.
+    err_old: f64,
+    /// Whether the last attempt was rejected (the next accepted step may not grow).
+    reject: bool,
+    /// Consecutive attempts with non-finite values.
+    nonfinite: usize,
+}
+
+impl StepControl {
+    /// The step size after an accepted step of size `h` with error norm `err`
+    /// (PI control, Gustafsson; Hairer's β: damps the step-size oscillation that
+    /// otherwise rejects every few steps while a knee swings into its stop). `clipped`
+    /// is the step size proposed before a last step was clipped to `t_end`.
+    fn next_step_size(&mut self, err: f64, h: f64, clipped: Option<f64>, h_max: f64) -> f64 {
+        self.nonfinite = 0;
+        let fac11 = err.powf(EXPO);
+        let fac =
+            (1.0 / FAC_MAX).max((1.0 / FAC_MIN).min(fac11 / (self.err_old.powf(BETA) * SAFE)));
+        self.err_old = err.max(1e-4);
+        let mut h_new = (h / fac).min(h_max);
+        if self.reject {
+            h_new = h_new.min(h);
+        }
+        self.reject = false;
+        if let Some(h_proposed) = clipped {
+            // A step clipped to t_end says little about the natural step size.
+            h_new = h_new.max(h_proposed.min(h_max));
+        }
+        h_new
+    }
+}
+
+/// Outcome of one step attempt.
+enum Attempt<const N: usize> {
+    /// Error within tolerance; `k[12]` holds the FSAL evaluation at the new point.
+    Accepted { y_new: [f64; N], err: f64 },
+    /// Try again with this step size.
+    Rejected { h_retry: f64 },
+}
+
+/// An accepted step `[t, t_new]` (`t_new` is `t + h`, or `t_end` for a clipped last
+/// step).
+struct AcceptedStep<'a, const N: usize> {
+    t: f64,
+    y: &'a [f64; N],
+    t_new: f64,
+    y_new: &'a [f64; N],
+    h: f64,
+}
+
+/// The earliest located crossing of an accepted step.
+struct LocatedEvent {
+    /// Its time t*.
+    t_star: f64,
+    /// The guard that causes the event.
+    cause: usize,
+    /// Guards crossing within [`SIMULTANEOUS_EVENT_WINDOW`] of t*.
+    fired: u64,
+    /// The event state may be pushed forward up to here (the fired guards' bracket
+    /// ends).
+    cap: f64,
+}
+
+/// Scratch buffers of the event loop, kept in the integrator so that a call does not
+/// zero kilobytes of arrays (that was 5 % of a walking episode's instructions). Only
+/// the entries a call writes are read back.
+#[derive(Clone, Debug)]
+struct Scratch<const N: usize> {
+    /// Stages of the current step (see [`rk_step`]; `k[0]` = f at the step start).
+    k: [[f64; N]; 16],
+    /// Guards at the start and the end of the current step.
+    g_a: [f64; MAX_GUARDS],
+    g_b: [f64; MAX_GUARDS],
+    specs: [GuardSpec; MAX_GUARDS],
+    /// Sample times and guard values of the grazing search.
+    ts: [f64; NS],
+    samples: [[f64; MAX_GUARDS]; NS],
+    /// Crossing brackets and senses, valid for the guards of the candidate mask.
+    brackets: [Bracket; MAX_GUARDS],
+    sense: [f64; MAX_GUARDS],
+}
+
+impl<const N: usize> Scratch<N> {
+    fn new() -> Box<Self> {
+        Box::new(Self {
+            k: [[0.0; N]; 16],
+            g_a: [0.0; MAX_GUARDS],
+            g_b: [0.0; MAX_GUARDS],
+            specs: [GuardSpec::new(Direction::Either); MAX_GUARDS],
+            ts: [0.0; NS],
+            samples: [[0.0; MAX_GUARDS]; NS],
+            brackets: [Bracket {
+                lo: 0.0,
+                phi_lo: 0.0,
+                hi: 0.0,
+                phi_hi: 0.0,
+            }; MAX_GUARDS],
+            sense: [0.0; MAX_GUARDS],
+        })
+    }
+}
+
+/// One call of the event loop: the system, its guard layout, the integrator's
+/// settings, statistics and scratch space.
+struct Pass<'a, S, const N: usize> {
+    sys: &'a S,
+    ng: usize,
+    /// Bit `i` set if guard `i` is grazing.
+    graze_mask: u64,
+    tol: Tolerances,
+    mode: EventState,
+    stats: &'a mut Stats,
+    w: &'a mut Scratch<N>,
+}
+
+impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
+    /// A pass over `sys` with `ng` guards; reads the guard layout.
+    fn new(
+        sys: &'a S,
         ng: usize,
+        tol: Tolerances,
+        mode: EventState,
+        stats: &'a mut Stats,
+        w: &'a mut Scratch<N>,
+    ) -> Self {
+        let mut graze_mask = 0u64;
+        for (i, s) in w.specs.iter_mut().enumerate().take(ng) {
+            *s = sys.guard_spec(i);
+            if s.grazing {
+                graze_mask |= 1 << i;
+            }
+        }
+        Self {
+            sys,
+            ng,
+            graze_mask,
+            tol,
+            mode,
+            stats,
+            w,
+        }
+    }
+
+    /// Evaluates the guards and `f` at the start `(t0, y0)`.
+    fn start(&mut self, t0: f64, y0: &[f64; N]) -> Result<(), IntegrateError> {
+        let (sys, ng, w) = (self.sys, self.ng, &mut *self.w);
+        if ng > 0 {
+            sys.guards(t0, y0, &mut w.g_a[..ng]);
+            self.stats.guard_evals += 1;
+            check_guards(ng, t0, &w.g_a)?;
+        }
+        sys.rhs(t0, y0, &mut w.k[0]);
+        self.stats.rhs_evals += 1;
+        if !all_finite(&w.k[0]) {
+            return Err(IntegrateError::NonFinite { t: t0 });
+        }
+        Ok(())
+    }
+
+    /// One step attempt of size `h` from `(t, y)`.
+    fn attempt(
+        &mut self,
+        control: &mut StepControl,
         t: f64,
         y: &[f64; N],
-        y_new: &[f64; N],
-        g_new: &[f64; MAX_GUARDS],
-        t_new: f64,
-        k: &mut [[f64; N]; 16],
-        dense: &DenseStep<N>,
-        t_star: f64,
-        cap: f64,
-        cause: usize,
-        fired: u64,
-        sense: &[f64; MAX_GUARDS],
-    ) -> (f64, [f64; N], u64) {
-        let tol = self.tol;
-        let mut g = [0.0; MAX_GUARDS];
-        // Real state and guards at time tt (k[0] still holds f(t, y)).
-        let mut real = |this: &mut Self, tt: f64, g: &mut [f64; MAX_GUARDS]| -> [f64; N] {
-            if tt >= t_new {
-                *g = *g_new;
-                return *y_new;
+        h: f64,
+    ) -> Result<Attempt<N>, IntegrateError> {
+        let (sys, w) = (self.sys, &mut *self.w);
+        let (y_new, err) = rk_step(sys, t, y, h, &mut w.k, &self.tol, self.stats);
+        let mut finite = err.is_finite();
+        let accept = finite && err <= 1.0;
+        if accept {
+            // FSAL evaluation at the new point.
+            sys.rhs(t + h, &y_new, &mut w.k[12]);
+            self.stats.rhs_evals += 1;
+            finite = all_finite(&w.k[12]);
+        }
+        if !finite {
+            control.nonfinite += 1;
+            self.stats.rejected_steps += 1;
+            let h_retry = h * FAC_MIN;
+            control.reject = true;
+            if control.nonfinite >= MAX_NONFINITE || h_retry < self.tol.h_min {
+                return Err(IntegrateError::NonFinite { t });
             }
-            if this.event_state == EventState::Interpolant {
-                let yd = dense.eval(tt);
-                sys.guards(tt, &yd, &mut g[..ng]);
-                this.stats.guard_evals += 1;
-                return yd;
-            }
-            let (ye, err) = rk_step(sys, t, y, tt - t, k, &tol, &mut this.stats);
-            this.stats.event_steps += 1;
-            if !err.is_finite() {
-                // Cannot happen for a sub-step of a finite accepted step unless f is
-                // pathological; fall back to the interpolant.
-                let yd = dense.eval(tt);
-                sys.guards(tt, &yd, &mut g[..ng]);
-                this.stats.guard_evals += 1;
-                return yd;
-            }
-            sys.guards(tt, &ye, &mut g[..ng]);
-            this.stats.guard_evals += 1;
-            ye
-        };
-        let near_mask = |g: &[f64; MAX_GUARDS]| -> u64 {
-            bits(fired)
-                .filter(|&i| sense[i] * g[i] > 0.0 || !g[i].is_finite())
-                .fold(0u64, |m, i| m | (1 << i))
-        };
-        let cause_bit = 1u64 << cause;
+            return Ok(Attempt::Rejected { h_retry });
+        }
+        if !accept {
+            self.stats.rejected_steps += 1;
+            control.reject = true;
+            let h_retry = h / (1.0 / FAC_MIN).min(err.powf(EXPO) / SAFE);
+            return Ok(Attempt::Rejected { h_retry });
+        }
+        Ok(Attempt::Accepted { y_new, err })
+    }
 
-        let mut y_ev = real(self, t_star, &mut g);
-        let mut near = near_mask(&g);
+    /// Evaluates the guards at the end of an accepted step (into `g_b`).
+    fn guards_at_end(&mut self, t_new: f64, y_new: &[f64; N]) -> Result<(), IntegrateError> {
+        if self.ng > 0 {
+            self.sys.guards(t_new, y_new, &mut self.w.g_b[..self.ng]);
+            self.stats.guard_evals += 1;
+            check_guards(self.ng, t_new, &self.w.g_b)?;
+        }
+        Ok(())
+    }
+
+    /// The end of the accepted step becomes the start of the next one.
+    fn advance_start(&mut self) {
+        let w = &mut *self.w;
+        w.k[0] = w.k[12];
+        w.g_a[..self.ng].copy_from_slice(&w.g_b[..self.ng]);
+    }
+
+    /// The guards that cross in an accepted step (endpoint sign changes and grazing
+    /// dips; `brackets`/`sense` hold their brackets), and the step's dense output if a
+    /// guard crossed, a grazing guard needed it or `observed`.
+    fn crossings(
+        &mut self,
+        step: &AcceptedStep<'_, N>,
+        observed: bool,
+    ) -> Result<(u64, Option<DenseStep<N>>), IntegrateError> {
+        let mut cand = self.endpoint_crossings(step);
+        let flagged = self.screen_grazing(step, cand);
+        let dense = if cand != 0 || flagged != 0 || observed {
+            let w = &mut *self.w;
+            let Some(mut d) = DenseStep::build(
+                self.sys, step.t, step.y, step.y_new, step.h, &mut w.k, self.stats,
+            ) else {
+                return Err(IntegrateError::NonFinite { t: step.t });
+            };
+            d.t_b = step.t_new;
+            Some(d)
+        } else {
+            None
+        };
+        if let (true, Some(dense)) = (flagged != 0, dense.as_ref()) {
+            cand |= self.refine_grazing(flagged, dense);
+        }
+        Ok((cand, dense))
+    }
+
+    /// Phase A: guards whose values at the step's ends show a crossing.
+    fn endpoint_crossings(&mut self, step: &AcceptedStep<'_, N>) -> u64 {
+        let w = &mut *self.w;
+        let mut cand = 0u64;
+        for i in 0..self.ng {
+            if let Some(s) = pair_crossing(w.specs[i].direction, w.g_a[i], w.g_b[i]) {
+                cand |= 1 << i;
+                w.sense[i] = s;
+                w.brackets[i] = Bracket {
+                    lo: step.t,
+                    phi_lo: s * w.g_a[i],
+                    hi: step.t_new,
+                    phi_hi: s * w.g_b[i],
+                };
+            }
+        }
+        cand
+    }
+
+    /// Phase B: the grazing pre-screen on the free Hermite interpolant. Returns the
+    /// grazing guards to examine on the dense output (those that crossed at the ends
+    /// and those whose samples may dip across).
+    fn screen_grazing(&mut self, step: &AcceptedStep<'_, N>, cand: u64) -> u64 {
+        if self.graze_mask == 0 {
+            return 0;
+        }
+        let (ng, w) = (self.ng, &mut *self.w);
+        let (t, t_new, h) = (step.t, step.t_new, step.h);
+        w.ts[0] = t;
+        w.ts[NS - 1] = t_new;
+        for (j, th) in THETAS.iter().enumerate() {
+            w.ts[j + 1] = t + th * h;
+        }
+        let mut flagged = self.graze_mask & cand;
+        let screen = self.graze_mask & !cand;
+        if screen == 0 {
+            return flagged;
+        }
+        let herm = Hermite::new(t, step.y, step.y_new, h, &w.k[0], &w.k[12]);
+        w.samples[0][..ng].copy_from_slice(&w.g_a[..ng]);
+        w.samples[NS - 1][..ng].copy_from_slice(&w.g_b[..ng]);
+        for j in 1..NS - 1 {
+            // Guards the system leaves unevaluated read as the chord between the step's
+            // ends, which has no interior minimum: they are not screened (never stale
+            // values from an earlier step).
+            let th = THETAS[j - 1];
+            for i in 0..ng {
+                w.samples[j][i] = w.g_a[i] + th * (w.g_b[i] - w.g_a[i]);
+            }
+            let yh = herm.eval(w.ts[j]);
+            self.sys
+                .grazing_guards(w.ts[j], &yh, &mut w.samples[j][..ng]);
+        }
+        self.stats.guard_evals += (NS - 2) as u64;
+        for i in bits(screen) {
+            for s in senses(w.specs[i].direction) {
+                let phis = normalised(&w.samples, i, s);
+                if locate::may_cross(&phis) {
+                    flagged |= 1 << i;
+                }
+            }
+        }
+        flagged
+    }
+
+    /// Phase C: the flagged grazing guards on the dense output (samples, then Brent's
+    /// minimiser on an interior dip). Returns the guards found to cross; their
+    /// brackets replace the endpoint ones.
+    fn refine_grazing(&mut self, flagged: u64, dense: &DenseStep<N>) -> u64 {
+        let (ng, sys, w) = (self.ng, self.sys, &mut *self.w);
+        let mut probe = Probe::new(sys, dense, ng);
+        w.samples[0][..ng].copy_from_slice(&w.g_a[..ng]);
+        w.samples[NS - 1][..ng].copy_from_slice(&w.g_b[..ng]);
+        // Only the flagged guards, one by one (`HybridOde::guard`): a cheap kinematic
+        // guard must not pay for the full guard vector.
+        for j in 1..NS - 1 {
+            let y = dense.eval(w.ts[j]);
+            for i in bits(flagged) {
+                w.samples[j][i] = sys.guard(i, w.ts[j], &y);
+                probe.evals += 1;
+            }
+        }
+        let mut found = 0u64;
+        for i in bits(flagged) {
+            let mut best: Option<(f64, Bracket)> = None;
+            for s in senses(w.specs[i].direction) {
+                let phis = normalised(&w.samples, i, s);
+                let refine = |lo: f64, x0: f64, f0: f64, hi: f64| {
+                    locate::find_dip(|tt| probe.phi(i, s, tt), lo, x0, f0, hi, MIN_MAX_ITER)
+                };
+                if let Some(b) = locate::earliest_bracket(&w.ts, &phis, Some(refine))
+                    && best.is_none_or(|(_, bb)| b.hi < bb.hi)
+                {
+                    best = Some((s, b));
+                }
+            }
+            if let Some((s, b)) = best {
+                found |= 1 << i;
+                w.sense[i] = s;
+                w.brackets[i] = b;
+            }
+        }
+        self.stats.guard_evals += probe.evals;
+        found
+    }
+
+    /// Phase D: the earliest crossing among the candidates, on the dense output, and
+    /// the guards that fire with it.
+    fn locate_earliest(&mut self, cand: u64, dense: &DenseStep<N>, t_new: f64) -> LocatedEvent {
+        let (ng, w) = (self.ng, &*self.w);
+        let mut t_cross = [f64::INFINITY; MAX_GUARDS];
+        let mut t_best = f64::INFINITY;
+        let mut probe = Probe::new(self.sys, dense, ng);
+        for i in bits(cand) {
+            let (b, s) = (w.brackets[i], w.sense[i]);
+            let limit = t_best + SIMULTANEOUS_EVENT_WINDOW;
+            let (hi, phi_hi) = if limit < b.hi {
+                // Only a crossing before `limit` can matter.
+                if limit <= b.lo {
+                    continue;
+                }
+                let v = probe.phi(i, s, limit);
+                if v > 0.0 {
+                    continue;
+                }
+                (limit, v)
+            } else {
+                (b.hi, b.phi_hi)
+            };
+            let phi = |tt| probe.phi(i, s, tt);
+            let (tr, _) = locate::find_crossing(phi, b.lo, b.phi_lo, hi, phi_hi, ROOT_MAX_ITER);
+            t_cross[i] = tr;
+            t_best = t_best.min(tr);
+        }
+        self.stats.guard_evals += probe.evals;
+        let t_star = t_best;
+        let tie = 2.0 * locate::time_tolerance(t_star);
+        let mut fired = 0u64;
+        let mut cause = usize::MAX;
+        let mut cap = t_new;
+        for i in bits(cand) {
+            if t_cross[i] <= t_star + SIMULTANEOUS_EVENT_WINDOW {
+                fired |= 1 << i;
+                cap = cap.min(w.brackets[i].hi);
+                if cause == usize::MAX && t_cross[i] <= t_star + tie {
+                    cause = i;
+                }
+            }
+        }
+        if cause >= ng {
+            // Unreachable by construction (the earliest candidate satisfies the tie
+            // test); kept so that no input can make the event path panic.
+            cause = cand.trailing_zeros() as usize;
+            fired |= 1 << cause;
+        }
+        LocatedEvent {
+            t_star,
+            cause,
+            fired,
+            cap: cap.max(t_star),
+        }
+    }
+
+    /// Locates the earliest crossing of the candidates `cand` of an accepted step,
+    /// produces the event state and hands the dense output, cut at the event, to the
+    /// observer.
+    fn finish_on_event<O: FnMut(&DenseStep<N>)>(
+        &mut self,
+        step: &AcceptedStep<'_, N>,
+        mut dense: DenseStep<N>,
+        cand: u64,
+        observer: Option<&mut O>,
+    ) -> SegmentEnd<N> {
+        let event = self.locate_earliest(cand, &dense, step.t_new);
+        let (t_ev, y_ev, fired) = self.event_state(step, &dense, &event);
+        dense.t_b = t_ev;
+        if let Some(obs) = observer {
+            obs(&dense);
+        }
+        self.stats.events += 1;
+        SegmentEnd {
+            t: t_ev,
+            y: y_ev,
+            cause: StopCause::Guard(event.cause),
+            fired,
+        }
+    }
+
+    /// The state and guards at `tt` inside the accepted step: a real DOP853 step from
+    /// its start ([`EventState::Restep`]; `k[0]` still holds f(t, y)) or the dense
+    /// output ([`EventState::Interpolant`]); the step's end at or after `t_new`.
+    fn state_at(
+        &mut self,
+        step: &AcceptedStep<'_, N>,
+        dense: &DenseStep<N>,
+        tt: f64,
+        g: &mut [f64; MAX_GUARDS],
+    ) -> [f64; N] {
+        let (sys, ng) = (self.sys, self.ng);
+        if tt >= step.t_new {
+            *g = self.w.g_b;
+            return *step.y_new;
+        }
+        let y = match self.mode {
+            EventState::Interpolant => dense.eval(tt),
+            EventState::Restep => {
+                let (ye, err) = rk_step(
+                    sys,
+                    step.t,
+                    step.y,
+                    tt - step.t,
+                    &mut self.w.k,
+                    &self.tol,
+                    self.stats,
+                );
+                self.stats.event_steps += 1;
+                // A non-finite sub-step of a finite accepted step needs a pathological
+                // f; fall back to the interpolant.
+                if err.is_finite() { ye } else { dense.eval(tt) }
+            }
+        };
+        sys.guards(tt, &y, &mut g[..ng]);
+        self.stats.guard_evals += 1;
+        y
+    }
+
+    /// The fired guards still on their near side at guard values `g`.
+    fn near_side(&self, fired: u64, g: &[f64; MAX_GUARDS]) -> u64 {
+        bits(fired)
+            .filter(|&i| self.w.sense[i] * g[i] > 0.0 || !g[i].is_finite())
+            .fold(0u64, |m, i| m | (1 << i))
+    }
+
+    /// Slopes of the fired guards (normalised) just before t*, from the interpolant.
+    fn slopes_near(
+        &mut self,
+        step: &AcceptedStep<'_, N>,
+        dense: &DenseStep<N>,
+        event: &LocatedEvent,
+    ) -> [f64; MAX_GUARDS] {
+        let t_star = event.t_star;
+        let tol_t = locate::time_tolerance(t_star);
+        let mut slope = [0.0f64; MAX_GUARDS];
+        let mut probe = Probe::new(self.sys, dense, self.ng);
+        let delta = (1e-6 * (step.t_new - step.t))
+            .max(64.0 * tol_t)
+            .min(t_star - step.t);
+        if delta > 0.0 {
+            let g1 = *probe.all(t_star);
+            let g0 = *probe.all(t_star - delta);
+            for i in bits(event.fired) {
+                slope[i] = self.w.sense[i] * (g1[i] - g0[i]) / delta;
+            }
+        }
+        self.stats.guard_evals += probe.evals;
+        slope
+    }
+
+    /// Phase E: the state at the event, moved forward (bounded secant iterations, never
+    /// past the cap) until the fired guards are on their far side. Returns the time,
+    /// the state and the fired mask (fired guards other than the cause that could not
+    /// be brought to the far side are dropped; they will fire in the next segment).
+    fn event_state(
+        &mut self,
+        step: &AcceptedStep<'_, N>,
+        dense: &DenseStep<N>,
+        event: &LocatedEvent,
+    ) -> (f64, [f64; N], u64) {
+        let (t_star, fired) = (event.t_star, event.fired);
+        let mut g = [0.0; MAX_GUARDS];
+        let y_ev = self.state_at(step, dense, t_star, &mut g);
+        let near = self.near_side(fired, &g);
         if near == 0 {
             return (t_star, y_ev, fired);
         }
+        let slope = self.slopes_near(step, dense, event);
+        self.push_to_far_side(step, dense, event, (y_ev, g, near), slope)
+    }
 
-        // Slopes of the normalised guards near t* from the interpolant.
+    /// The secant iterations of [`Pass::event_state`], from the state `at_star` (state,
+    /// guards, near-side mask) at t*.
+    fn push_to_far_side(
+        &mut self,
+        step: &AcceptedStep<'_, N>,
+        dense: &DenseStep<N>,
+        event: &LocatedEvent,
+        at_star: ([f64; N], [f64; MAX_GUARDS], u64),
+        mut slope: [f64; MAX_GUARDS],
+    ) -> (f64, [f64; N], u64) {
+        let (t_star, fired, cap) = (event.t_star, event.fired, event.cap);
+        let cause_bit = 1u64 << event.cause;
         let tol_t = locate::time_tolerance(t_star);
-        let mut slope = [0.0f64; MAX_GUARDS];
-        {
-            let mut probe = Probe::new(sys, dense, ng);
-            let delta = (1e-6 * (t_new - t)).max(64.0 * tol_t).min(t_star - t);
-            if delta > 0.0 {
-                let g1 = *probe.all(t_star);
-                let g0 = *probe.all(t_star - delta);
-                for i in bits(fired) {
-                    slope[i] = sense[i] * (g1[i] - g0[i]) / delta;
-                }
-            }
-            self.stats.guard_evals += probe.evals;
-        }
-
+        let (mut y_ev, mut g, mut near) = at_star;
         let mut t_lo = t_star;
         let mut phi_lo = [0.0f64; MAX_GUARDS];
         for i in bits(fired) {
-            phi_lo[i] = sense[i] * g[i];
+            phi_lo[i] = self.w.sense[i] * g[i];
         }
         let mut t_ev = t_star;
         let mut best: Option<(f64, [f64; N], u64)> = None;
@@ -1221,8 +1480,8 @@ impl<const N: usize> Dop853<N> {
             if t_try <= t_lo {
                 break;
             }
-            let y_try = real(self, t_try, &mut g);
-            let near_try = near_mask(&g);
+            let y_try = self.state_at(step, dense, t_try, &mut g);
+            let near_try = self.near_side(fired, &g);
             t_ev = t_try;
             y_ev = y_try;
             near = near_try;
@@ -1232,9 +1491,9 @@ impl<const N: usize> Dop853<N> {
                     break;
                 }
             }
-            // Secant update of the slopes from the two real values.
+            // Secant update of the slopes from the two values.
             for i in bits(fired) {
-                let phi = sense[i] * g[i];
+                let phi = self.w.sense[i] * g[i];
                 let s = (phi - phi_lo[i]) / (t_try - t_lo);
                 if s < 0.0 && s.is_finite() {
                     slope[i] = s;
@@ -1249,8 +1508,8 @@ impl<const N: usize> Dop853<N> {
         }
         match best {
             Some((tb, yb, nb)) => (tb, yb, fired & !nb),
-            // The cause guard never reached the far side on a real step (a crossing
-            // shallower than the interpolation error): return the last attempt.
+            // The cause guard never reached the far side (a crossing shallower than the
+            // interpolation error): return the last attempt.
             None => (t_ev, y_ev, (fired & !near) | cause_bit),
         }
     }

@@ -307,7 +307,8 @@ pub enum StopCause {
 pub struct SegmentEnd<const N: usize> {
     /// Time at which the segment ended (exactly `t_end` for [`StopCause::EndTime`]).
     pub t: f64,
-    /// State at `t`, from an actual DOP853 step (not the interpolant).
+    /// State at `t`: from an actual DOP853 step with [`EventState::Restep`] (the
+    /// default), from the dense output with [`EventState::Interpolant`].
     pub y: [f64; N],
     /// Why the segment ended.
     pub cause: StopCause,
