@@ -501,6 +501,14 @@ enum GuardKind {
     Switch(usize),
 }
 
+impl GuardKind {
+    /// Whether the guard is a force (normal force, stop torque): it needs the dynamics
+    /// solve.
+    fn is_force(self) -> bool {
+        matches!(self, GuardKind::StanceLiftOff | GuardKind::Unlock(_))
+    }
+}
+
 const MAX_GUARDS: usize = 48;
 
 /// The ODE of one continuous segment (fixed knee locks and controller phase).
@@ -674,12 +682,39 @@ impl<A: Actuation> Segment<'_, A> {
                 continue;
             }
             let Some(acc) = acc else { continue };
-            out[i] = acc.map_or(f64::NAN, |a| match *kind {
-                GuardKind::StanceLiftOff => a.normal_force,
-                GuardKind::Unlock(Leg::Stance) => a.stance_stop_torque,
-                _ => a.swing_stop_torque,
-            });
+            out[i] = force_guard(*kind, acc);
         }
+    }
+}
+
+/// The value of a force guard from the dynamics solve (NaN if it failed).
+fn force_guard(kind: GuardKind, acc: Option<crate::dynamics::Accelerations>) -> f64 {
+    acc.map_or(f64::NAN, |a| match kind {
+        GuardKind::StanceLiftOff => a.normal_force,
+        GuardKind::Unlock(Leg::Stance) => a.stance_stop_torque,
+        _ => a.swing_stop_torque,
+    })
+}
+
+impl<A: Actuation> Segment<'_, A> {
+    /// The state's rate: q̇, q̈ (NaN if the solve failed) and the three work rates.
+    fn write_rates(
+        &self,
+        qd: &[f64; 4],
+        qdd: Option<[f64; 4]>,
+        u: &ActuatorTorques,
+        dy: &mut [f64; STATE_DIM],
+    ) {
+        match qdd {
+            Some(qdd) => {
+                dy[..4].copy_from_slice(qd);
+                dy[4..8].copy_from_slice(&qdd);
+            }
+            None => dy[..8].fill(f64::NAN),
+        }
+        dy[8] = u.control.power(qd).1;
+        dy[9] = u.disturbance.power(qd).1;
+        dy[10] = u.total().power(qd).0;
     }
 }
 
@@ -687,20 +722,10 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
     fn rhs(&self, t: f64, y: &[f64; STATE_DIM], dy: &mut [f64; STATE_DIM]) {
         let (q, qd) = split(y);
         let u: ActuatorTorques = self.act.torques(&self.observation(t, &q, &qd));
-        let total = u.total();
-        match self
+        let qdd = self
             .model
-            .segment_accelerations(&q, &qd, &total, self.locks)
-        {
-            Some(qdd) => {
-                dy[..4].copy_from_slice(&qd);
-                dy[4..8].copy_from_slice(&qdd);
-            }
-            None => dy[..8].fill(f64::NAN),
-        }
-        dy[8] = u.control.power(&qd).1;
-        dy[9] = u.disturbance.power(&qd).1;
-        dy[10] = total.power(&qd).0;
+            .segment_accelerations(&q, &qd, &u.total(), self.locks);
+        self.write_rates(&qd, qdd, &u, dy);
     }
 
     fn num_guards(&self) -> usize {
@@ -747,14 +772,50 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
     }
 
     fn grazing_guards(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64]) {
-        // The kinematic guards need no dynamics solve; the force guards are sampled too
-        // when they are grazing.
-        self.evaluate(t, y, out, self.graze_forces);
+        // The kinematic guards need no dynamics solve; the force guards, when grazing,
+        // are sampled at the stages instead (`rhs_sampled`).
+        self.evaluate(t, y, out, false);
+    }
+
+    fn stage_sampled_guards(&self) -> u64 {
+        if !self.graze_forces {
+            return 0;
+        }
+        self.kinds[..self.n_guards]
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| k.is_force())
+            .fold(0, |m, (i, _)| m | (1 << i))
+    }
+
+    fn rhs_sampled(
+        &self,
+        t: f64,
+        y: &[f64; STATE_DIM],
+        dy: &mut [f64; STATE_DIM],
+        out: &mut [f64],
+    ) {
+        // The stage's dynamics solve gives the force guards for the price of the stop
+        // torques and the ground force (model §4: every guard grazing, the force guards
+        // included); q̈ is the same as `rhs`'s, bit for bit.
+        let (q, qd) = split(y);
+        let u = self.act.torques(&self.observation(t, &q, &qd));
+        let total = u.total();
+        let trig = crate::dynamics::Trig::new(&q);
+        let acc = self
+            .model
+            .accelerations_trig(&trig, &qd, &total, self.locks);
+        self.write_rates(&qd, acc.map(|a| a.qdd), &u, dy);
+        for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
+            if kind.is_force() {
+                out[i] = force_guard(*kind, acc);
+            }
+        }
     }
 
     fn guard(&self, i: usize, t: f64, y: &[f64; STATE_DIM]) -> f64 {
         let kind = self.kinds[i];
-        if !matches!(kind, GuardKind::StanceLiftOff | GuardKind::Unlock(_)) {
+        if !kind.is_force() {
             let (q, qd) = split(y);
             let geometry = match kind {
                 GuardKind::Fall => (0.0, self.model.hip_height(&q)),

@@ -264,6 +264,13 @@ const THETAS: [f64; 10] = [
 ];
 /// Number of samples per step including both ends.
 const NS: usize = THETAS.len() + 2;
+/// Guard values at the stage states of one step, by stage index (rows 0 and 12, the
+/// step's ends, hold the exact guard values there).
+type StageSamples = [[f64; MAX_GUARDS]; 13];
+/// The stages in the order of their nodes `c_i` (stage 11, at `c = 1` but not on the
+/// solution, is left out; row 12 is the step's end): 0, 0.053, 0.079, 0.118, 0.25,
+/// 0.28, 0.31, 0.33, 0.6, 0.65, 0.86, 1.
+const STAGE_ORDER: [usize; NS] = [0, 1, 2, 3, 6, 4, 7, 5, 9, 8, 10, 12];
 
 /// `y + h·Σ a_j k_j` over the sparse row `row` (sum first, as in `dop853.f`; the loop
 /// order keeps the contiguous state index innermost so it vectorises).
@@ -319,28 +326,51 @@ fn rk_step<S: HybridOde<N>, const N: usize>(
     tol: &Tolerances,
     stats: &mut Stats,
 ) -> ([f64; N], f64) {
+    rk_step_sampled(sys, t, y, h, k, tol, stats, None)
+}
+
+/// [`rk_step`], also asking the system for its stage-sampled guards at every stage
+/// state (into `samples[i]` for stage `i`, see [`HybridOde::rhs_sampled`]) when
+/// `samples` is given.
+#[inline]
+#[allow(clippy::too_many_arguments)] // rk_step's arguments plus the sample rows
+fn rk_step_sampled<S: HybridOde<N>, const N: usize>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    h: f64,
+    k: &mut [[f64; N]; 16],
+    tol: &Tolerances,
+    stats: &mut Stats,
+    mut samples: Option<&mut StageSamples>,
+) -> ([f64; N], f64) {
+    let mut stage =
+        |i: usize, ts: f64, ys: &[f64; N], k: &mut [[f64; N]; 16]| match samples.as_deref_mut() {
+            Some(rows) => sys.rhs_sampled(ts, ys, &mut k[i], &mut rows[i]),
+            None => sys.rhs(ts, ys, &mut k[i]),
+        };
     let ys = stage_state(y, h, k, &A1);
-    sys.rhs(t + C[1] * h, &ys, &mut k[1]);
+    stage(1, t + C[1] * h, &ys, k);
     let ys = stage_state(y, h, k, &A2);
-    sys.rhs(t + C[2] * h, &ys, &mut k[2]);
+    stage(2, t + C[2] * h, &ys, k);
     let ys = stage_state(y, h, k, &A3);
-    sys.rhs(t + C[3] * h, &ys, &mut k[3]);
+    stage(3, t + C[3] * h, &ys, k);
     let ys = stage_state(y, h, k, &A4);
-    sys.rhs(t + C[4] * h, &ys, &mut k[4]);
+    stage(4, t + C[4] * h, &ys, k);
     let ys = stage_state(y, h, k, &A5);
-    sys.rhs(t + C[5] * h, &ys, &mut k[5]);
+    stage(5, t + C[5] * h, &ys, k);
     let ys = stage_state(y, h, k, &A6);
-    sys.rhs(t + C[6] * h, &ys, &mut k[6]);
+    stage(6, t + C[6] * h, &ys, k);
     let ys = stage_state(y, h, k, &A7);
-    sys.rhs(t + C[7] * h, &ys, &mut k[7]);
+    stage(7, t + C[7] * h, &ys, k);
     let ys = stage_state(y, h, k, &A8);
-    sys.rhs(t + C[8] * h, &ys, &mut k[8]);
+    stage(8, t + C[8] * h, &ys, k);
     let ys = stage_state(y, h, k, &A9);
-    sys.rhs(t + C[9] * h, &ys, &mut k[9]);
+    stage(9, t + C[9] * h, &ys, k);
     let ys = stage_state(y, h, k, &A10);
-    sys.rhs(t + C[10] * h, &ys, &mut k[10]);
+    stage(10, t + C[10] * h, &ys, k);
     let ys = stage_state(y, h, k, &A11);
-    sys.rhs(t + h, &ys, &mut k[11]);
+    stage(11, t + h, &ys, k);
     stats.rhs_evals += 11;
 
     let sb = row_sums(k, &B);
@@ -1004,6 +1034,8 @@ struct Scratch<const N: usize> {
     /// Crossing brackets and senses, valid for the guards of the candidate mask.
     brackets: [Bracket; MAX_GUARDS],
     sense: [f64; MAX_GUARDS],
+    /// Stage samples of the stage-sampled grazing guards, of the current attempt.
+    stage: StageSamples,
 }
 
 impl<const N: usize> Scratch<N> {
@@ -1022,6 +1054,7 @@ impl<const N: usize> Scratch<N> {
                 phi_hi: 0.0,
             }; MAX_GUARDS],
             sense: [0.0; MAX_GUARDS],
+            stage: [[0.0; MAX_GUARDS]; 13],
         })
     }
 }
@@ -1033,6 +1066,8 @@ struct Pass<'a, S, const N: usize> {
     ng: usize,
     /// Bit `i` set if guard `i` is grazing.
     graze_mask: u64,
+    /// The grazing guards screened on stage samples ([`HybridOde::rhs_sampled`]).
+    stage_mask: u64,
     tol: Tolerances,
     mode: EventState,
     stats: &'a mut Stats,
@@ -1056,10 +1091,12 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
                 graze_mask |= 1 << i;
             }
         }
+        let stage_mask = graze_mask & sys.stage_sampled_guards();
         Self {
             sys,
             ng,
             graze_mask,
+            stage_mask,
             tol,
             mode,
             stats,
@@ -1092,7 +1129,8 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
         h: f64,
     ) -> Result<Attempt<N>, IntegrateError> {
         let (sys, w) = (self.sys, &mut *self.w);
-        let (y_new, err) = rk_step(sys, t, y, h, &mut w.k, &self.tol, self.stats);
+        let stage = (self.stage_mask != 0).then_some(&mut w.stage);
+        let (y_new, err) = rk_step_sampled(sys, t, y, h, &mut w.k, &self.tol, self.stats, stage);
         let mut finite = err.is_finite();
         let accept = finite && err <= 1.0;
         if accept {
@@ -1191,6 +1229,7 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
         if self.graze_mask == 0 {
             return 0;
         }
+        let on_stages = self.screen_stages(cand);
         let (ng, w) = (self.ng, &mut *self.w);
         let (t, t_new, h) = (step.t, step.t_new, step.h);
         w.ts[0] = t;
@@ -1198,8 +1237,8 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
         for (j, th) in THETAS.iter().enumerate() {
             w.ts[j + 1] = t + th * h;
         }
-        let mut flagged = self.graze_mask & cand;
-        let screen = self.graze_mask & !cand;
+        let mut flagged = (self.graze_mask & cand) | on_stages;
+        let screen = self.graze_mask & !self.stage_mask & !cand;
         if screen == 0 {
             return flagged;
         }
@@ -1222,6 +1261,25 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
         for i in bits(screen) {
             for s in senses(w.specs[i].direction) {
                 let phis = normalised(&w.samples, i, s);
+                if locate::may_cross(&phis) {
+                    flagged |= 1 << i;
+                }
+            }
+        }
+        flagged
+    }
+
+    /// The stage-sampled grazing guards not already crossing (`cand`) whose stage
+    /// samples, in node order between the step's exact end values, may dip across.
+    fn screen_stages(&mut self, cand: u64) -> u64 {
+        let screen = self.stage_mask & !cand;
+        let w = &mut *self.w;
+        let mut flagged = 0u64;
+        for i in bits(screen) {
+            w.stage[0][i] = w.g_a[i];
+            w.stage[12][i] = w.g_b[i];
+            for s in senses(w.specs[i].direction) {
+                let phis = STAGE_ORDER.map(|r| s * w.stage[r][i]);
                 if locate::may_cross(&phis) {
                     flagged |= 1 << i;
                 }

@@ -142,6 +142,27 @@ pub trait HybridOde<const N: usize> {
         self.guards(t, y, out);
     }
 
+    /// Guards (bit `i` for guard `i`) that the system evaluates itself at every stage
+    /// state of a step, as a by-product of the right-hand side, through
+    /// [`HybridOde::rhs_sampled`]. A grazing guard in this mask is screened for dips on
+    /// those stage samples (twelve per step, nodes 0 … 1, the widest gap 0.27 of the
+    /// step) instead of on the Hermite interpolant, so [`HybridOde::grazing_guards`]
+    /// need not evaluate it. Worth it for guards that cost what the right-hand side
+    /// costs (a force that needs the same dynamics solve). Default: none.
+    fn stage_sampled_guards(&self) -> u64 {
+        0
+    }
+
+    /// The right-hand side at a stage state, and the guards of
+    /// [`HybridOde::stage_sampled_guards`] at that state into `samples` (entries of
+    /// other guards may be left untouched). `dy` must equal what [`HybridOde::rhs`]
+    /// gives. Default: [`HybridOde::rhs`], then [`HybridOde::guards`] into `samples`.
+    fn rhs_sampled(&self, t: f64, y: &[f64; N], dy: &mut [f64; N], samples: &mut [f64]) {
+        self.rhs(t, y, dy);
+        let n = self.num_guards().min(samples.len());
+        self.guards(t, y, &mut samples[..n]);
+    }
+
     /// Number of leading state components that enter the local error norm (default
     /// all `N`). Trailing components that are pure quadratures of the others (work
     /// integrals, say) can be left out: their accuracy follows the step, and their
