@@ -18,13 +18,16 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use qpdw::biped_dynamics::ModelParams;
-use qpdw::qpdw_control::ControlVector;
+use qpdw::qpdw_control::{ControlVector, WalkerEnvConfig};
 use qpdw::qpdw_experiments::animate::{self, AnimationSpec, RenderOptions};
 use qpdw::qpdw_experiments::figures::{self, Outputs};
-use qpdw::qpdw_experiments::learning::{Preset, TrainConfig};
-use qpdw::qpdw_experiments::{learning_summary, progress, stability, stage1, walks};
+use qpdw::qpdw_experiments::learning::{Preset, SeedRun, TrainConfig};
+use qpdw::qpdw_experiments::stability::{self, ReturnedController};
+use qpdw::qpdw_experiments::{learning_summary, progress, stage1, walks};
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
+
+fn main() -> AnyResult<()> {
     let mut args = std::env::args().skip(1);
     let seed: u64 = args.next().map(|s| s.parse()).transpose()?.unwrap_or(0);
     let out_dir = PathBuf::from(
@@ -42,16 +45,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         s1.best.steps
     );
     let env = s1.learning_env();
-
     let config = TrainConfig {
         preset: Preset::Stable,
         episodes: 500,
         env,
         checkpoint_every: 0,
     };
+    let (run, judged) = train(&params, &config, seed)?;
+    write_outputs(&params, &config, &run, seed, &out)?;
+    println!("{}", stability_line(&judged));
+    println!(
+        "figures in {} (total {:.2} s)",
+        out.figures.display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// Trains one seed with a progress bar and prints what the learner returns.
+fn train(
+    params: &ModelParams,
+    config: &TrainConfig,
+    seed: u64,
+) -> AnyResult<(SeedRun, ReturnedController)> {
     let bar = progress::bar(config.episodes as u64, "training (stable)", true);
     let t_train = Instant::now();
-    let (run, judged) = stability::learn_tau(&params, &config, seed, None, &|| bar.inc(1))?;
+    let (run, judged) = stability::learn_tau(params, config, seed, None, &|| bar.inc(1))?;
     bar.finish_and_clear();
     let train_time = t_train.elapsed();
     let tau_bar = run.returned;
@@ -59,7 +78,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "trained {} episodes (seed {seed}) in {:.2} s; first 20-step episode: {}",
         run.episodes.len(),
         train_time.as_secs_f64(),
-        run.first_success(env.max_steps)
+        run.first_success(config.env.max_steps)
             .map_or("none".into(), |i| (i + 1).to_string())
     );
     println!(
@@ -70,25 +89,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         tau_bar[2],
         tau_bar[3]
     );
+    Ok((run, judged))
+}
 
+/// The learning data, Fig. 8–10 and the animated gait, with the gait's summary printed.
+fn write_outputs(
+    params: &ModelParams,
+    config: &TrainConfig,
+    run: &SeedRun,
+    seed: u64,
+    out: &Outputs,
+) -> AnyResult<()> {
     std::fs::create_dir_all(&out.data)?;
     std::fs::create_dir_all(&out.figures)?;
-    let summary =
-        learning_summary::summarize_learning(&params, &config, std::slice::from_ref(&run))?;
-    figures::write_learning(
-        Preset::Stable,
-        std::slice::from_ref(&run),
-        &summary,
-        &out,
-        true,
-    )?;
-    figures::fig8(
-        &[(Preset::Stable, vec![run.clone()])],
-        &out.figures.join("fig8_learning.svg"),
-    )?;
-    let tau = ControlVector::from_array(tau_bar)?;
-    let gait = figures::gait(&params, &env, tau, &out)?;
-    let energy = walks::energy(&params, &gait.summary);
+    let runs = std::slice::from_ref(run);
+    let summary = learning_summary::summarize_learning(params, config, runs)?;
+    figures::write_learning(Preset::Stable, runs, &summary, out, true)?;
+    figures::write_fig8(&[(Preset::Stable, vec![run.clone()])], out)?;
+    let tau = ControlVector::from_array(run.returned)?;
+    let gait = walks::learned_gait(params, &config.env, tau)?;
+    figures::write_gait(&gait, params, out)?;
+    let energy = walks::energy(params, &gait.summary);
     println!(
         "deterministic gait: {} steps ({}), ⟨θ_n⟩ = {}, c_mt = {}",
         gait.summary.steps_walked,
@@ -96,13 +117,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         walks::steady_theta(&gait.summary.steps).map_or("–".into(), |t| format!("{t:.3} rad")),
         energy.c_mt.map_or("–".into(), |c| format!("{c:.3}"))
     );
-    // The learned gait animated: open the HTML file in a browser to watch it.
+    animate_gait(params, &config.env, tau, seed, out)
+}
+
+/// The learned gait animated: open the HTML file in a browser to watch it.
+fn animate_gait(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    tau: ControlVector,
+    seed: u64,
+    out: &Outputs,
+) -> AnyResult<()> {
     let spec = AnimationSpec {
         title: format!("Learned gait (stable learner, seed {seed}, 500 episodes)"),
         ..AnimationSpec::new(env.theta0, env.omega0, tau, 50)
     };
     let (_, files) = animate::save_pair(
-        &params,
+        params,
         &spec,
         &RenderOptions::default(),
         &out.figures,
@@ -111,7 +142,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (path, bytes) in &files {
         println!("animation: {} ({} kB)", path.display(), bytes / 1000);
     }
-    println!(
+    Ok(())
+}
+
+/// The returned controller's stability: spectral radius and push recovery.
+fn stability_line(judged: &ReturnedController) -> String {
+    format!(
         "stability: spectral radius of the step-to-step map {}; mean recovery after the pushes on steps {:?}: {} ({} of {} pushes recovered)",
         match (judged.spectral_radius, judged.period) {
             (Some(r), Some(p)) => format!(
@@ -130,11 +166,5 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map_or("– (none recovered)".into(), |m| format!("{m:.2} steps")),
         judged.recovered,
         stability::PUSH_STEPS.len()
-    );
-    println!(
-        "figures in {} (total {:.2} s)",
-        out.figures.display(),
-        start.elapsed().as_secs_f64()
-    );
-    Ok(())
+    )
 }

@@ -123,25 +123,43 @@ fn row(
     )
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut episodes = 500usize;
-    let mut basin = 60usize;
-    let mut names: Vec<String> = vec!["recommended".into(), "stable".into()];
-    let mut detail = false;
+type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
+
+/// The command line.
+struct Args {
+    episodes: usize,
+    basin: usize,
+    names: Vec<String>,
+    detail: bool,
+}
+
+fn parse_args() -> AnyResult<Args> {
+    let mut a = Args {
+        episodes: 500,
+        basin: 60,
+        names: vec!["recommended".into(), "stable".into()],
+        detail: false,
+    };
     let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        let mut value = || args.next().ok_or(format!("{a} needs a value"));
-        match a.as_str() {
-            "--episodes" => episodes = value()?.parse()?,
-            "--basin" => basin = value()?.parse()?,
-            "--detail" => detail = true,
-            "--variants" => names = value()?.split(',').map(String::from).collect(),
-            _ => return Err(format!("unknown argument {a}").into()),
+    while let Some(arg) = args.next() {
+        let mut value = || args.next().ok_or(format!("{arg} needs a value"));
+        match arg.as_str() {
+            "--episodes" => a.episodes = value()?.parse()?,
+            "--basin" => a.basin = value()?.parse()?,
+            "--detail" => a.detail = true,
+            "--variants" => a.names = value()?.split(',').map(String::from).collect(),
+            _ => return Err(format!("unknown argument {arg}").into()),
         }
     }
-    if names.iter().any(|n| variant(n).is_none()) {
+    if a.names.iter().any(|n| variant(n).is_none()) {
         return Err(format!("variants: {}", VARIANTS.join(", ")).into());
     }
+    Ok(a)
+}
+
+fn main() -> AnyResult<()> {
+    let args = parse_args()?;
+    let (episodes, basin) = (args.episodes, args.basin);
     let params = ModelParams::default();
     let model = learning::knee_free(&params)?;
     // The start (θˢ, ωˢ) of `qpdw train` and the report: stage 1's ωˢ.
@@ -161,7 +179,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     for (label, seeds) in &sets {
         let mut base = None;
-        for name in &names {
+        for name in &args.names {
             let (preset, spec) = variant(name).ok_or("unknown variant")?;
             let config = TrainConfig {
                 preset,
@@ -177,21 +195,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             let study = stability::study_runs(&params, &config, &runs, grid.as_ref())?;
             println!("{}", row(name, label, &study, &runs, seconds, base));
-            if detail {
-                for (r, j) in runs.iter().zip(&study.rows) {
-                    let best = r.evaluations.iter().map(|e| e.steps).max().unwrap_or(0);
-                    println!(
-                        "    seed {}: τ = {:.3?} steps {} ρ {} recovery {} first 20-step episode {:?}, \
-                         best evaluation {best} steps, selected at {:?}",
-                        r.seed,
-                        r.returned,
-                        j.steps,
-                        cell(j.spectral_radius, 3),
-                        cell(j.mean_recovery, 2),
-                        j.first_success,
-                        j.selected_at,
-                    );
-                }
+            if args.detail {
+                print_detail(&runs, &study);
             }
             if runs.iter().any(|r| r.unpolished.is_some()) {
                 let learned: Vec<_> = runs
@@ -202,19 +207,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     })
                     .collect();
                 let before = stability::study_runs(&params, &config, &learned, grid.as_ref())?;
-                println!(
-                    "{}",
-                    row(
-                        &format!("{name} (unpolished)"),
-                        label,
-                        &before,
-                        &runs,
-                        seconds,
-                        base
-                    )
-                );
+                let name = format!("{name} (unpolished)");
+                println!("{}", row(&name, label, &before, &runs, seconds, base));
             }
         }
     }
     Ok(())
+}
+
+/// One line per seed: the returned τ and how it was judged.
+fn print_detail(runs: &[learning::SeedRun], study: &PresetStudy) {
+    for (r, j) in runs.iter().zip(&study.rows) {
+        let best = r.evaluations.iter().map(|e| e.steps).max().unwrap_or(0);
+        println!(
+            "    seed {}: τ = {:.3?} steps {} ρ {} recovery {} first 20-step episode {:?}, \
+             best evaluation {best} steps, selected at {:?}",
+            r.seed,
+            r.returned,
+            j.steps,
+            cell(j.spectral_radius, 3),
+            cell(j.mean_recovery, 2),
+            j.first_success,
+            j.selected_at,
+        );
+    }
 }

@@ -7,12 +7,14 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use biped_dynamics::{Accuracy, FullState, ModelParams, Variant};
 use clap::{Parser, Subcommand, ValueEnum};
-use qpdw_control::{ControlVector, WalkerEnvConfig};
-use qpdw_experiments::figures::{self, Outputs};
-use qpdw_experiments::learning::{self, Preset, TrainConfig};
+use qpdw_control::ControlVector;
+use qpdw_experiments::analysis::{BasinRunSettings, ContinuationRunSettings, GaitSpec};
+use qpdw_experiments::commands::{self, ChosenTau, TauChoice};
+use qpdw_experiments::figures::Outputs;
+use qpdw_experiments::learning::Preset;
 use qpdw_experiments::report::{self, ReportConfig};
 use qpdw_experiments::simulate::{self, Start};
-use qpdw_experiments::{checkpoint, io, limits, walks};
+use qpdw_experiments::{io, limits, walks};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -54,6 +56,15 @@ enum AccuracyArg {
     Default,
     /// Faster, for learning: rtol 1e-7, not held to the model's event accuracy.
     Training,
+}
+
+impl VariantArg {
+    fn variant(self) -> Variant {
+        match self {
+            VariantArg::Locked => Variant::KneeLocked,
+            VariantArg::Free => Variant::KneeFree,
+        }
+    }
 }
 
 impl AccuracyArg {
@@ -301,31 +312,24 @@ fn tau_of(v: &[f64]) -> Result<ControlVector> {
     Ok(ControlVector::from_array(limits::tau(v)?)?)
 }
 
-/// (θˢ, ωˢ) from stage 1 on these parameters.
-fn env_of(params: &ModelParams) -> Result<WalkerEnvConfig> {
-    Ok(qpdw_experiments::stage1::learning_env(params)?)
+/// `--tau` if given, else the controller learned on `seed` (see
+/// [`commands::learned_tau`]).
+fn tau_choice(tau: Option<&[f64]>, seed: u64) -> Result<TauChoice> {
+    Ok(match tau {
+        Some(t) => TauChoice::Given(tau_of(t)?),
+        None => TauChoice::Learned { seed },
+    })
 }
 
-fn learned_tau(
-    params: &ModelParams,
-    env: &WalkerEnvConfig,
-    args: &GaitArgs,
-    seed: u64,
-) -> Result<ControlVector> {
-    if let Some(t) = &args.tau {
-        return tau_of(t);
+/// Says on stderr which controller was learned (the walk's τ was not given).
+fn note_learned(tau: &ChosenTau) {
+    if let Some(seed) = tau.learned_seed {
+        let m = tau.tau.to_array();
+        eprintln!(
+            "learned τ (stable, seed {seed}, {} episodes, returned controller) = {m:?}",
+            commands::LEARNED_TAU_EPISODES
+        );
     }
-    let model = learning::knee_free(params)?;
-    let tc = TrainConfig {
-        preset: Preset::Stable,
-        episodes: 500,
-        env: *env,
-        checkpoint_every: 0,
-    };
-    let run = learning::train_seed(&model, &tc, seed, None, &|| {})?;
-    let m = run.returned;
-    eprintln!("learned τ (stable, seed {seed}, 500 episodes, returned controller) = {m:?}");
-    Ok(ControlVector::from_array(m)?)
 }
 
 /// Every size and number of the command line against its documented bound
@@ -421,7 +425,7 @@ fn run(cli: Cli) -> Result<()> {
 fn dispatch(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedDir) -> Result<()> {
     match &cli.command {
         Command::Stage1 => {
-            let r = figures::stage1(params, out)?;
+            let r = commands::stage1(params, out)?;
             println!(
                 "ωˢ = {:.4} rad/s ({:.0}°/s): {} steps, {:.3} m",
                 r.best.omega,
@@ -431,8 +435,7 @@ fn dispatch(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedD
             );
         }
         Command::Passive => {
-            let env = env_of(params)?;
-            let w = figures::passive(params, &env, out)?;
+            let w = commands::passive(params, out)?;
             println!(
                 "passive knee walker: {} after {} steps, {:.3} m",
                 w.summary.outcome.name(),
@@ -446,7 +449,7 @@ fn dispatch(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedD
         | Command::Slopes(_)
         | Command::Disturbance { .. } => walk_experiment(cli, params, out)?,
         Command::Reward => {
-            let files = qpdw_experiments::reward_landscape::write_fig3(&out.figures)?;
+            let files = commands::reward(out)?;
             println!("wrote {}", staged.final_path(&files.svg).display());
         }
         Command::LimitCycle { .. } | Command::Continuation { .. } | Command::Basin { .. } => {
@@ -465,10 +468,7 @@ fn dispatch(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedD
             accuracy,
         } => {
             let spec = simulate::SimulateSpec {
-                variant: match variant {
-                    VariantArg::Locked => Variant::KneeLocked,
-                    VariantArg::Free => Variant::KneeFree,
-                },
+                variant: variant.variant(),
                 accuracy: accuracy.accuracy(),
                 start: start_of(*theta, *omega, state.as_deref())?,
                 slope: *slope,
@@ -488,14 +488,12 @@ fn dispatch(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedD
 fn walk_experiment(cli: &Cli, params: &ModelParams, out: &Outputs) -> Result<()> {
     match &cli.command {
         Command::Gait(args) | Command::Energy(args) => {
-            let env = env_of(params)?;
-            let tau = learned_tau(params, &env, args, cli.seed)?;
-            let w = figures::gait(params, &env, tau, out)?;
-            let e = walks::energy(params, &w.summary);
-            io::write_json_atomic(out.data.join("energy.json"), &e)?;
+            let r = commands::gait(params, tau_choice(args.tau.as_deref(), cli.seed)?, out)?;
+            note_learned(&r.tau);
+            let (w, e) = (&r.walk, &r.energy);
             println!(
                 "τ = {:?}: {} steps ({}), ⟨θ_n⟩ = {}, c_mt = {} (actuator {}, gravity {})",
-                tau.to_array(),
+                r.tau.tau.to_array(),
                 w.summary.steps_walked,
                 w.summary.outcome.name(),
                 opt(walks::steady_theta(&w.summary.steps)),
@@ -505,10 +503,10 @@ fn walk_experiment(cli: &Cli, params: &ModelParams, out: &Outputs) -> Result<()>
             );
         }
         Command::Slopes(args) => {
-            let env = env_of(params)?;
-            let tau = learned_tau(params, &env, args, cli.seed)?;
-            let (main, _) = figures::slopes(params, &env, tau, out)?;
-            for r in main {
+            let (tau, study) =
+                commands::slopes(params, tau_choice(args.tau.as_deref(), cli.seed)?, out)?;
+            note_learned(&tau);
+            for r in study.main {
                 println!(
                     "ε = {:.2}: {} steps ({})",
                     r.slope,
@@ -518,9 +516,9 @@ fn walk_experiment(cli: &Cli, params: &ModelParams, out: &Outputs) -> Result<()>
             }
         }
         Command::Disturbance { gait, steps } => {
-            let env = env_of(params)?;
-            let tau = learned_tau(params, &env, gait, cli.seed)?;
-            let r = figures::disturbance(params, &env, tau, steps, out)?;
+            let choice = tau_choice(gait.tau.as_deref(), cli.seed)?;
+            let (tau, r) = commands::disturbance(params, choice, steps, out)?;
+            note_learned(&tau);
             println!(
                 "θ* = {:?}; recovery steps per push {:?}; mean {}",
                 r.theta_star,
@@ -533,21 +531,25 @@ fn walk_experiment(cli: &Cli, params: &ModelParams, out: &Outputs) -> Result<()>
     Ok(())
 }
 
+/// The continued or scanned gait of `--tau`: the closed loop, labelled with τ.
+fn closed_loop_spec(tau: &[f64]) -> Result<GaitSpec> {
+    let t = tau_of(tau)?.to_array();
+    Ok(GaitSpec::card_closed_loop(
+        format!("closed loop, τ = {t:?}"),
+        t,
+    ))
+}
+
 /// `qpdw limit-cycle`, `continuation` and `basin`: the gait-analysis experiments.
 fn analysis(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedDir) -> Result<()> {
     match &cli.command {
         Command::LimitCycle { variant, tau } => {
-            let fp = match variant {
-                VariantArg::Locked => {
-                    gait_analysis::passive_limit_cycle(&params.check(Variant::KneeLocked)?)?
-                }
-                VariantArg::Free => {
-                    let env = env_of(params)?;
-                    let tau = learned_tau(params, &env, &GaitArgs { tau: tau.clone() }, cli.seed)?;
-                    gait_analysis::closed_loop_fixed_point(&params.check(Variant::KneeFree)?, tau)?
-                }
-            };
-            io::write_json_atomic(out.data.join("limit_cycle.json"), &fp)?;
+            let choice = tau_choice(tau.as_deref(), cli.seed)?;
+            let r = commands::limit_cycle(params, variant.variant(), choice, out)?;
+            if let Some(t) = &r.tau {
+                note_learned(t);
+            }
+            let fp = &r.fixed_point;
             println!(
                 "period {}: θ* = {:?}, multipliers {:?}, spectral radius {:.4} ({:?})",
                 fp.period,
@@ -561,14 +563,12 @@ fn analysis(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedD
             );
         }
         Command::Continuation { tau, to } => {
-            use qpdw_experiments::analysis::{ContinuationRunSettings, GaitSpec, run_continuation};
             let mut settings = ContinuationRunSettings::default();
             if let Some(t) = tau {
-                let t = tau_of(t)?.to_array();
-                settings.gait = GaitSpec::card_closed_loop(format!("closed loop, τ = {t:?}"), t);
+                settings.gait = closed_loop_spec(t)?;
             }
             settings.continuation.end = *to;
-            let r = run_continuation(params, &settings, out)?;
+            let r = commands::continuation(params, &settings, out)?;
             for pd in &r.up.period_doublings {
                 println!(
                     "period doubling to period {} at slope {:.5} rad",
@@ -580,16 +580,14 @@ fn analysis(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedD
             println!("wrote {}", svg.display());
         }
         Command::Basin { tau, n, max_steps } => {
-            use qpdw_experiments::analysis::{BasinRunSettings, GaitSpec, run_basin};
             let mut settings = BasinRunSettings::default();
             if let Some(t) = tau {
-                let t = tau_of(t)?.to_array();
-                settings.gait = GaitSpec::card_closed_loop(format!("closed loop, τ = {t:?}"), t);
+                settings.gait = closed_loop_spec(t)?;
             }
             settings.grid.theta.count = *n;
             settings.grid.omega.count = *n;
             settings.grid.max_steps = *max_steps;
-            let r = run_basin(params, &settings, out)?;
+            let r = commands::basin(params, &settings, out)?;
             println!("{:?}", r.basin.counts);
             let svg = staged.final_path(&out.figures.join("basin.svg"));
             println!("wrote {}", svg.display());
@@ -641,35 +639,18 @@ fn train(cli: &Cli, params: &ModelParams, out: &Outputs, a: &TrainArgs) -> Resul
             Preset::ALL.map(|p| p.name()).join(", ")
         )
     })?;
-    let cp_dir = cli.out.join("checkpoints");
-    let seed_list = limits::seed_range(cli.seed, a.seeds)?;
-    checkpoint::prepare(&cp_dir, preset, &seed_list, a.resume, a.force)?;
-    let env = WalkerEnvConfig {
-        accuracy: a.accuracy.accuracy(),
-        ..env_of(params)?
-    };
-    let model = learning::knee_free(params)?;
-    let tc = TrainConfig {
+    let request = commands::TrainRequest {
         preset,
+        seed: cli.seed,
+        seeds: a.seeds,
         episodes: a.episodes,
-        env,
         checkpoint_every: a.checkpoint_every,
+        resume: a.resume,
+        force: a.force,
+        accuracy: a.accuracy.accuracy(),
+        progress: !cli.quiet && !a.json,
     };
-    io::ensure_dir(&cp_dir)?;
-    let bar = qpdw_experiments::progress::bar(
-        (a.seeds * a.episodes) as u64,
-        preset.name(),
-        !cli.quiet && !a.json,
-    );
-    let runs = learning::train_many(&model, &tc, &seed_list, Some(&cp_dir), &|| bar.inc(1))?;
-    bar.finish_and_clear();
-    let summary = qpdw_experiments::learning_summary::summarize_learning(params, &tc, &runs)?;
-    figures::write_learning(preset, &runs, &summary, out, true)?;
-    figures::fig8(
-        &[(preset, runs.clone())],
-        &out.figures.join("fig8_learning.svg"),
-    )?;
-    let report = qpdw_experiments::stability::train_report(params, &tc, &runs)?;
+    let report = commands::train(params, &request, out, &cli.out.join("checkpoints"))?;
     if a.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
@@ -712,61 +693,35 @@ fn start_of(theta: Option<f64>, omega: Option<f64>, state: Option<&[f64]>) -> Re
     }
 }
 
+/// `qpdw animate`: one recorded walk as an animated SVG or HTML viewer (or both).
 fn animate(params: &ModelParams, a: &AnimateArgs, seed: u64, out: &std::path::Path) -> Result<()> {
-    use qpdw_experiments::animate::{self, AnimationSpec, RenderOptions};
-    let variant = match a.variant {
-        VariantArg::Locked => Variant::KneeLocked,
-        VariantArg::Free => Variant::KneeFree,
-    };
-    let env = match (a.theta, a.omega) {
-        (Some(theta), Some(omega)) => WalkerEnvConfig {
-            theta0: theta,
-            omega0: omega,
-            ..WalkerEnvConfig::default()
-        },
-        (theta, omega) => {
-            let e = env_of(params)?;
-            WalkerEnvConfig {
-                theta0: theta.unwrap_or(e.theta0),
-                omega0: omega.unwrap_or(e.omega0),
-                ..e
-            }
-        }
-    };
-    let tau = match (&a.tau, variant) {
-        (None, Variant::KneeLocked) => ControlVector::ZERO,
-        (tau, _) => learned_tau(params, &env, &GaitArgs { tau: tau.clone() }, seed)?,
-    };
-    let spec = AnimationSpec {
-        variant,
+    let request = commands::AnimateRequest {
+        variant: a.variant.variant(),
+        theta: a.theta,
+        omega: a.omega,
+        tau: a.tau.as_deref().map(tau_of).transpose()?,
+        seed,
         disturb_steps: a.disturb_steps.clone(),
-        fps: a.fps,
-        title: a
-            .title
-            .clone()
-            .unwrap_or_else(|| format!("qpdw walk: {} walker", variant_name(variant))),
-        ..AnimationSpec::new(env.theta0, env.omega0, tau, a.max_steps)
-    };
-    let options = RenderOptions {
+        max_steps: a.max_steps,
         speed: a.speed,
-        ..RenderOptions::default()
+        fps: a.fps,
+        title: a.title.clone(),
     };
-    let (anim, files) = animate::save_all(params, &spec, &options, out)?;
+    let r = commands::animate(params, &request, out)?;
+    note_learned(&r.tau);
+    let anim = &r.animation;
     println!(
         "{} steps ({}), {:.3} m in {:.2} s",
         anim.steps_walked, anim.outcome, anim.distance, anim.end_time
     );
-    for (path, bytes) in files {
-        println!("wrote {} ({:.0} kB)", path.display(), bytes as f64 / 1000.0);
+    for (path, bytes) in &r.files {
+        println!(
+            "wrote {} ({:.0} kB)",
+            path.display(),
+            *bytes as f64 / 1000.0
+        );
     }
     Ok(())
-}
-
-fn variant_name(v: Variant) -> &'static str {
-    match v {
-        Variant::KneeLocked => "knee-locked",
-        _ => "knee-free",
-    }
 }
 
 /// `qpdw simulate`: one walk with a fixed τ (the library's [`simulate::simulate`]),

@@ -1,31 +1,20 @@
 //! Gait analysis experiments (issue 5), on [`gait_analysis`]: limit cycles with their
 //! Floquet multipliers, continuation in a parameter with the bifurcation diagram, and
 //! basins of attraction. Each `run_*` function takes a settings struct (serde, with the
-//! model walker's defaults), writes JSON (and CSV where a table helps) into
-//! `Outputs::data` and SVG figures into `Outputs::figures`, and returns its report.
-//!
-//! | function | data | figures |
-//! |---|---|---|
-//! | [`run_limit_cycle`] | `limit_cycle.json`, `limit_cycle_multipliers.csv` | `multipliers.svg` |
-//! | [`run_continuation`] | `continuation.json`, `bifurcation_brute_force.csv` | `bifurcation.svg` |
-//! | [`run_basin`] | `basin.json` | `basin.svg`, `basin_steps.svg` |
+//! model walker's defaults) and returns its report (a serializable value); the files and
+//! figures of a report are written by [`crate::figures::analysis`].
 
 use biped_dynamics::{ModelParams, SimOptions, Variant};
-use gait_analysis::basin::BasinOutcome;
 use gait_analysis::card::{GuessSettings, fixed_point_from_starts};
 use gait_analysis::continuation::{BruteForceColumn, BruteForceSettings};
 use gait_analysis::map::analysis_options;
 use gait_analysis::{
     AnalysisError, Basin, BasinSettings, ContinuationResult, ContinuationSettings, Control,
-    FixedPoint, NewtonSettings, Stability, StrideMap, brute_force, continuation,
+    FixedPoint, NewtonSettings, StrideMap, brute_force, continuation,
 };
 use serde::{Deserialize, Serialize};
 
-use crate::figures::Outputs;
-use crate::plot::{
-    Heatmap, LegendPosition, LinePlot, Marker, PALETTE, Rgb, ScatterPlot, Series, palette,
-};
-use crate::{ExperimentError, io};
+use crate::ExperimentError;
 
 /// The model's closed-loop reference control vector τ = (1.0, 0.2, 0.9, 0.5), which walks
 /// stably at θ_n ≈ 0.66.
@@ -138,13 +127,11 @@ pub struct LimitCycleReport {
     pub gaits: Vec<GaitResult>,
 }
 
-/// The fixed point of every gait of `settings`, with multipliers; writes
-/// `limit_cycle.json`, `limit_cycle_multipliers.csv` (gait index, re, im, modulus) and
-/// `multipliers.svg` (the multipliers in the complex plane with the unit circle).
+/// The fixed point of every gait of `settings`, with multipliers (a gait without a fixed
+/// point is reported with the reason, not an error).
 pub fn run_limit_cycle(
     params: &ModelParams,
     settings: &LimitCycleSettings,
-    out: &Outputs,
 ) -> Result<LimitCycleReport, ExperimentError> {
     let mut gaits = Vec::with_capacity(settings.gaits.len());
     for g in &settings.gaits {
@@ -168,77 +155,7 @@ pub fn run_limit_cycle(
         settings: settings.clone(),
         gaits,
     };
-    io::write_json_atomic(out.data.join("limit_cycle.json"), &report)?;
-    let rows: Vec<[f64; 4]> = report
-        .gaits
-        .iter()
-        .enumerate()
-        .flat_map(|(k, g)| {
-            g.fixed_point.iter().flat_map(move |fp| {
-                fp.multipliers
-                    .iter()
-                    .map(move |m| [k as f64, m.re, m.im, m.modulus])
-            })
-        })
-        .collect();
-    io::write_csv(
-        out.data.join("limit_cycle_multipliers.csv"),
-        &["gait", "re", "im", "modulus"],
-        &rows,
-    )?;
-    let pairs: Vec<(String, &FixedPoint)> = report
-        .gaits
-        .iter()
-        .filter_map(|g| {
-            g.fixed_point.as_ref().map(|fp| {
-                (
-                    format!(
-                        "{} (θ* = {:.3}, ρ = {:.3})",
-                        g.gait.label, fp.theta[0], fp.spectral_radius
-                    ),
-                    fp,
-                )
-            })
-        })
-        .collect();
-    multiplier_plot("Floquet multipliers of the step-to-step map", &pairs)
-        .save(out.figures.join("multipliers.svg"))?;
     Ok(report)
-}
-
-/// The multipliers of several fixed points in the complex plane, with the unit circle.
-pub fn multiplier_plot(title: &str, fixed_points: &[(String, &FixedPoint)]) -> ScatterPlot {
-    let n = 240;
-    let (cx, cy): (Vec<f64>, Vec<f64>) = (0..=n)
-        .map(|i| {
-            let a = std::f64::consts::TAU * i as f64 / n as f64;
-            (a.cos(), a.sin())
-        })
-        .unzip();
-    let mut plot = ScatterPlot::new(title)
-        .no_identity()
-        .x_label("Re λ")
-        .y_label("Im λ")
-        .x_range(-1.15, 1.15)
-        .y_range(-1.15, 1.15)
-        .size(720, 640)
-        .series(
-            Series::new("unit circle |λ| = 1", cx, cy)
-                .color(Rgb::GREY)
-                .dashed()
-                .line_width(1),
-        );
-    for (k, (name, fp)) in fixed_points.iter().enumerate() {
-        let re: Vec<f64> = fp.multipliers.iter().map(|m| m.re).collect();
-        let im: Vec<f64> = fp.multipliers.iter().map(|m| m.im).collect();
-        plot = plot.series(
-            Series::new(name.clone(), re, im)
-                .points_only(Marker::nth(k))
-                .marker_size(6)
-                .color(palette(k)),
-        );
-    }
-    plot
 }
 
 /// Settings of [`run_continuation`].
@@ -296,13 +213,11 @@ pub struct ContinuationReport {
     pub brute_force: Vec<BruteForceColumn>,
 }
 
-/// Continuation of the gait in a parameter with period doublings, the brute-force
-/// cross-check, `continuation.json`, `bifurcation_brute_force.csv` (parameter, θ) and
-/// `bifurcation.svg` (every branch, stable ● and unstable ×, over the brute-force dots).
+/// Continuation of the gait in a parameter with period doublings, and the brute-force
+/// cross-check.
 pub fn run_continuation(
     params: &ModelParams,
     settings: &ContinuationRunSettings,
-    out: &Outputs,
 ) -> Result<ContinuationReport, ExperimentError> {
     let c = &settings.continuation;
     let base = c.parameter.apply(params, c.start);
@@ -372,95 +287,7 @@ pub fn run_continuation(
         down,
         brute_force: brute,
     };
-    io::write_json_atomic(out.data.join("continuation.json"), &report)?;
-    let rows: Vec<[f64; 2]> = report
-        .brute_force
-        .iter()
-        .flat_map(|col| col.theta.iter().map(move |&t| [col.parameter, t]))
-        .collect();
-    io::write_csv(
-        out.data.join("bifurcation_brute_force.csv"),
-        &[c.parameter.name(), "theta"],
-        &rows,
-    )?;
-    bifurcation_plot(&report).save(out.figures.join("bifurcation.svg"))?;
     Ok(report)
-}
-
-/// The bifurcation diagram: parameter against θ* of every branch (stable filled circles,
-/// unstable crosses, one colour per period), over the brute-force θ_n (grey dots), with the
-/// period doublings marked.
-pub fn bifurcation_plot(report: &ContinuationReport) -> LinePlot {
-    let name = report.settings.continuation.parameter.name();
-    let (bx, by): (Vec<f64>, Vec<f64>) = report
-        .brute_force
-        .iter()
-        .flat_map(|c| c.theta.iter().map(move |&t| (c.parameter, t)))
-        .unzip();
-    let mut plot = LinePlot::new(format!(
-        "Bifurcation diagram: {} ({})",
-        name, report.settings.gait.label
-    ))
-    .x_label(format!(
-        "{name} [{}]",
-        unit(report.settings.continuation.parameter)
-    ))
-    .legend(LegendPosition::LowerRight)
-    .y_label("θ_n after heel strike [rad]")
-    .series(
-        Series::new("brute force: last 50 of 200 steps", bx, by)
-            .points_only(Marker::Circle)
-            .marker_size(1)
-            .color(Rgb(0x99, 0x99, 0x99)),
-    );
-    let results = std::iter::once(&report.up).chain(report.down.iter());
-    let mut periods: Vec<usize> = results
-        .clone()
-        .flat_map(|r| r.branches.iter().map(|b| b.period))
-        .collect();
-    periods.sort_unstable();
-    periods.dedup();
-    for (k, &period) in periods.iter().enumerate() {
-        for (stable, marker, label) in [
-            (true, Marker::Circle, "stable"),
-            (false, Marker::Cross, "unstable"),
-        ] {
-            let (x, y): (Vec<f64>, Vec<f64>) = results
-                .clone()
-                .flat_map(|r| r.branches.iter().filter(|b| b.period == period))
-                .flat_map(|b| b.points.iter())
-                .filter(|p| (p.stability == Stability::Stable) == stable)
-                .flat_map(|p| p.theta.iter().map(move |&t| (p.parameter, t)))
-                .unzip();
-            if x.is_empty() {
-                continue;
-            }
-            plot = plot.series(
-                Series::new(format!("period {period}, {label}"), x, y)
-                    .points_only(marker)
-                    .marker_size(3)
-                    .color(palette(k)),
-            );
-        }
-    }
-    for r in results {
-        for pd in &r.period_doublings {
-            plot = plot.vline(
-                pd.parameter,
-                format!("{}→{}: {:.4}", pd.period, 2 * pd.period, pd.parameter),
-            );
-        }
-    }
-    plot
-}
-
-fn unit(p: gait_analysis::Parameter) -> &'static str {
-    match p {
-        gait_analysis::Parameter::Slope => "rad",
-        gait_analysis::Parameter::HipMass => "kg",
-        gait_analysis::Parameter::FootRadius => "m",
-        gait_analysis::Parameter::Gravity => "m/s²",
-    }
 }
 
 /// Settings of [`run_basin`].
@@ -506,18 +333,12 @@ pub struct BasinReport {
     pub basin: Basin,
 }
 
-/// Colours of the basin categories: reaches (green), walks (blue), falls (grey), other
-/// failure (orange), numerical error (red).
-const BASIN_COLORS: [Rgb; 5] = [PALETTE[2], PALETTE[0], PALETTE[7], PALETTE[1], PALETTE[3]];
-
 /// The basin of the gait of `settings` over model-§5 starts (θ, ω): the fixed point with
 /// the analysis tolerances, the scan with the model's default simulator options (what the
-/// experiments run); writes `basin.json`, `basin.svg` (categorical) and `basin_steps.svg`
-/// (the heel strike at which the gait is reached).
+/// experiments run).
 pub fn run_basin(
     params: &ModelParams,
     settings: &BasinRunSettings,
-    out: &Outputs,
 ) -> Result<BasinReport, ExperimentError> {
     let map = settings.gait.map(params, analysis_options())?;
     let fixed_point =
@@ -531,43 +352,15 @@ pub fn run_basin(
         fixed_point,
         basin,
     };
-    io::write_json_atomic(out.data.join("basin.json"), &report)?;
-    let b = &report.basin;
-    let title = format!(
-        "Basin of attraction: {} (N = {}, tolerance {:e})",
-        settings.gait.label, settings.grid.max_steps, settings.grid.tolerance
-    );
-    Heatmap::categorical(
-        b.thetas.clone(),
-        b.omegas.clone(),
-        b.categories(),
-        BasinOutcome::LABELS,
-    )
-    .category_colors(BASIN_COLORS)
-    .title(title.clone())
-    .x_label("initial θ [rad]")
-    .y_label("initial ω [rad/s]")
-    .size(860, 640)
-    .save(out.figures.join("basin.svg"))?;
-    let steps: Vec<f64> = b
-        .cells
-        .iter()
-        .map(|c| c.reached_at.map_or(f64::NAN, |n| n as f64))
-        .collect();
-    Heatmap::new(b.thetas.clone(), b.omegas.clone(), steps)
-        .title(format!("Steps to reach the gait: {}", settings.gait.label))
-        .x_label("initial θ [rad]")
-        .y_label("initial ω [rad/s]")
-        .value_label("heel strike n at which the gait is reached")
-        .value_range(0.0, settings.grid.max_steps as f64)
-        .size(860, 640)
-        .save(out.figures.join("basin_steps.svg"))?;
     Ok(report)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::figures::Outputs;
+    use crate::figures::analysis::{write_basin, write_continuation, write_limit_cycle};
+    use crate::io;
     use gait_analysis::basin::GridAxis;
 
     fn scratch(name: &str) -> Outputs {
@@ -582,7 +375,8 @@ mod tests {
         let mut s = LimitCycleSettings::default();
         s.gaits
             .push(GaitSpec::card_closed_loop("passive knee-free", [0.0; 4]));
-        let r = run_limit_cycle(&ModelParams::default(), &s, &out).unwrap();
+        let r = run_limit_cycle(&ModelParams::default(), &s).unwrap();
+        write_limit_cycle(&r, &out).unwrap();
         assert_eq!(r.gaits.len(), 3);
         assert!(r.gaits[0].fixed_point.is_some() && r.gaits[1].fixed_point.is_some());
         // The passive knee-free walker falls: no gait, reported, not an error.
@@ -606,7 +400,8 @@ mod tests {
             keep: 10,
             ..ContinuationRunSettings::default()
         };
-        let r = run_continuation(&ModelParams::default(), &s, &out).unwrap();
+        let r = run_continuation(&ModelParams::default(), &s).unwrap();
+        write_continuation(&r, &out).unwrap();
         // The model walker's first period doubling lies at 0.0533 rad.
         assert_eq!(r.up.period_doublings.len(), 1);
         assert!((r.up.period_doublings[0].parameter - 0.0533).abs() < 5e-4);
@@ -639,7 +434,8 @@ mod tests {
             },
             ..BasinRunSettings::default()
         };
-        let r = run_basin(&ModelParams::default(), &b, &out).unwrap();
+        let r = run_basin(&ModelParams::default(), &b).unwrap();
+        write_basin(&r, &out).unwrap();
         assert_eq!(r.basin.cells.len(), 12);
         assert!(
             io::read_text(out.figures.join("basin.svg"))

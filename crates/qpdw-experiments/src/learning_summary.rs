@@ -107,3 +107,22 @@ pub fn summarize_learning(
         numerical_failures: runs.iter().map(|r| r.numerical_failures).sum(),
     })
 }
+
+/// Moving average (±20 episodes) of a per-episode quantity, per seed, then aggregated
+/// across seeds (mean, 25–75 % band): the curves of Fig. 8.
+pub fn moving_band(
+    runs: &[SeedRun],
+    f: impl Fn(&crate::learning::EpisodeStat) -> f64,
+) -> Result<stats::SeriesBand, ExperimentError> {
+    let series: Vec<Vec<f64>> = runs
+        .iter()
+        .map(|r| {
+            let xs: Vec<f64> = r.episodes.iter().map(&f).collect();
+            stats::moving_average(&xs, 20)
+        })
+        .collect();
+    stats::aggregate(&series).map_err(|e| ExperimentError::Config {
+        field: "runs",
+        reason: e.to_string(),
+    })
+}

@@ -2,10 +2,18 @@
 //!
 //! Every experiment of Shibata et al. (2007) on the exact hybrid walker of the model
 //! (docs/model.md), composed from [`biped_dynamics`], [`qpdw_control`], [`pg_rl`] and
-//! [`gait_analysis`]: each experiment is a function from settings to a serializable
-//! result; figures and animations are drawn from results; [`report`] assembles
-//! docs/results.md from both. The `qpdw` command-line tool (crate `qpdw-cli`) is a thin
-//! layer over these functions.
+//! [`gait_analysis`], in three layers:
+//!
+//! - **compute**: each experiment is a function from settings to a serializable result
+//!   ([`stage1::run`], [`walks`], [`learning`], [`learning_summary`], [`stability`],
+//!   [`baselines`], [`analysis`], [`animate::record`], [`simulate`]);
+//! - **render**: figures (SVG) and data files (JSON, CSV) drawn from result values
+//!   ([`figures`], [`animate::render`], [`reward_landscape::fig3_heatmap`]);
+//! - **report**: [`report`] computes every result in one pass
+//!   ([`report::ReportResults`]) and assembles docs/results.md from it.
+//!
+//! [`commands`] composes compute and render, one function per subcommand of the `qpdw`
+//! command-line tool (crate `qpdw-cli`), which only parses arguments and prints.
 //!
 //! Dependencies beyond the workspace's core (and why): `plotters` (SVG figures without
 //! a system font stack or a Python toolchain), `indicatif` (progress bars that hide
@@ -18,6 +26,7 @@ pub mod analysis;
 pub mod animate;
 pub mod baselines;
 pub mod checkpoint;
+pub mod commands;
 pub mod figures;
 pub mod io;
 pub mod learning;
@@ -55,6 +64,9 @@ pub enum ExperimentError {
     /// The reward landscape (Fig. 3) could not be computed or written.
     #[error("reward landscape (Fig. 3): {0}")]
     Landscape(#[from] reward_landscape::LandscapeError),
+    /// A gait analysis failed (no fixed point, no convergence, ...), with its own message.
+    #[error(transparent)]
+    Analysis(#[from] gait_analysis::AnalysisError),
     /// Reading or writing a file failed.
     #[error(transparent)]
     Io(#[from] io::IoError),

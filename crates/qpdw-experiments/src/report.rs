@@ -10,6 +10,7 @@ use biped_dynamics::ModelParams;
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 use serde::{Deserialize, Serialize};
 
+use crate::commands;
 use crate::figures::{self, Outputs};
 use crate::learning::{self, Preset, SeedRun, TrainConfig};
 use crate::learning_summary::{self, LearningSummary};
@@ -128,13 +129,15 @@ fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Experim
     let animations_at = md.len();
 
     // Stage 1.
-    let s1 = figures::stage1(params, &out)?;
+    let s1 = crate::stage1::run(params, &crate::stage1::Stage1Config::default())?;
+    figures::write_stage1(&s1, &out)?;
     lap("stage 1 scan", &mut timings);
     let env = s1.learning_env();
     section_stage1(&mut md, &s1);
 
     // Passive knee walker.
-    let passive = figures::passive(params, &env, &out)?;
+    let passive = walks::passive_walk(params, &env)?;
+    figures::write_passive(&passive, params, &out)?;
     lap("passive knee walker", &mut timings);
     section_passive(&mut md, &passive, &env);
 
@@ -163,7 +166,7 @@ fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Experim
         "learning summaries (deterministic evaluations)",
         &mut timings,
     );
-    figures::fig8(&all, &out.figures.join("fig8_learning.svg"))?;
+    figures::write_fig8(&all, &out)?;
     section_learning(&mut md, &summaries, config);
 
     // The returned controllers (issue 10): every preset, 500 episodes, both seed sets.
@@ -201,7 +204,8 @@ fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Experim
             .unwrap_or([0.0; 4]),
     };
     let tau = ControlVector::from_array(tau_bar)?;
-    let gait = figures::gait(params, &env, tau, &out)?;
+    let gait = walks::learned_gait(params, &env, tau)?;
+    figures::write_gait(&gait, params, &out)?;
     lap("learned gait", &mut timings);
     let animations = section_animations(params, &env, tau, &out, *preset, run.seed)?;
     let walking_returned = last_study.map_or(0, |st| st.walking);
@@ -216,11 +220,14 @@ fn build(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, Experim
     let _ = summary;
     section_energy(&mut md, params, &gait);
 
-    let (main, sweep) = figures::slopes(params, &env, tau, &out)?;
+    let slopes = walks::slope_study(params, &env, tau)?;
+    figures::write_slopes(&slopes, &out)?;
+    let (main, sweep) = (slopes.main, slopes.sweep);
     lap("slopes", &mut timings);
     section_slopes(&mut md, &main, &sweep);
 
-    let dist = figures::disturbance(params, &env, tau, &config.push_steps, &out)?;
+    let dist = walks::disturbance(params, env.theta0, env.omega0, tau, &config.push_steps, 50)?;
+    figures::write_disturbance(&dist, &out)?;
     let table3 = table3_rows(params, &env, run, config)?;
     io::write_json_atomic(out.data.join("table3.json"), &table3)?;
     lap("disturbance", &mut timings);
@@ -387,7 +394,7 @@ fn continuation_and_basin(
     ),
     ExperimentError,
 > {
-    let cont = crate::analysis::run_continuation(
+    let cont = commands::continuation(
         params,
         &crate::analysis::ContinuationRunSettings {
             brute_force_count: 80,
@@ -401,7 +408,7 @@ fn continuation_and_basin(
     };
     basin_settings.grid.theta.count = 60;
     basin_settings.grid.omega.count = 60;
-    let basin = crate::analysis::run_basin(params, &basin_settings, out)?;
+    let basin = commands::basin(params, &basin_settings, out)?;
     Ok((cont, basin))
 }
 

@@ -10,7 +10,9 @@
 //! recovered (reported as `None`). θ* (reported) is the attractor's mean.
 
 use biped_dynamics::{ModelParams, TrajectorySample, Variant};
-use qpdw_control::{ControlVector, DisturbanceSchedule, StepPoint, WalkSummary, WalkingEpisode};
+use qpdw_control::{
+    ControlVector, DisturbanceSchedule, StepPoint, WalkSummary, WalkerEnvConfig, WalkingEpisode,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::ExperimentError;
@@ -60,6 +62,40 @@ pub fn recorded_walk(
         trajectory: ep.trajectory().to_vec(),
         interval,
     })
+}
+
+/// Steps of the deterministic walks of the paper's figures (Fig. 6, 9, 11, 12).
+pub const FIGURE_STEPS: usize = 50;
+
+/// Trajectory sampling interval of the recorded walks \[s\] (the stick diagrams draw
+/// every 50th sample: one frame every 50 ms).
+pub const FIGURE_INTERVAL: f64 = 0.001;
+
+/// The passive knee walker (τ = 0) from (θˢ, ωˢ) of `env`, 50 steps, recorded: the walk
+/// of Fig. 6 and Fig. 7 (paper §4.1).
+pub fn passive_walk(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+) -> Result<RecordedWalk, ExperimentError> {
+    learned_gait(params, env, ControlVector::ZERO)
+}
+
+/// 50 deterministic steps of `tau` from (θˢ, ωˢ) of `env`, recorded: the learned gait of
+/// Fig. 9 and Fig. 10 (paper §4.2).
+pub fn learned_gait(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    tau: ControlVector,
+) -> Result<RecordedWalk, ExperimentError> {
+    recorded_walk(
+        params,
+        env.theta0,
+        env.omega0,
+        tau,
+        FIGURE_STEPS,
+        FIGURE_INTERVAL,
+        DisturbanceSchedule::none(),
+    )
 }
 
 /// Stick-diagram frames (every `every`-th sample): both legs as one polyline
@@ -170,6 +206,45 @@ pub fn slopes(
             })
         })
         .collect()
+}
+
+/// The slopes of Fig. 11 (paper §4.4) \[rad\].
+pub const PAPER_SLOPES: [f64; 4] = [0.02, 0.03, 0.04, 0.05];
+
+/// The slope experiment (Fig. 11 and the finer sweep).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SlopeStudy {
+    /// The paper's slopes [`PAPER_SLOPES`].
+    pub main: Vec<SlopeRun>,
+    /// ε = 0 … 0.08 in steps of 0.005.
+    pub sweep: Vec<SlopeRun>,
+}
+
+/// `tau` from (θˢ, ωˢ) of `env` on the paper's four slopes and on a finer sweep
+/// (50-step cap).
+pub fn slope_study(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    tau: ControlVector,
+) -> Result<SlopeStudy, ExperimentError> {
+    let main = slopes(
+        params,
+        env.theta0,
+        env.omega0,
+        tau,
+        &PAPER_SLOPES,
+        FIGURE_STEPS,
+    )?;
+    let sweep_slopes: Vec<f64> = (0..=16).map(|i| 0.005 * i as f64).collect();
+    let sweep = slopes(
+        params,
+        env.theta0,
+        env.omega0,
+        tau,
+        &sweep_slopes,
+        FIGURE_STEPS,
+    )?;
+    Ok(SlopeStudy { main, sweep })
 }
 
 /// A disturbance experiment: the same controller undisturbed and pushed.

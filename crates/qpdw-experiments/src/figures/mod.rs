@@ -1,19 +1,34 @@
-//! Each experiment run and written out: JSON (and CSV for series) into a data
-//! directory, SVG figures into a figure directory. The `qpdw` subcommands and
-//! `qpdw report` call these. (Statistics over learning runs are computed in
-//! [`crate::learning_summary`]; this module only writes and draws them.)
+//! The render layer: figures (SVG) and data files (JSON, CSV) drawn from result values.
+//! Nothing here runs an experiment: each `*_figure` function takes a result and returns
+//! the plot (whose `to_svg` gives the text), each `write_*` function writes a result's
+//! files into [`Outputs`]. The experiments that produce the results live in their own
+//! modules ([`crate::stage1`], [`crate::walks`], [`crate::learning`],
+//! [`crate::analysis`]); [`crate::commands`] composes experiment and render for each
+//! `qpdw` subcommand, and [`crate::report`] for docs/results.md. (Statistics over
+//! learning runs are computed in [`crate::learning_summary`].)
+//!
+//! | result | writer | data | figures |
+//! |---|---|---|---|
+//! | [`Stage1Result`] | [`write_stage1`] | `stage1.json`, `stage1.csv` | `stage1_scan.svg` |
+//! | passive [`RecordedWalk`] | [`write_passive`] | `passive.json` | `fig6_passive_stick.svg`, `fig7_passive_hip.svg` |
+//! | learning runs | [`write_learning`], [`write_fig8`] | `learning_*.json`, `learning_*_steps.csv` | `fig8_learning.svg` |
+//! | learned [`RecordedWalk`] | [`write_gait`] | `gait.json` | `fig9_learned_theta_omega.svg`, `fig10_learned_stick.svg` |
+//! | [`SlopeStudy`] | [`write_slopes`] | `slopes.json` | `fig11_slopes.svg`, `slope_sweep.svg` |
+//! | [`DisturbanceRun`] | [`write_disturbance`] | `disturbance.json` | `fig12_disturbance.svg`, `fig15_return_maps.svg` |
+//! | gait analysis | [`analysis`] | `limit_cycle.json`, `continuation.json`, `basin.json`, ... | `multipliers.svg`, `bifurcation.svg`, `basin.svg`, ... |
+
+pub mod analysis;
 
 use std::path::{Path, PathBuf};
 
 use biped_dynamics::ModelParams;
-use qpdw_control::{ControlVector, DisturbanceSchedule, WalkerEnvConfig};
 
 use crate::learning::{Preset, SeedRun};
-use crate::learning_summary::LearningSummary;
+use crate::learning_summary::{self, LearningSummary};
 use crate::plot::{LinePlot, Marker, Panels, ScatterPlot, Series, StickDiagram, palette};
-use crate::stage1::{Stage1Config, Stage1Result};
-use crate::walks::{self, DisturbanceRun, RecordedWalk, SlopeRun};
-use crate::{ExperimentError, io, stats};
+use crate::stage1::Stage1Result;
+use crate::walks::{self, DisturbanceRun, RecordedWalk, SlopeStudy};
+use crate::{ExperimentError, io};
 
 /// Where an experiment writes.
 #[derive(Clone, Debug)]
@@ -47,20 +62,9 @@ impl Outputs {
     }
 }
 
-/// Stage 1: scan, JSON/CSV, and the distance/steps-against-ω figure.
-pub fn stage1(params: &ModelParams, out: &Outputs) -> Result<Stage1Result, ExperimentError> {
-    let r = crate::stage1::run(params, &Stage1Config::default())?;
-    io::write_json_atomic(out.data("stage1.json"), &r)?;
-    let rows: Vec<[f64; 3]> = r
-        .rows
-        .iter()
-        .map(|x| [x.omega, x.steps as f64, x.distance])
-        .collect();
-    io::write_csv(
-        out.data("stage1.csv"),
-        &["omega", "steps", "distance"],
-        &rows,
-    )?;
+/// Stage 1's figure: distance and steps against the initial ω, with the chosen ωˢ and
+/// the paper's values.
+pub fn stage1_figure(r: &Stage1Result) -> Panels {
     let deg: Vec<f64> = r.rows.iter().map(|x| x.omega.to_degrees()).collect();
     let dist: Vec<f64> = r.rows.iter().map(|x| x.distance).collect();
     let steps: Vec<f64> = r.rows.iter().map(|x| x.steps as f64).collect();
@@ -79,40 +83,48 @@ pub fn stage1(params: &ModelParams, out: &Outputs) -> Result<Stage1Result, Exper
                 .x_label("initial ω [deg/s]")
                 .y_label("steps"),
         )
-        .save(out.fig("stage1_scan.svg"))?;
-    Ok(r)
 }
 
-/// The passive knee walker (τ = 0) from (θˢ, ωˢ): Fig. 6 (stick diagram every 50 ms) and
-/// Fig. 7 (hip trajectory).
-pub fn passive(
-    params: &ModelParams,
-    env: &WalkerEnvConfig,
-    out: &Outputs,
-) -> Result<RecordedWalk, ExperimentError> {
-    let w = walks::recorded_walk(
-        params,
-        env.theta0,
-        env.omega0,
-        ControlVector::ZERO,
-        50,
-        0.001,
-        DisturbanceSchedule::none(),
+/// Stage 1's files: `stage1.json`, `stage1.csv` (ω, steps, distance) and
+/// `stage1_scan.svg`.
+pub fn write_stage1(r: &Stage1Result, out: &Outputs) -> Result<(), ExperimentError> {
+    io::write_json_atomic(out.data("stage1.json"), r)?;
+    let rows: Vec<[f64; 3]> = r
+        .rows
+        .iter()
+        .map(|x| [x.omega, x.steps as f64, x.distance])
+        .collect();
+    io::write_csv(
+        out.data("stage1.csv"),
+        &["omega", "steps", "distance"],
+        &rows,
     )?;
+    stage1_figure(r).save(out.fig("stage1_scan.svg"))?;
+    Ok(())
+}
+
+/// The passive knee walker's files: `passive.json` (the summary), Fig. 6 (stick diagram
+/// every 50 ms) and Fig. 7 (hip trajectory).
+pub fn write_passive(
+    w: &RecordedWalk,
+    params: &ModelParams,
+    out: &Outputs,
+) -> Result<(), ExperimentError> {
     io::write_json_atomic(out.data("passive.json"), &w.summary)?;
-    stick(
-        &w,
+    stick_figure(
+        w,
         params,
         "Fig. 6: passive knee walker (τ = 0), every 50 ms",
     )
     .save(out.fig("fig6_passive_stick.svg"))?;
-    hip_plot(&w, "Fig. 7: hip trajectory of the passive knee walker")
+    hip_figure(w, "Fig. 7: hip trajectory of the passive knee walker")
         .hline(0.8 * params.leg_length(), "fall threshold 0.8 L")
         .save(out.fig("fig7_passive_hip.svg"))?;
-    Ok(w)
+    Ok(())
 }
 
-fn stick(w: &RecordedWalk, params: &ModelParams, title: &str) -> StickDiagram {
+/// A stick diagram of a recorded walk, one frame every 50 ms, on the inclined ground.
+pub fn stick_figure(w: &RecordedWalk, params: &ModelParams, title: &str) -> StickDiagram {
     let every = (0.05 / w.interval).round().max(1.0) as usize;
     StickDiagram::new(title)
         .frames(walks::stick_frames(w, every, params.foot.radius))
@@ -120,7 +132,8 @@ fn stick(w: &RecordedWalk, params: &ModelParams, title: &str) -> StickDiagram {
         .fit_height(360, 4000)
 }
 
-fn hip_plot(w: &RecordedWalk, title: &str) -> LinePlot {
+/// The hip's path of a recorded walk (height against distance along the slope).
+pub fn hip_figure(w: &RecordedWalk, title: &str) -> LinePlot {
     let x: Vec<f64> = w.trajectory.iter().map(|s| s.pose.hip[0]).collect();
     let y: Vec<f64> = w.trajectory.iter().map(|s| s.pose.hip[1]).collect();
     LinePlot::new(title)
@@ -146,7 +159,7 @@ pub fn write_learning(
         out.data(&format!("learning_{}_summary.json", preset.name())),
         summary,
     )?;
-    let band = moving_band(runs, |e| e.steps as f64)?;
+    let band = learning_summary::moving_band(runs, |e| e.steps as f64)?;
     let episodes: Vec<f64> = (1..=band.len()).map(|i| i as f64).collect();
     io::write_csv_columns(
         out.data(&format!("learning_{}_steps.csv", preset.name())),
@@ -163,28 +176,9 @@ pub fn write_learning(
     Ok(())
 }
 
-/// Moving average (±20 episodes) of a per-episode quantity, per seed, then aggregated
-/// across seeds (mean, 25–75 % band).
-pub fn moving_band(
-    runs: &[SeedRun],
-    f: impl Fn(&crate::learning::EpisodeStat) -> f64,
-) -> Result<stats::SeriesBand, ExperimentError> {
-    let series: Vec<Vec<f64>> = runs
-        .iter()
-        .map(|r| {
-            let xs: Vec<f64> = r.episodes.iter().map(&f).collect();
-            stats::moving_average(&xs, 20)
-        })
-        .collect();
-    stats::aggregate(&series).map_err(|e| ExperimentError::Config {
-        field: "runs",
-        reason: e.to_string(),
-    })
-}
-
 /// Fig. 8: moving averages (±20 episodes) of steps, return and distance, mean and the
 /// 25–75 % band across seeds, one series per preset.
-pub fn fig8(all: &[(Preset, Vec<SeedRun>)], path: &Path) -> Result<(), ExperimentError> {
+pub fn fig8_figure(all: &[(Preset, Vec<SeedRun>)]) -> Result<Panels, ExperimentError> {
     let mut panels: Vec<LinePlot> = vec![
         LinePlot::new("steps per episode (moving average ±20)").y_label("steps"),
         LinePlot::new("return per episode").y_label("cumulative reward"),
@@ -196,7 +190,7 @@ pub fn fig8(all: &[(Preset, Vec<SeedRun>)], path: &Path) -> Result<(), Experimen
     let quantities: [Quantity; 3] = [|e| e.steps as f64, |e| e.total_reward, |e| e.distance];
     for (k, (preset, runs)) in all.iter().enumerate() {
         for (panel, q) in panels.iter_mut().zip(quantities) {
-            let band = moving_band(runs, q)?;
+            let band = learning_summary::moving_band(runs, q)?;
             let x: Vec<f64> = (1..=band.len()).map(|i| i as f64).collect();
             let s = Series::new(preset.name(), x, band.mean.clone())
                 .band_with_opacity(band.lower.clone(), band.upper.clone(), 0.15)
@@ -215,28 +209,24 @@ pub fn fig8(all: &[(Preset, Vec<SeedRun>)], path: &Path) -> Result<(), Experimen
             panel
         });
     }
-    p.save(path)?;
+    Ok(p)
+}
+
+/// Writes Fig. 8 ([`fig8_figure`]) to `out/figures/fig8_learning.svg`.
+pub fn write_fig8(all: &[(Preset, Vec<SeedRun>)], out: &Outputs) -> Result<(), ExperimentError> {
+    fig8_figure(all)?.save(out.fig("fig8_learning.svg"))?;
     Ok(())
 }
 
-/// The learned gait: 50 steps of the deterministic τ̄ (Fig. 9, Fig. 10).
-pub fn gait(
+/// The learned gait's files: `gait.json` (the summary), Fig. 9 (θ_n and ω_n) and
+/// Fig. 10 (the first ~3 s as a stick diagram, as in the paper).
+pub fn write_gait(
+    w: &RecordedWalk,
     params: &ModelParams,
-    env: &WalkerEnvConfig,
-    tau: ControlVector,
     out: &Outputs,
-) -> Result<RecordedWalk, ExperimentError> {
-    let w = walks::recorded_walk(
-        params,
-        env.theta0,
-        env.omega0,
-        tau,
-        50,
-        0.001,
-        DisturbanceSchedule::none(),
-    )?;
+) -> Result<(), ExperimentError> {
     io::write_json_atomic(out.data("gait.json"), &w.summary)?;
-    theta_omega_panels(
+    theta_omega_figure(
         "Fig. 9: θ_n and ω_n of the learned controller",
         &[("learned τ̄".to_string(), &w.summary)],
         Some(0.60),
@@ -245,12 +235,14 @@ pub fn gait(
     // The first ~3 s as the stick diagram, as in the paper's Fig. 10.
     let mut short = w.clone();
     short.trajectory.retain(|s| s.t <= 3.0);
-    stick(&short, params, "Fig. 10: learned gait, every 50 ms")
+    stick_figure(&short, params, "Fig. 10: learned gait, every 50 ms")
         .save(out.fig("fig10_learned_stick.svg"))?;
-    Ok(w)
+    Ok(())
 }
 
-fn theta_omega_panels(
+/// θ_n and ω_n against the step number of several walks (one colour each), with the
+/// paper's ⟨θ⟩ if given.
+pub fn theta_omega_figure(
     title: &str,
     walks_: &[(String, &qpdw_control::WalkSummary)],
     paper_theta: Option<f64>,
@@ -286,36 +278,11 @@ fn theta_omega_panels(
     Panels::new(title).push(th).push(om)
 }
 
-/// Slopes (Fig. 11): the four paper slopes and a finer sweep.
-pub fn slopes(
-    params: &ModelParams,
-    env: &WalkerEnvConfig,
-    tau: ControlVector,
-    out: &Outputs,
-) -> Result<(Vec<SlopeRun>, Vec<SlopeRun>), ExperimentError> {
-    let main = walks::slopes(
-        params,
-        env.theta0,
-        env.omega0,
-        tau,
-        &[0.02, 0.03, 0.04, 0.05],
-        50,
-    )?;
-    let sweep_slopes: Vec<f64> = (0..=16).map(|i| 0.005 * i as f64).collect();
-    let sweep = walks::slopes(params, env.theta0, env.omega0, tau, &sweep_slopes, 50)?;
-    io::write_json_atomic(out.data("slopes.json"), &(&main, &sweep))?;
-    let named: Vec<(String, &qpdw_control::WalkSummary)> = main
-        .iter()
-        .map(|r| (format!("ε = {:.2}", r.slope), &r.summary))
-        .collect();
-    theta_omega_panels(
-        "Fig. 11: the learned controller on other slopes",
-        &named,
-        None,
-    )
-    .save(out.fig("fig11_slopes.svg"))?;
-    let x: Vec<f64> = sweep.iter().map(|r| r.slope).collect();
-    let y: Vec<f64> = sweep
+/// The slope sweep: steps walked against the slope.
+pub fn slope_sweep_figure(study: &SlopeStudy) -> LinePlot {
+    let x: Vec<f64> = study.sweep.iter().map(|r| r.slope).collect();
+    let y: Vec<f64> = study
+        .sweep
         .iter()
         .map(|r| r.summary.steps_walked as f64)
         .collect();
@@ -324,20 +291,29 @@ pub fn slopes(
         .vline(0.03, "training slope")
         .x_label("slope ε [rad]")
         .y_label("steps")
-        .save(out.fig("slope_sweep.svg"))?;
-    Ok((main, sweep))
 }
 
-/// Disturbance (Fig. 12, Fig. 15): pushes on `push_steps` of a 50-step walk.
-pub fn disturbance(
-    params: &ModelParams,
-    env: &WalkerEnvConfig,
-    tau: ControlVector,
-    push_steps: &[usize],
-    out: &Outputs,
-) -> Result<DisturbanceRun, ExperimentError> {
-    let r = walks::disturbance(params, env.theta0, env.omega0, tau, push_steps, 50)?;
-    io::write_json_atomic(out.data("disturbance.json"), &r)?;
+/// The slope experiment's files: `slopes.json` (the pair [main, sweep]), Fig. 11 (θ_n and
+/// ω_n on the paper's slopes) and `slope_sweep.svg`.
+pub fn write_slopes(study: &SlopeStudy, out: &Outputs) -> Result<(), ExperimentError> {
+    io::write_json_atomic(out.data("slopes.json"), &(&study.main, &study.sweep))?;
+    let named: Vec<(String, &qpdw_control::WalkSummary)> = study
+        .main
+        .iter()
+        .map(|r| (format!("ε = {:.2}", r.slope), &r.summary))
+        .collect();
+    theta_omega_figure(
+        "Fig. 11: the learned controller on other slopes",
+        &named,
+        None,
+    )
+    .save(out.fig("fig11_slopes.svg"))?;
+    slope_sweep_figure(study).save(out.fig("slope_sweep.svg"))?;
+    Ok(())
+}
+
+/// Fig. 12: θ_n of the pushed walk, with the pushes and θ* marked.
+pub fn disturbance_figure(r: &DisturbanceRun) -> LinePlot {
     let n: Vec<f64> = r.pushed.steps.iter().map(|p| p.n as f64).collect();
     let th: Vec<f64> = r.pushed.steps.iter().map(|p| p.theta).collect();
     let mut plot =
@@ -345,18 +321,25 @@ pub fn disturbance(
             .series(Series::new("pushed", n, th).markers(Marker::Circle))
             .x_label("step n")
             .y_label("θ_n [rad]");
-    for &k in push_steps {
+    for &k in &r.push_steps {
         plot = plot.vline(k as f64 + 1.0, format!("push in step {k}"));
     }
     if let Some(t) = r.theta_star {
         plot = plot.hline(t, "θ* (undisturbed)");
     }
-    plot.save(out.fig("fig12_disturbance.svg"))?;
-    return_map(&r).save(out.fig("fig15_return_maps.svg"))?;
-    Ok(r)
+    plot
 }
 
-fn return_map(r: &DisturbanceRun) -> ScatterPlot {
+/// The disturbance experiment's files: `disturbance.json`, Fig. 12 and Fig. 15.
+pub fn write_disturbance(r: &DisturbanceRun, out: &Outputs) -> Result<(), ExperimentError> {
+    io::write_json_atomic(out.data("disturbance.json"), r)?;
+    disturbance_figure(r).save(out.fig("fig12_disturbance.svg"))?;
+    return_map_figure(r).save(out.fig("fig15_return_maps.svg"))?;
+    Ok(())
+}
+
+/// Fig. 15: return maps θ_n → θ_{n+1} of the steady walk and of the steps after a push.
+pub fn return_map_figure(r: &DisturbanceRun) -> ScatterPlot {
     let pairs = |steps: &[qpdw_control::StepPoint], pick: &dyn Fn(usize) -> bool| {
         let mut x = Vec::new();
         let mut y = Vec::new();

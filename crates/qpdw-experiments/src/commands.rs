@@ -1,0 +1,388 @@
+//! One function per `qpdw` subcommand: it runs the experiment (the compute layer, a
+//! function from settings to a serializable result), writes the result's files (the
+//! render layer, [`crate::figures`]) and returns the result for the binary to print.
+//! The binary (`qpdw-cli`) parses arguments into the requests below and calls one of
+//! these; `qpdw simulate` and `qpdw report` call [`crate::simulate::simulate`] and
+//! [`crate::report::run`].
+
+use std::path::{Path, PathBuf};
+
+use biped_dynamics::{Accuracy, ModelParams, Variant};
+use gait_analysis::FixedPoint;
+use qpdw_control::{ControlVector, WalkerEnvConfig};
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::{self, BasinReport, BasinRunSettings, ContinuationReport};
+use crate::animate::{self, Animation, AnimationSpec, RenderOptions};
+use crate::figures::{self, Outputs};
+use crate::learning::{self, Preset, TrainConfig};
+use crate::reward_landscape::{self, Fig3Files, RewardGrid};
+use crate::stability::TrainReport;
+use crate::stage1::{self, Stage1Config, Stage1Result};
+use crate::walks::{self, DisturbanceRun, Energy, RecordedWalk, SlopeStudy};
+use crate::{ExperimentError, checkpoint, io, limits};
+
+/// Where the control vector of a walk comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TauChoice {
+    /// Given on the command line.
+    Given(ControlVector),
+    /// Learned: the controller the `stable` learner returns after 500 episodes on this
+    /// seed (see [`learned_tau`]).
+    Learned {
+        /// The learner's seed.
+        seed: u64,
+    },
+}
+
+/// The control vector a command walked, and the seed it was learned on (`None`: given).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ChosenTau {
+    /// The control vector.
+    pub tau: ControlVector,
+    /// The learner's seed, if it was learned.
+    pub learned_seed: Option<u64>,
+}
+
+/// Episodes of the learner behind [`TauChoice::Learned`].
+pub const LEARNED_TAU_EPISODES: usize = 500;
+
+/// The controller the `stable` learner returns after [`LEARNED_TAU_EPISODES`] episodes on
+/// `seed` (no checkpoints): the default τ of the walking subcommands.
+pub fn learned_tau(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    seed: u64,
+) -> Result<ControlVector, ExperimentError> {
+    let model = learning::knee_free(params)?;
+    let tc = TrainConfig {
+        preset: Preset::Stable,
+        episodes: LEARNED_TAU_EPISODES,
+        env: *env,
+        checkpoint_every: 0,
+    };
+    let run = learning::train_seed(&model, &tc, seed, None, &|| {})?;
+    Ok(ControlVector::from_array(run.returned)?)
+}
+
+/// The control vector of `choice` (learning it from (θˢ, ωˢ) of `env` if asked).
+pub fn choose_tau(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    choice: TauChoice,
+) -> Result<ChosenTau, ExperimentError> {
+    Ok(match choice {
+        TauChoice::Given(tau) => ChosenTau {
+            tau,
+            learned_seed: None,
+        },
+        TauChoice::Learned { seed } => ChosenTau {
+            tau: learned_tau(params, env, seed)?,
+            learned_seed: Some(seed),
+        },
+    })
+}
+
+/// `qpdw stage1`: the scan, [`figures::write_stage1`].
+pub fn stage1(params: &ModelParams, out: &Outputs) -> Result<Stage1Result, ExperimentError> {
+    let r = stage1::run(params, &Stage1Config::default())?;
+    figures::write_stage1(&r, out)?;
+    Ok(r)
+}
+
+/// `qpdw passive`: the passive knee walker from stage 1's (θˢ, ωˢ),
+/// [`figures::write_passive`].
+pub fn passive(params: &ModelParams, out: &Outputs) -> Result<RecordedWalk, ExperimentError> {
+    let env = stage1::learning_env(params)?;
+    let w = walks::passive_walk(params, &env)?;
+    figures::write_passive(&w, params, out)?;
+    Ok(w)
+}
+
+/// What `qpdw gait` and `qpdw energy` computed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GaitRun {
+    /// The controller walked.
+    pub tau: ChosenTau,
+    /// The recorded walk.
+    pub walk: RecordedWalk,
+    /// Its cost of transport.
+    pub energy: Energy,
+}
+
+/// `qpdw gait` and `qpdw energy`: 50 steps of τ from stage 1's (θˢ, ωˢ),
+/// [`figures::write_gait`] and `energy.json`.
+pub fn gait(
+    params: &ModelParams,
+    tau: TauChoice,
+    out: &Outputs,
+) -> Result<GaitRun, ExperimentError> {
+    let env = stage1::learning_env(params)?;
+    let tau = choose_tau(params, &env, tau)?;
+    let walk = walks::learned_gait(params, &env, tau.tau)?;
+    figures::write_gait(&walk, params, out)?;
+    let energy = walks::energy(params, &walk.summary);
+    io::write_json_atomic(out.data.join("energy.json"), &energy)?;
+    Ok(GaitRun { tau, walk, energy })
+}
+
+/// `qpdw slopes`: τ on the paper's slopes and a sweep, [`figures::write_slopes`].
+pub fn slopes(
+    params: &ModelParams,
+    tau: TauChoice,
+    out: &Outputs,
+) -> Result<(ChosenTau, SlopeStudy), ExperimentError> {
+    let env = stage1::learning_env(params)?;
+    let tau = choose_tau(params, &env, tau)?;
+    let study = walks::slope_study(params, &env, tau.tau)?;
+    figures::write_slopes(&study, out)?;
+    Ok((tau, study))
+}
+
+/// `qpdw disturbance`: τ undisturbed and pushed on `push_steps` (50 steps),
+/// [`figures::write_disturbance`].
+pub fn disturbance(
+    params: &ModelParams,
+    tau: TauChoice,
+    push_steps: &[usize],
+    out: &Outputs,
+) -> Result<(ChosenTau, DisturbanceRun), ExperimentError> {
+    let env = stage1::learning_env(params)?;
+    let tau = choose_tau(params, &env, tau)?;
+    let r = walks::disturbance(
+        params,
+        env.theta0,
+        env.omega0,
+        tau.tau,
+        push_steps,
+        walks::FIGURE_STEPS,
+    )?;
+    figures::write_disturbance(&r, out)?;
+    Ok((tau, r))
+}
+
+/// `qpdw reward`: Fig. 3 on the default grid ([`reward_landscape::write_fig3_with`]).
+pub fn reward(out: &Outputs) -> Result<Fig3Files, ExperimentError> {
+    let grid = RewardGrid::default();
+    Ok(reward_landscape::write_fig3_with(&out.figures, &grid)?)
+}
+
+/// What `qpdw limit-cycle` computed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LimitCycleRun {
+    /// The controller (knee-free only).
+    pub tau: Option<ChosenTau>,
+    /// The fixed point.
+    pub fixed_point: FixedPoint,
+}
+
+/// `qpdw limit-cycle`: the fixed point of the passive knee-locked walker
+/// (`Variant::KneeLocked`, τ ignored) or of the knee-free closed loop under τ;
+/// `limit_cycle.json`.
+pub fn limit_cycle(
+    params: &ModelParams,
+    variant: Variant,
+    tau: TauChoice,
+    out: &Outputs,
+) -> Result<LimitCycleRun, ExperimentError> {
+    let run = match variant {
+        Variant::KneeLocked => LimitCycleRun {
+            tau: None,
+            fixed_point: gait_analysis::passive_limit_cycle(&params.check(Variant::KneeLocked)?)?,
+        },
+        _ => {
+            let env = stage1::learning_env(params)?;
+            let tau = choose_tau(params, &env, tau)?;
+            let model = params.check(Variant::KneeFree)?;
+            LimitCycleRun {
+                fixed_point: gait_analysis::closed_loop_fixed_point(&model, tau.tau)?,
+                tau: Some(tau),
+            }
+        }
+    };
+    io::write_json_atomic(out.data.join("limit_cycle.json"), &run.fixed_point)?;
+    Ok(run)
+}
+
+/// `qpdw continuation`: [`analysis::run_continuation`],
+/// [`figures::analysis::write_continuation`].
+pub fn continuation(
+    params: &ModelParams,
+    settings: &analysis::ContinuationRunSettings,
+    out: &Outputs,
+) -> Result<ContinuationReport, ExperimentError> {
+    let r = analysis::run_continuation(params, settings)?;
+    figures::analysis::write_continuation(&r, out)?;
+    Ok(r)
+}
+
+/// `qpdw basin`: [`analysis::run_basin`], [`figures::analysis::write_basin`].
+pub fn basin(
+    params: &ModelParams,
+    settings: &BasinRunSettings,
+    out: &Outputs,
+) -> Result<BasinReport, ExperimentError> {
+    let r = analysis::run_basin(params, settings)?;
+    figures::analysis::write_basin(&r, out)?;
+    Ok(r)
+}
+
+/// What `qpdw train` was asked.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainRequest {
+    /// Learner preset.
+    pub preset: Preset,
+    /// First seed.
+    pub seed: u64,
+    /// Number of seeds (`seed..seed + seeds`).
+    pub seeds: usize,
+    /// Episodes per seed.
+    pub episodes: usize,
+    /// Checkpoint every N episodes (0: never).
+    pub checkpoint_every: usize,
+    /// Continue from existing checkpoints.
+    pub resume: bool,
+    /// Discard existing checkpoints first.
+    pub force: bool,
+    /// Simulator accuracy of the learning episodes.
+    pub accuracy: Accuracy,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// `qpdw train`: trains the seeds in parallel with checkpoints under `checkpoints`,
+/// writes every run, the summary and the steps band ([`figures::write_learning`]) and
+/// Fig. 8, and returns what each seed's learner returns, judged.
+pub fn train(
+    params: &ModelParams,
+    request: &TrainRequest,
+    out: &Outputs,
+    checkpoints: &Path,
+) -> Result<TrainReport, ExperimentError> {
+    let preset = request.preset;
+    let seed_list = limits::seed_range(request.seed, request.seeds)?;
+    checkpoint::prepare(
+        checkpoints,
+        preset,
+        &seed_list,
+        request.resume,
+        request.force,
+    )?;
+    let env = WalkerEnvConfig {
+        accuracy: request.accuracy,
+        ..stage1::learning_env(params)?
+    };
+    let model = learning::knee_free(params)?;
+    let tc = TrainConfig {
+        preset,
+        episodes: request.episodes,
+        env,
+        checkpoint_every: request.checkpoint_every,
+    };
+    io::ensure_dir(checkpoints)?;
+    let bar = crate::progress::bar(
+        (request.seeds * request.episodes) as u64,
+        preset.name(),
+        request.progress,
+    );
+    let runs = learning::train_many(&model, &tc, &seed_list, Some(checkpoints), &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let summary = crate::learning_summary::summarize_learning(params, &tc, &runs)?;
+    figures::write_learning(preset, &runs, &summary, out, true)?;
+    figures::write_fig8(&[(preset, runs.clone())], out)?;
+    crate::stability::train_report(params, &tc, &runs)
+}
+
+/// What `qpdw animate` was asked.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AnimateRequest {
+    /// Walker variant.
+    pub variant: Variant,
+    /// Initial θ (default: stage 1's θ = π/6).
+    pub theta: Option<f64>,
+    /// Initial ω (default: stage 1's ωˢ).
+    pub omega: Option<f64>,
+    /// Control vector (default: learned for the knee-free walker, 0 for knee-locked).
+    pub tau: Option<ControlVector>,
+    /// Seed of the learned τ.
+    pub seed: u64,
+    /// Steps pushed.
+    pub disturb_steps: Vec<usize>,
+    /// Step cap.
+    pub max_steps: usize,
+    /// Playback speed.
+    pub speed: f64,
+    /// Frames per second.
+    pub fps: f64,
+    /// Caption (default: names the variant).
+    pub title: Option<String>,
+}
+
+/// What `qpdw animate` recorded and wrote.
+#[derive(Clone, Debug)]
+pub struct AnimateRun {
+    /// The controller walked.
+    pub tau: ChosenTau,
+    /// The recording.
+    pub animation: Animation,
+    /// Files written with their sizes in bytes.
+    pub files: Vec<(PathBuf, usize)>,
+}
+
+/// `qpdw animate`: records the walk and writes `out` ([`animate::save_all`]: one SVG or
+/// HTML file, or both into a directory).
+pub fn animate(
+    params: &ModelParams,
+    request: &AnimateRequest,
+    out: &Path,
+) -> Result<AnimateRun, ExperimentError> {
+    let variant = request.variant;
+    let env = match (request.theta, request.omega) {
+        (Some(theta), Some(omega)) => WalkerEnvConfig {
+            theta0: theta,
+            omega0: omega,
+            ..WalkerEnvConfig::default()
+        },
+        (theta, omega) => {
+            let e = stage1::learning_env(params)?;
+            WalkerEnvConfig {
+                theta0: theta.unwrap_or(e.theta0),
+                omega0: omega.unwrap_or(e.omega0),
+                ..e
+            }
+        }
+    };
+    let choice = match (request.tau, variant) {
+        (Some(tau), _) => TauChoice::Given(tau),
+        (None, Variant::KneeLocked) => TauChoice::Given(ControlVector::ZERO),
+        (None, _) => TauChoice::Learned { seed: request.seed },
+    };
+    let tau = choose_tau(params, &env, choice)?;
+    let spec = AnimationSpec {
+        variant,
+        disturb_steps: request.disturb_steps.clone(),
+        fps: request.fps,
+        title: request
+            .title
+            .clone()
+            .unwrap_or_else(|| format!("qpdw walk: {} walker", variant_name(variant))),
+        ..AnimationSpec::new(env.theta0, env.omega0, tau.tau, request.max_steps)
+    };
+    let options = RenderOptions {
+        speed: request.speed,
+        ..RenderOptions::default()
+    };
+    let (animation, files) = animate::save_all(params, &spec, &options, out)?;
+    Ok(AnimateRun {
+        tau,
+        animation,
+        files,
+    })
+}
+
+fn variant_name(v: Variant) -> &'static str {
+    match v {
+        Variant::KneeLocked => "knee-locked",
+        _ => "knee-free",
+    }
+}
