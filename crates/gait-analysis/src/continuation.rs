@@ -364,22 +364,7 @@ fn follow(problem: &Problem<'_>, mu0: f64, first: FixedPoint, result: &mut Conti
             break BranchEnd::RangeEnd;
         }
         let mu = cur.0 + dir * step.min(remaining);
-        let x_cur = cur.1.x();
-        let guess = match &prev {
-            Some((mu_p, fp_p)) => x_cur + (x_cur - fp_p.x()) * ((mu - cur.0) / (cur.0 - mu_p)),
-            None => x_cur,
-        };
-        let attempt = problem
-            .solve(mu, &guess, period)
-            .or_else(|e| {
-                if prev.is_some() {
-                    problem.solve(mu, &x_cur, period)
-                } else {
-                    Err(e)
-                }
-            })
-            .and_then(|fp| problem.check_period(mu, fp));
-        let next = match attempt {
+        let next = match next_point(problem, mu, &cur, prev.as_ref(), period) {
             Ok(fp) => fp,
             Err(e) => {
                 if step * 0.5 >= min_step {
@@ -389,25 +374,7 @@ fn follow(problem: &Problem<'_>, mu0: f64, first: FixedPoint, result: &mut Conti
                 break failed(mu, &e);
             }
         };
-        if let (Some(a), Some(b)) = (min_real(&cur.1.multipliers), min_real(&next.multipliers))
-            && (a + 1.0) * (b + 1.0) < 0.0
-        {
-            let (mu_pd, theta_pd) = locate(problem, (cur.0, &cur.1, a), (mu, &next, b), period);
-            let pd = PeriodDoubling {
-                parameter: mu_pd,
-                period,
-                theta: theta_pd,
-                switched: false,
-            };
-            // Switch on the side where the multiplier is beyond −1 (the side where the
-            // period-2k orbit of a supercritical doubling exists).
-            let beyond = if b < -1.0 {
-                (mu, next.clone())
-            } else {
-                cur.clone()
-            };
-            pending_switches.push((beyond.0, beyond.1, pd));
-        }
+        pending_switches.extend(flip_between(problem, &cur, (mu, &next), period));
         points.push(BranchPoint::from_fixed_point(mu, &next));
         prev = Some(cur);
         cur = (mu, next);
@@ -430,6 +397,62 @@ fn follow(problem: &Problem<'_>, mu0: f64, first: FixedPoint, result: &mut Conti
             follow(problem, mu, fp2, result);
         }
     }
+}
+
+/// The corrector at `mu` from the secant predictor through the previous two points (or
+/// from the current point when there is no previous one, or when the predictor fails).
+fn next_point(
+    problem: &Problem<'_>,
+    mu: f64,
+    cur: &(f64, FixedPoint),
+    prev: Option<&(f64, FixedPoint)>,
+    period: usize,
+) -> Result<FixedPoint, AnalysisError> {
+    let x_cur = cur.1.x();
+    let guess = match prev {
+        Some((mu_p, fp_p)) => x_cur + (x_cur - fp_p.x()) * ((mu - cur.0) / (cur.0 - mu_p)),
+        None => x_cur,
+    };
+    problem
+        .solve(mu, &guess, period)
+        .or_else(|e| {
+            if prev.is_some() {
+                problem.solve(mu, &x_cur, period)
+            } else {
+                Err(e)
+            }
+        })
+        .and_then(|fp| problem.check_period(mu, fp))
+}
+
+/// A period doubling between the current point and the next one (the smallest real
+/// multiplier crosses −1), located, with the point to switch branches from: the side
+/// where the multiplier is beyond −1 (where the period-2k orbit of a supercritical
+/// doubling exists).
+fn flip_between(
+    problem: &Problem<'_>,
+    cur: &(f64, FixedPoint),
+    (mu, next): (f64, &FixedPoint),
+    period: usize,
+) -> Option<(f64, FixedPoint, PeriodDoubling)> {
+    let (a, b) = (min_real(&cur.1.multipliers)?, min_real(&next.multipliers)?);
+    let crosses = (a + 1.0) * (b + 1.0) < 0.0;
+    if !crosses {
+        return None;
+    }
+    let (mu_pd, theta_pd) = locate(problem, (cur.0, &cur.1, a), (mu, next, b), period);
+    let pd = PeriodDoubling {
+        parameter: mu_pd,
+        period,
+        theta: theta_pd,
+        switched: false,
+    };
+    let beyond = if b < -1.0 {
+        (mu, next.clone())
+    } else {
+        cur.clone()
+    };
+    Some((beyond.0, beyond.1, pd))
 }
 
 fn failed(mu: f64, e: &AnalysisError) -> BranchEnd {

@@ -107,65 +107,83 @@ fn exp_neg_sq(y: f64) -> f64 {
     (-ysq * ysq).exp() * (-del).exp()
 }
 
-/// Cody's `CALERF`: erf, erfc or erfcx of `x`.
+/// Cody's `CALERF`: erf, erfc or erfcx of `x`. Three rational approximations, by |x|:
+/// erf on |x| ≤ 0.5 ([`calerf_small`]), erfc on 0.5 < |x| ≤ 4 ([`calerfc_mid`]) and on
+/// |x| > 4 ([`calerfc_tail`]); the last two are then fixed up for the sign and the kind
+/// ([`fix_up`]).
 fn calerf(x: f64, kind: Kind) -> f64 {
     let y = x.abs();
-    let mut result;
     if y <= THRESH {
-        let ysq = if y > XSMALL { y * y } else { 0.0 };
-        let mut xnum = A[4] * ysq;
-        let mut xden = ysq;
-        for i in 0..3 {
-            xnum = (xnum + A[i]) * ysq;
-            xden = (xden + B[i]) * ysq;
-        }
-        let erf = x * (xnum + A[3]) / (xden + B[3]);
-        return match kind {
-            Kind::Erf => erf,
-            Kind::Erfc => 1.0 - erf,
-            Kind::Erfcx => ysq.exp() * (1.0 - erf),
-        };
-    } else if y <= 4.0 {
-        let mut xnum = C[8] * y;
-        let mut xden = y;
-        for i in 0..7 {
-            xnum = (xnum + C[i]) * y;
-            xden = (xden + D[i]) * y;
-        }
-        result = (xnum + C[7]) / (xden + D[7]);
-        if kind != Kind::Erfcx {
-            result *= exp_neg_sq(y);
-        }
+        return calerf_small(x, y, kind);
+    }
+    let result = if y <= 4.0 {
+        calerfc_mid(y, kind)
     } else {
-        result = 0.0;
-        let tail = if y >= XBIG {
-            if kind != Kind::Erfcx || y >= XMAX {
-                false
-            } else if y >= XHUGE {
-                result = SQRPI / y;
-                false
-            } else {
-                true
-            }
-        } else {
-            true
-        };
-        if tail {
-            let ysq = 1.0 / (y * y);
-            let mut xnum = P[5] * ysq;
-            let mut xden = ysq;
-            for i in 0..4 {
-                xnum = (xnum + P[i]) * ysq;
-                xden = (xden + Q[i]) * ysq;
-            }
-            result = ysq * (xnum + P[4]) / (xden + Q[4]);
-            result = (SQRPI - result) / y;
-            if kind != Kind::Erfcx {
-                result *= exp_neg_sq(y);
-            }
+        calerfc_tail(y, kind)
+    };
+    fix_up(x, result, kind)
+}
+
+/// |x| ≤ 0.5: erf by its rational approximation in x², and erfc, erfcx from it.
+fn calerf_small(x: f64, y: f64, kind: Kind) -> f64 {
+    let ysq = if y > XSMALL { y * y } else { 0.0 };
+    let mut xnum = A[4] * ysq;
+    let mut xden = ysq;
+    for i in 0..3 {
+        xnum = (xnum + A[i]) * ysq;
+        xden = (xden + B[i]) * ysq;
+    }
+    let erf = x * (xnum + A[3]) / (xden + B[3]);
+    match kind {
+        Kind::Erf => erf,
+        Kind::Erfc => 1.0 - erf,
+        Kind::Erfcx => ysq.exp() * (1.0 - erf),
+    }
+}
+
+/// 0.5 < y ≤ 4: erfc(y) (erfcx(y) for `Kind::Erfcx`) by its rational approximation in y.
+fn calerfc_mid(y: f64, kind: Kind) -> f64 {
+    let mut xnum = C[8] * y;
+    let mut xden = y;
+    for i in 0..7 {
+        xnum = (xnum + C[i]) * y;
+        xden = (xden + D[i]) * y;
+    }
+    let mut result = (xnum + C[7]) / (xden + D[7]);
+    if kind != Kind::Erfcx {
+        result *= exp_neg_sq(y);
+    }
+    result
+}
+
+/// y > 4: erfc(y) (erfcx(y) for `Kind::Erfcx`) by the asymptotic rational approximation
+/// in 1/y²; 0 where erfc underflows, √π⁻¹/y where erfcx's correction is negligible.
+fn calerfc_tail(y: f64, kind: Kind) -> f64 {
+    if y >= XBIG {
+        if kind != Kind::Erfcx || y >= XMAX {
+            return 0.0;
+        }
+        if y >= XHUGE {
+            return SQRPI / y;
         }
     }
-    // Fix up for negative argument, erf, etc.
+    let ysq = 1.0 / (y * y);
+    let mut xnum = P[5] * ysq;
+    let mut xden = ysq;
+    for i in 0..4 {
+        xnum = (xnum + P[i]) * ysq;
+        xden = (xden + Q[i]) * ysq;
+    }
+    let mut result = ysq * (xnum + P[4]) / (xden + Q[4]);
+    result = (SQRPI - result) / y;
+    if kind != Kind::Erfcx {
+        result *= exp_neg_sq(y);
+    }
+    result
+}
+
+/// Cody's fix-up of erfc(|x|) (or erfcx(|x|)) for a negative argument, and erf from erfc.
+fn fix_up(x: f64, result: f64, kind: Kind) -> f64 {
     match kind {
         Kind::Erf => {
             let r = (0.5 - result) + 0.5;

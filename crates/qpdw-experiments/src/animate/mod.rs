@@ -13,7 +13,7 @@ pub mod svg;
 use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Model, ModelParams, Variant, WalkerState};
-use qpdw_control::{ControlVector, DisturbanceSchedule, StepResult, WalkingEpisode};
+use qpdw_control::{ControlVector, DisturbanceSchedule, HipPush, StepResult, WalkingEpisode};
 use serde::{Deserialize, Serialize};
 
 use crate::{ExperimentError, io};
@@ -260,71 +260,19 @@ pub fn record(params: &ModelParams, spec: &AnimationSpec) -> Result<Animation, E
     check_spec(spec)?;
     let model = params.check(spec.variant)?;
     let schedule = DisturbanceSchedule::on_steps(spec.disturb_steps.iter().copied());
-    let push = schedule.push;
     let mut ep = WalkingEpisode::new(model.clone(), spec.theta, spec.omega)?
         .with_disturbances(schedule.clone())?
         .with_trajectory(1.0 / spec.fps)?;
     let initial = ep.run().state;
     let ev = run_steps(&mut ep, spec);
     let summary = ep.summary();
-
-    // Exact frames: the start, every heel strike (already in the new step) and the end.
-    let mut exact = vec![frame_of(&model, &initial, 0)];
-    for (k, (s, _)) in ev.strikes.iter().enumerate() {
-        exact.push(frame_of(&model, s, k + 1));
-    }
     let strike_times: Vec<f64> = ev.strikes.iter().map(|(s, _)| s.t).collect();
     let end_time = ev
         .end
         .map_or_else(|| ep.trajectory().last().map_or(0.0, |s| s.t), |s| s.t);
-    if let (Some(s), false) = (ev.end, ev.outcome == "max_steps") {
-        exact.push(frame_of(&model, &s, ev.strikes.len()));
-    }
-    // Dense samples, labelled by the heel strikes strictly before them (a sample on a
-    // boundary comes from the earlier segment), away from the exact frames.
-    let gap = 0.25 / spec.fps;
-    let samples = ep.trajectory().iter().filter_map(|s| {
-        let near = exact.iter().any(|f| (f.t - s.t).abs() < gap);
-        let step = strike_times.iter().filter(|&&t| t < s.t).count();
-        (!near && s.t <= end_time).then(|| frame_from(s.t, step, &s.q, s.pose.hip))
-    });
-    let mut frames: Vec<Frame> = samples.chain(exact.iter().copied()).collect();
-    frames.sort_by(|a, b| a.t.total_cmp(&b.t));
-
-    let mut steps = vec![StepMark {
-        n: 0,
-        t: initial.t,
-        theta: initial.theta(),
-        omega: initial.omega(&model),
-        stumble: false,
-        pushed: schedule.disturbs(0),
-        contact_x: initial.stance_centre_x(&model),
-    }];
-    for (k, (s, stumble)) in ev.strikes.iter().enumerate() {
-        steps.push(StepMark {
-            n: k + 1,
-            t: s.t,
-            theta: s.theta(),
-            omega: s.omega(&model),
-            stumble: *stumble,
-            pushed: schedule.disturbs(k + 1),
-            contact_x: s.stance_centre_x(&model),
-        });
-    }
-    let pushes = steps
-        .iter()
-        .filter(|m| m.pushed)
-        .filter_map(|m| {
-            let next = strike_times.get(m.n).copied().unwrap_or(end_time);
-            let start = m.t + push.delay;
-            let end = (start + push.duration).min(next);
-            (start < next).then_some(PushWindow {
-                step: m.n,
-                start,
-                end,
-            })
-        })
-        .collect::<Vec<_>>();
+    let frames = frames_of(&model, &ep, &initial, &ev, spec.fps, end_time);
+    let mut steps = step_marks(&model, &initial, &ev, &schedule);
+    let pushes = push_windows(&steps, &strike_times, end_time, &schedule.push);
     // A scheduled push whose step ended before the push began never acted.
     for m in &mut steps {
         m.pushed = pushes.iter().any(|p| p.step == m.n);
@@ -347,6 +295,91 @@ pub fn record(params: &ModelParams, spec: &AnimationSpec) -> Result<Animation, E
         steps_walked: summary.steps_walked,
         distance: summary.distance,
     })
+}
+
+/// The frames in time order: the exact ones (the start, every heel strike, already in the
+/// new step, and the end of a failed walk) and the dense samples up to `end_time`.
+fn frames_of(
+    model: &Model,
+    ep: &WalkingEpisode,
+    initial: &WalkerState,
+    ev: &Events,
+    fps: f64,
+    end_time: f64,
+) -> Vec<Frame> {
+    let mut exact = vec![frame_of(model, initial, 0)];
+    for (k, (s, _)) in ev.strikes.iter().enumerate() {
+        exact.push(frame_of(model, s, k + 1));
+    }
+    let strike_times: Vec<f64> = ev.strikes.iter().map(|(s, _)| s.t).collect();
+    if let (Some(s), false) = (ev.end, ev.outcome == "max_steps") {
+        exact.push(frame_of(model, &s, ev.strikes.len()));
+    }
+    // Dense samples, labelled by the heel strikes strictly before them (a sample on a
+    // boundary comes from the earlier segment), away from the exact frames.
+    let gap = 0.25 / fps;
+    let samples = ep.trajectory().iter().filter_map(|s| {
+        let near = exact.iter().any(|f| (f.t - s.t).abs() < gap);
+        let step = strike_times.iter().filter(|&&t| t < s.t).count();
+        (!near && s.t <= end_time).then(|| frame_from(s.t, step, &s.q, s.pose.hip))
+    });
+    let mut frames: Vec<Frame> = samples.chain(exact.iter().copied()).collect();
+    frames.sort_by(|a, b| a.t.total_cmp(&b.t));
+    frames
+}
+
+/// One mark per heel strike (n = 0: the start), `pushed` as scheduled.
+fn step_marks(
+    model: &Model,
+    initial: &WalkerState,
+    ev: &Events,
+    schedule: &DisturbanceSchedule,
+) -> Vec<StepMark> {
+    let mut steps = vec![StepMark {
+        n: 0,
+        t: initial.t,
+        theta: initial.theta(),
+        omega: initial.omega(model),
+        stumble: false,
+        pushed: schedule.disturbs(0),
+        contact_x: initial.stance_centre_x(model),
+    }];
+    for (k, (s, stumble)) in ev.strikes.iter().enumerate() {
+        steps.push(StepMark {
+            n: k + 1,
+            t: s.t,
+            theta: s.theta(),
+            omega: s.omega(model),
+            stumble: *stumble,
+            pushed: schedule.disturbs(k + 1),
+            contact_x: s.stance_centre_x(model),
+        });
+    }
+    steps
+}
+
+/// The time window of each scheduled push that began before its step ended (clipped at
+/// the next heel strike or the end of the walk).
+fn push_windows(
+    steps: &[StepMark],
+    strike_times: &[f64],
+    end_time: f64,
+    push: &HipPush,
+) -> Vec<PushWindow> {
+    steps
+        .iter()
+        .filter(|m| m.pushed)
+        .filter_map(|m| {
+            let next = strike_times.get(m.n).copied().unwrap_or(end_time);
+            let start = m.t + push.delay;
+            let end = (start + push.duration).min(next);
+            (start < next).then_some(PushWindow {
+                step: m.n,
+                start,
+                end,
+            })
+        })
+        .collect()
 }
 
 /// The file format of an animation.

@@ -5,7 +5,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::xy::{LegendPosition, Series};
+use super::xy::{Chart, LegendPosition, Series};
 use super::{
     Area, DEFAULT_SIZE, DESC_PT, FONT, LEGEND_PT, MARGIN, PlotError, Rgb, TICK_PT, X_LABEL_AREA,
     Y_LABEL_AREA, finite_extent, palette, render_svg, sane_range, save_svg, tick_formatter, titled,
@@ -240,15 +240,8 @@ impl Heatmap {
 
     fn draw(&self, root: &Area<'_>) -> Result<(), PlotError> {
         let area = titled(root, &self.title)?;
-        let side_w: u32 = match &self.scale {
-            Scale::Continuous { .. } => 130,
-            Scale::Categorical { labels, .. } => {
-                let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as u32;
-                (48 + 9 * longest).clamp(120, 320)
-            }
-        };
         let (w, _) = area.dim_in_pixel();
-        let (main, side) = area.split_horizontally(w.saturating_sub(side_w).max(1));
+        let (main, side) = area.split_horizontally(w.saturating_sub(self.side_width()).max(1));
 
         let xe = edges(&self.x);
         let ye = edges(&self.y);
@@ -261,6 +254,43 @@ impl Heatmap {
             .build_cartesian_2d(x0..x1, y0..y1)?;
 
         let range = self.color_range();
+        chart.draw_series(self.cells(&xe, &ye, range))?;
+        let (fx, fy) = (tick_formatter(x1 - x0), tick_formatter(y1 - y0));
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
+            .x_desc(self.x_label.as_str())
+            .y_desc(self.y_label.as_str())
+            .axis_desc_style((FONT, DESC_PT))
+            .label_style((FONT, TICK_PT))
+            .x_labels(8)
+            .y_labels(7)
+            .draw()?;
+        self.draw_overlays(&mut chart)?;
+
+        match &self.scale {
+            Scale::Continuous { .. } => self.draw_colorbar(&side, range),
+            Scale::Categorical { labels, colors } => draw_category_legend(&side, labels, colors),
+        }
+    }
+
+    /// Width of the side strip: the colour bar, or the category legend sized to its
+    /// longest label \[px\].
+    fn side_width(&self) -> u32 {
+        match &self.scale {
+            Scale::Continuous { .. } => 130,
+            Scale::Categorical { labels, .. } => {
+                let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as u32;
+                (48 + 9 * longest).clamp(120, 320)
+            }
+        }
+    }
+
+    /// The cells as rectangles between the cell edges `xe`, `ye`; a run of neighbouring
+    /// cells of one colour in a row is one rectangle (smaller SVG), missing values none.
+    fn cells(&self, xe: &[f64], ye: &[f64], range: (f64, f64)) -> Vec<Rectangle<(f64, f64)>> {
         let nx = self.x.len();
         let mut cells = Vec::new();
         for j in 0..self.y.len() {
@@ -281,21 +311,11 @@ impl Heatmap {
                 i = k;
             }
         }
-        chart.draw_series(cells)?;
-        let (fx, fy) = (tick_formatter(x1 - x0), tick_formatter(y1 - y0));
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_label_formatter(&fx)
-            .y_label_formatter(&fy)
-            .x_desc(self.x_label.as_str())
-            .y_desc(self.y_label.as_str())
-            .axis_desc_style((FONT, DESC_PT))
-            .label_style((FONT, TICK_PT))
-            .x_labels(8)
-            .y_labels(7)
-            .draw()?;
+        cells
+    }
 
+    /// The overlaid series (default colours in turn) and their legend.
+    fn draw_overlays<'a, 'b: 'a>(&self, chart: &mut Chart<'a, 'b>) -> Result<(), PlotError> {
         let mut labelled = false;
         for (k, s) in self.overlays.iter().enumerate() {
             let s = if s.color_is_set() {
@@ -303,7 +323,7 @@ impl Heatmap {
             } else {
                 s.clone().color(OVERLAY_COLORS[k % OVERLAY_COLORS.len()])
             };
-            labelled |= s.draw_on(&mut chart)?;
+            labelled |= s.draw_on(chart)?;
         }
         if let (true, Some(pos)) = (labelled, self.legend.to_plotters()) {
             chart
@@ -316,11 +336,7 @@ impl Heatmap {
                 .label_font((FONT, LEGEND_PT))
                 .draw()?;
         }
-
-        match &self.scale {
-            Scale::Continuous { .. } => self.draw_colorbar(&side, range),
-            Scale::Categorical { labels, colors } => draw_category_legend(&side, labels, colors),
-        }
+        Ok(())
     }
 
     fn draw_colorbar(&self, side: &Area<'_>, (v0, v1): (f64, f64)) -> Result<(), PlotError> {

@@ -5,6 +5,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::xy::Chart;
 use super::{
     Area, DEFAULT_SIZE, DESC_PT, FONT, LEGEND_PT, MARGIN, PlotError, Rgb, TICK_PT, X_LABEL_AREA,
     Y_LABEL_AREA, palette, render_svg, save_svg, tick_formatter, titled,
@@ -339,60 +340,77 @@ impl StickDiagram {
 
         let n = frames.len();
         for (k, f) in frames.iter().enumerate() {
-            let color_of = |i: usize| -> RGBColor {
-                match self.coloring {
-                    StickColoring::BySegment => palette(i).rgb(),
-                    StickColoring::ByTime => {
-                        let t = if n > 1 {
-                            k as f64 / (n - 1) as f64
-                        } else {
-                            1.0
-                        };
-                        Rgb(190, 190, 190).lerp(Rgb::BLACK, t).rgb()
-                    }
-                    StickColoring::Mono(c) => c.rgb(),
-                }
-            };
-            for (i, s) in f.segments.iter().enumerate() {
-                let style = color_of(i).stroke_width(self.line_width);
-                let pts: Vec<(f64, f64)> = s.iter().map(|&p| self.transform(p)).collect();
-                for r in
-                    super::finite_runs(pts.len(), |j| pts[j].0.is_finite() && pts[j].1.is_finite())
-                {
-                    chart.draw_series(LineSeries::new(pts[r].to_vec(), style))?;
-                }
-            }
-            for (i, &(c, r)) in f.circles.iter().enumerate() {
-                if !(r.is_finite() && r > 0.0 && c[0].is_finite() && c[1].is_finite()) {
-                    continue;
-                }
-                let style = color_of(i).stroke_width(self.line_width);
-                let pts: Vec<(f64, f64)> = arc_points(c, r, 0.0, std::f64::consts::TAU, 49)
-                    .into_iter()
-                    .map(|p| self.transform(p))
-                    .collect();
-                chart.draw_series(LineSeries::new(pts, style))?;
-            }
+            self.draw_frame(&mut chart, f, k, n)?;
         }
-
         if self.coloring == StickColoring::BySegment && !self.segment_names.is_empty() {
-            for (i, name) in self.segment_names.iter().enumerate() {
-                let style = palette(i).rgb().stroke_width(2);
-                chart
-                    .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
-                    .label(name.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-            }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .margin(10)
-                .legend_area_size(28)
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(170, 170, 170))
-                .label_font((FONT, LEGEND_PT))
-                .draw()?;
+            self.draw_segment_legend(&mut chart)?;
         }
+        Ok(())
+    }
+
+    /// Frame `k` of `n`: its segments (broken where a point is not finite) and circles,
+    /// coloured by segment, by time or in one colour.
+    fn draw_frame(
+        &self,
+        chart: &mut Chart<'_, '_>,
+        f: &StickFrame,
+        k: usize,
+        n: usize,
+    ) -> Result<(), PlotError> {
+        let color_of = |i: usize| -> RGBColor {
+            match self.coloring {
+                StickColoring::BySegment => palette(i).rgb(),
+                StickColoring::ByTime => {
+                    let t = if n > 1 {
+                        k as f64 / (n - 1) as f64
+                    } else {
+                        1.0
+                    };
+                    Rgb(190, 190, 190).lerp(Rgb::BLACK, t).rgb()
+                }
+                StickColoring::Mono(c) => c.rgb(),
+            }
+        };
+        for (i, s) in f.segments.iter().enumerate() {
+            let style = color_of(i).stroke_width(self.line_width);
+            let pts: Vec<(f64, f64)> = s.iter().map(|&p| self.transform(p)).collect();
+            for r in super::finite_runs(pts.len(), |j| pts[j].0.is_finite() && pts[j].1.is_finite())
+            {
+                chart.draw_series(LineSeries::new(pts[r].to_vec(), style))?;
+            }
+        }
+        for (i, &(c, r)) in f.circles.iter().enumerate() {
+            if !(r.is_finite() && r > 0.0 && c[0].is_finite() && c[1].is_finite()) {
+                continue;
+            }
+            let style = color_of(i).stroke_width(self.line_width);
+            let pts: Vec<(f64, f64)> = arc_points(c, r, 0.0, std::f64::consts::TAU, 49)
+                .into_iter()
+                .map(|p| self.transform(p))
+                .collect();
+            chart.draw_series(LineSeries::new(pts, style))?;
+        }
+        Ok(())
+    }
+
+    /// One legend entry per named segment (segment colouring only).
+    fn draw_segment_legend<'a, 'b: 'a>(&self, chart: &mut Chart<'a, 'b>) -> Result<(), PlotError> {
+        for (i, name) in self.segment_names.iter().enumerate() {
+            let style = palette(i).rgb().stroke_width(2);
+            chart
+                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .margin(10)
+            .legend_area_size(28)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(170, 170, 170))
+            .label_font((FONT, LEGEND_PT))
+            .draw()?;
         Ok(())
     }
 }

@@ -457,26 +457,7 @@ impl XyCore {
             .y_labels(7)
             .draw()?;
 
-        let mut labelled = false;
-
-        if let Some(label) = &self.identity {
-            let lo = x0.max(y0);
-            let hi = x1.min(y1);
-            if hi > lo {
-                let style = RGBColor(60, 60, 60).stroke_width(1);
-                let anno = chart.draw_series(DashedLineSeries::new(
-                    vec![(lo, lo), (hi, hi)],
-                    8,
-                    5,
-                    style,
-                ))?;
-                if !label.is_empty() {
-                    labelled = true;
-                    anno.label(label.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-                }
-            }
-        }
+        let mut labelled = self.draw_identity(&mut chart, ((x0, x1), (y0, y1)))?;
 
         // Bands first, so lines and markers stay on top of every band.
         for (k, s) in self.series.iter().enumerate() {
@@ -484,41 +465,7 @@ impl XyCore {
         }
 
         for r in &self.refs {
-            if !r.value.is_finite() {
-                continue;
-            }
-            let c = r.color.rgb();
-            let style = c.stroke_width(2);
-            // A horizontal line is labelled above its right end; a vertical one along its
-            // top, reading upwards on its left, so the two kinds never collide at a corner.
-            let (pts, anchor, offset, at, rotate) = if r.horizontal {
-                (
-                    vec![(x0, r.value), (x1, r.value)],
-                    Pos::new(HPos::Right, VPos::Bottom),
-                    (-6, -4),
-                    (x1, r.value),
-                    FontTransform::None,
-                )
-            } else {
-                (
-                    vec![(r.value, y0), (r.value, y1)],
-                    Pos::new(HPos::Right, VPos::Bottom),
-                    (-4, 6),
-                    (r.value, y1),
-                    FontTransform::Rotate270,
-                )
-            };
-            chart.draw_series(DashedLineSeries::new(pts, 10, 6, style))?;
-            if !r.label.is_empty() {
-                let font = (FONT, LEGEND_PT)
-                    .into_font()
-                    .transform(rotate)
-                    .color(&c)
-                    .pos(anchor);
-                chart.draw_series(std::iter::once(
-                    EmptyElement::at(at) + Text::new(r.label.clone(), offset, font),
-                ))?;
-            }
+            draw_ref_line(&mut chart, r, ((x0, x1), (y0, y1)))?;
         }
 
         for (k, s) in self.series.iter().enumerate() {
@@ -538,6 +485,76 @@ impl XyCore {
         }
         Ok(())
     }
+
+    /// The dashed identity line y = x over the part of the plot where both ranges
+    /// overlap; returns whether it added a legend entry.
+    fn draw_identity<'a, 'b: 'a>(
+        &self,
+        chart: &mut Chart<'a, 'b>,
+        ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+    ) -> Result<bool, PlotError> {
+        let Some(label) = &self.identity else {
+            return Ok(false);
+        };
+        let lo = x0.max(y0);
+        let hi = x1.min(y1);
+        if hi <= lo {
+            return Ok(false);
+        }
+        let style = RGBColor(60, 60, 60).stroke_width(1);
+        let anno =
+            chart.draw_series(DashedLineSeries::new(vec![(lo, lo), (hi, hi)], 8, 5, style))?;
+        if label.is_empty() {
+            return Ok(false);
+        }
+        anno.label(label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        Ok(true)
+    }
+}
+
+/// A dashed reference line across the plot, with its label (skipped if not finite).
+fn draw_ref_line(
+    chart: &mut Chart<'_, '_>,
+    r: &RefLine,
+    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+) -> Result<(), PlotError> {
+    if !r.value.is_finite() {
+        return Ok(());
+    }
+    let c = r.color.rgb();
+    let style = c.stroke_width(2);
+    // A horizontal line is labelled above its right end; a vertical one along its
+    // top, reading upwards on its left, so the two kinds never collide at a corner.
+    let (pts, anchor, offset, at, rotate) = if r.horizontal {
+        (
+            vec![(x0, r.value), (x1, r.value)],
+            Pos::new(HPos::Right, VPos::Bottom),
+            (-6, -4),
+            (x1, r.value),
+            FontTransform::None,
+        )
+    } else {
+        (
+            vec![(r.value, y0), (r.value, y1)],
+            Pos::new(HPos::Right, VPos::Bottom),
+            (-4, 6),
+            (r.value, y1),
+            FontTransform::Rotate270,
+        )
+    };
+    chart.draw_series(DashedLineSeries::new(pts, 10, 6, style))?;
+    if !r.label.is_empty() {
+        let font = (FONT, LEGEND_PT)
+            .into_font()
+            .transform(rotate)
+            .color(&c)
+            .pos(anchor);
+        chart.draw_series(std::iter::once(
+            EmptyElement::at(at) + Text::new(r.label.clone(), offset, font),
+        ))?;
+    }
+    Ok(())
 }
 
 pub(super) type Chart<'a, 'b> = ChartContext<
