@@ -185,3 +185,69 @@ fn interpolated_event_states_keep_the_event_accuracy_at_fewer_evaluations() {
     assert!(stepped_stats.event_steps >= 10);
     assert!(stats.rhs_evals < stepped_stats.rhs_evals);
 }
+
+/// x = cos t (x'' = −x) with the guard x + 1 − 1e-8, which dips to −1e-8 around t = π
+/// for about 2.8e-4 s. The guard is one the system can only give with its right-hand
+/// side (as a biped's ground force needs the dynamics solve): `grazing_guards` leaves
+/// it alone, and `rhs_sampled` writes it when `stage_sampled` is set.
+struct CosineWithCostlyGuard {
+    stage_sampled: bool,
+}
+
+impl HybridOde<2> for CosineWithCostlyGuard {
+    fn rhs(&self, _t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+        dy[0] = y[1];
+        dy[1] = -y[0];
+    }
+    fn num_guards(&self) -> usize {
+        1
+    }
+    fn guard_spec(&self, _i: usize) -> GuardSpec {
+        GuardSpec::grazing(Direction::Falling)
+    }
+    fn guards(&self, _t: f64, y: &[f64; 2], out: &mut [f64]) {
+        out[0] = y[0] + 1.0 - 1e-8;
+    }
+    fn grazing_guards(&self, _t: f64, _y: &[f64; 2], _out: &mut [f64]) {}
+    fn stage_sampled_guards(&self) -> u64 {
+        u64::from(self.stage_sampled)
+    }
+    fn rhs_sampled(&self, t: f64, y: &[f64; 2], dy: &mut [f64; 2], samples: &mut [f64]) {
+        self.rhs(t, y, dy);
+        self.guards(t, y, samples);
+    }
+}
+
+#[test]
+fn a_dip_of_a_stage_sampled_guard_within_one_step_is_caught() {
+    let tol = Tolerances {
+        h_max: f64::INFINITY,
+        rtol: 1e-12,
+        atol: 1e-14,
+        ..Tolerances::default()
+    };
+    let run = |stage_sampled| {
+        let mut ig = Dop853::<2>::new(tol).unwrap();
+        let sys = CosineWithCostlyGuard { stage_sampled };
+        let mut widest = 0.0f64;
+        let end = ig
+            .advance_observed(&sys, 0.0, &[1.0, 0.0], 4.0, |d| {
+                widest = widest.max(d.step_size())
+            })
+            .unwrap();
+        (end, widest)
+    };
+    // Without any sampling of the guard inside a step the dip is stepped over: the
+    // steps are far wider than the dip.
+    let (missed, widest) = run(false);
+    assert_eq!(missed.cause, StopCause::EndTime);
+    assert!(widest > 100.0 * 2.8e-4, "widest step {widest}");
+    // Screened on the stage samples it is caught, at the closed-form crossing
+    // 1 − cos δ = 1e-8 (time error ≈ solution error 1e-12 / slope 1.4e-4, as for the
+    // Hermite-screened guard of the integrator tests).
+    let (end, _) = run(true);
+    assert_eq!(end.cause, StopCause::Guard(0));
+    let delta = 2.0 * (5e-9f64).sqrt().asin();
+    assert_abs_diff_eq!(end.t, std::f64::consts::PI - delta, epsilon = 1e-7);
+    assert!(end.y[0] + 1.0 - 1e-8 <= 0.0, "far side");
+}
