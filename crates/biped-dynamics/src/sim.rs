@@ -26,11 +26,12 @@
 //! heel strike that starts the step.
 
 use crate::actuation::{Actuation, ActuatorTorques, Observation, StepStart};
-use crate::dynamics::Locks;
+use crate::dynamics::{Accelerations, JointTorques, Locks};
 use crate::error::SimError;
 use crate::impact::swap_legs;
 use crate::integrate::{
-    DenseStep, Direction, Dop853, EventState, GuardSpec, HybridOde, StopCause, Tolerances,
+    DenseStep, Direction, Dop853, EventState, GuardSpec, HybridOde, SegmentEnd, StopCause,
+    Tolerances,
 };
 use crate::model::Model;
 use crate::params::Variant;
@@ -938,34 +939,7 @@ impl Walker {
             if let Some(failure) = self.instant_failure(&run.state, act) {
                 return Ok(self.fail(run, failure, &cx, observer));
             }
-            let y0 = pack(&run.state);
-            let t_stall = cx.start + self.options.stall_time;
-            let end = {
-                let seg = Segment::new(
-                    &self.model,
-                    &self.options,
-                    act,
-                    run.state.knees,
-                    cx.touchdown,
-                    cx.start,
-                );
-                let model = &self.model;
-                let roll = run.state.roll_origin;
-                let result = if observer.wants_dense() {
-                    self.integrator
-                        .advance_observed(&seg, run.state.t, &y0, t_stall, |d| {
-                            observer.on_dense(model, d, roll)
-                        })
-                } else {
-                    self.integrator.advance(&seg, run.state.t, &y0, t_stall)
-                };
-                let end = result.map_err(|source| SimError::Integration {
-                    t: run.state.t,
-                    source,
-                })?;
-                (end, seg.kinds, seg.n_guards)
-            };
-            let (end, kinds, n_guards) = end;
+            let (end, kinds, n_guards) = self.advance_segment(&run.state, act, &cx, observer)?;
             let (q, qd) = split(&end.y);
             run.state.t = end.t;
             run.state.q = q;
@@ -992,6 +966,39 @@ impl Walker {
             }
             self.settle(&mut run.state, act, &mut cx, observer)?;
         }
+    }
+
+    /// Integrates the current mode from `state` to its first event (or the stall
+    /// time); returns the segment's end and its guard layout.
+    fn advance_segment<A: Actuation, O: SimObserver>(
+        &mut self,
+        state: &WalkerState,
+        act: &A,
+        cx: &StepContext,
+        observer: &mut O,
+    ) -> Result<(SegmentEnd<STATE_DIM>, [GuardKind; MAX_GUARDS], usize), SimError> {
+        let y0 = pack(state);
+        let t_stall = cx.start + self.options.stall_time;
+        let seg = Segment::new(
+            &self.model,
+            &self.options,
+            act,
+            state.knees,
+            cx.touchdown,
+            cx.start,
+        );
+        let model = &self.model;
+        let roll = state.roll_origin;
+        let result = if observer.wants_dense() {
+            self.integrator
+                .advance_observed(&seg, state.t, &y0, t_stall, |d| {
+                    observer.on_dense(model, d, roll)
+                })
+        } else {
+            self.integrator.advance(&seg, state.t, &y0, t_stall)
+        };
+        let end = result.map_err(|source| SimError::Integration { t: state.t, source })?;
+        Ok((end, seg.kinds, seg.n_guards))
     }
 
     /// The touchdown rule at the start of a step (model §4): knee-free, armed from the
@@ -1207,8 +1214,6 @@ impl Walker {
         if self.model.variant() == Variant::KneeLocked {
             return Ok(());
         }
-        let knee = self.model.params().knee;
-        let at_stop_tol = 1e-12;
         for _ in 0..8 {
             let u = act.torques(&self.observe(s, cx.start)).total();
             let acc = self
@@ -1217,63 +1222,7 @@ impl Walker {
                 .ok_or(SimError::SingularImpact { t: s.t })?;
             let mut changed = false;
             for leg in [Leg::Stance, Leg::Swing] {
-                let state = match leg {
-                    Leg::Stance => s.knees.stance,
-                    Leg::Swing => s.knees.swing,
-                };
-                let new_state = match state {
-                    KneeState::Free => {
-                        let kappa = knee_angle(&s.q, leg);
-                        let rate = knee_rate(&s.qd, leg);
-                        let at_min = kappa - knee.min <= at_stop_tol;
-                        let at_max = knee.max - kappa <= at_stop_tol;
-                        if at_min && rate < 0.0 {
-                            Some(KneeState::AtExtensionStop)
-                        } else if at_max && rate > 0.0 {
-                            Some(KneeState::AtFlexionStop)
-                        } else if (at_min || at_max) && rate == 0.0 {
-                            // Resting on a stop: lock only if the stop, once locked, would
-                            // push into it. Deciding lock and unlock from the same stop
-                            // torque keeps a rounding-level disagreement between the free
-                            // acceleration and λ from toggling the lock forever.
-                            let mut locks = s.knees.locks();
-                            match leg {
-                                Leg::Stance => locks.stance = true,
-                                Leg::Swing => locks.swing = true,
-                            }
-                            let held = self
-                                .model
-                                .accelerations(&s.q, &s.qd, &u, locks)
-                                .ok_or(SimError::SingularImpact { t: s.t })?;
-                            let torque = match leg {
-                                Leg::Stance => held.stance_stop_torque,
-                                Leg::Swing => held.swing_stop_torque,
-                            };
-                            if at_min && torque > 0.0 {
-                                Some(KneeState::AtExtensionStop)
-                            } else if at_max && torque < 0.0 {
-                                Some(KneeState::AtFlexionStop)
-                            } else {
-                                None
-                            }
-                        } else {
-                            None
-                        }
-                    }
-                    locked => {
-                        let latched =
-                            leg == Leg::Stance && self.options.stance_lock == StanceLock::Bilateral;
-                        let torque = match leg {
-                            Leg::Stance => acc.stance_stop_torque,
-                            Leg::Swing => acc.swing_stop_torque,
-                        };
-                        let pulls = match locked {
-                            KneeState::AtExtensionStop => torque <= 0.0,
-                            _ => torque >= 0.0,
-                        };
-                        (pulls && !latched).then_some(KneeState::Free)
-                    }
-                };
+                let new_state = self.knee_transition(s, leg, &u, &acc)?;
                 if let Some(new_state) = new_state {
                     changed = true;
                     self.apply_knee_change(s, leg, new_state, cx, observer)?;
@@ -1289,6 +1238,86 @@ impl Walker {
             t: s.t,
             count: 8,
             window: 0.0,
+        })
+    }
+
+    /// The new state of `leg`'s knee at this instant, if it changes: a locked knee
+    /// whose stop would pull unlocks (unless latched); a free knee at a stop locks.
+    fn knee_transition(
+        &self,
+        s: &WalkerState,
+        leg: Leg,
+        u: &JointTorques,
+        acc: &Accelerations,
+    ) -> Result<Option<KneeState>, SimError> {
+        let state = match leg {
+            Leg::Stance => s.knees.stance,
+            Leg::Swing => s.knees.swing,
+        };
+        Ok(match state {
+            KneeState::Free => self.free_knee_transition(s, leg, u)?,
+            locked => {
+                let latched =
+                    leg == Leg::Stance && self.options.stance_lock == StanceLock::Bilateral;
+                let torque = match leg {
+                    Leg::Stance => acc.stance_stop_torque,
+                    Leg::Swing => acc.swing_stop_torque,
+                };
+                let pulls = match locked {
+                    KneeState::AtExtensionStop => torque <= 0.0,
+                    _ => torque >= 0.0,
+                };
+                (pulls && !latched).then_some(KneeState::Free)
+            }
+        })
+    }
+
+    /// A free knee locks when it reaches a stop moving into it, or rests on one (rate
+    /// exactly 0) that, once locked, would push into it.
+    fn free_knee_transition(
+        &self,
+        s: &WalkerState,
+        leg: Leg,
+        u: &JointTorques,
+    ) -> Result<Option<KneeState>, SimError> {
+        let knee = self.model.params().knee;
+        let at_stop_tol = 1e-12;
+        let kappa = knee_angle(&s.q, leg);
+        let rate = knee_rate(&s.qd, leg);
+        let at_min = kappa - knee.min <= at_stop_tol;
+        let at_max = knee.max - kappa <= at_stop_tol;
+        if at_min && rate < 0.0 {
+            return Ok(Some(KneeState::AtExtensionStop));
+        }
+        if at_max && rate > 0.0 {
+            return Ok(Some(KneeState::AtFlexionStop));
+        }
+        if !((at_min || at_max) && rate == 0.0) {
+            return Ok(None);
+        }
+        // Resting on a stop: lock only if the stop, once locked, would push into it.
+        // Deciding lock and unlock from the same stop torque keeps a rounding-level
+        // disagreement between the free acceleration and λ from toggling the lock
+        // forever.
+        let mut locks = s.knees.locks();
+        match leg {
+            Leg::Stance => locks.stance = true,
+            Leg::Swing => locks.swing = true,
+        }
+        let held = self
+            .model
+            .accelerations(&s.q, &s.qd, u, locks)
+            .ok_or(SimError::SingularImpact { t: s.t })?;
+        let torque = match leg {
+            Leg::Stance => held.stance_stop_torque,
+            Leg::Swing => held.swing_stop_torque,
+        };
+        Ok(if at_min && torque > 0.0 {
+            Some(KneeState::AtExtensionStop)
+        } else if at_max && torque < 0.0 {
+            Some(KneeState::AtFlexionStop)
+        } else {
+            None
         })
     }
 
