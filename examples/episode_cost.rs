@@ -2,8 +2,11 @@
 //! τ = (1.0, 0.2, 0.9, 0.5) from (π/6, 65π/180), at a named accuracy; prints the
 //! integrator's counters (right-hand-side and guard evaluations, steps, events).
 //!
+//! A second argument `restep` takes the event states from a re-step instead of the
+//! dense output (`EventState::Restep`, for the before/after of docs/performance.md).
+//!
 //! ```sh
-//! cargo run --release --example episode_cost [-- default|training]
+//! cargo run --release --example episode_cost [-- default|training [restep]]
 //! valgrind --tool=callgrind --callgrind-out-file=/dev/null \
 //!     target/release/examples/episode_cost training     # instruction count
 //! ```
@@ -23,7 +26,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let tau = ControlVector::new(1.0, 0.2, 0.9, 0.5)?;
     let mut run =
         WalkProgress::from_initial(&model, std::f64::consts::FRAC_PI_6, 65f64.to_radians())?;
-    let mut walker = Walker::with_options(model, SimOptions::with_accuracy(accuracy))?;
+    let mut options = SimOptions::with_accuracy(accuracy);
+    if std::env::args().nth(2).as_deref() == Some("restep") {
+        options.event_state = biped_dynamics::integrate::EventState::Restep;
+    }
+    let mut walker = Walker::with_options(model, options)?;
     let mut controller = IntermittentController::new(tau, Variant::KneeFree);
     let mut steps = 0;
     while steps < 20 {

@@ -704,6 +704,7 @@ impl<A: Actuation> Segment<'_, A> {
         qd: &[f64; 4],
         qdd: Option<[f64; 4]>,
         u: &ActuatorTorques,
+        total: &JointTorques,
         dy: &mut [f64; STATE_DIM],
     ) {
         match qdd {
@@ -715,7 +716,7 @@ impl<A: Actuation> Segment<'_, A> {
         }
         dy[8] = u.control.power(qd).1;
         dy[9] = u.disturbance.power(qd).1;
-        dy[10] = u.total().power(qd).0;
+        dy[10] = total.power(qd).0;
     }
 }
 
@@ -723,10 +724,11 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
     fn rhs(&self, t: f64, y: &[f64; STATE_DIM], dy: &mut [f64; STATE_DIM]) {
         let (q, qd) = split(y);
         let u: ActuatorTorques = self.act.torques(&self.observation(t, &q, &qd));
+        let total = u.total();
         let qdd = self
             .model
-            .segment_accelerations(&q, &qd, &u.total(), self.locks);
-        self.write_rates(&qd, qdd, &u, dy);
+            .segment_accelerations(&q, &qd, &total, self.locks);
+        self.write_rates(&qd, qdd, &u, &total, dy);
     }
 
     fn num_guards(&self) -> usize {
@@ -806,7 +808,7 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
         let acc = self
             .model
             .accelerations_trig(&trig, &qd, &total, self.locks);
-        self.write_rates(&qd, acc.map(|a| a.qdd), &u, dy);
+        self.write_rates(&qd, acc.map(|a| a.qdd), &u, &total, dy);
         for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
             if kind.is_force() {
                 out[i] = force_guard(*kind, acc);

@@ -326,12 +326,14 @@ fn rk_step<S: HybridOde<N>, const N: usize>(
     tol: &Tolerances,
     stats: &mut Stats,
 ) -> ([f64; N], f64) {
-    rk_step_sampled(sys, t, y, h, k, tol, stats, None)
+    let stage = |i: usize, ts: f64, ys: &[f64; N], k: &mut [[f64; N]; 16]| {
+        sys.rhs(ts, ys, &mut k[i]);
+    };
+    rk_step_with(y, t, h, k, tol, stats, sys.error_components(), stage)
 }
 
 /// [`rk_step`], also asking the system for its stage-sampled guards at every stage
-/// state (into `samples[i]` for stage `i`, see [`HybridOde::rhs_sampled`]) when
-/// `samples` is given.
+/// state (into `samples[i]` for stage `i`, see [`HybridOde::rhs_sampled`]).
 #[inline]
 #[allow(clippy::too_many_arguments)] // rk_step's arguments plus the sample rows
 fn rk_step_sampled<S: HybridOde<N>, const N: usize>(
@@ -342,13 +344,32 @@ fn rk_step_sampled<S: HybridOde<N>, const N: usize>(
     k: &mut [[f64; N]; 16],
     tol: &Tolerances,
     stats: &mut Stats,
-    mut samples: Option<&mut StageSamples>,
+    samples: &mut StageSamples,
 ) -> ([f64; N], f64) {
-    let mut stage =
-        |i: usize, ts: f64, ys: &[f64; N], k: &mut [[f64; N]; 16]| match samples.as_deref_mut() {
-            Some(rows) => sys.rhs_sampled(ts, ys, &mut k[i], &mut rows[i]),
-            None => sys.rhs(ts, ys, &mut k[i]),
-        };
+    let stage = |i: usize, ts: f64, ys: &[f64; N], k: &mut [[f64; N]; 16]| {
+        sys.rhs_sampled(ts, ys, &mut k[i], &mut samples[i]);
+    };
+    rk_step_with(y, t, h, k, tol, stats, sys.error_components(), stage)
+}
+
+/// The DOP853 step of [`rk_step`] with the stage evaluation `stage(i, t_i, y_i, k)`
+/// (which fills `k[i]`) supplied by the caller; `error_components` as
+/// [`HybridOde::error_components`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)] // rk_step's arguments plus the stage evaluation
+fn rk_step_with<F, const N: usize>(
+    y: &[f64; N],
+    t: f64,
+    h: f64,
+    k: &mut [[f64; N]; 16],
+    tol: &Tolerances,
+    stats: &mut Stats,
+    error_components: usize,
+    mut stage: F,
+) -> ([f64; N], f64)
+where
+    F: FnMut(usize, f64, &[f64; N], &mut [[f64; N]; 16]),
+{
     let ys = stage_state(y, h, k, &A1);
     stage(1, t + C[1] * h, &ys, k);
     let ys = stage_state(y, h, k, &A2);
@@ -379,7 +400,7 @@ fn rk_step_sampled<S: HybridOde<N>, const N: usize>(
     let mut y_new = [0.0; N];
     let mut err5 = 0.0;
     let mut err3 = 0.0;
-    let n_err = sys.error_components().clamp(1, N);
+    let n_err = error_components.clamp(1, N);
     for i in 0..N {
         y_new[i] = y[i] + h * sb[i];
         if i >= n_err {
@@ -599,8 +620,16 @@ fn senses(dir: Direction) -> impl Iterator<Item = f64> {
     f.into_iter().chain(r)
 }
 
+/// The set bits of `mask`, lowest first.
 fn bits(mask: u64) -> impl Iterator<Item = usize> {
-    (0..MAX_GUARDS).filter(move |&i| mask & (1u64 << i) != 0)
+    let mut rest = mask;
+    std::iter::from_fn(move || {
+        (rest != 0).then(|| {
+            let i = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            i
+        })
+    })
 }
 
 fn check_guards(ng: usize, t: f64, g: &[f64; MAX_GUARDS]) -> Result<(), IntegrateError> {
@@ -1129,8 +1158,11 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
         h: f64,
     ) -> Result<Attempt<N>, IntegrateError> {
         let (sys, w) = (self.sys, &mut *self.w);
-        let stage = (self.stage_mask != 0).then_some(&mut w.stage);
-        let (y_new, err) = rk_step_sampled(sys, t, y, h, &mut w.k, &self.tol, self.stats, stage);
+        let (y_new, err) = if self.stage_mask != 0 {
+            rk_step_sampled(sys, t, y, h, &mut w.k, &self.tol, self.stats, &mut w.stage)
+        } else {
+            rk_step(sys, t, y, h, &mut w.k, &self.tol, self.stats)
+        };
         let mut finite = err.is_finite();
         let accept = finite && err <= 1.0;
         if accept {
