@@ -334,16 +334,25 @@ impl Model {
 
 /// Cholesky solve of the reduced system (SᵀMS) q̈ᵣ = Sᵀf; returns q̈ = S q̈ᵣ.
 fn solve_reduced(m: &[[f64; 4]; 4], f: &[f64; 4], locks: Locks) -> Option<[f64; 4]> {
-    let (map, n) = locks.reduction();
-    let x = if n == 4 {
-        solve_spd::<4>(m, f)?
-    } else {
-        let (mr, fr) = reduce(m, f, &map);
-        match n {
-            3 => solve_spd::<3>(&mr, &fr)?,
-            _ => solve_spd::<2>(&mr, &fr)?,
-        }
-    };
+    // One arm per lock pattern with its map as a constant, so that `reduce` unrolls
+    // into plain additions (the same additions in the same order as the generic loop).
+    match (locks.stance, locks.swing) {
+        (false, false) => solve_spd::<4>(m, f),
+        (true, false) => solve_mapped::<3>(m, f, &[0, 0, 1, 2]),
+        (false, true) => solve_mapped::<3>(m, f, &[0, 1, 2, 2]),
+        (true, true) => solve_mapped::<2>(m, f, &[0, 0, 1, 1]),
+    }
+}
+
+/// The reduced solve for one reduction `map` with `D` reduced coordinates.
+#[inline(always)]
+fn solve_mapped<const D: usize>(
+    m: &[[f64; 4]; 4],
+    f: &[f64; 4],
+    map: &[usize; 4],
+) -> Option<[f64; 4]> {
+    let (mr, fr) = reduce(m, f, map);
+    let x = solve_spd::<D>(&mr, &fr)?;
     Some([x[map[0]], x[map[1]], x[map[2]], x[map[3]]])
 }
 
@@ -403,6 +412,7 @@ fn solve_spd<const D: usize>(a: &[[f64; 4]; 4], b: &[f64; 4]) -> Option<[f64; 4]
 }
 
 /// SᵀMS and Sᵀf for the reduction `map` (full coordinate → reduced coordinate).
+#[inline(always)]
 fn reduce(m: &[[f64; 4]; 4], f: &[f64; 4], map: &[usize; 4]) -> ([[f64; 4]; 4], [f64; 4]) {
     let mut mr = [[0.0; 4]; 4];
     let mut fr = [0.0; 4];
