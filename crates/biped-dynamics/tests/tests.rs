@@ -5,12 +5,16 @@
 //! (`lagrangian`), the impact maps (`impacts`), the continuous motion, the initial
 //! condition and the located events (`motion`), and a closed-form 2-DOF round-foot
 //! compass walker (`compass`); the option checks and small value types of the
-//! simulator (`options`).
+//! simulator (`options`); the observer contract and a dip inside one integrator step
+//! (`observer`); where the guards fire (`guards`) and the chattering checks (`chatter`).
 
+mod chatter;
 mod compass;
+mod guards;
 mod impacts;
 mod lagrangian;
 mod motion;
+mod observer;
 mod options;
 mod params;
 mod reference;

@@ -565,4 +565,300 @@ mod tests {
         .unwrap();
         assert_eq!((b.lo, b.phi_lo, b.hi, b.phi_hi), (2.0, 0.7, 3.0, 0.0));
     }
+
+    /// Brent's `zeroin` transcribed from netlib (`go/zeroin.f`, Brent 1973 ch. 4) as
+    /// an independent oracle, with its `goto` structure kept as labelled steps; `tol1` is
+    /// the per-iterate tolerance (`2·eps·|b| + tol/2` in the original). Returns the
+    /// points at which it evaluated `f` after the two ends.
+    fn netlib_zeroin(
+        f: impl Fn(f64) -> f64,
+        ax: f64,
+        bx: f64,
+        tol1_of: impl Fn(f64) -> f64,
+    ) -> Vec<f64> {
+        let mut evals = Vec::new();
+        let (mut a, mut b) = (ax, bx);
+        let (mut fa, mut fb) = (f(a), f(b));
+        let (mut c, mut fc, mut d, mut e);
+        // label 10
+        c = a;
+        fc = fa;
+        d = b - a;
+        e = d;
+        loop {
+            // label 20
+            if fc.abs() < fb.abs() {
+                a = b;
+                b = c;
+                c = a;
+                fa = fb;
+                fb = fc;
+                fc = fa;
+            }
+            // label 30
+            let tol1 = tol1_of(b);
+            let xm = 0.5 * (c - b);
+            if xm.abs() <= tol1 || fb == 0.0 {
+                return evals;
+            }
+            let bisect = if e.abs() < tol1 || fa.abs() <= fb.abs() {
+                true
+            } else {
+                let s = fb / fa;
+                let (mut p, mut q);
+                if a == c {
+                    p = 2.0 * xm * s;
+                    q = 1.0 - s;
+                } else {
+                    q = fa / fc;
+                    let r = fb / fc;
+                    p = s * (2.0 * xm * q * (q - r) - (b - a) * (r - 1.0));
+                    q = (q - 1.0) * (r - 1.0) * (s - 1.0);
+                }
+                if p > 0.0 {
+                    q = -q;
+                }
+                p = p.abs();
+                if 2.0 * p >= 3.0 * xm * q - (tol1 * q).abs() || p >= (0.5 * e * q).abs() {
+                    true
+                } else {
+                    e = d;
+                    d = p / q;
+                    false
+                }
+            };
+            if bisect {
+                d = xm;
+                e = d;
+            }
+            a = b;
+            fa = fb;
+            if d.abs() > tol1 {
+                b += d;
+            } else {
+                b += tol1.copysign(xm);
+            }
+            fb = f(b);
+            evals.push(b);
+            if fb * (fc / fc.abs()) > 0.0 {
+                c = a;
+                fc = fa;
+                d = b - a;
+                e = d;
+            }
+        }
+    }
+
+    /// Brent's `localmin` transcribed from netlib (`go/fmin.f`, Brent 1973 ch. 5) as
+    /// an independent oracle, started at `x0` instead of the golden-section point of
+    /// `[ax, bx]` (the original's `v = a + c·(b − a)`); `eps = √ε` and `tol` as in the
+    /// original. Returns the points at which it evaluated `f` after `x0`.
+    fn netlib_fmin(f: impl Fn(f64) -> f64, ax: f64, bx: f64, x0: f64, tol: f64) -> Vec<f64> {
+        let c = 0.5 * (3.0 - 5f64.sqrt());
+        let eps = f64::EPSILON.sqrt();
+        let mut evals = Vec::new();
+        let (mut a, mut b) = (ax, bx);
+        let (mut v, mut w, mut x) = (x0, x0, x0);
+        let mut e: f64 = 0.0;
+        let mut d: f64 = 0.0;
+        let fx0 = f(x0);
+        let (mut fv, mut fw, mut fx) = (fx0, fx0, fx0);
+        loop {
+            // label 20
+            let xm = 0.5 * (a + b);
+            let tol1 = eps * x.abs() + tol / 3.0;
+            let tol2 = 2.0 * tol1;
+            if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
+                return evals;
+            }
+            let mut golden = true;
+            if e.abs() > tol1 {
+                let mut r = (x - w) * (fx - fv);
+                let mut q = (x - v) * (fx - fw);
+                let mut p = (x - v) * q - (x - w) * r;
+                q = 2.0 * (q - r);
+                if q > 0.0 {
+                    p = -p;
+                }
+                q = q.abs();
+                r = e;
+                e = d;
+                // label 30
+                if !(p.abs() >= (0.5 * q * r).abs() || p <= q * (a - x) || p >= q * (b - x)) {
+                    d = p / q;
+                    let u = x + d;
+                    if u - a < tol2 {
+                        d = tol1.copysign(xm - x);
+                    }
+                    if b - u < tol2 {
+                        d = tol1.copysign(xm - x);
+                    }
+                    golden = false;
+                }
+            }
+            if golden {
+                // label 40
+                e = if x >= xm { a - x } else { b - x };
+                d = c * e;
+            }
+            // label 50
+            let u = if d.abs() >= tol1 {
+                x + d
+            } else {
+                x + tol1.copysign(d)
+            };
+            let fu = f(u);
+            evals.push(u);
+            if fu <= fx {
+                if u >= x {
+                    a = x;
+                } else {
+                    b = x;
+                }
+                v = w;
+                fv = fw;
+                w = x;
+                fw = fx;
+                x = u;
+                fx = fu;
+            } else {
+                // label 60
+                if u < x {
+                    a = u;
+                } else {
+                    b = u;
+                }
+                if fu <= fw || w == x {
+                    // label 70
+                    v = w;
+                    fv = fw;
+                    w = u;
+                    fw = fu;
+                } else if fu <= fv || v == x || v == w {
+                    // label 80
+                    v = u;
+                    fv = fu;
+                }
+            }
+        }
+    }
+
+    /// Smooth functions with one simple root in the given interval, chosen so that
+    /// the iterations take the secant, inverse quadratic and bisection steps (and the
+    /// rejected-interpolation branches), and roots near and far from t = 0.
+    type RootCase = (fn(f64) -> f64, f64, f64);
+    const ROOT_CASES: [RootCase; 12] = [
+        (|t| t.cos(), 0.0, 3.0),
+        (|t| 0.5 - t * t * t, 0.0, 2.0),
+        (|t| 1.0 - (5.0 * t).exp() / 100.0, 0.0, 2.0),
+        (|t| (t + 2.0).cos(), -1.0, 1.0),
+        (|t| -(10.0 * (t - 2.3)).atan(), 1.5, 4.0),
+        (|t| 4.0 - t * t, 1.0, 7.0),
+        (|t| (1.0 - t).exp() - 0.5, 0.5, 5.0),
+        (|t| (1000.3 - t).tanh(), 990.0, 1010.0),
+        (|t| (0.3 - t).powi(3), 0.0, 1.0),
+        (|t| 1e-3 - t.powi(9), 0.0, 1.5),
+        (|t| (0.1 - t) * (1.0 + 50.0 * t * t), -0.05, 0.9),
+        (|t| -(t - 0.7).powi(5) - 1e-4 * (t - 0.7), 0.0, 2.0),
+    ];
+
+    /// Our root finder evaluates φ at exactly the points the textbook `zeroin` does
+    /// (with this file's tolerance 2ε·max(|b|, 1)), and returns the far-side one of the
+    /// textbook's final pair.
+    #[test]
+    fn crossing_follows_textbook_zeroin() {
+        let tol1 = |b: f64| 2.0 * EPS * b.abs().max(1.0);
+        for (k, (phi, a, b)) in ROOT_CASES.into_iter().enumerate() {
+            let reference = netlib_zeroin(phi, a, b, tol1);
+            let mut ours = Vec::new();
+            let (t, f) = find_crossing(
+                |t| {
+                    ours.push(t);
+                    phi(t)
+                },
+                a,
+                phi(a),
+                b,
+                phi(b),
+                500,
+            );
+            assert_eq!(ours, reference, "case {k}");
+            assert!(f <= 0.0 && f == phi(t), "case {k}: φ({t}) = {f}");
+            assert!(
+                ours.contains(&t) || t == b,
+                "case {k}: {t} is not an iterate"
+            );
+        }
+    }
+
+    /// Functions with one interior minimum on the near side (φ > 0 throughout, so the
+    /// minimiser runs to its stopping test), at several scales and skews.
+    type DipCase = (fn(f64) -> f64, f64, f64, f64);
+    const DIP_CASES: [DipCase; 8] = [
+        (|t| (t - 0.58).powi(2) + 1e-3, 0.3, 0.45, 0.7),
+        (|t| (t - 0.58).powi(4) + 1e-12, 0.3, 0.45, 0.7),
+        (
+            |t| (t - 0.58).powi(2) * (1.0 + 3.0 * (t - 0.58)) + 1e-6,
+            0.3,
+            0.45,
+            0.7,
+        ),
+        (|t| (t - 12.3).powi(2) + 0.1, 10.0, 11.5, 14.0),
+        (|t| (t - 0.031).abs() + 1e-9, 0.01, 0.02, 0.05),
+        (|t| 2.0 - (t - 131.0).cos(), 100.0, 120.0, 140.0),
+        (|t| (t - 0.69).powi(2) + 1e-8, 0.3, 0.45, 0.7),
+        (|t| (t - 0.301).powi(2) + 1e-8, 0.3, 0.6, 0.7),
+    ];
+
+    /// Our minimiser evaluates φ at exactly the points the textbook `localmin` does
+    /// (same start, tol = ε·|b − a|) while φ stays on the near side, and stops at the
+    /// first far-side value of that sequence when there is one.
+    #[test]
+    fn dip_search_follows_textbook_localmin() {
+        let golden = 0.5 * (3.0 - 5f64.sqrt());
+        for (k, (phi, a, x0, b)) in DIP_CASES.into_iter().enumerate() {
+            let tol = EPS * (b - a);
+            for start in [x0, a + golden * (b - a)] {
+                let reference = netlib_fmin(phi, a, b, start, tol);
+                let mut ours = Vec::new();
+                let r = find_dip(
+                    |t| {
+                        ours.push(t);
+                        phi(t)
+                    },
+                    a,
+                    start,
+                    phi(start),
+                    b,
+                    500,
+                );
+                assert!(r.is_none(), "case {k}: {r:?}");
+                assert_eq!(ours, reference, "case {k} from {start}");
+                // Lowered just below the minimum value found: the search stops at the
+                // first far-side iterate of the textbook path on the lowered function.
+                let fmin = reference.iter().map(|&t| phi(t)).fold(phi(start), f64::min);
+                let level = fmin + 1e-3 * (phi(start) - fmin);
+                let lowered = |t: f64| phi(t) - level;
+                let textbook = netlib_fmin(lowered, a, b, start, tol);
+                let j = textbook
+                    .iter()
+                    .position(|&t| lowered(t) <= 0.0)
+                    .expect("the lowered function dips");
+                let mut ours = Vec::new();
+                let r = find_dip(
+                    |t| {
+                        ours.push(t);
+                        lowered(t)
+                    },
+                    a,
+                    start,
+                    lowered(start),
+                    b,
+                    500,
+                );
+                assert_eq!(ours, textbook[..=j], "case {k}: dip prefix");
+                assert_eq!(r, Some((textbook[j], lowered(textbook[j]))), "case {k}");
+            }
+        }
+    }
 }
