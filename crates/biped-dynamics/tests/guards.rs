@@ -396,7 +396,8 @@ fn a_raised_swing_foot_is_armed_from_the_start() {
 }
 
 /// A heel strike is a stumble exactly when the swing foot lands at most the stumble
-/// threshold ahead of the stance foot (model §4), read on the pre-impact posture.
+/// threshold ahead of the stance foot (model §4), read on the pre-impact posture; the
+/// record counts the steps and their durations.
 #[test]
 fn stumble_flag_follows_the_swing_lead() {
     let threshold = SimOptions::default().stumble_threshold;
@@ -406,11 +407,16 @@ fn stumble_flag_follows_the_swing_lead() {
         for (theta, omega) in [(FRAC_PI_6, 1.0), (0.4, 0.8)] {
             let mut run = WalkProgress::from_initial(&model, theta, omega).unwrap();
             let mut walker = Walker::new(model.clone());
-            for _ in 0..3 {
+            for n in 1..=3 {
+                let start = run.state.t;
                 let out = walker.step(&mut run, &mut Passive, &mut ()).unwrap();
                 let StepOutcome::HeelStrike(rec) = out else {
                     break;
                 };
+                // Step bookkeeping: the n-th heel strike ends step n, which lasted from
+                // the previous one.
+                assert_eq!((rec.index, run.step_index), (n, n));
+                assert_eq!(rec.duration, rec.t - start);
                 // The legs swap at the impact: the old posture is the new one reversed.
                 let q = rec.state.q;
                 let lead = model.swing_lead(&[q[3], q[2], q[1], q[0]]);
@@ -421,4 +427,46 @@ fn stumble_flag_follows_the_swing_lead() {
         }
     }
     assert!(flags.contains(&false), "{flags:?}");
+}
+
+/// A touchdown whose impact would drive the old stance foot into the ground is
+/// `NoLiftOff`, one that lifts it is a heel strike: the simulator's verdict agrees with
+/// the impact map evaluated here on the pre-impact state. The raised swing foot of
+/// `a_raised_swing_foot_is_armed_from_the_start` comes down behind and fails; the
+/// walker from (π/6, 1 rad/s) steps.
+#[test]
+fn no_lift_off_follows_the_impact_map() {
+    let model = ModelParams::default().check(Variant::KneeFree).unwrap();
+    let tolerance = SimOptions::default().lift_off_tolerance;
+    let raised = FullState {
+        angles: [0.25, 0.25, -0.1, -0.6],
+        rates: [-1.2, -1.2, 1.0, 0.5],
+    };
+    let starts = [
+        WalkProgress::from_full_state(&model, &raised).unwrap(),
+        WalkProgress::from_initial(&model, FRAC_PI_6, 1.0).unwrap(),
+    ];
+    let mut verdicts = Vec::new();
+    for mut run in starts {
+        let out = Walker::new(model.clone())
+            .step(&mut run, &mut Passive, &mut ())
+            .unwrap();
+        // A failure keeps the pre-impact state; a record holds the post-impact one.
+        match out {
+            StepOutcome::Failed(f) => {
+                assert_eq!(f.failure, Failure::NoLiftOff, "{f:?}");
+                let s = f.state;
+                let imp = model.heel_strike(&s.q, &s.qd, s.knees.locks()).unwrap();
+                assert!(imp.old_contact_vertical_velocity < -tolerance, "{imp:?}");
+                verdicts.push(false);
+            }
+            StepOutcome::HeelStrike(rec) => {
+                // After the impact the old stance foot (now the swing foot) lifts.
+                let s = rec.state;
+                assert!(model.swing_contact_velocity(&s.q, &s.qd)[1] >= -tolerance);
+                verdicts.push(true);
+            }
+        }
+    }
+    assert_eq!(verdicts, [false, true]);
 }

@@ -162,3 +162,65 @@ fn dip_inside_one_integrator_step_is_located() {
         passive.t
     );
 }
+
+/// A torque-free law with two identical time thresholds t − t_s (rising); each becomes
+/// inactive (constant −1) once it has fired.
+struct TwinThresholds {
+    t_s: f64,
+    fired: Vec<(usize, f64)>,
+}
+
+impl Actuation for TwinThresholds {
+    fn begin_step(&mut self, _start: &StepStart, _obs: &Observation<'_>) {}
+    fn torques(&self, _obs: &Observation<'_>) -> ActuatorTorques {
+        ActuatorTorques::ZERO
+    }
+    fn num_switches(&self) -> usize {
+        2
+    }
+    fn switch_spec(&self, _i: usize) -> GuardSpec {
+        GuardSpec::new(Direction::Rising)
+    }
+    fn switch_functions(&self, obs: &Observation<'_>, out: &mut [f64]) {
+        for (i, g) in out.iter_mut().enumerate() {
+            let done = self.fired.iter().any(|&(j, _)| j == i);
+            *g = if done { -1.0 } else { obs.t - self.t_s };
+        }
+    }
+    fn on_switch(&mut self, i: usize, obs: &Observation<'_>) {
+        self.fired.push((i, obs.t));
+    }
+}
+
+/// Guards crossing at the same instant are all handled, in index order, at that
+/// instant (not only the one that ended the segment).
+#[test]
+fn simultaneous_crossings_are_all_handled() {
+    let model = ModelParams::default().check(Variant::KneeFree).unwrap();
+    let mut law = TwinThresholds {
+        t_s: 0.05,
+        fired: Vec::new(),
+    };
+    let mut run = WalkProgress::from_initial(&model, FRAC_PI_6, 1.0).unwrap();
+    let mut obs = Recorder::default();
+    Walker::new(model)
+        .step(&mut run, &mut law, &mut obs)
+        .unwrap();
+    assert_eq!(law.fired.len(), 2, "{:?}", law.fired);
+    let t = law.fired[0].1;
+    assert!((t - 0.05).abs() <= 1e-12, "t = {t}");
+    assert_eq!(law.fired, [(0, t), (1, t)]);
+    let switches: Vec<_> = obs
+        .events
+        .iter()
+        .filter(|e| matches!(e, SimEvent::Switch { .. }))
+        .copied()
+        .collect();
+    assert_eq!(
+        switches,
+        [
+            SimEvent::Switch { t, index: 0 },
+            SimEvent::Switch { t, index: 1 }
+        ]
+    );
+}

@@ -6,12 +6,14 @@
 //! condition and the located events (`motion`), and a closed-form 2-DOF round-foot
 //! compass walker (`compass`); the option checks and small value types of the
 //! simulator (`options`); the observer contract and a dip inside one integrator step
-//! (`observer`); where the guards fire (`guards`) and the chattering checks (`chatter`).
+//! (`observer`); where the guards fire (`guards`), the knee modes (`knees`) and the chattering
+//! checks (`chatter`).
 
 mod chatter;
 mod compass;
 mod guards;
 mod impacts;
+mod knees;
 mod lagrangian;
 mod motion;
 mod observer;
