@@ -12,12 +12,14 @@ use biped_dynamics::{
 };
 use std::f64::consts::FRAC_PI_6;
 
-/// Every event, and every dense step as (t_start, y(t_start), t_end, y(t_end), rolling
-/// origin).
+/// A dense step: (t_start, y(t_start), t_end, y(t_end), rolling origin).
+type DenseEnds = (f64, [f64; STATE_DIM], f64, [f64; STATE_DIM], f64);
+
+/// Every event and every dense step.
 #[derive(Default)]
 struct Trace {
     events: Vec<SimEvent>,
-    dense: Vec<(f64, [f64; STATE_DIM], f64, [f64; STATE_DIM], f64)>,
+    dense: Vec<DenseEnds>,
 }
 
 impl SimObserver for Trace {
