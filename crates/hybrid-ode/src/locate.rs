@@ -747,7 +747,7 @@ mod tests {
     /// the iterations take the secant, inverse quadratic and bisection steps (and the
     /// rejected-interpolation branches), and roots near and far from t = 0.
     type RootCase = (fn(f64) -> f64, f64, f64);
-    const ROOT_CASES: [RootCase; 12] = [
+    const ROOT_CASES: [RootCase; 18] = [
         (|t| t.cos(), 0.0, 3.0),
         (|t| 0.5 - t * t * t, 0.0, 2.0),
         (|t| 1.0 - (5.0 * t).exp() / 100.0, 0.0, 2.0),
@@ -760,6 +760,23 @@ mod tests {
         (|t| 1e-3 - t.powi(9), 0.0, 1.5),
         (|t| (0.1 - t) * (1.0 + 50.0 * t * t), -0.05, 0.9),
         (|t| -(t - 0.7).powi(5) - 1e-4 * (t - 0.7), 0.0, 2.0),
+        // Steep sigmoids and a hyperbola: secant steps from the flat parts overshoot.
+        (|t| (50.0 * (0.37 - t)).tanh(), 0.0, 1.0),
+        (|t| (8.0 * (0.37 - t)).tanh(), 0.3, 2.0),
+        (|t| 1.0 / t - 3.0, 0.1, 10.0),
+        (|t| (-t).exp() - 0.01, 0.0, 20.0),
+        // Interpolated steps past three quarters of the bracket (the first acceptance
+        // bound of zeroin binds); found by comparing the two paths on random families.
+        (
+            |t| (0.3 - t) * (1.0 + 15.0 * t * t) * (-3.7 * t).exp(),
+            0.0,
+            1.0,
+        ),
+        (
+            |t| (17.0 * (0.77 - t)).tanh() - 1.5 * (0.77 - t).powi(3),
+            0.0,
+            1.0,
+        ),
     ];
 
     /// Our root finder evaluates φ at exactly the points the textbook `zeroin` does
@@ -791,10 +808,11 @@ mod tests {
         }
     }
 
-    /// Functions with one interior minimum on the near side (φ > 0 throughout, so the
-    /// minimiser runs to its stopping test), at several scales and skews.
+    /// Functions on the near side throughout (φ > 0, so the minimiser runs to its
+    /// stopping test): one interior minimum at several scales and skews, or a minimum
+    /// outside the interval.
     type DipCase = (fn(f64) -> f64, f64, f64, f64);
-    const DIP_CASES: [DipCase; 8] = [
+    const DIP_CASES: [DipCase; 14] = [
         (|t| (t - 0.58).powi(2) + 1e-3, 0.3, 0.45, 0.7),
         (|t| (t - 0.58).powi(4) + 1e-12, 0.3, 0.45, 0.7),
         (
@@ -808,6 +826,29 @@ mod tests {
         (|t| 2.0 - (t - 131.0).cos(), 100.0, 120.0, 140.0),
         (|t| (t - 0.69).powi(2) + 1e-8, 0.3, 0.45, 0.7),
         (|t| (t - 0.301).powi(2) + 1e-8, 0.3, 0.6, 0.7),
+        // Minimum outside the interval, left and right: parabolic steps aim past an end.
+        (|t| (t - 0.25).powi(2) + 1e-3, 0.3, 0.45, 0.7),
+        (|t| (t - 0.8).powi(2) + 1e-3, 0.3, 0.45, 0.7),
+        (|t| (-8.0 * (t - 0.3)).exp(), 0.3, 0.4, 0.7),
+        // Skewed narrow and wide wells whose parabolic steps aim left of a.
+        (
+            |t| ((t - 0.6) / 0.0147).powi(2) * (1.0 + 0.5 * (t - 0.6) / 0.0147).abs() + 1e-6,
+            0.3,
+            0.428,
+            0.7,
+        ),
+        (
+            |t| ((t - 0.28) / 0.72).powi(2) * (1.0 + 0.5 * (t - 0.28) / 0.72).abs() + 1e-6,
+            0.3,
+            0.343,
+            0.7,
+        ),
+        (
+            |t| ((t - 0.53) / 0.0207).powi(2) * (1.0 - 0.5 * (t - 0.53) / 0.0207).abs() + 1e-6,
+            0.3,
+            0.572,
+            0.7,
+        ),
     ];
 
     /// Our minimiser evaluates φ at exactly the points the textbook `localmin` does
