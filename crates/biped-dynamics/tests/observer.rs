@@ -224,3 +224,78 @@ fn simultaneous_crossings_are_all_handled() {
         ]
     );
 }
+
+/// A constant extending torque `hold` that keeps the stance knee on its extension stop,
+/// plus a smooth flexing bump `peak·sin²(π(s − s0)/width)` for step times s in
+/// [s0, s0 + width]. While the knee is locked the stop absorbs both:
+/// the motion (and so the integrator's error control) does not see it, only the stop
+/// torque, a force guard, does: it dips through zero for part of the bump.
+struct StanceKneeBump {
+    hold: f64,
+    s0: f64,
+    width: f64,
+    peak: f64,
+}
+
+impl Actuation for StanceKneeBump {
+    fn begin_step(&mut self, _start: &StepStart, _obs: &Observation<'_>) {}
+    fn torques(&self, obs: &Observation<'_>) -> ActuatorTorques {
+        let x = (obs.step_time() - self.s0) / self.width;
+        let mut u = ActuatorTorques::ZERO;
+        u.control.stance_knee = -self.hold;
+        if (0.0..=1.0).contains(&x) {
+            u.control.stance_knee += self.peak * (std::f64::consts::PI * x).sin().powi(2);
+        }
+        u
+    }
+}
+
+/// The first stance-knee unlock of one step under the bump, and the dense steps.
+fn bump_step(bump: &mut StanceKneeBump, graze_forces: bool) -> (Option<f64>, Vec<(f64, f64)>) {
+    let model = ModelParams::default().check(Variant::KneeFree).unwrap();
+    let mut run = WalkProgress::from_initial(&model, FRAC_PI_6, 1.0).unwrap();
+    let options = biped_dynamics::SimOptions {
+        grazing_force_guards: graze_forces,
+        ..Default::default()
+    };
+    let mut walker = Walker::with_options(model, options).unwrap();
+    let mut rec = Recorder::default();
+    let _ = walker.step(&mut run, bump, &mut rec).unwrap();
+    let unlock = rec.events.iter().find_map(|e| match e {
+        SimEvent::KneeUnlock {
+            t,
+            leg: biped_dynamics::Leg::Stance,
+        } => Some(*t),
+        _ => None,
+    });
+    (unlock, rec.dense)
+}
+
+/// Model §4 (event accuracy) for a force guard: a stop torque that dips through zero and
+/// back inside one integrator step unlocks the knee. The force guards are screened on
+/// the step's stage states (`HybridOde::rhs_sampled`); without grazing detection of the
+/// force guards the same dip is stepped over.
+#[test]
+fn a_stop_torque_dip_inside_one_integrator_step_unlocks_the_knee() {
+    let mut bump = StanceKneeBump {
+        hold: 30.0,
+        s0: 0.132,
+        width: 0.012,
+        peak: 200.0,
+    };
+    let (missed, dense) = bump_step(&mut bump, false);
+    assert_eq!(
+        missed, None,
+        "without force-guard grazing the dip is stepped over"
+    );
+    // ... because one integrator step covers the whole bump.
+    assert!(
+        dense
+            .iter()
+            .any(|&(a, b)| a < bump.s0 && b > bump.s0 + bump.width),
+        "{dense:?}"
+    );
+    let (unlock, _) = bump_step(&mut bump, true);
+    let t = unlock.expect("the dip is found");
+    assert!(t > bump.s0 && t < bump.s0 + bump.width, "unlock at {t}");
+}
