@@ -416,3 +416,35 @@ fn knee_unlock_at_zero_stop_torque_does_not_cycle() {
     let out = walker.step(&mut run, &mut ConstantTorques(u), &mut ());
     assert!(out.is_ok(), "{out:?}");
 }
+
+/// The default tolerances give the model's accuracy: a passive knee-free step lands
+/// where a run at rtol 1e-13 does, to 1e-9 in time and in every angle and rate (measured
+/// 5e-11; the default rtol is 1e-10 over about 40 steps and the located events).
+#[test]
+fn default_tolerances_match_a_much_finer_run() {
+    use biped_dynamics::integrate::Tolerances;
+    use biped_dynamics::{Passive, SimOptions, StepOutcome, WalkProgress, Walker};
+    let model = ModelParams::default().check(Variant::KneeFree).unwrap();
+    let step = |options: SimOptions| {
+        let mut run = WalkProgress::from_initial(&model, std::f64::consts::FRAC_PI_6, 1.0).unwrap();
+        let mut walker = Walker::with_options(model.clone(), options).unwrap();
+        match walker.step(&mut run, &mut Passive, &mut ()).unwrap() {
+            StepOutcome::HeelStrike(r) => r,
+            other => panic!("{other:?}"),
+        }
+    };
+    let fine = SimOptions {
+        tolerances: Tolerances {
+            rtol: 1e-13,
+            atol: 1e-15,
+            ..Tolerances::default()
+        },
+        ..SimOptions::default()
+    };
+    let (a, b) = (step(SimOptions::default()), step(fine));
+    assert!((a.t - b.t).abs() < 1e-9, "t {} vs {}", a.t, b.t);
+    for i in 0..4 {
+        assert!((a.state.q[i] - b.state.q[i]).abs() < 1e-9, "q[{i}]");
+        assert!((a.state.qd[i] - b.state.qd[i]).abs() < 1e-9, "qd[{i}]");
+    }
+}
