@@ -1,4 +1,4 @@
-//! Training checkpoints that cannot mix or drop data (format 2).
+//! Training checkpoints that cannot mix or drop data (format 3).
 //!
 //! A checkpoint records everything that defines its run, the [`RunIdentity`]: the
 //! physical parameters and model variant, the whole [`TrainConfig`] (preset, episodes,
@@ -28,8 +28,12 @@ use serde_json::Value;
 use crate::io::{self, IoError};
 use crate::learning::{LearnerSpec, Preset, SeedRun, TrainConfig};
 
-/// The checkpoint format written by this version.
-pub const FORMAT: u32 = 2;
+/// The checkpoint format written by this version. Format 3 is format 2 written by the
+/// simulator whose event states come from the dense output and whose sines come from
+/// `libm` (the same run gives results different at the 1e-10 level, and learning
+/// amplifies that): a format-2 checkpoint resumed here would continue with other
+/// numerics than it started with, so it is refused.
+pub const FORMAT: u32 = 3;
 
 /// Largest checkpoint read for a run of `episodes` episodes: 1 MiB plus 1 KiB per
 /// episode (a compact episode record is about 300 bytes), so `/dev/zero` or a runaway
@@ -120,7 +124,8 @@ pub enum CheckpointError {
     Format {
         /// The file.
         path: PathBuf,
-        /// The format found (1: before parameters were recorded).
+        /// The format found (1: before parameters were recorded; 2: before the
+        /// simulator's numerics of format 3).
         found: u64,
     },
     /// The checksum does not match the content.

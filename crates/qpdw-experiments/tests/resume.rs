@@ -194,6 +194,31 @@ fn a_truncated_or_old_format_checkpoint_is_refused() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A checkpoint of format 2 (the simulator before the dense-output event states) would
+/// resume with other numerics than it started with: refused, before its checksums.
+#[test]
+fn a_checkpoint_of_the_previous_numerics_is_refused() {
+    let (dir, path) = killed_run("format2");
+    let mut value: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    assert_eq!(
+        value["format"],
+        serde_json::json!(qpdw_experiments::checkpoint::FORMAT)
+    );
+    value["format"] = serde_json::json!(2);
+    std::fs::write(&path, serde_json::to_vec(&value).unwrap()).unwrap();
+    let err = resume(&dir, &ModelParams::default(), Preset::Recommended, SEED);
+    assert!(
+        matches!(
+            &err,
+            ExperimentError::Checkpoint(CheckpointError::Format { found: 2, .. })
+        ),
+        "{err}"
+    );
+    assert!(err.to_string().contains("--force"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn an_oversized_checkpoint_is_not_read_to_the_end() {
     let (dir, path) = killed_run("huge");
