@@ -2,6 +2,9 @@
 //! evaluation ≤ 150 ns, one whole uncontrolled knee-free step ≤ 50 µs).
 //!
 //! `cargo bench --bench dynamics -- --warm-up-time 1 --measurement-time 3`
+//!
+//! `trig/*` compares the sines and cosines of one evaluation (four segment angles) from
+//! `libm::sincos`, which the dynamics uses, with the platform's `f64::sin_cos`.
 use std::f64::consts::FRAC_PI_6;
 use std::hint::black_box;
 
@@ -143,5 +146,16 @@ fn steps(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, accelerations, impacts, steps);
+fn trig(c: &mut Criterion) {
+    let mut g = c.benchmark_group("trig");
+    g.bench_function("libm_sincos_4_angles", |b| {
+        b.iter(|| black_box(Q).map(libm::sincos))
+    });
+    g.bench_function("std_sin_cos_4_angles", |b| {
+        b.iter(|| black_box(Q).map(f64::sin_cos))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, accelerations, impacts, steps, trig);
 criterion_main!(benches);

@@ -124,10 +124,9 @@ pub struct Accelerations {
 ///
 /// With `libm::sincos` (the Rust port of musl's, i.e. FreeBSD's fdlibm kernels, error
 /// < 1 ulp) rather than the platform's `f64::sin_cos`: the sines and cosines were a
-/// quarter of an episode's instructions, and glibc's `sincos` costs about 140
-/// instructions a call here against about 95 (callgrind, a million calls on
-/// [−1.5, 1.5]); fdlibm is also the same code on every platform, so results do not
-/// depend on the C library.
+/// quarter of an episode's instructions, and the four angles cost 19 ns against 29 ns
+/// with glibc (`cargo bench --bench dynamics -- trig`); fdlibm is also the same code on
+/// every platform, so results do not depend on the C library.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Trig {
     pub(crate) s: [f64; 4],

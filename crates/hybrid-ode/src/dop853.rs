@@ -346,8 +346,14 @@ fn rk_step_sampled<S: HybridOde<N>, const N: usize>(
     stats: &mut Stats,
     samples: &mut StageSamples,
 ) -> ([f64; N], f64) {
+    // Stage 11 sits at c = 1 off the solution; the screen uses the step's end there
+    // (see `STAGE_ORDER`), so its guards are not asked for.
     let stage = |i: usize, ts: f64, ys: &[f64; N], k: &mut [[f64; N]; 16]| {
-        sys.rhs_sampled(ts, ys, &mut k[i], &mut samples[i]);
+        if i == 11 {
+            sys.rhs(ts, ys, &mut k[i]);
+        } else {
+            sys.rhs_sampled(ts, ys, &mut k[i], &mut samples[i]);
+        }
     };
     rk_step_with(y, t, h, k, tol, stats, sys.error_components(), stage)
 }
@@ -995,7 +1001,8 @@ impl StepControl {
     /// The step size after an accepted step of size `h` with error norm `err`
     /// (PI control, Gustafsson; Hairer's β: damps the step-size oscillation that
     /// otherwise rejects every few steps while a knee swings into its stop). `clipped`
-    /// is the step size proposed before a last step was clipped to `t_end`.
+    /// is the step size proposed before a last step was clipped to `t_end`. An accepted
+    /// step also ends a run of non-finite attempts.
     fn next_step_size(&mut self, err: f64, h: f64, clipped: Option<f64>, h_max: f64) -> f64 {
         self.nonfinite = 0;
         let fac11 = err.powf(EXPO);

@@ -199,14 +199,13 @@ fn a_truncated_or_old_format_checkpoint_is_refused() {
 #[test]
 fn a_checkpoint_of_the_previous_numerics_is_refused() {
     let (dir, path) = killed_run("format2");
-    let mut value: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
-    assert_eq!(
-        value["format"],
-        serde_json::json!(qpdw_experiments::checkpoint::FORMAT)
-    );
-    value["format"] = serde_json::json!(2);
-    std::fs::write(&path, serde_json::to_vec(&value).unwrap()).unwrap();
+    edit(&path, |v| {
+        assert_eq!(
+            v["format"],
+            Value::from(qpdw_experiments::checkpoint::FORMAT)
+        );
+        v["format"] = Value::from(2);
+    });
     let err = resume(&dir, &ModelParams::default(), Preset::Recommended, SEED);
     assert!(
         matches!(
