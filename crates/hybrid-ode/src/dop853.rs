@@ -332,8 +332,8 @@ fn rk_step<S: HybridOde<N>, const N: usize>(
     rk_step_with(y, t, h, k, tol, stats, sys.error_components(), stage)
 }
 
-/// [`rk_step`], also asking the system for its stage-sampled guards at every stage
-/// state (into `samples[i]` for stage `i`, see [`HybridOde::rhs_sampled`]).
+/// [`rk_step`], also asking the system for its stage-sampled guards at the stage states
+/// 1–10 (into `samples[i]` for stage `i`, see [`HybridOde::rhs_sampled`]).
 #[inline]
 #[allow(clippy::too_many_arguments)] // rk_step's arguments plus the sample rows
 fn rk_step_sampled<S: HybridOde<N>, const N: usize>(

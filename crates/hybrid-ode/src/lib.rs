@@ -142,11 +142,12 @@ pub trait HybridOde<const N: usize> {
         self.guards(t, y, out);
     }
 
-    /// Guards (bit `i` for guard `i`) that the system evaluates itself at every stage
-    /// state of a step, as a by-product of the right-hand side, through
-    /// [`HybridOde::rhs_sampled`]. A grazing guard in this mask is screened for dips on
-    /// those stage samples (twelve per step, nodes 0 … 1, the widest gap 0.27 of the
-    /// step) instead of on the Hermite interpolant, so [`HybridOde::grazing_guards`]
+    /// Guards (bit `i` for guard `i`) that the system evaluates itself at the ten
+    /// interior stage states of a step (nodes 0.05 … 0.86), as a by-product of the
+    /// right-hand side, through [`HybridOde::rhs_sampled`]. A grazing guard in this mask
+    /// is screened for dips on those samples and its exact values at the step's ends
+    /// (twelve in all, the widest gap 0.27 of the step) instead of on the Hermite
+    /// interpolant, so [`HybridOde::grazing_guards`]
     /// need not evaluate it. Worth it for guards that cost what the right-hand side
     /// costs (a force that needs the same dynamics solve). Default: none.
     fn stage_sampled_guards(&self) -> u64 {
