@@ -107,6 +107,77 @@ pub fn fixed_point_from_starts(
     })
 }
 
+/// The gait of `map`'s closed loop: its period-1 fixed point, or, past a flip (a
+/// multiplier below −1), the period-2 gait born there (when one is found next to it;
+/// otherwise the flip-unstable period-1 point). `Ok(None)` when there is no gait: no start
+/// walks the warm-up, or Newton does not converge. Every basin, limit-cycle and stability
+/// figure asks this one function, so a period-2 gait gets one period, ρ and basin
+/// everywhere.
+///
+/// # Errors
+/// Other [`AnalysisError`]s (invalid settings, a state off the section).
+pub fn closed_loop_gait(map: &StrideMap) -> Result<Option<FixedPoint>, AnalysisError> {
+    let fp =
+        match fixed_point_from_starts(map, &GuessSettings::default(), &NewtonSettings::default()) {
+            Ok(fp) => fp,
+            Err(AnalysisError::NoGait { .. } | AnalysisError::NoConvergence { .. }) => {
+                return Ok(None);
+            }
+            Err(e) => return Err(e),
+        };
+    if fp.multipliers.first().is_some_and(|m| m.re < -1.0) {
+        return Ok(period_two(map, &fp).or(Some(fp)));
+    }
+    Ok(Some(fp))
+}
+
+/// [`closed_loop_gait`] from a known good guess: the post-impact section state of a walk
+/// of this map's controller that has settled on its gait (e.g. its 50th step). Newton on
+/// P starts there; past a flip, Newton on P² starts there too (a settled walk is on the
+/// period-2 orbit already), before the perturbation search of [`closed_loop_gait`]. It
+/// finds the same gait as [`closed_loop_gait`] (to Newton's tolerance) at a fraction of
+/// the simulated steps: no warm-up walks and, for a period-2 gait, no 200-step settling.
+///
+/// # Errors
+/// As [`closed_loop_gait`].
+pub fn gait_from_guess(
+    map: &StrideMap,
+    guess: &section::SectionState,
+) -> Result<Option<FixedPoint>, AnalysisError> {
+    let newton = NewtonSettings::default();
+    let fp = match find_fixed_point(map, guess, 1, &newton) {
+        Ok(fp) => fp,
+        Err(
+            AnalysisError::NoConvergence { .. }
+            | AnalysisError::StepFailed { .. }
+            | AnalysisError::OffSection { .. },
+        ) => return Ok(find_fixed_point(map, guess, 2, &newton).ok()),
+        Err(e) => return Err(e),
+    };
+    if fp.multipliers.first().is_some_and(|m| m.re < -1.0) {
+        let two = find_fixed_point(map, guess, 2, &newton).ok();
+        return Ok(two.or_else(|| period_two(map, &fp)).or(Some(fp)));
+    }
+    Ok(Some(fp))
+}
+
+/// Steps iterated from next to a flip-unstable point before Newton on P² starts: enough
+/// for the perturbation along the −1 direction to grow onto the period-2 orbit.
+const FLIP_SETTLE_STEPS: usize = 200;
+
+/// The period-2 gait next to a flip-unstable period-1 point: iterate the map from a
+/// slightly perturbed x* (the perturbation grows along the −1 direction) and solve
+/// P²(x) = x from there. `None` if the iteration or Newton fails.
+fn period_two(map: &StrideMap, fp: &FixedPoint) -> Option<FixedPoint> {
+    let mut x = fp.x();
+    x[0] += 1e-3;
+    let (orbit, err) = map.orbit(&x, FLIP_SETTLE_STEPS);
+    if err.is_some() {
+        return None;
+    }
+    find_fixed_point(map, orbit.last()?, 2, &NewtonSettings::default()).ok()
+}
+
 /// The passive knee-locked limit cycle of the model walker (stage 1) at `model`'s
 /// parameters (the model is re-validated knee-locked), with the default guess starts.
 pub fn passive_limit_cycle(model: &Model) -> Result<FixedPoint, AnalysisError> {

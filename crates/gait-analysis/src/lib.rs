@@ -38,7 +38,7 @@ pub mod references;
 pub mod section;
 
 pub use basin::{Basin, BasinCell, BasinOutcome, BasinSettings, GridAxis, basin};
-pub use card::{closed_loop_fixed_point, passive_limit_cycle};
+pub use card::{closed_loop_fixed_point, closed_loop_gait, gait_from_guess, passive_limit_cycle};
 pub use continuation::{
     BruteForceColumn, BruteForceSettings, ContinuationResult, ContinuationSettings, Parameter,
     brute_force, continuation,
@@ -47,5 +47,5 @@ pub use error::AnalysisError;
 pub use fixed_point::{
     FixedPoint, JacobianSettings, Multiplier, NewtonSettings, Stability, find_fixed_point,
 };
-pub use map::{Control, StrideMap};
+pub use map::{Control, StepCounter, StrideMap};
 pub use section::SectionState;

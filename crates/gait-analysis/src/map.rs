@@ -12,6 +12,9 @@ use biped_dynamics::{
     Actuation, Model, Passive, SimOptions, StepOutcome, StepRecord, Variant, WalkProgress, Walker,
 };
 use qpdw_control::{ControlVector, IntermittentController};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use serde::{Deserialize, Serialize};
 
 use crate::error::AnalysisError;
@@ -63,12 +66,44 @@ pub struct MapStep {
     pub record: StepRecord,
 }
 
+/// Counts the walker steps simulated through a [`StrideMap`] (one per [`StrideMap::step_run`]
+/// call: a heel strike or a failure), so that a learner's model-based evaluations can be
+/// charged for the simulation they spend. Clones share one count, and the count is atomic:
+/// the Jacobian's parallel images all count.
+#[derive(Clone, Debug, Default)]
+pub struct StepCounter(Arc<AtomicU64>);
+
+impl StepCounter {
+    /// A counter at 0.
+    pub fn new() -> StepCounter {
+        StepCounter::default()
+    }
+
+    /// Steps counted so far.
+    pub fn get(&self) -> u64 {
+        self.0.load(Ordering::Relaxed)
+    }
+
+    fn add_one(&self) {
+        self.0.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
 /// The step-to-step map of one model under one torque law.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct StrideMap {
     model: Model,
     control: Control,
     options: SimOptions,
+    /// Optional count of the steps simulated (not part of the map's identity).
+    counter: Option<StepCounter>,
+}
+
+impl PartialEq for StrideMap {
+    /// Two maps are equal when they compute the same function (the counter is ignored).
+    fn eq(&self, other: &StrideMap) -> bool {
+        self.model == other.model && self.control == other.control && self.options == other.options
+    }
 }
 
 impl StrideMap {
@@ -78,7 +113,15 @@ impl StrideMap {
             model,
             control,
             options: analysis_options(),
+            counter: None,
         }
+    }
+
+    /// The same map, counting every step it simulates into `counter`.
+    #[must_use]
+    pub fn counting(mut self, counter: StepCounter) -> StrideMap {
+        self.counter = Some(counter);
+        self
     }
 
     /// The map with explicit simulator options (validated).
@@ -92,6 +135,7 @@ impl StrideMap {
             model,
             control,
             options,
+            counter: None,
         })
     }
 
@@ -134,6 +178,9 @@ impl StrideMap {
         run: &mut WalkProgress,
         act: &mut dyn Actuation,
     ) -> Result<StepOutcome, AnalysisError> {
+        if let Some(c) = &self.counter {
+            c.add_one();
+        }
         Ok(walker.step(run, &mut &mut *act, &mut ())?)
     }
 

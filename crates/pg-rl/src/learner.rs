@@ -68,6 +68,18 @@ pub struct ActorCritic<const N: usize> {
     episode_start_steps: u64,
     /// EMA of episode lengths, for [`SigmaSchedule::Adaptive`].
     length_average: f64,
+    /// Set by [`settle`](Self::settle): exploration fixed (σ, α_p multiplier).
+    settled: Option<Settled<N>>,
+}
+
+/// Exploration once a learner has settled ([`ActorCritic::settle`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Settled<const N: usize> {
+    /// The fixed σ (the σ schedule no longer acts).
+    #[serde(with = "arr")]
+    pub sigma: [f64; N],
+    /// Multiplier of α_p in eq. (5).
+    pub rate: f64,
 }
 
 impl<const N: usize> ActorCritic<N> {
@@ -85,6 +97,7 @@ impl<const N: usize> ActorCritic<N> {
             steps: 0,
             episode_start_steps: 0,
             length_average: 0.0,
+            settled: None,
         }
     }
 
@@ -190,6 +203,29 @@ impl<const N: usize> ActorCritic<N> {
         self.critic = critic;
         self.trace = [0.0; N];
         self.length_average = 0.0;
+        self.settled = None;
+    }
+
+    /// Settles exploration once the learner has found what it was looking for (e.g. a
+    /// controller that walks): σ is fixed at `sigma` from now on (the σ schedule no
+    /// longer acts) and α_p is multiplied by `rate`, so that τ̄ stops drifting and the
+    /// stochastic policy stays near its mean. [`restart`](Self::restart) undoes it.
+    ///
+    /// # Errors
+    /// [`ConfigError`] for an invalid σ (each component positive and finite) or a `rate`
+    /// outside [0, 1]; nothing changes then.
+    pub fn settle(&mut self, sigma: [f64; N], rate: f64) -> Result<(), ConfigError> {
+        check_settled(&Settled { sigma, rate })?;
+        self.policy.set_sigma(sigma)?;
+        self.settled = Some(Settled { sigma, rate });
+        Ok(())
+    }
+
+    /// The settled exploration, if [`settle`](Self::settle) was called (and no restart
+    /// since).
+    #[must_use]
+    pub fn settled(&self) -> Option<&Settled<N>> {
+        self.settled.as_ref()
     }
 
     /// Starts an episode: D ← 0.
@@ -209,6 +245,10 @@ impl<const N: usize> ActorCritic<N> {
     pub fn end_episode(&mut self) {
         self.episodes += 1;
         let length = (self.steps - self.episode_start_steps.min(self.steps)) as f64;
+        if self.settled.is_some() {
+            self.episode_start_steps = self.steps;
+            return;
+        }
         match &self.config.sigma_schedule {
             SigmaSchedule::Constant => {}
             SigmaSchedule::Geometric { factor, floor } => {
@@ -294,7 +334,8 @@ impl<const N: usize> ActorCritic<N> {
             finite("trace", trace[i])?;
         }
         // (5)
-        let g = cfg.alpha_p * delta;
+        let rate = self.settled.map_or(1.0, |s| s.rate);
+        let g = cfg.alpha_p * rate * delta;
         let mut mean = self.policy.mean;
         for i in 0..N {
             let mut k = cfg.lr_scale[i];
@@ -369,6 +410,8 @@ struct LearnerState<const N: usize> {
     episode_start_steps: u64,
     #[serde(default)]
     length_average: f64,
+    #[serde(default)]
+    settled: Option<Settled<N>>,
 }
 
 impl<const N: usize> From<ActorCritic<N>> for LearnerState<N> {
@@ -385,6 +428,7 @@ impl<const N: usize> From<ActorCritic<N>> for LearnerState<N> {
             steps: l.steps,
             episode_start_steps: l.episode_start_steps,
             length_average: l.length_average,
+            settled: l.settled,
         }
     }
 }
@@ -420,6 +464,9 @@ impl<const N: usize> TryFrom<LearnerState<N>> for ActorCritic<N> {
         }
         policy.mean = s.mean;
         policy.set_sigma(s.sigma)?;
+        if let Some(settled) = &s.settled {
+            check_settled(settled)?;
+        }
         if s.values.len() != critic.values.len() {
             return Err(ConfigError::BadCount {
                 field: "values".to_owned(),
@@ -448,6 +495,19 @@ impl<const N: usize> TryFrom<LearnerState<N>> for ActorCritic<N> {
                     expected: "finite",
                 });
             },
+            settled: s.settled,
         })
     }
+}
+
+fn check_settled<const N: usize>(s: &Settled<N>) -> Result<(), ConfigError> {
+    crate::policy::check_sigma(&s.sigma, "settled.sigma")?;
+    if !(0.0..=1.0).contains(&s.rate) {
+        return Err(ConfigError::OutOfRange {
+            field: "settled.rate".to_owned(),
+            value: s.rate,
+            expected: "in [0, 1]",
+        });
+    }
+    Ok(())
 }

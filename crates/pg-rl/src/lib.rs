@@ -97,6 +97,6 @@ pub use critic::{Axis, Discretizer, TabularCritic};
 pub use env::{Environment, StateVector, Status, Step};
 pub use episode::{EpisodeEnd, EpisodeOptions, EpisodeRecord, LearningStep, Observer};
 pub use error::{ConfigError, EpisodeError, LearnError, PersistError, PolicyError, StateError};
-pub use learner::{ActorCritic, FORMAT_VERSION, Transition, Update};
+pub use learner::{ActorCritic, FORMAT_VERSION, Settled, Transition, Update};
 pub use policy::{Bounds, GaussianPolicy, PolicyConfig, Score};
-pub use selection::{Candidate, RestartPoint, SelectionConfig, Selector};
+pub use selection::{Candidate, RestartPoint, SelectionConfig, Selector, TrustRegion};

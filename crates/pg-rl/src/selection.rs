@@ -185,3 +185,136 @@ impl<const N: usize> Selector<N> {
         self.restarts
     }
 }
+
+/// Steers the policy by what the evaluations find: once the best evaluated controller
+/// scores at least [`threshold`](Self::threshold) (e.g. "walks the step cap"), every
+/// evaluation projects τ̄ into the box `best ± radius` and the learner settles
+/// ([`ActorCritic::settle`](crate::ActorCritic::settle)): σ and α_p drop to their settled
+/// values. The online updates go on inside the box, so τ̄ keeps learning, but it can no
+/// longer drift away from the gait the evaluations found (the reward of eq. 8 does not see
+/// stability: left alone, τ̄ drifts towards longer, less stable strides).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrustRegion<const N: usize> {
+    /// Best score at and above which the region acts.
+    pub threshold: f64,
+    /// Half-widths of the box around the best τ̄ (each ≥ 0 and finite).
+    #[serde(with = "arr")]
+    pub radius: [f64; N],
+    /// σ once settled (each positive and finite).
+    #[serde(with = "arr")]
+    pub sigma: [f64; N],
+    /// α_p multiplier once settled, in [0, 1].
+    pub rate: f64,
+    /// Guarded update: after an evaluation that did not improve on the best, τ̄ moves
+    /// this fraction of the way back to the best τ̄ (0: not at all, 1: all the way; in
+    /// [0, 1]). An update of τ̄ that made the evaluated controller worse is thereby
+    /// undone in part, as a line search rejects a step that does not improve.
+    #[serde(default)]
+    pub pull: f64,
+    /// A second, lower threshold that applies from this many completed episodes on (so a
+    /// learner that has not found a controller as good as `threshold` settles on a
+    /// lesser one in time): `(episodes, threshold)`.
+    #[serde(default)]
+    pub deadline: Option<(u64, f64)>,
+    /// Annealing: at every evaluation after the one that settled the learner, its α_p
+    /// multiplier is multiplied by this factor (in (0, 1]; 1: constant), so that τ̄
+    /// converges (the step sizes of a stochastic approximation must go to zero for its
+    /// iterate to settle).
+    #[serde(default = "one")]
+    pub rate_decay: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl<const N: usize> TrustRegion<N> {
+    /// Validates the fields.
+    ///
+    /// # Errors
+    /// [`ConfigError::OutOfRange`] naming the first invalid field.
+    pub fn check(&self) -> Result<(), ConfigError> {
+        let bad = |field: String, value: f64, expected: &'static str| ConfigError::OutOfRange {
+            field,
+            value,
+            expected,
+        };
+        if !self.threshold.is_finite() {
+            return Err(bad(
+                "trust_region.threshold".into(),
+                self.threshold,
+                "finite",
+            ));
+        }
+        for (i, &r) in self.radius.iter().enumerate() {
+            if !(r.is_finite() && r >= 0.0) {
+                return Err(bad(
+                    format!("trust_region.radius[{i}]"),
+                    r,
+                    "non-negative and finite",
+                ));
+            }
+        }
+        crate::policy::check_sigma(&self.sigma, "trust_region.sigma")?;
+        if !(0.0..=1.0).contains(&self.rate) {
+            return Err(bad("trust_region.rate".into(), self.rate, "in [0, 1]"));
+        }
+        if !(0.0..=1.0).contains(&self.pull) {
+            return Err(bad("trust_region.pull".into(), self.pull, "in [0, 1]"));
+        }
+        if !(self.rate_decay > 0.0 && self.rate_decay <= 1.0) {
+            return Err(bad(
+                "trust_region.rate_decay".into(),
+                self.rate_decay,
+                "in (0, 1]",
+            ));
+        }
+        if let Some((_, t)) = self.deadline
+            && !(t.is_finite() && t <= self.threshold)
+        {
+            return Err(bad(
+                "trust_region.deadline".into(),
+                t,
+                "finite and at most the threshold",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Applies the region to `learner` given the best candidate so far and whether the
+    /// latest evaluation improved on it: pulls τ̄ back towards the best (after no
+    /// improvement), projects it into the box and settles the learner, if the best reaches
+    /// the threshold. Returns whether it acted.
+    ///
+    /// # Errors
+    /// As [`check`](Self::check), and as
+    /// [`ActorCritic::settle`](crate::ActorCritic::settle).
+    pub fn apply(
+        &self,
+        learner: &mut crate::ActorCritic<N>,
+        best: Option<&Candidate<N>>,
+        improved: bool,
+        episodes: u64,
+    ) -> Result<bool, ConfigError> {
+        self.check()?;
+        let threshold = match self.deadline {
+            Some((from, t)) if episodes >= from => t,
+            _ => self.threshold,
+        };
+        let Some(best) = best.filter(|b| b.score >= threshold) else {
+            return Ok(false);
+        };
+        let keep = if improved { 1.0 } else { 1.0 - self.pull };
+        let mut mean = learner.mean_action();
+        for ((m, &b), &r) in mean.iter_mut().zip(&best.mean).zip(&self.radius) {
+            *m = b + (keep * (*m - b)).clamp(-r, r);
+        }
+        learner.set_mean(mean)?;
+        let rate = learner
+            .settled()
+            .map_or(self.rate, |s| s.rate * self.rate_decay);
+        learner.settle(self.sigma, rate)?;
+        Ok(true)
+    }
+}

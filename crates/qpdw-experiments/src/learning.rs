@@ -8,12 +8,14 @@
 use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Model, ModelParams, Variant};
+use gait_analysis::StepCounter;
 use pg_rl::{
     ActorCritic, Bounds, Candidate, LearnerConfig, RestartPoint, Score, SelectionConfig, Selector,
-    SigmaSchedule,
+    SigmaSchedule, TrustRegion,
 };
 use qpdw_control::{
-    ControlVector, DisturbanceSchedule, WalkerEnv, WalkerEnvConfig, WalkingEpisode, walk,
+    ControlVector, DisturbanceSchedule, WalkOutcome, WalkSummary, WalkerEnv, WalkerEnvConfig,
+    WalkingEpisode, walk,
 };
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -184,6 +186,7 @@ impl Preset {
                 Preset::Stable => EvaluationConfig::stable(),
                 _ => EvaluationConfig::default(),
             },
+            trust_region: None,
         }
     }
 }
@@ -203,6 +206,10 @@ pub struct LearnerSpec {
     /// selected τ̄ is polished after training (only used with `selection`).
     #[serde(default)]
     pub evaluation: EvaluationConfig,
+    /// Steering of τ̄ by the evaluations ([`TrustRegion`]; only used with `selection`):
+    /// `None` leaves the learner alone.
+    #[serde(default)]
+    pub trust_region: Option<TrustRegion<4>>,
 }
 
 /// The weights of [`score_controller`] and the optional model-based polish of the selected
@@ -226,6 +233,9 @@ pub struct EvaluationConfig {
     /// 4 is the card's Table-3 test that the final judgement uses); the pushed walk
     /// ends 10 steps after the last one.
     pub push_count: usize,
+    /// Score weight of a small deviation after the pushes
+    /// ([`walks::recovery_deviation`], a continuous measure of recovery; 0: not scored).
+    pub deviation_weight: f64,
 }
 
 impl Default for EvaluationConfig {
@@ -238,6 +248,7 @@ impl Default for EvaluationConfig {
             saturating_radius: SATURATING_RADIUS,
             polish_iterations: 0,
             push_count: EVALUATION_PUSHES.len(),
+            deviation_weight: 0.0,
         }
     }
 }
@@ -254,6 +265,7 @@ impl EvaluationConfig {
             saturating_radius: 0.0,
             polish_iterations: 0,
             push_count: 4,
+            deviation_weight: 0.0,
         }
     }
 
@@ -264,6 +276,7 @@ impl EvaluationConfig {
             ("evaluation.pushed_weight", self.pushed_weight),
             ("evaluation.recovery_weight", self.recovery_weight),
             ("evaluation.radius_weight", self.radius_weight),
+            ("evaluation.deviation_weight", self.deviation_weight),
         ];
         for (field, w) in weights {
             if !(w.is_finite() && w >= 0.0) {
@@ -371,6 +384,43 @@ pub struct SeedRun {
     /// ([`EvaluationConfig::polish_iterations`]; `returned` is then the polished one).
     #[serde(default)]
     pub unpolished: Option<[f64; 4]>,
+    /// Every walker step simulated for this seed, by purpose.
+    #[serde(default)]
+    pub simulated_steps: SimulatedSteps,
+}
+
+/// Walker steps simulated by a training run (one per heel strike, plus the step that
+/// ends in a failure), split by purpose, so that learners are compared on the simulation
+/// they spend and not only on episodes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SimulatedSteps {
+    /// Steps of the learning episodes.
+    pub learning: u64,
+    /// Steps of the deterministic evaluations: undisturbed and pushed walks, fixed-point
+    /// searches and finite-difference Jacobians.
+    pub evaluation: u64,
+}
+
+impl SimulatedSteps {
+    /// All steps.
+    pub fn total(&self) -> u64 {
+        self.learning + self.evaluation
+    }
+
+    /// The evaluations' share of all steps (0 when nothing was simulated).
+    pub fn evaluation_share(&self) -> f64 {
+        let total = self.total();
+        if total == 0 {
+            0.0
+        } else {
+            self.evaluation as f64 / total as f64
+        }
+    }
+}
+
+/// Walker steps a walk simulated: its heel strikes, plus the step that failed.
+pub fn steps_simulated(summary: &WalkSummary) -> u64 {
+    summary.steps_walked as u64 + u64::from(matches!(summary.outcome, WalkOutcome::Failed(_)))
 }
 
 impl SeedRun {
@@ -466,6 +516,7 @@ struct TrainingState {
     selector: Option<Selector<4>>,
     failures_before: usize,
     evaluation: EvaluationConfig,
+    trust_region: Option<TrustRegion<4>>,
 }
 
 impl TrainingState {
@@ -502,6 +553,7 @@ impl TrainingState {
                     evaluations: Vec::new(),
                     restarts: 0,
                     unpolished: None,
+                    simulated_steps: SimulatedSteps::default(),
                 },
                 fresh_selector()?,
             ),
@@ -514,6 +566,7 @@ impl TrainingState {
             run,
             selector,
             evaluation: spec.evaluation,
+            trust_region: spec.trust_region,
         })
     }
 
@@ -521,6 +574,7 @@ impl TrainingState {
     fn episode(&mut self, model: &Model, config: &TrainConfig) -> Result<(), ExperimentError> {
         let index = self.run.episodes.len();
         let stat = run_one_episode(&mut self.learner, &mut self.env, index)?;
+        self.run.simulated_steps.learning += stat.steps as u64 + u64::from(stat.failed);
         self.run.episodes.push(stat);
         self.run.numerical_failures = self.failures_before + self.env.numerical_failures();
         let done = self.run.episodes.len() as u64;
@@ -532,12 +586,22 @@ impl TrainingState {
             let mut score =
                 score_controller_with(model, &config.env, &self.evaluation, mean, best)?;
             score.episode = done as usize;
-            sel.offer(Candidate {
+            self.run.simulated_steps.evaluation += score.simulated_steps;
+            let improved = sel.offer(Candidate {
                 episode: done,
                 mean,
                 score: score.score,
             });
             self.run.evaluations.push(score);
+            if let Some(region) = &self.trust_region {
+                region
+                    .apply(&mut self.learner, sel.best(), improved, done)
+                    .map_err(learner_err)?;
+                // τ̄ after the episode is the mean after the whole end-of-episode update.
+                if let Some(last) = self.run.episodes.last_mut() {
+                    last.mean = self.learner.mean_action();
+                }
+            }
             if let Some(from) = sel.should_restart(done) {
                 self.learner.restart();
                 if let Some(mean) = from {
@@ -599,7 +663,20 @@ pub struct ControllerScore {
     /// constants below). The three weights sum to less than 1, so walking one step further
     /// always outranks them.
     pub score: f64,
+    /// Walker steps this evaluation simulated (walks, fixed-point search, Jacobians).
+    #[serde(default)]
+    pub simulated_steps: u64,
+    /// Mean over the pushes of [`walks::recovery_deviation`] \[rad\] (only when the
+    /// pushed walk was run and the score weighs it; a push the walk does not survive
+    /// counts [`DEVIATION_CAP`]).
+    #[serde(default)]
+    pub recovery_deviation: Option<f64>,
 }
+
+/// Recovery deviation of a push the pushed walk does not survive \[rad\].
+pub const DEVIATION_CAP: f64 = 1.0;
+/// Deviation at which the deviation term of the score is half its weight \[rad\].
+pub const DEVIATION_SCALE: f64 = 0.05;
 
 /// Pushes of the default evaluation's disturbed walk (the card's push, §7, on these
 /// steps; the stable preset uses four, [`EvaluationConfig::stable`]).
@@ -664,6 +741,8 @@ pub fn score_controller_with(
         recovery_cost: None,
         spectral_radius: None,
         score: steps as f64,
+        simulated_steps: steps_simulated(&steady),
+        recovery_deviation: None,
     };
     if steps < EVALUATION_CAP {
         return Ok(score);
@@ -671,6 +750,8 @@ pub fn score_controller_with(
     let pushed = branch
         .with_disturbances(DisturbanceSchedule::on_steps(pushes.iter().copied()))?
         .walk(tau, pushed_cap)?;
+    // The branch shares the undisturbed walk's first steps (counted above).
+    score.simulated_steps += steps_simulated(&pushed) - pushes[0] as u64;
     let attractor: Vec<f64> = steady
         .steps
         .iter()
@@ -689,18 +770,61 @@ pub fn score_controller_with(
     let cost = costs.iter().sum::<f64>() / costs.len() as f64;
     score.pushed_steps = Some(pushed.steps_walked);
     score.recovery_cost = Some(cost);
+    if weights.deviation_weight > 0.0 {
+        let deviation = mean_deviation(&pushed.steps, &pushes, pushed_cap, &attractor);
+        score.recovery_deviation = Some(deviation);
+        score.score += weights.deviation_weight * DEVIATION_SCALE / (DEVIATION_SCALE + deviation);
+    }
     score.score += weights.pushed_weight * pushed.steps_walked as f64 / pushed_cap as f64
         + weights.recovery_weight * (RECOVERY_CAP - cost) / (RECOVERY_CAP - 1.0);
-    if best.is_some_and(|b| score.score + weights.radius_weight <= b) {
+    // The spectral radius (a Newton solve: the expensive part) only when it can count.
+    if weights.radius_weight == 0.0
+        || best.is_some_and(|b| score.score + weights.radius_weight <= b)
+    {
         return Ok(score);
     }
-    let rho = crate::stability::gait_of(model, mean)?.map(|g| g.spectral_radius);
+    // Newton starts from the undisturbed walk's last heel strike: it has settled on the
+    // gait, so no warm-up walks are needed.
+    let counter = StepCounter::new();
+    let map =
+        gait_analysis::StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(tau))
+            .counting(counter.clone());
+    let guess = gait_analysis::section::encode(model, &undisturbed.run().state)
+        .map_err(crate::analysis::analysis_error)?;
+    let rho = gait_analysis::gait_from_guess(&map, &guess)
+        .map_err(crate::analysis::analysis_error)?
+        .map(|g| g.spectral_radius);
+    score.simulated_steps += counter.get();
     score.spectral_radius = rho;
     score.score += weights.radius_weight
         * rho.map_or(0.0, |r| {
             ((1.0 - r) / (1.0 - weights.saturating_radius)).clamp(0.0, 1.0)
         });
     Ok(score)
+}
+
+/// Mean over `pushes` of the recovery deviation, [`DEVIATION_CAP`] for a push whose
+/// window (to the next push, or to `cap`) the walk does not complete.
+fn mean_deviation(
+    steps: &[qpdw_control::StepPoint],
+    pushes: &[usize],
+    cap: usize,
+    attractor: &[f64],
+) -> f64 {
+    let walked = steps.last().map_or(0, |p| p.n);
+    let per: Vec<f64> = pushes
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| {
+            let next = pushes.get(i + 1).copied().unwrap_or(cap);
+            if walked < next {
+                return DEVIATION_CAP;
+            }
+            walks::recovery_deviation(steps, k, next, attractor)
+                .map_or(DEVIATION_CAP, |d| d.min(DEVIATION_CAP))
+        })
+        .collect();
+    per.iter().sum::<f64>() / per.len().max(1) as f64
 }
 
 fn run_one_episode(

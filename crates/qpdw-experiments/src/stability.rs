@@ -8,7 +8,7 @@
 
 use biped_dynamics::{Model, ModelParams, Variant};
 use gait_analysis::basin::GridAxis;
-use gait_analysis::{AnalysisError, BasinSettings, FixedPoint, StrideMap};
+use gait_analysis::{BasinSettings, FixedPoint, StepCounter, StrideMap};
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -19,43 +19,26 @@ use crate::{ExperimentError, stats, walks};
 /// The card's pushed steps (§7; Table 3).
 pub const PUSH_STEPS: [usize; 4] = [10, 20, 30, 40];
 
-/// The gait of a fixed τ: the period-1 fixed point of the step-to-step map, or, past a
-/// flip (a multiplier below −1), the period-2 gait born there. `None` if there is no gait
-/// (the walker falls from every guess start, or Newton does not converge).
+/// The gait of a fixed τ ([`gait_analysis::closed_loop_gait`]: period 1, or 2 past a
+/// flip). `None` if there is no gait (the walker falls from every guess start, or Newton
+/// does not converge).
 pub fn gait_of(model: &Model, tau: [f64; 4]) -> Result<Option<FixedPoint>, ExperimentError> {
-    let tau = ControlVector::from_array(tau)?;
-    let fp = match gait_analysis::closed_loop_fixed_point(model, tau) {
-        Ok(fp) => fp,
-        Err(AnalysisError::NoGait { .. } | AnalysisError::NoConvergence { .. }) => {
-            return Ok(None);
-        }
-        Err(e) => return Err(crate::analysis::analysis_error(e)),
-    };
-    if fp.multipliers.first().is_some_and(|m| m.re < -1.0) {
-        return Ok(period_two(model, tau, &fp).or(Some(fp)));
-    }
-    Ok(Some(fp))
+    gait_counted(model, tau, None)
 }
 
-/// The period-2 gait next to a flip-unstable period-1 point: iterate the map from a
-/// slightly perturbed x* (the perturbation grows along the −1 direction) and solve
-/// P²(x) = x from there. `None` if the iteration or Newton fails.
-fn period_two(model: &Model, tau: ControlVector, fp: &FixedPoint) -> Option<FixedPoint> {
-    let control = gait_analysis::Control::intermittent(tau.to_array()).ok()?;
-    let map = StrideMap::new(model.clone(), control);
-    let mut x = fp.x();
-    x[0] += 1e-3;
-    let (orbit, err) = map.orbit(&x, 200);
-    if err.is_some() {
-        return None;
+/// [`gait_of`], counting the steps it simulates into `counter` (a learner's evaluation
+/// budget).
+pub fn gait_counted(
+    model: &Model,
+    tau: [f64; 4],
+    counter: Option<&StepCounter>,
+) -> Result<Option<FixedPoint>, ExperimentError> {
+    let tau = ControlVector::from_array(tau)?;
+    let mut map = StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(tau));
+    if let Some(c) = counter {
+        map = map.counting(c.clone());
     }
-    gait_analysis::find_fixed_point(
-        &map,
-        orbit.last()?,
-        2,
-        &gait_analysis::NewtonSettings::default(),
-    )
-    .ok()
+    gait_analysis::closed_loop_gait(&map).map_err(crate::analysis::analysis_error)
 }
 
 /// How a returned controller does.

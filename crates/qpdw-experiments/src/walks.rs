@@ -331,6 +331,34 @@ pub fn recovery_steps(
         .map(|p| p.n - k)
 }
 
+/// How far θ_n strays after a push during step k: Σ over the steps k < n ≤ `next_push` of
+/// the distance of θ_n to the nearest value of the `attractor` \[rad\]. A continuous
+/// measure of recovery (a fast, small recovery sums little), where [`recovery_steps`]
+/// counts whole steps. `None` if the attractor is empty.
+pub fn recovery_deviation(
+    steps: &[StepPoint],
+    k: usize,
+    next_push: usize,
+    attractor: &[f64],
+) -> Option<f64> {
+    let distance = |theta: f64| {
+        attractor
+            .iter()
+            .map(|a| (theta - a).abs())
+            .fold(f64::INFINITY, f64::min)
+    };
+    if attractor.is_empty() {
+        return None;
+    }
+    Some(
+        steps
+            .iter()
+            .filter(|p| p.n > k && p.n <= next_push)
+            .map(|p| distance(p.theta))
+            .sum(),
+    )
+}
+
 /// Spread max − min of the steady-state θ_n (≈ 0 for a period-1 gait; the gap between
 /// the two branches of a period-2 gait).
 pub fn steady_spread(steps: &[StepPoint]) -> Option<f64> {
