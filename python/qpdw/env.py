@@ -68,7 +68,9 @@ class KneeWalkerEnv(gym.Env):
     - **observation**: (θ_n, ω_n) right after heel strike n; with ``full_obs=True`` also
       the segment angles q₀…q₃ and rates q̇₀…q̇₃ (stance shank, stance thigh, swing thigh,
       swing shank).
-    - **reward**: eq. (8), r_n = θ_{n+1}·exp(−(θ_{n+1} − θ_n)²); 0 on a failure.
+    - **reward**: eq. (8), r_n = θ_{n+1}·exp(−κ(θ_{n+1} − θ_n)²) with the regularity
+      weight κ = ``regularity`` (default 1, the paper's); 0 on a failure. The transition
+      is the Rust learner's own (``qpdw_control::TransitionRules``).
     - **terminated** on any failure (fall, stance lift-off, ..., or a numerical
       breakdown), **truncated** at heel strike ``max_steps`` (default 20, the paper's).
     - **info**: ``outcome`` (``walking``, ``max_steps``, the failure's name, or ``reset``),
@@ -99,12 +101,13 @@ class KneeWalkerEnv(gym.Env):
         tau_high=None,
         full_obs: bool = False,
         init_noise=(0.0, 0.0),
+        regularity: float = 1.0,
         render_mode: str | None = None,
     ) -> None:
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"invalid `render_mode` = {render_mode!r}: expected None or 'rgb_array'")
         self.render_mode = render_mode
-        self._core = _qpdw.WalkerCore(params, variant, max_steps, tau_high, full_obs)
+        self._core = _qpdw.WalkerCore(params, variant, max_steps, tau_high, full_obs, float(regularity))
         self.action_space = action_space(self._core.tau_high)
         self.observation_space = observation_space(full_obs)
         self.theta0 = float(theta)

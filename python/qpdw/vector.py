@@ -46,6 +46,7 @@ class KneeWalkerVectorEnv(VectorEnv):
         tau_high=None,
         full_obs: bool = False,
         init_noise=(0.0, 0.0),
+        regularity: float = 1.0,
         num_threads: int | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
@@ -53,7 +54,9 @@ class KneeWalkerVectorEnv(VectorEnv):
         if render_mode is not None:
             raise ValueError(f"invalid `render_mode` = {render_mode!r}: this environment does not render")
         self.render_mode = None
-        self._core = _qpdw.VectorCore(num_envs, params, variant, max_steps, tau_high, full_obs, num_threads)
+        self._core = _qpdw.VectorCore(
+            num_envs, params, variant, max_steps, tau_high, full_obs, num_threads, float(regularity)
+        )
         self.num_envs = self._core.num_envs
         self.autoreset_mode = AutoresetMode(autoreset_mode)
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}

@@ -48,6 +48,20 @@ def test_reward_is_eq8_and_info_accumulates():
         distance, w_act, t = info["distance"], info["w_act"], info["t"]
 
 
+@pytest.mark.parametrize("kappa", [0.0, 4.0])
+def test_reward_has_the_learners_regularity_weight(kappa):
+    env, paper = qpdw.KneeWalkerEnv(regularity=kappa), qpdw.KneeWalkerEnv()
+    obs, _ = env.reset()
+    paper.reset()
+    for _ in range(4):
+        theta = obs[0]
+        obs, reward, *_ = env.step(WALK)
+        _, paper_reward, *_ = paper.step(WALK)
+        # r_n = θ_{n+1} exp(−κ(θ_{n+1} − θ_n)²); the walk itself does not depend on κ.
+        assert reward == pytest.approx(obs[0] * math.exp(-kappa * (obs[0] - theta) ** 2), rel=1e-14)
+        assert reward != paper_reward
+
+
 def test_truncated_at_the_step_cap():
     env = qpdw.KneeWalkerEnv(max_steps=4)
     env.reset()

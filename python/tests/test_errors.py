@@ -81,6 +81,8 @@ def test_bad_params_raise_value_error_naming_the_field(params, match):
         ({"init_noise": (-0.1, 0.0)}, "init_noise"),
         ({"init_noise": 3}, "init_noise"),
         ({"render_mode": "human"}, "render_mode"),
+        ({"regularity": -1.0}, "regularity"),
+        ({"regularity": float("nan")}, "regularity"),
     ],
 )
 def test_bad_constructor_arguments(kwargs, match):

@@ -141,6 +141,17 @@ pub enum SimError {
 }
 
 impl SimError {
+    /// Whether this is a numerical breakdown of a valid run (the integrator gave up,
+    /// impact chattering, a singular impact map) rather than an invalid input (a bad
+    /// state or option). Environments end an episode as a failure on a breakdown and
+    /// report an invalid input as an error.
+    pub fn is_numerical(&self) -> bool {
+        !matches!(
+            self,
+            SimError::InvalidState { .. } | SimError::InvalidOption { .. }
+        )
+    }
+
     /// Short machine-readable name of the reason (used in JSON outcomes).
     pub fn reason_name(&self) -> &'static str {
         match self {

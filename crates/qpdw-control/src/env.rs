@@ -1,13 +1,17 @@
 //! The walking episode as a [`pg_rl::Environment`]: state s_n = (θ_n, ω_n), action τ,
 //! reward of eq. (8) (model §8), terminated on a failure, truncated at the step cap.
+//!
+//! One environment transition, [`TransitionRules::transition`], decides reward,
+//! termination, truncation and which simulator errors are numerical failures; both
+//! [`WalkerEnv`] and the Python binding (`qpdw-py`) step through it.
 
-use biped_dynamics::{Accuracy, Model, SimOptions};
+use biped_dynamics::{Accuracy, FailureRecord, Model, SimError, SimOptions};
 use pg_rl::{Environment, Status, Step};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::control_vector::ControlVector;
-use crate::episode::{StepResult, WalkingEpisode};
+use crate::episode::{ControlledStep, StepResult, WalkingEpisode};
 use crate::error::ControlError;
 
 /// The paper's reward, eq. (8): r_n = θ_{n+1}·exp(−(θ_{n+1} − θ_n)²).
@@ -38,9 +42,10 @@ pub struct WalkerEnvConfig {
     pub omega0: f64,
     /// Step cap of an episode (**paper**: 20).
     pub max_steps: usize,
-    /// Treat a numerical breakdown (e.g. impact chattering) as a failed, terminal step
-    /// with reward 0 instead of an error that stops training. Counted in
-    /// [`WalkerEnv::numerical_failures`].
+    /// Treat a numerical breakdown ([`SimError::is_numerical`], e.g. impact chattering)
+    /// as a failed, terminal step with reward 0 instead of an error that stops training.
+    /// Counted in [`WalkerEnv::numerical_failures`]. An invalid state or option stays an
+    /// error either way.
     pub numerical_failure_is_terminal: bool,
     /// Regularity weight κ of the reward ([`regular_reward`]; **paper**: 1). Finite, ≥ 0.
     #[serde(default = "default_regularity")]
@@ -60,6 +65,117 @@ impl Default for WalkerEnvConfig {
             numerical_failure_is_terminal: true,
             regularity: 1.0,
             accuracy: Accuracy::Default,
+        }
+    }
+}
+
+impl WalkerEnvConfig {
+    /// The rules of one transition: step cap, reward weight, numerical failures.
+    pub fn rules(&self) -> TransitionRules {
+        TransitionRules {
+            max_steps: self.max_steps,
+            regularity: self.regularity,
+            numerical_failure_is_terminal: self.numerical_failure_is_terminal,
+        }
+    }
+}
+
+/// What decides one environment transition (the part of [`WalkerEnvConfig`] that
+/// [`TransitionRules::transition`] reads).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TransitionRules {
+    /// Step cap: the transition reaching heel strike `max_steps` is truncated. ≥ 1.
+    pub max_steps: usize,
+    /// Regularity weight κ of the reward ([`regular_reward`]). Finite, ≥ 0.
+    pub regularity: f64,
+    /// A numerical breakdown ([`SimError::is_numerical`]) ends the episode as a
+    /// failure ([`StepEnd::Breakdown`]) instead of being returned as an error.
+    pub numerical_failure_is_terminal: bool,
+}
+
+impl Default for TransitionRules {
+    /// The rules of [`WalkerEnvConfig::default`]: the paper's 20 steps and κ = 1,
+    /// numerical breakdowns terminal.
+    fn default() -> Self {
+        WalkerEnvConfig::default().rules()
+    }
+}
+
+/// How the walking step of one transition ended.
+#[derive(Clone, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)]
+pub enum StepEnd {
+    /// A heel strike: the walker goes on (or is cut off at the step cap).
+    Walked(ControlledStep),
+    /// A walking failure (fall, scuff, …): terminal.
+    Failed(FailureRecord),
+    /// A numerical breakdown of the simulator treated as a failure: terminal.
+    Breakdown(SimError),
+}
+
+/// One environment transition: the step's end, its reward and the episode's status.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Transition {
+    /// How the walking step ended.
+    pub end: StepEnd,
+    /// r_n of [`regular_reward`] on a heel strike; 0 on a failure or breakdown.
+    pub reward: f64,
+    /// [`Status::Continue`], [`Status::Truncated`] at the step cap, or
+    /// [`Status::Terminated`] on a failure or breakdown.
+    pub status: Status,
+}
+
+impl TransitionRules {
+    /// Checks the rules, naming a bad field.
+    pub fn check(&self) -> Result<(), ControlError> {
+        if self.max_steps == 0 {
+            return Err(ControlError::InvalidConfig {
+                field: "max_steps",
+                value: 0.0,
+                reason: "must be ≥ 1",
+            });
+        }
+        if !(self.regularity.is_finite() && self.regularity >= 0.0) {
+            return Err(ControlError::InvalidConfig {
+                field: "regularity",
+                value: self.regularity,
+                reason: "must be finite and ≥ 0",
+            });
+        }
+        Ok(())
+    }
+
+    /// One walking step of `episode` under `tau`: a heel strike earns
+    /// r = θ_{n+1}·exp(−κ(θ_{n+1} − θ_n)²) and is truncated at heel strike `max_steps`;
+    /// a failure, or a numerical breakdown when that is terminal, ends the episode with
+    /// reward 0. Any other error (an invalid input, a breakdown that is not terminal)
+    /// is returned.
+    pub fn transition(
+        &self,
+        episode: &mut WalkingEpisode,
+        tau: ControlVector,
+    ) -> Result<Transition, ControlError> {
+        let before = episode.current();
+        let failed = |end| Transition {
+            end,
+            reward: 0.0,
+            status: Status::Terminated,
+        };
+        match episode.step(tau) {
+            Ok(StepResult::Walked(s)) => Ok(Transition {
+                reward: regular_reward(before.theta, s.record.theta, self.regularity),
+                status: if s.record.index >= self.max_steps {
+                    Status::Truncated
+                } else {
+                    Status::Continue
+                },
+                end: StepEnd::Walked(s),
+            }),
+            Ok(StepResult::Failed(f)) => Ok(failed(StepEnd::Failed(f))),
+            Err(ControlError::Sim(e)) if self.numerical_failure_is_terminal && e.is_numerical() => {
+                Ok(failed(StepEnd::Breakdown(e)))
+            }
+            Err(e) => Err(e),
         }
     }
 }
@@ -86,20 +202,7 @@ impl WalkerEnv {
         options: SimOptions,
         config: WalkerEnvConfig,
     ) -> Result<Self, ControlError> {
-        if config.max_steps == 0 {
-            return Err(ControlError::InvalidConfig {
-                field: "max_steps",
-                value: 0.0,
-                reason: "must be ≥ 1",
-            });
-        }
-        if !(config.regularity.is_finite() && config.regularity >= 0.0) {
-            return Err(ControlError::InvalidConfig {
-                field: "regularity",
-                value: config.regularity,
-                reason: "must be finite and ≥ 0",
-            });
-        }
+        config.rules().check()?;
         // Validates θ, ω and the options once, up front.
         WalkingEpisode::with_options(model.clone(), options, config.theta0, config.omega0)?;
         Ok(WalkerEnv {
@@ -145,35 +248,148 @@ impl Environment<4> for WalkerEnv {
 
     fn step(&mut self, action: &[f64; 4]) -> Result<Step<[f64; 2]>, ControlError> {
         let tau = ControlVector::from_array(*action)?;
-        let max_steps = self.config.max_steps;
-        let terminal = self.config.numerical_failure_is_terminal;
+        let rules = self.config.rules();
         let ep = self.episode.as_mut().ok_or(ControlError::NotReset)?;
-        let before = ep.current();
-        let failed = Step {
-            state: [f64::NAN, f64::NAN],
-            reward: 0.0,
-            status: Status::Terminated,
-        };
-        match ep.step(tau) {
-            Ok(StepResult::Walked(s)) => {
-                let state = [s.record.theta, s.record.omega];
-                let status = if s.record.index >= max_steps {
-                    Status::Truncated
-                } else {
-                    Status::Continue
-                };
-                Ok(Step {
-                    state,
-                    reward: regular_reward(before.theta, s.record.theta, self.config.regularity),
-                    status,
-                })
-            }
-            Ok(StepResult::Failed(_)) => Ok(failed),
-            Err(ControlError::Sim(_)) if terminal => {
+        let t = rules.transition(ep, tau)?;
+        let state = match &t.end {
+            StepEnd::Walked(s) => [s.record.theta, s.record.omega],
+            StepEnd::Failed(_) => [f64::NAN, f64::NAN],
+            StepEnd::Breakdown(_) => {
                 self.numerical_failures += 1;
-                Ok(failed)
+                [f64::NAN, f64::NAN]
             }
-            Err(e) => Err(e),
+        };
+        Ok(Step {
+            state,
+            reward: t.reward,
+            status: t.status,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use biped_dynamics::{ModelParams, Variant};
+
+    fn model() -> Model {
+        ModelParams::default().check(Variant::KneeFree).unwrap()
+    }
+
+    /// A walking controller of the default walker (docs/results.md's learned τ̄).
+    const TAU: [f64; 4] = [2.1681, 0.1262, 0.9002, 0.1583];
+
+    /// Options under which the second discrete event of a step is "chattering".
+    fn chattering_episode() -> WalkingEpisode {
+        let options = SimOptions {
+            chatter_events: 2,
+            chatter_window: 10.0,
+            ..SimOptions::default()
+        };
+        let c = WalkerEnvConfig::default();
+        WalkingEpisode::with_options(model(), options, c.theta0, c.omega0).unwrap()
+    }
+
+    #[test]
+    fn only_breakdowns_of_a_valid_run_are_numerical() {
+        let invalid_state = SimError::InvalidState {
+            field: "theta",
+            value: f64::NAN,
+            reason: "must be finite",
+        };
+        let invalid_option = SimError::InvalidOption {
+            field: "stall_time",
+            value: -1.0,
+            reason: "must be positive",
+        };
+        assert!(!invalid_state.is_numerical());
+        assert!(!invalid_option.is_numerical());
+        let chattering = SimError::Chattering {
+            t: 1.0,
+            count: 64,
+            window: 1e-9,
+        };
+        assert!(chattering.is_numerical());
+        assert!(SimError::SingularImpact { t: 1.0 }.is_numerical());
+    }
+
+    #[test]
+    fn a_terminal_breakdown_ends_the_episode_with_reward_0() {
+        let rules = TransitionRules::default();
+        let mut ep = chattering_episode();
+        let t = rules
+            .transition(&mut ep, ControlVector::from_array(TAU).unwrap())
+            .unwrap();
+        assert!(
+            matches!(&t.end, StepEnd::Breakdown(e) if e.reason_name() == "chattering"),
+            "{:?}",
+            t.end
+        );
+        assert_eq!((t.reward, t.status), (0.0, Status::Terminated));
+    }
+
+    #[test]
+    fn a_breakdown_that_is_not_terminal_is_an_error() {
+        let rules = TransitionRules {
+            numerical_failure_is_terminal: false,
+            ..TransitionRules::default()
+        };
+        let mut ep = chattering_episode();
+        let e = rules
+            .transition(&mut ep, ControlVector::from_array(TAU).unwrap())
+            .unwrap_err();
+        assert!(
+            matches!(e, ControlError::Sim(ref s) if s.is_numerical()),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn heel_strikes_earn_the_weighted_reward_and_truncate_at_the_cap() {
+        let rules = TransitionRules {
+            max_steps: 3,
+            regularity: 4.0,
+            ..TransitionRules::default()
+        };
+        let c = WalkerEnvConfig::default();
+        let mut ep = WalkingEpisode::new(model(), c.theta0, c.omega0).unwrap();
+        let tau = ControlVector::from_array(TAU).unwrap();
+        for n in 1..=3 {
+            let before = ep.current().theta;
+            let t = rules.transition(&mut ep, tau).unwrap();
+            let StepEnd::Walked(s) = &t.end else {
+                panic!("step {n}: {:?}", t.end);
+            };
+            assert_eq!(t.reward, regular_reward(before, s.record.theta, 4.0));
+            let expected = if n == 3 {
+                Status::Truncated
+            } else {
+                Status::Continue
+            };
+            assert_eq!(t.status, expected, "step {n}");
+        }
+    }
+
+    #[test]
+    fn rules_name_a_bad_field() {
+        for (rules, field) in [
+            (
+                TransitionRules {
+                    max_steps: 0,
+                    ..TransitionRules::default()
+                },
+                "max_steps",
+            ),
+            (
+                TransitionRules {
+                    regularity: f64::NAN,
+                    ..TransitionRules::default()
+                },
+                "regularity",
+            ),
+        ] {
+            let e = rules.check().unwrap_err();
+            assert!(e.to_string().contains(field), "{e}");
         }
     }
 }

@@ -31,7 +31,9 @@ pub mod intermittent;
 
 pub use control_vector::{COMPONENT_NAMES, ControlVector};
 pub use disturbance::{DisturbanceSchedule, HipPush};
-pub use env::{WalkerEnv, WalkerEnvConfig, regular_reward, reward};
+pub use env::{
+    StepEnd, Transition, TransitionRules, WalkerEnv, WalkerEnvConfig, regular_reward, reward,
+};
 pub use episode::{
     ControlledStep, Failure, StepPoint, StepResult, WalkOutcome, WalkSummary, WalkingEpisode, walk,
 };

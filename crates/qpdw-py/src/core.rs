@@ -1,13 +1,18 @@
 //! The Python-free core of the bindings: one walking episode per environment, stepped
-//! by [`WalkingEpisode::step`] under a [`ControlVector`], with the reward of eq. (8)
-//! from [`qpdw_control::reward`], and a batch of them stepped on a rayon pool.
+//! by the learning environment's own transition ([`TransitionRules::transition`]: reward
+//! of eq. (8) with the regularity weight κ, terminated on a failure or a numerical
+//! breakdown, truncated at the step cap) under a [`ControlVector`], and a batch of them
+//! stepped on a rayon pool.
 //!
 //! It adds no physics: it only tracks what Gymnasium needs around an episode (done
 //! flags, the observation vector, the info values) and checks actions against the
 //! action space before they reach the simulator.
 
 use biped_dynamics::{Model, ModelParams, Pose, Variant, WalkerState};
-use qpdw_control::{COMPONENT_NAMES, ControlError, ControlVector, StepResult, WalkingEpisode};
+use pg_rl::Status;
+use qpdw_control::{
+    COMPONENT_NAMES, ControlError, ControlVector, StepEnd, TransitionRules, WalkingEpisode,
+};
 use rayon::prelude::*;
 
 /// Default upper bounds of the action space, (τ_HipAmp \[N·m\], τ_HipDur \[s\],
@@ -134,8 +139,9 @@ fn full_obs(theta: f64, omega: f64, state: &WalkerState) -> [f64; FULL_OBS_DIM] 
 pub struct EnvSettings {
     /// The default model (its parameters and variant).
     pub model: Model,
-    /// Step cap: the episode is truncated at heel strike `max_steps`.
-    pub max_steps: usize,
+    /// The transition: step cap (the episode is truncated at heel strike `max_steps`),
+    /// regularity weight κ of the reward, numerical breakdowns terminal.
+    pub rules: TransitionRules,
     /// Upper bounds of the action space.
     pub tau_high: [f64; 4],
     /// Observation kind.
@@ -147,13 +153,11 @@ impl EnvSettings {
     pub fn new(
         params: ModelParams,
         variant: Variant,
-        max_steps: usize,
+        rules: TransitionRules,
         tau_high: [f64; 4],
         obs: ObsMode,
     ) -> Result<Self, BindError> {
-        if max_steps == 0 {
-            return Err(BindError::input("max_steps", 0, "must be ≥ 1"));
-        }
+        rules.check()?;
         for (i, &h) in tau_high.iter().enumerate() {
             if !(h.is_finite() && h > 0.0) {
                 return Err(BindError::input(
@@ -165,7 +169,7 @@ impl EnvSettings {
         }
         Ok(EnvSettings {
             model: params.check(variant)?,
-            max_steps,
+            rules,
             tau_high,
             obs,
         })
@@ -252,10 +256,14 @@ impl EnvCore {
         Ok(out)
     }
 
-    /// One walking step under the checked control vector `tau`; a numerical breakdown
-    /// of the simulator ends the episode as a failure, as in
-    /// [`qpdw_control::WalkerEnvConfig::numerical_failure_is_terminal`].
-    pub fn step(&mut self, tau: ControlVector, max_steps: usize) -> Result<StepOut, BindError> {
+    /// One walking step under the checked control vector `tau`, by `rules`'
+    /// transition: a numerical breakdown of the simulator ends the episode as a failure,
+    /// as in [`qpdw_control::WalkerEnvConfig::numerical_failure_is_terminal`].
+    pub fn step(
+        &mut self,
+        tau: ControlVector,
+        rules: &TransitionRules,
+    ) -> Result<StepOut, BindError> {
         let (Some(ep), Some(last)) = (self.episode.as_mut(), self.last) else {
             return Err(BindError::NeedsReset("before reset()"));
         };
@@ -264,19 +272,17 @@ impl EnvCore {
         }
         let x0 = ep.points()[0].x_hip;
         let work_before = ep.work().actuator;
+        let t = rules.transition(ep, tau)?;
         let mut out = StepOut {
-            reward: 0.0,
-            terminated: true,
-            truncated: false,
+            reward: t.reward,
+            terminated: t.status == Status::Terminated,
+            truncated: t.status == Status::Truncated,
             ..last
         };
-        match ep.step(tau) {
-            Ok(StepResult::Walked(s)) => {
+        match &t.end {
+            StepEnd::Walked(s) => {
                 let r = &s.record;
                 out.obs = full_obs(r.theta, r.omega, &r.state);
-                out.reward = qpdw_control::reward(last.obs[0], r.theta);
-                out.terminated = false;
-                out.truncated = r.index >= max_steps;
                 out.outcome = if out.truncated {
                     "max_steps"
                 } else {
@@ -289,7 +295,7 @@ impl EnvCore {
                 out.distance = r.x_hip - x0;
                 self.state = Some(r.state);
             }
-            Ok(StepResult::Failed(f)) => {
+            StepEnd::Failed(f) => {
                 out.obs = full_obs(f.state.theta(), f.state.omega(ep.model()), &f.state);
                 out.outcome = f.failure.name();
                 out.step_time = f.t - last.t;
@@ -298,11 +304,10 @@ impl EnvCore {
                 out.distance = f.x_hip - x0;
                 self.state = Some(f.state);
             }
-            Err(ControlError::Sim(e)) if is_numerical(&e) => {
+            StepEnd::Breakdown(e) => {
                 out.outcome = e.reason_name();
                 out.stumble = false;
             }
-            Err(e) => return Err(e.into()),
         }
         out.w_act = ep.work().actuator;
         out.step_w_act = out.w_act - work_before;
@@ -310,16 +315,6 @@ impl EnvCore {
         self.last = Some(out);
         Ok(out)
     }
-}
-
-/// Whether a simulator error is a numerical breakdown of a valid run (rather than an
-/// invalid input).
-pub fn is_numerical(e: &biped_dynamics::SimError) -> bool {
-    !matches!(
-        e,
-        biped_dynamics::SimError::InvalidState { .. }
-            | biped_dynamics::SimError::InvalidOption { .. }
-    )
 }
 
 /// What the batch does with one environment in [`step_batch`].
@@ -363,7 +358,7 @@ pub fn step_batch(
         envs.par_iter_mut()
             .zip(checked)
             .map(|(env, c)| match c {
-                Ok(tau) => env.step(tau, settings.max_steps),
+                Ok(tau) => env.step(tau, &settings.rules),
                 Err((theta, omega)) => env.reset(settings.model.clone(), theta, omega),
             })
             .collect()
@@ -374,13 +369,16 @@ pub fn step_batch(
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
-    use qpdw_control::WalkerEnvConfig;
+    use qpdw_control::{StepResult, WalkerEnvConfig};
 
     fn settings(max_steps: usize) -> EnvSettings {
         EnvSettings::new(
             ModelParams::default(),
             Variant::KneeFree,
-            max_steps,
+            TransitionRules {
+                max_steps,
+                ..TransitionRules::default()
+            },
             TAU_HIGH,
             ObsMode::Full,
         )
@@ -399,7 +397,7 @@ mod tests {
         let tau = s.action(TAU).unwrap();
         let mut theta = first.obs[0];
         for _ in 0..5 {
-            let out = env.step(tau, 20).unwrap();
+            let out = env.step(tau, &s.rules).unwrap();
             match reference.step(tau).unwrap() {
                 StepResult::Walked(r) => {
                     assert_eq!(out.obs[0], r.record.theta);
@@ -430,7 +428,7 @@ mod tests {
         let start = env.pose().unwrap();
         // Card §5: the stance contact of the initial condition is at x = 0.
         assert_relative_eq!(start.contact[0], 0.0, epsilon = 1e-12);
-        let out = env.step(s.action(TAU).unwrap(), 20).unwrap();
+        let out = env.step(s.action(TAU).unwrap(), &s.rules).unwrap();
         let after = env.pose().unwrap();
         // Right after a heel strike the hip has moved on by the step's distance.
         assert_relative_eq!(after.hip[0] - start.hip[0], out.distance, epsilon = 1e-12);
@@ -442,21 +440,21 @@ mod tests {
         let c = WalkerEnvConfig::default();
         let mut env = EnvCore::new();
         assert!(matches!(
-            env.step(ControlVector::ZERO, 2),
+            env.step(ControlVector::ZERO, &s.rules),
             Err(BindError::NeedsReset(_))
         ));
         env.reset(s.model.clone(), c.theta0, c.omega0).unwrap();
         let tau = s.action(TAU).unwrap();
-        let mut last = env.step(tau, 2).unwrap();
+        let mut last = env.step(tau, &s.rules).unwrap();
         while !(last.terminated || last.truncated) {
-            last = env.step(tau, 2).unwrap();
+            last = env.step(tau, &s.rules).unwrap();
         }
         if last.truncated {
             assert_eq!(last.n, 2);
             assert_eq!(last.outcome, "max_steps");
         }
         assert!(env.needs_reset());
-        assert!(env.step(tau, 2).is_err());
+        assert!(env.step(tau, &s.rules).is_err());
     }
 
     #[test]

@@ -10,7 +10,9 @@ use numpy::{
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use qpdw_control::{COMPONENT_NAMES, ControlError, ControlVector, WalkerEnvConfig, WalkingEpisode};
+use qpdw_control::{
+    COMPONENT_NAMES, ControlError, ControlVector, TransitionRules, WalkerEnvConfig, WalkingEpisode,
+};
 
 use crate::core::{
     BindError, EnvCore, EnvSettings, ObsMode, Slot, StepOut, TAU_HIGH, step_batch, variant_of,
@@ -22,7 +24,7 @@ impl From<BindError> for PyErr {
     fn from(e: BindError) -> PyErr {
         let runtime = match &e {
             BindError::NeedsReset(_) => true,
-            BindError::Control(ControlError::Sim(s)) => crate::core::is_numerical(s),
+            BindError::Control(ControlError::Sim(s)) => s.is_numerical(),
             _ => false,
         };
         if runtime {
@@ -38,6 +40,7 @@ fn settings_of(
     params: Option<&Bound<'_, PyAny>>,
     variant: &str,
     max_steps: i64,
+    regularity: f64,
     tau_high: Option<[f64; 4]>,
     full_obs: bool,
 ) -> Result<(ModelParams, EnvSettings), BindError> {
@@ -52,10 +55,15 @@ fn settings_of(
     } else {
         ObsMode::Reduced
     };
+    let rules = TransitionRules {
+        max_steps,
+        regularity,
+        numerical_failure_is_terminal: true,
+    };
     let settings = EnvSettings::new(
         base,
         variant_of(variant)?,
-        max_steps,
+        rules,
         tau_high.unwrap_or(TAU_HIGH),
         obs,
     )?;
@@ -151,15 +159,17 @@ pub struct WalkerCore {
 impl WalkerCore {
     /// A new environment; `params` is a card-§10 dict over the defaults.
     #[new]
-    #[pyo3(signature = (params=None, variant="free", max_steps=20, tau_high=None, full_obs=false))]
+    #[pyo3(signature = (params=None, variant="free", max_steps=20, tau_high=None, full_obs=false, regularity=1.0))]
     fn new(
         params: Option<&Bound<'_, PyAny>>,
         variant: &str,
         max_steps: i64,
         tau_high: Option<[f64; 4]>,
         full_obs: bool,
+        regularity: f64,
     ) -> PyResult<Self> {
-        let (base, settings) = settings_of(params, variant, max_steps, tau_high, full_obs)?;
+        let (base, settings) =
+            settings_of(params, variant, max_steps, regularity, tau_high, full_obs)?;
         Ok(WalkerCore {
             base,
             settings,
@@ -193,8 +203,8 @@ impl WalkerCore {
         action: &Bound<'py, PyAny>,
     ) -> PyResult<StepTuple<'py>> {
         let tau = self.settings.action(action_of(action)?)?;
-        let (env, max_steps) = (&mut self.env, self.settings.max_steps);
-        let out = py.detach(move || env.step(tau, max_steps))?;
+        let (env, rules) = (&mut self.env, &self.settings.rules);
+        let out = py.detach(move || env.step(tau, rules))?;
         let obs = obs_py(py, &out, self.settings.obs.dim());
         Ok((
             obs,
@@ -305,7 +315,7 @@ impl VectorCore {
     /// `num_envs` environments with the settings of `WalkerCore`, stepped on a pool of
     /// `num_threads` threads (default: one per core).
     #[new]
-    #[pyo3(signature = (num_envs, params=None, variant="free", max_steps=20, tau_high=None, full_obs=false, num_threads=None))]
+    #[pyo3(signature = (num_envs, params=None, variant="free", max_steps=20, tau_high=None, full_obs=false, num_threads=None, regularity=1.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: i64,
@@ -315,6 +325,7 @@ impl VectorCore {
         tau_high: Option<[f64; 4]>,
         full_obs: bool,
         num_threads: Option<i64>,
+        regularity: f64,
     ) -> PyResult<Self> {
         let n = usize::try_from(num_envs)
             .ok()
@@ -327,7 +338,8 @@ impl VectorCore {
                 .filter(|&t| t > 0)
                 .ok_or_else(|| BindError::input("num_threads", t, "must be ≥ 1"))?,
         };
-        let (base, settings) = settings_of(params, variant, max_steps, tau_high, full_obs)?;
+        let (base, settings) =
+            settings_of(params, variant, max_steps, regularity, tau_high, full_obs)?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
