@@ -11,7 +11,10 @@ one environment step is one walking step under one control vector
 - :func:`simulate` — the ``qpdw simulate`` run (step records and, optionally, the
   sampled trajectory as NumPy arrays);
 - :func:`default_params` — the model's default parameters as the dict that ``params``
-  arguments accept (missing keys keep these defaults).
+  arguments accept (missing keys keep these defaults);
+- :func:`train` — the project's learners from Python: the ``qpdw train --json`` object,
+  with learner options by keyword (:func:`learner_spec` shows them);
+- :func:`sweep` — presets × seeds, one row each, as Ray tasks when Ray is initialised.
 """
 
 import gymnasium as gym
@@ -27,6 +30,7 @@ from ._qpdw import (
     simulate,
 )
 from .env import KneeWalkerEnv
+from .training import PRESETS, learner_spec, sweep, train
 from .vector import KneeWalkerVectorEnv
 
 ENV_ID = "qpdw/KneeWalker-v0"
@@ -36,13 +40,17 @@ __all__ = [
     "ENV_ID",
     "MAX_STEPS",
     "OMEGA0",
+    "PRESETS",
     "TAU_HIGH",
     "THETA0",
     "KneeWalkerEnv",
     "KneeWalkerVectorEnv",
     "default_params",
+    "learner_spec",
     "register_envs",
     "simulate",
+    "sweep",
+    "train",
 ]
 
 

@@ -11,7 +11,7 @@ from gymnasium import spaces
 from . import _qpdw, render
 
 #: Keys accepted in ``reset(options=...)``.
-RESET_OPTIONS = frozenset({"theta", "omega", "slope", "params"})
+RESET_OPTIONS = frozenset({"theta", "omega", "slope", "params", "disturb_steps"})
 
 
 def observation_space(full_obs: bool) -> spaces.Box:
@@ -49,6 +49,44 @@ def check_options(options: dict[str, Any] | None) -> dict[str, Any]:
     return opts
 
 
+def check_push_probability(p) -> float:
+    """The per-step push probability, in [0, 1]."""
+    try:
+        x = float(p)
+    except (TypeError, ValueError):
+        raise ValueError(f"invalid `push_probability` = {p!r}: expected a number in [0, 1]") from None
+    if not 0.0 <= x <= 1.0:
+        raise ValueError(f"invalid `push_probability` = {x}: must be in [0, 1]")
+    return x
+
+
+def check_disturb_steps(steps, max_steps: int) -> list[int]:
+    """The explicitly pushed steps of ``reset(options={"disturb_steps": ...})``: step
+    indices 0 ≤ n ≤ ``max_steps`` (step n starts at heel strike n; 0 is the first)."""
+    if steps is None:
+        return []
+    if isinstance(steps, (str, bytes)) or not hasattr(steps, "__iter__"):
+        raise ValueError(f"invalid `disturb_steps` = {steps!r}: expected a list of step indices")
+    out = []
+    for n in steps:
+        if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)):
+            raise ValueError(f"invalid `disturb_steps` entry {n!r}: expected an int step index")
+        if not 0 <= n <= max_steps:
+            raise ValueError(f"invalid `disturb_steps` entry {n}: expected 0 <= n <= max_steps = {max_steps}")
+        out.append(int(n))
+    return out
+
+
+def draw_pushes(rng: np.random.Generator, probability: float, max_steps: int, steps) -> list[int]:
+    """The pushed steps of one episode: ``steps`` and, with ``probability`` > 0, each of
+    the steps 0 … max_steps − 1 with that probability (``max_steps`` uniforms drawn from
+    ``rng`` at the reset, after the start's noise; nothing drawn when it is 0)."""
+    pushed = set(check_disturb_steps(steps, max_steps))
+    if probability > 0.0:
+        pushed.update(int(n) for n in np.flatnonzero(rng.random(max_steps) < probability))
+    return sorted(pushed)
+
+
 def draw_start(rng: np.random.Generator, theta: float, omega: float, noise) -> tuple[float, float]:
     """(θ, ω) plus uniform noise of half-widths ``noise``; draws nothing when it is off."""
     if noise[0] > 0.0 or noise[1] > 0.0:
@@ -62,9 +100,11 @@ class KneeWalkerEnv(gym.Env):
     """The kneed round-foot walker of Shibata et al. (2007), one walking step per env step.
 
     - **action**: τ = (τ_HipAmp [N·m], τ_HipDur [s], τ_KneFlx [N·m], τ_KneExt [N·m]),
-      a ``Box`` from 0 to ``tau_high`` (default :data:`qpdw.TAU_HIGH` = (5, 1, 5, 5));
-      an action outside it (negative, NaN, above the bound, wrong shape) raises
-      ``ValueError``.
+      a ``Box`` from 0 to ``tau_high`` (default :data:`qpdw.TAU_HIGH` = (5, 1, 5, 5)).
+      A finite action outside it is clipped into it (``info["action_clipped"]`` is then
+      true), as Gymnasium's environments with actuator limits do; with
+      ``out_of_bounds="raise"`` it raises ``ValueError`` naming the component instead.
+      NaN, ±inf and a wrong shape always raise ``ValueError``.
     - **observation**: (θ_n, ω_n) right after heel strike n; with ``full_obs=True`` also
       the segment angles q₀…q₃ and rates q̇₀…q̇₃ (stance shank, stance thigh, swing thigh,
       swing shank).
@@ -75,9 +115,15 @@ class KneeWalkerEnv(gym.Env):
       breakdown), **truncated** at heel strike ``max_steps`` (default 20, the paper's).
     - **info**: ``outcome`` (``walking``, ``max_steps``, the failure's name, or ``reset``),
       ``n``, ``t``, ``step_time`` [s], ``stumble``, ``distance`` [m] and ``w_act`` [J]
-      since the episode start, ``step_w_act`` [J].
+      since the episode start, ``step_w_act`` [J], ``action_clipped``, ``pushed``.
+    - **pushes**: the paper's hip push (−1 N·m for 0.1 s from 0.4 s into the step) on
+      the steps of ``reset(options={"disturb_steps": [...]})`` (step n starts at heel
+      strike n; 0 is the first step) and, with ``push_probability=p``, on each step
+      with probability p, drawn at the reset from ``self.np_random``.
+      ``info["pushed"]`` says whether the step just taken was a pushed one.
 
-    ``reset(seed=..., options={"theta": ..., "omega": ..., "slope": ..., "params": {...}})``
+    ``reset(seed=..., options={"theta": ..., "omega": ..., "slope": ..., "params": {...},
+    "disturb_steps": [...]})``
     overrides the start and the model for that episode (``params`` is laid over the
     environment's). ``init_noise=(dθ, dω)`` adds uniform noise of these half-widths to
     every start, drawn from ``self.np_random`` (so seeded by ``reset(seed=...)``); it is
@@ -102,21 +148,27 @@ class KneeWalkerEnv(gym.Env):
         full_obs: bool = False,
         init_noise=(0.0, 0.0),
         regularity: float = 1.0,
+        out_of_bounds: str = "clip",
+        push_probability: float = 0.0,
         render_mode: str | None = None,
     ) -> None:
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"invalid `render_mode` = {render_mode!r}: expected None or 'rgb_array'")
         self.render_mode = render_mode
-        self._core = _qpdw.WalkerCore(params, variant, max_steps, tau_high, full_obs, float(regularity))
+        self._core = _qpdw.WalkerCore(
+            params, variant, max_steps, tau_high, full_obs, float(regularity), out_of_bounds
+        )
         self.action_space = action_space(self._core.tau_high)
         self.observation_space = observation_space(full_obs)
         self.theta0 = float(theta)
         self.omega0 = float(omega)
         self.init_noise = check_noise(init_noise)
+        self.push_probability = check_push_probability(push_probability)
         self.max_steps = int(max_steps)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        """Starts an episode at (θ, ω) (the constructor's, or ``options``), plus the noise."""
+        """Starts an episode at (θ, ω) (the constructor's, or ``options``), plus the noise,
+        with its pushed steps."""
         super().reset(seed=seed)
         opts = check_options(options)
         theta, omega = draw_start(
@@ -125,7 +177,8 @@ class KneeWalkerEnv(gym.Env):
             opts.get("omega", self.omega0),
             self.init_noise,
         )
-        return self._core.reset(theta, omega, opts.get("params"), opts.get("slope"))
+        pushes = draw_pushes(self.np_random, self.push_probability, self.max_steps, opts.get("disturb_steps"))
+        return self._core.reset(theta, omega, opts.get("params"), opts.get("slope"), pushes)
 
     def step(self, action):
         """One walking step under τ = ``action``."""

@@ -10,7 +10,15 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _qpdw
-from .env import action_space, check_noise, check_options, draw_start, observation_space
+from .env import (
+    action_space,
+    check_noise,
+    check_options,
+    check_push_probability,
+    draw_pushes,
+    draw_start,
+    observation_space,
+)
 
 
 def _object_array(values) -> np.ndarray:
@@ -30,6 +38,9 @@ class KneeWalkerVectorEnv(VectorEnv):
     environments, ``info["_key"]`` its mask), and the same autoreset
     (``autoreset_mode`` ``NEXT_STEP`` (default), ``SAME_STEP`` or ``DISABLED``, as
     Gymnasium defines them). ``reset(seed=s)`` seeds environment i with ``s + i``.
+    Actions are clipped into the box as in the single environment (``out_of_bounds``),
+    and pushes (``push_probability``, ``reset(options={"disturb_steps": ...})``) are
+    drawn from each sub-environment's own generator, as N single environments would.
     """
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -47,6 +58,8 @@ class KneeWalkerVectorEnv(VectorEnv):
         full_obs: bool = False,
         init_noise=(0.0, 0.0),
         regularity: float = 1.0,
+        out_of_bounds: str = "clip",
+        push_probability: float = 0.0,
         num_threads: int | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
@@ -55,7 +68,7 @@ class KneeWalkerVectorEnv(VectorEnv):
             raise ValueError(f"invalid `render_mode` = {render_mode!r}: this environment does not render")
         self.render_mode = None
         self._core = _qpdw.VectorCore(
-            num_envs, params, variant, max_steps, tau_high, full_obs, num_threads, float(regularity)
+            num_envs, params, variant, max_steps, tau_high, full_obs, num_threads, float(regularity), out_of_bounds
         )
         self.num_envs = self._core.num_envs
         self.autoreset_mode = AutoresetMode(autoreset_mode)
@@ -67,6 +80,8 @@ class KneeWalkerVectorEnv(VectorEnv):
         self.theta0 = float(theta)
         self.omega0 = float(omega)
         self.init_noise = check_noise(init_noise)
+        self.push_probability = check_push_probability(push_probability)
+        self.max_steps = int(max_steps)
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._autoreset = np.zeros(self.num_envs, dtype=np.bool_)
         self._started = False
@@ -94,6 +109,14 @@ class KneeWalkerVectorEnv(VectorEnv):
         for i in np.flatnonzero(mask):
             starts[i] = draw_start(self._rng(i), theta, omega, self.init_noise)
         return starts
+
+    def _pushes(self, mask: np.ndarray, steps=None) -> list[list[int]]:
+        """The pushed steps of the episodes starting where ``mask`` is set (drawn after
+        their noise, from each one's generator)."""
+        return [
+            draw_pushes(self._rng(i), self.push_probability, self.max_steps, steps) if mask[i] else []
+            for i in range(self.num_envs)
+        ]
 
     def _infos(self, info: dict[str, Any], mask: np.ndarray | None = None) -> dict[str, Any]:
         """The Rust info columns as Gymnasium's vector info (values and ``_key`` masks)."""
@@ -131,7 +154,8 @@ class KneeWalkerVectorEnv(VectorEnv):
                 self._rngs[i], _ = seeding.np_random(s)
         select = np.ones(self.num_envs, dtype=np.bool_) if mask is None else mask
         starts = self._starts(select, opts.get("theta", self.theta0), opts.get("omega", self.omega0))
-        obs, _, _, _, info = self._core.reset(starts, select, opts.get("params"), opts.get("slope"))
+        pushes = self._pushes(select, opts.get("disturb_steps"))
+        obs, _, _, _, info = self._core.reset(starts, select, opts.get("params"), opts.get("slope"), pushes)
         self._started = True
         self._autoreset[select] = False
         if mask is None:
@@ -150,7 +174,8 @@ class KneeWalkerVectorEnv(VectorEnv):
         else:
             mask = np.zeros(self.num_envs, dtype=np.bool_)
         starts = self._starts(mask, self.theta0, self.omega0)
-        obs, reward, terminated, truncated, info = self._core.step(actions, mask, starts)
+        pushes = self._pushes(mask)
+        obs, reward, terminated, truncated, info = self._core.step(actions, mask, starts, pushes)
         infos = self._infos(info)
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
@@ -173,7 +198,7 @@ class KneeWalkerVectorEnv(VectorEnv):
             kept[done] = values[done]
             final_info[key], final_info[f"_{key}"] = kept, done.copy()
         starts = self._starts(done, self.theta0, self.omega0)
-        r_obs, _, _, _, r_info = self._core.reset(starts, done, None, None)
+        r_obs, _, _, _, r_info = self._core.reset(starts, done, None, None, self._pushes(done))
         obs[done] = r_obs
         for key, values in self._infos(r_info, done).items():
             if not key.startswith("_"):

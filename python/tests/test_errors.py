@@ -17,10 +17,9 @@ def env():
 @pytest.mark.parametrize(
     ("action", "match"),
     [
-        ((-0.1, 0.1, 0.5, 0.1), "hip_amplitude"),
+        ((float("-inf"), 0.1, 0.5, 0.1), "hip_amplitude"),
         ((0.5, float("nan"), 0.5, 0.1), "hip_duration"),
         ((0.5, 0.1, float("inf"), 0.1), "knee_flex"),
-        ((0.5, 0.1, 0.5, 6.0), "knee_extend"),
         ((0.5, 0.1, 0.5), "action"),
         (np.zeros((1, 4)), "action"),
         (np.zeros((2, 2)), "action"),
@@ -32,6 +31,23 @@ def test_bad_actions_raise_value_error(env, action, match):
     with pytest.raises(ValueError, match=match):
         env.step(action)
     # The episode is untouched and goes on.
+    assert env.step(WALK)[4]["n"] == 1
+
+
+@pytest.mark.parametrize(
+    ("action", "match"),
+    [
+        ((-0.1, 0.1, 0.5, 0.1), "hip_amplitude.*lower bound 0"),
+        ((0.5, 1.2, 0.5, 0.1), "hip_duration.*upper bound 1"),
+        ((0.5, 0.1, 0.5, 6.0), "knee_extend.*upper bound 5"),
+        ((0.5, float("nan"), 0.5, 0.1), "hip_duration"),
+    ],
+)
+def test_strict_env_raises_on_actions_outside_the_box(action, match):
+    env = qpdw.KneeWalkerEnv(out_of_bounds="raise")
+    env.reset()
+    with pytest.raises(ValueError, match=match):
+        env.step(action)
     assert env.step(WALK)[4]["n"] == 1
 
 
@@ -82,6 +98,10 @@ def test_bad_params_raise_value_error_naming_the_field(params, match):
         ({"init_noise": 3}, "init_noise"),
         ({"render_mode": "human"}, "render_mode"),
         ({"regularity": -1.0}, "regularity"),
+        ({"out_of_bounds": "wrap"}, "out_of_bounds"),
+        ({"push_probability": 1.5}, "push_probability"),
+        ({"push_probability": float("nan")}, "push_probability"),
+        ({"push_probability": "often"}, "push_probability"),
         ({"regularity": float("nan")}, "regularity"),
     ],
 )
@@ -100,7 +120,16 @@ def test_bad_vector_sizes():
 
 @pytest.mark.parametrize(
     ("options", "match"),
-    [({"theta": float("nan")}, "theta"), ({"omega": float("inf")}, "omega"), ({"slope": 3.0}, "slope"), ({"speed": 1}, "speed")],
+    [
+        ({"theta": float("nan")}, "theta"),
+        ({"omega": float("inf")}, "omega"),
+        ({"slope": 3.0}, "slope"),
+        ({"speed": 1}, "speed"),
+        ({"disturb_steps": [1, -2]}, "disturb_steps"),
+        ({"disturb_steps": [21]}, "disturb_steps"),
+        ({"disturb_steps": [1.5]}, "disturb_steps"),
+        ({"disturb_steps": 3}, "disturb_steps"),
+    ],
 )
 def test_bad_reset_options(options, match):
     with pytest.raises(ValueError, match=match):

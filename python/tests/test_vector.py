@@ -37,16 +37,22 @@ def assert_same(x, y, path="info"):
         np.testing.assert_array_equal(x, y, err_msg=path)
 
 
-def run_both(mode, num_threads, steps=14):
-    sync = SyncVectorEnv([lambda: qpdw.KneeWalkerEnv(**KW) for _ in range(N)], autoreset_mode=mode)
-    native = qpdw.KneeWalkerVectorEnv(N, num_threads=num_threads, autoreset_mode=mode, **KW)
-    rng = np.random.default_rng(0)
+def wild_actions(rng, n):
+    """Walking τ scaled by up to ×8 or flipped in sign: often outside the box (clipped)."""
+    a = actions(rng, n)
+    a[:, 0] *= rng.choice([1.0, -1.0, 8.0], size=n)
+    return a
+
+
+def run_both(mode, num_threads, steps=14, kw=KW, act=actions):
+    sync = SyncVectorEnv([lambda: qpdw.KneeWalkerEnv(**kw) for _ in range(N)], autoreset_mode=mode)
+    native = qpdw.KneeWalkerVectorEnv(N, num_threads=num_threads, autoreset_mode=mode, **kw)
     results = []
     for env in (sync, native):
-        out = [env.reset(seed=11)]
+        out = [env.reset(seed=11, options={"disturb_steps": [1]})]
         rng = np.random.default_rng(0)
         for _ in range(steps):
-            out.append(env.step(actions(rng, N)))
+            out.append(env.step(act(rng, N)))
         results.append(out)
     return results
 
@@ -63,6 +69,28 @@ def test_equals_sync_vector_env_step_for_step(mode, num_threads):
         if len(s) == 5:
             dones += int(np.sum(s[2] | s[3]))
     assert dones >= 4, "the run must exercise autoreset"
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_clipping_and_random_pushes_equal_sync_vector_env(mode):
+    kw = {**KW, "max_steps": 4, "push_probability": 0.4}
+    sync, native = run_both(mode, 2, steps=16, kw=kw, act=wild_actions)
+    for s, v in zip(sync, native):
+        for a, b in zip(s, v):
+            assert_same(a, b)
+    infos = [step[4] for step in native[1:]]
+    pushed = sum(int(np.sum(i["pushed"] & i["_pushed"])) for i in infos)
+    clipped = sum(int(np.sum(i["action_clipped"] & i["_action_clipped"])) for i in infos)
+    assert pushed >= 5 and clipped >= 5, (pushed, clipped)
+
+
+def test_strict_vector_env_raises_on_out_of_box_actions():
+    env = qpdw.KneeWalkerVectorEnv(2, out_of_bounds="raise")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="hip_duration"):
+        env.step(np.array([WALK, (0.1, 1.5, 0.0, 0.0)]))
+    _, _, _, _, info = env.step(np.array([WALK, WALK]))
+    assert info["n"].tolist() == [1, 1] and not info["action_clipped"].any()
 
 
 def test_metadata_spaces_and_make_vec():
@@ -95,7 +123,7 @@ def test_a_bad_action_raises_and_leaves_the_batch_as_it_was():
     twin = qpdw.KneeWalkerVectorEnv(2)
     env.reset(seed=0)
     twin.reset(seed=0)
-    for bad in ([WALK, (0.1, -0.1, 0.0, 0.0)], [WALK, (0.1, np.nan, 0.0, 0.0)], [WALK], np.zeros((2, 3))):
+    for bad in ([WALK, (0.1, -np.inf, 0.0, 0.0)], [WALK, (0.1, np.nan, 0.0, 0.0)], [WALK], np.zeros((2, 3))):
         with pytest.raises(ValueError):
             env.step(np.array(bad))
     a = env.step(np.array([WALK, WALK]))

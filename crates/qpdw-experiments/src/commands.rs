@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::analysis::{self, BasinReport, BasinRunSettings, ContinuationReport};
 use crate::animate::{self, Animation, AnimationSpec, RenderOptions};
 use crate::figures::{self, Outputs};
-use crate::learning::{self, Preset, TrainConfig};
+use crate::learning::{self, LearnerSpec, Preset, TrainConfig};
 use crate::reward_landscape::{self, Fig3Files, RewardGrid};
 use crate::stability::TrainReport;
 use crate::stage1::{self, Stage1Config, Stage1Result};
@@ -268,17 +268,14 @@ pub fn train(
         request.resume,
         request.force,
     )?;
-    let env = WalkerEnvConfig {
-        accuracy: request.accuracy,
-        ..stage1::learning_env(params)?
-    };
-    let model = learning::knee_free(params)?;
-    let tc = TrainConfig {
+    let tc = train_config(
+        params,
         preset,
-        episodes: request.episodes,
-        env,
-        checkpoint_every: request.checkpoint_every,
-    };
+        request.episodes,
+        request.accuracy,
+        request.checkpoint_every,
+    )?;
+    let model = learning::knee_free(params)?;
     io::ensure_dir(checkpoints)?;
     let bar = crate::progress::bar(
         (request.seeds * request.episodes) as u64,
@@ -290,6 +287,46 @@ pub fn train(
     let summary = crate::learning_summary::summarize_learning(params, &tc, &runs)?;
     figures::write_learning(preset, &runs, &summary, out, true)?;
     figures::write_fig8(&[(preset, runs.clone())], out)?;
+    crate::stability::train_report(params, &tc, &runs)
+}
+
+/// The settings of `qpdw train`'s runs: the learning episodes start at stage 1's
+/// (θˢ, ωˢ) on `params`, simulated at `accuracy`.
+fn train_config(
+    params: &ModelParams,
+    preset: Preset,
+    episodes: usize,
+    accuracy: Accuracy,
+    checkpoint_every: usize,
+) -> Result<TrainConfig, ExperimentError> {
+    let env = WalkerEnvConfig {
+        accuracy,
+        ..stage1::learning_env(params)?
+    };
+    Ok(TrainConfig {
+        preset,
+        episodes,
+        env,
+        checkpoint_every,
+    })
+}
+
+/// What `qpdw train --json` prints, computed in memory: no checkpoints, no files, no
+/// progress bar. Every seed of `seeds` (in that order) learns with `spec` on the
+/// settings of [`train`], and the report is [`train`]'s: with `spec = preset.spec()`
+/// and the seeds `seed..seed + seeds` it equals `qpdw train --json` bit for bit. The
+/// entry point of the Python `qpdw.train` and `qpdw.sweep`; `preset` labels the report.
+pub fn train_in_memory(
+    params: &ModelParams,
+    preset: Preset,
+    spec: &LearnerSpec,
+    seeds: &[u64],
+    episodes: usize,
+    accuracy: Accuracy,
+) -> Result<TrainReport, ExperimentError> {
+    let tc = train_config(params, preset, episodes, accuracy, 0)?;
+    let model = learning::knee_free(params)?;
+    let runs = learning::train_spec_many(&model, spec, &tc, seeds)?;
     crate::stability::train_report(params, &tc, &runs)
 }
 

@@ -11,7 +11,8 @@
 use biped_dynamics::{Model, ModelParams, Pose, Variant, WalkerState};
 use pg_rl::Status;
 use qpdw_control::{
-    COMPONENT_NAMES, ControlError, ControlVector, StepEnd, TransitionRules, WalkingEpisode,
+    COMPONENT_NAMES, ControlError, ControlVector, DisturbanceSchedule, StepEnd, TransitionRules,
+    WalkingEpisode,
 };
 use rayon::prelude::*;
 
@@ -64,6 +65,14 @@ pub enum BindError {
     /// `step` was called before `reset` or after the episode ended.
     #[error("step() called {0}: call reset() first")]
     NeedsReset(&'static str),
+    /// A training run failed (the experiments crate's error, as text).
+    #[error("{message}")]
+    Train {
+        /// The error's message (it names the field of an invalid setting).
+        message: String,
+        /// Whether the caller's input was invalid (else the run failed).
+        input: bool,
+    },
 }
 
 impl BindError {
@@ -122,6 +131,45 @@ pub struct StepOut {
     pub w_act: f64,
     /// Actuator work of this step \[J\].
     pub step_w_act: f64,
+    /// The action was clipped into the action space (false after a reset).
+    pub action_clipped: bool,
+    /// The step was one of the episode's pushed steps (the paper's −1 N·m hip push,
+    /// 0.1 s from 0.4 s into the step; false after a reset).
+    pub pushed: bool,
+}
+
+/// What the environment does with an action outside its box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutOfBounds {
+    /// Clip each component into [0, `tau_high`] (Gymnasium's convention for physical
+    /// actuator limits); NaN and ±∞ are still rejected.
+    Clip,
+    /// Reject it, naming the component.
+    Raise,
+}
+
+impl OutOfBounds {
+    /// The mode named `name` (`clip` or `raise`).
+    pub fn from_name(name: &str) -> Result<Self, BindError> {
+        match name {
+            "clip" => Ok(OutOfBounds::Clip),
+            "raise" => Ok(OutOfBounds::Raise),
+            other => Err(BindError::input(
+                "out_of_bounds",
+                other,
+                "expected \"clip\" or \"raise\"",
+            )),
+        }
+    }
+}
+
+/// A checked action: the control vector applied and whether it was clipped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Action {
+    /// The control vector, inside the action space.
+    pub tau: ControlVector,
+    /// Some component was moved onto the box's boundary.
+    pub clipped: bool,
 }
 
 /// The full observation of `state`, whose (θ, ω) are given.
@@ -146,6 +194,8 @@ pub struct EnvSettings {
     pub tau_high: [f64; 4],
     /// Observation kind.
     pub obs: ObsMode,
+    /// Clip or reject actions outside the box.
+    pub out_of_bounds: OutOfBounds,
 }
 
 impl EnvSettings {
@@ -172,23 +222,44 @@ impl EnvSettings {
             rules,
             tau_high,
             obs,
+            out_of_bounds: OutOfBounds::Clip,
         })
     }
 
-    /// The action as a control vector, checked against the action space
-    /// (0 ≤ τ_i ≤ `tau_high`_i, finite).
-    pub fn action(&self, a: [f64; 4]) -> Result<ControlVector, BindError> {
-        let tau = ControlVector::from_array(a)?;
-        for (i, (&x, &h)) in a.iter().zip(&self.tau_high).enumerate() {
-            if x > h {
-                return Err(BindError::input(
-                    COMPONENT_NAMES[i],
-                    x,
-                    format!("above the action space's upper bound {h}"),
-                ));
-            }
+    /// The same settings with another treatment of out-of-box actions.
+    pub fn with_out_of_bounds(self, out_of_bounds: OutOfBounds) -> Self {
+        EnvSettings {
+            out_of_bounds,
+            ..self
         }
-        Ok(tau)
+    }
+
+    /// The action as a control vector in the action space (0 ≤ τ_i ≤ `tau_high`_i):
+    /// clipped into it, or rejected naming the component, as `out_of_bounds` says. A
+    /// NaN or infinite component is always rejected.
+    pub fn action(&self, a: [f64; 4]) -> Result<Action, BindError> {
+        let mut v = a;
+        for (i, (x, &h)) in v.iter_mut().zip(&self.tau_high).enumerate() {
+            if !x.is_finite() {
+                return Err(BindError::input(COMPONENT_NAMES[i], *x, "must be finite"));
+            }
+            if (0.0..=h).contains(x) {
+                continue;
+            }
+            if self.out_of_bounds == OutOfBounds::Raise {
+                let reason = if *x < 0.0 {
+                    "below the action space's lower bound 0".to_string()
+                } else {
+                    format!("above the action space's upper bound {h}")
+                };
+                return Err(BindError::input(COMPONENT_NAMES[i], *x, reason));
+            }
+            *x = x.clamp(0.0, h);
+        }
+        Ok(Action {
+            tau: ControlVector::from_array(v)?,
+            clipped: v != a,
+        })
     }
 }
 
@@ -200,6 +271,8 @@ pub struct EnvCore {
     last: Option<StepOut>,
     /// The state the last observation was read from (for drawing it).
     state: Option<WalkerState>,
+    /// The pushed steps of the current episode.
+    pushes: DisturbanceSchedule,
 }
 
 impl Default for EnvCore {
@@ -216,6 +289,7 @@ impl EnvCore {
             done: true,
             last: None,
             state: None,
+            pushes: DisturbanceSchedule::none(),
         }
     }
 
@@ -231,9 +305,18 @@ impl EnvCore {
         self.done
     }
 
-    /// Starts an episode of `model` from the card-§5 initial condition (θ, ω).
-    pub fn reset(&mut self, model: Model, theta: f64, omega: f64) -> Result<StepOut, BindError> {
-        let ep = WalkingEpisode::new(model, theta, omega)?;
+    /// Starts an episode of `model` from the card-§5 initial condition (θ, ω), with the
+    /// paper's hip push on the steps `pushes` (step n starts at heel strike n; 0 is the
+    /// first step), as `qpdw simulate --disturb-steps` does.
+    pub fn reset(
+        &mut self,
+        model: Model,
+        theta: f64,
+        omega: f64,
+        pushes: &[usize],
+    ) -> Result<StepOut, BindError> {
+        let schedule = DisturbanceSchedule::on_steps(pushes.iter().copied());
+        let ep = WalkingEpisode::new(model, theta, omega)?.with_disturbances(schedule.clone())?;
         let p = ep.current();
         let out = StepOut {
             obs: full_obs(p.theta, p.omega, &ep.run().state),
@@ -248,7 +331,10 @@ impl EnvCore {
             distance: 0.0,
             w_act: 0.0,
             step_w_act: 0.0,
+            action_clipped: false,
+            pushed: false,
         };
+        self.pushes = schedule;
         self.state = Some(ep.run().state);
         self.episode = Some(ep);
         self.done = false;
@@ -256,14 +342,10 @@ impl EnvCore {
         Ok(out)
     }
 
-    /// One walking step under the checked control vector `tau`, by `rules`'
-    /// transition: a numerical breakdown of the simulator ends the episode as a failure,
-    /// as in [`qpdw_control::WalkerEnvConfig::numerical_failure_is_terminal`].
-    pub fn step(
-        &mut self,
-        tau: ControlVector,
-        rules: &TransitionRules,
-    ) -> Result<StepOut, BindError> {
+    /// One walking step under the checked `action`, by `rules`' transition: a numerical
+    /// breakdown of the simulator ends the episode as a failure, as in
+    /// [`qpdw_control::WalkerEnvConfig::numerical_failure_is_terminal`].
+    pub fn step(&mut self, action: Action, rules: &TransitionRules) -> Result<StepOut, BindError> {
         let (Some(ep), Some(last)) = (self.episode.as_mut(), self.last) else {
             return Err(BindError::NeedsReset("before reset()"));
         };
@@ -272,11 +354,13 @@ impl EnvCore {
         }
         let x0 = ep.points()[0].x_hip;
         let work_before = ep.work().actuator;
-        let t = rules.transition(ep, tau)?;
+        let t = rules.transition(ep, action.tau)?;
         let mut out = StepOut {
             reward: t.reward,
             terminated: t.status == Status::Terminated,
             truncated: t.status == Status::Truncated,
+            action_clipped: action.clipped,
+            pushed: self.pushes.disturbs(last.n),
             ..last
         };
         match &t.end {
@@ -318,12 +402,13 @@ impl EnvCore {
 }
 
 /// What the batch does with one environment in [`step_batch`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Slot {
     /// Take one step with this action.
     Step([f64; 4]),
-    /// Reset to the initial condition (θ, ω) with the default model.
-    Reset(f64, f64),
+    /// Reset to the initial condition (θ, ω) with the default model, pushed on these
+    /// steps.
+    Reset(f64, f64, Vec<usize>),
 }
 
 /// Steps (or resets) every environment on `pool`; all actions are checked before any
@@ -333,7 +418,7 @@ pub fn step_batch(
     pool: &rayon::ThreadPool,
     settings: &EnvSettings,
     envs: &mut [EnvCore],
-    slots: &[Slot],
+    slots: Vec<Slot>,
 ) -> Result<Vec<StepOut>, BindError> {
     if slots.len() != envs.len() {
         return Err(BindError::input(
@@ -343,23 +428,25 @@ pub fn step_batch(
         ));
     }
     let mut checked = Vec::with_capacity(slots.len());
-    for (i, slot) in slots.iter().enumerate() {
-        checked.push(match *slot {
+    for (i, slot) in slots.into_iter().enumerate() {
+        checked.push(match slot {
             Slot::Step(a) => {
                 if envs[i].needs_reset() {
                     return Err(BindError::NeedsReset("on an ended sub-environment"));
                 }
                 Ok(settings.action(a)?)
             }
-            Slot::Reset(theta, omega) => Err((theta, omega)),
+            Slot::Reset(theta, omega, pushes) => Err((theta, omega, pushes)),
         });
     }
     pool.install(|| {
         envs.par_iter_mut()
             .zip(checked)
             .map(|(env, c)| match c {
-                Ok(tau) => env.step(tau, &settings.rules),
-                Err((theta, omega)) => env.reset(settings.model.clone(), theta, omega),
+                Ok(action) => env.step(action, &settings.rules),
+                Err((theta, omega, pushes)) => {
+                    env.reset(settings.model.clone(), theta, omega, &pushes)
+                }
             })
             .collect()
     })
@@ -392,13 +479,13 @@ mod tests {
         let s = settings(20);
         let c = WalkerEnvConfig::default();
         let mut env = EnvCore::new();
-        let first = env.reset(s.model.clone(), c.theta0, c.omega0).unwrap();
+        let first = env.reset(s.model.clone(), c.theta0, c.omega0, &[]).unwrap();
         let mut reference = WalkingEpisode::new(s.model.clone(), c.theta0, c.omega0).unwrap();
         let tau = s.action(TAU).unwrap();
         let mut theta = first.obs[0];
         for _ in 0..5 {
             let out = env.step(tau, &s.rules).unwrap();
-            match reference.step(tau).unwrap() {
+            match reference.step(tau.tau).unwrap() {
                 StepResult::Walked(r) => {
                     assert_eq!(out.obs[0], r.record.theta);
                     assert_eq!(out.obs[1], r.record.omega);
@@ -424,7 +511,7 @@ mod tests {
         let c = WalkerEnvConfig::default();
         let mut env = EnvCore::new();
         assert!(env.pose().is_none());
-        env.reset(s.model.clone(), c.theta0, c.omega0).unwrap();
+        env.reset(s.model.clone(), c.theta0, c.omega0, &[]).unwrap();
         let start = env.pose().unwrap();
         // Card §5: the stance contact of the initial condition is at x = 0.
         assert_relative_eq!(start.contact[0], 0.0, epsilon = 1e-12);
@@ -439,11 +526,12 @@ mod tests {
         let s = settings(2);
         let c = WalkerEnvConfig::default();
         let mut env = EnvCore::new();
+        let zero = s.action([0.0; 4]).unwrap();
         assert!(matches!(
-            env.step(ControlVector::ZERO, &s.rules),
+            env.step(zero, &s.rules),
             Err(BindError::NeedsReset(_))
         ));
-        env.reset(s.model.clone(), c.theta0, c.omega0).unwrap();
+        env.reset(s.model.clone(), c.theta0, c.omega0, &[]).unwrap();
         let tau = s.action(TAU).unwrap();
         let mut last = env.step(tau, &s.rules).unwrap();
         while !(last.terminated || last.truncated) {
@@ -459,7 +547,7 @@ mod tests {
 
     #[test]
     fn actions_outside_the_space_are_rejected_naming_the_component() {
-        let s = settings(20);
+        let s = settings(20).with_out_of_bounds(OutOfBounds::Raise);
         let e = s.action([0.1, 2.0, 0.0, 0.0]).unwrap_err();
         assert!(e.to_string().contains("hip_duration"), "{e}");
         let e = s.action([0.1, 0.1, f64::NAN, 0.0]).unwrap_err();
@@ -479,21 +567,21 @@ mod tests {
                 .unwrap();
             let mut envs = vec![EnvCore::new(); 3];
             let resets: Vec<_> = (0..3)
-                .map(|i| Slot::Reset(c.theta0 + 0.01 * i as f64, c.omega0))
+                .map(|i| Slot::Reset(c.theta0 + 0.01 * i as f64, c.omega0, vec![i]))
                 .collect();
-            let mut outs = step_batch(&pool, &s, &mut envs, &resets).unwrap();
+            let mut outs = step_batch(&pool, &s, &mut envs, resets).unwrap();
             for _ in 0..3 {
                 let slots: Vec<_> = envs
                     .iter()
                     .map(|e| {
                         if e.needs_reset() {
-                            Slot::Reset(c.theta0, c.omega0)
+                            Slot::Reset(c.theta0, c.omega0, vec![1])
                         } else {
                             Slot::Step(TAU)
                         }
                     })
                     .collect();
-                outs.extend(step_batch(&pool, &s, &mut envs, &slots).unwrap());
+                outs.extend(step_batch(&pool, &s, &mut envs, slots).unwrap());
             }
             outs
         };
@@ -509,21 +597,77 @@ mod tests {
             .build()
             .unwrap();
         let mut envs = vec![EnvCore::new(); 2];
-        let reset = [Slot::Reset(c.theta0, c.omega0); 2];
-        step_batch(&pool, &s, &mut envs, &reset).unwrap();
+        let reset = vec![Slot::Reset(c.theta0, c.omega0, vec![]); 2];
+        step_batch(&pool, &s, &mut envs, reset).unwrap();
         let before = envs.clone();
-        let bad = [Slot::Step(TAU), Slot::Step([0.0, -1.0, 0.0, 0.0])];
-        assert!(step_batch(&pool, &s, &mut envs, &bad).is_err());
+        let bad = vec![Slot::Step(TAU), Slot::Step([0.0, f64::NAN, 0.0, 0.0])];
+        assert!(step_batch(&pool, &s, &mut envs, bad).is_err());
         assert_eq!(format!("{before:?}"), format!("{envs:?}"));
     }
 
+    #[test]
+    fn non_finite_actions_are_rejected_even_when_clipping() {
+        let s = settings(20);
+        for (a, name) in [
+            ([f64::NAN, 0.1, 0.0, 0.0], "hip_amplitude"),
+            ([0.1, f64::INFINITY, 0.0, 0.0], "hip_duration"),
+            ([0.1, 0.1, 0.0, f64::NEG_INFINITY], "knee_extend"),
+        ] {
+            let e = s.action(a).unwrap_err();
+            assert!(e.to_string().contains(name), "{e}");
+        }
+    }
+
+    #[test]
+    fn pushed_steps_are_flagged_and_walk_as_simulate_does() {
+        let s = settings(20);
+        let c = WalkerEnvConfig::default();
+        let walk = [2.1681, 0.1262, 0.9002, 0.1583];
+        let mut env = EnvCore::new();
+        env.reset(s.model.clone(), c.theta0, c.omega0, &[1, 3])
+            .unwrap();
+        let args = crate::run::SimulateArgs {
+            params: ModelParams::default(),
+            variant: Variant::KneeFree,
+            theta: c.theta0,
+            omega: c.omega0,
+            slope: None,
+            tau: walk,
+            max_steps: 5,
+            disturb_steps: vec![1, 3],
+            interval: None,
+        };
+        let reference = crate::run::simulate(&args).unwrap().summary;
+        for n in 0..5 {
+            let out = env.step(s.action(walk).unwrap(), &s.rules).unwrap();
+            assert_eq!(out.pushed, n == 1 || n == 3, "step {n}");
+            assert_eq!(out.obs[0], reference.steps[n + 1].theta, "step {n}");
+        }
+    }
+
     proptest::proptest! {
-        /// An action is accepted exactly when it lies in the action space.
+        /// Strict: an action is accepted exactly when it lies in the action space.
         #[test]
         fn actions_are_accepted_iff_inside_the_box(a in proptest::array::uniform4(-1.0f64..6.0)) {
-            let s = settings(20);
+            let s = settings(20).with_out_of_bounds(OutOfBounds::Raise);
             let inside = a.iter().zip(&TAU_HIGH).all(|(&x, &h)| (0.0..=h).contains(&x));
             proptest::prop_assert_eq!(s.action(a).is_ok(), inside);
+        }
+
+        /// Clipping: every finite action becomes the nearest point of the box, flagged
+        /// exactly when it was outside.
+        #[test]
+        fn clipping_moves_an_action_onto_the_nearest_point_of_the_box(
+            a in proptest::array::uniform4(-1.0f64..6.0)
+        ) {
+            let s = settings(20);
+            let act = s.action(a).unwrap();
+            let inside = a.iter().zip(&TAU_HIGH).all(|(&x, &h)| (0.0..=h).contains(&x));
+            let v = act.tau.to_array();
+            for i in 0..4 {
+                proptest::prop_assert_eq!(v[i], a[i].clamp(0.0, TAU_HIGH[i]));
+            }
+            proptest::prop_assert_eq!(act.clipped, !inside);
         }
     }
 }

@@ -7,7 +7,9 @@
 //! - `WalkerCore`: one environment ([`core::EnvCore`]): reset to (θ, ω), step under τ;
 //! - `VectorCore`: `num_envs` of them, stepped on a rayon pool with the GIL released
 //!   ([`core::step_batch`]);
-//! - `simulate`: the `qpdw simulate` run ([`run::simulate`]).
+//! - `simulate`: the `qpdw simulate` run ([`run::simulate`]);
+//! - `train`: the `qpdw train --json` run with learner options ([`train::train_json`]),
+//!   the Rust side of `qpdw.train` and `qpdw.sweep`.
 //!
 //! Every error becomes a Python exception: `ValueError` for invalid input (naming the
 //! field), `RuntimeError` for misuse (stepping an ended episode) and numerical
@@ -15,10 +17,11 @@
 //!
 //! The Python glue is behind the feature `python` (which `python/pyproject.toml` asks
 //! maturin for), so that the workspace builds and tests without a Python installation;
-//! [`core`] and [`run`] are the Python-free logic that `cargo test` covers.
+//! [`core`], [`run`] and [`train`] are the Python-free logic that `cargo test` covers.
 
 pub mod core;
 pub mod run;
+pub mod train;
 
 #[cfg(feature = "python")]
 mod py;

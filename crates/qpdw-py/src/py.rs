@@ -15,7 +15,8 @@ use qpdw_control::{
 };
 
 use crate::core::{
-    BindError, EnvCore, EnvSettings, ObsMode, Slot, StepOut, TAU_HIGH, step_batch, variant_of,
+    BindError, EnvCore, EnvSettings, ObsMode, OutOfBounds, Slot, StepOut, TAU_HIGH, step_batch,
+    variant_of,
 };
 use crate::py_params::{params_from_py, value_to_py};
 use crate::run;
@@ -25,6 +26,7 @@ impl From<BindError> for PyErr {
         let runtime = match &e {
             BindError::NeedsReset(_) => true,
             BindError::Control(ControlError::Sim(s)) => s.is_numerical(),
+            BindError::Train { input, .. } => !input,
             _ => false,
         };
         if runtime {
@@ -43,7 +45,9 @@ fn settings_of(
     regularity: f64,
     tau_high: Option<[f64; 4]>,
     full_obs: bool,
+    out_of_bounds: &str,
 ) -> Result<(ModelParams, EnvSettings), BindError> {
+    let out_of_bounds = OutOfBounds::from_name(out_of_bounds)?;
     let base = match params {
         Some(p) if !p.is_none() => params_from_py(&ModelParams::default(), p)?,
         _ => ModelParams::default(),
@@ -66,7 +70,8 @@ fn settings_of(
         rules,
         tau_high.unwrap_or(TAU_HIGH),
         obs,
-    )?;
+    )?
+    .with_out_of_bounds(out_of_bounds);
     Ok((base, settings))
 }
 
@@ -134,6 +139,8 @@ fn info_py<'py>(py: Python<'py>, out: &StepOut) -> PyResult<Bound<'py, PyDict>> 
     d.set_item("distance", out.distance)?;
     d.set_item("w_act", out.w_act)?;
     d.set_item("step_w_act", out.step_w_act)?;
+    d.set_item("action_clipped", out.action_clipped)?;
+    d.set_item("pushed", out.pushed)?;
     Ok(d)
 }
 
@@ -159,7 +166,8 @@ pub struct WalkerCore {
 impl WalkerCore {
     /// A new environment; `params` is a card-§10 dict over the defaults.
     #[new]
-    #[pyo3(signature = (params=None, variant="free", max_steps=20, tau_high=None, full_obs=false, regularity=1.0))]
+    #[pyo3(signature = (params=None, variant="free", max_steps=20, tau_high=None, full_obs=false, regularity=1.0, out_of_bounds="clip"))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         params: Option<&Bound<'_, PyAny>>,
         variant: &str,
@@ -167,9 +175,17 @@ impl WalkerCore {
         tau_high: Option<[f64; 4]>,
         full_obs: bool,
         regularity: f64,
+        out_of_bounds: &str,
     ) -> PyResult<Self> {
-        let (base, settings) =
-            settings_of(params, variant, max_steps, regularity, tau_high, full_obs)?;
+        let (base, settings) = settings_of(
+            params,
+            variant,
+            max_steps,
+            regularity,
+            tau_high,
+            full_obs,
+            out_of_bounds,
+        )?;
         Ok(WalkerCore {
             base,
             settings,
@@ -177,8 +193,9 @@ impl WalkerCore {
         })
     }
 
-    /// Starts an episode at (θ, ω); `params`/`slope` override the model for it only.
-    #[pyo3(signature = (theta, omega, params=None, slope=None))]
+    /// Starts an episode at (θ, ω), pushed on the steps `pushes`; `params`/`slope`
+    /// override the model for it only.
+    #[pyo3(signature = (theta, omega, params=None, slope=None, pushes=None))]
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
@@ -186,10 +203,13 @@ impl WalkerCore {
         omega: f64,
         params: Option<&Bound<'py, PyAny>>,
         slope: Option<f64>,
+        pushes: Option<Vec<usize>>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>)> {
         let model = episode_model(&self.base, self.settings.model.variant(), params, slope)?
             .unwrap_or_else(|| self.settings.model.clone());
-        let out = self.env.reset(model, theta, omega)?;
+        let out = self
+            .env
+            .reset(model, theta, omega, &pushes.unwrap_or_default())?;
         Ok((
             obs_py(py, &out, self.settings.obs.dim()),
             info_py(py, &out)?,
@@ -202,9 +222,9 @@ impl WalkerCore {
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
     ) -> PyResult<StepTuple<'py>> {
-        let tau = self.settings.action(action_of(action)?)?;
+        let action = self.settings.action(action_of(action)?)?;
         let (env, rules) = (&mut self.env, &self.settings.rules);
-        let out = py.detach(move || env.step(tau, rules))?;
+        let out = py.detach(move || env.step(action, rules))?;
         let obs = obs_py(py, &out, self.settings.obs.dim());
         Ok((
             obs,
@@ -288,6 +308,8 @@ fn batch_py<'py>(py: Python<'py>, outs: &[StepOut], dim: usize) -> PyResult<Batc
     info.set_item("distance", col(|o| o.distance))?;
     info.set_item("w_act", col(|o| o.w_act))?;
     info.set_item("step_w_act", col(|o| o.step_w_act))?;
+    info.set_item("action_clipped", flag(|o| o.action_clipped))?;
+    info.set_item("pushed", flag(|o| o.pushed))?;
     Ok((
         obs,
         col(|o| o.reward),
@@ -295,6 +317,19 @@ fn batch_py<'py>(py: Python<'py>, outs: &[StepOut], dim: usize) -> PyResult<Batc
         flag(|o| o.truncated),
         info,
     ))
+}
+
+/// One list of pushed steps per environment (none without `pushes`).
+fn pushes_of(pushes: Option<Vec<Vec<usize>>>, n: usize) -> Result<Vec<Vec<usize>>, BindError> {
+    match pushes {
+        None => Ok(vec![Vec::new(); n]),
+        Some(p) if p.len() == n => Ok(p),
+        Some(p) => Err(BindError::input(
+            "disturb_steps",
+            format!("{} lists", p.len()),
+            format!("expected one per environment ({n})"),
+        )),
+    }
 }
 
 /// Reads an (N, 2) array of initial conditions.
@@ -315,7 +350,7 @@ impl VectorCore {
     /// `num_envs` environments with the settings of `WalkerCore`, stepped on a pool of
     /// `num_threads` threads (default: one per core).
     #[new]
-    #[pyo3(signature = (num_envs, params=None, variant="free", max_steps=20, tau_high=None, full_obs=false, num_threads=None, regularity=1.0))]
+    #[pyo3(signature = (num_envs, params=None, variant="free", max_steps=20, tau_high=None, full_obs=false, num_threads=None, regularity=1.0, out_of_bounds="clip"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: i64,
@@ -326,6 +361,7 @@ impl VectorCore {
         full_obs: bool,
         num_threads: Option<i64>,
         regularity: f64,
+        out_of_bounds: &str,
     ) -> PyResult<Self> {
         let n = usize::try_from(num_envs)
             .ok()
@@ -338,8 +374,15 @@ impl VectorCore {
                 .filter(|&t| t > 0)
                 .ok_or_else(|| BindError::input("num_threads", t, "must be ≥ 1"))?,
         };
-        let (base, settings) =
-            settings_of(params, variant, max_steps, regularity, tau_high, full_obs)?;
+        let (base, settings) = settings_of(
+            params,
+            variant,
+            max_steps,
+            regularity,
+            tau_high,
+            full_obs,
+            out_of_bounds,
+        )?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
@@ -353,9 +396,11 @@ impl VectorCore {
     }
 
     /// Resets the environments where `mask` is true (all without a mask) to the rows of
-    /// `starts` (N, 2); `params`/`slope` override the model for these episodes. Returns
-    /// the batch of the reset environments only, in index order.
-    #[pyo3(signature = (starts, mask=None, params=None, slope=None))]
+    /// `starts` (N, 2), environment i pushed on the steps `pushes[i]`; `params`/`slope`
+    /// override the model for these episodes. Returns the batch of the reset
+    /// environments only, in index order.
+    #[pyo3(signature = (starts, mask=None, params=None, slope=None, pushes=None))]
+    #[allow(clippy::too_many_arguments)]
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
@@ -363,9 +408,11 @@ impl VectorCore {
         mask: Option<PyReadonlyArray1<'py, bool>>,
         params: Option<&Bound<'py, PyAny>>,
         slope: Option<f64>,
+        pushes: Option<Vec<Vec<usize>>>,
     ) -> PyResult<BatchTuple<'py>> {
         let n = self.envs.len();
         let starts = starts_of(&starts, n)?;
+        let pushes = pushes_of(pushes, n)?;
         let mask: Vec<bool> = match &mask {
             Some(m) if m.as_array().len() == n => m.as_array().to_vec(),
             Some(m) => {
@@ -381,27 +428,31 @@ impl VectorCore {
         let model = episode_model(&self.base, self.settings.model.variant(), params, slope)?
             .unwrap_or_else(|| self.settings.model.clone());
         let mut outs = Vec::new();
-        for ((env, &(theta, omega)), _) in self
+        for (((env, &(theta, omega)), pushes), _) in self
             .envs
             .iter_mut()
             .zip(&starts)
+            .zip(&pushes)
             .zip(&mask)
             .filter(|(_, m)| **m)
         {
-            outs.push(env.reset(model.clone(), theta, omega)?);
+            outs.push(env.reset(model.clone(), theta, omega, pushes)?);
         }
         batch_py(py, &outs, self.settings.obs.dim())
     }
 
     /// Steps every environment under its row of `actions` (N, 4), except those where
-    /// `reset_mask` is true, which restart at their row of `starts` (N, 2) instead; the
-    /// walkers move in Rust on the pool with the GIL released.
+    /// `reset_mask` is true, which restart at their row of `starts` (N, 2), pushed on
+    /// the steps `pushes[i]`, instead; the walkers move in Rust on the pool with the GIL
+    /// released.
+    #[pyo3(signature = (actions, reset_mask, starts, pushes=None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         actions: PyReadonlyArray2<'py, f64>,
         reset_mask: PyReadonlyArray1<'py, bool>,
         starts: PyReadonlyArray2<'py, f64>,
+        pushes: Option<Vec<Vec<usize>>>,
     ) -> PyResult<BatchTuple<'py>> {
         let n = self.envs.len();
         let a = actions.as_array();
@@ -414,6 +465,7 @@ impl VectorCore {
             .into());
         }
         let starts = starts_of(&starts, n)?;
+        let mut pushes = pushes_of(pushes, n)?;
         let mask = reset_mask.as_array();
         if mask.len() != n {
             return Err(
@@ -423,14 +475,14 @@ impl VectorCore {
         let slots: Vec<Slot> = (0..n)
             .map(|i| {
                 if mask[i] {
-                    Slot::Reset(starts[i].0, starts[i].1)
+                    Slot::Reset(starts[i].0, starts[i].1, std::mem::take(&mut pushes[i]))
                 } else {
                     Slot::Step([a[[i, 0]], a[[i, 1]], a[[i, 2]], a[[i, 3]]])
                 }
             })
             .collect();
         let (pool, settings, envs) = (&self.pool, &self.settings, &mut self.envs);
-        let outs = py.detach(move || step_batch(pool, settings, envs, &slots))?;
+        let outs = py.detach(move || step_batch(pool, settings, envs, slots))?;
         batch_py(py, &outs, self.settings.obs.dim())
     }
 
@@ -633,6 +685,76 @@ fn rust_step_timing(
     Ok(py.detach(run)?)
 }
 
+/// The `qpdw train --json` object as JSON text: `preset`'s learner, with the options
+/// of `options_json` (a JSON object) laid over its spec, trained on every seed of
+/// `seeds` for `episodes` episodes on a pool of `threads` threads (default: one per
+/// core; the numbers do not depend on it), with the GIL released.
+#[pyfunction]
+#[pyo3(signature = (preset, seeds, episodes, accuracy="default", threads=None, params=None, options_json="{}"))]
+#[allow(clippy::too_many_arguments)]
+fn train_json(
+    py: Python<'_>,
+    preset: &str,
+    seeds: Vec<u64>,
+    episodes: usize,
+    accuracy: &str,
+    threads: Option<usize>,
+    params: Option<&Bound<'_, PyAny>>,
+    options_json: &str,
+) -> PyResult<String> {
+    let options = options_of(options_json)?;
+    let args = crate::train::TrainArgs {
+        params: match params {
+            Some(p) if !p.is_none() => params_from_py(&ModelParams::default(), p)?,
+            _ => ModelParams::default(),
+        },
+        preset: preset.to_string(),
+        seeds,
+        episodes,
+        accuracy: accuracy.to_string(),
+        options,
+    };
+    if threads == Some(0) {
+        return Err(BindError::input("threads", 0, "must be ≥ 1").into());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot build the thread pool: {e}")))?;
+    Ok(py.detach(|| pool.install(|| crate::train::train_json(&args)))?)
+}
+
+/// `preset`'s learner spec with the options of `options_json` laid over it, as JSON
+/// text (the options `train` would train with; an invalid option raises `ValueError`).
+#[pyfunction]
+#[pyo3(signature = (preset, options_json="{}"))]
+fn learner_spec_json(preset: &str, options_json: &str) -> PyResult<String> {
+    let options = options_of(options_json)?;
+    let spec = crate::train::spec_with_options(crate::train::preset_of(preset)?, &options)?;
+    serde_json::to_string(&spec).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// The JSON object `options_json` as a map.
+fn options_of(options_json: &str) -> Result<serde_json::Map<String, serde_json::Value>, BindError> {
+    match serde_json::from_str(options_json) {
+        Ok(serde_json::Value::Object(map)) => Ok(map),
+        _ => Err(BindError::input(
+            "options",
+            options_json,
+            "expected a JSON object",
+        )),
+    }
+}
+
+/// The names of the learner presets, in report order.
+#[pyfunction]
+fn preset_names() -> Vec<&'static str> {
+    qpdw_experiments::learning::Preset::ALL
+        .iter()
+        .map(|p| p.name())
+        .collect()
+}
+
 /// The extension module.
 #[pymodule]
 fn _qpdw(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -648,5 +770,8 @@ fn _qpdw(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(default_params, m)?)?;
     m.add_function(wrap_pyfunction!(rust_step_timing, m)?)?;
+    m.add_function(wrap_pyfunction!(train_json, m)?)?;
+    m.add_function(wrap_pyfunction!(preset_names, m)?)?;
+    m.add_function(wrap_pyfunction!(learner_spec_json, m)?)?;
     Ok(())
 }
