@@ -1,0 +1,141 @@
+"""Training from Python: `qpdw.train` is `qpdw train --json`, learner options are
+checked by name, and `qpdw.sweep` gives the same rows in-process and on Ray."""
+
+import json
+import os
+import subprocess
+
+import pytest
+
+import qpdw
+
+EPISODES = 40  # small: the runs only have to be compared, not to learn
+
+
+def cli_train(exe, tmp_path, preset, first_seed, seeds, episodes, extra=()):
+    out = subprocess.run(
+        [str(exe), "--quiet", "--out", str(tmp_path / preset), "--seed", str(first_seed), "train",
+         "--json", "--preset", preset, "--seeds", str(seeds), "--episodes", str(episodes),
+         "--checkpoint-every", "0", *extra],
+        check=True, capture_output=True, text=True,
+    )
+    return json.loads(out.stdout)
+
+
+@pytest.mark.parametrize(
+    ("preset", "first_seed", "accuracy"),
+    [("stable", 0, "default"), ("paper", 3, "default"), ("recommended", 1, "training")],
+)
+def test_train_equals_the_cli_json(qpdw_cli, tmp_path, preset, first_seed, accuracy):
+    ref = cli_train(qpdw_cli, tmp_path, preset, first_seed, 2, EPISODES, ["--accuracy", accuracy])
+    got = qpdw.train(preset, seeds=range(first_seed, first_seed + 2), episodes=EPISODES, accuracy=accuracy)
+    # Every field, every number bit for bit (JSON round-trips f64 exactly).
+    assert got == ref
+
+
+def test_the_thread_count_does_not_change_the_numbers():
+    a = qpdw.train("stable", seeds=[2, 0, 1], episodes=EPISODES, threads=1)
+    b = qpdw.train("stable", seeds=[2, 0, 1], episodes=EPISODES, threads=2)
+    assert a == b and [s["seed"] for s in a["seeds"]] == [2, 0, 1]
+
+
+def test_options_set_spec_fields_by_group_or_dotted_path():
+    spec = qpdw.learner_spec("stable")
+    assert spec["learner"]["alpha_p"] == 0.3 and spec["selection"]["every"] == 10
+    nested = qpdw.learner_spec("stable", learner={"alpha_p": 0.2}, selection={"every": 5})
+    dotted = qpdw.learner_spec("stable", **{"learner.alpha_p": 0.2, "selection.every": 5})
+    assert nested == dotted
+    assert nested["learner"]["alpha_p"] == 0.2 and nested["selection"]["every"] == 5
+    assert nested["learner"]["beta"] == spec["learner"]["beta"]  # the rest is the preset's
+    base = qpdw.train("paper", seeds=[0], episodes=EPISODES)
+    faster = qpdw.train("paper", seeds=[0], episodes=EPISODES, learner={"alpha_p": 0.05})
+    assert faster["seeds"][0]["tau"] != base["seeds"][0]["tau"]
+    assert faster["preset"] == "paper"
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"regularty": 1.0}, "`regularty`.*unknown"),
+        ({"learner": {"alpah_p": 0.1}}, "`learner.alpah_p`.*unknown"),
+        ({"learner.alpha_p": "fast"}, "`learner.alpha_p`"),
+        ({"learner": {"alpha_p": -1.0}}, "`learner.alpha_p`"),
+        ({"regularity": float("nan")}, "`regularity`"),
+        ({"regularity": -2.0}, "regularity"),
+        ({"selection": {"every": 0}}, "`selection.every`"),
+        ({"evaluation": {"push_count": 9}}, "evaluation.push_count"),
+        ({"learner": {"alpha_p": object()}}, "`learner`"),
+    ],
+)
+def test_bad_options_raise_value_error_naming_the_field(options, match):
+    with pytest.raises(ValueError, match=match):
+        qpdw.train("stable", seeds=[0], episodes=2, **options)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"preset": "stabel"}, "preset"),
+        ({"accuracy": "fast"}, "accuracy"),
+        ({"episodes": 0}, "episodes"),
+        ({"seeds": []}, "seeds"),
+        ({"seeds": [-1]}, "seeds"),
+        ({"seeds": 4}, "seeds"),
+        ({"threads": 0}, "threads"),
+        ({"params": {"thigh": {"mass": -1.0}}}, "thigh.mass"),
+    ],
+)
+def test_bad_arguments_raise_value_error(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        qpdw.train(**{"seeds": [0], "episodes": 2, **kwargs})
+
+
+PRESETS, SEEDS = ["stable", "paper"], [0, 1]
+
+
+def test_sweep_in_process_is_train_per_preset():
+    rows = qpdw.sweep(PRESETS, seeds=SEEDS, episodes=EPISODES)
+    assert [(r["preset"], r["seed"]) for r in rows] == [(p, s) for p in PRESETS for s in SEEDS]
+    for p in PRESETS:
+        report = qpdw.train(p, seeds=SEEDS, episodes=EPISODES)
+        assert [{k: v for k, v in r.items() if k != "preset"} for r in rows if r["preset"] == p] == report["seeds"]
+
+
+def test_sweep_checks_every_preset_before_training():
+    # `selection.every` exists in `stable` but the `paper` preset has no selection.
+    with pytest.raises(ValueError, match="selection"):
+        qpdw.sweep(["stable", "paper"], seeds=[0], episodes=2, **{"selection.every": 5})
+
+
+@pytest.fixture(scope="module")
+def ray_cluster():
+    """A local Ray cluster of 2 CPUs for this module's tests, shut down after."""
+    if os.environ.get("QPDW_TEST_RAY") == "1":
+        import ray  # CI installs it: a missing Ray is a failure there, not a skip
+    else:
+        ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, object_store_memory=80 * 2**20, log_to_driver=False)
+    yield ray
+    ray.shutdown()
+
+
+def test_sweep_on_ray_equals_in_process_and_the_cli(ray_cluster, qpdw_cli, tmp_path):
+    assert ray_cluster.is_initialized()
+    on_ray = qpdw.sweep(PRESETS, seeds=SEEDS, episodes=EPISODES, regularity=1.0)
+    ray_cluster.shutdown()
+    try:
+        local = qpdw.sweep(PRESETS, seeds=SEEDS, episodes=EPISODES, regularity=1.0)
+    finally:
+        ray_cluster.init(num_cpus=2, include_dashboard=False, object_store_memory=80 * 2**20, log_to_driver=False)
+    assert on_ray == local
+    cli = [
+        {"preset": p, **row}
+        for p in PRESETS
+        for row in cli_train(qpdw_cli, tmp_path, p, SEEDS[0], len(SEEDS), EPISODES)["seeds"]
+    ]
+    assert on_ray == cli
+
+
+def test_sweep_errors_on_ray_are_value_errors(ray_cluster):
+    with pytest.raises(ValueError, match="accuracy"):
+        qpdw.sweep(["paper"], seeds=[0], episodes=2, accuracy="fast")
