@@ -4,6 +4,8 @@ checked by name, and `qpdw.sweep` gives the same rows in-process and on Ray."""
 import json
 import os
 import subprocess
+import threading
+import time
 
 import pytest
 
@@ -37,6 +39,28 @@ def test_the_thread_count_does_not_change_the_numbers():
     a = qpdw.train("stable", seeds=[2, 0, 1], episodes=EPISODES, threads=1)
     b = qpdw.train("stable", seeds=[2, 0, 1], episodes=EPISODES, threads=2)
     assert a == b and [s["seed"] for s in a["seeds"]] == [2, 0, 1]
+
+
+def test_training_releases_the_gil():
+    # A Python thread ticking while `train` runs: with the GIL held for the whole call,
+    # no tick could fall strictly inside it.
+    ticks, stop = [], threading.Event()
+
+    def tick():
+        while not stop.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.001)
+
+    t = threading.Thread(target=tick)
+    t.start()
+    try:
+        start = time.perf_counter()
+        qpdw.train("stable", seeds=range(2), episodes=150, threads=1)
+        end = time.perf_counter()
+    finally:
+        stop.set()
+        t.join()
+    assert sum(start < x < end for x in ticks) >= 3
 
 
 def test_options_set_spec_fields_by_group_or_dotted_path():
