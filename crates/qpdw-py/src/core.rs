@@ -1,13 +1,19 @@
 //! The Python-free core of the bindings: one walking episode per environment, stepped
-//! by [`WalkingEpisode::step`] under a [`ControlVector`], with the reward of eq. (8)
-//! from [`qpdw_control::reward`], and a batch of them stepped on a rayon pool.
+//! by the learning environment's own transition ([`TransitionRules::transition`]: reward
+//! of eq. (8) with the regularity weight κ, terminated on a failure or a numerical
+//! breakdown, truncated at the step cap) under a [`ControlVector`], and a batch of them
+//! stepped on a rayon pool.
 //!
 //! It adds no physics: it only tracks what Gymnasium needs around an episode (done
 //! flags, the observation vector, the info values) and checks actions against the
 //! action space before they reach the simulator.
 
 use biped_dynamics::{Model, ModelParams, Pose, Variant, WalkerState};
-use qpdw_control::{COMPONENT_NAMES, ControlError, ControlVector, StepResult, WalkingEpisode};
+use pg_rl::Status;
+use qpdw_control::{
+    COMPONENT_NAMES, ControlError, ControlVector, DisturbanceSchedule, StepEnd, TransitionRules,
+    WalkingEpisode,
+};
 use rayon::prelude::*;
 
 /// Default upper bounds of the action space, (τ_HipAmp \[N·m\], τ_HipDur \[s\],
@@ -59,6 +65,14 @@ pub enum BindError {
     /// `step` was called before `reset` or after the episode ended.
     #[error("step() called {0}: call reset() first")]
     NeedsReset(&'static str),
+    /// A training run failed (the experiments crate's error, as text).
+    #[error("{message}")]
+    Train {
+        /// The error's message (it names the field of an invalid setting).
+        message: String,
+        /// Whether the caller's input was invalid (else the run failed).
+        input: bool,
+    },
 }
 
 impl BindError {
@@ -117,6 +131,45 @@ pub struct StepOut {
     pub w_act: f64,
     /// Actuator work of this step \[J\].
     pub step_w_act: f64,
+    /// The action was clipped into the action space (false after a reset).
+    pub action_clipped: bool,
+    /// The step was one of the episode's pushed steps (the paper's −1 N·m hip push,
+    /// 0.1 s from 0.4 s into the step; false after a reset).
+    pub pushed: bool,
+}
+
+/// What the environment does with an action outside its box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutOfBounds {
+    /// Clip each component into [0, `tau_high`] (Gymnasium's convention for physical
+    /// actuator limits); NaN and ±∞ are still rejected.
+    Clip,
+    /// Reject it, naming the component.
+    Raise,
+}
+
+impl OutOfBounds {
+    /// The mode named `name` (`clip` or `raise`).
+    pub fn from_name(name: &str) -> Result<Self, BindError> {
+        match name {
+            "clip" => Ok(OutOfBounds::Clip),
+            "raise" => Ok(OutOfBounds::Raise),
+            other => Err(BindError::input(
+                "out_of_bounds",
+                other,
+                "expected \"clip\" or \"raise\"",
+            )),
+        }
+    }
+}
+
+/// A checked action: the control vector applied and whether it was clipped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Action {
+    /// The control vector, inside the action space.
+    pub tau: ControlVector,
+    /// Some component was moved onto the box's boundary.
+    pub clipped: bool,
 }
 
 /// The full observation of `state`, whose (θ, ω) are given.
@@ -134,12 +187,15 @@ fn full_obs(theta: f64, omega: f64, state: &WalkerState) -> [f64; FULL_OBS_DIM] 
 pub struct EnvSettings {
     /// The default model (its parameters and variant).
     pub model: Model,
-    /// Step cap: the episode is truncated at heel strike `max_steps`.
-    pub max_steps: usize,
+    /// The transition: step cap (the episode is truncated at heel strike `max_steps`),
+    /// regularity weight κ of the reward, numerical breakdowns terminal.
+    pub rules: TransitionRules,
     /// Upper bounds of the action space.
     pub tau_high: [f64; 4],
     /// Observation kind.
     pub obs: ObsMode,
+    /// Clip or reject actions outside the box.
+    pub out_of_bounds: OutOfBounds,
 }
 
 impl EnvSettings {
@@ -147,13 +203,11 @@ impl EnvSettings {
     pub fn new(
         params: ModelParams,
         variant: Variant,
-        max_steps: usize,
+        rules: TransitionRules,
         tau_high: [f64; 4],
         obs: ObsMode,
     ) -> Result<Self, BindError> {
-        if max_steps == 0 {
-            return Err(BindError::input("max_steps", 0, "must be ≥ 1"));
-        }
+        rules.check()?;
         for (i, &h) in tau_high.iter().enumerate() {
             if !(h.is_finite() && h > 0.0) {
                 return Err(BindError::input(
@@ -165,26 +219,47 @@ impl EnvSettings {
         }
         Ok(EnvSettings {
             model: params.check(variant)?,
-            max_steps,
+            rules,
             tau_high,
             obs,
+            out_of_bounds: OutOfBounds::Clip,
         })
     }
 
-    /// The action as a control vector, checked against the action space
-    /// (0 ≤ τ_i ≤ `tau_high`_i, finite).
-    pub fn action(&self, a: [f64; 4]) -> Result<ControlVector, BindError> {
-        let tau = ControlVector::from_array(a)?;
-        for (i, (&x, &h)) in a.iter().zip(&self.tau_high).enumerate() {
-            if x > h {
-                return Err(BindError::input(
-                    COMPONENT_NAMES[i],
-                    x,
-                    format!("above the action space's upper bound {h}"),
-                ));
-            }
+    /// The same settings with another treatment of out-of-box actions.
+    pub fn with_out_of_bounds(self, out_of_bounds: OutOfBounds) -> Self {
+        EnvSettings {
+            out_of_bounds,
+            ..self
         }
-        Ok(tau)
+    }
+
+    /// The action as a control vector in the action space (0 ≤ τ_i ≤ `tau_high`_i):
+    /// clipped into it, or rejected naming the component, as `out_of_bounds` says. A
+    /// NaN or infinite component is always rejected.
+    pub fn action(&self, a: [f64; 4]) -> Result<Action, BindError> {
+        let mut v = a;
+        for (i, (x, &h)) in v.iter_mut().zip(&self.tau_high).enumerate() {
+            if !x.is_finite() {
+                return Err(BindError::input(COMPONENT_NAMES[i], *x, "must be finite"));
+            }
+            if (0.0..=h).contains(x) {
+                continue;
+            }
+            if self.out_of_bounds == OutOfBounds::Raise {
+                let reason = if *x < 0.0 {
+                    "below the action space's lower bound 0".to_string()
+                } else {
+                    format!("above the action space's upper bound {h}")
+                };
+                return Err(BindError::input(COMPONENT_NAMES[i], *x, reason));
+            }
+            *x = x.clamp(0.0, h);
+        }
+        Ok(Action {
+            tau: ControlVector::from_array(v)?,
+            clipped: v != a,
+        })
     }
 }
 
@@ -196,6 +271,8 @@ pub struct EnvCore {
     last: Option<StepOut>,
     /// The state the last observation was read from (for drawing it).
     state: Option<WalkerState>,
+    /// The pushed steps of the current episode.
+    pushes: DisturbanceSchedule,
 }
 
 impl Default for EnvCore {
@@ -212,6 +289,7 @@ impl EnvCore {
             done: true,
             last: None,
             state: None,
+            pushes: DisturbanceSchedule::none(),
         }
     }
 
@@ -227,9 +305,18 @@ impl EnvCore {
         self.done
     }
 
-    /// Starts an episode of `model` from the card-§5 initial condition (θ, ω).
-    pub fn reset(&mut self, model: Model, theta: f64, omega: f64) -> Result<StepOut, BindError> {
-        let ep = WalkingEpisode::new(model, theta, omega)?;
+    /// Starts an episode of `model` from the card-§5 initial condition (θ, ω), with the
+    /// paper's hip push on the steps `pushes` (step n starts at heel strike n; 0 is the
+    /// first step), as `qpdw simulate --disturb-steps` does.
+    pub fn reset(
+        &mut self,
+        model: Model,
+        theta: f64,
+        omega: f64,
+        pushes: &[usize],
+    ) -> Result<StepOut, BindError> {
+        let schedule = DisturbanceSchedule::on_steps(pushes.iter().copied());
+        let ep = WalkingEpisode::new(model, theta, omega)?.with_disturbances(schedule.clone())?;
         let p = ep.current();
         let out = StepOut {
             obs: full_obs(p.theta, p.omega, &ep.run().state),
@@ -244,7 +331,10 @@ impl EnvCore {
             distance: 0.0,
             w_act: 0.0,
             step_w_act: 0.0,
+            action_clipped: false,
+            pushed: false,
         };
+        self.pushes = schedule;
         self.state = Some(ep.run().state);
         self.episode = Some(ep);
         self.done = false;
@@ -252,10 +342,10 @@ impl EnvCore {
         Ok(out)
     }
 
-    /// One walking step under the checked control vector `tau`; a numerical breakdown
-    /// of the simulator ends the episode as a failure, as in
+    /// One walking step under the checked `action`, by `rules`' transition: a numerical
+    /// breakdown of the simulator ends the episode as a failure, as in
     /// [`qpdw_control::WalkerEnvConfig::numerical_failure_is_terminal`].
-    pub fn step(&mut self, tau: ControlVector, max_steps: usize) -> Result<StepOut, BindError> {
+    pub fn step(&mut self, action: Action, rules: &TransitionRules) -> Result<StepOut, BindError> {
         let (Some(ep), Some(last)) = (self.episode.as_mut(), self.last) else {
             return Err(BindError::NeedsReset("before reset()"));
         };
@@ -264,19 +354,19 @@ impl EnvCore {
         }
         let x0 = ep.points()[0].x_hip;
         let work_before = ep.work().actuator;
+        let t = rules.transition(ep, action.tau)?;
         let mut out = StepOut {
-            reward: 0.0,
-            terminated: true,
-            truncated: false,
+            reward: t.reward,
+            terminated: t.status == Status::Terminated,
+            truncated: t.status == Status::Truncated,
+            action_clipped: action.clipped,
+            pushed: self.pushes.disturbs(last.n),
             ..last
         };
-        match ep.step(tau) {
-            Ok(StepResult::Walked(s)) => {
+        match &t.end {
+            StepEnd::Walked(s) => {
                 let r = &s.record;
                 out.obs = full_obs(r.theta, r.omega, &r.state);
-                out.reward = qpdw_control::reward(last.obs[0], r.theta);
-                out.terminated = false;
-                out.truncated = r.index >= max_steps;
                 out.outcome = if out.truncated {
                     "max_steps"
                 } else {
@@ -289,7 +379,7 @@ impl EnvCore {
                 out.distance = r.x_hip - x0;
                 self.state = Some(r.state);
             }
-            Ok(StepResult::Failed(f)) => {
+            StepEnd::Failed(f) => {
                 out.obs = full_obs(f.state.theta(), f.state.omega(ep.model()), &f.state);
                 out.outcome = f.failure.name();
                 out.step_time = f.t - last.t;
@@ -298,11 +388,10 @@ impl EnvCore {
                 out.distance = f.x_hip - x0;
                 self.state = Some(f.state);
             }
-            Err(ControlError::Sim(e)) if is_numerical(&e) => {
+            StepEnd::Breakdown(e) => {
                 out.outcome = e.reason_name();
                 out.stumble = false;
             }
-            Err(e) => return Err(e.into()),
         }
         out.w_act = ep.work().actuator;
         out.step_w_act = out.w_act - work_before;
@@ -312,23 +401,14 @@ impl EnvCore {
     }
 }
 
-/// Whether a simulator error is a numerical breakdown of a valid run (rather than an
-/// invalid input).
-pub fn is_numerical(e: &biped_dynamics::SimError) -> bool {
-    !matches!(
-        e,
-        biped_dynamics::SimError::InvalidState { .. }
-            | biped_dynamics::SimError::InvalidOption { .. }
-    )
-}
-
 /// What the batch does with one environment in [`step_batch`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Slot {
     /// Take one step with this action.
     Step([f64; 4]),
-    /// Reset to the initial condition (θ, ω) with the default model.
-    Reset(f64, f64),
+    /// Reset to the initial condition (θ, ω) with the default model, pushed on these
+    /// steps.
+    Reset(f64, f64, Vec<usize>),
 }
 
 /// Steps (or resets) every environment on `pool`; all actions are checked before any
@@ -338,7 +418,7 @@ pub fn step_batch(
     pool: &rayon::ThreadPool,
     settings: &EnvSettings,
     envs: &mut [EnvCore],
-    slots: &[Slot],
+    slots: Vec<Slot>,
 ) -> Result<Vec<StepOut>, BindError> {
     if slots.len() != envs.len() {
         return Err(BindError::input(
@@ -348,23 +428,25 @@ pub fn step_batch(
         ));
     }
     let mut checked = Vec::with_capacity(slots.len());
-    for (i, slot) in slots.iter().enumerate() {
-        checked.push(match *slot {
+    for (i, slot) in slots.into_iter().enumerate() {
+        checked.push(match slot {
             Slot::Step(a) => {
                 if envs[i].needs_reset() {
                     return Err(BindError::NeedsReset("on an ended sub-environment"));
                 }
                 Ok(settings.action(a)?)
             }
-            Slot::Reset(theta, omega) => Err((theta, omega)),
+            Slot::Reset(theta, omega, pushes) => Err((theta, omega, pushes)),
         });
     }
     pool.install(|| {
         envs.par_iter_mut()
             .zip(checked)
             .map(|(env, c)| match c {
-                Ok(tau) => env.step(tau, settings.max_steps),
-                Err((theta, omega)) => env.reset(settings.model.clone(), theta, omega),
+                Ok(action) => env.step(action, &settings.rules),
+                Err((theta, omega, pushes)) => {
+                    env.reset(settings.model.clone(), theta, omega, &pushes)
+                }
             })
             .collect()
     })
@@ -374,13 +456,16 @@ pub fn step_batch(
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
-    use qpdw_control::WalkerEnvConfig;
+    use qpdw_control::{StepResult, WalkerEnvConfig};
 
     fn settings(max_steps: usize) -> EnvSettings {
         EnvSettings::new(
             ModelParams::default(),
             Variant::KneeFree,
-            max_steps,
+            TransitionRules {
+                max_steps,
+                ..TransitionRules::default()
+            },
             TAU_HIGH,
             ObsMode::Full,
         )
@@ -394,13 +479,13 @@ mod tests {
         let s = settings(20);
         let c = WalkerEnvConfig::default();
         let mut env = EnvCore::new();
-        let first = env.reset(s.model.clone(), c.theta0, c.omega0).unwrap();
+        let first = env.reset(s.model.clone(), c.theta0, c.omega0, &[]).unwrap();
         let mut reference = WalkingEpisode::new(s.model.clone(), c.theta0, c.omega0).unwrap();
         let tau = s.action(TAU).unwrap();
         let mut theta = first.obs[0];
         for _ in 0..5 {
-            let out = env.step(tau, 20).unwrap();
-            match reference.step(tau).unwrap() {
+            let out = env.step(tau, &s.rules).unwrap();
+            match reference.step(tau.tau).unwrap() {
                 StepResult::Walked(r) => {
                     assert_eq!(out.obs[0], r.record.theta);
                     assert_eq!(out.obs[1], r.record.omega);
@@ -426,11 +511,11 @@ mod tests {
         let c = WalkerEnvConfig::default();
         let mut env = EnvCore::new();
         assert!(env.pose().is_none());
-        env.reset(s.model.clone(), c.theta0, c.omega0).unwrap();
+        env.reset(s.model.clone(), c.theta0, c.omega0, &[]).unwrap();
         let start = env.pose().unwrap();
         // Card §5: the stance contact of the initial condition is at x = 0.
         assert_relative_eq!(start.contact[0], 0.0, epsilon = 1e-12);
-        let out = env.step(s.action(TAU).unwrap(), 20).unwrap();
+        let out = env.step(s.action(TAU).unwrap(), &s.rules).unwrap();
         let after = env.pose().unwrap();
         // Right after a heel strike the hip has moved on by the step's distance.
         assert_relative_eq!(after.hip[0] - start.hip[0], out.distance, epsilon = 1e-12);
@@ -441,27 +526,28 @@ mod tests {
         let s = settings(2);
         let c = WalkerEnvConfig::default();
         let mut env = EnvCore::new();
+        let zero = s.action([0.0; 4]).unwrap();
         assert!(matches!(
-            env.step(ControlVector::ZERO, 2),
+            env.step(zero, &s.rules),
             Err(BindError::NeedsReset(_))
         ));
-        env.reset(s.model.clone(), c.theta0, c.omega0).unwrap();
+        env.reset(s.model.clone(), c.theta0, c.omega0, &[]).unwrap();
         let tau = s.action(TAU).unwrap();
-        let mut last = env.step(tau, 2).unwrap();
+        let mut last = env.step(tau, &s.rules).unwrap();
         while !(last.terminated || last.truncated) {
-            last = env.step(tau, 2).unwrap();
+            last = env.step(tau, &s.rules).unwrap();
         }
         if last.truncated {
             assert_eq!(last.n, 2);
             assert_eq!(last.outcome, "max_steps");
         }
         assert!(env.needs_reset());
-        assert!(env.step(tau, 2).is_err());
+        assert!(env.step(tau, &s.rules).is_err());
     }
 
     #[test]
     fn actions_outside_the_space_are_rejected_naming_the_component() {
-        let s = settings(20);
+        let s = settings(20).with_out_of_bounds(OutOfBounds::Raise);
         let e = s.action([0.1, 2.0, 0.0, 0.0]).unwrap_err();
         assert!(e.to_string().contains("hip_duration"), "{e}");
         let e = s.action([0.1, 0.1, f64::NAN, 0.0]).unwrap_err();
@@ -481,21 +567,21 @@ mod tests {
                 .unwrap();
             let mut envs = vec![EnvCore::new(); 3];
             let resets: Vec<_> = (0..3)
-                .map(|i| Slot::Reset(c.theta0 + 0.01 * i as f64, c.omega0))
+                .map(|i| Slot::Reset(c.theta0 + 0.01 * i as f64, c.omega0, vec![i]))
                 .collect();
-            let mut outs = step_batch(&pool, &s, &mut envs, &resets).unwrap();
+            let mut outs = step_batch(&pool, &s, &mut envs, resets).unwrap();
             for _ in 0..3 {
                 let slots: Vec<_> = envs
                     .iter()
                     .map(|e| {
                         if e.needs_reset() {
-                            Slot::Reset(c.theta0, c.omega0)
+                            Slot::Reset(c.theta0, c.omega0, vec![1])
                         } else {
                             Slot::Step(TAU)
                         }
                     })
                     .collect();
-                outs.extend(step_batch(&pool, &s, &mut envs, &slots).unwrap());
+                outs.extend(step_batch(&pool, &s, &mut envs, slots).unwrap());
             }
             outs
         };
@@ -511,21 +597,77 @@ mod tests {
             .build()
             .unwrap();
         let mut envs = vec![EnvCore::new(); 2];
-        let reset = [Slot::Reset(c.theta0, c.omega0); 2];
-        step_batch(&pool, &s, &mut envs, &reset).unwrap();
+        let reset = vec![Slot::Reset(c.theta0, c.omega0, vec![]); 2];
+        step_batch(&pool, &s, &mut envs, reset).unwrap();
         let before = envs.clone();
-        let bad = [Slot::Step(TAU), Slot::Step([0.0, -1.0, 0.0, 0.0])];
-        assert!(step_batch(&pool, &s, &mut envs, &bad).is_err());
+        let bad = vec![Slot::Step(TAU), Slot::Step([0.0, f64::NAN, 0.0, 0.0])];
+        assert!(step_batch(&pool, &s, &mut envs, bad).is_err());
         assert_eq!(format!("{before:?}"), format!("{envs:?}"));
     }
 
+    #[test]
+    fn non_finite_actions_are_rejected_even_when_clipping() {
+        let s = settings(20);
+        for (a, name) in [
+            ([f64::NAN, 0.1, 0.0, 0.0], "hip_amplitude"),
+            ([0.1, f64::INFINITY, 0.0, 0.0], "hip_duration"),
+            ([0.1, 0.1, 0.0, f64::NEG_INFINITY], "knee_extend"),
+        ] {
+            let e = s.action(a).unwrap_err();
+            assert!(e.to_string().contains(name), "{e}");
+        }
+    }
+
+    #[test]
+    fn pushed_steps_are_flagged_and_walk_as_simulate_does() {
+        let s = settings(20);
+        let c = WalkerEnvConfig::default();
+        let walk = [2.1681, 0.1262, 0.9002, 0.1583];
+        let mut env = EnvCore::new();
+        env.reset(s.model.clone(), c.theta0, c.omega0, &[1, 3])
+            .unwrap();
+        let args = crate::run::SimulateArgs {
+            params: ModelParams::default(),
+            variant: Variant::KneeFree,
+            theta: c.theta0,
+            omega: c.omega0,
+            slope: None,
+            tau: walk,
+            max_steps: 5,
+            disturb_steps: vec![1, 3],
+            interval: None,
+        };
+        let reference = crate::run::simulate(&args).unwrap().summary;
+        for n in 0..5 {
+            let out = env.step(s.action(walk).unwrap(), &s.rules).unwrap();
+            assert_eq!(out.pushed, n == 1 || n == 3, "step {n}");
+            assert_eq!(out.obs[0], reference.steps[n + 1].theta, "step {n}");
+        }
+    }
+
     proptest::proptest! {
-        /// An action is accepted exactly when it lies in the action space.
+        /// Strict: an action is accepted exactly when it lies in the action space.
         #[test]
         fn actions_are_accepted_iff_inside_the_box(a in proptest::array::uniform4(-1.0f64..6.0)) {
-            let s = settings(20);
+            let s = settings(20).with_out_of_bounds(OutOfBounds::Raise);
             let inside = a.iter().zip(&TAU_HIGH).all(|(&x, &h)| (0.0..=h).contains(&x));
             proptest::prop_assert_eq!(s.action(a).is_ok(), inside);
+        }
+
+        /// Clipping: every finite action becomes the nearest point of the box, flagged
+        /// exactly when it was outside.
+        #[test]
+        fn clipping_moves_an_action_onto_the_nearest_point_of_the_box(
+            a in proptest::array::uniform4(-1.0f64..6.0)
+        ) {
+            let s = settings(20);
+            let act = s.action(a).unwrap();
+            let inside = a.iter().zip(&TAU_HIGH).all(|(&x, &h)| (0.0..=h).contains(&x));
+            let v = act.tau.to_array();
+            for i in 0..4 {
+                proptest::prop_assert_eq!(v[i], a[i].clamp(0.0, TAU_HIGH[i]));
+            }
+            proptest::prop_assert_eq!(act.clipped, !inside);
         }
     }
 }
