@@ -105,7 +105,7 @@ fn resume_after_a_kill_equals_an_uninterrupted_run() {
     assert_eq!(resumed.episodes.len(), 25);
     assert_eq!(
         resumed.evaluations.len(),
-        25 / learning::STABLE_EVALUATE_EVERY as usize
+        25 / cfg.preset.spec().selection.map_or(1, |s| s.every) as usize
     );
     assert_eq!(bits(&[resumed]), bits(&[fresh]));
     let _ = std::fs::remove_dir_all(&dir);

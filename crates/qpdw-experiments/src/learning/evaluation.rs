@@ -1,0 +1,420 @@
+//! The deterministic evaluation of a controller τ̄ that selects and steers: steps walked
+//! from (θˢ, ωˢ) (cap [`EVALUATION_CAP`]), then, for a τ̄ that walks the cap, survival of
+//! and recovery from the card's pushes and the spectral radius of its gait, folded into
+//! one score ([`score_controller_with`]), with the walker steps it simulated.
+
+use biped_dynamics::Model;
+use gait_analysis::StepCounter;
+use qpdw_control::{ControlVector, DisturbanceSchedule, WalkerEnvConfig, WalkingEpisode, walk};
+use serde::{Deserialize, Serialize};
+
+use super::steps_simulated;
+use crate::ExperimentError;
+use crate::walks;
+
+/// Step cap of the deterministic evaluations (the "walks 50 steps").
+pub const EVALUATION_CAP: usize = 50;
+
+/// The weights of [`score_controller`] and the optional model-based polish of the selected
+/// controller.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvaluationConfig {
+    /// Score weight of surviving the pushes.
+    pub pushed_weight: f64,
+    /// Score weight of a fast recovery.
+    pub recovery_weight: f64,
+    /// Score weight of a small spectral radius.
+    pub radius_weight: f64,
+    /// Spectral radius at and below which the radius term is full (0: every decrease of
+    /// ρ down to 0 still counts).
+    pub saturating_radius: f64,
+    /// Nelder–Mead iterations on the spectral radius from the selected τ̄ after training
+    /// (0: none; the returned controller is then the learner's own).
+    pub polish_iterations: usize,
+    /// Pushes of the evaluation's pushed walk: on steps 10, 20, …, 10·count (1 to 4;
+    /// 4 is the card's Table-3 test that the final judgement uses); the pushed walk
+    /// ends 10 steps after the last one.
+    pub push_count: usize,
+    /// Score weight of a small deviation after the pushes
+    /// ([`walks::recovery_deviation`], a continuous measure of recovery; 0: not scored).
+    pub deviation_weight: f64,
+}
+
+impl Default for EvaluationConfig {
+    /// The first stable learner's weights (0.2, 0.5, 0.29, ρ_s = 0.5), no polish.
+    fn default() -> Self {
+        EvaluationConfig {
+            pushed_weight: SCORE_PUSHED,
+            recovery_weight: SCORE_RECOVERY,
+            radius_weight: SCORE_RADIUS,
+            saturating_radius: SATURATING_RADIUS,
+            polish_iterations: 0,
+            push_count: EVALUATION_PUSHES.len(),
+            deviation_weight: 0.0,
+        }
+    }
+}
+
+impl EvaluationConfig {
+    /// The stable preset's evaluation: recovery from the card's four pushes weighted most
+    /// (0.65), the spectral radius 0.25 without saturation (ρ_s = 0: every decrease
+    /// counts), push survival 0.09; no polish.
+    pub fn stable() -> Self {
+        EvaluationConfig {
+            pushed_weight: 0.09,
+            recovery_weight: 0.65,
+            radius_weight: 0.25,
+            saturating_radius: 0.0,
+            polish_iterations: 0,
+            push_count: 4,
+            deviation_weight: 0.0,
+        }
+    }
+
+    /// Validates the weights: each finite and ≥ 0, summing to less than 1 (so one more
+    /// step walked always outranks them), and 0 ≤ ρ_s < 1.
+    pub fn check(&self) -> Result<(), ExperimentError> {
+        let weights = [
+            ("evaluation.pushed_weight", self.pushed_weight),
+            ("evaluation.recovery_weight", self.recovery_weight),
+            ("evaluation.radius_weight", self.radius_weight),
+            ("evaluation.deviation_weight", self.deviation_weight),
+        ];
+        for (field, w) in weights {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(ExperimentError::Config {
+                    field,
+                    reason: format!("{w} is not a finite weight ≥ 0"),
+                });
+            }
+        }
+        let sum: f64 = weights.iter().map(|w| w.1).sum();
+        if sum >= 1.0 {
+            return Err(ExperimentError::Config {
+                field: "evaluation.radius_weight",
+                reason: format!("the three weights sum to {sum}, not below 1"),
+            });
+        }
+        if !(1..=4).contains(&self.push_count) {
+            return Err(ExperimentError::Config {
+                field: "evaluation.push_count",
+                reason: format!("{} is not in 1..=4", self.push_count),
+            });
+        }
+        if !(0.0..1.0).contains(&self.saturating_radius) {
+            return Err(ExperimentError::Config {
+                field: "evaluation.saturating_radius",
+                reason: format!("{} is not in [0, 1)", self.saturating_radius),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// One deterministic evaluation of a controller τ̄ (see [`score_controller`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerScore {
+    /// Episodes completed when it was evaluated (0 outside training).
+    pub episode: usize,
+    /// Steps walked undisturbed from (θˢ, ωˢ), cap [`EVALUATION_CAP`].
+    pub steps: usize,
+    /// Steps walked with the card's pushes on steps 10, 20, … ([`EvaluationConfig::push_count`]
+    /// of them; only evaluated when the undisturbed walk reaches the cap).
+    pub pushed_steps: Option<usize>,
+    /// Mean recovery cost over the pushes: the steps until θ_n is back on the undisturbed
+    /// walk's attractor ([`walks::recovery_steps`]), [`RECOVERY_CAP`] for a push not
+    /// recovered (only when the pushed walk was run).
+    pub recovery_cost: Option<f64>,
+    /// Spectral radius of the gait ([`crate::stability::gait_of`]; only when the pushed
+    /// walk was run; `None` then means no gait was found).
+    pub spectral_radius: Option<f64>,
+    /// The score: steps, + w_push·pushed_steps/pushed_cap (pushed_cap = 10 + 10·pushes), +
+    /// w_rec·(cap_r − cost)/(cap_r − 1) with cap_r = [`RECOVERY_CAP`], +
+    /// w_ρ·clamp((1 − ρ)/(1 − ρ_s), 0, 1) (no gait, or not computed: 0), with the weights
+    /// and ρ_s of the [`EvaluationConfig`] ([`score_controller`]: its default, the
+    /// constants below). The three weights sum to less than 1, so walking one step further
+    /// always outranks them.
+    pub score: f64,
+    /// Walker steps this evaluation simulated (walks, fixed-point search, Jacobians).
+    #[serde(default)]
+    pub simulated_steps: u64,
+    /// Mean over the pushes of [`walks::recovery_deviation`] \[rad\] (only when the
+    /// pushed walk was run and the score weighs it; a push the walk does not survive
+    /// counts [`DEVIATION_CAP`]).
+    #[serde(default)]
+    pub recovery_deviation: Option<f64>,
+}
+
+/// Recovery deviation of a push the pushed walk does not survive \[rad\].
+pub const DEVIATION_CAP: f64 = 1.0;
+/// Deviation at which the deviation term of the score is half its weight \[rad\].
+pub const DEVIATION_SCALE: f64 = 0.05;
+
+/// Pushes of the default evaluation's disturbed walk (the card's push, §7, on these
+/// steps; the stable preset uses four, [`EvaluationConfig::stable`]).
+pub const EVALUATION_PUSHES: [usize; 2] = [10, 20];
+/// Step cap of the default evaluation's pushed walk (10 steps after the last push: a push
+/// not recovered by then costs [`RECOVERY_CAP`] anyway).
+pub const PUSHED_CAP: usize = 30;
+/// Spectral radius at and below which the score's stability term is full (smaller radii
+/// are not preferred further: recovery then decides).
+pub const SATURATING_RADIUS: f64 = 0.5;
+/// Score weight of surviving the pushes.
+pub const SCORE_PUSHED: f64 = 0.2;
+/// Score weight of a fast recovery (the largest: it is the paper's measure of stability).
+pub const SCORE_RECOVERY: f64 = 0.5;
+/// Score weight of a small spectral radius.
+pub const SCORE_RADIUS: f64 = 0.29;
+/// Recovery cost of a push that is not recovered.
+pub const RECOVERY_CAP: f64 = 10.0;
+
+/// Scores τ̄ for the selection (higher is better): walking the cap first, then surviving
+/// the card's pushes, then recovering from them quickly (what the paper's Table 3
+/// measures) and a small spectral radius of the gait (period 1, or 2 past a flip). The
+/// spectral radius guards against a gait whose θ_n wanders over a wide set (period 4,
+/// chaotic): the recovery test counts it as back as soon as θ_n is near any value of
+/// that set.
+///
+/// The spectral radius (the expensive part: a Newton solve) is only computed when the
+/// candidate could still beat `best`, the best score so far; otherwise the score leaves
+/// its term out (it stays below `best` either way, so the selection is the same).
+pub fn score_controller(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    mean: [f64; 4],
+    best: Option<f64>,
+) -> Result<ControllerScore, ExperimentError> {
+    score_controller_with(model, env, &EvaluationConfig::default(), mean, best)
+}
+
+/// [`score_controller`] with explicit weights (the spec's [`EvaluationConfig`]).
+pub fn score_controller_with(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    weights: &EvaluationConfig,
+    mean: [f64; 4],
+    best: Option<f64>,
+) -> Result<ControllerScore, ExperimentError> {
+    // The pushed walk is the undisturbed one up to the first push: it continues from a
+    // copy of the undisturbed episode at that step instead of walking it twice.
+    weights.check()?;
+    let pushes: Vec<usize> = (1..=weights.push_count).map(|i| 10 * i).collect();
+    let pushed_cap = 10 * weights.push_count + 10;
+    let tau = ControlVector::from_array(mean)?;
+    let mut undisturbed = WalkingEpisode::new(model.clone(), env.theta0, env.omega0)?;
+    undisturbed.walk(tau, pushes[0])?;
+    let branch = undisturbed.clone();
+    let steady = undisturbed.walk(tau, EVALUATION_CAP)?;
+    let steps = steady.steps_walked;
+    let mut score = ControllerScore {
+        episode: 0,
+        steps,
+        pushed_steps: None,
+        recovery_cost: None,
+        spectral_radius: None,
+        score: steps as f64,
+        simulated_steps: steps_simulated(&steady),
+        recovery_deviation: None,
+    };
+    if steps < EVALUATION_CAP {
+        return Ok(score);
+    }
+    let pushed = branch
+        .with_disturbances(DisturbanceSchedule::on_steps(pushes.iter().copied()))?
+        .walk(tau, pushed_cap)?;
+    // The branch shares the undisturbed walk's first steps (counted above).
+    score.simulated_steps += steps_simulated(&pushed) - pushes[0] as u64;
+    let attractor: Vec<f64> = steady
+        .steps
+        .iter()
+        .filter(|p| p.n >= walks::STEADY_FROM)
+        .map(|p| p.theta)
+        .collect();
+    let costs: Vec<f64> = pushes
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| {
+            let next = pushes.get(i + 1).copied().unwrap_or(usize::MAX);
+            walks::recovery_steps(&pushed.steps, k, next, &attractor)
+                .map_or(RECOVERY_CAP, |m| (m as f64).min(RECOVERY_CAP))
+        })
+        .collect();
+    let cost = costs.iter().sum::<f64>() / costs.len() as f64;
+    score.pushed_steps = Some(pushed.steps_walked);
+    score.recovery_cost = Some(cost);
+    if weights.deviation_weight > 0.0 {
+        let deviation = mean_deviation(&pushed.steps, &pushes, pushed_cap, &attractor);
+        score.recovery_deviation = Some(deviation);
+        score.score += weights.deviation_weight * DEVIATION_SCALE / (DEVIATION_SCALE + deviation);
+    }
+    score.score += weights.pushed_weight * pushed.steps_walked as f64 / pushed_cap as f64
+        + weights.recovery_weight * (RECOVERY_CAP - cost) / (RECOVERY_CAP - 1.0);
+    // The spectral radius (a Newton solve: the expensive part) only when it can count.
+    if weights.radius_weight == 0.0
+        || best.is_some_and(|b| score.score + weights.radius_weight <= b)
+    {
+        return Ok(score);
+    }
+    // Newton starts from the undisturbed walk's last heel strike: it has settled on the
+    // gait, so no warm-up walks are needed.
+    let counter = StepCounter::new();
+    let map =
+        gait_analysis::StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(tau))
+            .counting(counter.clone());
+    let guess = gait_analysis::section::encode(model, &undisturbed.run().state)
+        .map_err(crate::analysis::analysis_error)?;
+    let rho = gait_analysis::gait_from_guess(&map, &guess)
+        .map_err(crate::analysis::analysis_error)?
+        .map(|g| g.spectral_radius);
+    score.simulated_steps += counter.get();
+    score.spectral_radius = rho;
+    score.score += weights.radius_weight
+        * rho.map_or(0.0, |r| {
+            ((1.0 - r) / (1.0 - weights.saturating_radius)).clamp(0.0, 1.0)
+        });
+    Ok(score)
+}
+
+/// Mean over `pushes` of the recovery deviation, [`DEVIATION_CAP`] for a push whose
+/// window (to the next push, or to `cap`) the walk does not complete.
+fn mean_deviation(
+    steps: &[qpdw_control::StepPoint],
+    pushes: &[usize],
+    cap: usize,
+    attractor: &[f64],
+) -> f64 {
+    let walked = steps.last().map_or(0, |p| p.n);
+    let per: Vec<f64> = pushes
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| {
+            let next = pushes.get(i + 1).copied().unwrap_or(cap);
+            if walked < next {
+                return DEVIATION_CAP;
+            }
+            walks::recovery_deviation(steps, k, next, attractor)
+                .map_or(DEVIATION_CAP, |d| d.min(DEVIATION_CAP))
+        })
+        .collect();
+    per.iter().sum::<f64>() / per.len().max(1) as f64
+}
+
+/// Deterministic evaluation of a τ̄: steps walked (cap `max_steps`) from the
+/// environment's initial condition.
+pub fn evaluate(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    mean: [f64; 4],
+    max_steps: usize,
+) -> Result<qpdw_control::WalkSummary, ExperimentError> {
+    let tau = ControlVector::from_array(mean)?;
+    Ok(walk(
+        model.clone(),
+        env.theta0,
+        env.omega0,
+        tau,
+        max_steps,
+        DisturbanceSchedule::none(),
+    )?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learning::knee_free;
+    use biped_dynamics::ModelParams;
+
+    /// Invalid weights are typed errors naming the field; the presets' weights pass.
+    #[test]
+    fn evaluation_weights_are_checked() {
+        assert!(EvaluationConfig::default().check().is_ok());
+        assert!(EvaluationConfig::stable().check().is_ok());
+        let too_heavy = EvaluationConfig {
+            recovery_weight: 0.8,
+            ..EvaluationConfig::default()
+        };
+        assert!(matches!(
+            too_heavy.check(),
+            Err(ExperimentError::Config {
+                field: "evaluation.radius_weight",
+                ..
+            })
+        ));
+        let negative = EvaluationConfig {
+            pushed_weight: -0.1,
+            ..EvaluationConfig::default()
+        };
+        assert!(matches!(
+            negative.check(),
+            Err(ExperimentError::Config {
+                field: "evaluation.pushed_weight",
+                ..
+            })
+        ));
+        let pushes = EvaluationConfig {
+            push_count: 5,
+            ..EvaluationConfig::default()
+        };
+        assert!(matches!(
+            pushes.check(),
+            Err(ExperimentError::Config {
+                field: "evaluation.push_count",
+                ..
+            })
+        ));
+    }
+
+    /// The stable preset's score of the card's stable example gait: walks the cap, so it
+    /// scores in (50, 51), with a recovery cost and spectral radius computed; bitwise
+    /// repeatable; a falling controller scores exactly its steps.
+    #[test]
+    fn stable_score_orders_walking_first_and_is_repeatable() {
+        let model = knee_free(&ModelParams::default()).unwrap();
+        let env = WalkerEnvConfig {
+            omega0: 65f64.to_radians(),
+            ..WalkerEnvConfig::default()
+        };
+        let w = EvaluationConfig::stable();
+        let s = score_controller_with(&model, &env, &w, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+        assert_eq!(s.steps, EVALUATION_CAP);
+        assert!(s.score > 50.0 && s.score < 51.0, "{s:?}");
+        assert!(s.recovery_cost.is_some() && s.spectral_radius.is_some());
+        let again = score_controller_with(&model, &env, &w, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+        assert_eq!(s.score.to_bits(), again.score.to_bits());
+        let passive = score_controller_with(&model, &env, &w, [0.0; 4], None).unwrap();
+        assert!(passive.steps < EVALUATION_CAP);
+        assert_eq!(passive.score, passive.steps as f64);
+    }
+
+    /// The polish never returns a controller with a larger spectral radius, and it still
+    /// walks the cap; a controller that does not walk is returned unchanged.
+    #[test]
+    fn polish_keeps_walking_and_does_not_raise_the_radius() {
+        let model = knee_free(&ModelParams::default()).unwrap();
+        let env = WalkerEnvConfig {
+            omega0: 65f64.to_radians(),
+            ..WalkerEnvConfig::default()
+        };
+        let start = [0.9, 0.2, 0.9, 0.5];
+        let rho = |t: [f64; 4]| {
+            crate::stability::gait_of(&model, t)
+                .unwrap()
+                .map(|g| g.spectral_radius)
+        };
+        let polished = crate::baselines::polish(&model, &env, start, 4).unwrap();
+        assert_eq!(
+            evaluate(&model, &env, polished, EVALUATION_CAP)
+                .unwrap()
+                .steps_walked,
+            EVALUATION_CAP
+        );
+        if let (Some(after), Some(before)) = (rho(polished), rho(start)) {
+            assert!(after <= before, "{after} > {before}");
+        }
+        assert_eq!(
+            crate::baselines::polish(&model, &env, [0.0; 4], 4).unwrap(),
+            [0.0; 4]
+        );
+    }
+}

@@ -1,0 +1,419 @@
+//! Learning (paper §4.2, card §8): the actor-critic learns τ̄ online from τ̄ = 0, episodes
+//! from (θˢ, ωˢ) to 20 steps or a failure, over many seeds in parallel; checkpoints with
+//! atomic writes and bit-identical resume.
+//!
+//! Presets ([`Preset`], [`presets`]) name the learner variants compared in
+//! docs/results.md: the paper-faithful learner and the options that make it learn on the
+//! card's walker. [`evaluation`] scores a deterministic τ̄ (the evaluations that select
+//! and steer).
+
+pub mod evaluation;
+pub mod presets;
+
+pub use evaluation::{
+    ControllerScore, DEVIATION_CAP, DEVIATION_SCALE, EVALUATION_CAP, EVALUATION_PUSHES,
+    EvaluationConfig, PUSHED_CAP, RECOVERY_CAP, SATURATING_RADIUS, SCORE_PUSHED, SCORE_RADIUS,
+    SCORE_RECOVERY, evaluate, score_controller, score_controller_with,
+};
+pub use presets::{LearnerSpec, PRESETS, Preset, PresetEntry, STABLE_SETTLE_SCORE};
+
+use std::path::{Path, PathBuf};
+
+use biped_dynamics::{Model, ModelParams, Variant};
+use pg_rl::{ActorCritic, Candidate, Selector, TrustRegion};
+use qpdw_control::{WalkOutcome, WalkSummary, WalkerEnv, WalkerEnvConfig};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::ExperimentError;
+
+/// Settings of a training run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// The learner variant.
+    pub preset: Preset,
+    /// Episodes per seed.
+    pub episodes: usize,
+    /// The environment (θˢ, ωˢ, step cap 20).
+    pub env: WalkerEnvConfig,
+    /// Write a checkpoint every this many episodes (0: never).
+    pub checkpoint_every: usize,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            preset: Preset::Stable,
+            episodes: 1000,
+            env: WalkerEnvConfig::default(),
+            checkpoint_every: 0,
+        }
+    }
+}
+
+/// Statistics of one learning episode.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeStat {
+    /// Episode index (0-based).
+    pub episode: usize,
+    /// Steps walked (heel strikes).
+    pub steps: usize,
+    /// Undiscounted return.
+    pub total_reward: f64,
+    /// Distance walked \[m\].
+    pub distance: f64,
+    /// Stumbles.
+    pub stumbles: usize,
+    /// Whether it ended in a failure (else it reached the step cap).
+    pub failed: bool,
+    /// τ̄ after the episode.
+    pub mean: [f64; 4],
+    /// σ during the episode.
+    pub sigma: [f64; 4],
+}
+
+/// One seed's training history.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SeedRun {
+    /// The seed.
+    pub seed: u64,
+    /// The preset.
+    pub preset: Preset,
+    /// Every episode, in order.
+    pub episodes: Vec<EpisodeStat>,
+    /// Episodes that hit a numerical breakdown treated as a failure.
+    pub numerical_failures: usize,
+    /// The controller the learner returns: the best evaluated τ̄ with selection, else
+    /// the final τ̄.
+    #[serde(default)]
+    pub returned: [f64; 4],
+    /// Episodes completed when the returned controller was evaluated (`None`: the final
+    /// τ̄, no selection).
+    #[serde(default)]
+    pub returned_episode: Option<usize>,
+    /// Every deterministic evaluation during training, in order.
+    #[serde(default)]
+    pub evaluations: Vec<ControllerScore>,
+    /// Exploration restarts.
+    #[serde(default)]
+    pub restarts: usize,
+    /// The learner's own selected τ̄ when a model-based polish changed it
+    /// ([`EvaluationConfig::polish_iterations`]; `returned` is then the polished one).
+    #[serde(default)]
+    pub unpolished: Option<[f64; 4]>,
+    /// Every walker step simulated for this seed, by purpose.
+    #[serde(default)]
+    pub simulated_steps: SimulatedSteps,
+}
+
+/// Walker steps simulated by a training run (one per heel strike, plus the step that
+/// ends in a failure), split by purpose, so that learners are compared on the simulation
+/// they spend and not only on episodes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SimulatedSteps {
+    /// Steps of the learning episodes.
+    pub learning: u64,
+    /// Steps of the deterministic evaluations: undisturbed and pushed walks, fixed-point
+    /// searches and finite-difference Jacobians.
+    pub evaluation: u64,
+}
+
+impl SimulatedSteps {
+    /// All steps.
+    pub fn total(&self) -> u64 {
+        self.learning + self.evaluation
+    }
+
+    /// The evaluations' share of all steps (0 when nothing was simulated).
+    pub fn evaluation_share(&self) -> f64 {
+        let total = self.total();
+        if total == 0 {
+            0.0
+        } else {
+            self.evaluation as f64 / total as f64
+        }
+    }
+}
+
+/// Walker steps a walk simulated: its heel strikes, plus the step that failed.
+pub fn steps_simulated(summary: &WalkSummary) -> u64 {
+    summary.steps_walked as u64 + u64::from(matches!(summary.outcome, WalkOutcome::Failed(_)))
+}
+
+impl SeedRun {
+    /// First episode (0-based) that walked the step cap.
+    pub fn first_success(&self, cap: usize) -> Option<usize> {
+        self.episodes.iter().position(|e| e.steps >= cap)
+    }
+
+    /// τ̄ after `n` episodes (n ≥ 1), or the initial τ̄ = 0 for n = 0.
+    pub fn mean_after(&self, n: usize) -> Option<[f64; 4]> {
+        if n == 0 {
+            return Some([0.0; 4]);
+        }
+        self.episodes.get(n - 1).map(|e| e.mean)
+    }
+}
+
+pub use crate::checkpoint::Checkpoint;
+
+/// Where a seed's checkpoint lives (see [`crate::checkpoint`]).
+pub fn checkpoint_path(dir: &Path, preset: Preset, seed: u64) -> PathBuf {
+    crate::checkpoint::path(dir, preset, seed)
+}
+
+fn learner_err(e: impl Into<crate::LearnerError>) -> ExperimentError {
+    ExperimentError::Learner(e.into())
+}
+
+/// Trains one seed (resuming from `checkpoint_dir` if a checkpoint for it exists).
+/// `on_episode` is called after each episode (progress bars).
+pub fn train_seed(
+    model: &Model,
+    config: &TrainConfig,
+    seed: u64,
+    checkpoint_dir: Option<&Path>,
+    on_episode: &(dyn Fn() + Sync),
+) -> Result<SeedRun, ExperimentError> {
+    crate::limits::train(1, config.episodes, config.checkpoint_every, 1)?;
+    let path = checkpoint_dir.map(|d| checkpoint_path(d, config.preset, seed));
+    let spec = config.preset.spec();
+    let identity = crate::checkpoint::RunIdentity::new(model, config, seed);
+    let resumed = match path.as_deref().filter(|p| p.exists()) {
+        Some(p) => {
+            let cp = Checkpoint::load(p, &identity)?;
+            let learner = ActorCritic::<4>::from_json(&cp.learner).map_err(learner_err)?;
+            Some((learner, cp.run, cp.selector))
+        }
+        None => None,
+    };
+    let mut state = TrainingState::new(model, &spec, config, seed, resumed)?;
+    while state.run.episodes.len() < config.episodes {
+        state.episode(model, config)?;
+        on_episode();
+        let n = state.run.episodes.len();
+        if let Some(p) = &path
+            && config.checkpoint_every > 0
+            && (n % config.checkpoint_every == 0 || n == config.episodes)
+        {
+            let learner = state.learner.to_json().map_err(learner_err)?;
+            Checkpoint::new(
+                identity.clone(),
+                learner,
+                state.run.clone(),
+                state.selector.clone(),
+            )?
+            .save(p)?;
+        }
+    }
+    state.finish(model, &config.env)
+}
+
+/// Trains one seed with an explicit [`LearnerSpec`] (no checkpoints); `config.preset`
+/// only labels the run. The tuning entry point: [`train_seed`] is this with the preset's
+/// spec.
+pub fn train_spec(
+    model: &Model,
+    spec: &LearnerSpec,
+    config: &TrainConfig,
+    seed: u64,
+) -> Result<SeedRun, ExperimentError> {
+    let mut state = TrainingState::new(model, spec, config, seed, None)?;
+    while state.run.episodes.len() < config.episodes {
+        state.episode(model, config)?;
+    }
+    state.finish(model, &config.env)
+}
+
+/// A training run in progress: learner, environment, history and selection.
+struct TrainingState {
+    learner: ActorCritic<4>,
+    env: WalkerEnv,
+    run: SeedRun,
+    selector: Option<Selector<4>>,
+    failures_before: usize,
+    evaluation: EvaluationConfig,
+    trust_region: Option<TrustRegion<4>>,
+}
+
+impl TrainingState {
+    fn new(
+        model: &Model,
+        spec: &LearnerSpec,
+        config: &TrainConfig,
+        seed: u64,
+        resumed: Option<(ActorCritic<4>, SeedRun, Option<Selector<4>>)>,
+    ) -> Result<Self, ExperimentError> {
+        let env_config = WalkerEnvConfig {
+            regularity: spec.regularity,
+            ..config.env
+        };
+        spec.evaluation.check()?;
+        let env = WalkerEnv::new(model.clone(), env_config)?;
+        let fresh_selector = || {
+            spec.selection
+                .map(Selector::new)
+                .transpose()
+                .map_err(learner_err)
+        };
+        let (learner, run, selector) = match resumed {
+            Some(r) => r,
+            None => (
+                ActorCritic::from_config(spec.learner.clone(), seed).map_err(learner_err)?,
+                SeedRun {
+                    seed,
+                    preset: config.preset,
+                    episodes: Vec::with_capacity(config.episodes),
+                    numerical_failures: 0,
+                    returned: [0.0; 4],
+                    returned_episode: None,
+                    evaluations: Vec::new(),
+                    restarts: 0,
+                    unpolished: None,
+                    simulated_steps: SimulatedSteps::default(),
+                },
+                fresh_selector()?,
+            ),
+        };
+        Ok(TrainingState {
+            learner,
+            env,
+            // A resumed run counts its numerical failures on from the checkpoint's.
+            failures_before: run.numerical_failures,
+            run,
+            selector,
+            evaluation: spec.evaluation,
+            trust_region: spec.trust_region,
+        })
+    }
+
+    /// One learning episode, then the evaluation and restart if due.
+    fn episode(&mut self, model: &Model, config: &TrainConfig) -> Result<(), ExperimentError> {
+        let index = self.run.episodes.len();
+        let stat = run_one_episode(&mut self.learner, &mut self.env, index)?;
+        self.run.simulated_steps.learning += stat.steps as u64 + u64::from(stat.failed);
+        self.run.episodes.push(stat);
+        self.run.numerical_failures = self.failures_before + self.env.numerical_failures();
+        let done = self.run.episodes.len() as u64;
+        if let Some(sel) = self.selector.as_mut()
+            && sel.due(done)
+        {
+            let mean = self.learner.mean_action();
+            let best = sel.best().map(|b| b.score);
+            let mut score =
+                score_controller_with(model, &config.env, &self.evaluation, mean, best)?;
+            score.episode = done as usize;
+            self.run.simulated_steps.evaluation += score.simulated_steps;
+            let improved = sel.offer(Candidate {
+                episode: done,
+                mean,
+                score: score.score,
+            });
+            self.run.evaluations.push(score);
+            if let Some(region) = &self.trust_region {
+                region
+                    .apply(&mut self.learner, sel.best(), improved, done)
+                    .map_err(learner_err)?;
+                // τ̄ after the episode is the mean after the whole end-of-episode update.
+                if let Some(last) = self.run.episodes.last_mut() {
+                    last.mean = self.learner.mean_action();
+                }
+            }
+            if let Some(from) = sel.should_restart(done) {
+                self.learner.restart();
+                if let Some(mean) = from {
+                    self.learner.set_mean(mean).map_err(learner_err)?;
+                }
+                sel.restarted(done);
+                self.run.restarts += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// The returned controller: the best evaluated τ̄ (polished if the spec says so), else
+    /// the final τ̄.
+    fn finish(mut self, model: &Model, env: &WalkerEnvConfig) -> Result<SeedRun, ExperimentError> {
+        match self.selector.as_ref().and_then(|s| s.best()) {
+            Some(best) => {
+                self.run.returned = best.mean;
+                self.run.returned_episode = Some(best.episode as usize);
+                let iterations = self.evaluation.polish_iterations;
+                if iterations > 0 {
+                    let polished = crate::baselines::polish(model, env, best.mean, iterations)?;
+                    if polished != best.mean {
+                        self.run.unpolished = Some(best.mean);
+                        self.run.returned = polished;
+                    }
+                }
+            }
+            None => {
+                self.run.returned = self.learner.mean_action();
+                self.run.returned_episode = None;
+            }
+        }
+        Ok(self.run)
+    }
+}
+
+fn run_one_episode(
+    learner: &mut ActorCritic<4>,
+    env: &mut WalkerEnv,
+    index: usize,
+) -> Result<EpisodeStat, ExperimentError> {
+    let record = learner
+        .run_episode(env, Some(env.config().max_steps))
+        .map_err(learner_err)?;
+    let summary = env
+        .episode()
+        .map(|e| e.summary())
+        .ok_or_else(|| learner_err(crate::LearnerError::NoEpisode))?;
+    Ok(EpisodeStat {
+        episode: index,
+        steps: summary.steps_walked,
+        total_reward: record.total_reward,
+        distance: summary.distance,
+        stumbles: summary.stumbles,
+        failed: matches!(record.end, pg_rl::EpisodeEnd::Terminated),
+        mean: record.mean,
+        sigma: record.sigma,
+    })
+}
+
+/// Trains every seed of `seeds` in parallel. Each seed is independent and the results
+/// are collected in seed order, so they are identical for any thread count.
+pub fn train_many(
+    model: &Model,
+    config: &TrainConfig,
+    seeds: &[u64],
+    checkpoint_dir: Option<&Path>,
+    on_episode: &(dyn Fn() + Sync),
+) -> Result<Vec<SeedRun>, ExperimentError> {
+    crate::limits::train(seeds.len(), config.episodes, config.checkpoint_every, 1)?;
+    seeds
+        .par_iter()
+        .map(|&s| train_seed(model, config, s, checkpoint_dir, on_episode))
+        .collect()
+}
+
+/// Trains every seed with an explicit [`LearnerSpec`] ([`train_spec`]) in parallel, in
+/// seed order (identical for any thread count): the tuning entry point.
+pub fn train_spec_many(
+    model: &Model,
+    spec: &LearnerSpec,
+    config: &TrainConfig,
+    seeds: &[u64],
+) -> Result<Vec<SeedRun>, ExperimentError> {
+    crate::limits::train(seeds.len(), config.episodes, 0, 1)?;
+    seeds
+        .par_iter()
+        .map(|&s| train_spec(model, spec, config, s))
+        .collect()
+}
+
+/// The knee-free model of the learning experiments.
+pub fn knee_free(params: &ModelParams) -> Result<Model, ExperimentError> {
+    Ok(params.check(Variant::KneeFree)?)
+}
+

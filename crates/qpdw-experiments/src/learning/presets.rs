@@ -1,0 +1,266 @@
+//! The learner variants as data: a table of named [`LearnerSpec`] values ([`PRESETS`]).
+//! [`Preset`] is only the key; its name, description and spec come from the table, so
+//! adding a preset is one variant and one table entry. Each entry's spec is built from an
+//! earlier one with the fields it changes, so the lineage paper → … → stable reads as a
+//! list of changes.
+
+use pg_rl::{Bounds, LearnerConfig, RestartPoint, Score, SelectionConfig, SigmaSchedule, TrustRegion};
+use serde::{Deserialize, Serialize};
+
+use super::evaluation::{EVALUATION_CAP, EvaluationConfig};
+
+/// The learner variants compared by the learning experiment (keys of [`PRESETS`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Preset {
+    /// The paper's learner exactly (card §8).
+    Paper,
+    /// The paper's learner with the exact score of the redrawn (truncated) Gaussian.
+    Truncated,
+    /// Natural-gradient scaling (update × Σ, units-independent).
+    Natural,
+    /// Natural gradient + truncated score + a bounded hip pulse.
+    NaturalBounded,
+    /// Natural-bounded with adaptive exploration.
+    Recommended,
+    /// The previous default (issue 10): evaluations select the returned controller, the
+    /// policy itself does not converge.
+    Selecting,
+    /// The default (issue 20): evaluations steer the policy, which settles on a stable
+    /// gait.
+    Stable,
+}
+
+/// One named learner variant: the row of [`PRESETS`] for a [`Preset`].
+#[derive(Clone, Copy, Debug)]
+pub struct PresetEntry {
+    /// The key.
+    pub preset: Preset,
+    /// Name on the command line and in reports (kebab-case, as the key serializes).
+    pub name: &'static str,
+    /// One line for reports.
+    pub description: &'static str,
+    /// The spec (a function only because `LearnerSpec` is not `const`-constructible).
+    pub spec: fn() -> LearnerSpec,
+}
+
+/// Every preset, in report order.
+pub const PRESETS: [PresetEntry; 7] = [
+    PresetEntry {
+        preset: Preset::Paper,
+        name: "paper",
+        description: "paper-faithful: untruncated score, α_p = 0.01, constant σ",
+        spec: paper,
+    },
+    PresetEntry {
+        preset: Preset::Truncated,
+        name: "truncated",
+        description: "paper + exact score of the redrawn Gaussian",
+        spec: truncated,
+    },
+    PresetEntry {
+        preset: Preset::Natural,
+        name: "natural",
+        description: "natural gradient (update × Σ), α_p = 0.1",
+        spec: natural,
+    },
+    PresetEntry {
+        preset: Preset::NaturalBounded,
+        name: "natural-bounded",
+        description: "natural + truncated score + τ̄_HipDur ≤ 0.3 s",
+        spec: natural_bounded,
+    },
+    PresetEntry {
+        preset: Preset::Recommended,
+        name: "recommended",
+        description: "natural-bounded, α_p = 0.15, adaptive σ (episode-length driven), knee rates × 0.3",
+        spec: recommended,
+    },
+    PresetEntry {
+        preset: Preset::Selecting,
+        name: "selecting",
+        description: "recommended with α_p = 0.3, hip rates × 3, knee rates × 1 + evaluation every 10 \
+                      episodes keeping the best τ̄ (steps, then recovery from 4 pushes, spectral \
+                      radius, survival); the policy itself is left alone (the previous default)",
+        spec: selecting,
+    },
+    PresetEntry {
+        preset: Preset::Stable,
+        name: "stable",
+        description: "selecting with evaluations every 25 episodes that steer τ̄: once the best \
+                      evaluated τ̄ walks and recovers, τ̄ stays within 0.1 σ₀ of it and is pulled \
+                      back after an evaluation that does not improve, σ settles at 0.1 σ₀ and α_p \
+                      anneals (the default)",
+        spec: stable,
+    },
+];
+
+impl Preset {
+    /// Every preset, in report order.
+    pub const ALL: [Preset; 7] = [
+        Preset::Paper,
+        Preset::Truncated,
+        Preset::Natural,
+        Preset::NaturalBounded,
+        Preset::Recommended,
+        Preset::Selecting,
+        Preset::Stable,
+    ];
+
+    /// The preset's row of [`PRESETS`].
+    pub fn entry(self) -> &'static PresetEntry {
+        PRESETS
+            .iter()
+            .find(|e| e.preset == self)
+            .expect("every preset has a row in PRESETS")
+    }
+
+    /// The preset's kebab-case name (as on the command line).
+    pub fn name(self) -> &'static str {
+        self.entry().name
+    }
+
+    /// Parses a preset name.
+    pub fn from_name(name: &str) -> Option<Preset> {
+        PRESETS.iter().find(|e| e.name == name).map(|e| e.preset)
+    }
+
+    /// One-line description for reports.
+    pub fn description(self) -> &'static str {
+        self.entry().description
+    }
+
+    /// The learner configuration (the spec's actor-critic).
+    pub fn config(self) -> LearnerConfig<4> {
+        self.spec().learner
+    }
+
+    /// Everything that defines the preset's training: learner, reward weight, evaluation,
+    /// selection and steering.
+    pub fn spec(self) -> LearnerSpec {
+        (self.entry().spec)()
+    }
+}
+
+/// The paper's learner exactly (card §8): untruncated score, α_p = 0.01, constant σ, κ = 1,
+/// no evaluations.
+fn paper() -> LearnerSpec {
+    LearnerSpec {
+        learner: LearnerConfig::<4>::default(),
+        regularity: 1.0,
+        selection: None,
+        evaluation: EvaluationConfig::default(),
+        trust_region: None,
+    }
+}
+
+fn truncated() -> LearnerSpec {
+    let mut s = paper();
+    s.learner.policy.score = Score::Truncated;
+    s
+}
+
+fn natural() -> LearnerSpec {
+    let mut s = paper();
+    s.learner.natural_gradient = true;
+    s.learner.alpha_p = 0.1;
+    s
+}
+
+/// τ̄_HipDur ≤ 0.3 s: a pulse no longer than about half a step.
+fn natural_bounded() -> LearnerSpec {
+    let mut s = natural();
+    s.learner.policy.score = Score::Truncated;
+    s.learner.policy.mean_bounds[1] = Bounds::new(0.0, 0.3);
+    s
+}
+
+/// Performance-adaptive exploration: σ shrinks from the paper's value towards 0.15 σ as the
+/// moving-average episode length grows from 4 towards 12 steps.
+fn recommended() -> LearnerSpec {
+    let mut s = natural_bounded();
+    s.learner.alpha_p = 0.15;
+    s.learner.lr_scale = [1.0, 1.0, 0.3, 0.3];
+    let sigma = s.learner.policy.sigma;
+    s.learner.sigma_schedule = SigmaSchedule::Adaptive {
+        horizon: 12.0,
+        onset: 4.0,
+        smoothing: 0.05,
+        floor: sigma.map(|x| 0.15 * x),
+    };
+    s
+}
+
+/// Issue 10: on the revision-4 walker τ̄ = 0 scuffs after one step, and with the
+/// recommended rates 7 of 16 seeds never leave τ̄ ≈ 0 (a weak, short hip pulse) in 500
+/// episodes; faster hip rates and α_p leave it. A deterministic evaluation every 10
+/// episodes (20 walked 14–15 of 16 seeds, 10 walks 15–16: a walking τ̄ the learner passes
+/// through is caught more often) keeps the best τ̄, scored by steps walked (cap 50), then
+/// recovery from the card's four pushes, the gait's spectral radius and push survival
+/// ([`EvaluationConfig::stable`]). κ = 1 and no restarts: both were measured and did not
+/// help (docs/results-notes.md).
+fn selecting() -> LearnerSpec {
+    let mut s = recommended();
+    s.learner.alpha_p = 0.3;
+    s.learner.lr_scale = [3.0, 3.0, 1.0, 1.0];
+    s.selection = Some(SelectionConfig {
+        every: 10,
+        patience: None,
+        target: EVALUATION_CAP as f64,
+        restart: RestartPoint::Initial,
+    });
+    s.evaluation = EvaluationConfig::stable();
+    s
+}
+
+/// Issue 20: the evaluations steer the policy ([`TrustRegion`], tuned on seeds 0..15,
+/// docs/results-notes.md). Evaluations every 25 episodes (the budget: at most a quarter of
+/// the simulated steps). Once the best evaluated τ̄ scores [`STABLE_SETTLE_SCORE`] (walks
+/// the 50-step cap and recovers from the four pushes in about 2.5 steps; from episode 300
+/// on, walking the cap suffices): τ̄ is kept within 0.1 σ₀ of the best, pulled all the way
+/// back to it after an evaluation that does not improve on it, σ settles at 0.1 σ₀ and α_p
+/// drops to 0.1 × and then anneals by × 0.7 per evaluation.
+fn stable() -> LearnerSpec {
+    let mut s = selecting();
+    if let Some(sel) = s.selection.as_mut() {
+        sel.every = 25;
+    }
+    let tenth = s.learner.policy.sigma.map(|x| 0.1 * x);
+    s.trust_region = Some(TrustRegion {
+        threshold: STABLE_SETTLE_SCORE,
+        radius: tenth,
+        sigma: tenth,
+        rate: 0.1,
+        pull: 1.0,
+        deadline: Some((300, EVALUATION_CAP as f64)),
+        rate_decay: 0.7,
+    });
+    s
+}
+
+/// The evaluation score at which the stable preset settles: 50 (walks the cap) + the
+/// pushed-walk, recovery and radius terms of a gait that recovers in about 2.5 steps with
+/// ρ ≈ 0.4.
+pub const STABLE_SETTLE_SCORE: f64 = 50.75;
+
+/// A learner variant in full: what [`train_spec`] trains (a [`Preset`] names one).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearnerSpec {
+    /// The actor-critic.
+    pub learner: LearnerConfig<4>,
+    /// Regularity weight κ of the reward ([`WalkerEnvConfig::regularity`]).
+    pub regularity: f64,
+    /// Periodic evaluation, best-controller selection and restarts (`None`: the learner
+    /// returns its final τ̄).
+    pub selection: Option<SelectionConfig>,
+    /// How the selection scores a candidate τ̄ ([`score_controller`]) and whether the
+    /// selected τ̄ is polished after training (only used with `selection`).
+    #[serde(default)]
+    pub evaluation: EvaluationConfig,
+    /// Steering of τ̄ by the evaluations ([`TrustRegion`]; only used with `selection`):
+    /// `None` leaves the learner alone.
+    #[serde(default)]
+    pub trust_region: Option<TrustRegion<4>>,
+}
+
