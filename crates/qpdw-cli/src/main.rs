@@ -1,6 +1,7 @@
 //! `qpdw`: every experiment of Shibata et al. (2007) on the model's walker, from the
 //! command line. `qpdw report` runs them all and writes docs/results.md.
 
+use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -14,7 +15,7 @@ use qpdw_experiments::figures::Outputs;
 use qpdw_experiments::learning::Preset;
 use qpdw_experiments::report::{self, ReportConfig};
 use qpdw_experiments::simulate::{self, Start};
-use qpdw_experiments::{io, limits, walks};
+use qpdw_experiments::{io, limits, message, walks};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -95,10 +96,10 @@ struct AnimateArgs {
     #[arg(long, value_enum, default_value = "free")]
     variant: VariantArg,
     /// Initial inter-thigh angle θ \[rad\] (default: stage 1's θ = π/6).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     theta: Option<f64>,
     /// Initial angular velocity ω \[rad/s\] (default: stage 1's ωˢ).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     omega: Option<f64>,
     /// Steps pushed by the paper's disturbance.
     #[arg(long, value_delimiter = ',')]
@@ -107,10 +108,11 @@ struct AnimateArgs {
     #[arg(long, default_value_t = 50)]
     max_steps: usize,
     /// Playback speed, 0.1 to 2 (1 = real time).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     speed: f64,
-    /// Frames per second sampled from the integrator's dense output.
-    #[arg(long, default_value_t = 60.0)]
+    /// Frames per second sampled from the integrator's dense output (1 to 1000; at most
+    /// 500 000 frames for the longest walk of the step cap, 3 s a step).
+    #[arg(long, default_value_t = 60.0, allow_hyphen_values = true)]
     fps: f64,
     /// Caption (default: names the variant).
     #[arg(long)]
@@ -190,7 +192,7 @@ enum Command {
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         tau: Option<Vec<f64>>,
         /// Highest slope of the upward continuation \[rad\].
-        #[arg(long, default_value_t = 0.08)]
+        #[arg(long, default_value_t = 0.08, allow_hyphen_values = true)]
         to: f64,
     },
     /// Basin of attraction of the closed-loop gait on a (θ, ω) grid of initial conditions.
@@ -213,7 +215,7 @@ enum Command {
         /// Initial inter-thigh angle θ \[rad\] (the model §5 start, κ_min = 0).
         #[arg(
             long,
-            allow_negative_numbers = true,
+            allow_hyphen_values = true,
             required_unless_present = "state",
             requires = "omega",
             conflicts_with = "state"
@@ -222,7 +224,7 @@ enum Command {
         /// Initial angular velocity ω \[rad/s\].
         #[arg(
             long,
-            allow_negative_numbers = true,
+            allow_hyphen_values = true,
             requires = "theta",
             conflicts_with = "state"
         )]
@@ -238,7 +240,7 @@ enum Command {
         )]
         state: Option<Vec<f64>>,
         /// Slope ε \[rad\] (default: the parameter file's, else 0.03).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         slope: Option<f64>,
         /// Control vector amp,dur,flex,ext (default 0).
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
@@ -276,35 +278,100 @@ enum Command {
     },
 }
 
+/// Why a run failed: its own error (exit status 2) or the standard output (status 1).
+enum Failure {
+    /// A refusal or an error of the command.
+    Run(anyhow::Error),
+    /// Writing the command's output to stdout failed (a closed pipe, a full disk).
+    Stdout(std::io::Error),
+}
+
+impl<E: Into<anyhow::Error>> From<E> for Failure {
+    fn from(e: E) -> Failure {
+        Failure::Run(e.into())
+    }
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // Usage errors on one line too (help and version still print in full).
         Err(e) if e.use_stderr() => {
-            let text = e.to_string();
-            let first = text.lines().next().unwrap_or("error: invalid arguments");
-            eprintln!("{first} (see --help)");
+            say(&format!("{} (see --help)", usage_line(&e.to_string())));
             return ExitCode::from(2);
         }
         Err(e) => e.exit(),
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {}", qpdw_experiments::error_chain(e.as_ref()));
+        Err(Failure::Run(e)) => {
+            say(&format!(
+                "error: {}",
+                qpdw_experiments::error_chain(e.as_ref())
+            ));
             ExitCode::from(2)
+        }
+        Err(Failure::Stdout(e)) => {
+            say(&format!("error: cannot write the output to stdout: {e}"));
+            ExitCode::from(1)
         }
     }
 }
 
+/// One line on stderr, made safe for a terminal ([`message::for_terminal`]: bounded,
+/// control characters escaped). A failing stderr is ignored: there is nowhere left to
+/// report it.
+fn say(text: &str) {
+    use std::io::Write;
+    let line = message::for_terminal(text);
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
+}
+
+/// clap's usage error as one line: the message and what it lists (a missing required
+/// argument is named), without the usage block and tips.
+fn usage_line(text: &str) -> String {
+    let mut parts = Vec::new();
+    for line in text.lines().map(str::trim) {
+        if line.starts_with("Usage:") || line.starts_with("For more information") {
+            break;
+        }
+        if !line.is_empty() && !line.starts_with("tip:") {
+            parts.push(line);
+        }
+    }
+    if parts.is_empty() {
+        "error: invalid arguments".to_string()
+    } else {
+        parts.join(" ")
+    }
+}
+
+/// Writes the command's whole output to stdout and flushes it.
+fn write_stdout(text: &str) -> Result<(), Failure> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(Failure::Stdout)
+}
+
+/// The parameter file (bounded read, no repeated key, errors naming the file), or the
+/// card's parameters.
 fn load_params(cli: &Cli) -> Result<ModelParams> {
     let p = match &cli.params {
-        Some(path) => ModelParams::from_json_file(path)?,
+        Some(path) => {
+            let text = io::read_json_text(path, biped_dynamics::params::MAX_PARAMS_FILE_BYTES)?;
+            ModelParams::from_json_str(&text)
+                .with_context(|| format!("parameter file {}", path.display()))?
+        }
         None => ModelParams::default(),
     };
     p.validate(Variant::KneeFree)
         .or_else(|_| p.validate(Variant::KneeLocked))
-        .context("invalid parameters")?;
+        .with_context(|| match &cli.params {
+            Some(path) => format!("invalid parameters in {}", path.display()),
+            None => "invalid parameters".to_string(),
+        })?;
     Ok(p)
 }
 
@@ -325,10 +392,10 @@ fn tau_choice(tau: Option<&[f64]>, seed: u64) -> Result<TauChoice> {
 fn note_learned(tau: &ChosenTau) {
     if let Some(seed) = tau.learned_seed {
         let m = tau.tau.to_array();
-        eprintln!(
+        say(&format!(
             "learned τ (stable, seed {seed}, {} episodes, returned controller) = {m:?}",
             commands::LEARNED_TAU_EPISODES
-        );
+        ));
     }
 }
 
@@ -367,6 +434,15 @@ fn check_limits(cli: &Cli) -> Result<()> {
             limits::continuation_to(*to, settings.continuation.start)?;
         }
         Command::Disturbance { steps, .. } => limits::pushes_within(steps, 50)?,
+        Command::Animate(a) => limits::animate(
+            a.theta,
+            a.omega,
+            a.max_steps,
+            &a.disturb_steps,
+            a.fps,
+            a.speed,
+            a.title.as_deref(),
+        )?,
         _ => {}
     }
     let tau = match &cli.command {
@@ -376,6 +452,7 @@ fn check_limits(cli: &Cli) -> Result<()> {
         | Command::Continuation { tau, .. }
         | Command::Basin { tau, .. }
         | Command::Simulate { tau, .. } => tau.as_ref(),
+        Command::Animate(a) => a.tau.as_ref(),
         _ => None,
     };
     tau.map(|t| tau_of(t)).transpose()?;
@@ -387,12 +464,15 @@ fn opt(x: Option<f64>) -> String {
     x.map_or_else(|| "n/a".to_string(), |v| format!("{v:.4}"))
 }
 
-fn run(cli: Cli) -> Result<()> {
+/// Checks, runs and prints the command. Whatever writes into `--out` holds its lock
+/// ([`io::OutLock`]) and stages its files ([`io::StagedDir`]); the output is written to
+/// stdout before the files are moved in, so a failed stdout leaves `--out` untouched.
+fn run(cli: Cli) -> Result<(), Failure> {
     check_limits(&cli)?;
     if let Some(n) = cli.threads {
         let threads = limits::threads(n, limits::available_cores())?;
         if let Some(w) = &threads.warning {
-            eprintln!("warning: {w}");
+            say(&format!("warning: {w}"));
         }
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads.count)
@@ -400,60 +480,85 @@ fn run(cli: Cli) -> Result<()> {
             .context("cannot set the thread count")?;
     }
     let params = load_params(&cli)?;
-    // `animate --out` names one file (written atomically), or a directory for both
-    // formats: nothing to stage.
+    let mut text = String::new();
+    match &cli.command {
+        // Writes nothing but stdout.
+        Command::Simulate { .. } => {
+            dispatch(&cli, &params, &Outputs::under(&cli.out), None, &mut text)?;
+            return write_stdout(&text);
+        }
+        // `report::run` stages its `--dir` itself.
+        Command::Report { dir, .. } => {
+            let _lock = io::OutLock::acquire(dir)?;
+            report_cmd(&cli, &params, &mut text)?;
+            return write_stdout(&text);
+        }
+        _ => {}
+    }
+    // Declared before the staging directory, so the lock is released after it is gone.
+    let _lock = io::OutLock::acquire(&cli.out)?;
     if let Command::Animate(args) = &cli.command {
-        return animate(&params, args, cli.seed, &cli.out);
+        let layout = commands::AnimateLayout::of(&cli.out)?;
+        let staged = io::StagedDir::new(&layout.dir)?;
+        animate(&params, args, cli.seed, &layout, &staged, &mut text)?;
+        write_stdout(&text)?;
+        staged.commit()?;
+        return Ok(());
     }
     // Results go to a staging directory, moved into --out only when the command
     // succeeded: a failed run leaves no result files (checkpoints are not staged).
     let staged = io::StagedDir::new(&cli.out)?;
     let out = Outputs::under(staged.path());
-    if !matches!(
-        cli.command,
-        Command::Simulate { .. } | Command::Report { .. } | Command::Animate(_)
-    ) {
-        io::ensure_dir(&out.data)?;
-        io::ensure_dir(&out.figures)?;
-    }
-    dispatch(&cli, &params, &out, &staged)?;
+    io::ensure_dir(&out.data)?;
+    io::ensure_dir(&out.figures)?;
+    dispatch(&cli, &params, &out, Some(&staged), &mut text)?;
+    write_stdout(&text)?;
     staged.commit()?;
     Ok(())
 }
 
-/// Runs the subcommand into the staged output directory `out`.
-fn dispatch(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedDir) -> Result<()> {
+/// Runs the subcommand into the staged output directory `out` (`staged`: `None` for
+/// `simulate`, which writes no file), its output appended to `o`.
+fn dispatch(
+    cli: &Cli,
+    params: &ModelParams,
+    out: &Outputs,
+    staged: Option<&io::StagedDir>,
+    o: &mut String,
+) -> Result<()> {
     match &cli.command {
         Command::Stage1 => {
             let r = commands::stage1(params, out)?;
-            println!(
+            writeln!(
+                o,
                 "ωˢ = {:.4} rad/s ({:.0}°/s): {} steps, {:.3} m",
                 r.best.omega,
                 r.best.omega.to_degrees(),
                 r.best.steps,
                 r.best.distance
-            );
+            )?;
         }
         Command::Passive => {
             let w = commands::passive(params, out)?;
-            println!(
+            writeln!(
+                o,
                 "passive knee walker: {} after {} steps, {:.3} m",
                 w.summary.outcome.name(),
                 w.summary.steps_walked,
                 w.summary.distance
-            );
+            )?;
         }
-        Command::Train(a) => train(cli, params, out, a)?,
+        Command::Train(a) => train(cli, params, out, a, o)?,
         Command::Gait(_)
         | Command::Energy(_)
         | Command::Slopes(_)
-        | Command::Disturbance { .. } => walk_experiment(cli, params, out)?,
+        | Command::Disturbance { .. } => walk_experiment(cli, params, out, o)?,
         Command::Reward => {
             let files = commands::reward(out)?;
-            println!("wrote {}", staged.final_path(&files.svg).display());
+            writeln!(o, "wrote {}", final_path(staged, &files.svg).display())?;
         }
         Command::LimitCycle { .. } | Command::Continuation { .. } | Command::Basin { .. } => {
-            analysis(cli, params, out, staged)?
+            analysis(cli, params, out, staged, o)?
         }
         Command::Simulate {
             variant,
@@ -476,22 +581,28 @@ fn dispatch(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedD
                 max_steps: *max_steps,
                 disturb_steps: disturb_steps.clone(),
             };
-            simulate_cmd(params, &spec, *json)?
+            simulate_cmd(params, &spec, *json, o)?
         }
-        Command::Animate(args) => animate(params, args, cli.seed, &cli.out)?,
-        Command::Report { .. } => report_cmd(cli, params)?,
+        // Run by `run` (their own output locations).
+        Command::Animate(_) | Command::Report { .. } => {}
     }
     Ok(())
 }
 
+/// Where a staged file will be after the commit (for messages).
+fn final_path(staged: Option<&io::StagedDir>, path: &std::path::Path) -> PathBuf {
+    staged.map_or_else(|| path.to_path_buf(), |s| s.final_path(path))
+}
+
 /// `qpdw gait`, `energy`, `slopes` and `disturbance`: walks of the learned controller.
-fn walk_experiment(cli: &Cli, params: &ModelParams, out: &Outputs) -> Result<()> {
+fn walk_experiment(cli: &Cli, params: &ModelParams, out: &Outputs, o: &mut String) -> Result<()> {
     match &cli.command {
         Command::Gait(args) | Command::Energy(args) => {
             let r = commands::gait(params, tau_choice(args.tau.as_deref(), cli.seed)?, out)?;
             note_learned(&r.tau);
             let (w, e) = (&r.walk, &r.energy);
-            println!(
+            writeln!(
+                o,
                 "τ = {:?}: {} steps ({}), ⟨θ_n⟩ = {}, c_mt = {} (actuator {}, gravity {})",
                 r.tau.tau.to_array(),
                 w.summary.steps_walked,
@@ -500,31 +611,33 @@ fn walk_experiment(cli: &Cli, params: &ModelParams, out: &Outputs) -> Result<()>
                 opt(e.c_mt),
                 opt(e.c_act),
                 opt(e.c_grav)
-            );
+            )?;
         }
         Command::Slopes(args) => {
             let (tau, study) =
                 commands::slopes(params, tau_choice(args.tau.as_deref(), cli.seed)?, out)?;
             note_learned(&tau);
             for r in study.main {
-                println!(
+                writeln!(
+                    o,
                     "ε = {:.2}: {} steps ({})",
                     r.slope,
                     r.summary.steps_walked,
                     r.summary.outcome.name()
-                );
+                )?;
             }
         }
         Command::Disturbance { gait, steps } => {
             let choice = tau_choice(gait.tau.as_deref(), cli.seed)?;
             let (tau, r) = commands::disturbance(params, choice, steps, out)?;
             note_learned(&tau);
-            println!(
+            writeln!(
+                o,
                 "θ* = {:?}; recovery steps per push {:?}; mean {}",
                 r.theta_star,
                 r.recovery,
                 r.mean_recovery.map_or("n/a".into(), |m| format!("{m:.2}"))
-            );
+            )?;
         }
         _ => {}
     }
@@ -541,7 +654,13 @@ fn closed_loop_spec(tau: &[f64]) -> Result<GaitSpec> {
 }
 
 /// `qpdw limit-cycle`, `continuation` and `basin`: the gait-analysis experiments.
-fn analysis(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedDir) -> Result<()> {
+fn analysis(
+    cli: &Cli,
+    params: &ModelParams,
+    out: &Outputs,
+    staged: Option<&io::StagedDir>,
+    o: &mut String,
+) -> Result<()> {
     match &cli.command {
         Command::LimitCycle { variant, tau } => {
             let choice = tau_choice(tau.as_deref(), cli.seed)?;
@@ -550,7 +669,8 @@ fn analysis(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedD
                 note_learned(t);
             }
             let fp = &r.fixed_point;
-            println!(
+            writeln!(
+                o,
                 "period {}: θ* = {:?}, multipliers {:?}, spectral radius {:.4} ({:?})",
                 fp.period,
                 fp.theta,
@@ -560,7 +680,7 @@ fn analysis(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedD
                     .collect::<Vec<_>>(),
                 fp.spectral_radius,
                 fp.stability
-            );
+            )?;
         }
         Command::Continuation { tau, to } => {
             let mut settings = ContinuationRunSettings::default();
@@ -570,14 +690,15 @@ fn analysis(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedD
             settings.continuation.end = *to;
             let r = commands::continuation(params, &settings, out)?;
             for pd in &r.up.period_doublings {
-                println!(
+                writeln!(
+                    o,
                     "period doubling to period {} at slope {:.5} rad",
                     2 * pd.period,
                     pd.parameter
-                );
+                )?;
             }
-            let svg = staged.final_path(&out.figures.join("bifurcation.svg"));
-            println!("wrote {}", svg.display());
+            let svg = final_path(staged, &out.figures.join("bifurcation.svg"));
+            writeln!(o, "wrote {}", svg.display())?;
         }
         Command::Basin { tau, n, max_steps } => {
             let mut settings = BasinRunSettings::default();
@@ -588,9 +709,9 @@ fn analysis(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedD
             settings.grid.omega.count = *n;
             settings.grid.max_steps = *max_steps;
             let r = commands::basin(params, &settings, out)?;
-            println!("{:?}", r.basin.counts);
-            let svg = staged.final_path(&out.figures.join("basin.svg"));
-            println!("wrote {}", svg.display());
+            writeln!(o, "{:?}", r.basin.counts)?;
+            let svg = final_path(staged, &out.figures.join("basin.svg"));
+            writeln!(o, "wrote {}", svg.display())?;
         }
         _ => {}
     }
@@ -598,7 +719,7 @@ fn analysis(cli: &Cli, params: &ModelParams, out: &Outputs, staged: &io::StagedD
 }
 
 /// `qpdw report`: every experiment, written to DIR/results.md with figures and data.
-fn report_cmd(cli: &Cli, params: &ModelParams) -> Result<()> {
+fn report_cmd(cli: &Cli, params: &ModelParams, o: &mut String) -> Result<()> {
     let Command::Report {
         dir,
         seeds,
@@ -625,13 +746,19 @@ fn report_cmd(cli: &Cli, params: &ModelParams) -> Result<()> {
         ..ReportConfig::default()
     };
     let path = report::run(params, &config)?;
-    println!("wrote {}", path.display());
+    writeln!(o, "wrote {}", path.display())?;
     Ok(())
 }
 
 /// `qpdw train`: trains the seeds (checkpointed), writes the learning data and Fig. 8,
 /// and prints what each seed's learner returns (text, or one JSON object).
-fn train(cli: &Cli, params: &ModelParams, out: &Outputs, a: &TrainArgs) -> Result<()> {
+fn train(
+    cli: &Cli,
+    params: &ModelParams,
+    out: &Outputs,
+    a: &TrainArgs,
+    o: &mut String,
+) -> Result<()> {
     let preset = Preset::from_name(&a.preset).with_context(|| {
         format!(
             "unknown preset `{}` (one of: {})",
@@ -652,10 +779,11 @@ fn train(cli: &Cli, params: &ModelParams, out: &Outputs, a: &TrainArgs) -> Resul
     };
     let report = commands::train(params, &request, out, &cli.out.join("checkpoints"))?;
     if a.json {
-        println!("{}", serde_json::to_string(&report)?);
+        writeln!(o, "{}", serde_json::to_string(&report)?)?;
     } else {
         for s in &report.seeds {
-            println!(
+            writeln!(
+                o,
                 "seed {}: first 20-step episode {}, returned τ = {:?}: {} steps, spectral radius {}",
                 s.seed,
                 s.first_success.map_or("n/a".into(), |e| e.to_string()),
@@ -663,13 +791,14 @@ fn train(cli: &Cli, params: &ModelParams, out: &Outputs, a: &TrainArgs) -> Resul
                 s.steps,
                 s.spectral_radius
                     .map_or("– (no gait)".into(), |r| format!("{r:.3}"))
-            );
+            )?;
         }
-        println!(
+        writeln!(
+            o,
             "returned controller walks 50 steps: {} of {} seeds",
             report.seeds.iter().filter(|s| s.steps >= 50).count(),
             report.seeds.len()
-        );
+        )?;
     }
     Ok(())
 }
@@ -693,8 +822,16 @@ fn start_of(theta: Option<f64>, omega: Option<f64>, state: Option<&[f64]>) -> Re
     }
 }
 
-/// `qpdw animate`: one recorded walk as an animated SVG or HTML viewer (or both).
-fn animate(params: &ModelParams, a: &AnimateArgs, seed: u64, out: &std::path::Path) -> Result<()> {
+/// `qpdw animate`: one recorded walk as an animated SVG or HTML viewer (or both),
+/// staged in `staged` for the directory of `layout`.
+fn animate(
+    params: &ModelParams,
+    a: &AnimateArgs,
+    seed: u64,
+    layout: &commands::AnimateLayout,
+    staged: &io::StagedDir,
+    o: &mut String,
+) -> Result<()> {
     let request = commands::AnimateRequest {
         variant: a.variant.variant(),
         theta: a.theta,
@@ -707,31 +844,39 @@ fn animate(params: &ModelParams, a: &AnimateArgs, seed: u64, out: &std::path::Pa
         fps: a.fps,
         title: a.title.clone(),
     };
-    let r = commands::animate(params, &request, out)?;
+    let r = commands::animate(params, &request, &layout.staged(staged.path()))?;
     note_learned(&r.tau);
     let anim = &r.animation;
-    println!(
+    writeln!(
+        o,
         "{} steps ({}), {:.3} m in {:.2} s",
         anim.steps_walked, anim.outcome, anim.distance, anim.end_time
-    );
+    )?;
     for (path, bytes) in &r.files {
-        println!(
+        writeln!(
+            o,
             "wrote {} ({:.0} kB)",
-            path.display(),
+            staged.final_path(path).display(),
             *bytes as f64 / 1000.0
-        );
+        )?;
     }
     Ok(())
 }
 
 /// `qpdw simulate`: one walk with a fixed τ (the library's [`simulate::simulate`]),
 /// printed as one line or as its JSON record.
-fn simulate_cmd(params: &ModelParams, spec: &simulate::SimulateSpec, json_out: bool) -> Result<()> {
+fn simulate_cmd(
+    params: &ModelParams,
+    spec: &simulate::SimulateSpec,
+    json_out: bool,
+    o: &mut String,
+) -> Result<()> {
     let r = simulate::simulate(params, spec)?;
     if json_out {
-        println!("{}", serde_json::to_string(&r)?);
+        writeln!(o, "{}", serde_json::to_string(&r)?)?;
     } else {
-        println!(
+        writeln!(
+            o,
             "{}: {} steps ({} stumbles), distance {:.4} m, W_act {:.4} J, c_mt {}",
             r.outcome,
             r.steps_walked,
@@ -739,7 +884,7 @@ fn simulate_cmd(params: &ModelParams, spec: &simulate::SimulateSpec, json_out: b
             r.distance,
             r.w_act,
             opt(r.c_mt)
-        );
+        )?;
     }
     Ok(())
 }

@@ -26,6 +26,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::io::{self, IoError};
+
+mod consistency;
 use crate::learning::{LearnerSpec, Preset, SeedRun, TrainConfig};
 
 /// The checkpoint format written by this version. Format 3 is format 2 written by the
@@ -179,6 +181,25 @@ pub enum CheckpointError {
     /// `--resume` and `--force` together.
     #[error("--resume and --force contradict each other: choose one")]
     ResumeAndForce,
+    /// The checkpoint passed its checksums but could not have been written by a run
+    /// (see [`consistency`]): a forged or corrupted learner state or counter.
+    #[error("checkpoint {path} is inconsistent: {reason}")]
+    Inconsistent {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, naming the field.
+        reason: String,
+    },
+    /// The checkpoint path is a symbolic link (dangling or not): a run writes its
+    /// checkpoints as plain files, so a link is refused rather than followed or taken
+    /// for an absent checkpoint.
+    #[error(
+        "checkpoint {path} is a symbolic link: checkpoints are plain files (remove it, or copy the file it points to in its place)"
+    )]
+    Symlink {
+        /// The link.
+        path: PathBuf,
+    },
     /// Serializing a value to JSON failed.
     #[error("checkpoint: cannot serialize: {0}")]
     Serialize(#[source] serde_json::Error),
@@ -205,8 +226,11 @@ pub fn prepare(
     let existing: Vec<PathBuf> = seeds
         .iter()
         .map(|&s| path(dir, preset, s))
-        .filter(|p| p.exists())
+        .filter(|p| present(p))
         .collect();
+    if let Some(link) = existing.iter().find(|p| is_symlink(p)) {
+        return Err(CheckpointError::Symlink { path: link.clone() });
+    }
     match (resume, existing.is_empty(), force) {
         (true, true, _) => Err(CheckpointError::NothingToResume {
             dir: dir.to_path_buf(),
@@ -261,11 +285,22 @@ impl Checkpoint {
     /// Reads and verifies the checkpoint at `path` for the run `expected` (see the
     /// module docs for what is checked).
     pub fn load(path: &Path, expected: &RunIdentity) -> Result<Checkpoint, CheckpointError> {
+        if is_symlink(path) {
+            return Err(CheckpointError::Symlink {
+                path: path.to_path_buf(),
+            });
+        }
         let bytes = io::read_bytes_limited(path, read_limit(expected.train.episodes))?;
         let corrupt = |source| CheckpointError::Corrupt {
             path: path.to_path_buf(),
             source,
         };
+        // A repeated key would be read as its last value, unseen by the checksum of the
+        // parsed value.
+        std::str::from_utf8(&bytes)
+            .map_err(|e| serde::de::Error::custom(format!("not UTF-8 ({e})")))
+            .and_then(io::check_unique_keys)
+            .map_err(corrupt)?;
         let value: Value = serde_json::from_slice(&bytes).map_err(corrupt)?;
         let found = value.get("format").and_then(Value::as_u64).unwrap_or(1);
         if found != u64::from(FORMAT) {
@@ -302,7 +337,8 @@ impl Checkpoint {
                 run,
             });
         }
-        self.verify_history(path)
+        self.verify_history(path)?;
+        consistency::check(self, path)
     }
 
     fn verify_history(&self, path: &Path) -> Result<(), CheckpointError> {
@@ -349,6 +385,18 @@ impl Checkpoint {
         }
         Ok(())
     }
+}
+
+/// Whether something is at `path`, a dangling symbolic link included (which
+/// `Path::exists` would call absent, silently restarting the seed).
+pub fn present(path: &Path) -> bool {
+    path.symlink_metadata().is_ok()
+}
+
+/// Whether `path` is a symbolic link (dangling or not).
+pub fn is_symlink(path: &Path) -> bool {
+    path.symlink_metadata()
+        .is_ok_and(|m| m.file_type().is_symlink())
 }
 
 fn to_value<T: Serialize>(x: &T) -> Result<Value, CheckpointError> {

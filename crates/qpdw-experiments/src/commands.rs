@@ -279,7 +279,8 @@ pub fn train(
         env,
         checkpoint_every: request.checkpoint_every,
     };
-    io::ensure_dir(checkpoints)?;
+    // No `ensure_dir(checkpoints)`: the first checkpoint written creates the directory,
+    // so a run refused or failed before it leaves no empty `checkpoints/` behind.
     let bar = crate::progress::bar(
         (request.seeds * request.episodes) as u64,
         preset.name(),
@@ -336,6 +337,15 @@ pub fn animate(
     request: &AnimateRequest,
     out: &Path,
 ) -> Result<AnimateRun, ExperimentError> {
+    limits::animate(
+        request.theta,
+        request.omega,
+        request.max_steps,
+        &request.disturb_steps,
+        request.fps,
+        request.speed,
+        request.title.as_deref(),
+    )?;
     let variant = request.variant;
     let env = match (request.theta, request.omega) {
         (Some(theta), Some(omega)) => WalkerEnvConfig {
@@ -378,6 +388,48 @@ pub fn animate(
         animation,
         files,
     })
+}
+
+/// Where `qpdw animate --out OUT` writes: the directory the files go to, and the file
+/// name when OUT names one `.svg` or `.html` file (`None`: OUT is a directory for both
+/// formats). The command stages its files for that directory ([`io::StagedDir`]) and
+/// passes [`AnimateLayout::staged`] to [`animate`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct AnimateLayout {
+    /// The directory that receives the files.
+    pub dir: PathBuf,
+    /// The single file's name, if OUT names a file.
+    pub file: Option<std::ffi::OsString>,
+}
+
+impl AnimateLayout {
+    /// The layout of `out` (as [`animate::save_all`] decides: a `.svg` or `.html` name
+    /// is a file, a path without an extension or an existing directory is a directory,
+    /// another extension is an error).
+    pub fn of(out: &Path) -> Result<AnimateLayout, ExperimentError> {
+        match animate::Format::from_path(out) {
+            Ok(_) if !out.is_dir() => Ok(AnimateLayout {
+                dir: out
+                    .parent()
+                    .filter(|p| !p.as_os_str().is_empty())
+                    .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+                file: out.file_name().map(|n| n.to_os_string()),
+            }),
+            Err(e) if out.extension().is_some() && !out.is_dir() => Err(e),
+            _ => Ok(AnimateLayout {
+                dir: out.to_path_buf(),
+                file: None,
+            }),
+        }
+    }
+
+    /// The `out` to give [`animate`] for files staged in `staging`.
+    pub fn staged(&self, staging: &Path) -> PathBuf {
+        match &self.file {
+            Some(name) => staging.join(name),
+            None => staging.to_path_buf(),
+        }
+    }
 }
 
 fn variant_name(v: Variant) -> &'static str {

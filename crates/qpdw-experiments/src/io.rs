@@ -55,6 +55,16 @@ pub enum IoError {
         /// The limit \[bytes\].
         limit: u64,
     },
+    /// Another run holds the lock of an output location ([`OutLock`]).
+    #[error(
+        "another qpdw run is writing to {target} (it holds {lock}): wait for it to finish or choose another output location"
+    )]
+    Locked {
+        /// The output location.
+        target: PathBuf,
+        /// The lock file.
+        lock: PathBuf,
+    },
     /// A record could not be serialised to, or parsed from, CSV.
     #[error("CSV error in {path}: {source}")]
     Csv {
@@ -264,9 +274,25 @@ impl StagedDir {
     /// Moves every staged file into the target (each by an atomic rename, replacing a
     /// file of the same name; other files of the target stay) and removes the staging
     /// directory. With nothing staged it does nothing.
+    ///
+    /// All or nothing: a file of the target about to be replaced is first hard-linked
+    /// (or copied) into the staging directory, so that when any move fails (a blocked
+    /// `data` directory, no permission) the files already moved are moved back, the
+    /// replaced ones restored and the directories this commit created removed: the
+    /// target is as it was, and the error names the path that failed.
     pub fn commit(mut self) -> Result<(), IoError> {
-        if has_files(&self.staging) {
-            move_tree(&self.staging, &self.target)?;
+        let mut files = Vec::new();
+        staged_files(&self.staging, Path::new(""), &mut files)?;
+        if !files.is_empty() {
+            let backup = self.staging.join(BACKUP_DIR);
+            let mut moves = Moves::default();
+            for rel in &files {
+                if let Err(e) = moves.apply(&self.staging, &self.target, &backup, rel) {
+                    moves.undo(&self.staging, &self.target, &backup);
+                    return Err(e);
+                }
+            }
+            sync_parent_dir(&self.target.join("x"));
         }
         fs::remove_dir_all(&self.staging).map_err(|e| io_err(&self.staging, e))?;
         self.committed = true;
@@ -283,32 +309,331 @@ impl Drop for StagedDir {
     }
 }
 
-/// Whether any file lies under `dir` (empty subdirectories do not count: a command
-/// that wrote nothing leaves `--out` untouched).
-fn has_files(dir: &Path) -> bool {
-    fs::read_dir(dir).is_ok_and(|entries| {
-        entries
-            .flatten()
-            .any(|e| e.file_type().is_ok_and(|t| !t.is_dir()) || has_files(&e.path()))
-    })
-}
+/// Where [`StagedDir::commit`] keeps the target's replaced files until it is done.
+const BACKUP_DIR: &str = ".replaced";
 
-/// Renames every file under `from` to the same relative path under `to`.
-fn move_tree(from: &Path, to: &Path) -> Result<(), IoError> {
-    ensure_dir(to)?;
-    for entry in fs::read_dir(from).map_err(|e| io_err(from, e))? {
-        let entry = entry.map_err(|e| io_err(from, e))?;
-        let src = entry.path();
-        let dst = to.join(entry.file_name());
-        let kind = entry.file_type().map_err(|e| io_err(&src, e))?;
+/// Every file under `dir` as a path relative to the staging root (`rel` is `dir`'s),
+/// in a stable order; the backup directory is not a result.
+fn staged_files(dir: &Path, rel: &Path, out: &mut Vec<PathBuf>) -> Result<(), IoError> {
+    let mut entries: Vec<_> = fs::read_dir(dir)
+        .map_err(|e| io_err(dir, e))?
+        .collect::<Result<_, _>>()
+        .map_err(|e| io_err(dir, e))?;
+    entries.sort_by_key(|e| e.file_name());
+    for entry in entries {
+        let name = entry.file_name();
+        if rel.as_os_str().is_empty() && name == BACKUP_DIR {
+            continue;
+        }
+        let path = entry.path();
+        let kind = entry.file_type().map_err(|e| io_err(&path, e))?;
         if kind.is_dir() {
-            move_tree(&src, &dst)?;
+            staged_files(&path, &rel.join(&name), out)?;
         } else {
-            fs::rename(&src, &dst).map_err(|e| io_err(&dst, e))?;
+            out.push(rel.join(name));
         }
     }
-    sync_parent_dir(&to.join("x"));
     Ok(())
+}
+
+/// The moves of one commit so far, to undo them if a later one fails.
+#[derive(Default)]
+struct Moves {
+    /// Files moved, with whether a replaced file was backed up.
+    moved: Vec<(PathBuf, bool)>,
+    /// Directories of the target created, in creation order.
+    created: Vec<PathBuf>,
+}
+
+impl Moves {
+    /// Moves `staging/rel` to `target/rel`, backing up a file it replaces.
+    fn apply(
+        &mut self,
+        staging: &Path,
+        target: &Path,
+        backup: &Path,
+        rel: &Path,
+    ) -> Result<(), IoError> {
+        let dst = target.join(rel);
+        if let Some(parent) = dst.parent() {
+            self.create_dirs(parent)?;
+        }
+        let replaced = match fs::symlink_metadata(&dst) {
+            Ok(m) if m.is_dir() => {
+                return Err(io_err(
+                    &dst,
+                    std::io::Error::new(
+                        std::io::ErrorKind::AlreadyExists,
+                        "is a directory where a result file goes",
+                    ),
+                ));
+            }
+            Ok(_) => {
+                let keep = backup.join(rel);
+                if let Some(parent) = keep.parent() {
+                    ensure_dir(parent)?;
+                }
+                if fs::hard_link(&dst, &keep).is_err() {
+                    fs::copy(&dst, &keep).map_err(|e| io_err(&dst, e))?;
+                }
+                true
+            }
+            Err(_) => false,
+        };
+        if let Err(e) = fs::rename(staging.join(rel), &dst) {
+            if replaced {
+                let _ = fs::remove_file(backup.join(rel));
+            }
+            return Err(io_err(&dst, e));
+        }
+        self.moved.push((rel.to_path_buf(), replaced));
+        Ok(())
+    }
+
+    /// Creates `dir` and its missing parents, remembering which were created.
+    fn create_dirs(&mut self, dir: &Path) -> Result<(), IoError> {
+        let mut missing = Vec::new();
+        let mut d = Some(dir);
+        while let Some(p) = d.filter(|p| !p.as_os_str().is_empty()) {
+            if fs::symlink_metadata(p).is_ok() {
+                break;
+            }
+            missing.push(p.to_path_buf());
+            d = p.parent();
+        }
+        for p in missing.into_iter().rev() {
+            match fs::create_dir(&p) {
+                Ok(()) => self.created.push(p),
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+                Err(e) => return Err(io_err(&p, e)),
+            }
+        }
+        if !dir.as_os_str().is_empty() && !dir.is_dir() {
+            return Err(io_err(
+                dir,
+                std::io::Error::new(
+                    std::io::ErrorKind::AlreadyExists,
+                    "exists and is not a directory",
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Best effort, in reverse: moves the files back, restores the replaced ones and
+    /// removes the directories created.
+    fn undo(&self, staging: &Path, target: &Path, backup: &Path) {
+        for (rel, replaced) in self.moved.iter().rev() {
+            let dst = target.join(rel);
+            let _ = fs::rename(&dst, staging.join(rel));
+            if *replaced {
+                let _ = fs::rename(backup.join(rel), &dst);
+            }
+        }
+        for dir in self.created.iter().rev() {
+            let _ = fs::remove_dir(dir);
+        }
+    }
+}
+
+/// An exclusive advisory lock on an output location (a results directory or one
+/// file), held by a run for as long as it may write there, so that two runs into one
+/// `--out` cannot interleave their checkpoints or mix their result files: the second is
+/// refused at once with [`IoError::Locked`] (before any work) instead of waiting.
+///
+/// The lock is `flock(2)` on a lock file beside the target (`out` → `.out.qpdw-lock`,
+/// like the staging directory, so a refused run creates nothing inside `--out`), taken
+/// with [`File::try_lock`] of the standard library (stable since Rust 1.89, this
+/// workspace's minimum): no dependency is needed (`fs4` and `fd-lock` wrap the same
+/// system calls), and the kernel releases the lock when the process ends, even by
+/// `kill -9`, so a killed run never leaves a stale lock behind. The lock file is
+/// removed on release; because a waiting run may have opened the file just before, a
+/// run that got the lock checks that the path still names the file it locked (same
+/// device and inode) and otherwise tries again. Advisory: it binds qpdw runs, not other
+/// programs.
+#[derive(Debug)]
+pub struct OutLock {
+    file: Option<File>,
+    path: PathBuf,
+}
+
+impl OutLock {
+    /// Locks `target`, or fails with [`IoError::Locked`] if another run holds it.
+    pub fn acquire(target: impl AsRef<Path>) -> Result<OutLock, IoError> {
+        let target = target.as_ref();
+        let path = lock_path(target);
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            ensure_dir(parent)?;
+        }
+        // A few tries: each failed one means another run released the lock file between
+        // our open and our lock (it removed the path), which cannot repeat for long.
+        for _ in 0..16 {
+            let file = fs::OpenOptions::new()
+                .create(true)
+                .truncate(false)
+                .write(true)
+                .open(&path)
+                .map_err(|e| io_err(&path, e))?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(fs::TryLockError::WouldBlock) => {
+                    return Err(IoError::Locked {
+                        target: target.to_path_buf(),
+                        lock: path,
+                    });
+                }
+                Err(fs::TryLockError::Error(e)) => return Err(io_err(&path, e)),
+            }
+            if still_names(&path, &file) {
+                return Ok(OutLock {
+                    file: Some(file),
+                    path,
+                });
+            }
+        }
+        Err(IoError::Locked {
+            target: target.to_path_buf(),
+            lock: path,
+        })
+    }
+
+    /// The lock file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for OutLock {
+    fn drop(&mut self) {
+        // Remove the file while still holding the lock, then unlock by closing it.
+        let _ = fs::remove_file(&self.path);
+        drop(self.file.take());
+    }
+}
+
+/// The lock file of `target`: `.NAME.qpdw-lock` beside it (inside it for `.`, `..` or
+/// a root, which have no name of their own).
+pub fn lock_path(target: impl AsRef<Path>) -> PathBuf {
+    let target = target.as_ref();
+    match target.file_name() {
+        Some(name) => target.with_file_name(format!(".{}.qpdw-lock", name.to_string_lossy())),
+        None => target.join(".qpdw-lock"),
+    }
+}
+
+/// Whether `path` still names the open `file` (not a newer file of the same name).
+fn still_names(path: &Path, file: &File) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (fs::metadata(path), file.metadata()) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = (path, file);
+        true
+    }
+}
+
+/// Checks that no JSON object of `text` has the same key twice: serde_json keeps the
+/// last value of a repeated key without a word (in structs and in its `Value` alike),
+/// so `{"hip_mass": 1e300, "hip_mass": 4}` would be read as 4. A visitor walks the
+/// document and refuses the first repeated key, naming it (cut to 80 characters) with
+/// its line and column; any other JSON error is serde_json's own. Nesting is bounded by
+/// serde_json's recursion limit (128).
+pub fn check_unique_keys(text: &str) -> Result<(), serde_json::Error> {
+    use serde::Deserialize;
+    let mut de = serde_json::Deserializer::from_str(text);
+    UniqueKeys::deserialize(&mut de)?;
+    de.end()
+}
+
+/// Reads a JSON document of at most `limit` bytes ([`read_bytes_limited`]: no pipe,
+/// no endless file) as UTF-8 text with no repeated key ([`check_unique_keys`]); every
+/// error names `path`.
+pub fn read_json_text(path: impl AsRef<Path>, limit: u64) -> Result<String, IoError> {
+    let path = path.as_ref();
+    let bytes = read_bytes_limited(path, limit)?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        io_err(
+            path,
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("not UTF-8 text ({e})"),
+            ),
+        )
+    })?;
+    check_unique_keys(&text).map_err(|source| IoError::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(text)
+}
+
+/// Any JSON value, checked for repeated keys on the way (see [`check_unique_keys`]).
+struct UniqueKeys;
+
+impl<'de> serde::Deserialize<'de> for UniqueKeys {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(UniqueKeys)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for UniqueKeys {
+    type Value = UniqueKeys;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Self, A::Error> {
+        let mut seen = std::collections::HashSet::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if seen.contains(&key) {
+                let shown: String = key.chars().take(80).collect();
+                let cut = if shown.len() < key.len() { "…" } else { "" };
+                return Err(serde::de::Error::custom(format!(
+                    "duplicate key `{}{cut}`",
+                    shown.escape_debug()
+                )));
+            }
+            map.next_value::<UniqueKeys>()?;
+            seen.insert(key);
+        }
+        Ok(UniqueKeys)
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self, A::Error> {
+        while seq.next_element::<UniqueKeys>()?.is_some() {}
+        Ok(UniqueKeys)
+    }
+
+    fn visit_bool<E>(self, _: bool) -> Result<Self, E> {
+        Ok(UniqueKeys)
+    }
+
+    fn visit_i64<E>(self, _: i64) -> Result<Self, E> {
+        Ok(UniqueKeys)
+    }
+
+    fn visit_u64<E>(self, _: u64) -> Result<Self, E> {
+        Ok(UniqueKeys)
+    }
+
+    fn visit_f64<E>(self, _: f64) -> Result<Self, E> {
+        Ok(UniqueKeys)
+    }
+
+    fn visit_str<E>(self, _: &str) -> Result<Self, E> {
+        Ok(UniqueKeys)
+    }
+
+    fn visit_unit<E>(self) -> Result<Self, E> {
+        Ok(UniqueKeys)
+    }
 }
 
 /// Reads a whole text file.

@@ -32,6 +32,7 @@ pub mod io;
 pub mod learning;
 pub mod learning_summary;
 pub mod limits;
+pub mod message;
 pub mod plot;
 pub mod progress;
 pub mod report;

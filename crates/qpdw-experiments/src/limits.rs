@@ -37,6 +37,20 @@ pub const MAX_TORQUE: f64 = 100.0;
 /// Longest hip pulse τ_HipDur \[s\] (a step lasts well under a second).
 pub const MAX_PULSE_DURATION: f64 = 10.0;
 
+/// Most frames of one `animate` run, counted for the longest walk the step cap allows
+/// (fps × [`MAX_STEP_DURATION`] × max-steps): about 500 bytes of memory each while
+/// recording and rendering (measured: 35 700 frames, 18 MB peak), so at most ~250 MB.
+pub const MAX_ANIMATION_FRAMES: f64 = 500_000.0;
+/// The longest step a walk can take \[s\]: the simulator ends a longer one as stalled
+/// (`SimOptions::stall_time`, model: 3 s).
+pub const MAX_STEP_DURATION: f64 = 3.0;
+/// Lowest and highest frame rates of `animate --fps` \[1/s\].
+pub const ANIMATION_FPS: (f64, f64) = (1.0, 1000.0);
+/// Slowest and fastest playback of `animate --speed` (1 = real time).
+pub const ANIMATION_SPEED: (f64, f64) = (0.1, 2.0);
+/// Longest `animate --title` \[characters\].
+pub const MAX_TITLE_CHARS: usize = 200;
+
 /// A setting outside its documented range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -203,6 +217,73 @@ pub fn slope(value: f64) -> Result<(), LimitError> {
     Ok(())
 }
 
+/// An `animate` run, everything checked before the walk is recorded (or its τ
+/// learned): the initial condition if given, the step cap (as `simulate`'s), the pushed
+/// steps, the frame rate, the playback speed, the number of frames the longest walk of
+/// that cap would give ([`MAX_ANIMATION_FRAMES`]) and the title ([`title`]).
+pub fn animate(
+    theta: Option<f64>,
+    omega: Option<f64>,
+    max_steps: usize,
+    pushes: &[usize],
+    fps: f64,
+    speed: f64,
+    title: Option<&str>,
+) -> Result<(), LimitError> {
+    // Each of θ and ω may be given alone (the other keeps stage 1's value).
+    initial_condition(theta.unwrap_or(0.0), omega.unwrap_or(0.0))?;
+    count("max-steps", max_steps, 1, MAX_SIM_STEPS)?;
+    pushes_within(pushes, max_steps)?;
+    let (lo, hi) = ANIMATION_FPS;
+    if !(fps.is_finite() && (lo..=hi).contains(&fps)) {
+        return Err(out_of_range("fps", real(fps), format!("{lo} ≤ fps ≤ {hi}")));
+    }
+    let (lo, hi) = ANIMATION_SPEED;
+    if !(speed.is_finite() && (lo..=hi).contains(&speed)) {
+        return Err(out_of_range(
+            "speed",
+            real(speed),
+            format!("{lo} ≤ speed ≤ {hi}"),
+        ));
+    }
+    let frames = fps * MAX_STEP_DURATION * max_steps as f64;
+    if frames > MAX_ANIMATION_FRAMES {
+        return Err(out_of_range(
+            "max-steps",
+            max_steps,
+            format!(
+                "fps × {MAX_STEP_DURATION} s × max-steps ≤ {MAX_ANIMATION_FRAMES} frames (here fps = {}: max-steps ≤ {})",
+                real(fps),
+                (MAX_ANIMATION_FRAMES / (fps * MAX_STEP_DURATION)).floor()
+            ),
+        ));
+    }
+    title.map(self::title).transpose()?;
+    Ok(())
+}
+
+/// A caption drawn into an SVG or HTML file: at most [`MAX_TITLE_CHARS`] characters
+/// and no control characters (XML 1.0 has no way to write most of them, not even as
+/// character references, so the file would not be well-formed).
+pub fn title(text: &str) -> Result<(), LimitError> {
+    let n = text.chars().count();
+    if n > MAX_TITLE_CHARS {
+        return Err(out_of_range(
+            "title",
+            format!("a text of {n} characters"),
+            format!("at most {MAX_TITLE_CHARS} characters"),
+        ));
+    }
+    if let Some(c) = text.chars().find(|c| c.is_control()) {
+        return Err(out_of_range(
+            "title",
+            format!("{:?}", text),
+            format!("text without control characters (found U+{:04X})", c as u32),
+        ));
+    }
+    Ok(())
+}
+
 /// A basin scan of `n` × `n` starts with a step cap of `max_steps` each.
 pub fn basin(n: usize, max_steps: usize) -> Result<(), LimitError> {
     count("n", n, 1, MAX_BASIN_N)?;
@@ -305,6 +386,41 @@ mod tests {
         assert_eq!(t.count, 2);
         assert!(t.warning.unwrap().contains("10000"));
         assert!(threads(0, 2).is_err());
+    }
+
+    #[test]
+    fn animations_are_bounded_before_recording() {
+        assert!(animate(None, None, 50, &[10], 60.0, 1.0, Some("walk")).is_ok());
+        assert!(animate(Some(0.5), Some(1.0), 50, &[], 1000.0, 2.0, None).is_ok());
+        let e = animate(None, None, 1_000_000_000, &[], 60.0, 1.0, None).unwrap_err();
+        assert!(e.to_string().contains("max-steps"), "{e}");
+        let e = animate(None, None, 100_000, &[], 1000.0, 1.0, None).unwrap_err();
+        assert!(e.to_string().contains("max-steps"), "{e}");
+        let e = animate(None, None, 200, &[], 1000.0, 1.0, None).unwrap_err();
+        assert!(e.to_string().contains("max-steps ≤ 166"), "{e}");
+        assert!(animate(None, None, 166, &[], 1000.0, 1.0, None).is_ok());
+        let e = animate(None, Some(1e300), 50, &[], 60.0, 1.0, None).unwrap_err();
+        assert!(
+            e.to_string().contains("omega") && e.to_string().contains("1e300"),
+            "{e}"
+        );
+        assert!(animate(Some(4.0), None, 50, &[], 60.0, 1.0, None).is_err());
+        assert!(animate(None, None, 50, &[51], 60.0, 1.0, None).is_err());
+        for fps in [0.0, 1001.0, f64::NAN] {
+            assert!(
+                animate(None, None, 50, &[], fps, 1.0, None).is_err(),
+                "{fps}"
+            );
+        }
+        assert!(animate(None, None, 50, &[], 60.0, 0.0, None).is_err());
+        let e = animate(None, None, 50, &[], 60.0, 1.0, Some("a\u{1b}b")).unwrap_err();
+        assert!(e.to_string().contains("U+001B"), "{e}");
+        assert!(title(&"x".repeat(201)).is_err() && title(&"é".repeat(200)).is_ok());
+        assert_eq!(
+            MAX_STEP_DURATION,
+            biped_dynamics::SimOptions::default().stall_time,
+            "the frame bound counts the simulator's longest step"
+        );
     }
 
     #[test]

@@ -578,6 +578,21 @@ mod tests {
     }
 
     #[test]
+    fn captions_cannot_break_the_xml() {
+        let e = svg::escape("a<b>&\"c\u{1b}[31m\u{0}\u{7f}\u{fffe}\td");
+        assert_eq!(
+            e,
+            "a&lt;b&gt;&amp;&quot;c\u{fffd}[31m\u{fffd}\u{7f}\u{fffd}\td"
+        );
+        // XML 1.0 Char: #x9 | #xA | #xD | [#x20-#xD7FF] | [#xE000-#xFFFD] | ...
+        let allowed = |c: char| {
+            matches!(c, '\t' | '\n' | '\r') || (c >= ' ' && c <= '\u{fffd}') || c > '\u{ffff}'
+        };
+        let all: String = (0u32..0x11_0000).filter_map(char::from_u32).collect();
+        assert!(svg::escape(&all).chars().all(allowed));
+    }
+
+    #[test]
     fn format_follows_the_extension() {
         assert_eq!(
             Format::from_path(Path::new("a/b.SVG")).unwrap(),

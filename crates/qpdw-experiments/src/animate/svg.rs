@@ -268,12 +268,24 @@ fn caption(anim: &Animation) -> String {
     )
 }
 
-/// XML-escapes text content and attribute values.
+/// XML-escapes text content and attribute values. Characters XML 1.0 cannot hold at
+/// all (control characters other than tab, line feed and carriage return, even as
+/// character references; U+FFFE, U+FFFF) become U+FFFD, so any caption gives a
+/// well-formed document (the command line refuses them in `--title` first).
 pub(crate) fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\t' | '\n' | '\r' => out.push(c),
+            c if c < ' ' || c == '\u{fffe}' || c == '\u{ffff}' => out.push('\u{fffd}'),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// The animation as one self-contained animated SVG document.
