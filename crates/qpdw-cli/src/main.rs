@@ -465,8 +465,10 @@ fn opt(x: Option<f64>) -> String {
 }
 
 /// Checks, runs and prints the command. Whatever writes into `--out` holds its lock
-/// ([`io::OutLock`]) and stages its files ([`io::StagedDir`]); the output is written to
-/// stdout before the files are moved in, so a failed stdout leaves `--out` untouched.
+/// ([`io::OutLock`]) and stages its files ([`io::StagedDir`]). The staged files are
+/// checked against the target before anything is printed (a blocked target prints
+/// nothing), and the output is written to stdout before the files are moved in, so a
+/// failed stdout leaves `--out` untouched.
 fn run(cli: Cli) -> Result<(), Failure> {
     check_limits(&cli)?;
     if let Some(n) = cli.threads {
@@ -500,7 +502,10 @@ fn run(cli: Cli) -> Result<(), Failure> {
     if let Command::Animate(args) = &cli.command {
         let layout = commands::AnimateLayout::of(&cli.out)?;
         let staged = io::StagedDir::new(&layout.dir)?;
-        animate(&params, args, cli.seed, &layout, &staged, &mut text)?;
+        animate(
+            &params, args, cli.seed, &cli.out, &layout, &staged, &mut text,
+        )?;
+        staged.check()?;
         write_stdout(&text)?;
         staged.commit()?;
         return Ok(());
@@ -512,6 +517,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
     io::ensure_dir(&out.data)?;
     io::ensure_dir(&out.figures)?;
     dispatch(&cli, &params, &out, Some(&staged), &mut text)?;
+    staged.check()?;
     write_stdout(&text)?;
     staged.commit()?;
     Ok(())
@@ -828,6 +834,7 @@ fn animate(
     params: &ModelParams,
     a: &AnimateArgs,
     seed: u64,
+    out: &std::path::Path,
     layout: &commands::AnimateLayout,
     staged: &io::StagedDir,
     o: &mut String,
@@ -853,10 +860,15 @@ fn animate(
         anim.steps_walked, anim.outcome, anim.distance, anim.end_time
     )?;
     for (path, bytes) in &r.files {
+        // The path as the user named it.
+        let shown = match layout.file {
+            Some(_) => out.to_path_buf(),
+            None => staged.final_path(path),
+        };
         writeln!(
             o,
             "wrote {} ({:.0} kB)",
-            staged.final_path(path).display(),
+            shown.display(),
             *bytes as f64 / 1000.0
         )?;
     }

@@ -143,7 +143,7 @@ fn bad_arguments_exit_with_status_2() {
 const KILL_AFTER: Duration = Duration::from_secs(300);
 
 /// A fresh scratch directory for one case.
-fn scratch(name: &str) -> PathBuf {
+pub(crate) fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("qpdw-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -151,7 +151,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 /// Runs `qpdw` in `cwd` with `args`, killing it after [`KILL_AFTER`].
-fn qpdw_guarded(cwd: &Path, args: &[String]) -> std::process::Output {
+pub(crate) fn qpdw_guarded(cwd: &Path, args: &[String]) -> std::process::Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_qpdw"))
         .args(args)
         .current_dir(cwd)
@@ -172,7 +172,7 @@ fn qpdw_guarded(cwd: &Path, args: &[String]) -> std::process::Output {
 }
 
 /// Every file under `dir` (relative paths), sorted.
-fn files_under(dir: &Path) -> Vec<String> {
+pub(crate) fn files_under(dir: &Path) -> Vec<String> {
     let mut found = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
@@ -185,6 +185,30 @@ fn files_under(dir: &Path) -> Vec<String> {
                 stack.push(p);
             } else {
                 found.push(p.strip_prefix(dir).unwrap().display().to_string());
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+/// Every file and directory under `dir` (relative paths, directories with a trailing
+/// `/`), sorted.
+pub(crate) fn entries_under(dir: &Path) -> Vec<String> {
+    let mut found = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            let rel = p.strip_prefix(dir).unwrap().display().to_string();
+            if p.is_dir() {
+                found.push(format!("{rel}/"));
+                stack.push(p);
+            } else {
+                found.push(rel);
             }
         }
     }
@@ -297,7 +321,7 @@ const CASES: &[Case] = &[
         class: 3,
         args: "--params {dir}/p.json stage1",
         setup: &[("p.json", r#"{"hip_mass": 1e300}"#)],
-        names: "hip_mass",
+        names: "`hip_mass` = 1e300 is out of range",
     },
     Case {
         class: 3,
@@ -409,12 +433,124 @@ const CASES: &[Case] = &[
         setup: &[],
         names: "sideways",
     },
+    // Round 2 (issue 23): `animate` under the bounds of `simulate`, checked before the
+    // walk is recorded or its τ learned.
+    Case {
+        class: 1,
+        args: "animate --max-steps 1000000000",
+        setup: &[],
+        names: "max-steps",
+    },
+    Case {
+        class: 1,
+        args: "animate --max-steps 100000 --fps 1000",
+        setup: &[],
+        names: "max-steps",
+    },
+    Case {
+        class: 1,
+        args: "animate --max-steps 200 --fps 1000",
+        setup: &[],
+        names: "max-steps ≤ 166",
+    },
+    Case {
+        class: 3,
+        args: "animate --omega 1e300",
+        setup: &[],
+        names: "`omega` = 1e300",
+    },
+    Case {
+        class: 3,
+        args: "animate --theta=-4",
+        setup: &[],
+        names: "theta",
+    },
+    Case {
+        class: 3,
+        args: "animate --disturb-steps 10,51",
+        setup: &[],
+        names: "disturb-steps",
+    },
+    Case {
+        class: 3,
+        args: "animate --fps 0",
+        setup: &[],
+        names: "fps",
+    },
+    Case {
+        class: 3,
+        args: "animate --speed 1e300",
+        setup: &[],
+        names: "`speed` = 1e300",
+    },
+    Case {
+        class: 3,
+        args: "animate --tau 1,2",
+        setup: &[],
+        names: "tau",
+    },
+    Case {
+        class: 3,
+        args: "animate --title a\u{1b}[2Jb",
+        setup: &[],
+        names: "control characters",
+    },
+    Case {
+        class: 3,
+        args: "continuation --to -1",
+        setup: &[],
+        names: "`to` = -1.0",
+    },
+    // Duplicate keys, and parse errors naming the file.
+    Case {
+        class: 3,
+        args: "--params {dir}/p.json stage1",
+        setup: &[("p.json", r#"{"hip_mass": 1e300, "hip_mass": 4}"#)],
+        names: "p.json: duplicate key `hip_mass`",
+    },
+    Case {
+        class: 3,
+        args: "--params {dir}/p.json stage1",
+        setup: &[("p.json", r#"{"thigh": {"mass": 0.5, "mass": 0.6}}"#)],
+        names: "duplicate key `mass`",
+    },
+    Case {
+        class: 3,
+        args: "--params {dir}/p.json stage1",
+        setup: &[("p.json", r#"{"hip_mass": "#)],
+        names: "p.json",
+    },
+    Case {
+        class: 3,
+        args: "--params {dir}/p.json stage1",
+        setup: &[("p.json", r#"{"hip_mas": 4}"#)],
+        names: "parameter file",
+    },
+    // Results that used to be moved in before a later one failed.
+    Case {
+        class: 4,
+        args: "stage1",
+        setup: &[("out/data", "blocked")],
+        names: "data",
+    },
+    Case {
+        class: 4,
+        args: "animate --tau 1,0.2,0.9,0.5 --max-steps 2",
+        setup: &[("out/animation.svg/keep", "blocked")],
+        names: "animation.svg",
+    },
+    Case {
+        class: 4,
+        args: "animate --tau 1,0.2,0.9,0.5 --max-steps 2",
+        setup: &[("out/animation.html/keep", "blocked")],
+        names: "animation.html",
+    },
     // 6. Unbounded reads.
     Case {
         class: 6,
         args: "--params /dev/zero stage1",
         setup: &[],
-        names: "larger than 1048576 bytes",
+        names: "1048576 bytes",
     },
     // 7. I/O errors say the OS message once.
     Case {
@@ -422,6 +558,20 @@ const CASES: &[Case] = &[
         args: "--params {dir}/missing.json stage1",
         setup: &[],
         names: "missing.json",
+    },
+    // 7. Messages: a missing required argument is named; control characters in a key
+    // are escaped (the loop checks that stderr holds none).
+    Case {
+        class: 7,
+        args: "simulate --variant free --theta 0.5",
+        setup: &[],
+        names: "not provided: --omega",
+    },
+    Case {
+        class: 7,
+        args: "--params {dir}/p.json stage1",
+        setup: &[("p.json", "{\"a\\u001b[31mred\\u0007\": 1}")],
+        names: "`a\\u{1b}[31mred\\u{7}`",
     },
 ];
 
@@ -435,7 +585,7 @@ fn hostile_input_is_refused_with_status_2_one_line_and_nothing_written() {
             std::fs::create_dir_all(p.parent().unwrap()).unwrap();
             std::fs::write(&p, content).unwrap();
         }
-        let before = files_under(&dir.join("out"));
+        let before = entries_under(&dir.join("out"));
         let mut args: Vec<String> = case
             .args
             .replace("{dir}", &dir.display().to_string())
@@ -465,17 +615,27 @@ fn hostile_input_is_refused_with_status_2_one_line_and_nothing_written() {
             "the OS message once: {ctx}"
         );
         assert!(out.stdout.is_empty(), "no output on stdout: {ctx}");
+        assert!(
+            !stderr.trim_end().chars().any(char::is_control),
+            "control characters escaped: {ctx}"
+        );
         assert_eq!(
-            files_under(&dir.join("out")),
+            entries_under(&dir.join("out")),
             before,
-            "nothing written: {ctx}"
+            "nothing written, no directory created: {ctx}"
         );
         let leftovers: Vec<_> = std::fs::read_dir(&dir)
             .unwrap()
             .flatten()
-            .filter(|e| e.file_name().to_string_lossy().contains(".partial-"))
+            .filter(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                name.contains(".partial-") || name.ends_with(".qpdw-lock")
+            })
             .collect();
-        assert!(leftovers.is_empty(), "no staging directory left: {ctx}");
+        assert!(
+            leftovers.is_empty(),
+            "no staging directory or lock file left: {ctx}"
+        );
         classes.insert(case.class);
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -613,4 +773,43 @@ fn train_json_has_the_documented_shape() {
         assert_eq!(keys.len(), 5, "exactly the documented fields: {keys:?}");
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_huge_unknown_key_is_not_echoed_whole() {
+    let dir = scratch("hugekey");
+    let key = "k".repeat(1_000_000);
+    std::fs::write(dir.join("p.json"), format!("{{\"{key}\": 1}}")).unwrap();
+    let args: Vec<String> = ["--params", "p.json", "stage1"].map(String::from).to_vec();
+    let out = qpdw_guarded(&dir, &args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr.len() < 1000, "{} bytes", stderr.len());
+    assert!(
+        stderr.contains("parameter file p.json") && stderr.contains("characters left out"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn negative_numbers_in_any_notation_are_values() {
+    for theta in ["-1e-3", "-0.5", "-.25", "-1E-2"] {
+        let out = qpdw(&[
+            "simulate",
+            "--variant",
+            "locked",
+            "--theta",
+            theta,
+            "--omega",
+            "-1e-1",
+            "--max-steps",
+            "2",
+        ]);
+        assert!(
+            out.status.success(),
+            "--theta {theta}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
 }

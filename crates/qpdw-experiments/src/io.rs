@@ -271,6 +271,37 @@ impl StagedDir {
             .map_or_else(|_| staged.to_path_buf(), |rel| self.target.join(rel))
     }
 
+    /// Checks, without changing anything, that every staged file has a place in the
+    /// target: no file of the target stands where a directory goes (`out/data` a
+    /// file) and no directory where a file goes. Returns the staged files (relative
+    /// paths). A command calls it before printing its results, so that a blocked target
+    /// is refused before anything is printed; [`StagedDir::commit`] calls it too.
+    pub fn check(&self) -> Result<Vec<PathBuf>, IoError> {
+        let mut files = Vec::new();
+        staged_files(&self.staging, Path::new(""), &mut files)?;
+        let blocked = |path: &Path, what: &str| {
+            io_err(
+                path,
+                std::io::Error::new(std::io::ErrorKind::AlreadyExists, what.to_string()),
+            )
+        };
+        for rel in &files {
+            let dst = self.target.join(rel);
+            if fs::metadata(&dst).is_ok_and(|m| m.is_dir()) {
+                return Err(blocked(&dst, "is a directory where a result file goes"));
+            }
+            let mut dir = dst.parent();
+            while let Some(d) = dir.filter(|d| !d.as_os_str().is_empty()) {
+                match fs::metadata(d) {
+                    Ok(m) if m.is_dir() => break,
+                    Ok(_) => return Err(blocked(d, "exists and is not a directory")),
+                    Err(_) => dir = d.parent(),
+                }
+            }
+        }
+        Ok(files)
+    }
+
     /// Moves every staged file into the target (each by an atomic rename, replacing a
     /// file of the same name; other files of the target stay) and removes the staging
     /// directory. With nothing staged it does nothing.
@@ -281,8 +312,7 @@ impl StagedDir {
     /// replaced ones restored and the directories this commit created removed: the
     /// target is as it was, and the error names the path that failed.
     pub fn commit(mut self) -> Result<(), IoError> {
-        let mut files = Vec::new();
-        staged_files(&self.staging, Path::new(""), &mut files)?;
+        let files = self.check()?;
         if !files.is_empty() {
             let backup = self.staging.join(BACKUP_DIR);
             let mut moves = Moves::default();
@@ -839,6 +869,103 @@ mod tests {
         write_text_atomic(dir.join("file"), "x").unwrap();
         assert!(StagedDir::new(dir.join("file")).is_err());
         fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_failed_move_puts_everything_back() {
+        let dir = scratch("rollback");
+        let (staging, target) = (dir.join("staging"), dir.join("out"));
+        write_text_atomic(target.join("data/a.json"), "old").unwrap();
+        write_text_atomic(target.join("figures"), "a file where a directory goes").unwrap();
+        for (rel, text) in [
+            ("b_new/f", "1"),
+            ("data/a.json", "new"),
+            ("figures/x.svg", "2"),
+        ] {
+            write_text_atomic(staging.join(rel), text).unwrap();
+        }
+        let mut files = Vec::new();
+        staged_files(&staging, Path::new(""), &mut files).unwrap();
+        assert_eq!(files.len(), 3);
+        let backup = staging.join(BACKUP_DIR);
+        let mut moves = Moves::default();
+        moves.apply(&staging, &target, &backup, &files[0]).unwrap();
+        moves.apply(&staging, &target, &backup, &files[1]).unwrap();
+        assert_eq!(read_text(target.join("data/a.json")).unwrap(), "new");
+        let err = moves
+            .apply(&staging, &target, &backup, &files[2])
+            .unwrap_err();
+        assert!(err.to_string().contains("figures"), "{err}");
+        moves.undo(&staging, &target, &backup);
+        assert_eq!(read_text(target.join("data/a.json")).unwrap(), "old");
+        assert!(
+            !target.join("b_new").exists(),
+            "a directory it created is removed"
+        );
+        assert_eq!(read_text(staging.join("data/a.json")).unwrap(), "new");
+        assert_eq!(read_text(staging.join("b_new/f")).unwrap(), "1");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_blocked_target_is_refused_before_any_move() {
+        let dir = scratch("blocked");
+        let target = dir.join("out");
+        write_text_atomic(target.join("data"), "blocked").unwrap();
+        let staged = StagedDir::new(&target).unwrap();
+        write_text_atomic(staged.path().join("figures/f.svg"), "f").unwrap();
+        write_text_atomic(staged.path().join("data/d.json"), "d").unwrap();
+        let err = staged.check().unwrap_err();
+        assert!(err.to_string().contains("data"), "{err}");
+        assert!(staged.commit().is_err());
+        assert!(!target.join("figures").exists(), "nothing moved in");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_locked_target_refuses_a_second_run_and_is_released_whole() {
+        let dir = scratch("lock");
+        let target = dir.join("out");
+        let lock = OutLock::acquire(&target).unwrap();
+        assert_eq!(lock.path(), dir.join(".out.qpdw-lock"));
+        assert!(
+            !target.exists(),
+            "locking creates nothing inside the target"
+        );
+        let err = OutLock::acquire(&target).unwrap_err();
+        assert!(matches!(err, IoError::Locked { .. }), "{err}");
+        assert!(err.to_string().contains("another qpdw run"), "{err}");
+        assert!(
+            OutLock::acquire(dir.join("other")).is_ok(),
+            "another target is free"
+        );
+        drop(lock);
+        assert!(
+            !dir.join(".out.qpdw-lock").exists(),
+            "the lock file is removed"
+        );
+        let again = OutLock::acquire(&target).unwrap();
+        drop(again);
+        assert_eq!(lock_path("."), PathBuf::from("./.qpdw-lock"));
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn repeated_keys_are_refused_at_any_depth() {
+        assert!(check_unique_keys(r#"{"a": 1, "b": {"a": [1, {"a": 2}]}}"#).is_ok());
+        let e = check_unique_keys(r#"{"hip_mass": 1e300, "hip_mass": 4}"#).unwrap_err();
+        assert!(e.to_string().contains("duplicate key `hip_mass`"), "{e}");
+        assert_eq!((e.line(), e.column() > 0), (1, true));
+        let e = check_unique_keys(r#"[{"t": {"x": 1, "x": 2}}]"#).unwrap_err();
+        assert!(e.to_string().contains("`x`"), "{e}");
+        let long = format!(r#"{{"{k}": 1, "{k}": 2}}"#, k = "k".repeat(1000));
+        let e = check_unique_keys(&long).unwrap_err().to_string();
+        assert!(e.len() < 200 && e.contains('…'), "{e}");
+        assert!(check_unique_keys("{} x").is_err(), "trailing text");
+        assert!(
+            check_unique_keys(&"[".repeat(200)).is_err(),
+            "nesting is bounded"
+        );
     }
 
     #[test]
