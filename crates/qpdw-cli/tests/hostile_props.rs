@@ -260,3 +260,117 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 10_000, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// `animate` is held to `simulate`'s bounds plus its frame budget.
+    #[test]
+    fn any_animation_request_passes_its_bounds_or_is_refused(
+        theta in proptest::option::of(prop_oneof![-4.0f64..4.0, any::<f64>()]),
+        omega in proptest::option::of(prop_oneof![-200.0f64..200.0, any::<f64>()]),
+        steps in prop_oneof![0usize..20_000, any::<usize>()],
+        pushes in prop::collection::vec(prop_oneof![0usize..100, any::<usize>()], 0..4),
+        fps in prop_oneof![0.0f64..1200.0, any::<f64>()],
+        speed in prop_oneof![0.0f64..3.0, any::<f64>()],
+        title in proptest::option::of(any::<String>()),
+    ) {
+        match limits::animate(theta, omega, steps, &pushes, fps, speed, title.as_deref()) {
+            Ok(()) => {
+                prop_assert!(theta.is_none_or(|t| t.abs() < std::f64::consts::PI));
+                prop_assert!(omega.is_none_or(|w| w.abs() <= limits::MAX_ABS_OMEGA));
+                prop_assert!((1..=limits::MAX_SIM_STEPS).contains(&steps));
+                prop_assert!(pushes.iter().all(|&p| p <= steps));
+                prop_assert!((1.0..=1000.0).contains(&fps) && (0.1..=2.0).contains(&speed));
+                let frames = fps * limits::MAX_STEP_DURATION * steps as f64;
+                prop_assert!(frames <= limits::MAX_ANIMATION_FRAMES);
+                prop_assert!(title.is_none_or(|t| !t.chars().any(char::is_control)));
+            }
+            Err(LimitError::OutOfRange { field, allowed, .. }) => {
+                prop_assert!(!field.is_empty() && !allowed.is_empty());
+            }
+            Err(other) => prop_assert!(false, "unexpected {other:?}"),
+        }
+    }
+
+    /// Whatever a message quotes, it reaches the terminal as one bounded line without
+    /// control characters.
+    #[test]
+    fn any_message_is_one_bounded_line(text in any::<String>(), repeat in 1usize..3000) {
+        let m = qpdw_experiments::message::for_terminal(&text.repeat(repeat));
+        prop_assert!(!m.chars().any(char::is_control), "{m:?}");
+        prop_assert!(m.chars().count() <= qpdw_experiments::message::MAX_MESSAGE_CHARS + 40);
+    }
+
+    /// A JSON document is refused for a repeated key exactly when one of its objects
+    /// has one.
+    #[test]
+    fn repeated_keys_are_found_at_any_depth(
+        keys in prop::collection::vec(prop::collection::vec("[ab]{1,2}", 0..4), 1..4),
+    ) {
+        // Object i holds keys[i] and, under "z", object i + 1.
+        let mut text = String::new();
+        for (i, ks) in keys.iter().enumerate() {
+            text.push('{');
+            for k in ks {
+                text.push_str(&format!("\"{k}\": {i}, "));
+            }
+            text.push_str("\"z\": ");
+        }
+        text.push_str("null");
+        text.push_str(&"}".repeat(keys.len()));
+        let repeated = keys.iter().any(|ks| {
+            let set: std::collections::HashSet<_> = ks.iter().collect();
+            set.len() < ks.len()
+        });
+        prop_assert!(serde_json::from_str::<Value>(&text).is_ok(), "{text}");
+        let verdict = qpdw_experiments::io::check_unique_keys(&text);
+        prop_assert_eq!(verdict.is_err(), repeated, "{}", text);
+    }
+}
+
+proptest! {
+    // Each case starts the binary (and valid ones record a walk of a few steps).
+    #![proptest_config(ProptestConfig { cases: 32, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn the_binary_never_panics_on_random_animate_arguments(
+        theta in arg_number(),
+        omega in arg_number(),
+        steps in prop_oneof![(0usize..5).prop_map(|n| n.to_string()), any::<u64>().prop_map(|n| n.to_string())],
+        fps in prop_oneof![(0.0f64..1200.0).prop_map(|x| format!("{x}")), arg_number()],
+        title in any::<String>(),
+        svg in any::<bool>(),
+    ) {
+        let dir = std::env::temp_dir().join(format!("qpdw-props-animate-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let out = dir.join(if svg { "walk.svg" } else { "walk" });
+        let args = vec![
+            "--quiet".to_string(), "--out".into(), out.display().to_string(), "animate".into(),
+            format!("--theta={theta}"), format!("--omega={omega}"), format!("--max-steps={steps}"),
+            format!("--fps={fps}"), "--tau=1,0.2,0.9,0.5".into(), "--title".into(), title.clone(),
+        ];
+        let run = std::process::Command::new(env!("CARGO_BIN_EXE_qpdw"))
+            .args(&args)
+            .stdin(std::process::Stdio::null())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        prop_assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        let written: Vec<_> = std::fs::read_dir(&dir).map_or(vec![], |d| d.flatten().collect());
+        match run.status.code() {
+            Some(0) => {
+                let file = if svg { out.clone() } else { out.join("animation.svg") };
+                let text = std::fs::read_to_string(&file).unwrap();
+                prop_assert!(text.chars().all(|c| matches!(c, '\t' | '\n' | '\r') || !c.is_control()));
+            }
+            Some(2) => {
+                prop_assert!(run.stdout.is_empty(), "{args:?}");
+                prop_assert_eq!(stderr.trim_end().lines().count(), 1, "{:?}", stderr);
+                prop_assert!(written.is_empty(), "{args:?}: {written:?}");
+            }
+            other => prop_assert!(false, "{args:?}: status {other:?}, {stderr}"),
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
