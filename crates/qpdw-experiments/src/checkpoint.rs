@@ -14,7 +14,10 @@
 //!
 //! Loading verifies, in order: the size (bounded by the run's episode count), the JSON,
 //! the format, the checksums, the identity against the run being resumed (a mismatch
-//! names the first differing field, e.g. `params.hip_mass`), and the history's shape.
+//! names the first differing field, e.g. `params.hip_mass`), and the history's shape;
+//! a repeated key anywhere is refused, and then [`consistency`] holds a checkpoint that
+//! passed all that to what a run can write (generator state, counters). A checkpoint
+//! path that is a symbolic link, dangling or not, is refused.
 //! FNV-1a detects accidents and careless edits; it is not a signature against a
 //! deliberate forger (who could recompute it), and is not meant to be.
 
@@ -26,9 +29,9 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::io::{self, IoError};
-
-mod consistency;
 use crate::learning::{LearnerSpec, Preset, SeedRun, TrainConfig};
+
+pub mod consistency;
 
 /// The checkpoint format written by this version. Format 3 is format 2 written by the
 /// simulator whose event states come from the dense output and whose sines come from

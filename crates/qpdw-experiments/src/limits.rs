@@ -16,7 +16,8 @@ pub const MAX_EPISODES: usize = 100_000;
 /// Most learning episodes of one run in total (seeds × episodes × presets): about an
 /// hour on two cores and ~100 MB of history.
 pub const MAX_TOTAL_EPISODES: usize = 1_000_000;
-/// Most heel strikes of one `simulate` run (a few seconds; ~2 KB of JSON per step).
+/// Most heel strikes of one `simulate` run (a few seconds; about 130 bytes of JSON per
+/// step: 257 kB measured for 2000 steps of the card's closed loop).
 pub const MAX_SIM_STEPS: usize = 10_000;
 /// Most pushed steps of one run.
 pub const MAX_PUSHES: usize = 1_000;
@@ -39,7 +40,8 @@ pub const MAX_PULSE_DURATION: f64 = 10.0;
 
 /// Most frames of one `animate` run, counted for the longest walk the step cap allows
 /// (fps × [`MAX_STEP_DURATION`] × max-steps): about 500 bytes of memory each while
-/// recording and rendering (measured: 35 700 frames, 18 MB peak), so at most ~250 MB.
+/// recording and rendering (measured: 35 700 frames, 18 MB peak resident memory, for
+/// `qpdw animate --tau 1,0.2,0.9,0.5 --fps 1000`), so at most ~250 MB.
 pub const MAX_ANIMATION_FRAMES: f64 = 500_000.0;
 /// The longest step a walk can take \[s\]: the simulator ends a longer one as stalled
 /// (`SimOptions::stall_time`, model: 3 s).
