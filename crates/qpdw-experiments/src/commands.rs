@@ -393,7 +393,7 @@ pub fn animate(
 /// Where `qpdw animate --out OUT` writes: the directory the files go to, and the file
 /// name when OUT names one `.svg` or `.html` file (`None`: OUT is a directory for both
 /// formats). The command stages its files for that directory ([`io::StagedDir`]) and
-/// passes [`AnimateLayout::staged`] to [`animate`].
+/// passes [`AnimateLayout::staged`] to [`animate()`].
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct AnimateLayout {
     /// The directory that receives the files.
@@ -423,7 +423,7 @@ impl AnimateLayout {
         }
     }
 
-    /// The `out` to give [`animate`] for files staged in `staging`.
+    /// The `out` to give [`animate()`] for files staged in `staging`.
     pub fn staged(&self, staging: &Path) -> PathBuf {
         match &self.file {
             Some(name) => staging.join(name),

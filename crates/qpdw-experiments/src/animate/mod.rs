@@ -586,7 +586,7 @@ mod tests {
         );
         // XML 1.0 Char: #x9 | #xA | #xD | [#x20-#xD7FF] | [#xE000-#xFFFD] | ...
         let allowed = |c: char| {
-            matches!(c, '\t' | '\n' | '\r') || (c >= ' ' && c <= '\u{fffd}') || c > '\u{ffff}'
+            matches!(c, '\t' | '\n' | '\r') || (' '..='\u{fffd}').contains(&c) || c > '\u{ffff}'
         };
         let all: String = (0u32..0x11_0000).filter_map(char::from_u32).collect();
         assert!(svg::escape(&all).chars().all(allowed));
