@@ -497,11 +497,14 @@ fn run(cli: Cli) -> Result<(), Failure> {
         }
         _ => {}
     }
-    // Declared before the staging directory, so the lock is released after it is gone.
-    let _lock = io::OutLock::acquire(&cli.out)?;
+    // Declared before the staging directory, so the lock is released after it is gone;
+    // taken after the staging directory is made (which refuses an unusable `--out`,
+    // such as a file, before a lock file is put beside it).
+    let _lock: io::OutLock;
     if let Command::Animate(args) = &cli.command {
         let layout = commands::AnimateLayout::of(&cli.out)?;
         let staged = io::StagedDir::new(&layout.dir)?;
+        _lock = io::OutLock::acquire(&cli.out)?;
         animate(
             &params, args, cli.seed, &cli.out, &layout, &staged, &mut text,
         )?;
@@ -513,6 +516,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
     // Results go to a staging directory, moved into --out only when the command
     // succeeded: a failed run leaves no result files (checkpoints are not staged).
     let staged = io::StagedDir::new(&cli.out)?;
+    _lock = io::OutLock::acquire(&cli.out)?;
     let out = Outputs::under(staged.path());
     io::ensure_dir(&out.data)?;
     io::ensure_dir(&out.figures)?;
