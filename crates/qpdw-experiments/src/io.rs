@@ -17,6 +17,15 @@
 //! read back with [`read_json`] has exactly the bits that were written. CSV numbers are
 //! written with Rust's shortest round-trip formatting (`{}` of `f64`), which also parses back
 //! bit for bit; non-finite values appear as `NaN`, `inf` and `-inf`.
+//!
+//! A command's results are staged ([`StagedDir`]: written out of sight, moved in all or
+//! nothing) under an exclusive lock on the output location ([`OutLock`]), so concurrent
+//! runs into one `--out` cannot mix their files. The lock is the standard library's
+//! `File::try_lock` (`flock(2)` on Unix), stable since Rust 1.89, the workspace's
+//! minimum: the `fs4` and `fd-lock` crates wrap the same system calls, so a dependency
+//! would add nothing, and the kernel releases the lock of a killed process by itself.
+//! JSON read from users is checked for repeated keys first ([`check_unique_keys`]),
+//! which serde_json would otherwise resolve silently to the last value.
 
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
