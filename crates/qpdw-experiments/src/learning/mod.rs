@@ -180,7 +180,7 @@ pub fn train_seed(
     let path = checkpoint_dir.map(|d| checkpoint_path(d, config.preset, seed));
     let spec = config.preset.spec();
     let identity = crate::checkpoint::RunIdentity::new(model, config, seed);
-    let resumed = match path.as_deref().filter(|p| p.exists()) {
+    let resumed = match path.as_deref().filter(|p| crate::checkpoint::present(p)) {
         Some(p) => {
             let cp = Checkpoint::load(p, &identity)?;
             let learner = ActorCritic::<4>::from_json(&cp.learner).map_err(learner_err)?;
