@@ -191,6 +191,21 @@ fn recovery_counts_steps_until_theta_is_back_within_tolerance() {
     assert_eq!(recovery_steps(&steps, 2, usize::MAX, &[]), None);
 }
 
+/// The recovery deviation sums the distance of θ_n to the nearest attractor value over the
+/// steps after the push, up to the next push (hand values).
+#[test]
+fn recovery_deviation_sums_the_distance_to_the_attractor() {
+    use qpdw_experiments::walks::recovery_deviation;
+    let steps = points(&[0.5, 0.5, 0.6, 0.52, 0.505, 0.7]);
+    // Push in step 1: steps 2, 3, 4 (the next push is at 4): 0.1 + 0.02 + 0.005.
+    let d = recovery_deviation(&steps, 1, 4, &[0.5]).unwrap();
+    approx::assert_abs_diff_eq!(d, 0.125, epsilon = 1e-12);
+    // Two attractor values: the nearer counts (0.52 is 0.02 from 0.5, 0.08 from 0.6).
+    let d = recovery_deviation(&steps, 2, 4, &[0.5, 0.6]).unwrap();
+    approx::assert_abs_diff_eq!(d, 0.02 + 0.005, epsilon = 1e-12);
+    assert_eq!(recovery_deviation(&steps, 1, 4, &[]), None);
+}
+
 /// The stable preset (issue 10): on four seeds, the controller it returns after 500
 /// episodes walks the 50-step cap deterministically from (θˢ, ωˢ) and its gait is stable
 /// (spectral radius below 1), and it was selected by an evaluation inside training.
@@ -249,4 +264,117 @@ fn the_selection_score_ranks_walking_first_then_stability() {
     let pruned =
         learning::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], Some(51.0)).unwrap();
     assert!(pruned.spectral_radius.is_none() && pruned.score < 51.0);
+}
+
+/// Counts the transitions an episode runner simulates (one per walker step).
+struct StepCount(u64);
+
+impl pg_rl::Observer<4> for StepCount {
+    fn on_step(&mut self, _: &pg_rl::LearningStep<4>) {
+        self.0 += 1;
+    }
+}
+
+/// `simulated_steps.learning` is what an instrumented loop over the same learner and
+/// environment simulates; a preset without evaluations spends none on them.
+#[test]
+fn simulated_steps_count_every_step_of_the_learning_episodes() {
+    let model = learning::knee_free(&ModelParams::default()).unwrap();
+    let spec = Preset::Recommended.spec();
+    let cfg = TrainConfig {
+        preset: Preset::Recommended,
+        ..config(40, 0)
+    };
+    let run = learning::train_spec(&model, &spec, &cfg, 11).unwrap();
+    let mut learner = pg_rl::ActorCritic::from_config(spec.learner.clone(), 11).unwrap();
+    let env_cfg = WalkerEnvConfig {
+        regularity: spec.regularity,
+        ..cfg.env
+    };
+    let mut env = qpdw_control::WalkerEnv::new(model.clone(), env_cfg).unwrap();
+    let mut count = StepCount(0);
+    let options = pg_rl::EpisodeOptions {
+        max_steps: Some(cfg.env.max_steps),
+        ..pg_rl::EpisodeOptions::default()
+    };
+    for _ in 0..40 {
+        learner
+            .run_episode_with(&mut env, &options, &mut count)
+            .unwrap();
+    }
+    assert_eq!(run.simulated_steps.learning, count.0);
+    assert_eq!(run.simulated_steps.evaluation, 0);
+    assert!(count.0 >= 40);
+}
+
+/// An evaluation's `simulated_steps` is the sum of what its parts simulate, each
+/// instrumented on its own: the undisturbed walk, the pushed walk past the shared first
+/// push, and the gait search (counted by a `StepCounter` on the map).
+#[test]
+fn an_evaluation_counts_its_walks_and_its_gait_search() {
+    use qpdw_control::{ControlVector, DisturbanceSchedule, WalkingEpisode};
+    let model = learning::knee_free(&ModelParams::default()).unwrap();
+    let env = env();
+    let tau = [0.9, 0.2, 0.9, 0.5];
+    let w = learning::EvaluationConfig::stable();
+    let score = learning::score_controller_with(&model, &env, &w, tau, None).unwrap();
+    let control = ControlVector::from_array(tau).unwrap();
+    let mut steady = WalkingEpisode::new(model.clone(), env.theta0, env.omega0).unwrap();
+    let undisturbed = steady.walk(control, 50).unwrap();
+    let pushed = WalkingEpisode::new(model.clone(), env.theta0, env.omega0)
+        .unwrap()
+        .with_disturbances(DisturbanceSchedule::on_steps([10, 20, 30, 40]))
+        .unwrap()
+        .walk(control, 50)
+        .unwrap();
+    let counter = gait_analysis::StepCounter::new();
+    let map =
+        gait_analysis::StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(control))
+            .counting(counter.clone());
+    let guess = gait_analysis::section::encode(&model, &steady.run().state).unwrap();
+    let gait = gait_analysis::gait_from_guess(&map, &guess)
+        .unwrap()
+        .unwrap();
+    assert_eq!(score.spectral_radius, Some(gait.spectral_radius));
+    assert!(counter.get() > 0);
+    let expected = learning::steps_simulated(&undisturbed)
+        + (learning::steps_simulated(&pushed) - 10)
+        + counter.get();
+    assert_eq!(score.simulated_steps, expected);
+}
+
+/// The stable preset's steering state (settled σ, annealed α_p, the region's pulls) is in
+/// the checkpoint: a run killed after the learner settled resumes bit for bit.
+#[test]
+fn resume_after_settling_equals_an_uninterrupted_run() {
+    let model = learning::knee_free(&ModelParams::default()).unwrap();
+    let dir = std::env::temp_dir().join(format!("qpdw-resume-settled-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = config(330, 5);
+    let count = std::sync::atomic::AtomicUsize::new(0);
+    let killed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        learning::train_seed(&model, &cfg, 2, Some(&dir), &|| {
+            if count.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1 == 322 {
+                panic!("simulated kill");
+            }
+        })
+    }));
+    assert!(killed.is_err(), "the run should have been killed");
+    let resumed = learning::train_seed(&model, &cfg, 2, Some(&dir), &|| {}).unwrap();
+    let fresh = learning::train_seed(&model, &cfg, 2, None, &|| {}).unwrap();
+    // The learner had settled before the kill (σ at the region's σ; from episode 300 on
+    // a walking best suffices).
+    let region = cfg.preset.spec().trust_region.unwrap();
+    assert!(
+        fresh.episodes[..320]
+            .iter()
+            .any(|e| e.sigma == region.sigma),
+        "settled before the kill"
+    );
+    assert_eq!(
+        bits(std::slice::from_ref(&resumed)),
+        bits(std::slice::from_ref(&fresh))
+    );
+    assert_eq!(resumed.simulated_steps, fresh.simulated_steps);
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -9,4 +9,5 @@ mod persist;
 mod policy;
 mod schedule;
 mod selection;
+mod steering;
 mod update;

@@ -769,8 +769,37 @@ fn train_json_has_the_documented_shape() {
         assert!(s["first_success"].is_null() || s["first_success"].as_u64().is_some());
         assert!(s["steps"].as_u64().unwrap() <= 50);
         assert!(s["spectral_radius"].is_null() || s["spectral_radius"].as_f64().is_some());
-        let keys: Vec<&String> = s.as_object().unwrap().keys().collect();
-        assert_eq!(keys.len(), 5, "exactly the documented fields: {keys:?}");
+        assert!(s["recovery"].is_null() || s["recovery"].as_f64().is_some());
+        let final_tau = s["final_tau"].as_array().unwrap();
+        assert_eq!(final_tau.len(), 4);
+        let rate = s["walking_rate_end"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&rate), "{rate}");
+        // 20 episodes of at least one simulated step each; the stable preset's first
+        // evaluation is due after 25 episodes, so none has run yet.
+        let steps = &s["simulated_steps"];
+        assert!(steps["learning"].as_u64().unwrap() >= 20);
+        assert_eq!(steps["evaluation"].as_u64(), Some(0));
+        // Without an evaluation the returned controller is the final τ̄.
+        assert!(s["returned_episode"].is_null());
+        assert_eq!(s["tau"], s["final_tau"]);
+        let mut keys: Vec<&str> = s.as_object().unwrap().keys().map(String::as_str).collect();
+        keys.sort_unstable();
+        assert_eq!(
+            keys,
+            [
+                "final_tau",
+                "first_success",
+                "recovery",
+                "returned_episode",
+                "seed",
+                "simulated_steps",
+                "spectral_radius",
+                "steps",
+                "tau",
+                "walking_rate_end"
+            ],
+            "exactly the documented fields"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -13,7 +13,7 @@ use qpdw_control::{ControlVector, WalkerEnvConfig};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::learning::{self, EVALUATION_CAP, Preset, SeedRun, TrainConfig};
+use crate::learning::{self, EVALUATION_CAP, Preset, SeedRun, SimulatedSteps, TrainConfig};
 use crate::{ExperimentError, stats, walks};
 
 /// The card's pushed steps (§7; Table 3).
@@ -244,15 +244,53 @@ pub fn median_with_infinity(xs: &[f64]) -> Option<f64> {
 pub struct TrainSeed {
     /// The seed.
     pub seed: u64,
-    /// The controller the learner returns, (HipAmp, HipDur, KneFlx, KneExt).
+    /// The controller the learner returns, (HipAmp, HipDur, KneFlx, KneExt): the best
+    /// evaluated τ̄ with selection, else the final τ̄.
     pub tau: [f64; 4],
+    /// Episodes completed when `tau` was evaluated (`None`: the final τ̄, no selection).
+    pub returned_episode: Option<usize>,
+    /// The policy mean τ̄ after the last episode (whatever the learner returns).
+    pub final_tau: [f64; 4],
     /// First episode (1-based) that reached the training step cap (20).
     pub first_success: Option<usize>,
+    /// Share of the last [`WALKING_RATE_WINDOW`] training episodes that reached the step
+    /// cap (how well the stochastic policy itself walks at the end).
+    pub walking_rate_end: f64,
     /// Deterministic steps of `tau` from (θˢ, ωˢ) under the 50-step cap.
     pub steps: usize,
     /// Spectral radius of `tau`'s gait (period 1 or 2); `None` (null): no gait found,
     /// which counts as unstable.
     pub spectral_radius: Option<f64>,
+    /// Mean recovery steps of `tau` over the card's four pushes ([`PUSH_STEPS`]); `None`
+    /// (null) if a push is not recovered (or the walk does not reach them).
+    pub recovery: Option<f64>,
+    /// Walker steps simulated by the training run, by purpose.
+    pub simulated_steps: SimulatedSteps,
+}
+
+/// Episodes at the end of a training run whose walking rate is reported.
+pub const WALKING_RATE_WINDOW: usize = 40;
+
+/// Share of the last [`WALKING_RATE_WINDOW`] episodes of `run` that reached `cap` steps
+/// (0 for a run without episodes).
+pub fn walking_rate_end(run: &SeedRun, cap: usize) -> f64 {
+    let tail = &run.episodes[run.episodes.len().saturating_sub(WALKING_RATE_WINDOW)..];
+    if tail.is_empty() {
+        return 0.0;
+    }
+    tail.iter().filter(|e| e.steps >= cap).count() as f64 / tail.len() as f64
+}
+
+/// Mean recovery steps over the card's four pushes, `None` unless every push recovers.
+pub fn recovery_over_pushes(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    tau: [f64; 4],
+) -> Result<Option<f64>, ExperimentError> {
+    let control = ControlVector::from_array(tau)?;
+    let d = walks::disturbance(params, env.theta0, env.omega0, control, &PUSH_STEPS, 50)?;
+    let all: Option<Vec<usize>> = d.recovery.iter().copied().collect();
+    Ok(all.map(|r| r.iter().sum::<usize>() as f64 / r.len().max(1) as f64))
 }
 
 /// What `qpdw train --json` prints: one object per run.
@@ -284,12 +322,22 @@ pub fn train_report(
             } else {
                 None
             };
+            let recovery = if steps >= EVALUATION_CAP {
+                recovery_over_pushes(params, &config.env, r.returned)?
+            } else {
+                None
+            };
             Ok(TrainSeed {
                 seed: r.seed,
                 tau: r.returned,
+                returned_episode: r.returned_episode,
+                final_tau: r.mean_after(r.episodes.len()).unwrap_or([0.0; 4]),
                 first_success: r.first_success(config.env.max_steps).map(|i| i + 1),
+                walking_rate_end: walking_rate_end(r, config.env.max_steps),
                 steps,
                 spectral_radius: gait.map(|g| g.spectral_radius),
+                recovery,
+                simulated_steps: r.simulated_steps,
             })
         })
         .collect::<Result<_, ExperimentError>>()?;

@@ -416,4 +416,3 @@ pub fn train_spec_many(
 pub fn knee_free(params: &ModelParams) -> Result<Model, ExperimentError> {
     Ok(params.check(Variant::KneeFree)?)
 }
-

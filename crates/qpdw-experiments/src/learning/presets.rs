@@ -4,7 +4,9 @@
 //! earlier one with the fields it changes, so the lineage paper → … → stable reads as a
 //! list of changes.
 
-use pg_rl::{Bounds, LearnerConfig, RestartPoint, Score, SelectionConfig, SigmaSchedule, TrustRegion};
+use pg_rl::{
+    Bounds, LearnerConfig, RestartPoint, Score, SelectionConfig, SigmaSchedule, TrustRegion,
+};
 use serde::{Deserialize, Serialize};
 
 use super::evaluation::{EVALUATION_CAP, EvaluationConfig};
@@ -263,4 +265,3 @@ pub struct LearnerSpec {
     #[serde(default)]
     pub trust_region: Option<TrustRegion<4>>,
 }
-
