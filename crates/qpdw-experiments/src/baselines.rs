@@ -19,6 +19,7 @@ use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::cost::{CostStudy, FirstStable, is_stable_walker};
 use crate::learning::EVALUATION_CAP;
 use crate::stability::{self, ReturnedController};
 use crate::{ExperimentError, stats};
@@ -32,16 +33,26 @@ pub const SEARCH_BOX: [[f64; 2]; 4] = [[0.0, 3.0], [0.0, 0.3], [0.0, 1.5], [0.0,
 pub enum BlackBox {
     /// Uniform random search in the box.
     RandomSearch,
-    /// sep-CMA-ES.
+    /// sep-CMA-ES from the box centre.
     CmaEs,
+    /// sep-CMA-ES from τ = 0 (the box's lower corner: where the actor-critic starts).
+    CmaEsFromZero,
 }
 
 impl BlackBox {
+    /// Every black-box learner, in report order.
+    pub const ALL: [BlackBox; 3] = [
+        BlackBox::RandomSearch,
+        BlackBox::CmaEs,
+        BlackBox::CmaEsFromZero,
+    ];
+
     /// Name for reports.
     pub fn name(self) -> &'static str {
         match self {
             BlackBox::RandomSearch => "random search",
             BlackBox::CmaEs => "sep-CMA-ES",
+            BlackBox::CmaEsFromZero => "sep-CMA-ES from τ = 0",
         }
     }
 }
@@ -57,14 +68,21 @@ pub struct BlackBoxRun {
     pub first_walk: Option<usize>,
     /// The returned τ (best return), judged.
     pub returned: ReturnedController,
+    /// Walker steps simulated by the search's episodes.
+    #[serde(default)]
+    pub simulated_steps: u64,
+    /// The first candidate that was a stable walker ([`crate::cost`]).
+    #[serde(default)]
+    pub first_stable: Option<FirstStable>,
 }
 
-/// One episode: τ from (θˢ, ωˢ) for ≤ `env.max_steps` steps; (return, steps).
+/// One episode: τ from (θˢ, ωˢ) for ≤ `env.max_steps` steps; (return, steps walked,
+/// steps simulated).
 fn episode(
     model: &Model,
     env: &WalkerEnvConfig,
     tau: [f64; 4],
-) -> Result<(f64, usize), ExperimentError> {
+) -> Result<(f64, usize, u64), ExperimentError> {
     let s = walk(
         model.clone(),
         env.theta0,
@@ -78,7 +96,7 @@ fn episode(
         .windows(2)
         .map(|w| regular_reward(w[0].theta, w[1].theta, 1.0))
         .sum();
-    Ok((r, s.steps_walked))
+    Ok((r, s.steps_walked, crate::learning::steps_simulated(&s)))
 }
 
 fn clamp_box(mut t: [f64; 4]) -> [f64; 4] {
@@ -95,12 +113,24 @@ struct Tracker<'a> {
     episodes: usize,
     best: Option<(f64, [f64; 4])>,
     first_walk: Option<usize>,
+    simulated: u64,
+    first_stable: Option<FirstStable>,
 }
 
 impl Tracker<'_> {
     fn evaluate(&mut self, tau: [f64; 4]) -> Result<f64, ExperimentError> {
-        let (ret, steps) = episode(self.model, self.env, tau)?;
+        let (ret, steps, simulated) = episode(self.model, self.env, tau)?;
         self.episodes += 1;
+        self.simulated += simulated;
+        if self.first_stable.is_none()
+            && steps >= self.env.max_steps
+            && is_stable_walker(self.model, self.env, tau)?
+        {
+            self.first_stable = Some(FirstStable {
+                simulated_steps: self.simulated,
+                episodes: self.episodes,
+            });
+        }
         if self.first_walk.is_none()
             && steps >= self.env.max_steps
             && crate::learning::evaluate(self.model, self.env, tau, EVALUATION_CAP)?.steps_walked
@@ -131,6 +161,8 @@ pub fn run_black_box(
         episodes: 0,
         best: None,
         first_walk: None,
+        simulated: 0,
+        first_stable: None,
     };
     match learner {
         BlackBox::RandomSearch => {
@@ -139,7 +171,8 @@ pub fn run_black_box(
                 t.evaluate(tau)?;
             }
         }
-        BlackBox::CmaEs => sep_cma_es(&mut t, &mut rng, budget)?,
+        BlackBox::CmaEs => sep_cma_es(&mut t, &mut rng, budget, [0.5; 4])?,
+        BlackBox::CmaEsFromZero => sep_cma_es(&mut t, &mut rng, budget, [0.0; 4])?,
     }
     let (best_return, tau) = t.best.unwrap_or((0.0, [0.0; 4]));
     Ok(BlackBoxRun {
@@ -147,15 +180,19 @@ pub fn run_black_box(
         best_return,
         first_walk: t.first_walk,
         returned: stability::judge(params, env, tau, None, None)?,
+        simulated_steps: t.simulated,
+        first_stable: t.first_stable,
     })
 }
 
 /// sep-CMA-ES maximising the return, standard weights and learning rates (Hansen's
-/// tutorial, with c_μ scaled by (n + 2)/3 for the diagonal variant).
+/// tutorial, with c_μ scaled by (n + 2)/3 for the diagonal variant), from the mean
+/// `start` in box-normalised coordinates (0.5: the centre, 0: τ = 0).
 fn sep_cma_es<R: Rng>(
     t: &mut Tracker<'_>,
     rng: &mut R,
     budget: usize,
+    start: [f64; 4],
 ) -> Result<(), ExperimentError> {
     const N: usize = 4;
     let (lambda, mu) = (8usize, 4usize);
@@ -175,7 +212,7 @@ fn sep_cma_es<R: Rng>(
     let chi = n.sqrt() * (1.0 - 1.0 / (4.0 * n) + 1.0 / (21.0 * n * n));
     // Work in box-normalised coordinates (each axis scaled to [0, 1]).
     let scale = SEARCH_BOX.map(|b| b[1] - b[0]);
-    let mut m = [0.5_f64; N];
+    let mut m = start;
     let mut sigma = 0.25_f64;
     let mut diag = [1.0_f64; N];
     let (mut ps, mut pc) = ([0.0; N], [0.0; N]);
@@ -239,6 +276,8 @@ pub struct BlackBoxStudy {
     pub median_spectral_radius: Option<f64>,
     /// Mean recovery over the seeds with a recovered push.
     pub mean_recovery: Option<f64>,
+    /// Simulated steps to the first stable walker.
+    pub cost: CostStudy,
 }
 
 /// Runs `learner` on every seed (in parallel, seed order kept).
@@ -275,6 +314,10 @@ pub fn study_black_box(
         median_first_walk: stats::median(&firsts),
         median_spectral_radius: stability::median_with_infinity(&rho),
         mean_recovery: stats::mean(&rec),
+        cost: CostStudy::new(
+            learner.name(),
+            runs.iter().map(|r| r.first_stable).collect(),
+        ),
         runs,
     })
 }
@@ -288,21 +331,49 @@ pub struct MostStable {
     pub judged: ReturnedController,
     /// Objective evaluations spent.
     pub evaluations: usize,
+    /// Walker steps the search simulated (walks and gait searches).
+    #[serde(default)]
+    pub simulated_steps: u64,
+    /// Its first stable walker ([`crate::cost`]; `episodes` counts objective evaluations).
+    #[serde(default)]
+    pub first_stable: Option<FirstStable>,
+}
+
+/// What the model-based search has simulated, and its first stable walker.
+#[derive(Debug, Default)]
+struct SearchCost {
+    simulated: u64,
+    evaluations: usize,
+    first_stable: Option<FirstStable>,
 }
 
 /// Objective of [`most_stable`]: the spectral radius if τ walks the 50-step cap, else
-/// 10 + the steps missing (so walking always wins); τ outside the box is clamped.
+/// 10 + the steps missing (so walking always wins); τ outside the box is clamped. Every
+/// step it simulates (the walk and the gait search) is counted into `cost`.
 fn radius_objective(
     model: &Model,
     env: &WalkerEnvConfig,
     tau: [f64; 4],
+    cost: &mut SearchCost,
 ) -> Result<f64, ExperimentError> {
     let tau = clamp_box(tau);
-    let steps = crate::learning::evaluate(model, env, tau, EVALUATION_CAP)?.steps_walked;
-    if steps < EVALUATION_CAP {
-        return Ok(10.0 + (EVALUATION_CAP - steps) as f64);
+    cost.evaluations += 1;
+    let walk = crate::learning::evaluate(model, env, tau, EVALUATION_CAP)?;
+    cost.simulated += crate::learning::steps_simulated(&walk);
+    if walk.steps_walked < EVALUATION_CAP {
+        return Ok(10.0 + (EVALUATION_CAP - walk.steps_walked) as f64);
     }
-    Ok(stability::gait_of(model, tau)?.map_or(5.0, |g| g.spectral_radius))
+    let counter = gait_analysis::StepCounter::new();
+    let rho =
+        stability::gait_counted(model, tau, Some(&counter))?.map_or(5.0, |g| g.spectral_radius);
+    cost.simulated += counter.get();
+    if cost.first_stable.is_none() && rho <= crate::cost::STABLE_RADIUS {
+        cost.first_stable = Some(FirstStable {
+            simulated_steps: cost.simulated,
+            episodes: cost.evaluations,
+        });
+    }
+    Ok(rho)
 }
 
 /// Relative initial simplex size of [`polish`] (of the box width per component): a local
@@ -320,7 +391,8 @@ pub fn polish(
     tau: [f64; 4],
     iterations: usize,
 ) -> Result<[f64; 4], ExperimentError> {
-    let mut f = |x: [f64; 4]| radius_objective(model, env, x);
+    let mut cost = SearchCost::default();
+    let mut f = |x: [f64; 4]| radius_objective(model, env, x, &mut cost);
     let at_start = f(tau)?;
     if at_start >= 10.0 || clamp_box(tau) != tau {
         return Ok(tau);
@@ -388,14 +460,11 @@ pub fn most_stable(
     iterations: usize,
 ) -> Result<MostStable, ExperimentError> {
     let model = params.check(Variant::KneeFree)?;
-    let mut evaluations = 0usize;
+    let mut cost = SearchCost::default();
     let mut best: Option<(f64, [f64; 4])> = None;
     let step: [f64; 4] = std::array::from_fn(|i| 0.1 * (SEARCH_BOX[i][1] - SEARCH_BOX[i][0]));
     for &start in starts {
-        let mut f = |x: [f64; 4]| {
-            evaluations += 1;
-            radius_objective(&model, env, x)
-        };
+        let mut f = |x: [f64; 4]| radius_objective(&model, env, x, &mut cost);
         let (x, v) = nelder_mead(&mut f, start, step, iterations)?;
         if best.is_none_or(|(b, _)| v < b) {
             best = Some((v, clamp_box(x)));
@@ -408,6 +477,8 @@ pub fn most_stable(
     Ok(MostStable {
         tau,
         judged: stability::judge(params, env, tau, None, None)?,
-        evaluations,
+        evaluations: cost.evaluations,
+        simulated_steps: cost.simulated,
+        first_stable: cost.first_stable,
     })
 }

@@ -27,6 +27,7 @@ pub mod animate;
 pub mod baselines;
 pub mod checkpoint;
 pub mod commands;
+pub mod cost;
 pub mod figures;
 pub mod io;
 pub mod learning;

@@ -171,6 +171,86 @@ pub struct PresetStudy {
     pub mean_recovery: Option<f64>,
     /// Median basin fraction over the seeds (no gait counts as 0).
     pub median_basin: Option<f64>,
+    /// Simulated steps to the first stable walker τ̄ held by the learner
+    /// ([`crate::cost::first_stable_of_run`]).
+    pub cost: crate::cost::CostStudy,
+    /// The learner's own policy at the end: its final τ̄ judged like the returned
+    /// controller, and how its stochastic episodes walk (empty without the runs).
+    pub final_policy: Option<FinalPolicy>,
+}
+
+/// The learner's own policy after the last episode (issue 20): the final τ̄ (the policy
+/// mean, no selection) judged as the returned controller is, and the stochastic policy's
+/// walking rate over the last [`WALKING_RATE_WINDOW`] episodes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FinalPolicy {
+    /// One row per seed: the final τ̄, judged.
+    pub rows: Vec<ReturnedController>,
+    /// Seeds whose final τ̄ walks the 50-step cap.
+    pub walking: usize,
+    /// Median spectral radius of the final τ̄'s gaits (no gait: +∞).
+    pub median_spectral_radius: Option<f64>,
+    /// Mean over the seeds with a recovered push of their mean recovery.
+    pub mean_recovery: Option<f64>,
+    /// Median basin fraction (if scanned).
+    pub median_basin: Option<f64>,
+    /// Seeds whose final τ̄ is the returned controller (so its row is that row).
+    pub same_as_returned: usize,
+    /// Per seed: share of the last [`WALKING_RATE_WINDOW`] episodes that reached the cap.
+    pub walking_rate_end: Vec<f64>,
+    /// Seeds where at least half of those episodes reached the cap.
+    pub policy_walks: usize,
+    /// Mean over the seeds of the steps of those episodes.
+    pub mean_tail_steps: f64,
+}
+
+/// Judges the final τ̄ of every run (reusing the returned controller's row where they
+/// are the same τ) and the stochastic policy's tail.
+fn final_policy(
+    params: &ModelParams,
+    config: &TrainConfig,
+    runs: &[SeedRun],
+    returned: &[ReturnedController],
+    basin: Option<&BasinSettings>,
+) -> Result<FinalPolicy, ExperimentError> {
+    let rows: Vec<ReturnedController> = runs
+        .par_iter()
+        .zip(returned)
+        .map(|(r, ret)| {
+            let tau = r.mean_after(r.episodes.len()).unwrap_or([0.0; 4]);
+            if tau == ret.tau {
+                Ok(ret.clone())
+            } else {
+                judge(params, &config.env, tau, Some(r), basin)
+            }
+        })
+        .collect::<Result<_, ExperimentError>>()?;
+    let same = runs
+        .iter()
+        .zip(returned)
+        .filter(|(r, ret)| r.mean_after(r.episodes.len()) == Some(ret.tau))
+        .count();
+    let cap = config.env.max_steps;
+    let rates: Vec<f64> = runs.iter().map(|r| walking_rate_end(r, cap)).collect();
+    let tails: Vec<f64> = runs
+        .iter()
+        .map(|r| {
+            let tail = &r.episodes[r.episodes.len().saturating_sub(WALKING_RATE_WINDOW)..];
+            tail.iter().map(|e| e.steps as f64).sum::<f64>() / tail.len().max(1) as f64
+        })
+        .collect();
+    let agg = aggregate(config.preset, config.episodes, rows, basin.is_some());
+    Ok(FinalPolicy {
+        walking: agg.walking,
+        median_spectral_radius: agg.median_spectral_radius,
+        mean_recovery: agg.mean_recovery,
+        median_basin: agg.median_basin,
+        same_as_returned: same,
+        policy_walks: rates.iter().filter(|&&x| x >= 0.5).count(),
+        walking_rate_end: rates,
+        mean_tail_steps: stats::mean(&tails).unwrap_or(0.0),
+        rows: agg.rows,
+    })
 }
 
 /// Judges every seed's returned controller and aggregates.
@@ -184,12 +264,16 @@ pub fn study_runs(
         .par_iter()
         .map(|r| judge(params, &config.env, r.returned, Some(r), basin))
         .collect::<Result<_, _>>()?;
-    Ok(aggregate(
-        config.preset,
-        config.episodes,
-        rows,
-        basin.is_some(),
-    ))
+    let model = params.check(Variant::KneeFree)?;
+    let firsts = runs
+        .par_iter()
+        .map(|r| crate::cost::first_stable_of_run(&model, &config.env, r))
+        .collect::<Result<Vec<_>, _>>()?;
+    let policy = final_policy(params, config, runs, &rows, basin)?;
+    let mut study = aggregate(config.preset, config.episodes, rows, basin.is_some());
+    study.cost = crate::cost::CostStudy::new(config.preset.name(), firsts);
+    study.final_policy = Some(policy);
+    Ok(study)
 }
 
 /// Aggregates judged rows (nulls count as unstable / empty basin).
@@ -216,6 +300,8 @@ pub fn aggregate(
         } else {
             None
         },
+        cost: crate::cost::CostStudy::new(preset.name(), Vec::new()),
+        final_policy: None,
         rows,
     }
 }
