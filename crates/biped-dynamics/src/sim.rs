@@ -6,7 +6,17 @@
 //! # Simultaneous events
 //! Guards are ordered by priority and events that fire at the same instant are handled
 //! in this order: Fall, StanceLiftOff, Scuff, heel strike (touchdown), arming, knee
-//! reaching a stop, knee unlock, controller switches (in the controller's own order).
+//! reaching a stop, knee unlock, controller switches (in the controller's own order),
+//! joint-power kinks.
+//!
+//! # Work (model §6, revision 5)
+//! W_act and W_dist are quadratures of |u·rate| in the integrated state, outside the
+//! error norm. Their integrand has a kink wherever a joint's rate crosses zero while its
+//! torque is on; each moving joint's power u·rate (controller's and disturbance's) is a
+//! grazing guard, so every such crossing ends a segment and the integrator's steps only
+//! integrate smooth pieces (an event state's works are integrated afresh up to the
+//! event, [`crate::integrate::HybridOde::quadrature_rates`]). Torque switches are events
+//! already. W_act is held to 1e-8 relative at the default accuracy.
 //!
 //! # Touchdown (model §4, revision 4)
 //! A knee-free step starts unarmed (its swing sole at c = 0 at the (θ, ω) start, −δ after
@@ -500,6 +510,14 @@ enum GuardKind {
     KneeFlexionStop(Leg),
     Unlock(Leg),
     Switch(usize),
+    /// A joint's power u·rate (joint 0 hip, 1 stance knee, 2 swing knee) of the
+    /// controller's torques (`disturbance: false`) or a disturbance's: its zero crossings
+    /// are the kinks of |u·rate|, located so that the work quadratures integrate smooth
+    /// pieces (model §6, revision 5: W_act to 1e-8).
+    Power {
+        joint: usize,
+        disturbance: bool,
+    },
 }
 
 impl GuardKind {
@@ -577,6 +595,17 @@ impl<'a, A: Actuation> Segment<'a, A> {
         for i in 0..act.num_switches() {
             push(GuardKind::Switch(i));
         }
+        // A locked knee does no work (its rate is held at zero): no kink to locate.
+        let moving = [
+            true,
+            free && knees.stance == KneeState::Free,
+            free && knees.swing == KneeState::Free,
+        ];
+        for (joint, _) in moving.iter().enumerate().filter(|(_, m)| **m) {
+            for disturbance in [false, true] {
+                push(GuardKind::Power { joint, disturbance });
+            }
+        }
         let n_switch = kinds[..n]
             .iter()
             .filter(|k| matches!(k, GuardKind::Switch(_)))
@@ -637,6 +666,7 @@ impl<A: Actuation> Segment<'_, A> {
         q: &[f64; 4],
         geometry: (f64, f64),
         switches: &[f64],
+        powers: &[[f64; 3]; 2],
     ) -> Option<f64> {
         let (clearance, hip_height) = geometry;
         let knee = self.model.params().knee;
@@ -653,6 +683,7 @@ impl<A: Actuation> Segment<'_, A> {
             GuardKind::KneeExtensionStop(leg) => knee_angle(q, leg) - knee.min,
             GuardKind::KneeFlexionStop(leg) => knee_angle(q, leg) - knee.max,
             GuardKind::Switch(k) => switches[k],
+            GuardKind::Power { joint, disturbance } => powers[usize::from(disturbance)][joint],
             GuardKind::StanceLiftOff | GuardKind::Unlock(_) => return None,
         })
     }
@@ -666,19 +697,30 @@ impl<A: Actuation> Segment<'_, A> {
         switches
     }
 
+    /// The joint powers u·rate of the controller's torques (row 0) and of the
+    /// disturbance's (row 1), joints in [`crate::dynamics::joint_rates`] order.
+    fn powers(u: &ActuatorTorques, qd: &[f64; 4]) -> [[f64; 3]; 2] {
+        let r = crate::dynamics::joint_rates(qd);
+        let row = |j: &JointTorques| [j.hip * r[0], j.stance_knee * r[1], j.swing_knee * r[2]];
+        [row(&u.control), row(&u.disturbance)]
+    }
+
     /// Every guard at (t, y); the dynamics solve only if `forces`.
     fn evaluate(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64], forces: bool) {
         let (q, qd) = split(y);
         // One trigonometric evaluation serves the dynamics solve and the geometric guards.
         let trig = crate::dynamics::Trig::new(&q);
+        let u = self.act.torques(&self.observation(t, &q, &qd));
         let acc = forces.then(|| {
-            let u = self.act.torques(&self.observation(t, &q, &qd)).total();
-            self.model.accelerations_trig(&trig, &qd, &u, self.locks)
+            self.model
+                .accelerations_trig(&trig, &qd, &u.total(), self.locks)
         });
         let (clearance, _, hip_height) = self.model.guard_geometry(&trig);
         let switches = self.switch_values(t, &q, &qd);
+        let powers = Self::powers(&u, &qd);
         for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
-            if let Some(v) = self.kinematic_guard(*kind, &q, (clearance, hip_height), &switches) {
+            let geometry = (clearance, hip_height);
+            if let Some(v) = self.kinematic_guard(*kind, &q, geometry, &switches, &powers) {
                 out[i] = v;
                 continue;
             }
@@ -731,6 +773,15 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
         self.write_rates(&qd, qdd, &u, &total, dy);
     }
 
+    fn quadrature_rates(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64; STATE_DIM]) {
+        // The work rates need the torques and the joint rates only, no dynamics solve.
+        let (q, qd) = split(y);
+        let u = self.act.torques(&self.observation(t, &q, &qd));
+        out[8] = u.control.power(&qd).1;
+        out[9] = u.disturbance.power(&qd).1;
+        out[10] = u.total().power(&qd).0;
+    }
+
     fn num_guards(&self) -> usize {
         self.n_guards
     }
@@ -767,11 +818,14 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
                 }
             }
             GuardKind::Switch(k) => self.act.switch_spec(k),
+            GuardKind::Power { .. } => spec(Direction::Either),
         }
     }
 
     fn error_components(&self) -> usize {
-        8 // q and q̇; the work quadratures (|u·rate| has kinks) follow the step
+        // q and q̇; the work quadratures follow the step (their integrands are smooth
+        // within a segment: the kinks of |u·rate| end segments, `GuardKind::Power`).
+        8
     }
 
     fn grazing_guards(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64]) {
@@ -831,7 +885,13 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
                 GuardKind::Switch(_) => self.switch_values(t, &q, &qd),
                 _ => [0.0; MAX_GUARDS],
             };
-            if let Some(v) = self.kinematic_guard(kind, &q, geometry, &switches) {
+            let powers = match kind {
+                GuardKind::Power { .. } => {
+                    Self::powers(&self.act.torques(&self.observation(t, &q, &qd)), &qd)
+                }
+                _ => [[0.0; 3]; 2],
+            };
+            if let Some(v) = self.kinematic_guard(kind, &q, geometry, &switches, &powers) {
                 return v;
             }
         }
@@ -1122,6 +1182,8 @@ impl Walker {
             GuardKind::KneeExtensionStop(_)
             | GuardKind::KneeFlexionStop(_)
             | GuardKind::Unlock(_) => Ok(Handled::Continue),
+            // A kink of |u·rate|: the new segment's work quadratures start at it.
+            GuardKind::Power { .. } => Ok(Handled::Continue),
             GuardKind::Switch(index) => {
                 let s = run.state;
                 act.on_switch(index, &self.observe(&s, cx.start));

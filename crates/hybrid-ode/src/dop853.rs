@@ -262,6 +262,13 @@ const THETAS: [f64; 10] = [
     8.0 / 9.0,
     63.0 / 64.0,
 ];
+/// The 6-point Gauss–Legendre rule on [−1, 1] (exact for polynomials of degree 11):
+/// nodes ±x with weight w.
+const GAUSS_LEGENDRE_6: [(f64, f64); 3] = [
+    (0.238_619_186_083_196_9, 0.467_913_934_572_691_05),
+    (0.661_209_386_466_264_5, 0.360_761_573_048_138_6),
+    (0.932_469_514_203_152, 0.171_324_492_379_170_35),
+];
 /// Number of samples per step including both ends.
 const NS: usize = THETAS.len() + 2;
 /// Guard values at the stage states of one step, by stage index (rows 0 and 12, the
@@ -1436,7 +1443,8 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
         observer: Option<&mut O>,
     ) -> SegmentEnd<N> {
         let event = self.locate_earliest(cand, &dense, step.t_new);
-        let (t_ev, y_ev, fired) = self.event_state(step, &dense, &event);
+        let (t_ev, mut y_ev, fired) = self.event_state(step, &dense, &event);
+        self.quadratures_to(step, &dense, t_ev, &mut y_ev);
         dense.t_b = t_ev;
         if let Some(obs) = observer {
             obs(&dense);
@@ -1447,6 +1455,42 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
             y: y_ev,
             cause: StopCause::Guard(event.cause),
             fired,
+        }
+    }
+
+    /// With [`EventState::Interpolant`], the quadrature components (those past
+    /// [`HybridOde::error_components`]) of the event state at `t_ev`, integrated afresh
+    /// over `[t, t_ev]` by 6-point Gauss–Legendre on the dense output
+    /// ([`HybridOde::quadrature_rates`]). Their interpolant spans the whole accepted
+    /// step, and a kink of their integrand after the event (the next event, which ends
+    /// a segment so that the kink is not integrated over) would spoil it; the error
+    /// controlled components are smooth there and keep the interpolated values.
+    fn quadratures_to(
+        &mut self,
+        step: &AcceptedStep<'_, N>,
+        dense: &DenseStep<N>,
+        t_ev: f64,
+        y_ev: &mut [f64; N],
+    ) {
+        let n_err = self.sys.error_components().clamp(1, N);
+        if self.mode != EventState::Interpolant || n_err == N || t_ev >= step.t_new {
+            return;
+        }
+        let (half, mid) = (0.5 * (t_ev - step.t), 0.5 * (t_ev + step.t));
+        let mut sum = [0.0; N];
+        let mut rates = [0.0; N];
+        for (x, w) in GAUSS_LEGENDRE_6 {
+            for sign in [-1.0, 1.0] {
+                let tt = mid + sign * x * half;
+                self.sys.quadrature_rates(tt, &dense.eval(tt), &mut rates);
+                for i in n_err..N {
+                    sum[i] += w * rates[i];
+                }
+            }
+        }
+        self.stats.quadrature_evals += 12;
+        for i in n_err..N {
+            y_ev[i] = step.y[i] + half * sum[i];
         }
     }
 

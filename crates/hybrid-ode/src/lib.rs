@@ -171,6 +171,17 @@ pub trait HybridOde<const N: usize> {
     fn error_components(&self) -> usize {
         N
     }
+
+    /// The rates of the quadrature components (those past
+    /// [`HybridOde::error_components`]) at `(t, y)` into `out` (other entries may be
+    /// left untouched). With [`EventState::Interpolant`] an event state's quadratures
+    /// are integrated from the step's start by Gauss–Legendre on the dense output
+    /// with these rates (12 calls per event), because their interpolant may span a
+    /// kink of their integrand after the event. Override it when the quadrature rates
+    /// are cheaper than the whole right-hand side. Default: [`HybridOde::rhs`].
+    fn quadrature_rates(&self, t: f64, y: &[f64; N], out: &mut [f64; N]) {
+        self.rhs(t, y, out);
+    }
 }
 
 /// Which zero crossings of a guard fire.
@@ -305,6 +316,9 @@ pub struct Stats {
     pub dense_outputs: u64,
     /// Segments that ended on a guard crossing.
     pub events: u64,
+    /// Quadrature-rate evaluations ([`HybridOde::quadrature_rates`]) integrating an
+    /// event state's quadrature components.
+    pub quadrature_evals: u64,
     /// Real DOP853 steps taken to produce event states (one per event, plus one per
     /// iteration needed to move the state onto the far side).
     pub event_steps: u64,

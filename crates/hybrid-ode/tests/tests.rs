@@ -2,3 +2,4 @@
 
 mod hybrid_systems;
 mod integrator;
+mod kinked_quadrature;

@@ -11,6 +11,7 @@
 //! 7. `trajectory`: samples at t_k = k·dt; recording changes nothing.
 //! 8. `phase_machine`: the phase machine on crafted observations (switch specs, pulse
 //!    start, disturbance window, inactive switches ignored).
+//! 9. `work_accuracy`: W_act and W_dist to 1e-8 (an independent reference, rtol 1e-13).
 
 mod common;
 mod control_vector;
@@ -21,3 +22,4 @@ mod passive;
 mod phase_machine;
 mod switches;
 mod trajectory;
+mod work_accuracy;
