@@ -68,13 +68,15 @@ pub enum StanceLock {
 #[serde(rename_all = "snake_case")]
 pub enum Accuracy {
     /// The accuracy the model's observables are held to (rtol 1e-10, atol 1e-12, every
-    /// guard grazing, the force guards included): every guard located to |g| ≤ 1e-12,
-    /// observables to 1e-6.
+    /// guard grazing, the force guards included, at the 1 ms grazing resolution): every
+    /// guard located to |g| ≤ 1e-12, every excursion of 1 ms or longer found,
+    /// observables to 1e-6, W_act to 1e-8.
     #[default]
     Default,
     /// A faster accuracy for learning (rtol 1e-7, atol 1e-9; the force guards — stance
     /// lift-off, knee unlock — are located exactly but not screened for dips inside an
-    /// integrator step). **Not** held to the model's event accuracy: an episode's θ_n
+    /// integrator step, and the kinematic guards are screened at ten fixed samples per
+    /// step, without the 1 ms resolution). **Not** held to the model's event accuracy: an episode's θ_n
     /// agree with the default accuracy to about 1e-5 over 50 steps, and near-flip gaits
     /// may end differently.
     Training,
@@ -104,6 +106,8 @@ impl Accuracy {
             Accuracy::Training => Tolerances {
                 rtol: 1e-7,
                 atol: 1e-9,
+                // Not held to the 1 ms grazing resolution: ten fixed samples per step.
+                graze_resolution: f64::INFINITY,
                 ..Tolerances::default()
             },
         }

@@ -11,6 +11,7 @@
 
 mod chatter;
 mod compass;
+mod grazing;
 mod guards;
 mod impacts;
 mod knees;

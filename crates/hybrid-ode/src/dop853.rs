@@ -271,6 +271,11 @@ const GAUSS_LEGENDRE_6: [(f64, f64); 3] = [
 ];
 /// Number of samples per step including both ends.
 const NS: usize = THETAS.len() + 2;
+/// Most interior samples of a step's grazing screen at a finite
+/// [`Tolerances::graze_resolution`] (the step size is capped so that they suffice).
+const FINE_MAX: usize = 126;
+/// Capacity of the sample grid.
+const NS_MAX: usize = FINE_MAX + 2;
 /// Guard values at the stage states of one step, by stage index (rows 0 and 12, the
 /// step's ends, hold the exact guard values there).
 type StageSamples = [[f64; MAX_GUARDS]; 13];
@@ -829,7 +834,11 @@ impl<const N: usize> Dop853<N> {
         };
         let (mut t, mut y) = (t0, *y0);
         for _ in 0..tol.max_steps {
-            let h_proposed = h.min(tol.h_max);
+            let mut h_proposed = h.min(tol.h_max);
+            if pass.graze_mask != 0 && tol.graze_resolution.is_finite() {
+                // The finest grazing grid has FINE_MAX interior samples.
+                h_proposed = h_proposed.min((FINE_MAX + 1) as f64 * tol.graze_resolution);
+            }
             let last = t + 1.01 * h_proposed >= t_end;
             h = clip_step(&tol, t, h_proposed, last.then_some(t_end))?;
             let (y_new, err) = match pass.attempt(&mut control, t, &y, h)? {
@@ -895,12 +904,38 @@ fn clip_step(tol: &Tolerances, t: f64, h: f64, last: Option<f64>) -> Result<f64,
 }
 
 /// The samples of guard `i` in normalised form `s·g_i` (far side ≤ 0).
-fn normalised(samples: &[[f64; MAX_GUARDS]; NS], i: usize, s: f64) -> [f64; NS] {
-    let mut phis = [0.0; NS];
+fn normalised<'p>(
+    samples: &[[f64; MAX_GUARDS]],
+    i: usize,
+    s: f64,
+    phis: &'p mut [f64; NS_MAX],
+) -> &'p [f64] {
     for (phi, row) in phis.iter_mut().zip(samples) {
         *phi = s * row[i];
     }
-    phis
+    &phis[..samples.len()]
+}
+
+/// The node of stage-sample row `r` (row 12 is the step's end).
+fn stage_node(r: usize) -> f64 {
+    if r == 12 { 1.0 } else { C[r] }
+}
+
+/// The widest gap between consecutive stage samples, as a fraction of the step (0.27).
+fn stage_gap() -> f64 {
+    STAGE_ORDER
+        .windows(2)
+        .map(|p| stage_node(p[1]) - stage_node(p[0]))
+        .fold(0.0, f64::max)
+}
+
+/// The width of the gap between consecutive stage samples that holds the fraction `th`
+/// of the step.
+fn stage_gap_at(th: f64) -> f64 {
+    STAGE_ORDER
+        .windows(2)
+        .find(|p| th >= stage_node(p[0]) && th <= stage_node(p[1]))
+        .map_or(0.0, |p| stage_node(p[1]) - stage_node(p[0]))
 }
 
 /// A segment that reached `t_end` without a crossing.
@@ -1072,8 +1107,10 @@ struct Scratch<const N: usize> {
     g_b: [f64; MAX_GUARDS],
     specs: [GuardSpec; MAX_GUARDS],
     /// Sample times and guard values of the grazing search.
-    ts: [f64; NS],
-    samples: [[f64; MAX_GUARDS]; NS],
+    ts: [f64; NS_MAX],
+    samples: [[f64; MAX_GUARDS]; NS_MAX],
+    /// Whether grid sample `j` evaluated every guard (the stage-sampled ones too).
+    full: [bool; NS_MAX],
     /// Crossing brackets and senses, valid for the guards of the candidate mask.
     brackets: [Bracket; MAX_GUARDS],
     sense: [f64; MAX_GUARDS],
@@ -1088,8 +1125,9 @@ impl<const N: usize> Scratch<N> {
             g_a: [0.0; MAX_GUARDS],
             g_b: [0.0; MAX_GUARDS],
             specs: [GuardSpec::new(Direction::Either); MAX_GUARDS],
-            ts: [0.0; NS],
-            samples: [[0.0; MAX_GUARDS]; NS],
+            ts: [0.0; NS_MAX],
+            samples: [[0.0; MAX_GUARDS]; NS_MAX],
+            full: [false; NS_MAX],
             brackets: [Bracket {
                 lo: 0.0,
                 phi_lo: 0.0,
@@ -1111,6 +1149,8 @@ struct Pass<'a, S, const N: usize> {
     graze_mask: u64,
     /// The grazing guards screened on stage samples ([`HybridOde::rhs_sampled`]).
     stage_mask: u64,
+    /// Samples in the current step's grid, both ends included.
+    ns: usize,
     tol: Tolerances,
     mode: EventState,
     stats: &'a mut Stats,
@@ -1140,6 +1180,7 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
             ng,
             graze_mask,
             stage_mask,
+            ns: NS,
             tol,
             mode,
             stats,
@@ -1268,6 +1309,40 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
         cand
     }
 
+    /// The sample grid of an accepted step (into `ts[..ns]`): the fixed fractions
+    /// [`THETAS`], or, when they would leave a gap wider than
+    /// [`Tolerances::graze_resolution`] (for the stage-sampled guards, the widest gap
+    /// between stage nodes), a uniform grid with spacing at most the resolution, so that
+    /// every excursion at least that long holds a sample.
+    fn sample_grid(&mut self, step: &AcceptedStep<'_, N>) {
+        let (t, h, res) = (step.t, step.h, self.tol.graze_resolution);
+        let w = &mut *self.w;
+        let fine =
+            res.is_finite() && (h / 9.0 > res || (self.stage_mask != 0 && h * stage_gap() > res));
+        if fine {
+            // The run loop caps h at (FINE_MAX + 1)·res, so this fits.
+            let intervals = ((h / res).ceil() as usize).clamp(1, FINE_MAX + 1);
+            self.ns = intervals + 1;
+            for j in 0..self.ns {
+                w.ts[j] = t + h * (j as f64 / intervals as f64);
+            }
+        } else {
+            self.ns = NS;
+            for (j, th) in THETAS.iter().enumerate() {
+                w.ts[j + 1] = t + th * h;
+            }
+        }
+        w.ts[0] = t;
+        w.ts[self.ns - 1] = step.t_new;
+        // Samples inside a stage gap wider than the resolution evaluate every guard.
+        for j in 0..self.ns {
+            w.full[j] = fine && self.stage_mask != 0 && {
+                let th = (w.ts[j] - t) / h;
+                stage_gap_at(th) * h > res
+            };
+        }
+    }
+
     /// Phase B: the grazing pre-screen on the free Hermite interpolant. Returns the
     /// grazing guards to examine on the dense output (those that crossed at the ends
     /// and those whose samples may dip across).
@@ -1275,39 +1350,57 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
         if self.graze_mask == 0 {
             return 0;
         }
+        self.sample_grid(step);
         let on_stages = self.screen_stages(cand);
-        let (ng, w) = (self.ng, &mut *self.w);
-        let (t, t_new, h) = (step.t, step.t_new, step.h);
-        w.ts[0] = t;
-        w.ts[NS - 1] = t_new;
-        for (j, th) in THETAS.iter().enumerate() {
-            w.ts[j + 1] = t + th * h;
-        }
+        let (ng, ns, w) = (self.ng, self.ns, &mut *self.w);
+        let (t, h) = (step.t, step.h);
         let mut flagged = (self.graze_mask & cand) | on_stages;
         let screen = self.graze_mask & !self.stage_mask & !cand;
-        if screen == 0 {
+        let stage_screen = self.stage_mask & !cand;
+        let any_full = w.full[..ns].iter().any(|f| *f);
+        if screen == 0 && (stage_screen == 0 || !any_full) {
             return flagged;
         }
         let herm = Hermite::new(t, step.y, step.y_new, h, &w.k[0], &w.k[12]);
         w.samples[0][..ng].copy_from_slice(&w.g_a[..ng]);
-        w.samples[NS - 1][..ng].copy_from_slice(&w.g_b[..ng]);
-        for j in 1..NS - 1 {
+        w.samples[ns - 1][..ng].copy_from_slice(&w.g_b[..ng]);
+        for j in 1..ns - 1 {
             // Guards the system leaves unevaluated read as the chord between the step's
             // ends, which has no interior minimum: they are not screened (never stale
             // values from an earlier step).
-            let th = THETAS[j - 1];
+            let th = (w.ts[j] - t) / h;
             for i in 0..ng {
                 w.samples[j][i] = w.g_a[i] + th * (w.g_b[i] - w.g_a[i]);
             }
             let yh = herm.eval(w.ts[j]);
-            self.sys
-                .grazing_guards(w.ts[j], &yh, &mut w.samples[j][..ng]);
+            if w.full[j] {
+                self.sys.guards(w.ts[j], &yh, &mut w.samples[j][..ng]);
+            } else {
+                self.sys
+                    .grazing_guards(w.ts[j], &yh, &mut w.samples[j][..ng]);
+            }
         }
-        self.stats.guard_evals += (NS - 2) as u64;
+        self.stats.guard_evals += (ns - 2) as u64;
+        let mut buf = [0.0; NS_MAX];
         for i in bits(screen) {
             for s in senses(w.specs[i].direction) {
-                let phis = normalised(&w.samples, i, s);
-                if locate::may_cross(&phis) {
+                if locate::may_cross(normalised(&w.samples[..ns], i, s, &mut buf)) {
+                    flagged |= 1 << i;
+                }
+            }
+        }
+        // The stage-sampled guards on the samples that evaluated them (between the
+        // step's ends): with the stage nodes, no gap is wider than the resolution.
+        for i in bits(stage_screen) {
+            for s in senses(w.specs[i].direction) {
+                let mut n = 0;
+                for j in 0..ns {
+                    if j == 0 || j == ns - 1 || w.full[j] {
+                        buf[n] = s * w.samples[j][i];
+                        n += 1;
+                    }
+                }
+                if locate::may_cross(&buf[..n]) {
                     flagged |= 1 << i;
                 }
             }
@@ -1338,13 +1431,13 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
     /// minimiser on an interior dip). Returns the guards found to cross; their
     /// brackets replace the endpoint ones.
     fn refine_grazing(&mut self, flagged: u64, dense: &DenseStep<N>) -> u64 {
-        let (ng, sys, w) = (self.ng, self.sys, &mut *self.w);
+        let (ng, ns, sys, w) = (self.ng, self.ns, self.sys, &mut *self.w);
         let mut probe = Probe::new(sys, dense, ng);
         w.samples[0][..ng].copy_from_slice(&w.g_a[..ng]);
-        w.samples[NS - 1][..ng].copy_from_slice(&w.g_b[..ng]);
+        w.samples[ns - 1][..ng].copy_from_slice(&w.g_b[..ng]);
         // Only the flagged guards, one by one (`HybridOde::guard`): a cheap kinematic
         // guard must not pay for the full guard vector.
-        for j in 1..NS - 1 {
+        for j in 1..ns - 1 {
             let y = dense.eval(w.ts[j]);
             for i in bits(flagged) {
                 w.samples[j][i] = sys.guard(i, w.ts[j], &y);
@@ -1352,14 +1445,15 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
             }
         }
         let mut found = 0u64;
+        let mut buf = [0.0; NS_MAX];
         for i in bits(flagged) {
             let mut best: Option<(f64, Bracket)> = None;
             for s in senses(w.specs[i].direction) {
-                let phis = normalised(&w.samples, i, s);
+                let phis = normalised(&w.samples[..ns], i, s, &mut buf);
                 let refine = |lo: f64, x0: f64, f0: f64, hi: f64| {
                     locate::find_dip(|tt| probe.phi(i, s, tt), lo, x0, f0, hi, MIN_MAX_ITER)
                 };
-                if let Some(b) = locate::earliest_bracket(&w.ts, &phis, Some(refine))
+                if let Some(b) = locate::earliest_bracket(&w.ts[..ns], phis, Some(refine))
                     && best.is_none_or(|(_, bb)| b.hi < bb.hi)
                 {
                     best = Some((s, b));

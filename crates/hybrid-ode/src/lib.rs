@@ -262,6 +262,18 @@ pub struct Tolerances {
     pub h_min: f64,
     /// Most step attempts (accepted and rejected) in one call, `≥ 1` (default `100_000`).
     pub max_steps: usize,
+    /// Grazing resolution in seconds, `> 0`; `f64::INFINITY` allowed (default `1e-3`):
+    /// grazing guards are sampled inside every step at most this far apart (on the
+    /// Hermite interpolant; the stage-sampled ones at their stages and, in stage gaps
+    /// wider than this, with [`HybridOde::guards`]), so every excursion beyond a level
+    /// that lasts at least this long is found, however the steps fall. Infinite: the
+    /// ten fixed samples per step only. The step size is capped at 127 times it.
+    #[serde(default = "default_graze_resolution")]
+    pub graze_resolution: f64,
+}
+
+fn default_graze_resolution() -> f64 {
+    1e-3
 }
 
 impl Default for Tolerances {
@@ -272,6 +284,7 @@ impl Default for Tolerances {
             h_max: 0.05,
             h_min: 1e-14,
             max_steps: 100_000,
+            graze_resolution: default_graze_resolution(),
         }
     }
 }
@@ -293,6 +306,9 @@ impl Tolerances {
         }
         if !(self.h_min.is_finite() && self.h_min >= 0.0 && self.h_min < self.h_max) {
             return bad("h_min", self.h_min);
+        }
+        if self.graze_resolution.is_nan() || self.graze_resolution <= 0.0 {
+            return bad("graze_resolution", self.graze_resolution);
         }
         if self.max_steps == 0 {
             return bad("max_steps", 0.0);

@@ -1,0 +1,132 @@
+//! The walker's own guards at the grazing resolution (model §4, revision 5): with steps
+//! forced long (h_max 0.1 s, rtol 1e-6), a 1 ms-scale excursion of a kinematic guard (a
+//! controller's switching function, screened on the interpolant) and of a force guard
+//! (the stance knee's stop torque, flipped by a narrow torque bump; screened at the
+//! stages and, in their wide gaps, with a dynamics solve) is found wherever it falls in
+//! the step, and at the instant the excursion starts.
+
+use biped_dynamics::integrate::{Direction, GuardSpec, Tolerances};
+use biped_dynamics::{
+    Actuation, ActuatorTorques, JointTorques, Leg, ModelParams, Observation, SimEvent, SimObserver,
+    SimOptions, StepStart, Variant, WalkProgress, Walker,
+};
+use std::f64::consts::{FRAC_PI_6, LN_2};
+
+/// A bump exp(−((t − t_c)/w)²) whose level 1/2 is exceeded for exactly 1 ms.
+fn bump(t: f64, centre: f64) -> f64 {
+    let w = 0.5e-3 / LN_2.sqrt();
+    (-((t - centre) / w).powi(2)).exp()
+}
+
+/// The stance knee held by −1 N·m; a switching function 1 − 2·bump (kinematic guard)
+/// or, with `torque_bump`, a 60 N·m flexing bump on the stance knee (it flips the stop
+/// torque for a few ms: a force-guard excursion).
+struct Probe {
+    centre: f64,
+    torque_bump: bool,
+}
+
+impl Actuation for Probe {
+    fn begin_step(&mut self, _start: &StepStart, _obs: &Observation<'_>) {}
+    fn torques(&self, obs: &Observation<'_>) -> ActuatorTorques {
+        let extra = if self.torque_bump {
+            60.0 * bump(obs.t, self.centre)
+        } else {
+            0.0
+        };
+        ActuatorTorques {
+            control: JointTorques {
+                stance_knee: -1.0 + extra,
+                ..JointTorques::ZERO
+            },
+            disturbance: JointTorques::ZERO,
+        }
+    }
+    fn num_switches(&self) -> usize {
+        usize::from(!self.torque_bump)
+    }
+    fn switch_spec(&self, _i: usize) -> GuardSpec {
+        GuardSpec::grazing(Direction::Falling)
+    }
+    fn switch_functions(&self, obs: &Observation<'_>, out: &mut [f64]) {
+        out[0] = 1.0 - 2.0 * bump(obs.t, self.centre);
+    }
+}
+
+/// The first switch or stance-knee unlock.
+#[derive(Default)]
+struct First(Option<f64>);
+
+impl SimObserver for First {
+    fn on_event(&mut self, e: &SimEvent) {
+        let t = match *e {
+            SimEvent::Switch { t, .. } => t,
+            SimEvent::KneeUnlock {
+                t,
+                leg: Leg::Stance,
+            } => t,
+            _ => return,
+        };
+        self.0.get_or_insert(t);
+    }
+}
+
+/// For 40 centres in [0.1, 0.3] s of the first step: the first event's time minus the
+/// excursion's start (NaN if none), at the given resolution.
+fn first_events(torque_bump: bool, graze_resolution: f64) -> Vec<(f64, Option<f64>)> {
+    let model = ModelParams::default().check(Variant::KneeFree).unwrap();
+    let options = SimOptions {
+        tolerances: Tolerances {
+            rtol: 1e-6,
+            atol: 1e-8,
+            h_max: 0.1,
+            graze_resolution,
+            ..Tolerances::default()
+        },
+        ..SimOptions::default()
+    };
+    (0..40)
+        .map(|k| {
+            let centre = 0.1 + 0.2 * (k as f64 + 0.5) / 40.0;
+            let mut walker = Walker::with_options(model.clone(), options).unwrap();
+            let mut run =
+                WalkProgress::from_initial(&model, FRAC_PI_6, 65f64.to_radians()).unwrap();
+            let mut act = Probe {
+                centre,
+                torque_bump,
+            };
+            let mut seen = First::default();
+            // Errors (a chattering knee after the bump) do not matter: the event came first.
+            let _ = walker.step(&mut run, &mut act, &mut seen);
+            (centre, seen.0)
+        })
+        .collect()
+}
+
+#[test]
+fn a_1_ms_excursion_of_a_switching_function_is_found_in_long_steps() {
+    for (centre, t) in first_events(false, 1e-3) {
+        let t = t.unwrap_or_else(|| panic!("missed the excursion at {centre}"));
+        // The crossing t_c − 0.5 ms, located on the dense output (rtol 1e-6).
+        assert!((t - (centre - 0.5e-3)).abs() < 1e-8, "{t} for {centre}");
+    }
+    let coarse = first_events(false, f64::INFINITY);
+    assert!(
+        coarse.iter().any(|(_, t)| t.is_none()),
+        "the long steps must hide some"
+    );
+}
+
+#[test]
+fn a_stop_torque_flipped_by_a_narrow_bump_unlocks_the_knee_in_long_steps() {
+    for (centre, t) in first_events(true, 1e-3) {
+        let t = t.unwrap_or_else(|| panic!("missed the unlock at {centre}"));
+        // The stop torque turns where the bump outweighs the hold (within 2 ms of t_c).
+        assert!(t < centre && t > centre - 2e-3, "{t} for {centre}");
+    }
+    let coarse = first_events(true, f64::INFINITY);
+    assert!(
+        coarse.iter().any(|(_, t)| t.is_none()),
+        "the long steps must hide some"
+    );
+}
