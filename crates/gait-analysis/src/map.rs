@@ -6,6 +6,10 @@
 //! nothing over: P is a pure function of x, bit for bit), and encodes the post-impact
 //! state. A step that fails (fall, lift-off, stall) leaves P undefined there:
 //! [`AnalysisError::StepFailed`].
+//!
+//! Compared with a simulated walk, P differs by the δ offset of model §5 (about 1e-8 in
+//! the knee-free variant: the decode starts the swing sole at c = 0, a simulated step at
+//! c = −δ; see [`crate::section`]).
 
 use biped_dynamics::integrate::Tolerances;
 use biped_dynamics::{

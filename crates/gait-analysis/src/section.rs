@@ -41,6 +41,15 @@
 //! gait this is the classic (θ, θ̇_st, θ̇_sw) section. The integration test
 //! `tests/gait` checks completeness numerically: mapping a simulated post-impact state
 //! through `decode(encode(·))` reproduces the simulator's next heel strike.
+//!
+//! # The δ offset (model §5, revision 5)
+//!
+//! A simulated knee-free step ends with the new swing sole at c = −δ (the walker drops by
+//! the located contact tolerance δ = 1e-9 m at the touchdown, model §4), while [`decode`]
+//! puts it on the ground, c = 0. So the map of [`crate::map`] and a simulated walk from
+//! the same section state differ by about 1e-8 (θ_n, ω_n): a fixed point of the map is a
+//! gait of the simulator to that accuracy, and a comparison of a map with a walk is
+//! held to it, not to the map's own 1e-11.
 
 use biped_dynamics::{FullState, Knees, Model, Variant, WalkerState};
 use nalgebra::Vector3;

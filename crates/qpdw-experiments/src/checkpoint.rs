@@ -1,4 +1,4 @@
-//! Training checkpoints that cannot mix or drop data (format 3).
+//! Training checkpoints that cannot mix or drop data (format 4).
 //!
 //! A checkpoint records everything that defines its run, the [`RunIdentity`]: the
 //! physical parameters and model variant, the whole [`TrainConfig`] (preset, episodes,
@@ -32,8 +32,11 @@ use crate::learning::{LearnerSpec, Preset, SeedRun, TrainConfig};
 /// simulator whose event states come from the dense output and whose sines come from
 /// `libm` (the same run gives results different at the 1e-10 level, and learning
 /// amplifies that): a format-2 checkpoint resumed here would continue with other
-/// numerics than it started with, so it is refused.
-pub const FORMAT: u32 = 3;
+/// numerics than it started with, so it is refused. Format 4 is format 3 written by the
+/// simulator of model revision 5 (joint-power kinks located as events, W_act to 1e-8,
+/// the 1 ms grazing resolution: W_act and c_mt move by up to 2e-4, trajectories by
+/// 1e-12), refused for the same reason.
+pub const FORMAT: u32 = 4;
 
 /// Largest checkpoint read for a run of `episodes` episodes: 1 MiB plus 1 KiB per
 /// episode (a compact episode record is about 300 bytes), so `/dev/zero` or a runaway
@@ -125,7 +128,7 @@ pub enum CheckpointError {
         /// The file.
         path: PathBuf,
         /// The format found (1: before parameters were recorded; 2: before the
-        /// simulator's numerics of format 3).
+        /// simulator's numerics of format 3; 3: before model revision 5's).
         found: u64,
     },
     /// The checksum does not match the content.

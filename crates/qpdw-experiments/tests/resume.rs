@@ -194,23 +194,24 @@ fn a_truncated_or_old_format_checkpoint_is_refused() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A checkpoint of format 2 (the simulator before the dense-output event states) would
-/// resume with other numerics than it started with: refused, before its checksums.
+/// A checkpoint of the previous format (format 3: the simulator before model revision
+/// 5's work and grazing numerics) would resume with other numerics than it started
+/// with: refused, before its checksums.
 #[test]
 fn a_checkpoint_of_the_previous_numerics_is_refused() {
-    let (dir, path) = killed_run("format2");
+    let (dir, path) = killed_run("format3");
     edit(&path, |v| {
         assert_eq!(
             v["format"],
             Value::from(qpdw_experiments::checkpoint::FORMAT)
         );
-        v["format"] = Value::from(2);
+        v["format"] = Value::from(3);
     });
     let err = resume(&dir, &ModelParams::default(), Preset::Recommended, SEED);
     assert!(
         matches!(
             &err,
-            ExperimentError::Checkpoint(CheckpointError::Format { found: 2, .. })
+            ExperimentError::Checkpoint(CheckpointError::Format { found: 3, .. })
         ),
         "{err}"
     );
