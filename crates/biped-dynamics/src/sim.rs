@@ -139,8 +139,10 @@ pub struct SimOptions {
     /// touch at the pass).
     pub stumble_threshold: f64,
     /// Whether the force guards (stance lift-off, knee unlock) take part in grazing
-    /// detection (model §4, event accuracy: `true`). Each sample costs a dynamics solve
-    /// (ten per integrator step); the kinematic guards are always grazing.
+    /// detection (model §4, event accuracy: `true`). They are screened at the stage
+    /// states and, where a stage gap is wider than the tolerances' `graze_resolution`
+    /// (1 ms), at extra samples that cost a dynamics solve each; the kinematic guards are
+    /// always grazing.
     pub grazing_force_guards: bool,
     /// How the integrator produces the state at an event. The model's default is
     /// [`EventState::Interpolant`]: the guards are located on the step's 7th-order dense
