@@ -1427,10 +1427,36 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
         flagged
     }
 
-    /// Phase C: the flagged grazing guards on the dense output (samples, then Brent's
-    /// minimiser on an interior dip). Returns the guards found to cross; their
-    /// brackets replace the endpoint ones.
+    /// Phase C: the flagged grazing guards on the dense output. On a fine grid
+    /// ([`Pass::sample_grid`]) the guards are first refined on the fixed [`THETAS`]
+    /// grid, as on a coarse step, and only those not found there on the fine grid: a
+    /// crossing the fixed samples bracket is located exactly as without the resolution
+    /// (so the resolution moves no event it does not add).
     fn refine_grazing(&mut self, flagged: u64, dense: &DenseStep<N>) -> u64 {
+        if self.ns == NS {
+            return self.refine_on_grid(flagged, dense);
+        }
+        let (ns_fine, ts_fine) = (self.ns, self.w.ts);
+        let t = self.w.ts[0];
+        let h = dense.step_size();
+        for (j, th) in THETAS.iter().enumerate() {
+            self.w.ts[j + 1] = t + th * h;
+        }
+        self.w.ts[NS - 1] = ts_fine[ns_fine - 1];
+        self.ns = NS;
+        let found = self.refine_on_grid(flagged, dense);
+        self.ns = ns_fine;
+        self.w.ts = ts_fine;
+        if flagged & !found == 0 {
+            return found;
+        }
+        found | self.refine_on_grid(flagged & !found, dense)
+    }
+
+    /// [`Pass::refine_grazing`] on the current grid `ts[..ns]`: samples, then Brent's
+    /// minimiser on an interior dip. Returns the guards found to cross; their brackets
+    /// replace the endpoint ones.
+    fn refine_on_grid(&mut self, flagged: u64, dense: &DenseStep<N>) -> u64 {
         let (ng, ns, sys, w) = (self.ng, self.ns, self.sys, &mut *self.w);
         let mut probe = Probe::new(sys, dense, ng);
         w.samples[0][..ng].copy_from_slice(&w.g_a[..ng]);
