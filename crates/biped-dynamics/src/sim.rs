@@ -6,7 +6,17 @@
 //! # Simultaneous events
 //! Guards are ordered by priority and events that fire at the same instant are handled
 //! in this order: Fall, StanceLiftOff, Scuff, heel strike (touchdown), arming, knee
-//! reaching a stop, knee unlock, controller switches (in the controller's own order).
+//! reaching a stop, knee unlock, controller switches (in the controller's own order),
+//! joint-power kinks.
+//!
+//! # Work (model §6, revision 5)
+//! W_act and W_dist are quadratures of |u·rate| in the integrated state, outside the
+//! error norm. Their integrand has a kink wherever a joint's rate crosses zero while its
+//! torque is on; each moving joint's power u·rate (controller's and disturbance's) is a
+//! grazing guard, so every such crossing ends a segment and the integrator's steps only
+//! integrate smooth pieces (an event state's works are integrated afresh up to the
+//! event, [`crate::integrate::HybridOde::quadrature_rates`]). Torque switches are events
+//! already. W_act is held to 1e-8 relative at the default accuracy.
 //!
 //! # Touchdown (model §4, revision 4)
 //! A knee-free step starts unarmed (its swing sole at c = 0 at the (θ, ω) start, −δ after
@@ -58,13 +68,15 @@ pub enum StanceLock {
 #[serde(rename_all = "snake_case")]
 pub enum Accuracy {
     /// The accuracy the model's observables are held to (rtol 1e-10, atol 1e-12, every
-    /// guard grazing, the force guards included): every guard located to |g| ≤ 1e-12,
-    /// observables to 1e-6.
+    /// guard grazing, the force guards included, at the 1 ms grazing resolution): every
+    /// guard located to |g| ≤ 1e-12, every excursion of 1 ms or longer found,
+    /// observables to 1e-6, W_act to 1e-8.
     #[default]
     Default,
     /// A faster accuracy for learning (rtol 1e-7, atol 1e-9; the force guards — stance
     /// lift-off, knee unlock — are located exactly but not screened for dips inside an
-    /// integrator step). **Not** held to the model's event accuracy: an episode's θ_n
+    /// integrator step, and the kinematic guards are screened at ten fixed samples per
+    /// step, without the 1 ms resolution). **Not** held to the model's event accuracy: an episode's θ_n
     /// agree with the default accuracy to about 1e-5 over 50 steps, and near-flip gaits
     /// may end differently.
     Training,
@@ -94,6 +106,8 @@ impl Accuracy {
             Accuracy::Training => Tolerances {
                 rtol: 1e-7,
                 atol: 1e-9,
+                // Not held to the 1 ms grazing resolution: ten fixed samples per step.
+                graze_resolution: f64::INFINITY,
                 ..Tolerances::default()
             },
         }
@@ -125,8 +139,10 @@ pub struct SimOptions {
     /// touch at the pass).
     pub stumble_threshold: f64,
     /// Whether the force guards (stance lift-off, knee unlock) take part in grazing
-    /// detection (model §4, event accuracy: `true`). Each sample costs a dynamics solve
-    /// (ten per integrator step); the kinematic guards are always grazing.
+    /// detection (model §4, event accuracy: `true`). They are screened at the stage
+    /// states and, where a stage gap is wider than the tolerances' `graze_resolution`
+    /// (1 ms), at extra samples that cost a dynamics solve each; the kinematic guards are
+    /// always grazing.
     pub grazing_force_guards: bool,
     /// How the integrator produces the state at an event. The model's default is
     /// [`EventState::Interpolant`]: the guards are located on the step's 7th-order dense
@@ -500,6 +516,14 @@ enum GuardKind {
     KneeFlexionStop(Leg),
     Unlock(Leg),
     Switch(usize),
+    /// A joint's power u·rate (joint 0 hip, 1 stance knee, 2 swing knee) of the
+    /// controller's torques (`disturbance: false`) or a disturbance's: its zero crossings
+    /// are the kinks of |u·rate|, located so that the work quadratures integrate smooth
+    /// pieces (model §6, revision 5: W_act to 1e-8).
+    Power {
+        joint: usize,
+        disturbance: bool,
+    },
 }
 
 impl GuardKind {
@@ -577,6 +601,17 @@ impl<'a, A: Actuation> Segment<'a, A> {
         for i in 0..act.num_switches() {
             push(GuardKind::Switch(i));
         }
+        // A locked knee does no work (its rate is held at zero): no kink to locate.
+        let moving = [
+            true,
+            free && knees.stance == KneeState::Free,
+            free && knees.swing == KneeState::Free,
+        ];
+        for (joint, _) in moving.iter().enumerate().filter(|(_, m)| **m) {
+            for disturbance in [false, true] {
+                push(GuardKind::Power { joint, disturbance });
+            }
+        }
         let n_switch = kinds[..n]
             .iter()
             .filter(|k| matches!(k, GuardKind::Switch(_)))
@@ -637,6 +672,7 @@ impl<A: Actuation> Segment<'_, A> {
         q: &[f64; 4],
         geometry: (f64, f64),
         switches: &[f64],
+        powers: &[[f64; 3]; 2],
     ) -> Option<f64> {
         let (clearance, hip_height) = geometry;
         let knee = self.model.params().knee;
@@ -653,6 +689,7 @@ impl<A: Actuation> Segment<'_, A> {
             GuardKind::KneeExtensionStop(leg) => knee_angle(q, leg) - knee.min,
             GuardKind::KneeFlexionStop(leg) => knee_angle(q, leg) - knee.max,
             GuardKind::Switch(k) => switches[k],
+            GuardKind::Power { joint, disturbance } => powers[usize::from(disturbance)][joint],
             GuardKind::StanceLiftOff | GuardKind::Unlock(_) => return None,
         })
     }
@@ -666,19 +703,30 @@ impl<A: Actuation> Segment<'_, A> {
         switches
     }
 
+    /// The joint powers u·rate of the controller's torques (row 0) and of the
+    /// disturbance's (row 1), joints in [`crate::dynamics::joint_rates`] order.
+    fn powers(u: &ActuatorTorques, qd: &[f64; 4]) -> [[f64; 3]; 2] {
+        let r = crate::dynamics::joint_rates(qd);
+        let row = |j: &JointTorques| [j.hip * r[0], j.stance_knee * r[1], j.swing_knee * r[2]];
+        [row(&u.control), row(&u.disturbance)]
+    }
+
     /// Every guard at (t, y); the dynamics solve only if `forces`.
     fn evaluate(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64], forces: bool) {
         let (q, qd) = split(y);
         // One trigonometric evaluation serves the dynamics solve and the geometric guards.
         let trig = crate::dynamics::Trig::new(&q);
+        let u = self.act.torques(&self.observation(t, &q, &qd));
         let acc = forces.then(|| {
-            let u = self.act.torques(&self.observation(t, &q, &qd)).total();
-            self.model.accelerations_trig(&trig, &qd, &u, self.locks)
+            self.model
+                .accelerations_trig(&trig, &qd, &u.total(), self.locks)
         });
         let (clearance, _, hip_height) = self.model.guard_geometry(&trig);
         let switches = self.switch_values(t, &q, &qd);
+        let powers = Self::powers(&u, &qd);
         for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
-            if let Some(v) = self.kinematic_guard(*kind, &q, (clearance, hip_height), &switches) {
+            let geometry = (clearance, hip_height);
+            if let Some(v) = self.kinematic_guard(*kind, &q, geometry, &switches, &powers) {
                 out[i] = v;
                 continue;
             }
@@ -731,6 +779,15 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
         self.write_rates(&qd, qdd, &u, &total, dy);
     }
 
+    fn quadrature_rates(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64; STATE_DIM]) {
+        // The work rates need the torques and the joint rates only, no dynamics solve.
+        let (q, qd) = split(y);
+        let u = self.act.torques(&self.observation(t, &q, &qd));
+        out[8] = u.control.power(&qd).1;
+        out[9] = u.disturbance.power(&qd).1;
+        out[10] = u.total().power(&qd).0;
+    }
+
     fn num_guards(&self) -> usize {
         self.n_guards
     }
@@ -767,11 +824,14 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
                 }
             }
             GuardKind::Switch(k) => self.act.switch_spec(k),
+            GuardKind::Power { .. } => spec(Direction::Either),
         }
     }
 
     fn error_components(&self) -> usize {
-        8 // q and q̇; the work quadratures (|u·rate| has kinks) follow the step
+        // q and q̇; the work quadratures follow the step (their integrands are smooth
+        // within a segment: the kinks of |u·rate| end segments, `GuardKind::Power`).
+        8
     }
 
     fn grazing_guards(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64]) {
@@ -831,7 +891,13 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
                 GuardKind::Switch(_) => self.switch_values(t, &q, &qd),
                 _ => [0.0; MAX_GUARDS],
             };
-            if let Some(v) = self.kinematic_guard(kind, &q, geometry, &switches) {
+            let powers = match kind {
+                GuardKind::Power { .. } => {
+                    Self::powers(&self.act.torques(&self.observation(t, &q, &qd)), &qd)
+                }
+                _ => [[0.0; 3]; 2],
+            };
+            if let Some(v) = self.kinematic_guard(kind, &q, geometry, &switches, &powers) {
                 return v;
             }
         }
@@ -1122,6 +1188,8 @@ impl Walker {
             GuardKind::KneeExtensionStop(_)
             | GuardKind::KneeFlexionStop(_)
             | GuardKind::Unlock(_) => Ok(Handled::Continue),
+            // A kink of |u·rate|: the new segment's work quadratures start at it.
+            GuardKind::Power { .. } => Ok(Handled::Continue),
             GuardKind::Switch(index) => {
                 let s = run.state;
                 act.on_switch(index, &self.observe(&s, cx.start));

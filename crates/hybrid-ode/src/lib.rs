@@ -171,6 +171,17 @@ pub trait HybridOde<const N: usize> {
     fn error_components(&self) -> usize {
         N
     }
+
+    /// The rates of the quadrature components (those past
+    /// [`HybridOde::error_components`]) at `(t, y)` into `out` (other entries may be
+    /// left untouched). With [`EventState::Interpolant`] an event state's quadratures
+    /// are integrated from the step's start by Gauss–Legendre on the dense output
+    /// with these rates (12 calls per event), because their interpolant may span a
+    /// kink of their integrand after the event. Override it when the quadrature rates
+    /// are cheaper than the whole right-hand side. Default: [`HybridOde::rhs`].
+    fn quadrature_rates(&self, t: f64, y: &[f64; N], out: &mut [f64; N]) {
+        self.rhs(t, y, out);
+    }
 }
 
 /// Which zero crossings of a guard fire.
@@ -251,6 +262,18 @@ pub struct Tolerances {
     pub h_min: f64,
     /// Most step attempts (accepted and rejected) in one call, `≥ 1` (default `100_000`).
     pub max_steps: usize,
+    /// Grazing resolution in seconds, `> 0`; `f64::INFINITY` allowed (default `1e-3`):
+    /// grazing guards are sampled inside every step at most this far apart (on the
+    /// Hermite interpolant; the stage-sampled ones at their stages and, in stage gaps
+    /// wider than this, with [`HybridOde::guards`]), so every excursion beyond a level
+    /// that lasts at least this long is found, however the steps fall. Infinite: the
+    /// ten fixed samples per step only. The step size is capped at 127 times it.
+    #[serde(default = "default_graze_resolution")]
+    pub graze_resolution: f64,
+}
+
+fn default_graze_resolution() -> f64 {
+    1e-3
 }
 
 impl Default for Tolerances {
@@ -261,6 +284,7 @@ impl Default for Tolerances {
             h_max: 0.05,
             h_min: 1e-14,
             max_steps: 100_000,
+            graze_resolution: default_graze_resolution(),
         }
     }
 }
@@ -282,6 +306,9 @@ impl Tolerances {
         }
         if !(self.h_min.is_finite() && self.h_min >= 0.0 && self.h_min < self.h_max) {
             return bad("h_min", self.h_min);
+        }
+        if self.graze_resolution.is_nan() || self.graze_resolution <= 0.0 {
+            return bad("graze_resolution", self.graze_resolution);
         }
         if self.max_steps == 0 {
             return bad("max_steps", 0.0);
@@ -305,6 +332,9 @@ pub struct Stats {
     pub dense_outputs: u64,
     /// Segments that ended on a guard crossing.
     pub events: u64,
+    /// Quadrature-rate evaluations ([`HybridOde::quadrature_rates`]) integrating an
+    /// event state's quadrature components.
+    pub quadrature_evals: u64,
     /// Real DOP853 steps taken to produce event states (one per event, plus one per
     /// iteration needed to move the state onto the far side).
     pub event_steps: u64,
