@@ -223,6 +223,11 @@ pub struct TrustRegion<const N: usize> {
     /// iterate to settle).
     #[serde(default = "one")]
     pub rate_decay: f64,
+    /// Evaluation period once the learner has settled (`None`: the selection's own
+    /// `every` throughout). Frequent evaluations find a walking τ̄ the learner passes
+    /// through; once it has settled near one, fewer suffice.
+    #[serde(default)]
+    pub settled_every: Option<u64>,
 }
 
 fn one() -> f64 {
@@ -263,6 +268,13 @@ impl<const N: usize> TrustRegion<N> {
         if !(0.0..=1.0).contains(&self.pull) {
             return Err(bad("trust_region.pull".into(), self.pull, "in [0, 1]"));
         }
+        if self.settled_every == Some(0) {
+            return Err(ConfigError::BadCount {
+                field: "trust_region.settled_every".to_owned(),
+                value: 0,
+                expected: "at least 1",
+            });
+        }
         if !(self.rate_decay > 0.0 && self.rate_decay <= 1.0) {
             return Err(bad(
                 "trust_region.rate_decay".into(),
@@ -280,6 +292,17 @@ impl<const N: usize> TrustRegion<N> {
             ));
         }
         Ok(())
+    }
+
+    /// Whether an evaluation is due after `episodes` completed episodes: the selection's
+    /// schedule until `learner` settles, then every [`settled_every`](Self::settled_every)
+    /// episodes if set.
+    #[must_use]
+    pub fn due(&self, selector: &Selector<N>, learner: &crate::ActorCritic<N>, episodes: u64) -> bool {
+        match (self.settled_every, learner.settled()) {
+            (Some(every), Some(_)) => episodes > 0 && episodes.is_multiple_of(every),
+            _ => selector.due(episodes),
+        }
     }
 
     /// Applies the region to `learner` given the best candidate so far and whether the

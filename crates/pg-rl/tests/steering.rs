@@ -20,6 +20,7 @@ fn region() -> TrustRegion<2> {
         pull: 0.0,
         deadline: None,
         rate_decay: 1.0,
+        settled_every: None,
     }
 }
 

@@ -296,9 +296,12 @@ impl TrainingState {
         self.run.episodes.push(stat);
         self.run.numerical_failures = self.failures_before + self.env.numerical_failures();
         let done = self.run.episodes.len() as u64;
-        if let Some(sel) = self.selector.as_mut()
-            && sel.due(done)
-        {
+        let due = match (&self.selector, &self.trust_region) {
+            (Some(sel), Some(region)) => region.due(sel, &self.learner, done),
+            (Some(sel), None) => sel.due(done),
+            (None, _) => false,
+        };
+        if due && let Some(sel) = self.selector.as_mut() {
             let mean = self.learner.mean_action();
             let best = sel.best().map(|b| b.score);
             let mut score =

@@ -236,6 +236,7 @@ fn stable() -> LearnerSpec {
         pull: 1.0,
         deadline: Some((300, EVALUATION_CAP as f64)),
         rate_decay: 0.7,
+        settled_every: None,
     });
     s
 }
