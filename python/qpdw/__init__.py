@@ -15,6 +15,11 @@ one environment step is one walking step under one control vector
 - :func:`train` — the project's learners from Python: the ``qpdw train --json`` object,
   with learner options by keyword (:func:`learner_spec` shows them);
 - :func:`sweep` — presets × seeds, one row each, as Ray tasks when Ray is initialised.
+
+Every argument is checked before any work against the bounds of the command line
+(``qpdw_experiments::limits``; the ``MAX_*`` constants here): a value out of range raises
+``ValueError``, a value of the wrong type ``TypeError``, each naming the argument, the
+value and the allowed range (docs/reliability.md, "The Python binding").
 """
 
 import gymnasium as gym
@@ -22,7 +27,18 @@ import gymnasium as gym
 from . import _qpdw
 from ._qpdw import (
     COMPONENT_NAMES,
+    MAX_ABS_OMEGA,
+    MAX_EPISODES,
+    MAX_PULSE_DURATION,
+    MAX_PUSHES,
+    MAX_SEEDS,
+    MAX_SIM_STEPS,
     MAX_STEPS,
+    MAX_TORQUE,
+    MAX_TOTAL_EPISODES,
+    MAX_TRAJECTORY_SAMPLES,
+    MAX_VECTOR_ENV_STEPS,
+    MAX_VECTOR_ENVS,
     OMEGA0,
     TAU_HIGH,
     THETA0,
@@ -38,7 +54,18 @@ ENV_ID = "qpdw/KneeWalker-v0"
 __all__ = [
     "COMPONENT_NAMES",
     "ENV_ID",
+    "MAX_ABS_OMEGA",
+    "MAX_EPISODES",
+    "MAX_PULSE_DURATION",
+    "MAX_PUSHES",
+    "MAX_SEEDS",
+    "MAX_SIM_STEPS",
     "MAX_STEPS",
+    "MAX_TORQUE",
+    "MAX_TOTAL_EPISODES",
+    "MAX_TRAJECTORY_SAMPLES",
+    "MAX_VECTOR_ENV_STEPS",
+    "MAX_VECTOR_ENVS",
     "OMEGA0",
     "PRESETS",
     "TAU_HIGH",

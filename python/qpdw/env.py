@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numbers
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -27,54 +29,45 @@ def action_space(tau_high) -> spaces.Box:
 
 
 def check_noise(init_noise) -> tuple[float, float]:
-    """The half-widths (θ [rad], ω [rad/s]) of the uniform initial-state noise."""
-    try:
-        a, b = (float(x) for x in init_noise)
-    except (TypeError, ValueError):
-        raise ValueError(f"invalid `init_noise` = {init_noise!r}: expected two numbers") from None
-    for name, x in (("init_noise.theta", a), ("init_noise.omega", b)):
-        if not (np.isfinite(x) and x >= 0.0):
-            raise ValueError(f"invalid `{name}` = {x}: must be finite and >= 0")
-    return a, b
+    """The half-widths (θ [rad], ω [rad/s]) of the uniform initial-state noise: two
+    finite numbers >= 0, θ's below π and ω's at most :data:`qpdw.MAX_ABS_OMEGA`."""
+    return _qpdw.check_init_noise(init_noise)
 
 
 def check_options(options: dict[str, Any] | None) -> dict[str, Any]:
     """The reset options, rejecting unknown keys."""
+    if options is not None and not isinstance(options, Mapping):
+        raise TypeError(f"invalid `options` = {options!r:.200}: expected a dict")
     opts = dict(options or {})
     unknown = set(opts) - RESET_OPTIONS - {"reset_mask"}
     if unknown:
         raise ValueError(
-            f"unknown reset option(s) {sorted(unknown)}; expected {sorted(RESET_OPTIONS)}"
+            f"unknown reset option(s) {sorted(map(repr, unknown))!s:.300}; expected {sorted(RESET_OPTIONS)}"
         )
     return opts
 
 
+def check_start(opts: dict[str, Any], theta0: float, omega0: float) -> tuple[float, float]:
+    """The episode's (θ, ω) before the noise: the options' or the environment's, within
+    the command line's range (finite, |θ| < π, |ω| <= :data:`qpdw.MAX_ABS_OMEGA`)."""
+    return _qpdw.check_start(opts.get("theta", theta0), opts.get("omega", omega0))
+
+
 def check_push_probability(p) -> float:
     """The per-step push probability, in [0, 1]."""
-    try:
-        x = float(p)
-    except (TypeError, ValueError):
-        raise ValueError(f"invalid `push_probability` = {p!r}: expected a number in [0, 1]") from None
+    if isinstance(p, (bool, np.bool_)) or not isinstance(p, numbers.Real):
+        raise TypeError(f"invalid `push_probability` = {p!r:.200}: expected a number in [0, 1]")
+    x = float(p)
     if not 0.0 <= x <= 1.0:
         raise ValueError(f"invalid `push_probability` = {x}: must be in [0, 1]")
     return x
 
 
 def check_disturb_steps(steps, max_steps: int) -> list[int]:
-    """The explicitly pushed steps of ``reset(options={"disturb_steps": ...})``: step
-    indices 0 ≤ n ≤ ``max_steps`` (step n starts at heel strike n; 0 is the first)."""
-    if steps is None:
-        return []
-    if isinstance(steps, (str, bytes)) or not hasattr(steps, "__iter__"):
-        raise ValueError(f"invalid `disturb_steps` = {steps!r}: expected a list of step indices")
-    out = []
-    for n in steps:
-        if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)):
-            raise ValueError(f"invalid `disturb_steps` entry {n!r}: expected an int step index")
-        if not 0 <= n <= max_steps:
-            raise ValueError(f"invalid `disturb_steps` entry {n}: expected 0 <= n <= max_steps = {max_steps}")
-        out.append(int(n))
-    return out
+    """The explicitly pushed steps of ``reset(options={"disturb_steps": ...})``: at most
+    :data:`qpdw.MAX_PUSHES` step indices 0 ≤ n ≤ ``max_steps`` (step n starts at heel
+    strike n; 0 is the first), as ``qpdw simulate --disturb-steps``."""
+    return _qpdw.check_disturb_steps(steps, max_steps)
 
 
 def draw_pushes(rng: np.random.Generator, probability: float, max_steps: int, steps) -> list[int]:
@@ -155,13 +148,10 @@ class KneeWalkerEnv(gym.Env):
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"invalid `render_mode` = {render_mode!r}: expected None or 'rgb_array'")
         self.render_mode = render_mode
-        self._core = _qpdw.WalkerCore(
-            params, variant, max_steps, tau_high, full_obs, float(regularity), out_of_bounds
-        )
+        self._core = _qpdw.WalkerCore(params, variant, max_steps, tau_high, full_obs, regularity, out_of_bounds)
         self.action_space = action_space(self._core.tau_high)
         self.observation_space = observation_space(full_obs)
-        self.theta0 = float(theta)
-        self.omega0 = float(omega)
+        self.theta0, self.omega0 = _qpdw.check_start(theta, omega)
         self.init_noise = check_noise(init_noise)
         self.push_probability = check_push_probability(push_probability)
         self.max_steps = int(max_steps)
@@ -171,12 +161,7 @@ class KneeWalkerEnv(gym.Env):
         with its pushed steps."""
         super().reset(seed=seed)
         opts = check_options(options)
-        theta, omega = draw_start(
-            self.np_random,
-            opts.get("theta", self.theta0),
-            opts.get("omega", self.omega0),
-            self.init_noise,
-        )
+        theta, omega = draw_start(self.np_random, *check_start(opts, self.theta0, self.omega0), self.init_noise)
         pushes = draw_pushes(self.np_random, self.push_probability, self.max_steps, opts.get("disturb_steps"))
         return self._core.reset(theta, omega, opts.get("params"), opts.get("slope"), pushes)
 

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import sys
 from collections.abc import Iterable
@@ -14,6 +15,8 @@ from . import _qpdw
 
 #: The learner presets, in report order (``qpdw train --preset``).
 PRESETS = tuple(_qpdw.preset_names())
+#: Most presets of one :func:`sweep` (as ``qpdw report``).
+MAX_PRESETS = 64
 
 
 def _json_value(o):
@@ -33,27 +36,6 @@ def _options_json(options: dict[str, Any]) -> str:
         except (TypeError, ValueError) as e:
             raise ValueError(f"invalid learner option `{key}` = {value!r}: {e}") from None
     return json.dumps(options, allow_nan=False, default=_json_value)
-
-
-def _count(name: str, value, low: int = 1) -> int:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ValueError(f"invalid `{name}` = {value!r}: expected an int >= {low}")
-    return int(value)
-
-
-def _seeds(seeds: Iterable[int]) -> list[int]:
-    if isinstance(seeds, (int, np.integer, str, bytes)) or not isinstance(seeds, Iterable):
-        raise ValueError(f"invalid `seeds` = {seeds!r}: expected a sequence of seeds, e.g. range(16)")
-    out = [_count("seeds", s, low=0) for s in seeds]
-    if not out:
-        raise ValueError("invalid `seeds`: expected at least one seed")
-    if max(out) >= 2**64:
-        raise ValueError(f"invalid `seeds` entry {max(out)}: a seed is below 2**64")
-    return out
-
-
-def _threads(threads) -> int | None:
-    return None if threads is None else _count("threads", threads)
 
 
 def learner_spec(preset: str = "stable", **options) -> dict:
@@ -88,15 +70,7 @@ def train(
     (``**{"learner.alpha_p": 0.2}``). An unknown field, a wrong type or a value out of
     range raises ``ValueError`` naming it.
     """
-    text = _qpdw.train_json(
-        preset,
-        _seeds(seeds),
-        _count("episodes", episodes),
-        accuracy,
-        _threads(threads),
-        params,
-        _options_json(options),
-    )
+    text = _qpdw.train_json(preset, seeds, episodes, accuracy, threads, params, _options_json(options))
     return json.loads(text)
 
 
@@ -135,10 +109,12 @@ def sweep(
     ``options`` are those of :func:`train`, applied to every preset; they are checked
     against every preset before anything trains.
     """
-    presets, seeds = list(presets), _seeds(seeds)
-    if not presets:
-        raise ValueError("invalid `presets`: expected at least one preset name")
-    episodes, threads = _count("episodes", episodes), _threads(threads)
+    if isinstance(presets, (str, bytes)) or not isinstance(presets, Iterable):
+        raise TypeError(f"invalid `presets` = {presets!r:.200}: expected a list of preset names, e.g. ['stable']")
+    presets = list(itertools.islice(presets, MAX_PRESETS + 1))
+    if not presets or len(presets) > MAX_PRESETS:
+        raise ValueError(f"invalid `presets`: expected 1 to {MAX_PRESETS} preset names")
+    seeds, episodes, threads = _qpdw.check_run(seeds, episodes, threads, len(presets))
     options_json = _options_json(options)
     for p in presets:
         _qpdw.learner_spec_json(p, options_json)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from typing import Any
 
 import numpy as np
@@ -15,6 +16,7 @@ from .env import (
     check_noise,
     check_options,
     check_push_probability,
+    check_start,
     draw_pushes,
     draw_start,
     observation_space,
@@ -68,7 +70,7 @@ class KneeWalkerVectorEnv(VectorEnv):
             raise ValueError(f"invalid `render_mode` = {render_mode!r}: this environment does not render")
         self.render_mode = None
         self._core = _qpdw.VectorCore(
-            num_envs, params, variant, max_steps, tau_high, full_obs, num_threads, float(regularity), out_of_bounds
+            num_envs, params, variant, max_steps, tau_high, full_obs, num_threads, regularity, out_of_bounds
         )
         self.num_envs = self._core.num_envs
         self.autoreset_mode = AutoresetMode(autoreset_mode)
@@ -77,8 +79,7 @@ class KneeWalkerVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.single_observation_space = observation_space(full_obs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.theta0 = float(theta)
-        self.omega0 = float(omega)
+        self.theta0, self.omega0 = _qpdw.check_start(theta, omega)
         self.init_noise = check_noise(init_noise)
         self.push_probability = check_push_probability(push_probability)
         self.max_steps = int(max_steps)
@@ -140,7 +141,9 @@ class KneeWalkerVectorEnv(VectorEnv):
             self._np_random, self._np_random_seed = seeding.np_random(int(seed))
             seeds = [int(seed) + i for i in range(self.num_envs)]
         else:
-            seeds = list(seed)
+            if isinstance(seed, (str, bytes)) or not hasattr(seed, "__iter__"):
+                raise TypeError(f"invalid `seed` = {seed!r:.200}: expected an int or a list of num_envs seeds")
+            seeds = list(itertools.islice(seed, self.num_envs + 1))
             if len(seeds) != self.num_envs:
                 raise ValueError(f"invalid `seed`: expected {self.num_envs} seeds, got {len(seeds)}")
         opts = check_options(options)
@@ -153,7 +156,7 @@ class KneeWalkerVectorEnv(VectorEnv):
             if s is not None and (mask is None or mask[i]):
                 self._rngs[i], _ = seeding.np_random(s)
         select = np.ones(self.num_envs, dtype=np.bool_) if mask is None else mask
-        starts = self._starts(select, opts.get("theta", self.theta0), opts.get("omega", self.omega0))
+        starts = self._starts(select, *check_start(opts, self.theta0, self.omega0))
         pushes = self._pushes(select, opts.get("disturb_steps"))
         obs, _, _, _, info = self._core.reset(starts, select, opts.get("params"), opts.get("slope"), pushes)
         self._started = True
@@ -168,7 +171,7 @@ class KneeWalkerVectorEnv(VectorEnv):
         """Steps every walker (autoresetting as ``autoreset_mode`` says)."""
         if not self._started:
             raise RuntimeError("step() called before reset(): call reset() first")
-        actions = np.asarray(actions, dtype=np.float64)
+        actions = self._actions(actions)
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             mask = self._autoreset
         else:
@@ -183,6 +186,20 @@ class KneeWalkerVectorEnv(VectorEnv):
         self._autoreset = done
         self._obs = obs
         return obs.copy(), reward, terminated, truncated, infos
+
+    def _actions(self, actions) -> np.ndarray:
+        """The actions as a float array of shape (num_envs, 4): a real dtype (float or
+        int; not complex, bool, str or object), else ``TypeError``; another shape,
+        ``ValueError``."""
+        try:
+            a = np.asarray(actions)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"invalid `actions`: {e}") from None
+        if a.dtype.kind not in "fiu":
+            raise TypeError(f"invalid `actions` of dtype {a.dtype}: expected real numbers (a float or int dtype)")
+        if a.shape != (self.num_envs, 4):
+            raise ValueError(f"invalid `actions` of shape {a.shape}: expected ({self.num_envs}, 4), one row per environment")
+        return a.astype(np.float64, copy=False)
 
     def _same_step_reset(self, obs: np.ndarray, infos: dict[str, Any], done: np.ndarray) -> dict[str, Any]:
         """SAME_STEP: the ended environments restart now; their last step goes to

@@ -14,6 +14,7 @@ use qpdw_control::{
     COMPONENT_NAMES, ControlError, ControlVector, DisturbanceSchedule, StepEnd, TransitionRules,
     WalkingEpisode,
 };
+use qpdw_experiments::limits::{self, LimitError};
 use rayon::prelude::*;
 
 /// Default upper bounds of the action space, (τ_HipAmp \[N·m\], τ_HipDur \[s\],
@@ -62,6 +63,16 @@ pub enum BindError {
         /// What is expected.
         reason: String,
     },
+    /// An argument of the wrong type (a `TypeError` in Python).
+    #[error("invalid `{field}` = {value}: expected {expected}")]
+    Type {
+        /// Argument name.
+        field: String,
+        /// The offending value, as text (its `repr`).
+        value: String,
+        /// The type expected.
+        expected: String,
+    },
     /// `step` was called before `reset` or after the episode ended.
     #[error("step() called {0}: call reset() first")]
     NeedsReset(&'static str),
@@ -76,16 +87,75 @@ pub enum BindError {
 }
 
 impl BindError {
-    /// An [`BindError::Input`] error.
+    /// An [`BindError::Input`] error (field and value [`shown`] bounded and escaped).
     pub fn input(
         field: impl Into<String>,
         value: impl ToString,
         reason: impl Into<String>,
     ) -> Self {
         BindError::Input {
-            field: field.into(),
-            value: value.to_string(),
+            field: shown(&field.into()),
+            value: shown(&value.to_string()),
             reason: reason.into(),
+        }
+    }
+
+    /// A [`BindError::Type`] error (field and value [`shown`] bounded and escaped).
+    pub fn wrong_type(
+        field: impl Into<String>,
+        value: impl ToString,
+        expected: impl Into<String>,
+    ) -> Self {
+        BindError::Type {
+            field: shown(&field.into()),
+            value: shown(&value.to_string()),
+            expected: expected.into(),
+        }
+    }
+}
+
+/// Longest text of a caller's value or key quoted in a message; a longer one keeps its
+/// first 60 and last 20 characters around a count of what was left out.
+pub const MAX_SHOWN_CHARS: usize = 200;
+
+/// `text` as quoted in a message: control characters escaped (`\u{1b}`), and at most
+/// about [`MAX_SHOWN_CHARS`] characters.
+pub fn shown(text: &str) -> String {
+    let escape = |c: char| -> String {
+        if c.is_control() {
+            c.escape_default().collect()
+        } else {
+            c.to_string()
+        }
+    };
+    let n = text.chars().count();
+    if n <= MAX_SHOWN_CHARS {
+        return text.chars().map(escape).collect();
+    }
+    let head: String = text.chars().take(60).map(escape).collect();
+    let tail: String = text.chars().skip(n - 20).map(escape).collect();
+    format!("{head}…({} characters left out)…{tail}", n - 80)
+}
+
+/// A setting out of its range in the command line's terms, in the binding's: the CLI's
+/// option names with `_` for `-` (`max-steps` → `max_steps`), the same value and range.
+impl From<LimitError> for BindError {
+    fn from(e: LimitError) -> Self {
+        match e {
+            LimitError::OutOfRange {
+                field,
+                value,
+                allowed,
+            } => {
+                let name = field.replace('-', "_");
+                let allowed = allowed.replace(field, &name);
+                BindError::Input {
+                    field: name,
+                    value: shown(&value),
+                    reason: format!("out of range: allowed {allowed}"),
+                }
+            }
+            other => BindError::input("argument", "", other.to_string()),
         }
     }
 }
@@ -207,16 +277,9 @@ impl EnvSettings {
         tau_high: [f64; 4],
         obs: ObsMode,
     ) -> Result<Self, BindError> {
+        limits::count("max_steps", rules.max_steps, 1, limits::MAX_SIM_STEPS)?;
         rules.check()?;
-        for (i, &h) in tau_high.iter().enumerate() {
-            if !(h.is_finite() && h > 0.0) {
-                return Err(BindError::input(
-                    format!("tau_high.{}", COMPONENT_NAMES[i]),
-                    h,
-                    "must be finite and > 0",
-                ));
-            }
-        }
+        limits::tau_high(&tau_high)?;
         Ok(EnvSettings {
             model: params.check(variant)?,
             rules,
@@ -315,6 +378,7 @@ impl EnvCore {
         omega: f64,
         pushes: &[usize],
     ) -> Result<StepOut, BindError> {
+        limits::initial_condition(theta, omega)?;
         let schedule = DisturbanceSchedule::on_steps(pushes.iter().copied());
         let ep = WalkingEpisode::new(model, theta, omega)?.with_disturbances(schedule.clone())?;
         let p = ep.current();
@@ -436,7 +500,10 @@ pub fn step_batch(
                 }
                 Ok(settings.action(a)?)
             }
-            Slot::Reset(theta, omega, pushes) => Err((theta, omega, pushes)),
+            Slot::Reset(theta, omega, pushes) => {
+                limits::initial_condition(theta, omega)?;
+                Err((theta, omega, pushes))
+            }
         });
     }
     pool.install(|| {

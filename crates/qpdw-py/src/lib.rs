@@ -24,6 +24,8 @@ pub mod run;
 pub mod train;
 
 #[cfg(feature = "python")]
+mod args;
+#[cfg(feature = "python")]
 mod py;
 #[cfg(feature = "python")]
 mod py_params;

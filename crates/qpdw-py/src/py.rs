@@ -3,11 +3,8 @@
 use std::time::Instant;
 
 use biped_dynamics::{ModelParams, Variant};
-use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArray,
-    PyUntypedArrayMethods,
-};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use qpdw_control::{
@@ -18,8 +15,10 @@ use crate::core::{
     BindError, EnvCore, EnvSettings, ObsMode, OutOfBounds, Slot, StepOut, TAU_HIGH, step_batch,
     variant_of,
 };
+use crate::args;
 use crate::py_params::{params_from_py, value_to_py};
 use crate::run;
+use qpdw_experiments::limits;
 
 impl From<BindError> for PyErr {
     fn from(e: BindError) -> PyErr {
@@ -31,6 +30,8 @@ impl From<BindError> for PyErr {
         };
         if runtime {
             PyRuntimeError::new_err(e.to_string())
+        } else if matches!(e, BindError::Type { .. }) {
+            PyTypeError::new_err(e.to_string())
         } else {
             PyValueError::new_err(e.to_string())
         }
@@ -41,19 +42,24 @@ impl From<BindError> for PyErr {
 fn settings_of(
     params: Option<&Bound<'_, PyAny>>,
     variant: &str,
-    max_steps: i64,
-    regularity: f64,
-    tau_high: Option<[f64; 4]>,
+    max_steps: Option<&Bound<'_, PyAny>>,
+    regularity: Option<&Bound<'_, PyAny>>,
+    tau_high: Option<&Bound<'_, PyAny>>,
     full_obs: bool,
     out_of_bounds: &str,
 ) -> Result<(ModelParams, EnvSettings), BindError> {
+    let max_steps = args::opt_count(max_steps, "max_steps", 1, limits::MAX_SIM_STEPS)?
+        .unwrap_or(WalkerEnvConfig::default().max_steps);
+    let regularity = args::opt_real(regularity, "regularity")?.unwrap_or(1.0);
+    let tau_high = match tau_high {
+        Some(t) if !t.is_none() => Some(args::four(t, "tau_high")?),
+        _ => None,
+    };
     let out_of_bounds = OutOfBounds::from_name(out_of_bounds)?;
     let base = match params {
         Some(p) if !p.is_none() => params_from_py(&ModelParams::default(), p)?,
         _ => ModelParams::default(),
     };
-    let max_steps = usize::try_from(max_steps)
-        .map_err(|_| BindError::input("max_steps", max_steps, "must be ≥ 1"))?;
     let obs = if full_obs {
         ObsMode::Full
     } else {
@@ -81,8 +87,10 @@ fn episode_model(
     base: &ModelParams,
     variant: Variant,
     params: Option<&Bound<'_, PyAny>>,
-    slope: Option<f64>,
+    slope: Option<&Bound<'_, PyAny>>,
 ) -> Result<Option<biped_dynamics::Model>, BindError> {
+    let slope = args::opt_real(slope, "slope")?;
+    slope.map(limits::slope).transpose()?;
     let params = params.filter(|p| !p.is_none());
     if params.is_none() && slope.is_none() {
         return Ok(None);
@@ -97,30 +105,9 @@ fn episode_model(
     Ok(Some(p.check(variant)?))
 }
 
-/// An action: a sequence (or 1-D array) of exactly four numbers.
+/// An action: a sequence (or 1-D array of a real dtype) of exactly four numbers.
 fn action_of(obj: &Bound<'_, PyAny>) -> Result<[f64; 4], BindError> {
-    let v: Vec<f64> = if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f64>>() {
-        a.as_array().to_vec()
-    } else if let Ok(a) = obj.cast::<PyUntypedArray>() {
-        if a.ndim() != 1 {
-            return Err(BindError::input(
-                "action",
-                format!("array of shape {:?}", a.shape()),
-                "expected shape (4,)",
-            ));
-        }
-        let f = a
-            .call_method1("astype", ("float64",))
-            .and_then(|f| f.extract::<PyReadonlyArray1<'_, f64>>())
-            .map_err(|e| BindError::input("action", "array", e.to_string()))?;
-        f.as_array().to_vec()
-    } else {
-        obj.extract()
-            .map_err(|_| BindError::input("action", obj.to_string(), "expected 4 numbers"))?
-    };
-    let n = v.len();
-    v.try_into()
-        .map_err(|_| BindError::input("action", format!("{n} numbers"), "expected shape (4,)"))
+    args::four(obj, "action")
 }
 
 /// The observation of `out` as a NumPy vector of length `dim`.
@@ -166,15 +153,15 @@ pub struct WalkerCore {
 impl WalkerCore {
     /// A new environment; `params` is a card-§10 dict over the defaults.
     #[new]
-    #[pyo3(signature = (params=None, variant="free", max_steps=20, tau_high=None, full_obs=false, regularity=1.0, out_of_bounds="clip"))]
+    #[pyo3(signature = (params=None, variant="free", max_steps=None, tau_high=None, full_obs=false, regularity=None, out_of_bounds="clip"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         params: Option<&Bound<'_, PyAny>>,
         variant: &str,
-        max_steps: i64,
-        tau_high: Option<[f64; 4]>,
+        max_steps: Option<&Bound<'_, PyAny>>,
+        tau_high: Option<&Bound<'_, PyAny>>,
         full_obs: bool,
-        regularity: f64,
+        regularity: Option<&Bound<'_, PyAny>>,
         out_of_bounds: &str,
     ) -> PyResult<Self> {
         let (base, settings) = settings_of(
@@ -199,17 +186,18 @@ impl WalkerCore {
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        theta: f64,
-        omega: f64,
+        theta: &Bound<'py, PyAny>,
+        omega: &Bound<'py, PyAny>,
         params: Option<&Bound<'py, PyAny>>,
-        slope: Option<f64>,
-        pushes: Option<Vec<usize>>,
+        slope: Option<&Bound<'py, PyAny>>,
+        pushes: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>)> {
+        let (theta, omega) = start_of(theta, omega)?;
+        let max_steps = self.settings.rules.max_steps;
+        let pushes = args::steps(pushes, "disturb_steps", max_steps, max_steps + 1)?;
         let model = episode_model(&self.base, self.settings.model.variant(), params, slope)?
             .unwrap_or_else(|| self.settings.model.clone());
-        let out = self
-            .env
-            .reset(model, theta, omega, &pushes.unwrap_or_default())?;
+        let out = self.env.reset(model, theta, omega, &pushes)?;
         Ok((
             obs_py(py, &out, self.settings.obs.dim()),
             info_py(py, &out)?,
@@ -350,30 +338,25 @@ impl VectorCore {
     /// `num_envs` environments with the settings of `WalkerCore`, stepped on a pool of
     /// `num_threads` threads (default: one per core).
     #[new]
-    #[pyo3(signature = (num_envs, params=None, variant="free", max_steps=20, tau_high=None, full_obs=false, num_threads=None, regularity=1.0, out_of_bounds="clip"))]
+    #[pyo3(signature = (num_envs, params=None, variant="free", max_steps=None, tau_high=None, full_obs=false, num_threads=None, regularity=None, out_of_bounds="clip"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        num_envs: i64,
+        py: Python<'_>,
+        num_envs: &Bound<'_, PyAny>,
         params: Option<&Bound<'_, PyAny>>,
         variant: &str,
-        max_steps: i64,
-        tau_high: Option<[f64; 4]>,
+        max_steps: Option<&Bound<'_, PyAny>>,
+        tau_high: Option<&Bound<'_, PyAny>>,
         full_obs: bool,
-        num_threads: Option<i64>,
-        regularity: f64,
+        num_threads: Option<&Bound<'_, PyAny>>,
+        regularity: Option<&Bound<'_, PyAny>>,
         out_of_bounds: &str,
     ) -> PyResult<Self> {
-        let n = usize::try_from(num_envs)
-            .ok()
-            .filter(|&n| n > 0)
-            .ok_or_else(|| BindError::input("num_envs", num_envs, "must be ≥ 1"))?;
-        let threads = match num_threads {
-            None => 0,
-            Some(t) => usize::try_from(t)
-                .ok()
-                .filter(|&t| t > 0)
-                .ok_or_else(|| BindError::input("num_threads", t, "must be ≥ 1"))?,
-        };
+        let n = args::count(num_envs, "num_envs", 1, limits::MAX_VECTOR_ENVS)?;
+        let steps = args::opt_count(max_steps, "max_steps", 1, limits::MAX_SIM_STEPS)?
+            .unwrap_or(WalkerEnvConfig::default().max_steps);
+        limits::vector_env(n, steps).map_err(BindError::from)?;
+        let threads = threads_of(py, num_threads, "num_threads")?.unwrap_or(0);
         let (base, settings) = settings_of(
             params,
             variant,
@@ -407,7 +390,7 @@ impl VectorCore {
         starts: PyReadonlyArray2<'py, f64>,
         mask: Option<PyReadonlyArray1<'py, bool>>,
         params: Option<&Bound<'py, PyAny>>,
-        slope: Option<f64>,
+        slope: Option<&Bound<'py, PyAny>>,
         pushes: Option<Vec<Vec<usize>>>,
     ) -> PyResult<BatchTuple<'py>> {
         let n = self.envs.len();
@@ -425,6 +408,9 @@ impl VectorCore {
             }
             None => vec![true; n],
         };
+        for (&(theta, omega), _) in starts.iter().zip(&mask).filter(|(_, m)| **m) {
+            limits::initial_condition(theta, omega).map_err(BindError::from)?;
+        }
         let model = episode_model(&self.base, self.settings.model.variant(), params, slope)?
             .unwrap_or_else(|| self.settings.model.clone());
         let mut outs = Vec::new();
@@ -526,21 +512,67 @@ fn default_params(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
 /// arrays n, t, theta, omega, x_hip, stumble), the summary values, and with
 /// `trajectory` = an interval \[s\] also the sampled trajectory as arrays.
 #[pyfunction]
-#[pyo3(signature = (theta, omega, *, tau=None, variant="free", slope=None, max_steps=50, disturb_steps=None, params=None, trajectory=None))]
+#[pyo3(signature = (theta, omega, *, tau=None, variant="free", slope=None, max_steps=None, disturb_steps=None, params=None, trajectory=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
-    theta: f64,
-    omega: f64,
+    theta: &Bound<'py, PyAny>,
+    omega: &Bound<'py, PyAny>,
     tau: Option<&Bound<'py, PyAny>>,
     variant: &str,
-    slope: Option<f64>,
-    max_steps: i64,
-    disturb_steps: Option<Vec<usize>>,
+    slope: Option<&Bound<'py, PyAny>>,
+    max_steps: Option<&Bound<'py, PyAny>>,
+    disturb_steps: Option<&Bound<'py, PyAny>>,
     params: Option<&Bound<'py, PyAny>>,
-    trajectory: Option<f64>,
+    trajectory: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let args = run::SimulateArgs {
+    let args = simulate_args(
+        theta,
+        omega,
+        tau,
+        variant,
+        slope,
+        max_steps,
+        disturb_steps,
+        params,
+        trajectory,
+    )?;
+    let out = py.detach(|| run::simulate(&args))?;
+    simulate_py(py, &out)
+}
+
+/// The arguments of [`simulate`], every one checked against the bounds of
+/// `qpdw simulate` (`limits::simulate`, `limits::tau`, `limits::slope`) and the
+/// trajectory budget before anything runs.
+#[allow(clippy::too_many_arguments)]
+fn simulate_args(
+    theta: &Bound<'_, PyAny>,
+    omega: &Bound<'_, PyAny>,
+    tau: Option<&Bound<'_, PyAny>>,
+    variant: &str,
+    slope: Option<&Bound<'_, PyAny>>,
+    max_steps: Option<&Bound<'_, PyAny>>,
+    disturb_steps: Option<&Bound<'_, PyAny>>,
+    params: Option<&Bound<'_, PyAny>>,
+    trajectory: Option<&Bound<'_, PyAny>>,
+) -> Result<run::SimulateArgs, BindError> {
+    let (theta, omega) = start_of(theta, omega)?;
+    // `qpdw simulate --max-steps` defaults to 50 as well.
+    let max_steps =
+        args::opt_count(max_steps, "max_steps", 1, limits::MAX_SIM_STEPS)?.unwrap_or(50);
+    let disturb_steps = args::pushes(disturb_steps, max_steps)?;
+    limits::simulate(Some((theta, omega)), max_steps, &disturb_steps)?;
+    let tau = match tau {
+        Some(t) if !t.is_none() => limits::tau(&args::four(t, "tau")?)?,
+        _ => ControlVector::ZERO.to_array(),
+    };
+    let slope = args::opt_real(slope, "slope")?;
+    slope.map(limits::slope).transpose()?;
+    let interval = args::opt_real(trajectory, "trajectory")?;
+    if let Some(dt) = interval {
+        limits::trajectory_interval(dt, max_steps)?;
+    }
+    Ok(run::SimulateArgs {
         params: match params {
             Some(p) if !p.is_none() => params_from_py(&ModelParams::default(), p)?,
             _ => ModelParams::default(),
@@ -549,24 +581,40 @@ fn simulate<'py>(
         theta,
         omega,
         slope,
-        tau: match tau {
-            Some(t) if !t.is_none() => action_of(t).map_err(|e| match e {
-                BindError::Input { value, reason, .. } => BindError::Input {
-                    field: "tau".into(),
-                    value,
-                    reason,
-                },
-                other => other,
-            })?,
-            _ => ControlVector::ZERO.to_array(),
-        },
-        max_steps: usize::try_from(max_steps)
-            .map_err(|_| BindError::input("max_steps", max_steps, "must be ≥ 0"))?,
-        disturb_steps: disturb_steps.unwrap_or_default(),
-        interval: trajectory,
+        tau,
+        max_steps,
+        disturb_steps,
+        interval,
+    })
+}
+
+/// An initial condition (θ, ω): two real numbers within `limits::initial_condition`.
+fn start_of(theta: &Bound<'_, PyAny>, omega: &Bound<'_, PyAny>) -> Result<(f64, f64), BindError> {
+    let (theta, omega) = (args::real(theta, "theta")?, args::real(omega, "omega")?);
+    limits::initial_condition(theta, omega)?;
+    Ok((theta, omega))
+}
+
+/// A thread count (`None`: one per core): ≥ 1, and cut to the cores available with a
+/// `UserWarning`, as `--threads` is (`limits::threads`).
+fn threads_of(
+    py: Python<'_>,
+    threads: Option<&Bound<'_, PyAny>>,
+    field: &'static str,
+) -> PyResult<Option<usize>> {
+    let Some(requested) = args::opt_count(threads, field, 1, usize::MAX)? else {
+        return Ok(None);
     };
-    let out = py.detach(|| run::simulate(&args))?;
-    simulate_py(py, &out)
+    let t = limits::threads(requested, limits::available_cores()).map_err(BindError::from)?;
+    if t.warning.is_some() {
+        let msg = format!(
+            "{field}={requested} is more than the {} cores available: using {}",
+            t.count, t.count
+        );
+        let msg = std::ffi::CString::new(msg).expect("no NUL in the message");
+        PyErr::warn(py, &py.get_type::<PyUserWarning>(), &msg, 1)?;
+    }
+    Ok(Some(t.count))
 }
 
 fn simulate_py<'py>(py: Python<'py>, out: &run::SimulateOut) -> PyResult<Bound<'py, PyDict>> {
@@ -662,6 +710,8 @@ fn rust_step_timing(
     episodes: usize,
     max_steps: usize,
 ) -> PyResult<(f64, usize)> {
+    limits::count("episodes", episodes, 1, limits::MAX_EPISODES).map_err(BindError::from)?;
+    limits::count("max-steps", max_steps, 1, limits::MAX_SIM_STEPS).map_err(BindError::from)?;
     let model = ModelParams::default()
         .check(Variant::KneeFree)
         .map_err(BindError::from)?;
@@ -688,20 +738,22 @@ fn rust_step_timing(
 /// The `qpdw train --json` object as JSON text: `preset`'s learner, with the options
 /// of `options_json` (a JSON object) laid over its spec, trained on every seed of
 /// `seeds` for `episodes` episodes on a pool of `threads` threads (default: one per
-/// core; the numbers do not depend on it), with the GIL released.
+/// core; the numbers do not depend on it), with the GIL released. The arguments are
+/// checked as [`check_run`] does.
 #[pyfunction]
 #[pyo3(signature = (preset, seeds, episodes, accuracy="default", threads=None, params=None, options_json="{}"))]
 #[allow(clippy::too_many_arguments)]
 fn train_json(
     py: Python<'_>,
     preset: &str,
-    seeds: Vec<u64>,
-    episodes: usize,
+    seeds: &Bound<'_, PyAny>,
+    episodes: &Bound<'_, PyAny>,
     accuracy: &str,
-    threads: Option<usize>,
+    threads: Option<&Bound<'_, PyAny>>,
     params: Option<&Bound<'_, PyAny>>,
     options_json: &str,
 ) -> PyResult<String> {
+    let (seeds, episodes, threads) = check_run(py, seeds, episodes, threads, 1)?;
     let options = options_of(options_json)?;
     let args = crate::train::TrainArgs {
         params: match params {
@@ -714,14 +766,43 @@ fn train_json(
         accuracy: accuracy.to_string(),
         options,
     };
-    if threads == Some(0) {
-        return Err(BindError::input("threads", 0, "must be ≥ 1").into());
-    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| PyRuntimeError::new_err(format!("cannot build the thread pool: {e}")))?;
     Ok(py.detach(|| pool.install(|| crate::train::train_json(&args)))?)
+}
+
+/// A learning run's size, checked as `qpdw train` checks it before any work: `seeds`
+/// a sequence of 1 … `MAX_SEEDS` ints in [0, 2⁶⁴) (a longer one is refused before it
+/// is read to the end), `episodes` 1 … `MAX_EPISODES`, seeds × episodes × `presets` ≤
+/// `MAX_TOTAL_EPISODES`, `threads` ≥ 1 and cut to the cores available (with a
+/// `UserWarning`). Returns (seeds, episodes, threads).
+#[pyfunction]
+#[pyo3(signature = (seeds, episodes, threads=None, presets=1))]
+fn check_run(
+    py: Python<'_>,
+    seeds: &Bound<'_, PyAny>,
+    episodes: &Bound<'_, PyAny>,
+    threads: Option<&Bound<'_, PyAny>>,
+    presets: usize,
+) -> PyResult<(Vec<u64>, usize, Option<usize>)> {
+    if seeds.is_instance_of::<pyo3::types::PyInt>() {
+        return Err(BindError::wrong_type(
+            "seeds",
+            args::repr(seeds),
+            "a sequence of seeds, e.g. range(16)",
+        )
+        .into());
+    }
+    let seeds = args::items(seeds, "seeds", "seeds", limits::MAX_SEEDS)?
+        .iter()
+        .map(|s| args::seed(s, "seeds"))
+        .collect::<Result<Vec<u64>, _>>()?;
+    let episodes = args::count(episodes, "episodes", 1, limits::MAX_EPISODES)?;
+    limits::train(seeds.len(), episodes, 0, presets).map_err(BindError::from)?;
+    let threads = threads_of(py, threads, "threads")?;
+    Ok((seeds, episodes, threads))
 }
 
 /// `preset`'s learner spec with the options of `options_json` laid over it, as JSON
@@ -755,6 +836,39 @@ fn preset_names() -> Vec<&'static str> {
         .collect()
 }
 
+/// An initial condition (θ, ω) as `qpdw simulate --theta --omega` accepts it
+/// (`limits::initial_condition`); returns it as floats.
+#[pyfunction]
+fn check_start(theta: &Bound<'_, PyAny>, omega: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
+    Ok(start_of(theta, omega)?)
+}
+
+/// The pushed steps given as `disturb_steps` for episodes of at most `max_steps` steps
+/// (`limits::pushes_within`); returns them as a list of ints.
+#[pyfunction]
+#[pyo3(signature = (steps, max_steps))]
+fn check_disturb_steps(steps: Option<&Bound<'_, PyAny>>, max_steps: usize) -> PyResult<Vec<usize>> {
+    Ok(args::pushes(steps, max_steps)?)
+}
+
+/// The half-widths `init_noise` = (dθ, dω) of the initial-state noise
+/// (`limits::init_noise`); returns them as floats.
+#[pyfunction]
+fn check_init_noise(init_noise: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
+    let v = args::items(init_noise, "init_noise", "numbers", 2)?;
+    let [a, b] = v.as_slice() else {
+        return Err(BindError::input(
+            "init_noise",
+            args::repr(init_noise),
+            "expected two numbers (dθ [rad], dω [rad/s])",
+        )
+        .into());
+    };
+    let (a, b) = (args::real(a, "init_noise.theta")?, args::real(b, "init_noise.omega")?);
+    limits::init_noise(a, b).map_err(BindError::from)?;
+    Ok((a, b))
+}
+
 /// The extension module.
 #[pymodule]
 fn _qpdw(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -765,6 +879,21 @@ fn _qpdw(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OMEGA0", c.omega0)?;
     m.add("MAX_STEPS", c.max_steps)?;
     m.add("FULL_OBS_DIM", crate::core::FULL_OBS_DIM)?;
+    m.add("MAX_SIM_STEPS", limits::MAX_SIM_STEPS)?;
+    m.add("MAX_PUSHES", limits::MAX_PUSHES)?;
+    m.add("MAX_ABS_OMEGA", limits::MAX_ABS_OMEGA)?;
+    m.add("MAX_TORQUE", limits::MAX_TORQUE)?;
+    m.add("MAX_PULSE_DURATION", limits::MAX_PULSE_DURATION)?;
+    m.add("MAX_VECTOR_ENVS", limits::MAX_VECTOR_ENVS)?;
+    m.add("MAX_VECTOR_ENV_STEPS", limits::MAX_VECTOR_ENV_STEPS)?;
+    m.add("MAX_TRAJECTORY_SAMPLES", limits::MAX_TRAJECTORY_SAMPLES)?;
+    m.add("MAX_SEEDS", limits::MAX_SEEDS)?;
+    m.add("MAX_EPISODES", limits::MAX_EPISODES)?;
+    m.add("MAX_TOTAL_EPISODES", limits::MAX_TOTAL_EPISODES)?;
+    m.add_function(wrap_pyfunction!(check_run, m)?)?;
+    m.add_function(wrap_pyfunction!(check_start, m)?)?;
+    m.add_function(wrap_pyfunction!(check_disturb_steps, m)?)?;
+    m.add_function(wrap_pyfunction!(check_init_noise, m)?)?;
     m.add_class::<WalkerCore>()?;
     m.add_class::<VectorCore>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;

@@ -12,6 +12,7 @@
 use biped_dynamics::{Accuracy, ModelParams};
 use qpdw_experiments::ExperimentError;
 use qpdw_experiments::commands;
+use qpdw_experiments::limits;
 use qpdw_experiments::learning::{LearnerSpec, Preset};
 use serde_json::{Map, Value};
 
@@ -131,8 +132,27 @@ fn set_option(spec: &mut Value, key: &str, value: Value) -> Result<(), BindError
     merge(slot, value, key)
 }
 
-/// The learner options' own range checks, before any training, naming the option.
+/// The learner options' own range checks, before any training, naming the option; and
+/// the bounds on the work an option can ask for (`limits::MAX_POLISH_ITERATIONS`,
+/// `limits::MAX_POLICY_REDRAWS`).
 fn check_spec(spec: &LearnerSpec) -> Result<(), BindError> {
+    limits::count(
+        "evaluation.polish_iterations",
+        spec.evaluation.polish_iterations,
+        0,
+        limits::MAX_POLISH_ITERATIONS,
+    )?;
+    let redraws = spec.learner.policy.max_redraws;
+    if u64::from(redraws) > limits::MAX_POLICY_REDRAWS {
+        return Err(BindError::input(
+            "learner.policy.max_redraws",
+            redraws,
+            format!(
+                "out of range: allowed 0 ≤ learner.policy.max_redraws ≤ {}",
+                limits::MAX_POLICY_REDRAWS
+            ),
+        ));
+    }
     if let Err(e) = spec.learner.clone().check() {
         return Err(BindError::input(
             format!("learner.{}", e.field()),
@@ -274,6 +294,14 @@ mod tests {
             (json!({"selection.every": 0}), "selection.every"),
             (json!({"selection.every": 2.5}), "selection.every"),
             (json!({"learner..alpha": 1.0}), "learner..alpha"),
+            (
+                json!({"evaluation.polish_iterations": 1_000_000_000_000u64}),
+                "evaluation.polish_iterations",
+            ),
+            (
+                json!({"learner.policy.max_redraws": 4_000_000_000u64}),
+                "learner.policy.max_redraws",
+            ),
         ] {
             let e = spec_with_options(Preset::Stable, &options(opts.clone())).unwrap_err();
             assert!(e.to_string().contains(&format!("`{name}`")), "{opts}: {e}");
