@@ -154,7 +154,7 @@ class KneeWalkerEnv(gym.Env):
         self.theta0, self.omega0 = _qpdw.check_start(theta, omega)
         self.init_noise = check_noise(init_noise)
         self.push_probability = check_push_probability(push_probability)
-        self.max_steps = int(max_steps)
+        self.max_steps = self._core.max_steps
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Starts an episode at (θ, ω) (the constructor's, or ``options``), plus the noise,

@@ -82,7 +82,7 @@ class KneeWalkerVectorEnv(VectorEnv):
         self.theta0, self.omega0 = _qpdw.check_start(theta, omega)
         self.init_noise = check_noise(init_noise)
         self.push_probability = check_push_probability(push_probability)
-        self.max_steps = int(max_steps)
+        self.max_steps = self._core.max_steps
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._autoreset = np.zeros(self.num_envs, dtype=np.bool_)
         self._started = False

@@ -104,14 +104,65 @@ def test_bad_options_raise_value_error_naming_the_field(options, match):
         ({"episodes": 0}, "episodes"),
         ({"seeds": []}, "seeds"),
         ({"seeds": [-1]}, "seeds"),
-        ({"seeds": 4}, "seeds"),
+        ({"seeds": [2**64]}, "`seeds` = 18446744073709551616"),
+        ({"seeds": range(10**12)}, "`seeds`.*at most 1024 seeds"),
+        ({"seeds": range(1025)}, "`seeds`.*at most 1024 seeds"),
+        ({"episodes": 100_001}, "`episodes` = 100001.*1 ≤ episodes ≤ 100000"),
+        ({"episodes": 2**64}, "`episodes` = 18446744073709551616"),
+        ({"seeds": range(1024), "episodes": 100_000}, "seeds × episodes × presets ≤ 1000000"),
         ({"threads": 0}, "threads"),
+        ({"threads": -3}, "threads"),
         ({"params": {"thigh": {"mass": -1.0}}}, "thigh.mass"),
+        ({"evaluation": {"polish_iterations": 10**12}}, "`evaluation.polish_iterations`.*≤ 10000"),
+        ({"learner": {"policy": {"max_redraws": 10**9}}}, "`learner.policy.max_redraws`.*≤ 100000"),
     ],
 )
 def test_bad_arguments_raise_value_error(kwargs, match):
     with pytest.raises(ValueError, match=match):
         qpdw.train(**{"seeds": [0], "episodes": 2, **kwargs})
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"seeds": 4}, "seeds"),
+        ({"seeds": "0123"}, "seeds"),
+        ({"seeds": [0.5]}, "seeds"),
+        ({"seeds": [True]}, "seeds"),
+        ({"episodes": 2.0}, "episodes"),
+        ({"episodes": "2"}, "episodes"),
+        ({"threads": 1.0}, "threads"),
+        ({"preset": 3}, "preset"),
+        ({"params": [1.0]}, "params"),
+    ],
+)
+def test_arguments_of_the_wrong_type_raise_type_error(kwargs, match):
+    with pytest.raises(TypeError, match=match):
+        qpdw.train(**{"seeds": [0], "episodes": 2, **kwargs})
+
+
+@pytest.mark.parametrize(
+    ("args", "kwargs", "error", "match"),
+    [
+        (("stable",), {}, TypeError, "`presets`"),
+        ((["stable"] * 65,), {}, ValueError, "`presets`.*64"),
+        (([],), {}, ValueError, "`presets`"),
+        ((["stable", "paper"],), {"seeds": range(1000), "episodes": 1000}, ValueError, "presets ≤ 1000000.*1000 × 1000 × 2"),
+        ((["stable"],), {"seeds": range(10**12)}, ValueError, "seeds"),
+        ((["stable"],), {"episodes": 0}, ValueError, "episodes"),
+        ((["stable"],), {"threads": 0}, ValueError, "threads"),
+        ((["stable"],), {"evaluation.polish_iterations": 10**6}, ValueError, "polish_iterations"),
+    ],
+)
+def test_sweep_refuses_before_training(args, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        qpdw.sweep(*args, **kwargs)
+
+
+def test_learner_spec_refuses_unbounded_work():
+    with pytest.raises(ValueError, match="evaluation.polish_iterations"):
+        qpdw.learner_spec("stable", **{"evaluation.polish_iterations": 10**12})
+    assert qpdw.learner_spec("stable", **{"evaluation.polish_iterations": 10})["evaluation"]["polish_iterations"] == 10
 
 
 PRESETS, SEEDS = ["stable", "paper"], [0, 1]

@@ -231,6 +231,10 @@ pub fn four(obj: &Bound<'_, PyAny>, field: &str) -> Result<[f64; 4], BindError> 
     };
     let n = v.len();
     v.try_into().map_err(|_| {
-        BindError::input(field, format!("{n} numbers"), "expected 4 numbers, shape (4,)")
+        BindError::input(
+            field,
+            format!("{n} numbers"),
+            "expected 4 numbers, shape (4,)",
+        )
     })
 }

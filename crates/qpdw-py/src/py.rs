@@ -11,11 +11,11 @@ use qpdw_control::{
     COMPONENT_NAMES, ControlError, ControlVector, TransitionRules, WalkerEnvConfig, WalkingEpisode,
 };
 
+use crate::args;
 use crate::core::{
     BindError, EnvCore, EnvSettings, ObsMode, OutOfBounds, Slot, StepOut, TAU_HIGH, step_batch,
     variant_of,
 };
-use crate::args;
 use crate::py_params::{params_from_py, value_to_py};
 use crate::run;
 use qpdw_experiments::limits;
@@ -233,6 +233,12 @@ impl WalkerCore {
     #[getter]
     fn tau_high(&self) -> [f64; 4] {
         self.settings.tau_high
+    }
+
+    /// The step cap: episodes are truncated at heel strike `max_steps`.
+    #[getter]
+    fn max_steps(&self) -> usize {
+        self.settings.rules.max_steps
     }
 
     /// The named points (x, y) of the walker in the state of the last observation, in
@@ -495,6 +501,12 @@ impl VectorCore {
     fn tau_high(&self) -> [f64; 4] {
         self.settings.tau_high
     }
+
+    /// The step cap: episodes are truncated at heel strike `max_steps`.
+    #[getter]
+    fn max_steps(&self) -> usize {
+        self.settings.rules.max_steps
+    }
 }
 
 fn params_py<'py>(py: Python<'py>, p: &ModelParams) -> PyResult<Bound<'py, PyAny>> {
@@ -511,8 +523,18 @@ fn default_params(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
 /// The `qpdw simulate` run: returns a dict with `outcome`, `steps` (a dict of NumPy
 /// arrays n, t, theta, omega, x_hip, stumble), the summary values, and with
 /// `trajectory` = an interval \[s\] also the sampled trajectory as arrays.
+///
+/// Every argument is checked first against the bounds of `qpdw simulate` (finite θ with
+/// |θ| < π, |ω| ≤ `MAX_ABS_OMEGA`, τ within `MAX_TORQUE` / `MAX_PULSE_DURATION`, 1 ≤
+/// `max_steps` ≤ `MAX_SIM_STEPS` (`None`: 50, as the command line), at most
+/// `MAX_PUSHES` pushed steps, each ≤ `max_steps`) and, with `trajectory`, at most
+/// `MAX_TRAJECTORY_SAMPLES` samples over the longest walk of `max_steps` steps: a value
+/// out of range raises `ValueError`, one of the wrong type `TypeError`, naming it.
 #[pyfunction]
 #[pyo3(signature = (theta, omega, *, tau=None, variant="free", slope=None, max_steps=None, disturb_steps=None, params=None, trajectory=None))]
+#[pyo3(
+    text_signature = "(theta, omega, *, tau=None, variant='free', slope=None, max_steps=50, disturb_steps=None, params=None, trajectory=None)"
+)]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -864,7 +886,10 @@ fn check_init_noise(init_noise: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
         )
         .into());
     };
-    let (a, b) = (args::real(a, "init_noise.theta")?, args::real(b, "init_noise.omega")?);
+    let (a, b) = (
+        args::real(a, "init_noise.theta")?,
+        args::real(b, "init_noise.omega")?,
+    );
     limits::init_noise(a, b).map_err(BindError::from)?;
     Ok((a, b))
 }

@@ -5,7 +5,7 @@
 
 use biped_dynamics::ModelParams;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt};
+use pyo3::types::{PyBool, PyDict, PyFloat};
 use serde_json::{Map, Value};
 
 use crate::core::BindError;
@@ -20,7 +20,7 @@ pub fn params_from_py(
         .map_err(|e| BindError::input("params", "defaults", e.to_string()))?;
     let dict = obj
         .cast::<PyDict>()
-        .map_err(|_| BindError::input("params", type_name(obj), "must be a dict"))?;
+        .map_err(|_| BindError::wrong_type("params", type_name(obj), "a dict"))?;
     if let Value::Object(map) = &mut value {
         overlay(map, dict, "")?;
     }
@@ -42,7 +42,7 @@ fn overlay(
     for (k, v) in dict.iter() {
         let key: String = k
             .extract()
-            .map_err(|_| BindError::input("params", type_name(&k), "keys must be strings"))?;
+            .map_err(|_| BindError::wrong_type("params", type_name(&k), "str keys"))?;
         let path = if prefix.is_empty() {
             key.clone()
         } else {
@@ -57,7 +57,7 @@ fn overlay(
             Value::Object(inner) => {
                 let d = v
                     .cast::<PyDict>()
-                    .map_err(|_| BindError::input(path.clone(), type_name(&v), "must be a dict"))?;
+                    .map_err(|_| BindError::wrong_type(path.clone(), type_name(&v), "a dict"))?;
                 overlay(inner, d, &path)?;
             }
             _ => *slot = number(&path, &v)?,
@@ -68,12 +68,10 @@ fn overlay(
 
 /// A finite number (int or float, not bool) as a JSON value.
 fn number(path: &str, v: &Bound<'_, PyAny>) -> Result<Value, BindError> {
-    let is_number = !v.is_instance_of::<PyBool>()
-        && (v.is_instance_of::<PyFloat>()
-            || v.is_instance_of::<PyInt>()
-            || v.hasattr("__float__").unwrap_or(false));
-    let x: f64 = if is_number { v.extract().ok() } else { None }
-        .ok_or_else(|| BindError::input(path, type_name(v), "must be a number"))?;
+    let x = crate::args::real(v, path).map_err(|e| match e {
+        BindError::Type { .. } => BindError::wrong_type(path, type_name(v), "a number"),
+        other => other,
+    })?;
     serde_json::Number::from_f64(x)
         .map(Value::Number)
         .ok_or_else(|| BindError::input(path, x, "must be finite"))

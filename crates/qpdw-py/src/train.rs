@@ -12,8 +12,8 @@
 use biped_dynamics::{Accuracy, ModelParams};
 use qpdw_experiments::ExperimentError;
 use qpdw_experiments::commands;
-use qpdw_experiments::limits;
 use qpdw_experiments::learning::{LearnerSpec, Preset};
+use qpdw_experiments::limits;
 use serde_json::{Map, Value};
 
 use crate::core::BindError;
