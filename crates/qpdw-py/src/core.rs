@@ -712,6 +712,132 @@ mod tests {
         }
     }
 
+    #[test]
+    fn limit_errors_use_the_python_names() {
+        let e = BindError::from(limits::simulate(None, 0, &[]).unwrap_err()).to_string();
+        assert!(
+            e.contains("`max_steps` = 0") && e.contains("1 ≤ max_steps ≤ 10000"),
+            "{e}"
+        );
+        assert!(!e.contains("max-steps"), "{e}");
+        let e = BindError::from(limits::pushes_within(&[9], 5).unwrap_err()).to_string();
+        assert!(e.contains("`disturb_steps` = 9"), "{e}");
+    }
+
+    #[test]
+    fn quoted_values_are_bounded_and_escaped() {
+        assert_eq!(shown("thigh.mass"), "thigh.mass");
+        assert_eq!(shown("a\u{1b}[31m"), "a\\u{1b}[31m");
+        let long = "k".repeat(1_000_000);
+        let e = BindError::input(long.clone(), long, "unknown").to_string();
+        assert!(e.len() < 2 * MAX_SHOWN_CHARS + 200, "{}", e.len());
+        assert!(e.contains("999920 characters left out"), "{e}");
+    }
+
+    #[test]
+    fn vector_envs_are_bounded_in_size_and_held_steps() {
+        assert!(limits::vector_env(1, 1).is_ok());
+        assert!(limits::vector_env(limits::MAX_VECTOR_ENVS, 200).is_ok());
+        for (n, steps) in [
+            (0, 20),
+            (limits::MAX_VECTOR_ENVS + 1, 1),
+            (1, limits::MAX_SIM_STEPS + 1),
+            (limits::MAX_VECTOR_ENVS, 201),
+            (usize::MAX, usize::MAX),
+        ] {
+            let e = limits::vector_env(n, steps).unwrap_err().to_string();
+            assert!(e.contains("num_envs") || e.contains("max_steps"), "{e}");
+        }
+        let e = limits::vector_env(10_000, 201).unwrap_err().to_string();
+        assert!(e.contains("num_envs ≤ 9950"), "{e}");
+    }
+
+    #[test]
+    fn trajectories_are_bounded_in_samples() {
+        let stall = biped_dynamics::SimOptions::default().stall_time;
+        for max_steps in [1, 50, limits::MAX_SIM_STEPS] {
+            let least = max_steps as f64 * stall / limits::MAX_TRAJECTORY_SAMPLES as f64;
+            assert!(limits::trajectory_interval(least, max_steps).is_ok());
+            assert!(limits::trajectory_interval(least * 0.999, max_steps).is_err());
+        }
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e-300] {
+            let e = limits::trajectory_interval(bad, 50)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("`trajectory`") && e.contains("max_steps = 50"),
+                "{e}"
+            );
+        }
+        // The walk of the trajectory test in run.rs (5 steps, every 0.05 s) is allowed.
+        assert!(limits::trajectory_interval(0.05, 5).is_ok());
+    }
+
+    #[test]
+    fn tau_high_and_noise_are_bounded() {
+        assert_eq!(limits::tau_high(&TAU_HIGH).unwrap(), TAU_HIGH);
+        assert!(limits::tau_high(&[100.0, 10.0, 100.0, 100.0]).is_ok());
+        for (v, name) in [
+            ([0.0, 1.0, 1.0, 1.0], "tau_high.hip_amplitude"),
+            ([1.0, 10.5, 1.0, 1.0], "tau_high.hip_duration"),
+            ([1.0, 1.0, 1e300, 1.0], "tau_high.knee_flex"),
+            ([1.0, 1.0, 1.0, f64::NAN], "tau_high.knee_extend"),
+        ] {
+            let e = limits::tau_high(&v).unwrap_err().to_string();
+            assert!(e.contains(name), "{e}");
+        }
+        assert!(limits::tau_high(&[1.0; 3]).is_err());
+        assert!(limits::init_noise(0.0, 0.0).is_ok());
+        assert!(limits::init_noise(3.0, 100.0).is_ok());
+        assert!(limits::init_noise(std::f64::consts::PI, 0.0).is_err());
+        assert!(limits::init_noise(0.0, 100.5).is_err());
+        assert!(limits::init_noise(-0.1, 0.0).is_err());
+        assert!(limits::init_noise(0.0, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn starts_out_of_range_are_refused_before_any_environment_moves() {
+        let s = settings(20);
+        let c = WalkerEnvConfig::default();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let mut envs = vec![EnvCore::new(); 2];
+        let reset = vec![Slot::Reset(c.theta0, c.omega0, vec![]); 2];
+        step_batch(&pool, &s, &mut envs, reset).unwrap();
+        let before = format!("{envs:?}");
+        let bad = vec![Slot::Step(TAU), Slot::Reset(c.theta0, 1e300, vec![])];
+        let e = step_batch(&pool, &s, &mut envs, bad).unwrap_err();
+        assert!(e.to_string().contains("`omega` = 1e300"), "{e}");
+        assert_eq!(before, format!("{envs:?}"));
+        let e = EnvCore::new()
+            .reset(s.model.clone(), 4.0, c.omega0, &[])
+            .unwrap_err();
+        assert!(e.to_string().contains("`theta` = 4.0"), "{e}");
+    }
+
+    #[test]
+    fn step_caps_beyond_the_simulate_cap_are_refused() {
+        let rules = |max_steps| TransitionRules {
+            max_steps,
+            ..TransitionRules::default()
+        };
+        let new = |max_steps| {
+            EnvSettings::new(
+                ModelParams::default(),
+                Variant::KneeFree,
+                rules(max_steps),
+                TAU_HIGH,
+                ObsMode::Reduced,
+            )
+        };
+        assert!(new(limits::MAX_SIM_STEPS).is_ok());
+        let e = new(limits::MAX_SIM_STEPS + 1).unwrap_err().to_string();
+        assert!(e.contains("`max_steps` = 10001"), "{e}");
+        assert!(new(0).is_err());
+    }
+
     proptest::proptest! {
         /// Strict: an action is accepted exactly when it lies in the action space.
         #[test]
