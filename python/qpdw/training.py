@@ -34,7 +34,7 @@ def _options_json(options: dict[str, Any]) -> str:
         try:
             json.dumps(value, allow_nan=False, default=_json_value)
         except (TypeError, ValueError) as e:
-            raise ValueError(f"invalid learner option `{key}` = {value!r}: {e}") from None
+            raise ValueError(f"invalid learner option `{key:.200}` = {value!r:.200}: {e}") from None
     return json.dumps(options, allow_nan=False, default=_json_value)
 
 

@@ -359,3 +359,21 @@ def test_stepping_before_reset_raises():
         qpdw.KneeWalkerEnv().step(WALK)
     with pytest.raises(RuntimeError, match="reset"):
         qpdw.KneeWalkerVectorEnv(2).step(np.array([WALK, WALK]))
+
+
+def test_messages_are_bounded_and_escaped():
+    key = "k" * 10**6
+    for call in (
+        lambda: qpdw.KneeWalkerEnv(params={key: 1.0}),
+        lambda: qpdw.KneeWalkerEnv(params={"thigh": {key: 1.0}}),
+        lambda: qpdw.KneeWalkerEnv().reset(options={key: 1}),
+        lambda: qpdw.train(seeds=[0], episodes=1, **{key: 1}),
+        lambda: qpdw.learner_spec("stable", learner={"alpha_p": [0.5] * 10**5}),
+        lambda: qpdw.simulate(0.5, 1.0, disturb_steps=[0] * 10**6),
+    ):
+        with pytest.raises(ValueError) as info:
+            call()
+        assert len(str(info.value)) < 1000, str(info.value)[:300]
+    with pytest.raises(ValueError) as info:
+        qpdw.KneeWalkerEnv(params={"hip\x1b[31m": 1.0})
+    assert "\x1b" not in str(info.value) and "hip" in str(info.value)
