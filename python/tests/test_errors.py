@@ -377,3 +377,9 @@ def test_messages_are_bounded_and_escaped():
     with pytest.raises(ValueError) as info:
         qpdw.KneeWalkerEnv(params={"hip\x1b[31m": 1.0})
     assert "\x1b" not in str(info.value) and "hip" in str(info.value)
+
+
+def test_huge_numbers_are_shown_short():
+    with pytest.raises(ValueError) as info:
+        qpdw.simulate(0.5, 1.0, params={"hip_mass": 1e300})
+    assert "hip_mass" in str(info.value) and "1e300" in str(info.value) and len(str(info.value)) < 200

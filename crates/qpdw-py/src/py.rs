@@ -28,12 +28,13 @@ impl From<BindError> for PyErr {
             BindError::Train { input, .. } => !input,
             _ => false,
         };
+        let text = crate::core::short_numbers(&e.to_string());
         if runtime {
-            PyRuntimeError::new_err(e.to_string())
+            PyRuntimeError::new_err(text)
         } else if matches!(e, BindError::Type { .. }) {
-            PyTypeError::new_err(e.to_string())
+            PyTypeError::new_err(text)
         } else {
-            PyValueError::new_err(e.to_string())
+            PyValueError::new_err(text)
         }
     }
 }
