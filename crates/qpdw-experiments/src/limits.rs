@@ -368,7 +368,7 @@ pub const MAX_VECTOR_ENV_STEPS: usize = 2_000_000;
 /// Most trajectory samples of one `qpdw.simulate` run, counted for the longest walk its
 /// step cap allows (every step ends by the simulator's stall time, 3 s): 200 bytes
 /// each in Rust and again in the NumPy arrays returned, so at most ~200 MB (the same
-/// budget as an animation's frames).
+/// budget as an animation's frames, [`MAX_ANIMATION_FRAMES`]).
 pub const MAX_TRAJECTORY_SAMPLES: usize = 500_000;
 /// Most Nelder–Mead iterations of a learner option `evaluation.polish_iterations`
 /// (each one walks the closed loop; the presets use 0).
@@ -398,9 +398,9 @@ pub fn vector_env(num_envs: usize, max_steps: usize) -> Result<(), LimitError> {
 
 /// The trajectory sampling interval `interval` \[s\] of a walk of at most `max_steps`
 /// steps: finite, > 0, and at most [`MAX_TRAJECTORY_SAMPLES`] samples over the longest
-/// walk that cap allows (`max_steps` × the simulator's stall time).
+/// walk that cap allows (`max_steps` × [`MAX_STEP_DURATION`]).
 pub fn trajectory_interval(interval: f64, max_steps: usize) -> Result<(), LimitError> {
-    let longest = max_steps.max(1) as f64 * biped_dynamics::SimOptions::default().stall_time;
+    let longest = max_steps.max(1) as f64 * MAX_STEP_DURATION;
     let min = longest / MAX_TRAJECTORY_SAMPLES as f64;
     if !(interval.is_finite() && interval >= min) {
         return Err(out_of_range(

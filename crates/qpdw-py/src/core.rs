@@ -137,30 +137,6 @@ pub fn shown(text: &str) -> String {
     format!("{head}…({} characters left out)…{tail}", n - 80)
 }
 
-/// `text` with every decimal number of more than 21 digits in its shortest form (a
-/// `parameter \`hip_mass\` = 1e300` of the parameter checks, not 301 digits; 21 digits
-/// keep every `u64` as it is).
-pub fn short_numbers(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    let mut rest = text;
-    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
-        out.push_str(&rest[..start]);
-        let tail = &rest[start..];
-        let end = tail
-            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
-            .unwrap_or(tail.len());
-        let number = tail[..end].trim_end_matches('.');
-        let digits = number.chars().filter(char::is_ascii_digit).count();
-        match number.parse::<f64>() {
-            Ok(x) if digits > 21 => out.push_str(&format!("{x:?}")),
-            _ => out.push_str(number),
-        }
-        rest = &tail[number.len()..];
-    }
-    out.push_str(rest);
-    out
-}
-
 /// A setting out of its range in the command line's terms, in the binding's: the CLI's
 /// option names with `_` for `-` (`max-steps` → `max_steps`), the same value and range.
 impl From<LimitError> for BindError {
@@ -746,26 +722,6 @@ mod tests {
         assert!(!e.contains("max-steps"), "{e}");
         let e = BindError::from(limits::pushes_within(&[9], 5).unwrap_err()).to_string();
         assert!(e.contains("`disturb_steps` = 9"), "{e}");
-    }
-
-    #[test]
-    fn long_numbers_are_shortened() {
-        let e = ModelParams {
-            hip_mass: 1e300,
-            ..ModelParams::default()
-        }
-        .check(Variant::KneeFree)
-        .unwrap_err()
-        .to_string();
-        assert!(e.len() > 300, "the parameter check prints every digit: {e}");
-        let short = short_numbers(&e);
-        assert!(short.contains("1e300") && short.len() < 200, "{short}");
-        let u = u64::MAX.to_string();
-        assert_eq!(
-            short_numbers(&format!("seed {u}, 1.5, v0.3.")),
-            format!("seed {u}, 1.5, v0.3.")
-        );
-        assert_eq!(short_numbers("no digits"), "no digits");
     }
 
     #[test]

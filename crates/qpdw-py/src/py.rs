@@ -28,7 +28,9 @@ impl From<BindError> for PyErr {
             BindError::Train { input, .. } => !input,
             _ => false,
         };
-        let text = crate::core::short_numbers(&e.to_string());
+        // One bounded line, as the command line prints its errors (`1e300`, not 301
+        // digits; control characters escaped).
+        let text = qpdw_experiments::message::for_terminal(&e.to_string());
         if runtime {
             PyRuntimeError::new_err(text)
         } else if matches!(e, BindError::Type { .. }) {
