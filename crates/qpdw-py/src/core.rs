@@ -14,6 +14,7 @@ use qpdw_control::{
     COMPONENT_NAMES, ControlError, ControlVector, DisturbanceSchedule, StepEnd, TransitionRules,
     WalkingEpisode,
 };
+use qpdw_experiments::limits::{self, LimitError};
 use rayon::prelude::*;
 
 /// Default upper bounds of the action space, (τ_HipAmp \[N·m\], τ_HipDur \[s\],
@@ -62,6 +63,16 @@ pub enum BindError {
         /// What is expected.
         reason: String,
     },
+    /// An argument of the wrong type (a `TypeError` in Python).
+    #[error("invalid `{field}` = {value}: expected {expected}")]
+    Type {
+        /// Argument name.
+        field: String,
+        /// The offending value, as text (its `repr`).
+        value: String,
+        /// The type expected.
+        expected: String,
+    },
     /// `step` was called before `reset` or after the episode ended.
     #[error("step() called {0}: call reset() first")]
     NeedsReset(&'static str),
@@ -76,16 +87,75 @@ pub enum BindError {
 }
 
 impl BindError {
-    /// An [`BindError::Input`] error.
+    /// An [`BindError::Input`] error (field and value [`shown`] bounded and escaped).
     pub fn input(
         field: impl Into<String>,
         value: impl ToString,
         reason: impl Into<String>,
     ) -> Self {
         BindError::Input {
-            field: field.into(),
-            value: value.to_string(),
+            field: shown(&field.into()),
+            value: shown(&value.to_string()),
             reason: reason.into(),
+        }
+    }
+
+    /// A [`BindError::Type`] error (field and value [`shown`] bounded and escaped).
+    pub fn wrong_type(
+        field: impl Into<String>,
+        value: impl ToString,
+        expected: impl Into<String>,
+    ) -> Self {
+        BindError::Type {
+            field: shown(&field.into()),
+            value: shown(&value.to_string()),
+            expected: expected.into(),
+        }
+    }
+}
+
+/// Longest text of a caller's value or key quoted in a message; a longer one keeps its
+/// first 60 and last 20 characters around a count of what was left out.
+pub const MAX_SHOWN_CHARS: usize = 200;
+
+/// `text` as quoted in a message: control characters escaped (`\u{1b}`), and at most
+/// about [`MAX_SHOWN_CHARS`] characters.
+pub fn shown(text: &str) -> String {
+    let escape = |c: char| -> String {
+        if c.is_control() {
+            c.escape_default().collect()
+        } else {
+            c.to_string()
+        }
+    };
+    let n = text.chars().count();
+    if n <= MAX_SHOWN_CHARS {
+        return text.chars().map(escape).collect();
+    }
+    let head: String = text.chars().take(60).map(escape).collect();
+    let tail: String = text.chars().skip(n - 20).map(escape).collect();
+    format!("{head}…({} characters left out)…{tail}", n - 80)
+}
+
+/// A setting out of its range in the command line's terms, in the binding's: the CLI's
+/// option names with `_` for `-` (`max-steps` → `max_steps`), the same value and range.
+impl From<LimitError> for BindError {
+    fn from(e: LimitError) -> Self {
+        match e {
+            LimitError::OutOfRange {
+                field,
+                value,
+                allowed,
+            } => {
+                let name = field.replace('-', "_");
+                let allowed = allowed.replace(field, &name);
+                BindError::Input {
+                    field: name,
+                    value: shown(&value),
+                    reason: format!("out of range: allowed {allowed}"),
+                }
+            }
+            other => BindError::input("argument", "", other.to_string()),
         }
     }
 }
@@ -207,16 +277,9 @@ impl EnvSettings {
         tau_high: [f64; 4],
         obs: ObsMode,
     ) -> Result<Self, BindError> {
+        limits::count("max_steps", rules.max_steps, 1, limits::MAX_SIM_STEPS)?;
         rules.check()?;
-        for (i, &h) in tau_high.iter().enumerate() {
-            if !(h.is_finite() && h > 0.0) {
-                return Err(BindError::input(
-                    format!("tau_high.{}", COMPONENT_NAMES[i]),
-                    h,
-                    "must be finite and > 0",
-                ));
-            }
-        }
+        limits::tau_high(&tau_high)?;
         Ok(EnvSettings {
             model: params.check(variant)?,
             rules,
@@ -315,6 +378,7 @@ impl EnvCore {
         omega: f64,
         pushes: &[usize],
     ) -> Result<StepOut, BindError> {
+        limits::initial_condition(theta, omega)?;
         let schedule = DisturbanceSchedule::on_steps(pushes.iter().copied());
         let ep = WalkingEpisode::new(model, theta, omega)?.with_disturbances(schedule.clone())?;
         let p = ep.current();
@@ -436,7 +500,10 @@ pub fn step_batch(
                 }
                 Ok(settings.action(a)?)
             }
-            Slot::Reset(theta, omega, pushes) => Err((theta, omega, pushes)),
+            Slot::Reset(theta, omega, pushes) => {
+                limits::initial_condition(theta, omega)?;
+                Err((theta, omega, pushes))
+            }
         });
     }
     pool.install(|| {
@@ -643,6 +710,132 @@ mod tests {
             assert_eq!(out.pushed, n == 1 || n == 3, "step {n}");
             assert_eq!(out.obs[0], reference.steps[n + 1].theta, "step {n}");
         }
+    }
+
+    #[test]
+    fn limit_errors_use_the_python_names() {
+        let e = BindError::from(limits::simulate(None, 0, &[]).unwrap_err()).to_string();
+        assert!(
+            e.contains("`max_steps` = 0") && e.contains("1 ≤ max_steps ≤ 10000"),
+            "{e}"
+        );
+        assert!(!e.contains("max-steps"), "{e}");
+        let e = BindError::from(limits::pushes_within(&[9], 5).unwrap_err()).to_string();
+        assert!(e.contains("`disturb_steps` = 9"), "{e}");
+    }
+
+    #[test]
+    fn quoted_values_are_bounded_and_escaped() {
+        assert_eq!(shown("thigh.mass"), "thigh.mass");
+        assert_eq!(shown("a\u{1b}[31m"), "a\\u{1b}[31m");
+        let long = "k".repeat(1_000_000);
+        let e = BindError::input(long.clone(), long, "unknown").to_string();
+        assert!(e.len() < 2 * MAX_SHOWN_CHARS + 200, "{}", e.len());
+        assert!(e.contains("999920 characters left out"), "{e}");
+    }
+
+    #[test]
+    fn vector_envs_are_bounded_in_size_and_held_steps() {
+        assert!(limits::vector_env(1, 1).is_ok());
+        assert!(limits::vector_env(limits::MAX_VECTOR_ENVS, 200).is_ok());
+        for (n, steps) in [
+            (0, 20),
+            (limits::MAX_VECTOR_ENVS + 1, 1),
+            (1, limits::MAX_SIM_STEPS + 1),
+            (limits::MAX_VECTOR_ENVS, 201),
+            (usize::MAX, usize::MAX),
+        ] {
+            let e = limits::vector_env(n, steps).unwrap_err().to_string();
+            assert!(e.contains("num_envs") || e.contains("max_steps"), "{e}");
+        }
+        let e = limits::vector_env(10_000, 201).unwrap_err().to_string();
+        assert!(e.contains("num_envs ≤ 9950"), "{e}");
+    }
+
+    #[test]
+    fn trajectories_are_bounded_in_samples() {
+        let stall = biped_dynamics::SimOptions::default().stall_time;
+        for max_steps in [1, 50, limits::MAX_SIM_STEPS] {
+            let least = max_steps as f64 * stall / limits::MAX_TRAJECTORY_SAMPLES as f64;
+            assert!(limits::trajectory_interval(least, max_steps).is_ok());
+            assert!(limits::trajectory_interval(least * 0.999, max_steps).is_err());
+        }
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e-300] {
+            let e = limits::trajectory_interval(bad, 50)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("`trajectory`") && e.contains("max_steps = 50"),
+                "{e}"
+            );
+        }
+        // The walk of the trajectory test in run.rs (5 steps, every 0.05 s) is allowed.
+        assert!(limits::trajectory_interval(0.05, 5).is_ok());
+    }
+
+    #[test]
+    fn tau_high_and_noise_are_bounded() {
+        assert_eq!(limits::tau_high(&TAU_HIGH).unwrap(), TAU_HIGH);
+        assert!(limits::tau_high(&[100.0, 10.0, 100.0, 100.0]).is_ok());
+        for (v, name) in [
+            ([0.0, 1.0, 1.0, 1.0], "tau_high.hip_amplitude"),
+            ([1.0, 10.5, 1.0, 1.0], "tau_high.hip_duration"),
+            ([1.0, 1.0, 1e300, 1.0], "tau_high.knee_flex"),
+            ([1.0, 1.0, 1.0, f64::NAN], "tau_high.knee_extend"),
+        ] {
+            let e = limits::tau_high(&v).unwrap_err().to_string();
+            assert!(e.contains(name), "{e}");
+        }
+        assert!(limits::tau_high(&[1.0; 3]).is_err());
+        assert!(limits::init_noise(0.0, 0.0).is_ok());
+        assert!(limits::init_noise(3.0, 100.0).is_ok());
+        assert!(limits::init_noise(std::f64::consts::PI, 0.0).is_err());
+        assert!(limits::init_noise(0.0, 100.5).is_err());
+        assert!(limits::init_noise(-0.1, 0.0).is_err());
+        assert!(limits::init_noise(0.0, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn starts_out_of_range_are_refused_before_any_environment_moves() {
+        let s = settings(20);
+        let c = WalkerEnvConfig::default();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let mut envs = vec![EnvCore::new(); 2];
+        let reset = vec![Slot::Reset(c.theta0, c.omega0, vec![]); 2];
+        step_batch(&pool, &s, &mut envs, reset).unwrap();
+        let before = format!("{envs:?}");
+        let bad = vec![Slot::Step(TAU), Slot::Reset(c.theta0, 1e300, vec![])];
+        let e = step_batch(&pool, &s, &mut envs, bad).unwrap_err();
+        assert!(e.to_string().contains("`omega` = 1e300"), "{e}");
+        assert_eq!(before, format!("{envs:?}"));
+        let e = EnvCore::new()
+            .reset(s.model.clone(), 4.0, c.omega0, &[])
+            .unwrap_err();
+        assert!(e.to_string().contains("`theta` = 4.0"), "{e}");
+    }
+
+    #[test]
+    fn step_caps_beyond_the_simulate_cap_are_refused() {
+        let rules = |max_steps| TransitionRules {
+            max_steps,
+            ..TransitionRules::default()
+        };
+        let new = |max_steps| {
+            EnvSettings::new(
+                ModelParams::default(),
+                Variant::KneeFree,
+                rules(max_steps),
+                TAU_HIGH,
+                ObsMode::Reduced,
+            )
+        };
+        assert!(new(limits::MAX_SIM_STEPS).is_ok());
+        let e = new(limits::MAX_SIM_STEPS + 1).unwrap_err().to_string();
+        assert!(e.contains("`max_steps` = 10001"), "{e}");
+        assert!(new(0).is_err());
     }
 
     proptest::proptest! {
