@@ -298,7 +298,12 @@ impl<const N: usize> TrustRegion<N> {
     /// schedule until `learner` settles, then every [`settled_every`](Self::settled_every)
     /// episodes if set.
     #[must_use]
-    pub fn due(&self, selector: &Selector<N>, learner: &crate::ActorCritic<N>, episodes: u64) -> bool {
+    pub fn due(
+        &self,
+        selector: &Selector<N>,
+        learner: &crate::ActorCritic<N>,
+        episodes: u64,
+    ) -> bool {
         match (self.settled_every, learner.settled()) {
             (Some(every), Some(_)) => episodes > 0 && episodes.is_multiple_of(every),
             _ => selector.due(episodes),

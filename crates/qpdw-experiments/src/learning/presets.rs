@@ -89,10 +89,10 @@ pub const PRESETS: [PresetEntry; 7] = [
     PresetEntry {
         preset: Preset::Stable,
         name: "stable",
-        description: "selecting with evaluations every 25 episodes that steer τ̄: once the best \
-                      evaluated τ̄ walks and recovers, τ̄ stays within 0.1 σ₀ of it and is pulled \
-                      back after an evaluation that does not improve, σ settles at 0.1 σ₀ and α_p \
-                      anneals (the default)",
+        description: "selecting whose evaluations steer τ̄: once the best evaluated τ̄ walks and \
+                      recovers, τ̄ stays within 0.1 σ₀ of it and is pulled back after an \
+                      evaluation that does not improve, σ settles at 0.1 σ₀, α_p anneals and \
+                      evaluations fall from every 10 to every 25 episodes (the default)",
         spec: stable,
     },
 ];
@@ -215,8 +215,9 @@ fn selecting() -> LearnerSpec {
     s
 }
 
-/// Issue 20: the evaluations steer the policy ([`TrustRegion`], tuned on seeds 0..15,
-/// docs/results-notes.md). Evaluations every 25 episodes (the budget: at most a quarter of
+/// Issue 20: the evaluations steer the policy ([`TrustRegion`]; tuned on seeds 0..15,
+/// docs/results-notes.md). Evaluations every 10 episodes until the learner settles (to
+/// catch a walking τ̄ it passes through), every 25 after (the budget: about a fifth of
 /// the simulated steps). Once the best evaluated τ̄ scores [`STABLE_SETTLE_SCORE`] (walks
 /// the 50-step cap and recovers from the four pushes in about 2.5 steps; from episode 300
 /// on, walking the cap suffices): τ̄ is kept within 0.1 σ₀ of the best, pulled all the way
@@ -224,9 +225,6 @@ fn selecting() -> LearnerSpec {
 /// drops to 0.1 × and then anneals by × 0.7 per evaluation.
 fn stable() -> LearnerSpec {
     let mut s = selecting();
-    if let Some(sel) = s.selection.as_mut() {
-        sel.every = 25;
-    }
     let tenth = s.learner.policy.sigma.map(|x| 0.1 * x);
     s.trust_region = Some(TrustRegion {
         threshold: STABLE_SETTLE_SCORE,
@@ -236,28 +234,28 @@ fn stable() -> LearnerSpec {
         pull: 1.0,
         deadline: Some((300, EVALUATION_CAP as f64)),
         rate_decay: 0.7,
-        settled_every: None,
+        settled_every: Some(25),
     });
     s
 }
 
 /// The evaluation score at which the stable preset settles: 50 (walks the cap) + the
 /// pushed-walk, recovery and radius terms of a gait that recovers in about 2.5 steps with
-/// ρ ≈ 0.4.
-pub const STABLE_SETTLE_SCORE: f64 = 50.75;
+/// ρ ≈ 0.5.
+pub const STABLE_SETTLE_SCORE: f64 = 50.7;
 
-/// A learner variant in full: what [`train_spec`] trains (a [`Preset`] names one).
+/// A learner variant in full: what [`train_spec`](super::train_spec) trains (a [`Preset`] names one).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LearnerSpec {
     /// The actor-critic.
     pub learner: LearnerConfig<4>,
-    /// Regularity weight κ of the reward ([`WalkerEnvConfig::regularity`]).
+    /// Regularity weight κ of the reward ([`WalkerEnvConfig::regularity`](qpdw_control::WalkerEnvConfig::regularity)).
     pub regularity: f64,
     /// Periodic evaluation, best-controller selection and restarts (`None`: the learner
     /// returns its final τ̄).
     pub selection: Option<SelectionConfig>,
-    /// How the selection scores a candidate τ̄ ([`score_controller`]) and whether the
+    /// How the selection scores a candidate τ̄ ([`score_controller`](super::score_controller)) and whether the
     /// selected τ̄ is polished after training (only used with `selection`).
     #[serde(default)]
     pub evaluation: EvaluationConfig,
