@@ -1,6 +1,8 @@
 //! The model walker's gaits: the passive knee-locked limit cycle of stage 1 and the
 //! closed-loop knee-free fixed point of a deterministic control vector τ (the quantitative
-//! version of the paper's return-map argument, Fig. 15 and Table 3).
+//! version of the paper's return-map argument, Fig. 15 and Table 3). [`find_gait`] is the
+//! one gait finder (period 1, or the period-2 gait past a flip) behind every basin,
+//! limit-cycle and stability figure.
 //!
 //! Both start Newton from a *settled* state: the walker is run from model-§5 starts
 //! (θ, ω) for [`GuessSettings::warmup`] steps, and the last post-impact state is the
@@ -107,28 +109,40 @@ pub fn fixed_point_from_starts(
     })
 }
 
-/// The gait of `map`'s closed loop: its period-1 fixed point, or, past a flip (a
-/// multiplier below −1), the period-2 gait born there (when one is found next to it;
-/// otherwise the flip-unstable period-1 point). `Ok(None)` when there is no gait: no start
-/// walks the warm-up, or Newton does not converge. Every basin, limit-cycle and stability
-/// figure asks this one function, so a period-2 gait gets one period, ρ and basin
-/// everywhere.
+/// The gait of `map`: its period-1 fixed point (from `guess`'s starts, Newton with
+/// `newton`), or, past a flip (a multiplier below −1), the period-2 gait born there (when
+/// one is found next to it; otherwise the flip-unstable period-1 point). Every basin,
+/// limit-cycle and stability figure asks this one function (directly or through
+/// [`closed_loop_gait`]), so a period-2 gait gets one period, ρ and basin everywhere.
+///
+/// # Errors
+/// [`AnalysisError::NoGait`] (with every start's reason) when no start walks the warm-up
+/// or Newton converges from none; other [`AnalysisError`]s (invalid settings, a state off
+/// the section).
+pub fn find_gait(
+    map: &StrideMap,
+    guess: &GuessSettings,
+    newton: &NewtonSettings,
+) -> Result<FixedPoint, AnalysisError> {
+    let fp = fixed_point_from_starts(map, guess, newton)?;
+    if fp.multipliers.first().is_some_and(|m| m.re < -1.0) {
+        return Ok(period_two(map, &fp, newton).unwrap_or(fp));
+    }
+    Ok(fp)
+}
+
+/// The gait of `map`'s closed loop ([`find_gait`] with the default guess starts and
+/// Newton settings). `Ok(None)` when there is no gait: no start walks the warm-up, or
+/// Newton does not converge.
 ///
 /// # Errors
 /// Other [`AnalysisError`]s (invalid settings, a state off the section).
 pub fn closed_loop_gait(map: &StrideMap) -> Result<Option<FixedPoint>, AnalysisError> {
-    let fp =
-        match fixed_point_from_starts(map, &GuessSettings::default(), &NewtonSettings::default()) {
-            Ok(fp) => fp,
-            Err(AnalysisError::NoGait { .. } | AnalysisError::NoConvergence { .. }) => {
-                return Ok(None);
-            }
-            Err(e) => return Err(e),
-        };
-    if fp.multipliers.first().is_some_and(|m| m.re < -1.0) {
-        return Ok(period_two(map, &fp).or(Some(fp)));
+    match find_gait(map, &GuessSettings::default(), &NewtonSettings::default()) {
+        Ok(fp) => Ok(Some(fp)),
+        Err(AnalysisError::NoGait { .. } | AnalysisError::NoConvergence { .. }) => Ok(None),
+        Err(e) => Err(e),
     }
-    Ok(Some(fp))
 }
 
 /// [`closed_loop_gait`] from a known good guess: the post-impact section state of a walk
@@ -156,7 +170,7 @@ pub fn gait_from_guess(
     };
     if fp.multipliers.first().is_some_and(|m| m.re < -1.0) {
         let two = find_fixed_point(map, guess, 2, &newton).ok();
-        return Ok(two.or_else(|| period_two(map, &fp)).or(Some(fp)));
+        return Ok(two.or_else(|| period_two(map, &fp, &newton)).or(Some(fp)));
     }
     Ok(Some(fp))
 }
@@ -167,28 +181,32 @@ const FLIP_SETTLE_STEPS: usize = 200;
 
 /// The period-2 gait next to a flip-unstable period-1 point: iterate the map from a
 /// slightly perturbed x* (the perturbation grows along the −1 direction) and solve
-/// P²(x) = x from there. `None` if the iteration or Newton fails.
-fn period_two(map: &StrideMap, fp: &FixedPoint) -> Option<FixedPoint> {
+/// P²(x) = x from there with `newton`. `None` if the iteration or Newton fails.
+fn period_two(map: &StrideMap, fp: &FixedPoint, newton: &NewtonSettings) -> Option<FixedPoint> {
     let mut x = fp.x();
     x[0] += 1e-3;
     let (orbit, err) = map.orbit(&x, FLIP_SETTLE_STEPS);
     if err.is_some() {
         return None;
     }
-    find_fixed_point(map, orbit.last()?, 2, &NewtonSettings::default()).ok()
+    find_fixed_point(map, orbit.last()?, 2, newton).ok()
 }
 
-/// The passive knee-locked limit cycle of the model walker (stage 1) at `model`'s
-/// parameters (the model is re-validated knee-locked), with the default guess starts.
+/// The passive knee-locked period-1 limit cycle of the model walker (stage 1) at
+/// `model`'s parameters (the model is re-validated knee-locked), with the default guess
+/// starts. Past the slope's first period doubling this point is flip-unstable; the gait
+/// the walker settles on is [`find_gait`]'s.
 pub fn passive_limit_cycle(model: &Model) -> Result<FixedPoint, AnalysisError> {
     let model = model.with_variant(Variant::KneeLocked)?;
     let map = StrideMap::new(model, Control::Passive);
     fixed_point_from_starts(&map, &GuessSettings::default(), &NewtonSettings::default())
 }
 
-/// The closed-loop fixed point of the model's intermittent controller with the same
-/// deterministic τ on every step (e.g. the learned τ̄ before and after learning), for
-/// `model` in its own variant, with the default guess starts and Newton settings.
+/// The closed-loop period-1 fixed point of the model's intermittent controller with the
+/// same deterministic τ on every step (e.g. the learned τ̄ before and after learning),
+/// for `model` in its own variant, with the default guess starts and Newton settings.
+/// Past a flip this is the unstable point, not the gait; the gait (period 1 or 2) is
+/// [`closed_loop_gait`]'s.
 ///
 /// Fails with [`AnalysisError::NoGait`] if no start walks the warm-up (the passive
 /// knee-free walker, τ = 0, falls: it has no gait to analyse).

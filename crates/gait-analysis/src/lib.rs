@@ -13,7 +13,8 @@
 //!   detection and branch switching, and the brute-force bifurcation diagram;
 //! - [`basin`](mod@basin): basins of attraction over model-§5 initial conditions (θ, ω), in parallel;
 //! - [`card`]: the model walker's passive limit cycle and the closed-loop fixed point of a
-//!   control vector ([`card::closed_loop_fixed_point`]);
+//!   control vector ([`card::closed_loop_fixed_point`]), and the one gait finder
+//!   ([`card::find_gait`]: period 1, or period 2 past a flip);
 //! - [`references`]: published walkers (Garcia 1998, Goswami 1998, Hsu Chen 2007,
 //!   McGeer 1990) with citations, justified tolerances and the comparisons.
 //!
@@ -38,7 +39,9 @@ pub mod references;
 pub mod section;
 
 pub use basin::{Basin, BasinCell, BasinOutcome, BasinSettings, GridAxis, basin};
-pub use card::{closed_loop_fixed_point, closed_loop_gait, gait_from_guess, passive_limit_cycle};
+pub use card::{
+    closed_loop_fixed_point, closed_loop_gait, find_gait, gait_from_guess, passive_limit_cycle,
+};
 pub use continuation::{
     BruteForceColumn, BruteForceSettings, ContinuationResult, ContinuationSettings, Parameter,
     brute_force, continuation,

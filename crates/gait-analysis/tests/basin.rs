@@ -58,3 +58,54 @@ fn basin_of_the_stage_one_gait() {
     assert_eq!(cell.theta, b.thetas[i]);
     assert_eq!(cell.omega, b.omegas[j]);
 }
+
+/// A period-2 gait (the closed loop past its flip): a start reaches it at whichever point
+/// of the orbit it meets first, so the order of the orbit does not matter, and some starts
+/// meet x*_1 before x*_0.
+#[test]
+fn a_period_two_gait_is_reached_at_either_point_of_its_orbit() {
+    use gait_analysis::card::{GuessSettings, find_gait};
+    use gait_analysis::{FixedPoint, NewtonSettings};
+    let model = ModelParams::default().check(Variant::KneeFree).unwrap();
+    let control = Control::intermittent([1.02, 0.227, 0.92, 0.48]).unwrap();
+    let gait = find_gait(
+        &StrideMap::new(model.clone(), control),
+        &GuessSettings::default(),
+        &NewtonSettings::default(),
+    )
+    .unwrap();
+    assert_eq!((gait.period, gait.orbit.len()), (2, 2));
+    assert!(gait.spectral_radius < 1.0, "{}", gait.spectral_radius);
+    let map = StrideMap::with_options(model, control, SimOptions::default()).unwrap();
+    let s = BasinSettings {
+        theta: GridAxis {
+            count: 12,
+            ..BasinSettings::card_default().theta
+        },
+        omega: GridAxis {
+            count: 12,
+            ..BasinSettings::card_default().omega
+        },
+        ..BasinSettings::card_default()
+    };
+    let full = basin(&map, &gait, &s).unwrap();
+    let swapped = FixedPoint {
+        orbit: vec![gait.orbit[1], gait.orbit[0]],
+        ..gait.clone()
+    };
+    assert_eq!(basin(&map, &swapped, &s).unwrap(), full);
+    let first_only = FixedPoint {
+        orbit: vec![gait.orbit[0]],
+        ..gait.clone()
+    };
+    let first = basin(&map, &first_only, &s).unwrap();
+    assert!(full.counts.converged > 0, "{:?}", full.counts);
+    let mut earlier = 0;
+    for (a, b) in full.cells.iter().zip(&first.cells) {
+        if let (Some(x), Some(y)) = (a.reached_at, b.reached_at) {
+            assert!(x <= y, "{a:?} {b:?}");
+            earlier += usize::from(x < y);
+        }
+    }
+    assert!(earlier > 0, "no start met x*_1 first");
+}

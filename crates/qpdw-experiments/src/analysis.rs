@@ -5,7 +5,7 @@
 //! figures of a report are written by [`crate::figures::analysis`].
 
 use biped_dynamics::{ModelParams, SimOptions, Variant};
-use gait_analysis::card::{GuessSettings, fixed_point_from_starts};
+use gait_analysis::card::{GuessSettings, find_gait, fixed_point_from_starts};
 use gait_analysis::continuation::{BruteForceColumn, BruteForceSettings};
 use gait_analysis::map::analysis_options;
 use gait_analysis::{
@@ -76,6 +76,20 @@ impl GaitSpec {
         let model = params.check(self.variant)?;
         StrideMap::with_options(model, self.control()?, options).map_err(analysis_error)
     }
+
+    /// The gait ([`find_gait`]: the period-1 fixed point, or the period-2 gait past a
+    /// flip) at `params`, with the analysis tolerances: what `qpdw limit-cycle`, `qpdw
+    /// basin` and the stability study report for this gait. The outer error is an
+    /// invalid gait (parameters, τ); the inner one says why the gait finder found none.
+    pub fn gait(
+        &self,
+        params: &ModelParams,
+        guess: &GuessSettings,
+        newton: &NewtonSettings,
+    ) -> Result<Result<FixedPoint, AnalysisError>, ExperimentError> {
+        let map = self.map(params, analysis_options())?;
+        Ok(find_gait(&map, guess, newton))
+    }
 }
 
 /// Settings of [`run_limit_cycle`].
@@ -110,7 +124,8 @@ impl Default for LimitCycleSettings {
 pub struct GaitResult {
     /// The gait.
     pub gait: GaitSpec,
-    /// The period-1 fixed point with multipliers.
+    /// The gait's fixed point with multipliers ([`GaitSpec::gait`]: period 1, or 2 past
+    /// a flip).
     pub fixed_point: Option<FixedPoint>,
     /// The analysis error's message when there is no fixed point.
     pub error: Option<String>,
@@ -127,23 +142,21 @@ pub struct LimitCycleReport {
     pub gaits: Vec<GaitResult>,
 }
 
-/// The fixed point of every gait of `settings`, with multipliers (a gait without a fixed
-/// point is reported with the reason, not an error).
+/// The gait of every gait spec of `settings` ([`GaitSpec::gait`]), with multipliers (a
+/// gait without a fixed point is reported with the reason, not an error).
 pub fn run_limit_cycle(
     params: &ModelParams,
     settings: &LimitCycleSettings,
 ) -> Result<LimitCycleReport, ExperimentError> {
     let mut gaits = Vec::with_capacity(settings.gaits.len());
     for g in &settings.gaits {
-        let map = g.map(params, analysis_options())?;
-        let (fixed_point, error) =
-            match fixed_point_from_starts(&map, &settings.guess, &settings.newton) {
-                Ok(fp) => (Some(fp), None),
-                Err(e @ (AnalysisError::NoGait { .. } | AnalysisError::NoConvergence { .. })) => {
-                    (None, Some(e.to_string()))
-                }
-                Err(e) => return Err(analysis_error(e)),
-            };
+        let (fixed_point, error) = match g.gait(params, &settings.guess, &settings.newton)? {
+            Ok(fp) => (Some(fp), None),
+            Err(e @ (AnalysisError::NoGait { .. } | AnalysisError::NoConvergence { .. })) => {
+                (None, Some(e.to_string()))
+            }
+            Err(e) => return Err(analysis_error(e)),
+        };
         gaits.push(GaitResult {
             gait: g.clone(),
             fixed_point,
@@ -327,22 +340,24 @@ pub struct BasinReport {
     pub params: ModelParams,
     /// Settings.
     pub settings: BasinRunSettings,
-    /// The target gait.
+    /// The target gait ([`GaitSpec::gait`]: period 1, or 2 past a flip).
     pub fixed_point: FixedPoint,
     /// The scan.
     pub basin: Basin,
 }
 
-/// The basin of the gait of `settings` over model-§5 starts (θ, ω): the fixed point with
+/// The basin of the gait of `settings` over model-§5 starts (θ, ω): the gait
+/// ([`GaitSpec::gait`]; a start reaches a period-2 gait at either point of its orbit) with
 /// the analysis tolerances, the scan with the model's default simulator options (what the
 /// experiments run).
 pub fn run_basin(
     params: &ModelParams,
     settings: &BasinRunSettings,
 ) -> Result<BasinReport, ExperimentError> {
-    let map = settings.gait.map(params, analysis_options())?;
-    let fixed_point =
-        fixed_point_from_starts(&map, &settings.guess, &settings.newton).map_err(analysis_error)?;
+    let fixed_point = settings
+        .gait
+        .gait(params, &settings.guess, &settings.newton)?
+        .map_err(analysis_error)?;
     let scan_map = settings.gait.map(params, SimOptions::default())?;
     let basin =
         gait_analysis::basin(&scan_map, &fixed_point, &settings.grid).map_err(analysis_error)?;

@@ -172,11 +172,12 @@ pub fn reward(out: &Outputs) -> Result<Fig3Files, ExperimentError> {
 pub struct LimitCycleRun {
     /// The controller (knee-free only).
     pub tau: Option<ChosenTau>,
-    /// The fixed point.
+    /// The gait ([`analysis::GaitSpec::gait`]: period 1, or 2 past a flip).
     pub fixed_point: FixedPoint,
 }
 
-/// `qpdw limit-cycle`: the fixed point of the passive knee-locked walker
+/// `qpdw limit-cycle`: the gait ([`analysis::GaitSpec::gait`], the gait finder of `qpdw
+/// basin` and the stability study) of the passive knee-locked walker
 /// (`Variant::KneeLocked`, τ ignored) or of the knee-free closed loop under τ;
 /// `limit_cycle.json`.
 pub fn limit_cycle(
@@ -185,21 +186,18 @@ pub fn limit_cycle(
     tau: TauChoice,
     out: &Outputs,
 ) -> Result<LimitCycleRun, ExperimentError> {
-    let run = match variant {
-        Variant::KneeLocked => LimitCycleRun {
-            tau: None,
-            fixed_point: gait_analysis::passive_limit_cycle(&params.check(Variant::KneeLocked)?)?,
-        },
+    let (spec, tau) = match variant {
+        Variant::KneeLocked => (analysis::GaitSpec::card_passive(), None),
         _ => {
             let env = stage1::learning_env(params)?;
             let tau = choose_tau(params, &env, tau)?;
-            let model = params.check(Variant::KneeFree)?;
-            LimitCycleRun {
-                fixed_point: gait_analysis::closed_loop_fixed_point(&model, tau.tau)?,
-                tau: Some(tau),
-            }
+            let spec = analysis::GaitSpec::card_closed_loop("closed loop", tau.tau.to_array());
+            (spec, Some(tau))
         }
     };
+    let settings = analysis::LimitCycleSettings::default();
+    let fixed_point = spec.gait(params, &settings.guess, &settings.newton)??;
+    let run = LimitCycleRun { tau, fixed_point };
     io::write_json_atomic(out.data.join("limit_cycle.json"), &run.fixed_point)?;
     Ok(run)
 }
