@@ -14,9 +14,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::{self, BasinReport, BasinRunSettings, ContinuationReport};
 use crate::animate::{self, Animation, AnimationSpec, RenderOptions};
+use crate::figures::reward::{self, Fig3Files};
 use crate::figures::{self, Outputs};
 use crate::learning::{self, LearnerSpec, Preset, TrainConfig};
-use crate::reward_landscape::{self, Fig3Files, RewardGrid};
+use crate::reward_landscape::RewardGrid;
 use crate::stability::TrainReport;
 use crate::stage1::{self, Stage1Config, Stage1Result};
 use crate::walks::{self, DisturbanceRun, Energy, RecordedWalk, SlopeStudy};
@@ -161,10 +162,10 @@ pub fn disturbance(
     Ok((tau, r))
 }
 
-/// `qpdw reward`: Fig. 3 on the default grid ([`reward_landscape::write_fig3_with`]).
+/// `qpdw reward`: Fig. 3 on the default grid ([`reward::write_fig3_with`]).
 pub fn reward(out: &Outputs) -> Result<Fig3Files, ExperimentError> {
     let grid = RewardGrid::default();
-    Ok(reward_landscape::write_fig3_with(&out.figures, &grid)?)
+    Ok(reward::write_fig3_with(&out.figures, &grid)?)
 }
 
 /// What `qpdw limit-cycle` computed.

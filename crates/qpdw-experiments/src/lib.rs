@@ -8,7 +8,7 @@
 //!   ([`stage1::run`], [`walks`], [`learning`], [`learning_summary`], [`stability`],
 //!   [`baselines`], [`analysis`], [`animate::record`], [`simulate`]);
 //! - **render**: figures (SVG) and data files (JSON, CSV) drawn from result values
-//!   ([`figures`], [`animate::render`], [`reward_landscape::fig3_heatmap`]);
+//!   ([`figures`], [`animate::render`]);
 //! - **report**: [`report`] computes every result in one pass
 //!   ([`report::ReportResults`]) and assembles docs/results.md from it.
 //!
@@ -64,7 +64,7 @@ pub enum ExperimentError {
     Learner(#[from] LearnerError),
     /// The reward landscape (Fig. 3) could not be computed or written.
     #[error("reward landscape (Fig. 3): {0}")]
-    Landscape(#[from] reward_landscape::LandscapeError),
+    Landscape(#[from] figures::reward::LandscapeError),
     /// A gait analysis failed (no fixed point, no convergence, ...), with its own message.
     #[error(transparent)]
     Analysis(#[from] gait_analysis::AnalysisError),

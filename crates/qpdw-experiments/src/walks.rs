@@ -16,7 +16,6 @@ use qpdw_control::{
 use serde::{Deserialize, Serialize};
 
 use crate::ExperimentError;
-use crate::plot::{StickFrame, arc_points};
 
 /// Steady state starts at this step (earlier steps are the transient from (θˢ, ωˢ)).
 pub const STEADY_FROM: usize = 10;
@@ -96,38 +95,6 @@ pub fn learned_gait(
         FIGURE_INTERVAL,
         DisturbanceSchedule::none(),
     )
-}
-
-/// Stick-diagram frames (every `every`-th sample): both legs as one polyline
-/// (stance ankle → knee → hip → swing knee → swing ankle) and the two foot soles.
-pub fn stick_frames(walk: &RecordedWalk, every: usize, radius: f64) -> Vec<StickFrame> {
-    walk.trajectory
-        .iter()
-        .step_by(every.max(1))
-        .map(|s| {
-            let p = &s.pose;
-            let sole = |centre: [f64; 2], shank: f64| {
-                // The sole faces the ankle direction e(φ) = (sin φ, −cos φ): angle φ − π/2.
-                let a = shank - std::f64::consts::FRAC_PI_2;
-                arc_points(centre, radius, a - 0.9, a + 0.9, 12)
-            };
-            let mut segments = vec![vec![
-                p.stance_ankle,
-                p.stance_knee,
-                p.hip,
-                p.swing_knee,
-                p.swing_ankle,
-            ]];
-            if radius > 0.0 {
-                segments.push(sole(p.stance_centre, s.q[0]));
-                segments.push(sole(p.swing_centre, s.q[3]));
-            }
-            StickFrame {
-                segments,
-                circles: vec![(p.hip, 0.012)],
-            }
-        })
-        .collect()
 }
 
 /// Mean θ_n over the steady-state steps (n ≥ [`STEADY_FROM`]); `None` if too short.

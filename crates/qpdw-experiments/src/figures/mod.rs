@@ -15,9 +15,11 @@
 //! | learned [`RecordedWalk`] | [`write_gait`] | `gait.json` | `fig9_learned_theta_omega.svg`, `fig10_learned_stick.svg` |
 //! | [`SlopeStudy`] | [`write_slopes`] | `slopes.json` | `fig11_slopes.svg`, `slope_sweep.svg` |
 //! | [`DisturbanceRun`] | [`write_disturbance`] | `disturbance.json` | `fig12_disturbance.svg`, `fig15_return_maps.svg` |
+//! | [`crate::reward_landscape::RewardGrid`] | [`reward::write_fig3_with`] | `fig3_reward_landscape.csv` (beside the figure) | `fig3_reward_landscape.svg` |
 //! | gait analysis | [`analysis`] | `limit_cycle.json`, `continuation.json`, `basin.json`, ... | `multipliers.svg`, `bifurcation.svg`, `basin.svg`, ... |
 
 pub mod analysis;
+pub mod reward;
 
 use std::path::{Path, PathBuf};
 
@@ -25,7 +27,9 @@ use biped_dynamics::ModelParams;
 
 use crate::learning::{Preset, SeedRun};
 use crate::learning_summary::{self, LearningSummary};
-use crate::plot::{LinePlot, Marker, Panels, ScatterPlot, Series, StickDiagram, palette};
+use crate::plot::{
+    LinePlot, Marker, Panels, ScatterPlot, Series, StickDiagram, StickFrame, arc_points, palette,
+};
 use crate::stage1::Stage1Result;
 use crate::walks::{self, DisturbanceRun, RecordedWalk, SlopeStudy};
 use crate::{ExperimentError, io};
@@ -127,9 +131,41 @@ pub fn write_passive(
 pub fn stick_figure(w: &RecordedWalk, params: &ModelParams, title: &str) -> StickDiagram {
     let every = (0.05 / w.interval).round().max(1.0) as usize;
     StickDiagram::new(title)
-        .frames(walks::stick_frames(w, every, params.foot.radius))
+        .frames(stick_frames(w, every, params.foot.radius))
         .inclined(params.slope)
         .fit_height(360, 4000)
+}
+
+/// Stick-diagram frames (every `every`-th sample): both legs as one polyline
+/// (stance ankle → knee → hip → swing knee → swing ankle) and the two foot soles.
+pub fn stick_frames(walk: &RecordedWalk, every: usize, radius: f64) -> Vec<StickFrame> {
+    walk.trajectory
+        .iter()
+        .step_by(every.max(1))
+        .map(|s| {
+            let p = &s.pose;
+            let sole = |centre: [f64; 2], shank: f64| {
+                // The sole faces the ankle direction e(φ) = (sin φ, −cos φ): angle φ − π/2.
+                let a = shank - std::f64::consts::FRAC_PI_2;
+                arc_points(centre, radius, a - 0.9, a + 0.9, 12)
+            };
+            let mut segments = vec![vec![
+                p.stance_ankle,
+                p.stance_knee,
+                p.hip,
+                p.swing_knee,
+                p.swing_ankle,
+            ]];
+            if radius > 0.0 {
+                segments.push(sole(p.stance_centre, s.q[0]));
+                segments.push(sole(p.swing_centre, s.q[3]));
+            }
+            StickFrame {
+                segments,
+                circles: vec![(p.hip, 0.012)],
+            }
+        })
+        .collect()
 }
 
 /// The hip's path of a recorded walk (height against distance along the slope).

@@ -226,7 +226,7 @@ pub fn write_files(
     io::ensure_dir(&out.figures)?;
     figures::write_stage1(&r.stage1, out)?;
     figures::write_passive(&r.passive, params, out)?;
-    crate::reward_landscape::write_fig3_with(&out.figures, &r.reward)?;
+    crate::figures::reward::write_fig3_with(&out.figures, &r.reward)?;
     for ((preset, runs), summary) in r.learning.iter().zip(&r.summaries) {
         figures::write_learning(*preset, runs, summary, out, false)?;
     }
