@@ -20,17 +20,10 @@ use crate::ExperimentError;
 /// stably at θ_n ≈ 0.66.
 pub const REFERENCE_TAU: [f64; 4] = [1.0, 0.2, 0.9, 0.5];
 
-/// Maps an analysis error onto the experiments' error type.
+/// An analysis error as the experiments' error: the same as `ExperimentError::from`
+/// (what `?` does), for `map_err` in closures.
 pub fn analysis_error(e: AnalysisError) -> ExperimentError {
-    match e {
-        AnalysisError::Params(p) => ExperimentError::Params(p),
-        AnalysisError::Sim(s) => ExperimentError::Sim(s),
-        AnalysisError::Control(c) => ExperimentError::Control(c),
-        other => ExperimentError::Config {
-            field: "analysis",
-            reason: other.to_string(),
-        },
-    }
+    ExperimentError::from(e)
 }
 
 /// Which gait to analyse: a model variant and a torque law.
@@ -68,13 +61,13 @@ impl GaitSpec {
     pub fn control(&self) -> Result<Control, ExperimentError> {
         match self.tau {
             None => Ok(Control::Passive),
-            Some(t) => Control::intermittent(t).map_err(analysis_error),
+            Some(t) => Ok(Control::intermittent(t)?),
         }
     }
 
     fn map(&self, params: &ModelParams, options: SimOptions) -> Result<StrideMap, ExperimentError> {
         let model = params.check(self.variant)?;
-        StrideMap::with_options(model, self.control()?, options).map_err(analysis_error)
+        Ok(StrideMap::with_options(model, self.control()?, options)?)
     }
 
     /// The gait ([`find_gait`]: the period-1 fixed point, or the period-2 gait past a
@@ -155,7 +148,7 @@ pub fn run_limit_cycle(
             Err(e @ (AnalysisError::NoGait { .. } | AnalysisError::NoConvergence { .. })) => {
                 (None, Some(e.to_string()))
             }
-            Err(e) => return Err(analysis_error(e)),
+            Err(e) => return Err(e.into()),
         };
         gaits.push(GaitResult {
             gait: g.clone(),
@@ -236,26 +229,21 @@ pub fn run_continuation(
     let base = c.parameter.apply(params, c.start);
     let control = settings.gait.control()?;
     let map = settings.gait.map(&base, analysis_options())?;
-    let start =
-        fixed_point_from_starts(&map, &settings.guess, &c.newton).map_err(analysis_error)?;
+    let start = fixed_point_from_starts(&map, &settings.guess, &c.newton)?;
     let variant = settings.gait.variant;
-    let up = continuation(&base, variant, control, analysis_options(), &start.x(), c)
-        .map_err(analysis_error)?;
+    let up = continuation(&base, variant, control, analysis_options(), &start.x(), c)?;
     let down = match settings.lower {
-        Some(lo) => Some(
-            continuation(
-                &base,
-                variant,
-                control,
-                analysis_options(),
-                &start.x(),
-                &ContinuationSettings {
-                    end: lo,
-                    ..c.clone()
-                },
-            )
-            .map_err(analysis_error)?,
-        ),
+        Some(lo) => Some(continuation(
+            &base,
+            variant,
+            control,
+            analysis_options(),
+            &start.x(),
+            &ContinuationSettings {
+                end: lo,
+                ..c.clone()
+            },
+        )?),
         None => None,
     };
     let mut brute = Vec::new();
@@ -285,7 +273,13 @@ pub fn run_continuation(
                 start: start.orbit[0],
                 sweep: true,
             };
-            brute_force(&base, variant, control, SimOptions::default(), &bf).map_err(analysis_error)
+            Ok(brute_force(
+                &base,
+                variant,
+                control,
+                SimOptions::default(),
+                &bf,
+            )?)
         };
         let mut down_cols = sweep(below.into_iter().rev().collect())?;
         down_cols.reverse();
@@ -356,11 +350,9 @@ pub fn run_basin(
 ) -> Result<BasinReport, ExperimentError> {
     let fixed_point = settings
         .gait
-        .gait(params, &settings.guess, &settings.newton)?
-        .map_err(analysis_error)?;
+        .gait(params, &settings.guess, &settings.newton)??;
     let scan_map = settings.gait.map(params, SimOptions::default())?;
-    let basin =
-        gait_analysis::basin(&scan_map, &fixed_point, &settings.grid).map_err(analysis_error)?;
+    let basin = gait_analysis::basin(&scan_map, &fixed_point, &settings.grid)?;
     let report = BasinReport {
         params: *params,
         settings: settings.clone(),
@@ -382,6 +374,38 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("qpdw-analysis-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         Outputs::under(&dir)
+    }
+
+    #[test]
+    fn analysis_errors_stay_typed_through_the_question_mark() {
+        // The passive knee-free walker has no gait: the analysis's own failure, typed.
+        let s = BasinRunSettings {
+            gait: GaitSpec::card_closed_loop("passive knee-free", [0.0; 4]),
+            ..BasinRunSettings::default()
+        };
+        let e = run_basin(&ModelParams::default(), &s).unwrap_err();
+        assert!(
+            matches!(e, ExperimentError::Analysis(AnalysisError::NoGait { .. })),
+            "{e:?}"
+        );
+        assert!(e.to_string().starts_with("no initial guess: "), "{e}");
+        // An invalid grid is an invalid setting that names its field.
+        let mut s = BasinRunSettings::default();
+        s.grid.tolerance = 0.0;
+        let e = run_basin(&ModelParams::default(), &s).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ExperimentError::Config {
+                    field: "tolerance",
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        // An invalid τ is the controller's error, as everywhere else.
+        let gait = GaitSpec::card_closed_loop("bad", [f64::NAN, 0.2, 0.9, 0.5]);
+        assert!(matches!(gait.control(), Err(ExperimentError::Control(_))));
     }
 
     #[test]

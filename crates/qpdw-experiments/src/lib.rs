@@ -65,9 +65,12 @@ pub enum ExperimentError {
     /// The reward landscape (Fig. 3) could not be computed or written.
     #[error("reward landscape (Fig. 3): {0}")]
     Landscape(#[from] figures::reward::LandscapeError),
-    /// A gait analysis failed (no fixed point, no convergence, ...), with its own message.
+    /// A gait analysis failed (no fixed point, no convergence, a failed map step, a state
+    /// off the section), with its own message. `?` on an [`gait_analysis::AnalysisError`]
+    /// gives this variant, except that invalid parameters, simulations, controls and
+    /// settings keep their own variants (`Params`, `Sim`, `Control`, `Config`).
     #[error(transparent)]
-    Analysis(#[from] gait_analysis::AnalysisError),
+    Analysis(gait_analysis::AnalysisError),
     /// Reading or writing a file failed.
     #[error(transparent)]
     Io(#[from] io::IoError),
@@ -88,6 +91,23 @@ pub enum ExperimentError {
         /// Why.
         reason: String,
     },
+}
+
+impl From<gait_analysis::AnalysisError> for ExperimentError {
+    /// Keeps the error typed: the analysis's own failures as [`ExperimentError::Analysis`],
+    /// the errors it passes on (parameters, simulation, control, settings) as the
+    /// variants the rest of the crate uses for them, so a caller matches one variant for
+    /// "invalid parameters" wherever they were found.
+    fn from(e: gait_analysis::AnalysisError) -> ExperimentError {
+        use gait_analysis::AnalysisError as A;
+        match e {
+            A::Params(p) => ExperimentError::Params(p),
+            A::Sim(s) => ExperimentError::Sim(s),
+            A::Control(c) => ExperimentError::Control(c),
+            A::InvalidSetting { field, reason } => ExperimentError::Config { field, reason },
+            other => ExperimentError::Analysis(other),
+        }
+    }
 }
 
 /// Why the actor-critic failed, with pg-rl's typed errors kept as sources.

@@ -151,7 +151,7 @@ fn summary(anim: &Animation) -> String {
 
 /// The animation as one self-contained HTML viewer.
 pub fn to_html(anim: &Animation, options: &RenderOptions) -> Result<String, ExperimentError> {
-    options.check()?;
+    options.validate()?;
     if anim.frames.is_empty() {
         return Err(ExperimentError::Config {
             field: "frames",

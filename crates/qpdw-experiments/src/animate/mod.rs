@@ -207,7 +207,7 @@ fn frame_from(t: f64, step: usize, q: &[f64; 4], hip: [f64; 2]) -> Frame {
     }
 }
 
-fn check_spec(spec: &AnimationSpec) -> Result<(), ExperimentError> {
+fn validate_spec(spec: &AnimationSpec) -> Result<(), ExperimentError> {
     if !(spec.fps.is_finite() && (1.0..=1000.0).contains(&spec.fps)) {
         return Err(ExperimentError::Config {
             field: "fps",
@@ -257,7 +257,7 @@ fn run_steps(ep: &mut WalkingEpisode, spec: &AnimationSpec) -> Events {
 
 /// Simulates `spec` on `params` and records its animation.
 pub fn record(params: &ModelParams, spec: &AnimationSpec) -> Result<Animation, ExperimentError> {
-    check_spec(spec)?;
+    validate_spec(spec)?;
     let model = params.check(spec.variant)?;
     let schedule = DisturbanceSchedule::on_steps(spec.disturb_steps.iter().copied());
     let mut ep = WalkingEpisode::new(model.clone(), spec.theta, spec.omega)?
@@ -439,7 +439,7 @@ impl Default for RenderOptions {
 
 impl RenderOptions {
     /// Checks every field, naming a bad one.
-    pub fn check(&self) -> Result<(), ExperimentError> {
+    pub fn validate(&self) -> Result<(), ExperimentError> {
         let bad = |field: &'static str, v: f64, range: &str| ExperimentError::Config {
             field,
             reason: format!("{v} is not in {range}"),
@@ -483,7 +483,7 @@ pub fn save(
     path: &Path,
 ) -> Result<(Animation, usize), ExperimentError> {
     let format = Format::from_path(path)?;
-    options.check()?;
+    options.validate()?;
     let anim = record(params, spec)?;
     let text = render(&anim, format, options)?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -503,7 +503,7 @@ pub fn save_all(
     options: &RenderOptions,
     out: &Path,
 ) -> Result<(Animation, Vec<(PathBuf, usize)>), ExperimentError> {
-    options.check()?;
+    options.validate()?;
     let targets = match Format::from_path(out) {
         Ok(f) => vec![(out.to_path_buf(), f)],
         // A file name with another extension is a mistake, not a directory.
@@ -527,7 +527,7 @@ pub fn save_pair(
     dir: &Path,
     name: &str,
 ) -> Result<(Animation, Vec<(PathBuf, usize)>), ExperimentError> {
-    options.check()?;
+    options.validate()?;
     let anim = record(params, spec)?;
     let targets = vec![
         (dir.join(format!("{name}.svg")), Format::Svg),
@@ -612,8 +612,8 @@ mod tests {
             speed: 3.0,
             ..RenderOptions::default()
         };
-        let e = o.check().unwrap_err().to_string();
+        let e = o.validate().unwrap_err().to_string();
         assert!(e.contains("speed") && e.contains('3'), "{e}");
-        assert!(RenderOptions::default().check().is_ok());
+        assert!(RenderOptions::default().validate().is_ok());
     }
 }

@@ -290,7 +290,7 @@ pub(crate) fn escape(s: &str) -> String {
 
 /// The animation as one self-contained animated SVG document.
 pub fn to_svg(anim: &Animation, options: &RenderOptions) -> Result<String, ExperimentError> {
-    options.check()?;
+    options.validate()?;
     if anim.frames.is_empty() {
         return Err(ExperimentError::Config {
             field: "frames",

@@ -249,7 +249,7 @@ pub fn write_files(
 /// an animated SVG.
 fn write_animations(r: &ReportResults, out: &Outputs) -> Result<(), ExperimentError> {
     let options = RenderOptions::default();
-    options.check()?;
+    options.validate()?;
     for (format, name) in [
         (Format::Svg, "learned_gait.svg"),
         (Format::Html, "learned_gait.html"),
