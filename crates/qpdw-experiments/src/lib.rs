@@ -15,7 +15,7 @@
 //! [`commands`] composes compute and render, one function per subcommand of the `qpdw`
 //! command-line tool (crate `qpdw-cli`), which only parses arguments and prints.
 //!
-//! Dependencies beyond the workspace's core (and why): `plotters` (SVG figures without
+//! Dependencies beyond the workspace's core (and why): `qpdw-plot` over `plotters` (SVG figures without
 //! a system font stack or a Python toolchain), `indicatif` (progress bars that hide
 //! themselves when stderr is not a terminal, so CI logs stay quiet), `rayon` (parallel
 //! seeds and scans; results are collected in order and reduced serially, so they are
@@ -33,7 +33,8 @@ pub mod learning;
 pub mod learning_summary;
 pub mod limits;
 pub mod message;
-pub mod plot;
+/// The plotting primitives (crate [`qpdw_plot`]: drawing only, no files, no experiments).
+pub use qpdw_plot as plot;
 pub mod progress;
 pub mod report;
 pub mod reward_landscape;

@@ -10,7 +10,7 @@
 use gait_analysis::basin::BasinOutcome;
 use gait_analysis::{FixedPoint, Stability};
 
-use super::Outputs;
+use super::{Outputs, SaveSvg};
 use crate::analysis::{BasinReport, ContinuationReport, LimitCycleReport};
 use crate::plot::{
     Heatmap, LegendPosition, LinePlot, Marker, PALETTE, Rgb, ScatterPlot, Series, palette,

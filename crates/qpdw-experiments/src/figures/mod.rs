@@ -28,11 +28,26 @@ use biped_dynamics::ModelParams;
 use crate::learning::{Preset, SeedRun};
 use crate::learning_summary::{self, LearningSummary};
 use crate::plot::{
-    LinePlot, Marker, Panels, ScatterPlot, Series, StickDiagram, StickFrame, arc_points, palette,
+    Figure, LinePlot, Marker, Panels, ScatterPlot, Series, StickDiagram, StickFrame, arc_points,
+    palette,
 };
 use crate::stage1::Stage1Result;
 use crate::walks::{self, DisturbanceRun, RecordedWalk, SlopeStudy};
 use crate::{ExperimentError, io};
+
+/// Saving a figure: its SVG text written atomically ([`io::write_text_atomic`]; parent
+/// directories are created). The drawing crate ([`crate::plot`]) only renders.
+pub trait SaveSvg {
+    /// Renders the figure and writes it to `path`.
+    fn save(&self, path: impl AsRef<Path>) -> Result<(), ExperimentError>;
+}
+
+impl<F: Figure + ?Sized> SaveSvg for F {
+    fn save(&self, path: impl AsRef<Path>) -> Result<(), ExperimentError> {
+        io::write_text_atomic(path, &self.to_svg()?)?;
+        Ok(())
+    }
+}
 
 /// Where an experiment writes.
 #[derive(Clone, Debug)]
@@ -403,4 +418,32 @@ pub fn return_map_figure(r: &DisturbanceRun) -> ScatterPlot {
         .identity("θ_{n+1} = θ_n")
         .x_label("θ_n [rad]")
         .y_label("θ_{n+1} [rad]")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_saved_figure_is_its_svg_written_atomically() {
+        let dir = std::env::temp_dir().join(format!("qpdw-figures-save-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let plot = LinePlot::new("").line("a label", vec![0.0, 1.0], vec![0.5, 0.6]);
+        let path = dir.join("nested/line.svg");
+        plot.save(&path).unwrap();
+        assert_eq!(io::read_text(&path).unwrap(), plot.to_svg().unwrap());
+        assert!(!io::tmp_path(&path).exists());
+        // Invalid data is the drawing crate's typed error, and nothing is written.
+        let bad = LinePlot::new("").line("bad", vec![0.0, 1.0], vec![0.5]);
+        let e = bad.save(dir.join("bad.svg")).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ExperimentError::Plot(crate::plot::PlotError::InvalidData(_))
+            ),
+            "{e:?}"
+        );
+        assert!(!dir.join("bad.svg").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

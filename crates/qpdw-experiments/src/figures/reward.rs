@@ -95,7 +95,7 @@ pub fn write_fig3_with(
         .map(|(k, &r)| [grid.theta_n[k % nx], grid.theta_next[k / nx], r])
         .collect();
     io::write_csv(&files.csv, &["theta_n", "theta_next", "reward"], &rows)?;
-    fig3_heatmap(grid).save(&files.svg)?;
+    io::write_text_atomic(&files.svg, &fig3_heatmap(grid).to_svg()?)?;
     Ok(files)
 }
 

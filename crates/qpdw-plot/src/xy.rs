@@ -1,14 +1,12 @@
 //! x–y charts: [`LinePlot`], [`ScatterPlot`] and vertically stacked [`Panels`].
 
-use std::path::Path;
-
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{
     Area, DEFAULT_SIZE, DESC_PT, FONT, LEGEND_PT, MARGIN, Marker, PlotError, Rgb, TICK_PT,
     X_LABEL_AREA, Y_LABEL_AREA, finite_extent, finite_runs, padded_range, palette, render_svg,
-    sane_range, save_svg, tick_formatter, titled, union_extent,
+    sane_range, tick_formatter, titled, union_extent,
 };
 
 /// Where the legend box goes (inside the plotting area).
@@ -660,19 +658,13 @@ macro_rules! common_builder_methods {
         pub fn to_svg(&self) -> Result<String, PlotError> {
             self.core.to_svg()
         }
-
-        /// Renders and writes the figure atomically to `path` (parent directories are
-        /// created).
-        pub fn save(&self, path: impl AsRef<Path>) -> Result<(), PlotError> {
-            save_svg(path.as_ref(), &self.to_svg()?)
-        }
     };
 }
 
 /// A line chart of named series with optional bands, markers and reference lines.
 ///
 /// ```
-/// # use qpdw_experiments::plot::{LinePlot, Series, Marker};
+/// # use qpdw_plot::{LinePlot, Series, Marker};
 /// let n: Vec<f64> = (0..50).map(f64::from).collect();
 /// let theta: Vec<f64> = n.iter().map(|i| 0.6 + 0.05 * (-i / 5.0).exp()).collect();
 /// let svg = LinePlot::new("Learned gait")
@@ -857,11 +849,6 @@ impl Panels {
             }
             Ok(())
         })
-    }
-
-    /// Renders and writes the stack atomically to `path`.
-    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), PlotError> {
-        save_svg(path.as_ref(), &self.to_svg()?)
     }
 }
 

@@ -1,8 +1,9 @@
 //! Researcher-quality SVG figures for the experiments (plotters' SVG backend).
 //!
 //! Five figure types, each a small builder that renders to an SVG string
-//! ([`LinePlot::to_svg`] etc.) or saves atomically ([`LinePlot::save`], through
-//! [`crate::io::write_text_atomic`]):
+//! ([`LinePlot::to_svg`] etc.; every type is a [`Figure`]). The crate draws and never
+//! writes a file or runs an experiment: the experiments crate saves the SVG text
+//! (atomically, through its `io` module).
 //!
 //! - [`LinePlot`]: named [`Series`] with optional shaded bands (mean ± spread, several per
 //!   series allowed, e.g. min–max under the 25th–75th percentile band), markers, dashed
@@ -27,7 +28,7 @@
 //! series sets its own. Axis labels should carry units, e.g. `"θ_n [rad]"`.
 //!
 //! ```
-//! # use qpdw_experiments::plot::{LinePlot, Series};
+//! # use qpdw_plot::{LinePlot, Series};
 //! let episodes: Vec<f64> = (0..100).map(f64::from).collect();
 //! let mean: Vec<f64> = episodes.iter().map(|e| 20.0 * (1.0 - (-e / 30.0).exp())).collect();
 //! let lo: Vec<f64> = mean.iter().map(|m| m - 2.0).collect();
@@ -42,12 +43,8 @@
 //! assert!(svg.contains("mean of 16 seeds"));
 //! ```
 
-use std::path::Path;
-
 use plotters::coord::Shift;
 use plotters::prelude::*;
-
-use crate::io::{self, IoError};
 
 mod heatmap;
 mod stick;
@@ -169,7 +166,25 @@ impl Marker {
     }
 }
 
-/// Errors of figure rendering and saving.
+/// A figure: anything that renders to one SVG document.
+pub trait Figure {
+    /// Renders the figure to an SVG document.
+    fn to_svg(&self) -> Result<String, PlotError>;
+}
+
+macro_rules! figure {
+    ($($t:ty),*) => {
+        $(impl Figure for $t {
+            fn to_svg(&self) -> Result<String, PlotError> {
+                <$t>::to_svg(self)
+            }
+        })*
+    };
+}
+
+figure!(LinePlot, ScatterPlot, Heatmap, StickDiagram, Panels);
+
+/// Errors of figure rendering.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum PlotError {
@@ -179,9 +194,6 @@ pub enum PlotError {
     /// plotters failed while drawing.
     #[error("drawing failed: {0}")]
     Draw(String),
-    /// Writing the SVG file failed (the error names the path).
-    #[error(transparent)]
-    Io(#[from] IoError),
 }
 
 impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotError {
@@ -217,12 +229,6 @@ where
         root.present()?;
     }
     Ok(buf)
-}
-
-/// Writes an SVG string atomically.
-fn save_svg(path: &Path, svg: &str) -> Result<(), PlotError> {
-    io::write_text_atomic(path, svg)?;
-    Ok(())
 }
 
 /// Splits off a title line from `area` (no-op for an empty title).
@@ -327,9 +333,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_figure_type_saves_a_nonempty_svg_with_its_labels() {
-        let dir = std::env::temp_dir().join(format!("qpdw-plot-save-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
+    fn every_figure_type_renders_a_nonempty_svg_with_its_labels() {
         let x = vec![0.0, 1.0, 2.0];
         let y = vec![0.5, 0.6, 0.55];
         let frame = StickFrame {
@@ -337,55 +341,41 @@ mod tests {
             circles: vec![([0.0, 0.13], 0.13)],
         };
         let line = LinePlot::new("").line("line label", x.clone(), y.clone());
-        let figures: Vec<(&str, &str, Result<(), PlotError>)> = vec![
-            ("line.svg", "line label", line.save(dir.join("line.svg"))),
+        let figures: Vec<(&str, Box<dyn Figure>)> = vec![
+            ("line label", Box::new(line.clone())),
             (
-                "scatter.svg",
                 "scatter label",
-                ScatterPlot::new("")
-                    .points("scatter label", x.clone(), y.clone())
-                    .save(dir.join("scatter.svg")),
+                Box::new(ScatterPlot::new("").points("scatter label", x.clone(), y.clone())),
             ),
             (
-                "heat.svg",
                 "heat label",
-                Heatmap::new(x.clone(), vec![0.0], y.clone())
-                    .value_label("heat label")
-                    .save(dir.join("heat.svg")),
+                Box::new(Heatmap::new(x.clone(), vec![0.0], y.clone()).value_label("heat label")),
             ),
             (
-                "stick.svg",
                 "stick label",
-                StickDiagram::new("")
-                    .frame(frame)
-                    .segment_names(["stick label"])
-                    .save(dir.join("stick.svg")),
+                Box::new(
+                    StickDiagram::new("")
+                        .frame(frame)
+                        .segment_names(["stick label"]),
+                ),
             ),
             (
-                "panels.svg",
                 "panel label",
-                Panels::new("")
-                    .push(line.clone())
-                    .push(LinePlot::new("").line("panel label", x.clone(), y.clone()))
-                    .save(dir.join("nested/panels.svg")),
+                Box::new(Panels::new("").push(line).push(LinePlot::new("").line(
+                    "panel label",
+                    x.clone(),
+                    y.clone(),
+                ))),
             ),
         ];
-        for (file, label, result) in figures {
-            result.unwrap();
-            let path = if file == "panels.svg" {
-                dir.join("nested").join(file)
-            } else {
-                dir.join(file)
-            };
-            let svg = std::fs::read_to_string(&path).unwrap();
+        for (label, figure) in figures {
+            let svg = figure.to_svg().unwrap();
             assert!(
                 svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
-                "{file}"
+                "{label}"
             );
-            assert!(svg.contains(label), "{file} lacks {label}");
-            assert!(!crate::io::tmp_path(&path).exists());
+            assert!(svg.contains(label), "the figure lacks {label}");
         }
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

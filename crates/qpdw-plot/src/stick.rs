@@ -1,14 +1,12 @@
 //! [`StickDiagram`]: a planar walker drawn frame after frame, as in the paper's Figs. 6 and 10.
 
-use std::path::Path;
-
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::xy::Chart;
 use super::{
     Area, DEFAULT_SIZE, DESC_PT, FONT, LEGEND_PT, MARGIN, PlotError, Rgb, TICK_PT, X_LABEL_AREA,
-    Y_LABEL_AREA, palette, render_svg, save_svg, tick_formatter, titled,
+    Y_LABEL_AREA, palette, render_svg, tick_formatter, titled,
 };
 
 /// One instant of the walker in **slope coordinates** (x along the slope, downhill positive;
@@ -61,7 +59,7 @@ pub enum StickColoring {
 /// X = x·cos ε + y·sin ε, Y = −x·sin ε + y·cos ε.
 ///
 /// ```
-/// # use qpdw_experiments::plot::{StickDiagram, StickFrame};
+/// # use qpdw_plot::{StickDiagram, StickFrame};
 /// let frames: Vec<StickFrame> = (0..10)
 ///     .map(|k| {
 ///         let x = 0.03 * k as f64;
@@ -301,11 +299,6 @@ impl StickDiagram {
         let frames = self.shifted();
         let size = self.figure_size(&frames)?;
         render_svg(size, |root| self.draw(root, &frames))
-    }
-
-    /// Renders and writes the diagram atomically to `path`.
-    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), PlotError> {
-        save_svg(path.as_ref(), &self.to_svg()?)
     }
 
     fn draw(&self, root: &Area<'_>, frames: &[StickFrame]) -> Result<(), PlotError> {

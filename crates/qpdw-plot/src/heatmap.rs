@@ -1,15 +1,12 @@
 //! [`Heatmap`]: a scalar or categorical value on a rectilinear 2-D grid.
 
-use std::path::Path;
-
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::xy::{Chart, LegendPosition, Series};
 use super::{
     Area, DEFAULT_SIZE, DESC_PT, FONT, LEGEND_PT, MARGIN, PlotError, Rgb, TICK_PT, X_LABEL_AREA,
-    Y_LABEL_AREA, finite_extent, palette, render_svg, sane_range, save_svg, tick_formatter, titled,
-    viridis,
+    Y_LABEL_AREA, finite_extent, palette, render_svg, sane_range, tick_formatter, titled, viridis,
 };
 
 /// How values map to colours.
@@ -36,7 +33,7 @@ enum Scale {
 /// cells of equal colour are merged into one rectangle to keep the SVG small.
 ///
 /// ```
-/// # use qpdw_experiments::plot::Heatmap;
+/// # use qpdw_plot::Heatmap;
 /// let x = vec![0.0, 1.0, 2.0];
 /// let y = vec![0.0, 1.0];
 /// let svg = Heatmap::categorical(x, y, vec![0, 1, 1, 0, 0, 2], ["walks", "falls", "stumbles"])
@@ -233,11 +230,6 @@ impl Heatmap {
         render_svg(self.size, |root| self.draw(root))
     }
 
-    /// Renders and writes the heat map atomically to `path`.
-    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), PlotError> {
-        save_svg(path.as_ref(), &self.to_svg()?)
-    }
-
     fn draw(&self, root: &Area<'_>) -> Result<(), PlotError> {
         let area = titled(root, &self.title)?;
         let (w, _) = area.dim_in_pixel();
@@ -417,7 +409,7 @@ fn edges(c: &[f64]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plot::Marker;
+    use crate::Marker;
 
     #[test]
     fn cell_edges() {
