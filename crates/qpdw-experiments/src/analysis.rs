@@ -5,7 +5,7 @@
 //! figures of a report are written by [`crate::figures::analysis`].
 
 use biped_dynamics::{ModelParams, SimOptions, Variant};
-use gait_analysis::card::{GuessSettings, fixed_point_from_starts};
+use gait_analysis::card::{GuessSettings, find_gait, fixed_point_from_starts};
 use gait_analysis::continuation::{BruteForceColumn, BruteForceSettings};
 use gait_analysis::map::analysis_options;
 use gait_analysis::{
@@ -20,17 +20,10 @@ use crate::ExperimentError;
 /// stably at θ_n ≈ 0.66.
 pub const REFERENCE_TAU: [f64; 4] = [1.0, 0.2, 0.9, 0.5];
 
-/// Maps an analysis error onto the experiments' error type.
+/// An analysis error as the experiments' error: the same as `ExperimentError::from`
+/// (what `?` does), for `map_err` in closures.
 pub fn analysis_error(e: AnalysisError) -> ExperimentError {
-    match e {
-        AnalysisError::Params(p) => ExperimentError::Params(p),
-        AnalysisError::Sim(s) => ExperimentError::Sim(s),
-        AnalysisError::Control(c) => ExperimentError::Control(c),
-        other => ExperimentError::Config {
-            field: "analysis",
-            reason: other.to_string(),
-        },
-    }
+    ExperimentError::from(e)
 }
 
 /// Which gait to analyse: a model variant and a torque law.
@@ -68,13 +61,27 @@ impl GaitSpec {
     pub fn control(&self) -> Result<Control, ExperimentError> {
         match self.tau {
             None => Ok(Control::Passive),
-            Some(t) => Control::intermittent(t).map_err(analysis_error),
+            Some(t) => Ok(Control::intermittent(t)?),
         }
     }
 
     fn map(&self, params: &ModelParams, options: SimOptions) -> Result<StrideMap, ExperimentError> {
         let model = params.check(self.variant)?;
-        StrideMap::with_options(model, self.control()?, options).map_err(analysis_error)
+        Ok(StrideMap::with_options(model, self.control()?, options)?)
+    }
+
+    /// The gait ([`find_gait`]: the period-1 fixed point, or the period-2 gait past a
+    /// flip) at `params`, with the analysis tolerances: what `qpdw limit-cycle`, `qpdw
+    /// basin` and the stability study report for this gait. The outer error is an
+    /// invalid gait (parameters, τ); the inner one says why the gait finder found none.
+    pub fn gait(
+        &self,
+        params: &ModelParams,
+        guess: &GuessSettings,
+        newton: &NewtonSettings,
+    ) -> Result<Result<FixedPoint, AnalysisError>, ExperimentError> {
+        let map = self.map(params, analysis_options())?;
+        Ok(find_gait(&map, guess, newton))
     }
 }
 
@@ -110,7 +117,8 @@ impl Default for LimitCycleSettings {
 pub struct GaitResult {
     /// The gait.
     pub gait: GaitSpec,
-    /// The period-1 fixed point with multipliers.
+    /// The gait's fixed point with multipliers ([`GaitSpec::gait`]: period 1, or 2 past
+    /// a flip).
     pub fixed_point: Option<FixedPoint>,
     /// The analysis error's message when there is no fixed point.
     pub error: Option<String>,
@@ -127,23 +135,21 @@ pub struct LimitCycleReport {
     pub gaits: Vec<GaitResult>,
 }
 
-/// The fixed point of every gait of `settings`, with multipliers (a gait without a fixed
-/// point is reported with the reason, not an error).
+/// The gait of every gait spec of `settings` ([`GaitSpec::gait`]), with multipliers (a
+/// gait without a fixed point is reported with the reason, not an error).
 pub fn run_limit_cycle(
     params: &ModelParams,
     settings: &LimitCycleSettings,
 ) -> Result<LimitCycleReport, ExperimentError> {
     let mut gaits = Vec::with_capacity(settings.gaits.len());
     for g in &settings.gaits {
-        let map = g.map(params, analysis_options())?;
-        let (fixed_point, error) =
-            match fixed_point_from_starts(&map, &settings.guess, &settings.newton) {
-                Ok(fp) => (Some(fp), None),
-                Err(e @ (AnalysisError::NoGait { .. } | AnalysisError::NoConvergence { .. })) => {
-                    (None, Some(e.to_string()))
-                }
-                Err(e) => return Err(analysis_error(e)),
-            };
+        let (fixed_point, error) = match g.gait(params, &settings.guess, &settings.newton)? {
+            Ok(fp) => (Some(fp), None),
+            Err(e @ (AnalysisError::NoGait { .. } | AnalysisError::NoConvergence { .. })) => {
+                (None, Some(e.to_string()))
+            }
+            Err(e) => return Err(e.into()),
+        };
         gaits.push(GaitResult {
             gait: g.clone(),
             fixed_point,
@@ -223,26 +229,21 @@ pub fn run_continuation(
     let base = c.parameter.apply(params, c.start);
     let control = settings.gait.control()?;
     let map = settings.gait.map(&base, analysis_options())?;
-    let start =
-        fixed_point_from_starts(&map, &settings.guess, &c.newton).map_err(analysis_error)?;
+    let start = fixed_point_from_starts(&map, &settings.guess, &c.newton)?;
     let variant = settings.gait.variant;
-    let up = continuation(&base, variant, control, analysis_options(), &start.x(), c)
-        .map_err(analysis_error)?;
+    let up = continuation(&base, variant, control, analysis_options(), &start.x(), c)?;
     let down = match settings.lower {
-        Some(lo) => Some(
-            continuation(
-                &base,
-                variant,
-                control,
-                analysis_options(),
-                &start.x(),
-                &ContinuationSettings {
-                    end: lo,
-                    ..c.clone()
-                },
-            )
-            .map_err(analysis_error)?,
-        ),
+        Some(lo) => Some(continuation(
+            &base,
+            variant,
+            control,
+            analysis_options(),
+            &start.x(),
+            &ContinuationSettings {
+                end: lo,
+                ..c.clone()
+            },
+        )?),
         None => None,
     };
     let mut brute = Vec::new();
@@ -272,7 +273,13 @@ pub fn run_continuation(
                 start: start.orbit[0],
                 sweep: true,
             };
-            brute_force(&base, variant, control, SimOptions::default(), &bf).map_err(analysis_error)
+            Ok(brute_force(
+                &base,
+                variant,
+                control,
+                SimOptions::default(),
+                &bf,
+            )?)
         };
         let mut down_cols = sweep(below.into_iter().rev().collect())?;
         down_cols.reverse();
@@ -327,25 +334,25 @@ pub struct BasinReport {
     pub params: ModelParams,
     /// Settings.
     pub settings: BasinRunSettings,
-    /// The target gait.
+    /// The target gait ([`GaitSpec::gait`]: period 1, or 2 past a flip).
     pub fixed_point: FixedPoint,
     /// The scan.
     pub basin: Basin,
 }
 
-/// The basin of the gait of `settings` over model-§5 starts (θ, ω): the fixed point with
+/// The basin of the gait of `settings` over model-§5 starts (θ, ω): the gait
+/// ([`GaitSpec::gait`]; a start reaches a period-2 gait at either point of its orbit) with
 /// the analysis tolerances, the scan with the model's default simulator options (what the
 /// experiments run).
 pub fn run_basin(
     params: &ModelParams,
     settings: &BasinRunSettings,
 ) -> Result<BasinReport, ExperimentError> {
-    let map = settings.gait.map(params, analysis_options())?;
-    let fixed_point =
-        fixed_point_from_starts(&map, &settings.guess, &settings.newton).map_err(analysis_error)?;
+    let fixed_point = settings
+        .gait
+        .gait(params, &settings.guess, &settings.newton)??;
     let scan_map = settings.gait.map(params, SimOptions::default())?;
-    let basin =
-        gait_analysis::basin(&scan_map, &fixed_point, &settings.grid).map_err(analysis_error)?;
+    let basin = gait_analysis::basin(&scan_map, &fixed_point, &settings.grid)?;
     let report = BasinReport {
         params: *params,
         settings: settings.clone(),
@@ -367,6 +374,38 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("qpdw-analysis-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         Outputs::under(&dir)
+    }
+
+    #[test]
+    fn analysis_errors_stay_typed_through_the_question_mark() {
+        // The passive knee-free walker has no gait: the analysis's own failure, typed.
+        let s = BasinRunSettings {
+            gait: GaitSpec::card_closed_loop("passive knee-free", [0.0; 4]),
+            ..BasinRunSettings::default()
+        };
+        let e = run_basin(&ModelParams::default(), &s).unwrap_err();
+        assert!(
+            matches!(e, ExperimentError::Analysis(AnalysisError::NoGait { .. })),
+            "{e:?}"
+        );
+        assert!(e.to_string().starts_with("no initial guess: "), "{e}");
+        // An invalid grid is an invalid setting that names its field.
+        let mut s = BasinRunSettings::default();
+        s.grid.tolerance = 0.0;
+        let e = run_basin(&ModelParams::default(), &s).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ExperimentError::Config {
+                    field: "tolerance",
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        // An invalid τ is the controller's error, as everywhere else.
+        let gait = GaitSpec::card_closed_loop("bad", [f64::NAN, 0.2, 0.9, 0.5]);
+        assert!(matches!(gait.control(), Err(ExperimentError::Control(_))));
     }
 
     #[test]

@@ -8,14 +8,14 @@
 //!   ([`stage1::run`], [`walks`], [`learning`], [`learning_summary`], [`stability`],
 //!   [`baselines`], [`analysis`], [`animate::record`], [`simulate`]);
 //! - **render**: figures (SVG) and data files (JSON, CSV) drawn from result values
-//!   ([`figures`], [`animate::render`], [`reward_landscape::fig3_heatmap`]);
+//!   ([`figures`], [`animate::render`]);
 //! - **report**: [`report`] computes every result in one pass
 //!   ([`report::ReportResults`]) and assembles docs/results.md from it.
 //!
 //! [`commands`] composes compute and render, one function per subcommand of the `qpdw`
 //! command-line tool (crate `qpdw-cli`), which only parses arguments and prints.
 //!
-//! Dependencies beyond the workspace's core (and why): `plotters` (SVG figures without
+//! Dependencies beyond the workspace's core (and why): `qpdw-plot` over `plotters` (SVG figures without
 //! a system font stack or a Python toolchain), `indicatif` (progress bars that hide
 //! themselves when stderr is not a terminal, so CI logs stay quiet), `rayon` (parallel
 //! seeds and scans; results are collected in order and reduced serially, so they are
@@ -34,7 +34,8 @@ pub mod learning;
 pub mod learning_summary;
 pub mod limits;
 pub mod message;
-pub mod plot;
+/// The plotting primitives (crate [`qpdw_plot`]: drawing only, no files, no experiments).
+pub use qpdw_plot as plot;
 pub mod progress;
 pub mod report;
 pub mod reward_landscape;
@@ -65,10 +66,13 @@ pub enum ExperimentError {
     Learner(#[from] LearnerError),
     /// The reward landscape (Fig. 3) could not be computed or written.
     #[error("reward landscape (Fig. 3): {0}")]
-    Landscape(#[from] reward_landscape::LandscapeError),
-    /// A gait analysis failed (no fixed point, no convergence, ...), with its own message.
+    Landscape(#[from] figures::reward::LandscapeError),
+    /// A gait analysis failed (no fixed point, no convergence, a failed map step, a state
+    /// off the section), with its own message. `?` on an [`gait_analysis::AnalysisError`]
+    /// gives this variant, except that invalid parameters, simulations, controls and
+    /// settings keep their own variants (`Params`, `Sim`, `Control`, `Config`).
     #[error(transparent)]
-    Analysis(#[from] gait_analysis::AnalysisError),
+    Analysis(gait_analysis::AnalysisError),
     /// Reading or writing a file failed.
     #[error(transparent)]
     Io(#[from] io::IoError),
@@ -89,6 +93,23 @@ pub enum ExperimentError {
         /// Why.
         reason: String,
     },
+}
+
+impl From<gait_analysis::AnalysisError> for ExperimentError {
+    /// Keeps the error typed: the analysis's own failures as [`ExperimentError::Analysis`],
+    /// the errors it passes on (parameters, simulation, control, settings) as the
+    /// variants the rest of the crate uses for them, so a caller matches one variant for
+    /// "invalid parameters" wherever they were found.
+    fn from(e: gait_analysis::AnalysisError) -> ExperimentError {
+        use gait_analysis::AnalysisError as A;
+        match e {
+            A::Params(p) => ExperimentError::Params(p),
+            A::Sim(s) => ExperimentError::Sim(s),
+            A::Control(c) => ExperimentError::Control(c),
+            A::InvalidSetting { field, reason } => ExperimentError::Config { field, reason },
+            other => ExperimentError::Analysis(other),
+        }
+    }
 }
 
 /// Why the actor-critic failed, with pg-rl's typed errors kept as sources.
