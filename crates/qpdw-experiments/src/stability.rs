@@ -38,7 +38,7 @@ pub fn gait_counted(
     if let Some(c) = counter {
         map = map.counting(c.clone());
     }
-    gait_analysis::closed_loop_gait(&map).map_err(crate::analysis::analysis_error)
+    Ok(gait_analysis::closed_loop_gait(&map)?)
 }
 
 /// How a returned controller does.
@@ -103,13 +103,8 @@ pub fn judge(
     let dist = walks::disturbance(params, env.theta0, env.omega0, control, &PUSH_STEPS, 50)?;
     let basin = match (&gait, basin) {
         (Some(fp), Some(grid)) => {
-            let map = StrideMap::new(
-                model.clone(),
-                gait_analysis::Control::intermittent(tau)
-                    .map_err(crate::analysis::analysis_error)?,
-            );
-            let b =
-                gait_analysis::basin(&map, fp, grid).map_err(crate::analysis::analysis_error)?;
+            let map = StrideMap::new(model.clone(), gait_analysis::Control::intermittent(tau)?);
+            let b = gait_analysis::basin(&map, fp, grid)?;
             Some(b.counts.converged as f64 / b.cells.len().max(1) as f64)
         }
         _ => None,

@@ -262,11 +262,8 @@ pub fn score_controller_with(
     let map =
         gait_analysis::StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(tau))
             .counting(counter.clone());
-    let guess = gait_analysis::section::encode(model, &undisturbed.run().state)
-        .map_err(crate::analysis::analysis_error)?;
-    let rho = gait_analysis::gait_from_guess(&map, &guess)
-        .map_err(crate::analysis::analysis_error)?
-        .map(|g| g.spectral_radius);
+    let guess = gait_analysis::section::encode(model, &undisturbed.run().state)?;
+    let rho = gait_analysis::gait_from_guess(&map, &guess)?.map(|g| g.spectral_radius);
     score.simulated_steps += counter.get();
     score.spectral_radius = rho;
     score.score += weights.radius_weight

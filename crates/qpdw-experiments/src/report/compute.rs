@@ -338,20 +338,17 @@ fn limit_cycles(
     Ok(jobs
         .par_iter()
         .map(|(label, tau)| {
+            // The knee-free gaits through the one gait finder (period 1, or the period-2
+            // gait past a flip), as `qpdw limit-cycle` and the stability study find them.
             let result = match tau {
                 None => gait_analysis::passive_limit_cycle(&locked),
-                Some(t) => match ControlVector::from_array(*t) {
-                    Ok(tau) => gait_analysis::closed_loop_fixed_point(&free, tau),
-                    Err(e) => Err(gait_analysis::AnalysisError::from(e)),
-                },
-            };
-            let result = match (result, tau) {
-                // A period-1 point that lost stability through a multiplier below −1
-                // (a flip): the walker settles on the period-2 gait born there.
-                (Ok(fp), Some(t)) if fp.multipliers.first().is_some_and(|m| m.re < -1.0) => {
-                    period_two(&free, *t, &fp).unwrap_or(Ok(fp))
-                }
-                (r, _) => r,
+                Some(t) => gait_analysis::Control::intermittent(*t).and_then(|control| {
+                    gait_analysis::find_gait(
+                        &gait_analysis::StrideMap::new(free.clone(), control),
+                        &gait_analysis::card::GuessSettings::default(),
+                        &gait_analysis::NewtonSettings::default(),
+                    )
+                }),
             };
             let (fixed_point, error) = match result {
                 Ok(fp) => (Some(fp), None),
@@ -370,31 +367,6 @@ fn limit_cycles(
             }
         })
         .collect())
-}
-
-/// The period-2 gait next to a flip-unstable period-1 point: iterate the map from a
-/// slightly perturbed x* (the perturbation grows along the −1 direction) and solve
-/// P²(x) = x from there. `None` if the iteration fails.
-fn period_two(
-    model: &biped_dynamics::Model,
-    tau: [f64; 4],
-    fp: &gait_analysis::FixedPoint,
-) -> Option<Result<gait_analysis::FixedPoint, gait_analysis::AnalysisError>> {
-    let control = gait_analysis::Control::intermittent(tau).ok()?;
-    let map = gait_analysis::StrideMap::new(model.clone(), control);
-    let mut x = fp.x();
-    x[0] += 1e-3;
-    let (orbit, err) = map.orbit(&x, 200);
-    if err.is_some() {
-        return None;
-    }
-    let guess = orbit.last()?;
-    Some(gait_analysis::find_fixed_point(
-        &map,
-        guess,
-        2,
-        &gait_analysis::NewtonSettings::default(),
-    ))
 }
 
 /// Every preset of the report, `study_episodes` episodes, on the tuning seeds and the
