@@ -774,14 +774,14 @@ fn train_json_has_the_documented_shape() {
         assert_eq!(final_tau.len(), 4);
         let rate = s["walking_rate_end"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&rate), "{rate}");
-        // 20 episodes of at least one simulated step each; the stable preset's first
-        // evaluation is due after 25 episodes, so none has run yet.
+        // 20 episodes of at least one simulated step each; the stable preset evaluates
+        // τ̄ after episodes 10 and 20 (each evaluation simulates at least one step), and
+        // returns the better of the two.
         let steps = &s["simulated_steps"];
         assert!(steps["learning"].as_u64().unwrap() >= 20);
-        assert_eq!(steps["evaluation"].as_u64(), Some(0));
-        // Without an evaluation the returned controller is the final τ̄.
-        assert!(s["returned_episode"].is_null());
-        assert_eq!(s["tau"], s["final_tau"]);
+        assert!(steps["evaluation"].as_u64().unwrap() >= 2);
+        let at = s["returned_episode"].as_u64().unwrap();
+        assert!(at == 10 || at == 20, "{at}");
         let mut keys: Vec<&str> = s.as_object().unwrap().keys().map(String::as_str).collect();
         keys.sort_unstable();
         assert_eq!(

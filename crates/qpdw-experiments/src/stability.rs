@@ -72,6 +72,9 @@ pub struct ReturnedController {
     pub c_mt: Option<f64>,
     /// Exploration restarts during training.
     pub restarts: usize,
+    /// The evaluations' share of the steps the training run simulated (0 without a run).
+    #[serde(default)]
+    pub evaluation_share: f64,
 }
 
 /// A `count × count` basin grid over the report's (θ, ω) window (θ ∈ [0.1, 1] rad,
@@ -130,6 +133,7 @@ pub fn judge(
         basin,
         c_mt: walk.c_mt,
         restarts: run.map_or(0, |r| r.restarts),
+        evaluation_share: run.map_or(0.0, |r| r.simulated_steps.evaluation_share()),
     })
 }
 
@@ -264,7 +268,10 @@ pub fn study_runs(
         .par_iter()
         .map(|r| crate::cost::first_stable_of_run(&model, &config.env, r))
         .collect::<Result<Vec<_>, _>>()?;
-    let policy = final_policy(params, config, runs, &rows, basin)?;
+    // The final τ̄'s basin only where the learner's own policy is the point (a steered
+    // learner); elsewhere the returned controller's basin is the costly part already.
+    let final_basin = basin.filter(|_| config.preset.spec().trust_region.is_some());
+    let policy = final_policy(params, config, runs, &rows, final_basin)?;
     let mut study = aggregate(config.preset, config.episodes, rows, basin.is_some());
     study.cost = crate::cost::CostStudy::new(config.preset.name(), firsts);
     study.final_policy = Some(policy);

@@ -405,17 +405,24 @@ fn black_boxes(
     config: &ReportConfig,
 ) -> Result<BlackBoxReport, ExperimentError> {
     use crate::baselines::{BlackBox, most_stable, study_black_box};
-    let learners = [BlackBox::RandomSearch, BlackBox::CmaEs]
+    let held: Vec<u64> = seeds
         .iter()
-        .map(|&l| study_black_box(params, env, l, seeds, config.study_episodes))
-        .collect::<Result<Vec<_>, _>>()?;
+        .map(|s| s - config.base_seed + config.held_out_base)
+        .collect();
+    let study = |set: &[u64]| {
+        BlackBox::ALL
+            .iter()
+            .map(|&l| study_black_box(params, env, l, set, config.study_episodes))
+            .collect::<Result<Vec<_>, _>>()
+    };
     let starts = [
         crate::analysis::REFERENCE_TAU,
         [0.9, 0.2, 0.9, 0.5],
         [2.0, 0.1, 0.9, 0.1],
     ];
     Ok(BlackBoxReport {
-        learners,
+        learners: study(seeds)?,
+        held_out: study(&held)?,
         most_stable: most_stable(params, env, &starts, 60)?,
     })
 }

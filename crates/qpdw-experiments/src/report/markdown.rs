@@ -323,6 +323,58 @@ fn section_returned(md: &mut String, studies: &[ReturnedStudy], c: &ReportConfig
          steps, basin ≥ 10 %. Per-seed rows (τ, episode selected, first walking evaluation,\n\
          period, ρ, recovery, basin, c_mt) are in `data/returned_controllers.json`.\n"
     );
+    section_final_policy(md, studies, c);
+}
+
+/// The learner's own policy after the study's episodes (issue 20): the final τ̄, judged
+/// like the returned controller, and the stochastic policy's walking at the end.
+fn section_final_policy(md: &mut String, studies: &[ReturnedStudy], c: &ReportConfig) {
+    let _ = writeln!(
+        md,
+        "### The learner's own policy (issue 20)\n\n\
+         The same runs, judged on what the learner itself holds after {} episodes, with no\n\
+         selection: its **final τ̄** (the policy mean; the `final_tau` of `train --json`),\n\
+         judged as above (basin only for a steered learner), and its **stochastic policy**:\n\
+         seeds where at least half of the last 40 training episodes reach the 20-step cap\n\
+         (`walking_rate_end` ≥ 0.5) and the mean steps of those episodes. *Final = returned*:\n\
+         seeds whose final τ̄ is the returned controller. Tuning / held-out seeds.\n\n\
+         | preset | final τ̄ walks 50 | median ρ | mean recovery | median basin | policy walks | mean steps, last 40 | final = returned |\n\
+         |---|---|---|---|---|---|---|---|",
+        c.study_episodes
+    );
+    let pct = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{:.0} %", 100.0 * v));
+    for (p, a, b) in studies {
+        let (Some(fa), Some(fb)) = (&a.final_policy, &b.final_policy) else {
+            continue;
+        };
+        let n = fa.rows.len();
+        let _ = writeln!(
+            md,
+            "| `{}` | {}/{n} / {}/{n} | {} / {} | {} / {} | {} / {} | {}/{n} / {}/{n} | {:.1} / {:.1} | {}/{n} / {}/{n} |",
+            p.name(),
+            fa.walking,
+            fb.walking,
+            radius_str(fa.median_spectral_radius),
+            radius_str(fb.median_spectral_radius),
+            opt3(fa.mean_recovery),
+            opt3(fb.mean_recovery),
+            pct(fa.median_basin),
+            pct(fb.median_basin),
+            fa.policy_walks,
+            fb.policy_walks,
+            fa.mean_tail_steps,
+            fb.mean_tail_steps,
+            fa.same_as_returned,
+            fb.same_as_returned,
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nIssue-20 targets for the default learner, on both seed sets: the policy walks in\n\
+         ≥ 15 of 16 seeds; the final τ̄ walks in ≥ 15 of 16, median ρ ≤ 0.5, mean recovery\n\
+         ≤ 2.5 steps, median basin ≥ 10 %. Per-seed rows: `data/returned_controllers.json`\n\
+         (`final_policy`).\n"
+    );
 }
 
 fn section_black_box(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStudy]) {
@@ -388,6 +440,77 @@ fn section_black_box(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStu
         radius_str(m.judged.spectral_radius),
         opt3(m.judged.mean_recovery),
         opt3(m.judged.c_mt)
+    );
+    section_cost(md, b, studies);
+}
+
+/// Learners compared by the simulation they spend (issue 20): walker steps to the first
+/// stable walker (50 steps, ρ ≤ 0.5), their evaluations included.
+fn section_cost(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStudy]) {
+    let _ = writeln!(
+        md,
+        "#### What each learner spends to find a stable walker\n\n\
+         Walker steps simulated (one per heel strike, plus the step that fails) until the\n\
+         learner first holds a τ that walks the 50-step cap with ρ ≤ {} (`qpdw_experiments::cost`):\n\
+         every step of its learning episodes *and of its own evaluations* (pushed walks,\n\
+         fixed-point searches, finite-difference Jacobians) counts; the check itself is the\n\
+         experimenter's. For the actor-critic the τ it holds is τ̄ after every {}th episode;\n\
+         for the black-box learners every candidate; for the model-based search every\n\
+         objective evaluation. Medians over all 16 seeds (a seed that never finds one counts\n\
+         as +∞: – when that is the median). *Evaluation share*: the evaluations' part of all\n\
+         the steps a run simulates (500 episodes), mean over the seeds. Tuning / held-out.\n\n\
+         | learner | found | median steps | median episodes | evaluation share |\n|---|---|---|---|---|",
+        crate::cost::STABLE_RADIUS,
+        crate::cost::CHECK_EVERY
+    );
+    let steps = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{v:.0}"));
+    for (p, a, h) in studies {
+        let share = |s: &crate::stability::PresetStudy| {
+            let v: Vec<f64> = s.rows.iter().map(|r| r.evaluation_share).collect();
+            stats::mean(&v).map_or("–".into(), |m| format!("{:.0} %", 100.0 * m))
+        };
+        let _ = writeln!(
+            md,
+            "| actor-critic `{}` | {}/{} / {}/{} | {} / {} | {} / {} | {} / {} |",
+            p.name(),
+            a.cost.found,
+            a.rows.len(),
+            h.cost.found,
+            h.rows.len(),
+            steps(a.cost.median_simulated_steps),
+            steps(h.cost.median_simulated_steps),
+            steps(a.cost.median_episodes),
+            steps(h.cost.median_episodes),
+            share(a),
+            share(h),
+        );
+    }
+    for (t, h) in b.learners.iter().zip(&b.held_out) {
+        let _ = writeln!(
+            md,
+            "| {} | {}/{} / {}/{} | {} / {} | {} / {} | 0 % |",
+            t.learner.name(),
+            t.cost.found,
+            t.runs.len(),
+            h.cost.found,
+            h.runs.len(),
+            steps(t.cost.median_simulated_steps),
+            steps(h.cost.median_simulated_steps),
+            steps(t.cost.median_episodes),
+            steps(h.cost.median_episodes),
+        );
+    }
+    let m = &b.most_stable;
+    let _ = writeln!(
+        md,
+        "\nThe model-based search (one run, from three starts that include known walkers): {} \
+         steps over {} objective evaluations in all; its first stable walker after {}.\n",
+        m.simulated_steps,
+        m.evaluations,
+        m.first_stable.map_or("none".to_string(), |f| format!(
+            "{} steps ({} evaluations)",
+            f.simulated_steps, f.episodes
+        ))
     );
 }
 

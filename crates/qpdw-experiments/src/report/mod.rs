@@ -128,8 +128,11 @@ pub type ReturnedStudy = (
 /// The black-box learners and the model-based reference.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct BlackBoxReport {
-    /// Random search and sep-CMA-ES over the tuning seeds.
+    /// Random search and sep-CMA-ES (from the box centre and from τ = 0) over the tuning
+    /// seeds.
     pub learners: Vec<crate::baselines::BlackBoxStudy>,
+    /// The same learners over the held-out seeds.
+    pub held_out: Vec<crate::baselines::BlackBoxStudy>,
     /// The most stable walking gait found by Nelder–Mead on the spectral radius.
     pub most_stable: crate::baselines::MostStable,
 }
