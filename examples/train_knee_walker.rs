@@ -8,7 +8,9 @@
 //!
 //! This example demonstrates: stage 1 (finding ωˢ with the knee-locked walker), online
 //! learning of the intermittent controller's τ̄ with `pg-rl` on the knee-free walker
-//! (evaluating τ̄ every 10 episodes and keeping the best), and the deterministic
+//! (evaluations of τ̄ steer the policy, which settles on a stable gait: its own
+//! stochastic episodes walk at the end, and its final τ̄ is what it returns), and the
+//! deterministic
 //! evaluation of the returned gait (steps, ⟨θ_n⟩, c_mt, spectral radius of the
 //! step-to-step map, recovery after the card's pushes) with the figures of Fig. 8–10, and the
 //! returned gait animated (`figures/learned_gait.html`, a viewer to open in a browser,
@@ -88,6 +90,24 @@ fn train(
         tau_bar[1],
         tau_bar[2],
         tau_bar[3]
+    );
+    let final_tau = run.mean_after(run.episodes.len()).unwrap_or([0.0; 4]);
+    let steps = run.simulated_steps;
+    println!(
+        "the learner's own policy: final τ̄ = ({:.3}, {:.3}, {:.3}, {:.3}){}; {:.0} % of the last {} \
+         episodes reach the {}-step cap; {} walker steps simulated ({} learning, {} evaluation: {:.0} %)",
+        final_tau[0],
+        final_tau[1],
+        final_tau[2],
+        final_tau[3],
+        if final_tau == tau_bar { " (the returned one)" } else { "" },
+        100.0 * stability::walking_rate_end(&run, config.env.max_steps),
+        stability::WALKING_RATE_WINDOW,
+        config.env.max_steps,
+        steps.total(),
+        steps.learning,
+        steps.evaluation,
+        100.0 * steps.evaluation_share()
     );
     Ok((run, judged))
 }
