@@ -100,7 +100,11 @@ fn train(
         final_tau[1],
         final_tau[2],
         final_tau[3],
-        if final_tau == tau_bar { " (the returned one)" } else { "" },
+        if final_tau == tau_bar {
+            " (the returned one)"
+        } else {
+            ""
+        },
         100.0 * stability::walking_rate_end(&run, config.env.max_steps),
         stability::WALKING_RATE_WINDOW,
         config.env.max_steps,

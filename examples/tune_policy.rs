@@ -3,7 +3,8 @@
 //! episode, no selection): deterministic walk (50-step cap), spectral radius, recovery
 //! from the card's four pushes, optionally the basin; plus the stochastic walking rate
 //! (share of the last 40 episodes that reach the 20-step cap), the mean steps of the last
-//! 40 episodes, and the evaluations' share of the simulated steps.
+//! 40 episodes, and the evaluations' share of the simulated steps. The judging is the
+//! report's (`stability::study_runs` and its `final_policy`).
 //!
 //! ```sh
 //! cargo run --release --example tune_policy -- [--preset stable] [--episodes 500] \
@@ -23,9 +24,6 @@ use qpdw::qpdw_experiments::{stability, stage1};
 use serde_json::Value;
 
 type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
-
-/// Episodes at the end of training whose walking rate is reported.
-const TAIL: usize = 40;
 
 struct Args {
     preset: Preset,
@@ -93,13 +91,29 @@ fn spec_of(preset: Preset, sets: &[(String, Value)]) -> AnyResult<LearnerSpec> {
     Ok(serde_json::from_value(v)?)
 }
 
-/// Share of the last `TAIL` episodes that reached `cap`, and their mean steps.
-fn tail_stats(run: &SeedRun, cap: usize) -> (f64, f64) {
-    let tail = &run.episodes[run.episodes.len().saturating_sub(TAIL)..];
-    let n = tail.len().max(1) as f64;
-    let walked = tail.iter().filter(|e| e.steps >= cap).count() as f64;
-    let steps = tail.iter().map(|e| e.steps as f64).sum::<f64>();
-    (walked / n, steps / n)
+/// The evaluations' cost: how many, how many with a pushed walk and a spectral radius,
+/// their mean steps, and the learning and evaluation totals.
+fn print_costs(runs: &[SeedRun]) {
+    let evals: Vec<_> = runs.iter().flat_map(|r| r.evaluations.iter()).collect();
+    let mean_cost = |pick: &dyn Fn(&learning::ControllerScore) -> bool| {
+        let v: Vec<f64> = evals
+            .iter()
+            .filter(|e| pick(e))
+            .map(|e| e.simulated_steps as f64)
+            .collect();
+        // (+ 0.0: an empty sum is −0.)
+        (v.len(), v.iter().sum::<f64>() / v.len().max(1) as f64 + 0.0)
+    };
+    let (pushed, pushed_cost) = mean_cost(&|e| e.pushed_steps.is_some());
+    let (rho, rho_cost) = mean_cost(&|e| e.spectral_radius.is_some());
+    let learning: u64 = runs.iter().map(|r| r.simulated_steps.learning).sum();
+    let evaluation: u64 = runs.iter().map(|r| r.simulated_steps.evaluation).sum();
+    println!(
+        "evaluations: {} ({pushed} pushed, mean {pushed_cost:.0} steps; {rho} with ρ, mean \
+         {rho_cost:.0} steps); learning steps {learning}, evaluation steps {evaluation} ({:.1} %)",
+        evals.len(),
+        100.0 * evaluation as f64 / (learning + evaluation).max(1) as f64,
+    );
 }
 
 fn cell(x: Option<f64>, digits: usize) -> String {
@@ -121,95 +135,61 @@ fn main() -> AnyResult<()> {
     let start = Instant::now();
     let runs = learning::train_spec_many(&model, &spec, &config, &args.seeds)?;
     let seconds = start.elapsed().as_secs_f64();
-    // Judge the final τ̄, not the selected one.
-    let finals: Vec<SeedRun> = runs
-        .iter()
-        .map(|r| SeedRun {
-            returned: r.episodes.last().map_or([0.0; 4], |e| e.mean),
-            returned_episode: None,
-            ..r.clone()
-        })
-        .collect();
     let grid = (args.basin > 0).then(|| stability::basin_grid(args.basin));
-    let study = stability::study_runs(&params, &config, &finals, grid.as_ref())?;
-    let selected = stability::study_runs(&params, &config, &runs, None)?;
-    let cap = env.max_steps;
-    let tails: Vec<(f64, f64)> = runs.iter().map(|r| tail_stats(r, cap)).collect();
-    let half = tails.iter().filter(|t| t.0 >= 0.5).count();
-    let mean_tail = tails.iter().map(|t| t.1).sum::<f64>() / tails.len().max(1) as f64;
-    let share: Vec<f64> = runs
-        .iter()
-        .map(|r| r.simulated_steps.evaluation_share())
-        .collect();
-    let max_share = share.iter().copied().fold(0.0, f64::max);
-    let total: u64 = runs.iter().map(|r| r.simulated_steps.total()).sum();
-    let evals: Vec<_> = runs.iter().flat_map(|r| r.evaluations.iter()).collect();
-    let with_rho: Vec<_> = evals
-        .iter()
-        .filter(|e| e.spectral_radius.is_some())
-        .collect();
-    let pushed: Vec<_> = evals.iter().filter(|e| e.pushed_steps.is_some()).collect();
-    let mean_cost = |v: &[&&learning::ControllerScore]| {
-        v.iter().map(|e| e.simulated_steps as f64).sum::<f64>() / v.len().max(1) as f64
-    };
-    println!(
-        "evaluations: {} ({} pushed, mean {:.0} steps; {} with ρ, mean {:.0} steps); learning steps {}, evaluation steps {}",
-        evals.len(),
-        pushed.len(),
-        mean_cost(&pushed),
-        with_rho.len(),
-        mean_cost(&with_rho),
-        runs.iter().map(|r| r.simulated_steps.learning).sum::<u64>(),
-        runs.iter()
-            .map(|r| r.simulated_steps.evaluation)
-            .sum::<u64>(),
-    );
+    // The study judges the returned controller and, in `final_policy`, the final τ̄.
+    let study = stability::study_runs(&params, &config, &runs, grid.as_ref())?;
+    let policy = study
+        .final_policy
+        .as_ref()
+        .ok_or("the study judged no final τ̄")?;
+    print_costs(&runs);
     if args.detail {
-        for ((r, j), t) in runs.iter().zip(&study.rows).zip(&tails) {
+        for ((r, j), (ret, rate)) in runs
+            .iter()
+            .zip(&policy.rows)
+            .zip(study.rows.iter().zip(&policy.walking_rate_end))
+        {
             println!(
-                "seed {:>3}: final τ̄ {:.3?} steps {:>2} ρ {} rec {} ({}/4) | tail {:.2} ({:.1} steps) \
-                 | eval share {:.2} | selected {:.3?} at {:?} walks {} ρ {}",
+                "seed {:>3}: final τ̄ {:.3?} steps {:>2} ρ {} rec {} ({}/4) | walking rate {rate:.2} \
+                 | eval share {:.2} | returned {:.3?} at {:?} walks {} ρ {}",
                 r.seed,
                 j.tau,
                 j.steps,
                 cell(j.spectral_radius, 3),
                 cell(j.mean_recovery, 2),
                 j.recovered,
-                t.0,
-                t.1,
                 r.simulated_steps.evaluation_share(),
-                r.returned,
-                r.returned_episode,
-                selected.rows[runs.iter().position(|x| x.seed == r.seed).unwrap_or(0)].steps,
-                cell(
-                    selected.rows[runs.iter().position(|x| x.seed == r.seed).unwrap_or(0)]
-                        .spectral_radius,
-                    3
-                ),
+                ret.tau,
+                ret.selected_at,
+                ret.steps,
+                cell(ret.spectral_radius, 3),
             );
         }
     }
+    let max_share = runs
+        .iter()
+        .map(|r| r.simulated_steps.evaluation_share())
+        .fold(0.0, f64::max);
     println!(
         "{} {} seeds × {} ep: final τ̄ walks {}/{}, median ρ {}, mean rec {}, basin {} | \
-         tail ≥ half: {}/{}, mean tail steps {:.1} | eval share max {:.2}, steps {} | \
-         selected walks {}/{} ρ {} rec {} | {:.1} s",
+         policy walks {}/{}, mean tail steps {:.1} | eval share max {:.2} | \
+         returned walks {}/{} ρ {} rec {} | {:.1} s",
         args.preset.name(),
         args.seeds.len(),
         args.episodes,
+        policy.walking,
+        policy.rows.len(),
+        cell(policy.median_spectral_radius, 3),
+        cell(policy.mean_recovery, 2),
+        cell(policy.median_basin.map(|b| 100.0 * b), 1),
+        policy.policy_walks,
+        runs.len(),
+        policy.mean_tail_steps,
+        max_share,
         study.walking,
         study.rows.len(),
         cell(study.median_spectral_radius, 3),
         cell(study.mean_recovery, 2),
-        cell(study.median_basin.map(|b| 100.0 * b), 1),
-        half,
-        runs.len(),
-        mean_tail,
-        max_share,
-        total,
-        selected.walking,
-        selected.rows.len(),
-        cell(selected.median_spectral_radius, 3),
-        cell(selected.mean_recovery, 2),
         seconds,
     );
     Ok(())
