@@ -104,6 +104,47 @@ pub trait Actuation {
 
     /// Switching function `i` crossed zero at `obs.t`: update the phase.
     fn on_switch(&mut self, _i: usize, _obs: &Observation<'_>) {}
+
+    /// A bound on |d/dt| of switching function `i` in the current phase along any path
+    /// in `region` (the grazing screen skips a step when the bound proves the function
+    /// cannot reach zero inside it); `f64::INFINITY` (the default) for none.
+    fn switch_rate_bound(&self, _i: usize, _region: &MotionRegion<'_>) -> f64 {
+        f64::INFINITY
+    }
+
+    /// Whether [`Actuation::torques`] stays constant until the law's next switch, begin
+    /// of step or end of push (it reads no time or state): the joint powers' rates are
+    /// then bounded by the torques times the joint accelerations. Default: false.
+    fn torques_constant_between_switches(&self) -> bool {
+        false
+    }
+}
+
+/// Where the walker's state runs over one integrator step, for the rate bounds of
+/// [`Actuation::switch_rate_bound`]: for t in `[t_a, t_b]`, the segment angles lie in
+/// `[q_lo, q_hi]`, `|φ̇ᵢ| ≤ q_rate[i]` and `|φ̈ᵢ| ≤ qd_rate[i]` (the rates of the
+/// path's angle and rate components).
+#[derive(Clone, Copy, Debug)]
+pub struct MotionRegion<'a> {
+    /// The model.
+    pub model: &'a Model,
+    /// Start of the interval \[s\].
+    pub t_a: f64,
+    /// End of the interval \[s\].
+    pub t_b: f64,
+    /// Time at which the current step started \[s\].
+    pub step_start: f64,
+    /// Lowest segment angles.
+    pub q_lo: [f64; 4],
+    /// Highest segment angles.
+    pub q_hi: [f64; 4],
+    /// Bounds on the angles' rates of change.
+    pub q_rate: [f64; 4],
+    /// Bounds on the segment rates' rates of change.
+    pub qd_rate: [f64; 4],
+    /// A bound on |d/dt| of the swing foot lead ([`Observation::swing_lead`]), from
+    /// [`Model::geometry_rate_bounds`].
+    pub swing_lead_rate: f64,
 }
 
 /// The passive walker: no torque at all.
@@ -115,6 +156,9 @@ impl Actuation for Passive {
 
     fn torques(&self, _obs: &Observation<'_>) -> ActuatorTorques {
         ActuatorTorques::ZERO
+    }
+    fn torques_constant_between_switches(&self) -> bool {
+        true
     }
 }
 
@@ -136,5 +180,11 @@ impl<A: Actuation + ?Sized> Actuation for &mut A {
     }
     fn on_switch(&mut self, i: usize, obs: &Observation<'_>) {
         (**self).on_switch(i, obs)
+    }
+    fn switch_rate_bound(&self, i: usize, region: &MotionRegion<'_>) -> f64 {
+        (**self).switch_rate_bound(i, region)
+    }
+    fn torques_constant_between_switches(&self) -> bool {
+        (**self).torques_constant_between_switches()
     }
 }

@@ -118,6 +118,20 @@ impl Model {
         (clearance, lead, hip)
     }
 
+    /// Bounds on |d/dt| of the swing clearance, the swing lead and the hip height along
+    /// any path with every segment angle φᵢ in `[lo[i], hi[i]]` and `|φ̇ᵢ| ≤ rate[i]`:
+    /// each is Σᵢ cᵢ·(sin or cos φᵢ)·φ̇ᵢ, bounded by Σᵢ |cᵢ|·max|sin or cos|·rate[i].
+    pub fn geometry_rate_bounds(&self, lo: &[f64; 4], hi: &[f64; 4], rate: &[f64; 4]) -> [f64; 3] {
+        let mut b = [0.0; 3];
+        for i in 0..4 {
+            let (s, c) = max_abs_sin_cos(lo[i], hi[i]);
+            b[0] += self.swing_centre[i].abs() * s * rate[i];
+            b[1] += self.swing_centre[i].abs() * c * rate[i];
+            b[2] += self.hip[i].abs() * s * rate[i];
+        }
+        b
+    }
+
     /// Swing foot lead x(C_sw) − x(C_st) \[m\]: positive when the swing foot is ahead.
     pub fn swing_lead(&self, q: &[f64; 4]) -> f64 {
         let mut x = 0.0;
@@ -139,5 +153,46 @@ impl Model {
         let h = self.point_at(&self.hip, &t, 0.0);
         let v = self.velocity_at(&self.hip, &t, qd);
         (h[1] * v[0] - h[0] * v[1]) / (h[0] * h[0] + h[1] * h[1])
+    }
+}
+
+/// (max |sin x|, max |cos x|) over `[a, b]`: 1 where the interval holds a peak
+/// (π/2 + kπ for the sine, kπ for the cosine) or is not finite, else the larger end
+/// value (each is monotone between peaks), rounded up by 1e-12.
+pub(crate) fn max_abs_sin_cos(a: f64, b: f64) -> (f64, f64) {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    if !(a.is_finite() && b.is_finite()) || b - a >= PI {
+        return (1.0, 1.0);
+    }
+    let holds_peak = |offset: f64| ((a - offset) / PI).ceil() * PI + offset <= b;
+    let ((sa, ca), (sb, cb)) = (libm::sincos(a), libm::sincos(b));
+    let end = |u: f64, v: f64| (u.abs().max(v.abs()) + 1e-12).min(1.0);
+    (
+        if holds_peak(FRAC_PI_2) {
+            1.0
+        } else {
+            end(sa, sb)
+        },
+        if holds_peak(0.0) { 1.0 } else { end(ca, cb) },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::max_abs_sin_cos;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The bounds hold at every point of the interval (sampled densely).
+        #[test]
+        fn sin_cos_bounds_hold(a in -7.0f64..7.0, w in 0.0f64..4.0) {
+            let b = a + w;
+            let (ms, mc) = max_abs_sin_cos(a, b);
+            for k in 0..=400 {
+                let x = a + w * f64::from(k) / 400.0;
+                prop_assert!(x.sin().abs() <= ms + 1e-15);
+                prop_assert!(x.cos().abs() <= mc + 1e-15);
+            }
+        }
     }
 }

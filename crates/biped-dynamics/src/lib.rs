@@ -42,7 +42,7 @@ pub mod trajectory;
 /// nothing of bipeds; the simulator builds its hybrid system on it).
 pub use hybrid_ode as integrate;
 
-pub use actuation::{Actuation, ActuatorTorques, Observation, Passive, StepStart};
+pub use actuation::{Actuation, ActuatorTorques, MotionRegion, Observation, Passive, StepStart};
 pub use dynamics::{Accelerations, JointTorques, Locks};
 pub use error::{ParamsError, SimError};
 pub use impact::{FreeVelocity, HeelStrikeImpact, KneeStopImpact};

@@ -35,13 +35,13 @@
 //! switch itself, and a step that starts with the swing knee flexing unlocks it at the
 //! heel strike that starts the step.
 
-use crate::actuation::{Actuation, ActuatorTorques, Observation, StepStart};
+use crate::actuation::{Actuation, ActuatorTorques, MotionRegion, Observation, StepStart};
 use crate::dynamics::{Accelerations, JointTorques, Locks};
 use crate::error::SimError;
 use crate::impact::swap_legs;
 use crate::integrate::{
-    DenseStep, Direction, Dop853, EventState, GuardSpec, HybridOde, SegmentEnd, StopCause,
-    Tolerances,
+    DenseStep, Direction, Dop853, EventState, GuardSpec, HybridOde, SegmentEnd, StepRegion,
+    StopCause, Tolerances,
 };
 use crate::model::Model;
 use crate::params::Variant;
@@ -711,6 +711,59 @@ impl<A: Actuation> Segment<'_, A> {
         [row(&u.control), row(&u.disturbance)]
     }
 
+    /// Rate bounds of the guards over a step's region (the grazing screen's proofs,
+    /// [`HybridOde::guard_rate_bounds`]): the geometric guards from the angle ranges and
+    /// rates, the knee stops from the angle rates, the switches from the torque law, the
+    /// joint powers from constant torques times the joint accelerations; the force guards
+    /// have none.
+    fn rate_bounds(&self, r: &StepRegion<STATE_DIM>, out: &mut [f64]) {
+        let four = |v: &[f64; STATE_DIM], o: usize| [v[o], v[o + 1], v[o + 2], v[o + 3]];
+        let (q_lo, q_hi, qr) = (four(&r.y_lo, 0), four(&r.y_hi, 0), four(&r.rate, 0));
+        let [clearance, lead, hip] = self.model.geometry_rate_bounds(&q_lo, &q_hi, &qr);
+        let motion = MotionRegion {
+            model: self.model,
+            t_a: r.t_a,
+            t_b: r.t_b,
+            step_start: self.step_start,
+            q_lo,
+            q_hi,
+            q_rate: qr,
+            qd_rate: four(&r.rate, 4),
+            swing_lead_rate: lead,
+        };
+        // |d/dt| of the joint rates (differences of segment rates).
+        let a = motion.qd_rate;
+        let joint_acc = [a[2] + a[1], a[1] + a[0], a[2] + a[3]];
+        let torques = self.act.torques_constant_between_switches().then(|| {
+            let qd = four(&r.y_lo, 4);
+            self.act
+                .torques(&self.observation(r.t_a, &motion.q_lo, &qd))
+        });
+        for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
+            out[i] = match *kind {
+                GuardKind::Fall => hip,
+                GuardKind::HeelStrike if self.model.variant() == Variant::KneeLocked => {
+                    qr[1] + qr[2]
+                }
+                GuardKind::HeelStrike | GuardKind::Scuff | GuardKind::Arm => clearance,
+                GuardKind::KneeExtensionStop(leg) | GuardKind::KneeFlexionStop(leg) => match leg {
+                    Leg::Stance => qr[1] + qr[0],
+                    Leg::Swing => qr[2] + qr[3],
+                },
+                GuardKind::Switch(k) => self.act.switch_rate_bound(k, &motion),
+                GuardKind::Power { joint, disturbance } => torques.map_or(f64::INFINITY, |u| {
+                    let j = if disturbance {
+                        u.disturbance
+                    } else {
+                        u.control
+                    };
+                    [j.hip, j.stance_knee, j.swing_knee][joint].abs() * joint_acc[joint]
+                }),
+                GuardKind::StanceLiftOff | GuardKind::Unlock(_) => f64::INFINITY,
+            };
+        }
+    }
+
     /// Every guard at (t, y); the dynamics solve only if `forces`.
     fn evaluate(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64], forces: bool) {
         let (q, qd) = split(y);
@@ -838,6 +891,10 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
         // The kinematic guards need no dynamics solve; the force guards, when grazing,
         // are sampled at the stages instead (`rhs_sampled`).
         self.evaluate(t, y, out, false);
+    }
+
+    fn guard_rate_bounds(&self, region: &StepRegion<STATE_DIM>, out: &mut [f64]) {
+        self.rate_bounds(region, out);
     }
 
     fn stage_sampled_guards(&self) -> u64 {

@@ -7,7 +7,7 @@
 use super::locate::{self, Bracket};
 use super::{
     Direction, GuardSpec, HybridOde, IntegrateError, MAX_GUARDS, SIMULTANEOUS_EVENT_WINDOW,
-    SegmentEnd, Stats, StopCause, Tolerances,
+    SegmentEnd, Stats, StepRegion, StopCause, Tolerances,
 };
 
 /// The DOP853 coefficients, copied from SciPy's
@@ -283,6 +283,17 @@ type StageSamples = [[f64; MAX_GUARDS]; 13];
 /// solution, is left out; row 12 is the step's end): 0, 0.053, 0.079, 0.118, 0.25,
 /// 0.28, 0.31, 0.33, 0.6, 0.65, 0.86, 1.
 const STAGE_ORDER: [usize; NS] = [0, 1, 2, 3, 6, 4, 7, 5, 9, 8, 10, 12];
+/// The nodes of [`STAGE_ORDER`] (ascending; the last is the step's end).
+const STAGE_NODES: [f64; NS] = {
+    let mut nodes = [0.0; NS];
+    let mut j = 0;
+    while j < NS {
+        let r = STAGE_ORDER[j];
+        nodes[j] = if r == 12 { 1.0 } else { C[r] };
+        j += 1;
+    }
+    nodes
+};
 
 /// `y + h·Σ a_j k_j` over the sparse row `row` (sum first, as in `dop853.f`; the loop
 /// order keeps the contiguous state index innermost so it vectorises).
@@ -571,6 +582,44 @@ impl<const N: usize> Hermite<N> {
             y_a: *y,
             f,
         }
+    }
+
+    /// The box and the rate bounds of the interpolant over its step (see
+    /// [`StepRegion`]). Its derivative `p'(x)/h` is a quadratic in `x = (t − t_a)/h`
+    /// (`p(x) = y_a + c₁x + c₂x² + c₃x³`, `p'(0) = h·f_a`, `p'(1) = h·f_b`); its largest
+    /// magnitude is at an end or at the vertex. The values stay within the two cones
+    /// from the ends, `|y(t) − y(t_end)| ≤ rate·|t − t_end|`. Both are widened by a
+    /// relative 1e-9 for the rounding of this arithmetic against the samples'.
+    fn region(&self, y_b: &[f64; N]) -> StepRegion<N> {
+        let mut r = StepRegion {
+            t_a: self.t_a,
+            t_b: self.t_a + self.h,
+            y_lo: [0.0; N],
+            y_hi: [0.0; N],
+            rate: [0.0; N],
+        };
+        for k in 0..N {
+            let (c1, c2, c3) = (
+                self.f[0][k] + self.f[1][k],
+                self.f[2][k] - self.f[1][k],
+                -self.f[2][k],
+            );
+            let d = |x: f64| c1 + x * (2.0 * c2 + x * 3.0 * c3);
+            let mut m = d(0.0).abs().max(d(1.0).abs());
+            if c3 != 0.0 {
+                let xv = -c2 / (3.0 * c3);
+                if xv > 0.0 && xv < 1.0 {
+                    m = m.max(d(xv).abs());
+                }
+            }
+            let rate = m / self.h * (1.0 + 1e-9);
+            let spread = 0.5 * rate * self.h;
+            let (lo, hi) = (self.y_a[k].min(y_b[k]), self.y_a[k].max(y_b[k]));
+            r.rate[k] = rate;
+            r.y_lo[k] = lo - spread - 1e-9 * lo.abs();
+            r.y_hi[k] = hi + spread + 1e-9 * hi.abs();
+        }
+        r
     }
 
     fn eval(&self, t: f64) -> [f64; N] {
@@ -916,6 +965,34 @@ fn normalised<'p>(
     &phis[..samples.len()]
 }
 
+/// Whether a guard with the values `g_a`, `g_b` at a step's ends and a rate bound times
+/// the step size `lh` cannot fire inside the step in any sense its direction allows:
+/// for each sense `s`, `s·g` stays strictly positive (its lower bound, where the cones
+/// `s·g_a − L(t − t_a)` and `s·g_b − L(t_b − t)` meet, `(s·g_a + s·g_b − L·h)/2`, is
+/// positive) or never leaves `≤ 0` (the upper bound `(s·g_a + s·g_b + L·h)/2` is not
+/// positive). `lh` is widened by a relative 1e-6 against rounding.
+fn proven_one_sided(direction: Direction, g_a: f64, g_b: f64, lh: f64) -> bool {
+    if !lh.is_finite() {
+        return false;
+    }
+    let lh = lh * (1.0 + 1e-6);
+    senses(direction).all(|s| {
+        let (a, b) = (s * g_a, s * g_b);
+        (a > 0.0 && b > 0.0 && a + b > lh) || (a <= 0.0 && b <= 0.0 && a + b + lh <= 0.0)
+    })
+}
+
+/// The uniform grid of `ts.len() − 1` intervals over the step `[t, t + h]`, ending
+/// exactly at the step's end `t_b`.
+fn fill_fine_grid(ts: &mut [f64], t: f64, h: f64, t_b: f64) {
+    let intervals = ts.len() - 1;
+    for (j, tj) in ts.iter_mut().enumerate() {
+        *tj = t + h * (j as f64 / intervals as f64);
+    }
+    ts[0] = t;
+    ts[intervals] = t_b;
+}
+
 /// The node of stage-sample row `r` (row 12 is the step's end).
 fn stage_node(r: usize) -> f64 {
     if r == 12 { 1.0 } else { C[r] }
@@ -929,8 +1006,33 @@ fn stage_gap() -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// [`stage_gap_at`] for a non-decreasing sequence of fractions: the gap holding the
+/// previous fraction is where the search for the next one starts.
+#[derive(Default)]
+struct GapCursor {
+    gap: usize,
+}
+
+impl GapCursor {
+    /// The width of the first stage gap holding `th` (0 if none does); `th` must not be
+    /// below the previous call's.
+    fn width(&mut self, th: f64) -> f64 {
+        // The gaps before `gap` end below an earlier fraction, so below `th`; the first
+        // gap ending at or after `th` holds it unless `th` is below the first node.
+        while self.gap < NS - 1 && th > STAGE_NODES[self.gap + 1] {
+            self.gap += 1;
+        }
+        if self.gap < NS - 1 && th >= STAGE_NODES[self.gap] {
+            STAGE_NODES[self.gap + 1] - STAGE_NODES[self.gap]
+        } else {
+            0.0
+        }
+    }
+}
+
 /// The width of the gap between consecutive stage samples that holds the fraction `th`
-/// of the step.
+/// of the step (the definition [`GapCursor`] follows).
+#[cfg(test)]
 fn stage_gap_at(th: f64) -> f64 {
     STAGE_ORDER
         .windows(2)
@@ -1323,9 +1425,7 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
             // The run loop caps h at (FINE_MAX + 1)·res, so this fits.
             let intervals = ((h / res).ceil() as usize).clamp(1, FINE_MAX + 1);
             self.ns = intervals + 1;
-            for j in 0..self.ns {
-                w.ts[j] = t + h * (j as f64 / intervals as f64);
-            }
+            fill_fine_grid(&mut w.ts[..self.ns], t, h, step.t_new);
         } else {
             self.ns = NS;
             for (j, th) in THETAS.iter().enumerate() {
@@ -1335,11 +1435,15 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
         w.ts[0] = t;
         w.ts[self.ns - 1] = step.t_new;
         // Samples inside a stage gap wider than the resolution evaluate every guard.
+        if !(fine && self.stage_mask != 0) {
+            w.full[..self.ns].fill(false);
+            return;
+        }
+        // The fractions rise with `j`, so the gap holding each one is found by a pointer
+        // that only moves forward (as `stage_gap_at`, which scans from the first gap).
+        let mut cursor = GapCursor::default();
         for j in 0..self.ns {
-            w.full[j] = fine && self.stage_mask != 0 && {
-                let th = (w.ts[j] - t) / h;
-                stage_gap_at(th) * h > res
-            };
+            w.full[j] = cursor.width((w.ts[j] - t) / h) * h > res;
         }
     }
 
@@ -1355,16 +1459,37 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
         let (ng, ns, w) = (self.ng, self.ns, &mut *self.w);
         let (t, h) = (step.t, step.h);
         let mut flagged = (self.graze_mask & cand) | on_stages;
-        let screen = self.graze_mask & !self.stage_mask & !cand;
+        let mut screen = self.graze_mask & !self.stage_mask & !cand;
         let stage_screen = self.stage_mask & !cand;
         let any_full = w.full[..ns].iter().any(|f| *f);
         if screen == 0 && (stage_screen == 0 || !any_full) {
             return flagged;
         }
         let herm = Hermite::new(t, step.y, step.y_new, h, &w.k[0], &w.k[12]);
+        if screen != 0 {
+            // Guards proven to stay on one side need no samples (and cannot dip).
+            let mut rates = [f64::INFINITY; MAX_GUARDS];
+            self.sys
+                .guard_rate_bounds(&herm.region(step.y_new), &mut rates[..ng]);
+            self.stats.rate_bounds += 1;
+            for i in bits(screen) {
+                if proven_one_sided(w.specs[i].direction, w.g_a[i], w.g_b[i], rates[i] * h) {
+                    screen &= !(1 << i);
+                }
+            }
+            if screen == 0 && (stage_screen == 0 || !any_full) {
+                return flagged;
+            }
+        }
         w.samples[0][..ng].copy_from_slice(&w.g_a[..ng]);
         w.samples[ns - 1][..ng].copy_from_slice(&w.g_b[..ng]);
+        let mut evals = 0;
         for j in 1..ns - 1 {
+            if screen == 0 && !w.full[j] {
+                // Only the stage-gap samples are still needed.
+                continue;
+            }
+            evals += 1;
             // Guards the system leaves unevaluated read as the chord between the step's
             // ends, which has no interior minimum: they are not screened (never stale
             // values from an earlier step).
@@ -1380,13 +1505,13 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
                     .grazing_guards(w.ts[j], &yh, &mut w.samples[j][..ng]);
             }
         }
-        self.stats.guard_evals += (ns - 2) as u64;
+        self.stats.guard_evals += evals;
         let mut buf = [0.0; NS_MAX];
+        let rows = &w.samples[..ns];
         for i in bits(screen) {
-            for s in senses(w.specs[i].direction) {
-                if locate::may_cross(normalised(&w.samples[..ns], i, s, &mut buf)) {
-                    flagged |= 1 << i;
-                }
+            // The column is read in place (no copy per guard and sense).
+            if senses(w.specs[i].direction).any(|s| locate::may_cross_by(ns, |k| s * rows[k][i])) {
+                flagged |= 1 << i;
             }
         }
         // The stage-sampled guards on the samples that evaluated them (between the
@@ -1436,20 +1561,23 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
         if self.ns == NS {
             return self.refine_on_grid(flagged, dense);
         }
-        let (ns_fine, ts_fine) = (self.ns, self.w.ts);
-        let t = self.w.ts[0];
+        let ns_fine = self.ns;
+        let (t, t_b) = (self.w.ts[0], self.w.ts[ns_fine - 1]);
         let h = dense.step_size();
         for (j, th) in THETAS.iter().enumerate() {
             self.w.ts[j + 1] = t + th * h;
         }
-        self.w.ts[NS - 1] = ts_fine[ns_fine - 1];
+        self.w.ts[NS - 1] = t_b;
         self.ns = NS;
         let found = self.refine_on_grid(flagged, dense);
-        self.ns = ns_fine;
-        self.w.ts = ts_fine;
         if flagged & !found == 0 {
+            self.ns = ns_fine;
             return found;
         }
+        // The fine grid again (rebuilt, not saved: the same arithmetic as
+        // `Pass::sample_grid`).
+        fill_fine_grid(&mut self.w.ts[..ns_fine], t, h, t_b);
+        self.ns = ns_fine;
         found | self.refine_on_grid(flagged & !found, dense)
     }
 
@@ -1778,6 +1906,89 @@ impl<'a, S: HybridOde<N>, const N: usize> Pass<'a, S, N> {
 
 #[cfg(test)]
 mod tests {
+    mod hermite_region {
+        use super::super::{Direction, Hermite, proven_one_sided};
+        use proptest::prelude::*;
+
+        proptest! {
+            /// The box and the rate bounds hold along the interpolant (sampled at 401
+            /// points; rates from difference quotients between neighbours).
+            #[test]
+            fn region_contains_the_interpolant(
+                ya in -3.0f64..3.0, yb in -3.0f64..3.0,
+                fa in -50.0f64..50.0, fb in -50.0f64..50.0,
+                t in -1.0f64..1.0, h in 1e-4f64..0.2,
+            ) {
+                let herm = Hermite::<1>::new(t, &[ya], &[yb], h, &[fa], &[fb]);
+                let r = herm.region(&[yb]);
+                let n = 400;
+                let mut prev = ya;
+                for k in 0..=n {
+                    let tk = t + h * f64::from(k) / f64::from(n);
+                    let y = herm.eval(tk)[0];
+                    prop_assert!(r.y_lo[0] <= y && y <= r.y_hi[0], "{y} outside {r:?}");
+                    if k > 0 {
+                        let slope = (y - prev).abs() / (h / f64::from(n));
+                        prop_assert!(slope <= r.rate[0] * (1.0 + 1e-6) + 1e-9, "{slope} > {}", r.rate[0]);
+                    }
+                    prev = y;
+                }
+            }
+        }
+
+        #[test]
+        fn one_sided_proofs() {
+            // Near side both ends, cones meet above zero: proven; below: not.
+            assert!(proven_one_sided(Direction::Falling, 1.0, 1.0, 1.9));
+            assert!(!proven_one_sided(Direction::Falling, 1.0, 1.0, 2.1));
+            // A far-side start is not a near-side proof, and its cones may rise above 0.
+            assert!(!proven_one_sided(Direction::Falling, -1.0, 1.0, 0.0));
+            assert!(proven_one_sided(Direction::Falling, -1.0, -1.0, 1.9));
+            assert!(!proven_one_sided(Direction::Falling, -1.0, -1.0, 2.1));
+            // Either direction needs both senses: a constant zero (no torque) is proven.
+            assert!(proven_one_sided(Direction::Either, 0.0, 0.0, 0.0));
+            assert!(proven_one_sided(Direction::Either, 0.5, 0.5, 0.9));
+            assert!(!proven_one_sided(Direction::Either, 0.0, 0.0, 1e-300));
+            assert!(!proven_one_sided(
+                Direction::Rising,
+                -1.0,
+                -1.0,
+                f64::INFINITY
+            ));
+            assert!(!proven_one_sided(Direction::Rising, -1.0, -1.0, f64::NAN));
+        }
+    }
+
+    mod gap_cursor {
+        use super::super::{GapCursor, STAGE_NODES, stage_gap_at, stage_node};
+        use proptest::prelude::*;
+
+        #[test]
+        fn stage_nodes_follow_the_stage_order() {
+            for (j, &r) in super::super::STAGE_ORDER.iter().enumerate() {
+                assert_eq!(STAGE_NODES[j], stage_node(r));
+            }
+            assert!(STAGE_NODES.windows(2).all(|p| p[0] < p[1]));
+        }
+
+        proptest! {
+            /// On rising fractions (nodes themselves included, where two gaps meet) the
+            /// cursor gives the width the scan from the first gap gives.
+            #[test]
+            fn cursor_matches_the_scan(
+                mut ths in proptest::collection::vec(-0.1f64..1.1, 1..60),
+                nodes in proptest::collection::vec(0usize..12, 0..6),
+            ) {
+                ths.extend(nodes.iter().map(|&j| STAGE_NODES[j]));
+                ths.sort_by(f64::total_cmp);
+                let mut cursor = GapCursor::default();
+                for &th in &ths {
+                    prop_assert_eq!(cursor.width(th), stage_gap_at(th));
+                }
+            }
+        }
+    }
+
     use super::*;
 
     /// Full `A` matrix (16×16, row 12 = B) from the sparse rows used by the stepper.

@@ -164,6 +164,21 @@ pub trait HybridOde<const N: usize> {
         self.guards(t, y, &mut samples[..n]);
     }
 
+    /// Bounds on the rate of change of the guards along a step's path, for the grazing
+    /// screen's proofs: `out[i]` (for every guard `i < num_guards()`) must bound
+    /// `|d/dt g_i(t, y(t))|` for every differentiable path `y` on `[region.t_a,
+    /// region.t_b]` that stays in the box `region.y_lo ≤ y ≤ region.y_hi` with `|y_k'| ≤
+    /// region.rate[k]`, or be `f64::INFINITY` (no bound). A grazing guard whose values at
+    /// the step's ends and bound prove it stays strictly on one side (`L·h < |g_a| +
+    /// |g_b|`, both on the near side, or the far-side mirror) is not sampled inside the
+    /// step; a step whose screened guards are all proven costs no screen evaluation at
+    /// all. The box and the rates are those of the step's free cubic Hermite
+    /// interpolant, on which the screen samples. Default: no bound (every step sampled).
+    fn guard_rate_bounds(&self, region: &StepRegion<N>, out: &mut [f64]) {
+        let _ = region;
+        out.fill(f64::INFINITY);
+    }
+
     /// Number of leading state components that enter the local error norm (default
     /// all `N`). Trailing components that are pure quadratures of the others (work
     /// integrals, say) can be left out: their accuracy follows the step, and their
@@ -182,6 +197,22 @@ pub trait HybridOde<const N: usize> {
     fn quadrature_rates(&self, t: f64, y: &[f64; N], out: &mut [f64; N]) {
         self.rhs(t, y, out);
     }
+}
+
+/// Where a step's path runs, for [`HybridOde::guard_rate_bounds`]: the path stays in the
+/// box `y_lo ≤ y ≤ y_hi` over `[t_a, t_b]` with `|y_k'| ≤ rate[k]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepRegion<const N: usize> {
+    /// Start of the step \[s\].
+    pub t_a: f64,
+    /// End of the step \[s\].
+    pub t_b: f64,
+    /// Lower corner of the box.
+    pub y_lo: [f64; N],
+    /// Upper corner of the box.
+    pub y_hi: [f64; N],
+    /// Bounds on the components' rates of change along the path.
+    pub rate: [f64; N],
 }
 
 /// Which zero crossings of a guard fire.
@@ -338,6 +369,9 @@ pub struct Stats {
     /// Real DOP853 steps taken to produce event states (one per event, plus one per
     /// iteration needed to move the state onto the far side).
     pub event_steps: u64,
+    /// Calls of [`HybridOde::guard_rate_bounds`] (one per accepted step with kinematic
+    /// grazing guards to screen).
+    pub rate_bounds: u64,
 }
 
 /// Why a segment ended.

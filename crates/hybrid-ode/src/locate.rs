@@ -213,11 +213,31 @@ pub(crate) fn find_dip<F: FnMut(f64) -> f64>(
 /// Whether the sampled sequence `phis` (at increasing times) shows a near→far transition
 /// or a strict near-side interior local minimum, i.e. whether a crossing may hide in it.
 pub(crate) fn may_cross(phis: &[f64]) -> bool {
-    let m = phis.len();
-    (1..m).any(|k| {
-        (phis[k - 1] > 0.0 && phis[k] <= 0.0)
-            || (k + 1 < m && phis[k] > 0.0 && phis[k] < phis[k - 1] && phis[k] <= phis[k + 1])
-    })
+    may_cross_by(phis.len(), |k| phis[k])
+}
+
+/// [`may_cross`] on the sequence `phi(0), …, phi(m − 1)`, read in place (the grazing
+/// screen's guard columns, without copying them out).
+#[inline(always)]
+pub(crate) fn may_cross_by(m: usize, phi: impl Fn(usize) -> f64) -> bool {
+    if m < 2 {
+        return false;
+    }
+    let (mut prev, mut cur) = (phi(0), phi(1));
+    for k in 1..m {
+        if prev > 0.0 && cur <= 0.0 {
+            return true;
+        }
+        if k + 1 == m {
+            break;
+        }
+        let next = phi(k + 1);
+        if cur > 0.0 && cur < prev && cur <= next {
+            return true;
+        }
+        (prev, cur) = (cur, next);
+    }
+    false
 }
 
 /// The first crossing bracket in the sampled sequence `(ts[k], phis[k])`.
@@ -265,6 +285,31 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// The screen's definition, written out: a near→far transition, or a strict
+    /// near-side interior minimum.
+    fn may_cross_reference(phis: &[f64]) -> bool {
+        let m = phis.len();
+        (1..m).any(|k| {
+            (phis[k - 1] > 0.0 && phis[k] <= 0.0)
+                || (k + 1 < m && phis[k] > 0.0 && phis[k] < phis[k - 1] && phis[k] <= phis[k + 1])
+        })
+    }
+
+    proptest! {
+        /// The streaming scan decides as the definition does, ties and zeros included
+        /// (values drawn from a small set so that equal neighbours are common).
+        #[test]
+        fn streaming_scan_matches_definition(
+            v in proptest::collection::vec(-2i8..3, 0..40),
+        ) {
+            let phis: Vec<f64> = v.iter().map(|&x| f64::from(x) * 0.5).collect();
+            prop_assert_eq!(may_cross(&phis), may_cross_reference(&phis));
+            let neg: Vec<f64> = phis.iter().map(|x| -x).collect();
+            prop_assert_eq!(may_cross_by(phis.len(), |k| -phis[k]), may_cross_reference(&neg));
+        }
+    }
 
     #[test]
     fn crossing_of_cosine_at_half_pi() {

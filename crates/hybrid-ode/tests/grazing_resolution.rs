@@ -10,9 +10,12 @@
 //! 1e-11) a few milliseconds away, so samples outside the excursion show nothing of it;
 //! the test slides t_c over 400 phases of the long steps and requires the crossing
 //! t_c − r every time (and shows that the ten fixed samples per step, an infinite
-//! resolution, miss most of them).
+//! resolution, miss most of them). With a rate bound (`HybridOde::guard_rate_bounds`)
+//! the steps far from the excursion are proven free and not sampled; the excursions are
+//! still all found, at the same times, and a bound that lies (zero) loses them, so the
+//! proof is what skips the samples.
 
-use hybrid_ode::{Direction, Dop853, GuardSpec, HybridOde, StopCause, Tolerances};
+use hybrid_ode::{Direction, Dop853, GuardSpec, HybridOde, StepRegion, StopCause, Tolerances};
 
 /// Half the excursion's length \[s\].
 const R: f64 = 0.5e-3;
@@ -22,12 +25,43 @@ struct ClockWithDip {
     centre: f64,
     /// Whether the guard is stage-sampled (a force) rather than interpolant-sampled.
     stage_sampled: bool,
+    /// The rate bound the system declares.
+    bound: Bound,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Bound {
+    /// None (the default: every step sampled).
+    None,
+    /// The true bound over the step's box.
+    Exact,
+    /// Zero, a lie: every step looks free.
+    Zero,
+}
+
+fn width() -> f64 {
+    R / std::f64::consts::LN_2.sqrt()
 }
 
 impl ClockWithDip {
     fn value(&self, x: f64) -> f64 {
-        let w = R / std::f64::consts::LN_2.sqrt();
-        1.0 - 2.0 * (-((x - self.centre) / w).powi(2)).exp()
+        1.0 - 2.0 * (-((x - self.centre) / width()).powi(2)).exp()
+    }
+
+    /// max |g'(x)| over `[lo, hi]` per unit rate of x: g' = (4/w)·u·exp(−u²) with
+    /// u = (x − t_c)/w; |u|·exp(−u²) peaks at |u| = 1/√2 and is monotone on either side.
+    fn slope_bound(&self, lo: f64, hi: f64) -> f64 {
+        let w = width();
+        let (u_lo, u_hi) = ((lo - self.centre) / w, (hi - self.centre) / w);
+        let phi = |u: f64| u.abs() * (-u * u).exp();
+        let peak = std::f64::consts::FRAC_1_SQRT_2;
+        let holds_peak = (u_lo <= peak && peak <= u_hi) || (u_lo <= -peak && -peak <= u_hi);
+        let m = if holds_peak {
+            phi(peak)
+        } else {
+            phi(u_lo).max(phi(u_hi))
+        };
+        4.0 / w * m
     }
 }
 
@@ -54,6 +88,13 @@ impl HybridOde<1> for ClockWithDip {
     fn stage_sampled_guards(&self) -> u64 {
         u64::from(self.stage_sampled)
     }
+    fn guard_rate_bounds(&self, region: &StepRegion<1>, out: &mut [f64]) {
+        out[0] = match self.bound {
+            Bound::None => f64::INFINITY,
+            Bound::Exact => self.slope_bound(region.y_lo[0], region.y_hi[0]) * region.rate[0],
+            Bound::Zero => 0.0,
+        };
+    }
     fn rhs_sampled(&self, t: f64, y: &[f64; 1], dy: &mut [f64; 1], samples: &mut [f64]) {
         self.rhs(t, y, dy);
         self.guards(t, y, samples);
@@ -63,17 +104,31 @@ impl HybridOde<1> for ClockWithDip {
 /// Over 400 centres in [0.3, 0.7]: how many excursions are found at t_c − r (to 1e-9 s),
 /// and the widest step taken.
 fn found(stage_sampled: bool, graze_resolution: f64) -> (usize, f64) {
+    let run = found_with(stage_sampled, graze_resolution, Bound::None);
+    (run.hits, run.widest)
+}
+
+struct Run {
+    hits: usize,
+    widest: f64,
+    /// The end time of every run.
+    ends: Vec<f64>,
+    guard_evals: u64,
+}
+
+fn found_with(stage_sampled: bool, graze_resolution: f64, bound: Bound) -> Run {
     let tol = Tolerances {
         h_max: 0.1,
         graze_resolution,
         ..Tolerances::default()
     };
-    let (mut hits, mut widest) = (0, 0.0f64);
+    let (mut hits, mut widest, mut ends, mut guard_evals) = (0, 0.0f64, Vec::new(), 0);
     for k in 0..400 {
         let centre = 0.3 + 0.4 * (k as f64 + 0.5) / 400.0;
         let sys = ClockWithDip {
             centre,
             stage_sampled,
+            bound,
         };
         let mut ig = Dop853::<1>::new(tol).unwrap();
         let end = ig
@@ -84,8 +139,43 @@ fn found(stage_sampled: bool, graze_resolution: f64) -> (usize, f64) {
         if end.cause == StopCause::Guard(0) && (end.t - (centre - R)).abs() < 1e-9 {
             hits += 1;
         }
+        ends.push(end.t);
+        guard_evals += ig.stats().guard_evals;
     }
-    (hits, widest)
+    Run {
+        hits,
+        widest,
+        ends,
+        guard_evals,
+    }
+}
+
+#[test]
+fn a_rate_bound_skips_free_steps_and_still_finds_every_excursion() {
+    let sampled = found_with(false, 1e-3, Bound::None);
+    let proven = found_with(false, 1e-3, Bound::Exact);
+    assert!(
+        proven.widest >= 0.099,
+        "the steps must be long: {}",
+        proven.widest
+    );
+    assert_eq!(proven.hits, 400);
+    // The same crossings, bit for bit: a skipped step is one whose samples show nothing.
+    assert_eq!(proven.ends, sampled.ends);
+    // The steps far from the excursion (most of them) are not sampled.
+    assert!(
+        2 * proven.guard_evals < sampled.guard_evals,
+        "{} guard evaluations with the bound, {} without",
+        proven.guard_evals,
+        sampled.guard_evals
+    );
+    // A false bound skips the steps that hold the excursions too.
+    let lied = found_with(false, 1e-3, Bound::Zero);
+    assert!(
+        lied.hits < 100,
+        "{} of 400 found with a zero bound",
+        lied.hits
+    );
 }
 
 #[test]

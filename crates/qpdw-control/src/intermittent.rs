@@ -14,7 +14,9 @@
 //! The knee-locked variant applies the hip pulse only.
 
 use biped_dynamics::integrate::{Direction, GuardSpec};
-use biped_dynamics::{Actuation, ActuatorTorques, JointTorques, Observation, StepStart, Variant};
+use biped_dynamics::{
+    Actuation, ActuatorTorques, JointTorques, MotionRegion, Observation, StepStart, Variant,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::control_vector::ControlVector;
@@ -274,6 +276,32 @@ impl Actuation for IntermittentController {
             PushPhase::Active => s - push.delay - push.duration,
             _ => 1.0,
         };
+    }
+
+    fn switch_rate_bound(&self, i: usize, region: &MotionRegion<'_>) -> f64 {
+        // The values of `switch_functions` in the current phase: constants do not move,
+        // the time switches move at rate 1.
+        let knees = self.knees_actuated();
+        match i {
+            switch::HIP_END if self.hip == HipPhase::Pulse => 1.0,
+            switch::FOOT_PASS if knees && self.swing == SwingPhase::Flex => region.swing_lead_rate,
+            switch::SWING_DOWN if knees && self.swing == SwingPhase::Coast => {
+                region.qd_rate[biped_dynamics::model::SWING_THIGH]
+            }
+            switch::PUSH_START if self.push == PushPhase::Waiting => 1.0,
+            switch::PUSH_END if self.push == PushPhase::Active => 1.0,
+            switch::HIP_END
+            | switch::FOOT_PASS
+            | switch::SWING_DOWN
+            | switch::PUSH_START
+            | switch::PUSH_END => 0.0,
+            _ => f64::INFINITY,
+        }
+    }
+
+    fn torques_constant_between_switches(&self) -> bool {
+        // `torques` reads the phases only.
+        true
     }
 
     fn on_switch(&mut self, i: usize, obs: &Observation<'_>) {
