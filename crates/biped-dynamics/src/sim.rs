@@ -1521,3 +1521,95 @@ fn pack(s: &WalkerState) -> [f64; STATE_DIM] {
     y[4..8].copy_from_slice(&s.qd);
     y
 }
+
+#[cfg(test)]
+mod rate_bound_tests {
+    use super::*;
+    use crate::params::ModelParams;
+    use proptest::prelude::*;
+
+    /// Constant torques on every joint (the premise of the joint powers' bound).
+    struct Held(JointTorques);
+
+    impl Actuation for Held {
+        fn begin_step(&mut self, _start: &StepStart, _obs: &Observation<'_>) {}
+        fn torques(&self, _obs: &Observation<'_>) -> ActuatorTorques {
+            ActuatorTorques {
+                control: self.0,
+                disturbance: JointTorques::ZERO,
+            }
+        }
+        fn torques_constant_between_switches(&self) -> bool {
+            true
+        }
+    }
+
+    fn four(r: std::ops::Range<f64>) -> impl Strategy<Value = [f64; 4]> {
+        proptest::array::uniform4(r)
+    }
+
+    proptest! {
+        /// Along straight paths in (φ, φ̇) the guards change no faster than their
+        /// bounds say (difference quotients over 400 pieces), for both variants, free
+        /// and locked knees, armed and unarmed feet.
+        #[test]
+        fn guard_rates_hold_along_paths(
+            q0 in four(-1.2..1.2), v in four(-4.0..4.0),
+            qd0 in four(-4.0..4.0), a in four(-60.0..60.0),
+            h in 1e-3f64..0.06, u in four(-3.0..3.0),
+            free in any::<bool>(), armed in any::<bool>(), knees_free in any::<bool>(),
+        ) {
+            let variant = if free { Variant::KneeFree } else { Variant::KneeLocked };
+            let model = ModelParams::default().check(variant).unwrap();
+            let options = SimOptions::default();
+            let act = Held(JointTorques { hip: u[0], stance_knee: u[1], swing_knee: u[2] });
+            let knee = if knees_free { KneeState::Free } else { KneeState::AtExtensionStop };
+            let knees = Knees { stance: knee, swing: knee };
+            let touchdown = Touchdown { armed, scuff_level: -0.01 };
+            let seg = Segment::new(&model, &options, &act, knees, touchdown, 0.0);
+            let y_at = |s: f64| {
+                let mut y = [0.0; STATE_DIM];
+                for i in 0..4 {
+                    y[i] = q0[i] + v[i] * s;
+                    y[4 + i] = qd0[i] + a[i] * s;
+                }
+                y
+            };
+            let (ya, yb) = (y_at(0.0), y_at(h));
+            let mut region = StepRegion {
+                t_a: 0.0,
+                t_b: h,
+                y_lo: [0.0; STATE_DIM],
+                y_hi: [0.0; STATE_DIM],
+                rate: [0.0; STATE_DIM],
+            };
+            for k in 0..8 {
+                region.y_lo[k] = ya[k].min(yb[k]);
+                region.y_hi[k] = ya[k].max(yb[k]);
+                region.rate[k] = if k < 4 { v[k].abs() } else { a[k - 4].abs() };
+            }
+            let ng = seg.num_guards();
+            let mut bound = [0.0; MAX_GUARDS];
+            seg.rate_bounds(&region, &mut bound[..ng]);
+            let n = 400;
+            let ds = h / f64::from(n);
+            let mut prev = [0.0; MAX_GUARDS];
+            seg.guards(0.0, &ya, &mut prev[..ng]);
+            for k in 1..=n {
+                let s = h * f64::from(k) / f64::from(n);
+                let mut g = [0.0; MAX_GUARDS];
+                seg.guards(s, &y_at(s), &mut g[..ng]);
+                for i in 0..ng {
+                    if bound[i].is_finite() {
+                        let slope = (g[i] - prev[i]).abs() / ds;
+                        prop_assert!(
+                            slope <= bound[i] * (1.0 + 1e-9) + 1e-9,
+                            "guard {:?}: slope {} > bound {}", seg.kinds[i], slope, bound[i]
+                        );
+                    }
+                }
+                prev = g;
+            }
+        }
+    }
+}

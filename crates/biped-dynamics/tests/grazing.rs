@@ -3,12 +3,15 @@
 //! controller's switching function, screened on the interpolant) and of a force guard
 //! (the stance knee's stop torque, flipped by a narrow torque bump; screened at the
 //! stages and, in their wide gaps, with a dynamics solve) is found wherever it falls in
-//! the step, and at the instant the excursion starts.
+//! the step, and at the instant the excursion starts. With rate bounds declared
+//! (`Actuation::switch_rate_bound`, constant torques: the walker's own guards bounded
+//! too) the steps proven free are not sampled and the same events are found at the
+//! same times, bit for bit.
 
 use biped_dynamics::integrate::{Direction, GuardSpec, Tolerances};
 use biped_dynamics::{
-    Actuation, ActuatorTorques, JointTorques, Leg, ModelParams, Observation, SimEvent, SimObserver,
-    SimOptions, StepStart, Variant, WalkProgress, Walker,
+    Actuation, ActuatorTorques, JointTorques, Leg, ModelParams, MotionRegion, Observation,
+    SimEvent, SimObserver, SimOptions, StepStart, Variant, WalkProgress, Walker,
 };
 use std::f64::consts::{FRAC_PI_6, LN_2};
 
@@ -24,6 +27,23 @@ fn bump(t: f64, centre: f64) -> f64 {
 struct Probe {
     centre: f64,
     torque_bump: bool,
+    /// Declare the switch's rate bound and the torques constant (without the bump).
+    bounded: bool,
+}
+
+/// max |d/dt (1 − 2·bump)| over `[a, b]`: (4/w)·|u|·exp(−u²) with u = (t − t_c)/w peaks at
+/// |u| = 1/√2 and is monotone on either side.
+fn switch_slope_bound(a: f64, b: f64, centre: f64) -> f64 {
+    let w = 0.5e-3 / LN_2.sqrt();
+    let (ua, ub) = ((a - centre) / w, (b - centre) / w);
+    let phi = |u: f64| u.abs() * (-u * u).exp();
+    let p = std::f64::consts::FRAC_1_SQRT_2;
+    let m = if (ua <= p && p <= ub) || (ua <= -p && -p <= ub) {
+        phi(p)
+    } else {
+        phi(ua).max(phi(ub))
+    };
+    4.0 / w * m
 }
 
 impl Actuation for Probe {
@@ -51,6 +71,16 @@ impl Actuation for Probe {
     fn switch_functions(&self, obs: &Observation<'_>, out: &mut [f64]) {
         out[0] = 1.0 - 2.0 * bump(obs.t, self.centre);
     }
+    fn switch_rate_bound(&self, _i: usize, region: &MotionRegion<'_>) -> f64 {
+        if self.bounded {
+            switch_slope_bound(region.t_a, region.t_b, self.centre)
+        } else {
+            f64::INFINITY
+        }
+    }
+    fn torques_constant_between_switches(&self) -> bool {
+        self.bounded && !self.torque_bump
+    }
 }
 
 /// The first switch or stance-knee unlock.
@@ -74,6 +104,17 @@ impl SimObserver for First {
 /// For 40 centres in [0.1, 0.3] s of the first step: the first event's time minus the
 /// excursion's start (NaN if none), at the given resolution.
 fn first_events(torque_bump: bool, graze_resolution: f64) -> Vec<(f64, Option<f64>)> {
+    first_events_with(torque_bump, graze_resolution, false, true).0
+}
+
+/// [`first_events`], the probe declaring its bounds if `bounded`, the force guards
+/// screened if `graze_forces`; also the guard evaluations of all the runs.
+fn first_events_with(
+    torque_bump: bool,
+    graze_resolution: f64,
+    bounded: bool,
+    graze_forces: bool,
+) -> (Vec<(f64, Option<f64>)>, u64) {
     let model = ModelParams::default().check(Variant::KneeFree).unwrap();
     let options = SimOptions {
         tolerances: Tolerances {
@@ -83,9 +124,11 @@ fn first_events(torque_bump: bool, graze_resolution: f64) -> Vec<(f64, Option<f6
             graze_resolution,
             ..Tolerances::default()
         },
+        grazing_force_guards: graze_forces,
         ..SimOptions::default()
     };
-    (0..40)
+    let mut evals = 0;
+    let events = (0..40)
         .map(|k| {
             let centre = 0.1 + 0.2 * (k as f64 + 0.5) / 40.0;
             let mut walker = Walker::with_options(model.clone(), options).unwrap();
@@ -94,13 +137,31 @@ fn first_events(torque_bump: bool, graze_resolution: f64) -> Vec<(f64, Option<f6
             let mut act = Probe {
                 centre,
                 torque_bump,
+                bounded,
             };
             let mut seen = First::default();
             // Errors (a chattering knee after the bump) do not matter: the event came first.
             let _ = walker.step(&mut run, &mut act, &mut seen);
+            evals += walker.integrator_stats().guard_evals;
             (centre, seen.0)
         })
-        .collect()
+        .collect();
+    (events, evals)
+}
+
+#[test]
+fn rate_bounds_skip_free_steps_and_keep_every_switch_excursion() {
+    // Both runs without the force guards' screen, whose stage-gap samples every long
+    // step needs whatever the bounds say, so that the counts compare the interpolant
+    // screen alone.
+    let (sampled, sampled_evals) = first_events_with(false, 1e-3, false, false);
+    let (proven, proven_evals) = first_events_with(false, 1e-3, true, false);
+    assert_eq!(proven, sampled);
+    assert!(proven.iter().all(|(_, t)| t.is_some()));
+    assert!(
+        proven_evals < sampled_evals,
+        "{proven_evals} guard evaluations with the bounds, {sampled_evals} without"
+    );
 }
 
 #[test]
