@@ -598,7 +598,7 @@ impl<const N: usize> Hermite<N> {
             y_hi: [0.0; N],
             rate: [0.0; N],
         };
-        for k in 0..N {
+        for (k, &yb) in y_b.iter().enumerate() {
             let (c1, c2, c3) = (
                 self.f[0][k] + self.f[1][k],
                 self.f[2][k] - self.f[1][k],
@@ -614,7 +614,7 @@ impl<const N: usize> Hermite<N> {
             }
             let rate = m / self.h * (1.0 + 1e-9);
             let spread = 0.5 * rate * self.h;
-            let (lo, hi) = (self.y_a[k].min(y_b[k]), self.y_a[k].max(y_b[k]));
+            let (lo, hi) = (self.y_a[k].min(yb), self.y_a[k].max(yb));
             r.rate[k] = rate;
             r.y_lo[k] = lo - spread - 1e-9 * lo.abs();
             r.y_hi[k] = hi + spread + 1e-9 * hi.abs();
