@@ -53,6 +53,9 @@
 //!   on the free cubic Hermite interpolant as a cheap filter, then on the 7th-order
 //!   dense output); an interior extremum of the right kind is refined with Brent's
 //!   minimiser, so a dip across zero that starts and ends within one step is caught.
+//!   A guard whose end values and rate bound ([`HybridOde::guard_rate_bounds`], over the
+//!   Hermite interpolant's box) prove it stays on one side through the step is not
+//!   sampled at all.
 //! * **Location**: Brent's root finder on the dense output, to a time tolerance of
 //!   `4·ε·max(1, |t|)`. The earliest crossing wins (ties to the lowest index); guards
 //!   crossing within [`SIMULTANEOUS_EVENT_WINDOW`] of it are reported in
