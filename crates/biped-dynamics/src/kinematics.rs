@@ -120,7 +120,7 @@ impl Model {
 
     /// Bounds on |d/dt| of the swing clearance, the swing lead and the hip height along
     /// any path with every segment angle φᵢ in `[lo[i], hi[i]]` and `|φ̇ᵢ| ≤ rate[i]`:
-    /// each is Σᵢ cᵢ·(sin or cos φᵢ)·φ̇ᵢ, bounded by Σᵢ |cᵢ|·max|sin or cos|·rate[i].
+    /// each is Σᵢ cᵢ·(sin or cos φᵢ)·φ̇ᵢ, bounded by Σᵢ |cᵢ|·max|sin or cos|·`rate[i]`.
     pub fn geometry_rate_bounds(&self, lo: &[f64; 4], hi: &[f64; 4], rate: &[f64; 4]) -> [f64; 3] {
         let mut b = [0.0; 3];
         for i in 0..4 {
