@@ -35,13 +35,13 @@
 //! switch itself, and a step that starts with the swing knee flexing unlocks it at the
 //! heel strike that starts the step.
 
-use crate::actuation::{Actuation, ActuatorTorques, Observation, StepStart};
+use crate::actuation::{Actuation, ActuatorTorques, MotionRegion, Observation, StepStart};
 use crate::dynamics::{Accelerations, JointTorques, Locks};
 use crate::error::SimError;
 use crate::impact::swap_legs;
 use crate::integrate::{
-    DenseStep, Direction, Dop853, EventState, GuardSpec, HybridOde, SegmentEnd, StopCause,
-    Tolerances,
+    DenseStep, Direction, Dop853, EventState, GuardSpec, HybridOde, SegmentEnd, StepRegion,
+    StopCause, Tolerances,
 };
 use crate::model::Model;
 use crate::params::Variant;
@@ -711,6 +711,59 @@ impl<A: Actuation> Segment<'_, A> {
         [row(&u.control), row(&u.disturbance)]
     }
 
+    /// Rate bounds of the guards over a step's region (the grazing screen's proofs,
+    /// [`HybridOde::guard_rate_bounds`]): the geometric guards from the angle ranges and
+    /// rates, the knee stops from the angle rates, the switches from the torque law, the
+    /// joint powers from constant torques times the joint accelerations; the force guards
+    /// have none.
+    fn rate_bounds(&self, r: &StepRegion<STATE_DIM>, out: &mut [f64]) {
+        let four = |v: &[f64; STATE_DIM], o: usize| [v[o], v[o + 1], v[o + 2], v[o + 3]];
+        let (q_lo, q_hi, qr) = (four(&r.y_lo, 0), four(&r.y_hi, 0), four(&r.rate, 0));
+        let [clearance, lead, hip] = self.model.geometry_rate_bounds(&q_lo, &q_hi, &qr);
+        let motion = MotionRegion {
+            model: self.model,
+            t_a: r.t_a,
+            t_b: r.t_b,
+            step_start: self.step_start,
+            q_lo,
+            q_hi,
+            q_rate: qr,
+            qd_rate: four(&r.rate, 4),
+            swing_lead_rate: lead,
+        };
+        // |d/dt| of the joint rates (differences of segment rates).
+        let a = motion.qd_rate;
+        let joint_acc = [a[2] + a[1], a[1] + a[0], a[2] + a[3]];
+        let torques = self.act.torques_constant_between_switches().then(|| {
+            let qd = four(&r.y_lo, 4);
+            self.act
+                .torques(&self.observation(r.t_a, &motion.q_lo, &qd))
+        });
+        for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
+            out[i] = match *kind {
+                GuardKind::Fall => hip,
+                GuardKind::HeelStrike if self.model.variant() == Variant::KneeLocked => {
+                    qr[1] + qr[2]
+                }
+                GuardKind::HeelStrike | GuardKind::Scuff | GuardKind::Arm => clearance,
+                GuardKind::KneeExtensionStop(leg) | GuardKind::KneeFlexionStop(leg) => match leg {
+                    Leg::Stance => qr[1] + qr[0],
+                    Leg::Swing => qr[2] + qr[3],
+                },
+                GuardKind::Switch(k) => self.act.switch_rate_bound(k, &motion),
+                GuardKind::Power { joint, disturbance } => torques.map_or(f64::INFINITY, |u| {
+                    let j = if disturbance {
+                        u.disturbance
+                    } else {
+                        u.control
+                    };
+                    [j.hip, j.stance_knee, j.swing_knee][joint].abs() * joint_acc[joint]
+                }),
+                GuardKind::StanceLiftOff | GuardKind::Unlock(_) => f64::INFINITY,
+            };
+        }
+    }
+
     /// Every guard at (t, y); the dynamics solve only if `forces`.
     fn evaluate(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64], forces: bool) {
         let (q, qd) = split(y);
@@ -838,6 +891,10 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
         // The kinematic guards need no dynamics solve; the force guards, when grazing,
         // are sampled at the stages instead (`rhs_sampled`).
         self.evaluate(t, y, out, false);
+    }
+
+    fn guard_rate_bounds(&self, region: &StepRegion<STATE_DIM>, out: &mut [f64]) {
+        self.rate_bounds(region, out);
     }
 
     fn stage_sampled_guards(&self) -> u64 {
@@ -1463,4 +1520,96 @@ fn pack(s: &WalkerState) -> [f64; STATE_DIM] {
     y[..4].copy_from_slice(&s.q);
     y[4..8].copy_from_slice(&s.qd);
     y
+}
+
+#[cfg(test)]
+mod rate_bound_tests {
+    use super::*;
+    use crate::params::ModelParams;
+    use proptest::prelude::*;
+
+    /// Constant torques on every joint (the premise of the joint powers' bound).
+    struct Held(JointTorques);
+
+    impl Actuation for Held {
+        fn begin_step(&mut self, _start: &StepStart, _obs: &Observation<'_>) {}
+        fn torques(&self, _obs: &Observation<'_>) -> ActuatorTorques {
+            ActuatorTorques {
+                control: self.0,
+                disturbance: JointTorques::ZERO,
+            }
+        }
+        fn torques_constant_between_switches(&self) -> bool {
+            true
+        }
+    }
+
+    fn four(r: std::ops::Range<f64>) -> impl Strategy<Value = [f64; 4]> {
+        proptest::array::uniform4(r)
+    }
+
+    proptest! {
+        /// Along straight paths in (φ, φ̇) the guards change no faster than their
+        /// bounds say (difference quotients over 400 pieces), for both variants, free
+        /// and locked knees, armed and unarmed feet.
+        #[test]
+        fn guard_rates_hold_along_paths(
+            q0 in four(-1.2..1.2), v in four(-4.0..4.0),
+            qd0 in four(-4.0..4.0), a in four(-60.0..60.0),
+            h in 1e-3f64..0.06, u in four(-3.0..3.0),
+            free in any::<bool>(), armed in any::<bool>(), knees_free in any::<bool>(),
+        ) {
+            let variant = if free { Variant::KneeFree } else { Variant::KneeLocked };
+            let model = ModelParams::default().check(variant).unwrap();
+            let options = SimOptions::default();
+            let act = Held(JointTorques { hip: u[0], stance_knee: u[1], swing_knee: u[2] });
+            let knee = if knees_free { KneeState::Free } else { KneeState::AtExtensionStop };
+            let knees = Knees { stance: knee, swing: knee };
+            let touchdown = Touchdown { armed, scuff_level: -0.01 };
+            let seg = Segment::new(&model, &options, &act, knees, touchdown, 0.0);
+            let y_at = |s: f64| {
+                let mut y = [0.0; STATE_DIM];
+                for i in 0..4 {
+                    y[i] = q0[i] + v[i] * s;
+                    y[4 + i] = qd0[i] + a[i] * s;
+                }
+                y
+            };
+            let (ya, yb) = (y_at(0.0), y_at(h));
+            let mut region = StepRegion {
+                t_a: 0.0,
+                t_b: h,
+                y_lo: [0.0; STATE_DIM],
+                y_hi: [0.0; STATE_DIM],
+                rate: [0.0; STATE_DIM],
+            };
+            for k in 0..8 {
+                region.y_lo[k] = ya[k].min(yb[k]);
+                region.y_hi[k] = ya[k].max(yb[k]);
+                region.rate[k] = if k < 4 { v[k].abs() } else { a[k - 4].abs() };
+            }
+            let ng = seg.num_guards();
+            let mut bound = [0.0; MAX_GUARDS];
+            seg.rate_bounds(&region, &mut bound[..ng]);
+            let n = 400;
+            let ds = h / f64::from(n);
+            let mut prev = [0.0; MAX_GUARDS];
+            seg.guards(0.0, &ya, &mut prev[..ng]);
+            for k in 1..=n {
+                let s = h * f64::from(k) / f64::from(n);
+                let mut g = [0.0; MAX_GUARDS];
+                seg.guards(s, &y_at(s), &mut g[..ng]);
+                for i in 0..ng {
+                    if bound[i].is_finite() {
+                        let slope = (g[i] - prev[i]).abs() / ds;
+                        prop_assert!(
+                            slope <= bound[i] * (1.0 + 1e-9) + 1e-9,
+                            "guard {:?}: slope {} > bound {}", seg.kinds[i], slope, bound[i]
+                        );
+                    }
+                }
+                prev = g;
+            }
+        }
+    }
 }
