@@ -224,17 +224,17 @@ fn final_policy(
             }
         })
         .collect::<Result<_, ExperimentError>>()?;
-    let same = runs
+    let same = rows
         .iter()
         .zip(returned)
-        .filter(|(r, ret)| r.mean_after(r.episodes.len()) == Some(ret.tau))
+        .filter(|(f, r)| f.tau == r.tau)
         .count();
     let cap = config.env.max_steps;
     let rates: Vec<f64> = runs.iter().map(|r| walking_rate_end(r, cap)).collect();
     let tails: Vec<f64> = runs
         .iter()
         .map(|r| {
-            let tail = &r.episodes[r.episodes.len().saturating_sub(WALKING_RATE_WINDOW)..];
+            let tail = tail_of(r);
             tail.iter().map(|e| e.steps as f64).sum::<f64>() / tail.len().max(1) as f64
         })
         .collect();
@@ -359,10 +359,15 @@ pub struct TrainSeed {
 /// Episodes at the end of a training run whose walking rate is reported.
 pub const WALKING_RATE_WINDOW: usize = 40;
 
+/// The last [`WALKING_RATE_WINDOW`] episodes of `run` (all of them in a shorter run).
+fn tail_of(run: &SeedRun) -> &[crate::learning::EpisodeStat] {
+    &run.episodes[run.episodes.len().saturating_sub(WALKING_RATE_WINDOW)..]
+}
+
 /// Share of the last [`WALKING_RATE_WINDOW`] episodes of `run` that reached `cap` steps
 /// (0 for a run without episodes).
 pub fn walking_rate_end(run: &SeedRun, cap: usize) -> f64 {
-    let tail = &run.episodes[run.episodes.len().saturating_sub(WALKING_RATE_WINDOW)..];
+    let tail = tail_of(run);
     if tail.is_empty() {
         return 0.0;
     }
