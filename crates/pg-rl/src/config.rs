@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::critic::{Axis, Discretizer, TabularCritic};
 use crate::error::ConfigError;
-use crate::policy::{GaussianPolicy, PolicyConfig, check_sigma};
+use crate::policy::{GaussianPolicy, PolicyConfig, validate_sigma};
 use crate::serde_util::arr;
 
 /// The paper's σ for τ = (τ_Hip,Amp, τ_Hip,Dur, τ_Kne,Flx, τ_Kne,Ext) (section 3.2).
@@ -160,7 +160,7 @@ impl<const N: usize> LearnerConfig<N> {
                 *factor > 0.0 && *factor <= 1.0,
                 "in (0, 1]",
             )?;
-            self.check_floor(floor)?;
+            self.validate_floor(floor)?;
         }
         if let SigmaSchedule::Adaptive {
             horizon,
@@ -187,7 +187,7 @@ impl<const N: usize> LearnerConfig<N> {
                 *smoothing > 0.0 && *smoothing <= 1.0,
                 "in (0, 1]",
             )?;
-            self.check_floor(floor)?;
+            self.validate_floor(floor)?;
         }
         TabularCritic::new(self.critic.discretizer.clone(), self.critic.initial_value)
             .map_err(|e| e.within("critic"))?;
@@ -197,8 +197,8 @@ impl<const N: usize> LearnerConfig<N> {
 
 impl<const N: usize> LearnerConfig<N> {
     /// A σ schedule's floor: valid σ values, each at most the configured σ.
-    fn check_floor(&self, floor: &[f64; N]) -> Result<(), ConfigError> {
-        check_sigma(floor, "sigma_schedule.floor")?;
+    fn validate_floor(&self, floor: &[f64; N]) -> Result<(), ConfigError> {
+        validate_sigma(floor, "sigma_schedule.floor")?;
         for (i, (&f, &s)) in floor.iter().zip(&self.policy.sigma).enumerate() {
             if f > s {
                 return Err(ConfigError::OutOfRange {

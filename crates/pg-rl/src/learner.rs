@@ -215,7 +215,7 @@ impl<const N: usize> ActorCritic<N> {
     /// [`ConfigError`] for an invalid σ (each component positive and finite) or a `rate`
     /// outside [0, 1]; nothing changes then.
     pub fn settle(&mut self, sigma: [f64; N], rate: f64) -> Result<(), ConfigError> {
-        check_settled(&Settled { sigma, rate })?;
+        validate_settled(&Settled { sigma, rate })?;
         self.policy.set_sigma(sigma)?;
         self.settled = Some(Settled { sigma, rate });
         Ok(())
@@ -465,7 +465,7 @@ impl<const N: usize> TryFrom<LearnerState<N>> for ActorCritic<N> {
         policy.mean = s.mean;
         policy.set_sigma(s.sigma)?;
         if let Some(settled) = &s.settled {
-            check_settled(settled)?;
+            validate_settled(settled)?;
         }
         if s.values.len() != critic.values.len() {
             return Err(ConfigError::BadCount {
@@ -500,8 +500,8 @@ impl<const N: usize> TryFrom<LearnerState<N>> for ActorCritic<N> {
     }
 }
 
-fn check_settled<const N: usize>(s: &Settled<N>) -> Result<(), ConfigError> {
-    crate::policy::check_sigma(&s.sigma, "settled.sigma")?;
+fn validate_settled<const N: usize>(s: &Settled<N>) -> Result<(), ConfigError> {
+    crate::policy::validate_sigma(&s.sigma, "settled.sigma")?;
     if !(0.0..=1.0).contains(&s.rate) {
         return Err(ConfigError::OutOfRange {
             field: "settled.rate".to_owned(),

@@ -92,7 +92,7 @@ impl Bounds {
     }
 
     /// Checks that neither end is NaN and `lower < upper` (`strict`) or `lower ≤ upper`.
-    fn check(&self, field: &str, strict: bool) -> Result<(), ConfigError> {
+    fn validate(&self, field: &str, strict: bool) -> Result<(), ConfigError> {
         for (end, v) in [("lower", self.lower), ("upper", self.upper)] {
             if v.is_nan() {
                 return Err(ConfigError::OutOfRange {
@@ -171,7 +171,7 @@ impl<const N: usize> PolicyConfig<N> {
 }
 
 /// Checks σ: every component positive and finite.
-pub(crate) fn check_sigma<const N: usize>(
+pub(crate) fn validate_sigma<const N: usize>(
     sigma: &[f64; N],
     field: &str,
 ) -> Result<(), ConfigError> {
@@ -208,10 +208,10 @@ impl<const N: usize> GaussianPolicy<N> {
     /// mean bounds lower ≤ upper), initial mean not finite or outside the mean bounds,
     /// `max_redraws` = 0.
     pub fn new(config: PolicyConfig<N>) -> Result<Self, ConfigError> {
-        check_sigma(&config.sigma, "sigma")?;
+        validate_sigma(&config.sigma, "sigma")?;
         for i in 0..N {
-            config.action_bounds[i].check(&format!("action_bounds[{i}]"), true)?;
-            config.mean_bounds[i].check(&format!("mean_bounds[{i}]"), false)?;
+            config.action_bounds[i].validate(&format!("action_bounds[{i}]"), true)?;
+            config.mean_bounds[i].validate(&format!("mean_bounds[{i}]"), false)?;
             let m = config.initial_mean[i];
             if !(m.is_finite() && config.mean_bounds[i].contains(m)) {
                 return Err(ConfigError::OutOfRange {
@@ -295,7 +295,7 @@ impl<const N: usize> GaussianPolicy<N> {
     /// [`ConfigError::OutOfRange`] (field `"sigma[i]"`) unless every component is positive
     /// and finite; the policy is then unchanged.
     pub fn set_sigma(&mut self, sigma: [f64; N]) -> Result<(), ConfigError> {
-        check_sigma(&sigma, "sigma")?;
+        validate_sigma(&sigma, "sigma")?;
         self.sigma = sigma;
         Ok(())
     }

@@ -56,7 +56,7 @@ impl SelectionConfig {
     /// # Errors
     /// [`ConfigError::BadCount`] for `every` = 0 or `patience` = 0,
     /// [`ConfigError::OutOfRange`] for a NaN `target`.
-    pub fn check(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if self.every == 0 {
             return Err(ConfigError::BadCount {
                 field: "selection.every".to_owned(),
@@ -110,7 +110,7 @@ impl<const N: usize> Selector<N> {
     /// # Errors
     /// As [`SelectionConfig::check`].
     pub fn new(config: SelectionConfig) -> Result<Self, ConfigError> {
-        config.check()?;
+        config.validate()?;
         Ok(Self {
             config,
             best: None,
@@ -239,7 +239,7 @@ impl<const N: usize> TrustRegion<N> {
     ///
     /// # Errors
     /// [`ConfigError::OutOfRange`] naming the first invalid field.
-    pub fn check(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let bad = |field: String, value: f64, expected: &'static str| ConfigError::OutOfRange {
             field,
             value,
@@ -261,7 +261,7 @@ impl<const N: usize> TrustRegion<N> {
                 ));
             }
         }
-        crate::policy::check_sigma(&self.sigma, "trust_region.sigma")?;
+        crate::policy::validate_sigma(&self.sigma, "trust_region.sigma")?;
         if !(0.0..=1.0).contains(&self.rate) {
             return Err(bad("trust_region.rate".into(), self.rate, "in [0, 1]"));
         }
@@ -325,7 +325,7 @@ impl<const N: usize> TrustRegion<N> {
         improved: bool,
         episodes: u64,
     ) -> Result<bool, ConfigError> {
-        self.check()?;
+        self.validate()?;
         let threshold = match self.deadline {
             Some((from, t)) if episodes >= from => t,
             _ => self.threshold,

@@ -195,7 +195,7 @@ fn invalid_regions_are_refused_naming_the_field() {
         ),
     ];
     for (r, field) in cases {
-        match r.check() {
+        match r.validate() {
             Err(ConfigError::OutOfRange { field: f, .. }) => assert_eq!(f, field),
             other => panic!("{field}: {other:?}"),
         }
@@ -204,10 +204,10 @@ fn invalid_regions_are_refused_naming_the_field() {
         sigma: [0.0, 0.1],
         ..region()
     };
-    assert!(zero_sigma.check().is_err());
+    assert!(zero_sigma.validate().is_err());
     let high_deadline = TrustRegion {
         deadline: Some((10, 60.0)),
         ..region()
     };
-    assert!(high_deadline.check().is_err());
+    assert!(high_deadline.validate().is_err());
 }

@@ -401,7 +401,7 @@ fn note_learned(tau: &ChosenTau) {
 
 /// Every size and number of the command line against its documented bound
 /// ([`limits`]), before anything is read, computed or written.
-fn check_limits(cli: &Cli) -> Result<()> {
+fn validate_limits(cli: &Cli) -> Result<()> {
     match &cli.command {
         Command::Train(a) => {
             limits::seed_range(cli.seed, a.seeds)?;
@@ -470,7 +470,7 @@ fn opt(x: Option<f64>) -> String {
 /// nothing), and the output is written to stdout before the files are moved in, so a
 /// failed stdout leaves `--out` untouched.
 fn run(cli: Cli) -> Result<(), Failure> {
-    check_limits(&cli)?;
+    validate_limits(&cli)?;
     if let Some(n) = cli.threads {
         let threads = limits::threads(n, limits::available_cores())?;
         if let Some(w) = &threads.warning {
@@ -508,7 +508,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         animate(
             &params, args, cli.seed, &cli.out, &layout, &staged, &mut text,
         )?;
-        staged.check()?;
+        staged.staged_files()?;
         write_stdout(&text)?;
         staged.commit()?;
         return Ok(());
@@ -521,7 +521,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
     io::ensure_dir(&out.data)?;
     io::ensure_dir(&out.figures)?;
     dispatch(&cli, &params, &out, Some(&staged), &mut text)?;
-    staged.check()?;
+    staged.staged_files()?;
     write_stdout(&text)?;
     staged.commit()?;
     Ok(())

@@ -324,7 +324,7 @@ proptest! {
             set.len() < ks.len()
         });
         prop_assert!(serde_json::from_str::<Value>(&text).is_ok(), "{text}");
-        let verdict = qpdw_experiments::io::check_unique_keys(&text);
+        let verdict = qpdw_experiments::io::validate_unique_keys(&text);
         prop_assert_eq!(verdict.is_err(), repeated, "{}", text);
     }
 }

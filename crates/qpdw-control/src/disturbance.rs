@@ -29,7 +29,7 @@ impl Default for HipPush {
 
 impl HipPush {
     /// Checks the pulse, naming a bad field.
-    pub fn check(&self) -> Result<(), ControlError> {
+    pub fn validate(&self) -> Result<(), ControlError> {
         let bad = |field, value, reason| {
             Err(ControlError::InvalidConfig {
                 field,

@@ -127,7 +127,7 @@ pub struct Transition {
 
 impl TransitionRules {
     /// Checks the rules, naming a bad field.
-    pub fn check(&self) -> Result<(), ControlError> {
+    pub fn validate(&self) -> Result<(), ControlError> {
         if self.max_steps == 0 {
             return Err(ControlError::InvalidConfig {
                 field: "max_steps",
@@ -202,7 +202,7 @@ impl WalkerEnv {
         options: SimOptions,
         config: WalkerEnvConfig,
     ) -> Result<Self, ControlError> {
-        config.rules().check()?;
+        config.rules().validate()?;
         // Validates θ, ω and the options once, up front.
         WalkingEpisode::with_options(model.clone(), options, config.theta0, config.omega0)?;
         Ok(WalkerEnv {
@@ -388,7 +388,7 @@ mod tests {
                 "regularity",
             ),
         ] {
-            let e = rules.check().unwrap_err();
+            let e = rules.validate().unwrap_err();
             assert!(e.to_string().contains(field), "{e}");
         }
     }

@@ -192,7 +192,7 @@ impl WalkingEpisode {
         mut self,
         schedule: DisturbanceSchedule,
     ) -> Result<Self, ControlError> {
-        schedule.push.check()?;
+        schedule.push.validate()?;
         self.controller = self.controller.with_disturbances(schedule);
         Ok(self)
     }

@@ -305,7 +305,7 @@ impl Checkpoint {
         // parsed value.
         std::str::from_utf8(&bytes)
             .map_err(|e| serde::de::Error::custom(format!("not UTF-8 ({e})")))
-            .and_then(io::check_unique_keys)
+            .and_then(io::validate_unique_keys)
             .map_err(corrupt)?;
         let value: Value = serde_json::from_slice(&bytes).map_err(corrupt)?;
         let found = value.get("format").and_then(Value::as_u64).unwrap_or(1);
@@ -344,7 +344,7 @@ impl Checkpoint {
             });
         }
         self.verify_history(path)?;
-        consistency::check(self, path)
+        consistency::validate(self, path)
     }
 
     fn verify_history(&self, path: &Path) -> Result<(), CheckpointError> {

@@ -24,7 +24,7 @@
 //! `File::try_lock` (`flock(2)` on Unix), stable since Rust 1.89, the workspace's
 //! minimum: the `fs4` and `fd-lock` crates wrap the same system calls, so a dependency
 //! would add nothing, and the kernel releases the lock of a killed process by itself.
-//! JSON read from users is checked for repeated keys first ([`check_unique_keys`]),
+//! JSON read from users is checked for repeated keys first ([`validate_unique_keys`]),
 //! which serde_json would otherwise resolve silently to the last value.
 
 use std::fs::{self, File};
@@ -285,7 +285,7 @@ impl StagedDir {
     /// file) and no directory where a file goes. Returns the staged files (relative
     /// paths). A command calls it before printing its results, so that a blocked target
     /// is refused before anything is printed; [`StagedDir::commit`] calls it too.
-    pub fn check(&self) -> Result<Vec<PathBuf>, IoError> {
+    pub fn staged_files(&self) -> Result<Vec<PathBuf>, IoError> {
         let mut files = Vec::new();
         staged_files(&self.staging, Path::new(""), &mut files)?;
         let blocked = |path: &Path, what: &str| {
@@ -321,7 +321,7 @@ impl StagedDir {
     /// replaced ones restored and the directories this commit created removed: the
     /// target is as it was, and the error names the path that failed.
     pub fn commit(mut self) -> Result<(), IoError> {
-        let files = self.check()?;
+        let files = self.staged_files()?;
         if !files.is_empty() {
             let backup = self.staging.join(BACKUP_DIR);
             let mut moves = Moves::default();
@@ -583,7 +583,7 @@ fn still_names(path: &Path, file: &File) -> bool {
 /// document and refuses the first repeated key, naming it (cut to 80 characters) with
 /// its line and column; any other JSON error is serde_json's own. Nesting is bounded by
 /// serde_json's recursion limit (128).
-pub fn check_unique_keys(text: &str) -> Result<(), serde_json::Error> {
+pub fn validate_unique_keys(text: &str) -> Result<(), serde_json::Error> {
     use serde::Deserialize;
     let mut de = serde_json::Deserializer::from_str(text);
     UniqueKeys::deserialize(&mut de)?;
@@ -591,7 +591,7 @@ pub fn check_unique_keys(text: &str) -> Result<(), serde_json::Error> {
 }
 
 /// Reads a JSON document of at most `limit` bytes ([`read_bytes_limited`]: no pipe,
-/// no endless file) as UTF-8 text with no repeated key ([`check_unique_keys`]); every
+/// no endless file) as UTF-8 text with no repeated key ([`validate_unique_keys`]); every
 /// error names `path`.
 pub fn read_json_text(path: impl AsRef<Path>, limit: u64) -> Result<String, IoError> {
     let path = path.as_ref();
@@ -605,14 +605,14 @@ pub fn read_json_text(path: impl AsRef<Path>, limit: u64) -> Result<String, IoEr
             ),
         )
     })?;
-    check_unique_keys(&text).map_err(|source| IoError::Json {
+    validate_unique_keys(&text).map_err(|source| IoError::Json {
         path: path.to_path_buf(),
         source,
     })?;
     Ok(text)
 }
 
-/// Any JSON value, checked for repeated keys on the way (see [`check_unique_keys`]).
+/// Any JSON value, checked for repeated keys on the way (see [`validate_unique_keys`]).
 struct UniqueKeys;
 
 impl<'de> serde::Deserialize<'de> for UniqueKeys {
@@ -924,7 +924,7 @@ mod tests {
         let staged = StagedDir::new(&target).unwrap();
         write_text_atomic(staged.path().join("figures/f.svg"), "f").unwrap();
         write_text_atomic(staged.path().join("data/d.json"), "d").unwrap();
-        let err = staged.check().unwrap_err();
+        let err = staged.staged_files().unwrap_err();
         assert!(err.to_string().contains("data"), "{err}");
         assert!(staged.commit().is_err());
         assert!(!target.join("figures").exists(), "nothing moved in");
@@ -961,18 +961,18 @@ mod tests {
 
     #[test]
     fn repeated_keys_are_refused_at_any_depth() {
-        assert!(check_unique_keys(r#"{"a": 1, "b": {"a": [1, {"a": 2}]}}"#).is_ok());
-        let e = check_unique_keys(r#"{"hip_mass": 1e300, "hip_mass": 4}"#).unwrap_err();
+        assert!(validate_unique_keys(r#"{"a": 1, "b": {"a": [1, {"a": 2}]}}"#).is_ok());
+        let e = validate_unique_keys(r#"{"hip_mass": 1e300, "hip_mass": 4}"#).unwrap_err();
         assert!(e.to_string().contains("duplicate key `hip_mass`"), "{e}");
         assert_eq!((e.line(), e.column() > 0), (1, true));
-        let e = check_unique_keys(r#"[{"t": {"x": 1, "x": 2}}]"#).unwrap_err();
+        let e = validate_unique_keys(r#"[{"t": {"x": 1, "x": 2}}]"#).unwrap_err();
         assert!(e.to_string().contains("`x`"), "{e}");
         let long = format!(r#"{{"{k}": 1, "{k}": 2}}"#, k = "k".repeat(1000));
-        let e = check_unique_keys(&long).unwrap_err().to_string();
+        let e = validate_unique_keys(&long).unwrap_err().to_string();
         assert!(e.len() < 200 && e.contains('…'), "{e}");
-        assert!(check_unique_keys("{} x").is_err(), "trailing text");
+        assert!(validate_unique_keys("{} x").is_err(), "trailing text");
         assert!(
-            check_unique_keys(&"[".repeat(200)).is_err(),
+            validate_unique_keys(&"[".repeat(200)).is_err(),
             "nesting is bounded"
         );
     }

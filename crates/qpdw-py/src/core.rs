@@ -278,7 +278,7 @@ impl EnvSettings {
         obs: ObsMode,
     ) -> Result<Self, BindError> {
         limits::count("max_steps", rules.max_steps, 1, limits::MAX_SIM_STEPS)?;
-        rules.check()?;
+        rules.validate()?;
         limits::tau_high(&tau_high)?;
         Ok(EnvSettings {
             model: params.check(variant)?,

@@ -135,7 +135,7 @@ fn set_option(spec: &mut Value, key: &str, value: Value) -> Result<(), BindError
 /// The learner options' own range checks, before any training, naming the option; and
 /// the bounds on the work an option can ask for (`limits::MAX_POLISH_ITERATIONS`,
 /// `limits::MAX_POLICY_REDRAWS`).
-fn check_spec(spec: &LearnerSpec) -> Result<(), BindError> {
+fn validate_spec(spec: &LearnerSpec) -> Result<(), BindError> {
     limits::count(
         "evaluation.polish_iterations",
         spec.evaluation.polish_iterations,
@@ -187,7 +187,7 @@ pub fn spec_with_options(
         spec = serde_json::from_value(value.clone())
             .map_err(|e| BindError::input(key, v, format!("invalid learner option: {e}")))?;
     }
-    check_spec(&spec)?;
+    validate_spec(&spec)?;
     Ok(spec)
 }
 

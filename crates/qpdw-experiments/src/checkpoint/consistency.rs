@@ -22,18 +22,18 @@ use serde_json::Value;
 use super::{Checkpoint, CheckpointError};
 
 /// Every check of the module docs; the first failure names the field and its value.
-pub(super) fn check(cp: &Checkpoint, path: &Path) -> Result<(), CheckpointError> {
-    check_counters(cp).map_err(|reason| CheckpointError::Inconsistent {
+pub(super) fn validate(cp: &Checkpoint, path: &Path) -> Result<(), CheckpointError> {
+    validate_counters(cp).map_err(|reason| CheckpointError::Inconsistent {
         path: path.to_path_buf(),
         reason,
     })
 }
 
-fn check_counters(cp: &Checkpoint) -> Result<(), String> {
+fn validate_counters(cp: &Checkpoint) -> Result<(), String> {
     let done = cp.run.episodes.len() as u64;
     let learner: Value = serde_json::from_str(&cp.learner)
         .map_err(|e| format!("the learner state is not JSON ({e})"))?;
-    check_generator(&learner)?;
+    validate_generator(&learner)?;
     if let Some(n) = learner.get("episodes").and_then(Value::as_u64)
         && n != done
     {
@@ -66,7 +66,7 @@ fn check_counters(cp: &Checkpoint) -> Result<(), String> {
 }
 
 /// The xoshiro256 state `rng.s` (four 64-bit words) must not be all zero.
-fn check_generator(learner: &Value) -> Result<(), String> {
+fn validate_generator(learner: &Value) -> Result<(), String> {
     let Some(words) = learner
         .get("rng")
         .and_then(|r| r.get("s"))
@@ -103,10 +103,10 @@ mod tests {
 
     #[test]
     fn an_all_zero_generator_is_refused() {
-        assert!(check_generator(&json!({"rng": {"s": [0, 0, 0, 0]}})).is_err());
-        assert!(check_generator(&json!({"rng": {"s": [0, 0, 1, 0]}})).is_ok());
+        assert!(validate_generator(&json!({"rng": {"s": [0, 0, 0, 0]}})).is_err());
+        assert!(validate_generator(&json!({"rng": {"s": [0, 0, 1, 0]}})).is_ok());
         assert!(
-            check_generator(&json!({"mean": [0.0]})).is_ok(),
+            validate_generator(&json!({"mean": [0.0]})).is_ok(),
             "left to pg-rl"
         );
     }

@@ -74,7 +74,7 @@ impl EvaluationConfig {
 
     /// Validates the weights: each finite and ≥ 0, summing to less than 1 (so one more
     /// step walked always outranks them), and 0 ≤ ρ_s < 1.
-    pub fn check(&self) -> Result<(), ExperimentError> {
+    pub fn validate(&self) -> Result<(), ExperimentError> {
         let weights = [
             ("evaluation.pushed_weight", self.pushed_weight),
             ("evaluation.recovery_weight", self.recovery_weight),
@@ -198,7 +198,7 @@ pub fn score_controller_with(
 ) -> Result<ControllerScore, ExperimentError> {
     // The pushed walk is the undisturbed one up to the first push: it continues from a
     // copy of the undisturbed episode at that step instead of walking it twice.
-    weights.check()?;
+    weights.validate()?;
     let pushes: Vec<usize> = (1..=weights.push_count).map(|i| 10 * i).collect();
     let pushed_cap = 10 * weights.push_count + 10;
     let tau = ControlVector::from_array(mean)?;
@@ -325,14 +325,14 @@ mod tests {
     /// Invalid weights are typed errors naming the field; the presets' weights pass.
     #[test]
     fn evaluation_weights_are_checked() {
-        assert!(EvaluationConfig::default().check().is_ok());
-        assert!(EvaluationConfig::stable().check().is_ok());
+        assert!(EvaluationConfig::default().validate().is_ok());
+        assert!(EvaluationConfig::stable().validate().is_ok());
         let too_heavy = EvaluationConfig {
             recovery_weight: 0.8,
             ..EvaluationConfig::default()
         };
         assert!(matches!(
-            too_heavy.check(),
+            too_heavy.validate(),
             Err(ExperimentError::Config {
                 field: "evaluation.radius_weight",
                 ..
@@ -343,7 +343,7 @@ mod tests {
             ..EvaluationConfig::default()
         };
         assert!(matches!(
-            negative.check(),
+            negative.validate(),
             Err(ExperimentError::Config {
                 field: "evaluation.pushed_weight",
                 ..
@@ -354,7 +354,7 @@ mod tests {
             ..EvaluationConfig::default()
         };
         assert!(matches!(
-            pushes.check(),
+            pushes.validate(),
             Err(ExperimentError::Config {
                 field: "evaluation.push_count",
                 ..

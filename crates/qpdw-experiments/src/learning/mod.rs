@@ -249,7 +249,7 @@ impl TrainingState {
             regularity: spec.regularity,
             ..config.env
         };
-        spec.evaluation.check()?;
+        spec.evaluation.validate()?;
         let env = WalkerEnv::new(model.clone(), env_config)?;
         let fresh_selector = || {
             spec.selection
