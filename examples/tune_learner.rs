@@ -18,7 +18,8 @@ use std::time::Instant;
 
 use qpdw::biped_dynamics::ModelParams;
 use qpdw::pg_rl::RestartPoint;
-use qpdw::qpdw_experiments::learning::{self, EvaluationConfig, LearnerSpec, Preset, TrainConfig};
+use qpdw::qpdw_experiments::evaluation::EvaluationConfig;
+use qpdw::qpdw_experiments::learning::{self, LearnerSpec, Preset, TrainConfig};
 use qpdw::qpdw_experiments::stability::{self, PresetStudy};
 use qpdw::qpdw_experiments::stage1;
 

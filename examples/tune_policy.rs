@@ -20,7 +20,7 @@ use std::time::Instant;
 
 use qpdw::biped_dynamics::ModelParams;
 use qpdw::qpdw_experiments::learning::{self, LearnerSpec, Preset, SeedRun, TrainConfig};
-use qpdw::qpdw_experiments::{stability, stage1};
+use qpdw::qpdw_experiments::{evaluation, stability, stage1};
 use serde_json::Value;
 
 type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
@@ -95,7 +95,7 @@ fn spec_of(preset: Preset, sets: &[(String, Value)]) -> AnyResult<LearnerSpec> {
 /// their mean steps, and the learning and evaluation totals.
 fn print_costs(runs: &[SeedRun]) {
     let evals: Vec<_> = runs.iter().flat_map(|r| r.evaluations.iter()).collect();
-    let mean_cost = |pick: &dyn Fn(&learning::ControllerScore) -> bool| {
+    let mean_cost = |pick: &dyn Fn(&evaluation::ControllerScore) -> bool| {
         let v: Vec<f64> = evals
             .iter()
             .filter(|e| pick(e))

@@ -3,6 +3,7 @@
 
 use biped_dynamics::ModelParams;
 use qpdw_control::{StepPoint, WalkerEnvConfig};
+use qpdw_experiments::evaluation;
 use qpdw_experiments::learning::{self, Preset, SeedRun, TrainConfig};
 use qpdw_experiments::stage1::{Stage1Row, choose_best};
 use qpdw_experiments::walks::{RECOVERY_TOLERANCE, recovery_steps};
@@ -248,21 +249,21 @@ fn the_selection_score_ranks_walking_first_then_stability() {
     let params = ModelParams::default();
     let model = learning::knee_free(&params).unwrap();
     let env = env();
-    let passive = learning::score_controller(&model, &env, [0.0; 4], None).unwrap();
+    let passive = evaluation::score_controller(&model, &env, [0.0; 4], None).unwrap();
     assert!(passive.steps < 50);
     assert_eq!(passive.score, passive.steps as f64);
     assert!(passive.pushed_steps.is_none());
-    let stable = learning::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+    let stable = evaluation::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], None).unwrap();
     assert_eq!(stable.steps, 50);
     assert!(stable.score > 50.0 && stable.score < 51.0, "{stable:?}");
     let rho = stable.spectral_radius.unwrap();
     assert!(rho < 0.5, "the card's stable example gait: {rho}");
     // Deterministic to the bit; pruning the radius below a better best changes nothing
     // but the (then lower) score.
-    let again = learning::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+    let again = evaluation::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], None).unwrap();
     assert_eq!(again.score.to_bits(), stable.score.to_bits());
     let pruned =
-        learning::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], Some(51.0)).unwrap();
+        evaluation::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], Some(51.0)).unwrap();
     assert!(pruned.spectral_radius.is_none() && pruned.score < 51.0);
 }
 
@@ -316,8 +317,8 @@ fn an_evaluation_counts_its_walks_and_its_gait_search() {
     let model = learning::knee_free(&ModelParams::default()).unwrap();
     let env = env();
     let tau = [0.9, 0.2, 0.9, 0.5];
-    let w = learning::EvaluationConfig::stable();
-    let score = learning::score_controller_with(&model, &env, &w, tau, None).unwrap();
+    let w = evaluation::EvaluationConfig::stable();
+    let score = evaluation::score_controller_with(&model, &env, &w, tau, None).unwrap();
     let control = ControlVector::from_array(tau).unwrap();
     let mut steady = WalkingEpisode::new(model.clone(), env.theta0, env.omega0).unwrap();
     let undisturbed = steady.walk(control, 50).unwrap();
@@ -337,8 +338,8 @@ fn an_evaluation_counts_its_walks_and_its_gait_search() {
         .unwrap();
     assert_eq!(score.spectral_radius, Some(gait.spectral_radius));
     assert!(counter.get() > 0);
-    let expected = learning::steps_simulated(&undisturbed)
-        + (learning::steps_simulated(&pushed) - 10)
+    let expected = evaluation::steps_simulated(&undisturbed)
+        + (evaluation::steps_simulated(&pushed) - 10)
         + counter.get();
     assert_eq!(score.simulated_steps, expected);
 }

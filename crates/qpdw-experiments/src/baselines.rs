@@ -19,13 +19,12 @@ use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::cost::{CostStudy, FirstStable, is_stable_walker};
-use crate::learning::EVALUATION_CAP;
+use crate::cost::CostStudy;
+use crate::evaluation::gait::{FirstStable, is_stable_walker};
+use crate::evaluation::polish::{SEARCH_BOX, SearchCost, clamp_box, nelder_mead, radius_objective};
+use crate::evaluation::{EVALUATION_CAP, evaluate, steps_simulated};
 use crate::stability::{self, ReturnedController};
 use crate::{ExperimentError, stats};
-
-/// The search box of τ = (HipAmp \[N·m\], HipDur \[s\], KneFlx \[N·m\], KneExt \[N·m\]).
-pub const SEARCH_BOX: [[f64; 2]; 4] = [[0.0, 3.0], [0.0, 0.3], [0.0, 1.5], [0.0, 1.5]];
 
 /// A black-box learner of τ.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -96,14 +95,7 @@ fn episode(
         .windows(2)
         .map(|w| regular_reward(w[0].theta, w[1].theta, 1.0))
         .sum();
-    Ok((r, s.steps_walked, crate::learning::steps_simulated(&s)))
-}
-
-fn clamp_box(mut t: [f64; 4]) -> [f64; 4] {
-    for (x, b) in t.iter_mut().zip(SEARCH_BOX) {
-        *x = x.clamp(b[0], b[1]);
-    }
-    t
+    Ok((r, s.steps_walked, steps_simulated(&s)))
 }
 
 /// Bookkeeping shared by both learners: best return and the first 50-step walker.
@@ -133,8 +125,7 @@ impl Tracker<'_> {
         }
         if self.first_walk.is_none()
             && steps >= self.env.max_steps
-            && crate::learning::evaluate(self.model, self.env, tau, EVALUATION_CAP)?.steps_walked
-                >= EVALUATION_CAP
+            && evaluate(self.model, self.env, tau, EVALUATION_CAP)?.steps_walked >= EVALUATION_CAP
         {
             self.first_walk = Some(self.episodes);
         }
@@ -312,7 +303,7 @@ pub fn study_black_box(
             .filter(|r| r.returned.steps >= EVALUATION_CAP)
             .count(),
         median_first_walk: stats::median(&firsts),
-        median_spectral_radius: stability::median_with_infinity(&rho),
+        median_spectral_radius: stats::median_with_infinity(&rho),
         mean_recovery: stats::mean(&rec),
         cost: CostStudy::new(
             learner.name(),
@@ -337,118 +328,6 @@ pub struct MostStable {
     /// Its first stable walker ([`crate::cost`]; `episodes` counts objective evaluations).
     #[serde(default)]
     pub first_stable: Option<FirstStable>,
-}
-
-/// What the model-based search has simulated, and its first stable walker.
-#[derive(Debug, Default)]
-struct SearchCost {
-    simulated: u64,
-    evaluations: usize,
-    first_stable: Option<FirstStable>,
-}
-
-/// Objective of [`most_stable`]: the spectral radius if τ walks the 50-step cap, else
-/// 10 + the steps missing (so walking always wins); τ outside the box is clamped. Every
-/// step it simulates (the walk and the gait search) is counted into `cost`.
-fn radius_objective(
-    model: &Model,
-    env: &WalkerEnvConfig,
-    tau: [f64; 4],
-    cost: &mut SearchCost,
-) -> Result<f64, ExperimentError> {
-    let tau = clamp_box(tau);
-    cost.evaluations += 1;
-    let walk = crate::learning::evaluate(model, env, tau, EVALUATION_CAP)?;
-    cost.simulated += crate::learning::steps_simulated(&walk);
-    if walk.steps_walked < EVALUATION_CAP {
-        return Ok(10.0 + (EVALUATION_CAP - walk.steps_walked) as f64);
-    }
-    let counter = gait_analysis::StepCounter::new();
-    let rho =
-        stability::gait_counted(model, tau, Some(&counter))?.map_or(5.0, |g| g.spectral_radius);
-    cost.simulated += counter.get();
-    if cost.first_stable.is_none() && rho <= crate::cost::STABLE_RADIUS {
-        cost.first_stable = Some(FirstStable {
-            simulated_steps: cost.simulated,
-            episodes: cost.evaluations,
-        });
-    }
-    Ok(rho)
-}
-
-/// Relative initial simplex size of [`polish`] (of the box width per component): a local
-/// search around the learned controller, not a new global one.
-pub const POLISH_STEP: f64 = 0.03;
-
-/// The model-based polish of a learned controller: Nelder–Mead on the spectral radius
-/// among τ that walk the 50-step cap (the objective of [`most_stable`]), from `tau` with an initial
-/// simplex of [`POLISH_STEP`] × the box width, `iterations` iterations. Returns `tau`
-/// itself unless a walking τ of smaller radius was found (a `tau` that does not walk the
-/// cap is returned unchanged: the polish does not do the learning).
-pub fn polish(
-    model: &Model,
-    env: &WalkerEnvConfig,
-    tau: [f64; 4],
-    iterations: usize,
-) -> Result<[f64; 4], ExperimentError> {
-    let mut cost = SearchCost::default();
-    let mut f = |x: [f64; 4]| radius_objective(model, env, x, &mut cost);
-    let at_start = f(tau)?;
-    if at_start >= 10.0 || clamp_box(tau) != tau {
-        return Ok(tau);
-    }
-    let step: [f64; 4] =
-        std::array::from_fn(|i| POLISH_STEP * (SEARCH_BOX[i][1] - SEARCH_BOX[i][0]));
-    let (x, v) = nelder_mead(&mut f, tau, step, iterations)?;
-    Ok(if v < at_start { clamp_box(x) } else { tau })
-}
-
-/// Nelder–Mead minimisation of `f` from `start` (simplex: start and start + step_i e_i),
-/// `iterations` iterations; the best vertex and its value.
-fn nelder_mead(
-    f: &mut dyn FnMut([f64; 4]) -> Result<f64, ExperimentError>,
-    start: [f64; 4],
-    step: [f64; 4],
-    iterations: usize,
-) -> Result<([f64; 4], f64), ExperimentError> {
-    let mut simplex: Vec<([f64; 4], f64)> = Vec::with_capacity(5);
-    simplex.push((start, f(start)?));
-    for i in 0..4 {
-        let mut x = start;
-        x[i] += step[i];
-        let v = f(x)?;
-        simplex.push((x, v));
-    }
-    for _ in 0..iterations {
-        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-        let c: [f64; 4] =
-            std::array::from_fn(|i| simplex[..4].iter().map(|p| p.0[i]).sum::<f64>() / 4.0);
-        let worst = simplex[4];
-        let at = |t: f64| -> [f64; 4] { std::array::from_fn(|i| c[i] + t * (worst.0[i] - c[i])) };
-        let xr = at(-1.0);
-        let fr = f(xr)?;
-        if fr < simplex[0].1 {
-            let xe = at(-2.0);
-            let fe = f(xe)?;
-            simplex[4] = if fe < fr { (xe, fe) } else { (xr, fr) };
-        } else if fr < simplex[3].1 {
-            simplex[4] = (xr, fr);
-        } else {
-            let xc = at(0.5);
-            let fc = f(xc)?;
-            if fc < worst.1 {
-                simplex[4] = (xc, fc);
-            } else {
-                let x0 = simplex[0].0;
-                for p in simplex.iter_mut().skip(1) {
-                    p.0 = std::array::from_fn(|i| x0[i] + 0.5 * (p.0[i] - x0[i]));
-                    p.1 = f(p.0)?;
-                }
-            }
-        }
-    }
-    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-    Ok(simplex[0])
 }
 
 /// Nelder–Mead (standard coefficients 1, 2, ½, ½) on the spectral radius from each start,

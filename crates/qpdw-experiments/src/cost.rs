@@ -1,7 +1,7 @@
 //! What a learner spends to find a stable walker: the walker steps it simulated (its
 //! learning episodes and its own evaluations, [`crate::learning::SimulatedSteps`]) until
 //! the first controller it holds walks the 50-step cap deterministically with a gait of
-//! spectral radius ρ ≤ [`STABLE_RADIUS`]. Learners are compared on this (simulation is
+//! spectral radius ρ ≤ [`STABLE_RADIUS`](crate::evaluation::gait::STABLE_RADIUS). Learners are compared on this (simulation is
 //! what every learner pays for) and not only on episodes: a learner that scores its
 //! candidates with model-based evaluations pays for them here.
 //!
@@ -15,35 +15,11 @@ use qpdw_control::WalkerEnvConfig;
 use serde::{Deserialize, Serialize};
 
 use crate::ExperimentError;
-use crate::learning::{EVALUATION_CAP, SeedRun, evaluate};
-
-/// Largest spectral radius that counts as a stable walker.
-pub const STABLE_RADIUS: f64 = 0.5;
+use crate::evaluation::gait::{FirstStable, is_stable_walker};
+use crate::learning::SeedRun;
 
 /// The actor-critic's τ̄ is checked after every this many episodes.
 pub const CHECK_EVERY: usize = 10;
-
-/// Whether `tau` walks the 50-step cap from the environment's start and its gait
-/// (period 1 or 2) has ρ ≤ [`STABLE_RADIUS`].
-pub fn is_stable_walker(
-    model: &Model,
-    env: &WalkerEnvConfig,
-    tau: [f64; 4],
-) -> Result<bool, ExperimentError> {
-    if evaluate(model, env, tau, EVALUATION_CAP)?.steps_walked < EVALUATION_CAP {
-        return Ok(false);
-    }
-    Ok(crate::stability::gait_of(model, tau)?.is_some_and(|g| g.spectral_radius <= STABLE_RADIUS))
-}
-
-/// When a learner first held a stable walker.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct FirstStable {
-    /// Walker steps simulated by the learner up to then (learning and its evaluations).
-    pub simulated_steps: u64,
-    /// Episodes (or objective evaluations, for the model-based search) up to then.
-    pub episodes: usize,
-}
 
 /// The first τ̄ of an actor-critic run (checked after every [`CHECK_EVERY`] episodes)
 /// that is a stable walker, with the steps the run had simulated by then: its learning
@@ -98,7 +74,7 @@ impl CostStudy {
                 .iter()
                 .map(|p| p.as_ref().map_or(f64::INFINITY, f))
                 .collect();
-            crate::stability::median_with_infinity(&xs)
+            crate::stats::median_with_infinity(&xs)
         };
         CostStudy {
             learner: learner.into(),

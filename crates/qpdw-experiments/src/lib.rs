@@ -28,6 +28,7 @@ pub mod baselines;
 pub mod checkpoint;
 pub mod commands;
 pub mod cost;
+pub mod evaluation;
 pub mod figures;
 pub mod io;
 pub mod learning;

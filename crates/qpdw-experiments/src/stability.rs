@@ -6,40 +6,20 @@
 //! [`learn_tau`] is the one entry point the binary, the example and the report share:
 //! train a seed and evaluate what it returns.
 
-use biped_dynamics::{Model, ModelParams, Variant};
+use biped_dynamics::{ModelParams, Variant};
 use gait_analysis::basin::GridAxis;
-use gait_analysis::{BasinSettings, FixedPoint, StepCounter, StrideMap};
+use gait_analysis::{BasinSettings, StrideMap};
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::learning::{self, EVALUATION_CAP, Preset, SeedRun, SimulatedSteps, TrainConfig};
+use crate::evaluation::EVALUATION_CAP;
+use crate::evaluation::gait::gait_of;
+use crate::learning::{self, Preset, SeedRun, SimulatedSteps, TrainConfig};
 use crate::{ExperimentError, stats, walks};
 
 /// The card's pushed steps (§7; Table 3).
 pub const PUSH_STEPS: [usize; 4] = [10, 20, 30, 40];
-
-/// The gait of a fixed τ ([`gait_analysis::closed_loop_gait`]: period 1, or 2 past a
-/// flip). `None` if there is no gait (the walker falls from every guess start, or Newton
-/// does not converge).
-pub fn gait_of(model: &Model, tau: [f64; 4]) -> Result<Option<FixedPoint>, ExperimentError> {
-    gait_counted(model, tau, None)
-}
-
-/// [`gait_of`], counting the steps it simulates into `counter` (a learner's evaluation
-/// budget).
-pub fn gait_counted(
-    model: &Model,
-    tau: [f64; 4],
-    counter: Option<&StepCounter>,
-) -> Result<Option<FixedPoint>, ExperimentError> {
-    let tau = ControlVector::from_array(tau)?;
-    let mut map = StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(tau));
-    if let Some(c) = counter {
-        map = map.counting(c.clone());
-    }
-    Ok(gait_analysis::closed_loop_gait(&map)?)
-}
 
 /// How a returned controller does.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -96,7 +76,7 @@ pub fn judge(
     basin: Option<&BasinSettings>,
 ) -> Result<ReturnedController, ExperimentError> {
     let model = params.check(Variant::KneeFree)?;
-    let walk = learning::evaluate(&model, env, tau, EVALUATION_CAP)?;
+    let walk = crate::evaluation::evaluate(&model, env, tau, EVALUATION_CAP)?;
     let gait = if walk.steps_walked > 0 {
         gait_of(&model, tau)?
     } else {
@@ -295,7 +275,7 @@ pub fn aggregate(
         preset,
         episodes,
         walking: rows.iter().filter(|r| r.steps >= EVALUATION_CAP).count(),
-        median_spectral_radius: median_with_infinity(&rho),
+        median_spectral_radius: stats::median_with_infinity(&rho),
         mean_recovery: stats::mean(&rec),
         median_basin: if with_basin {
             stats::median(&basin)
@@ -318,13 +298,6 @@ pub fn study(
     let model = params.check(Variant::KneeFree)?;
     let runs = learning::train_many(&model, config, seeds, None, &|| {})?;
     study_runs(params, config, &runs, basin)
-}
-
-/// The median, with +∞ allowed in the data: an infinite middle value gives `None`
-/// (instead of the NaN that interpolating ∞ − ∞ would give).
-pub fn median_with_infinity(xs: &[f64]) -> Option<f64> {
-    let m = stats::median(&xs.iter().map(|x| x.min(f64::MAX)).collect::<Vec<_>>())?;
-    (m < f64::MAX / 2.0).then_some(m)
 }
 
 /// One seed of [`TrainReport`].
@@ -409,7 +382,8 @@ pub fn train_report(
         .par_iter()
         .map(|r| {
             let steps =
-                learning::evaluate(&model, &config.env, r.returned, EVALUATION_CAP)?.steps_walked;
+                crate::evaluation::evaluate(&model, &config.env, r.returned, EVALUATION_CAP)?
+                    .steps_walked;
             let gait = if steps > 0 {
                 gait_of(&model, r.returned)?
             } else {

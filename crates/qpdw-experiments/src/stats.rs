@@ -305,6 +305,13 @@ pub fn success_rate<T>(xs: &[T], mut pred: impl FnMut(&T) -> bool) -> Option<f64
     Some(hits as f64 / xs.len() as f64)
 }
 
+/// The median, with +∞ allowed in the data: an infinite middle value gives `None`
+/// (instead of the NaN that interpolating ∞ − ∞ would give).
+pub fn median_with_infinity(xs: &[f64]) -> Option<f64> {
+    let m = median(&xs.iter().map(|x| x.min(f64::MAX)).collect::<Vec<_>>())?;
+    (m < f64::MAX / 2.0).then_some(m)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,28 +4,22 @@
 //!
 //! Presets ([`Preset`], [`presets`]) name the learner variants compared in
 //! docs/results.md: the paper-faithful learner and the options that make it learn on the
-//! card's walker. [`evaluation`] scores a deterministic τ̄ (the evaluations that select
+//! card's walker. [`crate::evaluation`] scores a deterministic τ̄ (the evaluations that select
 //! and steer).
 
-pub mod evaluation;
 pub mod presets;
-
-pub use evaluation::{
-    ControllerScore, DEVIATION_CAP, DEVIATION_SCALE, EVALUATION_CAP, EVALUATION_PUSHES,
-    EvaluationConfig, PUSHED_CAP, RECOVERY_CAP, SATURATING_RADIUS, SCORE_PUSHED, SCORE_RADIUS,
-    SCORE_RECOVERY, evaluate, score_controller, score_controller_with,
-};
 pub use presets::{LearnerSpec, PRESETS, Preset, PresetEntry, STABLE_SETTLE_SCORE};
 
 use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Model, ModelParams, Variant};
 use pg_rl::{ActorCritic, Candidate, Selector, TrustRegion};
-use qpdw_control::{WalkOutcome, WalkSummary, WalkerEnv, WalkerEnvConfig};
+use qpdw_control::{WalkerEnv, WalkerEnvConfig};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::ExperimentError;
+use crate::evaluation::{ControllerScore, EvaluationConfig, score_controller_with};
 
 /// Settings of a training run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -134,11 +128,6 @@ impl SimulatedSteps {
             self.evaluation as f64 / total as f64
         }
     }
-}
-
-/// Walker steps a walk simulated: its heel strikes, plus the step that failed.
-pub fn steps_simulated(summary: &WalkSummary) -> u64 {
-    summary.steps_walked as u64 + u64::from(matches!(summary.outcome, WalkOutcome::Failed(_)))
 }
 
 impl SeedRun {
@@ -344,7 +333,8 @@ impl TrainingState {
                 self.run.returned_episode = Some(best.episode as usize);
                 let iterations = self.evaluation.polish_iterations;
                 if iterations > 0 {
-                    let polished = crate::baselines::polish(model, env, best.mean, iterations)?;
+                    let polished =
+                        crate::evaluation::polish::polish(model, env, best.mean, iterations)?;
                     if polished != best.mean {
                         self.run.unpolished = Some(best.mean);
                         self.run.returned = polished;

@@ -9,7 +9,7 @@ use pg_rl::{
 };
 use serde::{Deserialize, Serialize};
 
-use super::evaluation::{EVALUATION_CAP, EvaluationConfig};
+use crate::evaluation::{EVALUATION_CAP, EvaluationConfig};
 
 /// The learner variants compared by the learning experiment (keys of [`PRESETS`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -255,7 +255,7 @@ pub struct LearnerSpec {
     /// Periodic evaluation, best-controller selection and restarts (`None`: the learner
     /// returns its final τ̄).
     pub selection: Option<SelectionConfig>,
-    /// How the selection scores a candidate τ̄ ([`score_controller`](super::score_controller)) and whether the
+    /// How the selection scores a candidate τ̄ ([`score_controller`](crate::evaluation::score_controller)) and whether the
     /// selected τ̄ is polished after training (only used with `selection`).
     #[serde(default)]
     pub evaluation: EvaluationConfig,

@@ -460,7 +460,7 @@ fn section_cost(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStudy]) 
          as +∞: – when that is the median). *Evaluation share*: the evaluations' part of all\n\
          the steps a run simulates (500 episodes), mean over the seeds. Tuning / held-out.\n\n\
          | learner | found | median steps | median episodes | evaluation share |\n|---|---|---|---|---|",
-        crate::cost::STABLE_RADIUS,
+        crate::evaluation::gait::STABLE_RADIUS,
         crate::cost::CHECK_EVERY
     );
     let steps = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{v:.0}"));

@@ -2,18 +2,34 @@
 //! from (θˢ, ωˢ) (cap [`EVALUATION_CAP`]), then, for a τ̄ that walks the cap, survival of
 //! and recovery from the card's pushes and the spectral radius of its gait, folded into
 //! one score ([`score_controller_with`]), with the walker steps it simulated.
+//!
+//! The lowest layer of the experiments' learning side: the training run, the cost
+//! study, the stability study and the baselines all depend down on it, and it on none
+//! of them. [`gait`] finds a fixed τ's gait and says whether it is a stable walker;
+//! [`polish`] is the model-based local search on the spectral radius.
+
+pub mod gait;
+pub mod polish;
 
 use biped_dynamics::Model;
 use gait_analysis::StepCounter;
 use qpdw_control::{ControlVector, DisturbanceSchedule, WalkerEnvConfig, WalkingEpisode, walk};
 use serde::{Deserialize, Serialize};
 
-use super::steps_simulated;
 use crate::ExperimentError;
 use crate::walks;
 
 /// Step cap of the deterministic evaluations (the "walks 50 steps").
 pub const EVALUATION_CAP: usize = 50;
+
+/// Walker steps a walk simulated: its heel strikes, plus the step that failed.
+pub fn steps_simulated(summary: &qpdw_control::WalkSummary) -> u64 {
+    summary.steps_walked as u64
+        + u64::from(matches!(
+            summary.outcome,
+            qpdw_control::WalkOutcome::Failed(_)
+        ))
+}
 
 /// The weights of [`score_controller`] and the optional model-based polish of the selected
 /// controller.
@@ -126,7 +142,7 @@ pub struct ControllerScore {
     /// walk's attractor ([`walks::recovery_steps`]), [`RECOVERY_CAP`] for a push not
     /// recovered (only when the pushed walk was run).
     pub recovery_cost: Option<f64>,
-    /// Spectral radius of the gait ([`crate::stability::gait_of`]; only when the pushed
+    /// Spectral radius of the gait ([`crate::evaluation::gait::gait_of`]; only when the pushed
     /// walk was run; `None` then means no gait was found).
     pub spectral_radius: Option<f64>,
     /// The score: steps, + w_push·pushed_steps/pushed_cap (pushed_cap = 10 + 10·pushes), +
@@ -318,6 +334,8 @@ pub fn evaluate(
 
 #[cfg(test)]
 mod tests {
+    use super::gait::gait_of;
+    use super::polish::polish;
     use super::*;
     use crate::learning::knee_free;
     use biped_dynamics::ModelParams;
@@ -394,12 +412,8 @@ mod tests {
             ..WalkerEnvConfig::default()
         };
         let start = [0.9, 0.2, 0.9, 0.5];
-        let rho = |t: [f64; 4]| {
-            crate::stability::gait_of(&model, t)
-                .unwrap()
-                .map(|g| g.spectral_radius)
-        };
-        let polished = crate::baselines::polish(&model, &env, start, 4).unwrap();
+        let rho = |t: [f64; 4]| gait_of(&model, t).unwrap().map(|g| g.spectral_radius);
+        let polished = polish(&model, &env, start, 4).unwrap();
         assert_eq!(
             evaluate(&model, &env, polished, EVALUATION_CAP)
                 .unwrap()
@@ -409,9 +423,6 @@ mod tests {
         if let (Some(after), Some(before)) = (rho(polished), rho(start)) {
             assert!(after <= before, "{after} > {before}");
         }
-        assert_eq!(
-            crate::baselines::polish(&model, &env, [0.0; 4], 4).unwrap(),
-            [0.0; 4]
-        );
+        assert_eq!(polish(&model, &env, [0.0; 4], 4).unwrap(), [0.0; 4]);
     }
 }
