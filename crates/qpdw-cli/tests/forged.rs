@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use qpdw_experiments::checkpoint::Checkpoint;
+use qpdw_experiments::learning::checkpoint::Checkpoint;
 use serde_json::{Value, json};
 
 use crate::cli::{files_under, qpdw_guarded, scratch};

@@ -16,12 +16,13 @@ use crate::analysis::{self, BasinReport, BasinRunSettings, ContinuationReport};
 use crate::animate::{self, Animation, AnimationSpec, RenderOptions};
 use crate::figures::reward::{self, Fig3Files};
 use crate::figures::{self, Outputs};
+use crate::learning::checkpoint;
 use crate::learning::{self, LearnerSpec, Preset, TrainConfig};
 use crate::reward_landscape::RewardGrid;
 use crate::stability::TrainReport;
 use crate::stage1::{self, Stage1Config, Stage1Result};
 use crate::walks::{self, DisturbanceRun, Energy, RecordedWalk, SlopeStudy};
-use crate::{ExperimentError, checkpoint, io, limits};
+use crate::{ExperimentError, io, limits};
 
 /// Where the control vector of a walk comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]

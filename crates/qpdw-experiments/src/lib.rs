@@ -25,7 +25,6 @@
 pub mod analysis;
 pub mod animate;
 pub mod baselines;
-pub mod checkpoint;
 pub mod commands;
 pub mod cost;
 pub mod evaluation;
@@ -85,7 +84,7 @@ pub enum ExperimentError {
     Limit(#[from] limits::LimitError),
     /// A checkpoint could not be used (missing, damaged, or of another run).
     #[error(transparent)]
-    Checkpoint(#[from] checkpoint::CheckpointError),
+    Checkpoint(#[from] learning::checkpoint::CheckpointError),
     /// An experiment setting is invalid.
     #[error("invalid setting `{field}`: {reason}")]
     Config {

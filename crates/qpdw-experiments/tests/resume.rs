@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use biped_dynamics::{Model, ModelParams};
 use qpdw_control::WalkerEnvConfig;
 use qpdw_experiments::ExperimentError;
-use qpdw_experiments::checkpoint::CheckpointError;
+use qpdw_experiments::learning::checkpoint::CheckpointError;
 use qpdw_experiments::learning::{self, Preset, TrainConfig};
 use serde_json::Value;
 
@@ -203,7 +203,7 @@ fn a_checkpoint_of_the_previous_numerics_is_refused() {
     edit(&path, |v| {
         assert_eq!(
             v["format"],
-            Value::from(qpdw_experiments::checkpoint::FORMAT)
+            Value::from(qpdw_experiments::learning::checkpoint::FORMAT)
         );
         v["format"] = Value::from(3);
     });
@@ -222,7 +222,7 @@ fn a_checkpoint_of_the_previous_numerics_is_refused() {
 #[test]
 fn an_oversized_checkpoint_is_not_read_to_the_end() {
     let (dir, path) = killed_run("huge");
-    let limit = qpdw_experiments::checkpoint::read_limit(6);
+    let limit = qpdw_experiments::learning::checkpoint::read_limit(6);
     std::fs::write(&path, vec![b' '; limit as usize + 1]).unwrap();
     let err = resume(&dir, &ModelParams::default(), Preset::Recommended, SEED);
     assert!(err.to_string().contains("larger than"), "{err}");
@@ -231,7 +231,7 @@ fn an_oversized_checkpoint_is_not_read_to_the_end() {
 
 #[test]
 fn prepare_refuses_overwrite_and_empty_resume() {
-    use qpdw_experiments::checkpoint::prepare;
+    use qpdw_experiments::learning::checkpoint::prepare;
     let (dir, path) = killed_run("prepare");
     let seeds = [SEED, SEED + 1];
     assert!(matches!(

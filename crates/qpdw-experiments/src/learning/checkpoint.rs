@@ -28,8 +28,9 @@ use pg_rl::Selector;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+use super::presets::{LearnerSpec, Preset};
+use super::run::{SeedRun, TrainConfig};
 use crate::io::{self, IoError};
-use crate::learning::{LearnerSpec, Preset, SeedRun, TrainConfig};
 
 pub mod consistency;
 
