@@ -214,7 +214,10 @@ impl<const N: usize> LearnerConfig<N> {
 
 impl Default for LearnerConfig<4> {
     fn default() -> Self {
-        Self::new(PAPER_SIGMA, Discretizer::from(Axis::shibata_theta_paper()))
+        Self::new(
+            PAPER_SIGMA,
+            Discretizer::from(Axis::shibata_theta_unchecked(PAPER_THETA_S)),
+        )
     }
 }
 

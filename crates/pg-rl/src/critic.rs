@@ -151,9 +151,10 @@ impl Axis {
         Self::new(0, 0.0, 2.0 * theta_s, 8)
     }
 
-    /// [`shibata_theta`](Self::shibata_theta) at the paper's θˢ = π/6 (infallible).
-    pub(crate) fn shibata_theta_paper() -> Self {
-        Self::build(0, 0.0, 2.0 * crate::config::PAPER_THETA_S, 8)
+    /// [`shibata_theta`](Self::shibata_theta) for a θˢ the caller knows is valid (the
+    /// paper's θˢ = π/6, from `config`), without the check.
+    pub(crate) fn shibata_theta_unchecked(theta_s: f64) -> Self {
+        Self::build(0, 0.0, 2.0 * theta_s, 8)
     }
 
     /// The state component this axis reads.

@@ -2,7 +2,7 @@
 //! [`Status::Terminated`](crate::Status::Terminated)); these are for invalid parameters,
 //! impossible sampling requests, malformed states and numerical breakdown.
 
-use crate::policy::Bounds;
+use crate::bounds::Bounds;
 
 /// A configuration value is out of its valid range. `field` names it as a path into
 /// [`LearnerConfig`](crate::LearnerConfig), e.g. `"alpha"`, `"policy.sigma[1]"`,

@@ -78,6 +78,7 @@
 #![warn(missing_docs)]
 #![doc(test(attr(deny(warnings))))]
 
+pub mod bounds;
 pub mod config;
 pub mod critic;
 pub mod env;
@@ -90,6 +91,7 @@ pub mod selection;
 mod serde_util;
 pub mod toy;
 
+pub use bounds::Bounds;
 pub use config::{
     CriticConfig, LearnerConfig, PAPER_SIGMA, PAPER_THETA_S, SigmaSchedule, ValidConfig,
 };
@@ -98,5 +100,5 @@ pub use env::{Environment, StateVector, Status, Step};
 pub use episode::{EpisodeEnd, EpisodeOptions, EpisodeRecord, LearningStep, Observer};
 pub use error::{ConfigError, EpisodeError, LearnError, PersistError, PolicyError, StateError};
 pub use learner::{ActorCritic, FORMAT_VERSION, Settled, Transition, Update};
-pub use policy::{Bounds, GaussianPolicy, PolicyConfig, Score};
+pub use policy::{GaussianPolicy, PolicyConfig, Score};
 pub use selection::{Candidate, RestartPoint, SelectionConfig, Selector, TrustRegion};

@@ -46,51 +46,14 @@ use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+use crate::bounds::Bounds;
 use crate::error::{ConfigError, PolicyError};
 use crate::normal;
-use crate::serde_util::{arr, ext_f64};
+use crate::serde_util::arr;
 
-/// A closed interval `[lower, upper]`; either end may be infinite.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Bounds {
-    /// Lower end (may be `-∞`). In JSON, infinite ends are the strings `"-inf"`/`"inf"`.
-    #[serde(with = "ext_f64")]
-    pub lower: f64,
-    /// Upper end (may be `+∞`).
-    #[serde(with = "ext_f64")]
-    pub upper: f64,
-}
-
+// The bounds' check lives beside the policy that names their fields in its errors; the
+// type itself is in `bounds`, below `error` (an error variant carries one).
 impl Bounds {
-    /// `[0, ∞)`: the paper's action bounds and the model card's bounds on τ̄.
-    pub const NON_NEGATIVE: Self = Self {
-        lower: 0.0,
-        upper: f64::INFINITY,
-    };
-    /// `(−∞, ∞)`.
-    pub const UNBOUNDED: Self = Self {
-        lower: f64::NEG_INFINITY,
-        upper: f64::INFINITY,
-    };
-
-    /// `[lower, upper]` (unchecked; configs check it).
-    #[must_use]
-    pub const fn new(lower: f64, upper: f64) -> Self {
-        Self { lower, upper }
-    }
-
-    /// Whether `lower ≤ x ≤ upper`.
-    #[must_use]
-    pub fn contains(&self, x: f64) -> bool {
-        x >= self.lower && x <= self.upper
-    }
-
-    /// `x` clamped into the interval.
-    #[must_use]
-    pub fn clamp(&self, x: f64) -> f64 {
-        x.max(self.lower).min(self.upper)
-    }
-
     /// Checks that neither end is NaN and `lower < upper` (`strict`) or `lower ≤ upper`.
     fn validate(&self, field: &str, strict: bool) -> Result<(), ConfigError> {
         for (end, v) in [("lower", self.lower), ("upper", self.upper)] {

@@ -108,7 +108,7 @@ impl<const N: usize> Selector<N> {
     /// A selector with no candidate yet.
     ///
     /// # Errors
-    /// As [`SelectionConfig::check`].
+    /// As [`SelectionConfig::validate`].
     pub fn new(config: SelectionConfig) -> Result<Self, ConfigError> {
         config.validate()?;
         Ok(Self {
@@ -316,7 +316,7 @@ impl<const N: usize> TrustRegion<N> {
     /// the threshold. Returns whether it acted.
     ///
     /// # Errors
-    /// As [`check`](Self::check), and as
+    /// As [`validate`](Self::validate), and as
     /// [`ActorCritic::settle`](crate::ActorCritic::settle).
     pub fn apply(
         &self,

@@ -25,7 +25,7 @@ use crate::evaluation::{EvaluationConfig, score_controller_with};
 
 pub use checkpoint::Checkpoint;
 
-/// Where a seed's checkpoint lives (see [`crate::checkpoint`]).
+/// Where a seed's checkpoint lives (see [`checkpoint`]).
 pub fn checkpoint_path(dir: &Path, preset: Preset, seed: u64) -> PathBuf {
     checkpoint::path(dir, preset, seed)
 }

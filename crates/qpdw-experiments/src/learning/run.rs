@@ -81,7 +81,7 @@ pub struct SeedRun {
     #[serde(default)]
     pub restarts: usize,
     /// The learner's own selected τ̄ when a model-based polish changed it
-    /// ([`EvaluationConfig::polish_iterations`]; `returned` is then the polished one).
+    /// ([`EvaluationConfig::polish_iterations`](crate::evaluation::EvaluationConfig::polish_iterations); `returned` is then the polished one).
     #[serde(default)]
     pub unpolished: Option<[f64; 4]>,
     /// Every walker step simulated for this seed, by purpose.
