@@ -221,7 +221,7 @@ fn the_stable_preset_returns_a_walking_stable_controller() {
     let runs = learning::train_many(&model, &cfg, &[0, 1, 2, 3], None, &|| {}).unwrap();
     for r in &runs {
         let judged =
-            qpdw_experiments::stability::judge(&params, &cfg.env, r.returned, Some(r), None)
+            qpdw_experiments::stability::judge(&params, &cfg.env, cv(r.returned), Some(r), None)
                 .unwrap();
         assert_eq!(judged.steps, 50, "seed {}: {judged:?}", r.seed);
         let rho = judged
@@ -249,21 +249,22 @@ fn the_selection_score_ranks_walking_first_then_stability() {
     let params = ModelParams::default();
     let model = learning::knee_free(&params).unwrap();
     let env = env();
-    let passive = evaluation::score_controller(&model, &env, [0.0; 4], None).unwrap();
+    let passive = evaluation::score_controller(&model, &env, cv([0.0; 4]), None).unwrap();
     assert!(passive.steps < 50);
     assert_eq!(passive.score, passive.steps as f64);
     assert!(passive.pushed_steps.is_none());
-    let stable = evaluation::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+    let stable =
+        evaluation::score_controller(&model, &env, cv([0.9, 0.2, 0.9, 0.5]), None).unwrap();
     assert_eq!(stable.steps, 50);
     assert!(stable.score > 50.0 && stable.score < 51.0, "{stable:?}");
     let rho = stable.spectral_radius.unwrap();
     assert!(rho < 0.5, "the card's stable example gait: {rho}");
     // Deterministic to the bit; pruning the radius below a better best changes nothing
     // but the (then lower) score.
-    let again = evaluation::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+    let again = evaluation::score_controller(&model, &env, cv([0.9, 0.2, 0.9, 0.5]), None).unwrap();
     assert_eq!(again.score.to_bits(), stable.score.to_bits());
     let pruned =
-        evaluation::score_controller(&model, &env, [0.9, 0.2, 0.9, 0.5], Some(51.0)).unwrap();
+        evaluation::score_controller(&model, &env, cv([0.9, 0.2, 0.9, 0.5]), Some(51.0)).unwrap();
     assert!(pruned.spectral_radius.is_none() && pruned.score < 51.0);
 }
 
@@ -318,7 +319,7 @@ fn an_evaluation_counts_its_walks_and_its_gait_search() {
     let env = env();
     let tau = [0.9, 0.2, 0.9, 0.5];
     let w = evaluation::EvaluationConfig::stable();
-    let score = evaluation::score_controller_with(&model, &env, &w, tau, None).unwrap();
+    let score = evaluation::score_controller_with(&model, &env, &w, cv(tau), None).unwrap();
     let control = ControlVector::from_array(tau).unwrap();
     let mut steady = WalkingEpisode::new(model.clone(), env.theta0, env.omega0).unwrap();
     let undisturbed = steady.walk(control, 50).unwrap();
@@ -378,4 +379,9 @@ fn resume_after_settling_equals_an_uninterrupted_run() {
     );
     assert_eq!(resumed.simulated_steps, fresh.simulated_steps);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A valid τ as the control vector the experiments take.
+fn cv(tau: [f64; 4]) -> qpdw_control::ControlVector {
+    qpdw_control::ControlVector::from_array(tau).unwrap()
 }

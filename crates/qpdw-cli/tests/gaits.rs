@@ -58,7 +58,14 @@ fn a_period_two_gait_is_one_gait_in_limit_cycle_basin_and_the_study() {
     let params = ModelParams::default();
     let env = stage1::learning_env(&params).unwrap();
     let grid = stability::basin_grid(N);
-    let judged = stability::judge(&params, &env, TAU, None, Some(&grid)).unwrap();
+    let judged = stability::judge(
+        &params,
+        &env,
+        qpdw_control::ControlVector::from_array(TAU).unwrap(),
+        None,
+        Some(&grid),
+    )
+    .unwrap();
 
     assert_eq!(judged.period, Some(2));
     assert!(printed.starts_with("period 2:"), "{printed}");

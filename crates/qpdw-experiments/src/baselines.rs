@@ -112,11 +112,12 @@ struct Tracker<'a> {
 impl Tracker<'_> {
     fn evaluate(&mut self, tau: [f64; 4]) -> Result<f64, ExperimentError> {
         let (ret, steps, simulated) = episode(self.model, self.env, tau)?;
+        let control = ControlVector::from_array(tau)?;
         self.episodes += 1;
         self.simulated += simulated;
         if self.first_stable.is_none()
             && steps >= self.env.max_steps
-            && is_stable_walker(self.model, self.env, tau)?
+            && is_stable_walker(self.model, self.env, control)?
         {
             self.first_stable = Some(FirstStable {
                 simulated_steps: self.simulated,
@@ -125,7 +126,8 @@ impl Tracker<'_> {
         }
         if self.first_walk.is_none()
             && steps >= self.env.max_steps
-            && evaluate(self.model, self.env, tau, EVALUATION_CAP)?.steps_walked >= EVALUATION_CAP
+            && evaluate(self.model, self.env, control, EVALUATION_CAP)?.steps_walked
+                >= EVALUATION_CAP
         {
             self.first_walk = Some(self.episodes);
         }
@@ -170,7 +172,7 @@ pub fn run_black_box(
         seed,
         best_return,
         first_walk: t.first_walk,
-        returned: stability::judge(params, env, tau, None, None)?,
+        returned: stability::judge(params, env, ControlVector::from_array(tau)?, None, None)?,
         simulated_steps: t.simulated,
         first_stable: t.first_stable,
     })
@@ -355,7 +357,7 @@ pub fn most_stable(
     })?;
     Ok(MostStable {
         tau,
-        judged: stability::judge(params, env, tau, None, None)?,
+        judged: stability::judge(params, env, ControlVector::from_array(tau)?, None, None)?,
         evaluations: cost.evaluations,
         simulated_steps: cost.simulated,
         first_stable: cost.first_stable,

@@ -11,7 +11,7 @@
 //! reaches the training step cap; for the model-based search every objective evaluation.
 
 use biped_dynamics::Model;
-use qpdw_control::WalkerEnvConfig;
+use qpdw_control::{ControlVector, WalkerEnvConfig};
 use serde::{Deserialize, Serialize};
 
 use crate::ExperimentError;
@@ -33,7 +33,9 @@ pub fn first_stable_of_run(
     for (i, e) in run.episodes.iter().enumerate() {
         learning += e.steps as u64 + u64::from(e.failed);
         let done = i + 1;
-        if done % CHECK_EVERY != 0 || !is_stable_walker(model, env, e.mean)? {
+        if done % CHECK_EVERY != 0
+            || !is_stable_walker(model, env, ControlVector::from_array(e.mean)?)?
+        {
             continue;
         }
         let evaluation: u64 = run

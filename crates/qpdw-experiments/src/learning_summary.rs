@@ -4,6 +4,7 @@
 //! written by [`crate::figures`], tabled by [`crate::report`].
 
 use biped_dynamics::ModelParams;
+use qpdw_control::ControlVector;
 use serde::{Deserialize, Serialize};
 
 use crate::learning::{Preset, SeedRun, TrainConfig};
@@ -66,9 +67,17 @@ pub fn summarize_learning(
     let mut det_steps_500 = Vec::new();
     for run in runs {
         let m500 = run.mean_after(at(500, run)).unwrap_or([0.0; 4]);
-        let s500 = crate::evaluation::evaluate(&model, &config.env, m500, 50)?.steps_walked;
+        let s500 =
+            crate::evaluation::evaluate(&model, &config.env, ControlVector::from_array(m500)?, 50)?
+                .steps_walked;
         let m_end = run.mean_after(run.episodes.len()).unwrap_or([0.0; 4]);
-        let s_end = crate::evaluation::evaluate(&model, &config.env, m_end, 50)?.steps_walked;
+        let s_end = crate::evaluation::evaluate(
+            &model,
+            &config.env,
+            ControlVector::from_array(m_end)?,
+            50,
+        )?
+        .steps_walked;
         det500 += usize::from(s500 >= 20);
         det_end += usize::from(s_end >= 20);
         mean_500.push(m500);

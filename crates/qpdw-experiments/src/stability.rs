@@ -71,7 +71,7 @@ pub fn basin_grid(count: usize) -> BasinSettings {
 pub fn judge(
     params: &ModelParams,
     env: &WalkerEnvConfig,
-    tau: [f64; 4],
+    tau: ControlVector,
     run: Option<&SeedRun>,
     basin: Option<&BasinSettings>,
 ) -> Result<ReturnedController, ExperimentError> {
@@ -82,11 +82,10 @@ pub fn judge(
     } else {
         None
     };
-    let control = ControlVector::from_array(tau)?;
-    let dist = walks::disturbance(params, env.theta0, env.omega0, control, &PUSH_STEPS, 50)?;
+    let dist = walks::disturbance(params, env.theta0, env.omega0, tau, &PUSH_STEPS, 50)?;
     let basin = match (&gait, basin) {
         (Some(fp), Some(grid)) => {
-            let map = StrideMap::new(model.clone(), gait_analysis::Control::intermittent(tau)?);
+            let map = StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(tau));
             let b = gait_analysis::basin(&map, fp, grid)?;
             Some(b.counts.converged as f64 / b.cells.len().max(1) as f64)
         }
@@ -95,7 +94,7 @@ pub fn judge(
     let cap = env.max_steps;
     Ok(ReturnedController {
         seed: run.map_or(0, |r| r.seed),
-        tau,
+        tau: tau.to_array(),
         selected_at: run.and_then(|r| r.returned_episode),
         first_success: run.and_then(|r| r.first_success(cap).map(|i| i + 1)),
         first_walking_evaluation: run.and_then(|r| {
@@ -128,7 +127,13 @@ pub fn learn_tau(
 ) -> Result<(SeedRun, ReturnedController), ExperimentError> {
     let model = params.check(Variant::KneeFree)?;
     let run = learning::train_seed(&model, config, seed, None, on_episode)?;
-    let judged = judge(params, &config.env, run.returned, Some(&run), basin)?;
+    let judged = judge(
+        params,
+        &config.env,
+        ControlVector::from_array(run.returned)?,
+        Some(&run),
+        basin,
+    )?;
     Ok((run, judged))
 }
 
@@ -200,7 +205,13 @@ fn final_policy(
             if tau == ret.tau {
                 Ok(ret.clone())
             } else {
-                judge(params, &config.env, tau, Some(r), basin)
+                judge(
+                    params,
+                    &config.env,
+                    ControlVector::from_array(tau)?,
+                    Some(r),
+                    basin,
+                )
             }
         })
         .collect::<Result<_, ExperimentError>>()?;
@@ -241,7 +252,15 @@ pub fn study_runs(
 ) -> Result<PresetStudy, ExperimentError> {
     let rows: Vec<ReturnedController> = runs
         .par_iter()
-        .map(|r| judge(params, &config.env, r.returned, Some(r), basin))
+        .map(|r| {
+            judge(
+                params,
+                &config.env,
+                ControlVector::from_array(r.returned)?,
+                Some(r),
+                basin,
+            )
+        })
         .collect::<Result<_, _>>()?;
     let model = params.check(Variant::KneeFree)?;
     let firsts = runs
@@ -351,10 +370,9 @@ pub fn walking_rate_end(run: &SeedRun, cap: usize) -> f64 {
 pub fn recovery_over_pushes(
     params: &ModelParams,
     env: &WalkerEnvConfig,
-    tau: [f64; 4],
+    tau: ControlVector,
 ) -> Result<Option<f64>, ExperimentError> {
-    let control = ControlVector::from_array(tau)?;
-    let d = walks::disturbance(params, env.theta0, env.omega0, control, &PUSH_STEPS, 50)?;
+    let d = walks::disturbance(params, env.theta0, env.omega0, tau, &PUSH_STEPS, 50)?;
     let all: Option<Vec<usize>> = d.recovery.iter().copied().collect();
     Ok(all.map(|r| r.iter().sum::<usize>() as f64 / r.len().max(1) as f64))
 }
@@ -381,16 +399,16 @@ pub fn train_report(
     let seeds = runs
         .par_iter()
         .map(|r| {
+            let tau = ControlVector::from_array(r.returned)?;
             let steps =
-                crate::evaluation::evaluate(&model, &config.env, r.returned, EVALUATION_CAP)?
-                    .steps_walked;
+                crate::evaluation::evaluate(&model, &config.env, tau, EVALUATION_CAP)?.steps_walked;
             let gait = if steps > 0 {
-                gait_of(&model, r.returned)?
+                gait_of(&model, tau)?
             } else {
                 None
             };
             let recovery = if steps >= EVALUATION_CAP {
-                recovery_over_pushes(params, &config.env, r.returned)?
+                recovery_over_pushes(params, &config.env, tau)?
             } else {
                 None
             };

@@ -13,7 +13,7 @@ use crate::ExperimentError;
 /// The gait of a fixed τ ([`gait_analysis::closed_loop_gait`]: period 1, or 2 past a
 /// flip). `None` if there is no gait (the walker falls from every guess start, or Newton
 /// does not converge).
-pub fn gait_of(model: &Model, tau: [f64; 4]) -> Result<Option<FixedPoint>, ExperimentError> {
+pub fn gait_of(model: &Model, tau: ControlVector) -> Result<Option<FixedPoint>, ExperimentError> {
     gait_counted(model, tau, None)
 }
 
@@ -21,10 +21,9 @@ pub fn gait_of(model: &Model, tau: [f64; 4]) -> Result<Option<FixedPoint>, Exper
 /// budget).
 pub fn gait_counted(
     model: &Model,
-    tau: [f64; 4],
+    tau: ControlVector,
     counter: Option<&StepCounter>,
 ) -> Result<Option<FixedPoint>, ExperimentError> {
-    let tau = ControlVector::from_array(tau)?;
     let mut map = StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(tau));
     if let Some(c) = counter {
         map = map.counting(c.clone());
@@ -40,7 +39,7 @@ pub const STABLE_RADIUS: f64 = 0.5;
 pub fn is_stable_walker(
     model: &Model,
     env: &WalkerEnvConfig,
-    tau: [f64; 4],
+    tau: ControlVector,
 ) -> Result<bool, ExperimentError> {
     if evaluate(model, env, tau, EVALUATION_CAP)?.steps_walked < EVALUATION_CAP {
         return Ok(false);

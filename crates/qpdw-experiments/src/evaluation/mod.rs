@@ -198,10 +198,10 @@ pub const RECOVERY_CAP: f64 = 10.0;
 pub fn score_controller(
     model: &Model,
     env: &WalkerEnvConfig,
-    mean: [f64; 4],
+    tau: ControlVector,
     best: Option<f64>,
 ) -> Result<ControllerScore, ExperimentError> {
-    score_controller_with(model, env, &EvaluationConfig::default(), mean, best)
+    score_controller_with(model, env, &EvaluationConfig::default(), tau, best)
 }
 
 /// [`score_controller`] with explicit weights (the spec's [`EvaluationConfig`]).
@@ -209,7 +209,7 @@ pub fn score_controller_with(
     model: &Model,
     env: &WalkerEnvConfig,
     weights: &EvaluationConfig,
-    mean: [f64; 4],
+    tau: ControlVector,
     best: Option<f64>,
 ) -> Result<ControllerScore, ExperimentError> {
     // The pushed walk is the undisturbed one up to the first push: it continues from a
@@ -217,7 +217,6 @@ pub fn score_controller_with(
     weights.validate()?;
     let pushes: Vec<usize> = (1..=weights.push_count).map(|i| 10 * i).collect();
     let pushed_cap = 10 * weights.push_count + 10;
-    let tau = ControlVector::from_array(mean)?;
     let mut undisturbed = WalkingEpisode::new(model.clone(), env.theta0, env.omega0)?;
     undisturbed.walk(tau, pushes[0])?;
     let branch = undisturbed.clone();
@@ -318,10 +317,9 @@ fn mean_deviation(
 pub fn evaluate(
     model: &Model,
     env: &WalkerEnvConfig,
-    mean: [f64; 4],
+    tau: ControlVector,
     max_steps: usize,
 ) -> Result<qpdw_control::WalkSummary, ExperimentError> {
-    let tau = ControlVector::from_array(mean)?;
     Ok(walk(
         model.clone(),
         env.theta0,
@@ -337,6 +335,10 @@ mod tests {
     use super::gait::gait_of;
     use super::polish::polish;
     use super::*;
+
+    fn cv(tau: [f64; 4]) -> ControlVector {
+        ControlVector::from_array(tau).unwrap()
+    }
     use crate::learning::knee_free;
     use biped_dynamics::ModelParams;
 
@@ -391,13 +393,14 @@ mod tests {
             ..WalkerEnvConfig::default()
         };
         let w = EvaluationConfig::stable();
-        let s = score_controller_with(&model, &env, &w, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+        let s = score_controller_with(&model, &env, &w, cv([0.9, 0.2, 0.9, 0.5]), None).unwrap();
         assert_eq!(s.steps, EVALUATION_CAP);
         assert!(s.score > 50.0 && s.score < 51.0, "{s:?}");
         assert!(s.recovery_cost.is_some() && s.spectral_radius.is_some());
-        let again = score_controller_with(&model, &env, &w, [0.9, 0.2, 0.9, 0.5], None).unwrap();
+        let again =
+            score_controller_with(&model, &env, &w, cv([0.9, 0.2, 0.9, 0.5]), None).unwrap();
         assert_eq!(s.score.to_bits(), again.score.to_bits());
-        let passive = score_controller_with(&model, &env, &w, [0.0; 4], None).unwrap();
+        let passive = score_controller_with(&model, &env, &w, cv([0.0; 4]), None).unwrap();
         assert!(passive.steps < EVALUATION_CAP);
         assert_eq!(passive.score, passive.steps as f64);
     }
@@ -412,10 +415,10 @@ mod tests {
             ..WalkerEnvConfig::default()
         };
         let start = [0.9, 0.2, 0.9, 0.5];
-        let rho = |t: [f64; 4]| gait_of(&model, t).unwrap().map(|g| g.spectral_radius);
+        let rho = |t: [f64; 4]| gait_of(&model, cv(t)).unwrap().map(|g| g.spectral_radius);
         let polished = polish(&model, &env, start, 4).unwrap();
         assert_eq!(
-            evaluate(&model, &env, polished, EVALUATION_CAP)
+            evaluate(&model, &env, cv(polished), EVALUATION_CAP)
                 .unwrap()
                 .steps_walked,
             EVALUATION_CAP

@@ -4,7 +4,7 @@
 //! search from several starts.
 
 use biped_dynamics::Model;
-use qpdw_control::WalkerEnvConfig;
+use qpdw_control::{ControlVector, WalkerEnvConfig};
 
 use super::gait::{FirstStable, STABLE_RADIUS, gait_counted};
 use super::{EVALUATION_CAP, evaluate, steps_simulated};
@@ -38,7 +38,7 @@ pub(crate) fn radius_objective(
     tau: [f64; 4],
     cost: &mut SearchCost,
 ) -> Result<f64, ExperimentError> {
-    let tau = clamp_box(tau);
+    let tau = ControlVector::from_array(clamp_box(tau))?;
     cost.evaluations += 1;
     let walk = evaluate(model, env, tau, EVALUATION_CAP)?;
     cost.simulated += steps_simulated(&walk);

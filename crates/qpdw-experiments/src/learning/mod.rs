@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Model, ModelParams, Variant};
 use pg_rl::{ActorCritic, Candidate, Selector, TrustRegion};
-use qpdw_control::{WalkerEnv, WalkerEnvConfig};
+use qpdw_control::{ControlVector, WalkerEnv, WalkerEnvConfig};
 use rayon::prelude::*;
 
 use crate::ExperimentError;
@@ -171,8 +171,8 @@ impl TrainingState {
         if due && let Some(sel) = self.selector.as_mut() {
             let mean = self.learner.mean_action();
             let best = sel.best().map(|b| b.score);
-            let mut score =
-                score_controller_with(model, &config.env, &self.evaluation, mean, best)?;
+            let tau = ControlVector::from_array(mean)?;
+            let mut score = score_controller_with(model, &config.env, &self.evaluation, tau, best)?;
             score.episode = done as usize;
             self.run.simulated_steps.evaluation += score.simulated_steps;
             let improved = sel.offer(Candidate {
