@@ -14,7 +14,8 @@ Python call per integrator step) and then runs the timed simulation, without a
 monitor, from a fresh simulator to halfway between heel strikes N and N+1.
 
 Prints one JSON line: the steps counted, the end time, the integrator steps and
-the in-process wall time of the timed AdvanceTo (time.perf_counter).
+the in-process wall and CPU times of the timed AdvanceTo (time.perf_counter,
+time.process_time).
 """
 
 import argparse
@@ -87,15 +88,16 @@ def main():
         t_end = 0.5 * (times[args.steps - 1] + times[args.steps])
 
     simulator = make_simulator(args.accuracy, args.max_step)
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(t_end)
-    elapsed = time.perf_counter() - start
+    elapsed, elapsed_cpu = time.perf_counter() - start, time.process_time() - start_cpu
     print(json.dumps({
         "engine": "drake",
         "steps": simulator.get_num_unrestricted_updates(),
         "t_end": t_end,
         "integrator_steps": simulator.get_num_steps_taken(),
         "advance_s": elapsed,
+        "advance_cpu_s": elapsed_cpu,
     }))
 
 

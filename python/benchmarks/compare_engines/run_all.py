@@ -95,7 +95,7 @@ def main():
     fig["qpdw_free"] = medians(results["qpdw_free"], [])
     fig["qpdw_free"].update(steps=len(free["steps"]) - 1, outcome=free["outcome"],
                             sim_time=sim_time)
-    fig["drake"] = medians(results["drake"], ["advance_s"])
+    fig["drake"] = medians(results["drake"], ["advance_s", "advance_cpu_s"])
     fig["drake"].update({k: results["drake"][0]["out"][k]
                          for k in ("steps", "t_end", "integrator_steps")})
     fig["drake_import_only"] = medians(results["drake_import_only"], [])
@@ -111,7 +111,10 @@ def main():
     ratios = {
         "drake whole-process wall / qpdw locked wall": d["wall_s"] / ours_l["wall_s"],
         "drake whole-process cpu / qpdw locked cpu": d["cpu_s"] / ours_l["cpu_s"],
-        "drake AdvanceTo alone / qpdw locked wall": d["advance_s"] / ours_l["wall_s"],
+        "drake AdvanceTo alone wall / qpdw locked wall": d["advance_s"] / ours_l["wall_s"],
+        "drake AdvanceTo alone cpu / qpdw locked cpu": d["advance_cpu_s"] / ours_l["cpu_s"],
+        "drake whole-process cpu / qpdw locked cpu, per simulated s": (
+            (d["cpu_s"] / d["t_end"]) / (ours_l["cpu_s"] / ours_l["sim_time"])),
     }
     for dt in ("1e-3", "1e-4"):
         m = fig["mujoco_" + dt]
