@@ -28,6 +28,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod actuation;
+mod build;
 pub mod dynamics;
 pub mod error;
 pub mod impact;

@@ -17,7 +17,6 @@
 //! Lagrangian is built from the constants A_{ik} = Σ_j m_j c_{ji} c_{jk} and
 //! b_i = Σ_j m_j c_{ji} (docs/model.md derives it).
 
-use crate::error::ParamsError;
 use crate::params::{ModelParams, Variant};
 
 /// Index of the stance shank angle in q.
@@ -123,11 +122,6 @@ impl Model {
         self.variant
     }
 
-    /// The same model in another variant (re-validates the mass matrix).
-    pub fn with_variant(&self, variant: Variant) -> Result<Model, ParamsError> {
-        self.params.check(variant)
-    }
-
     /// Foot radius R \[m\].
     pub fn foot_radius(&self) -> f64 {
         self.radius
@@ -141,33 +135,5 @@ impl Model {
     /// Straight leg length L \[m\].
     pub fn leg_length(&self) -> f64 {
         self.params.leg_length()
-    }
-
-    /// Checks the reduced mass matrix of the variant at a generic posture.
-    pub(crate) fn check_mass_matrix(&self) -> Result<(), ParamsError> {
-        let q = [0.31, 0.17, -0.23, -0.41];
-        let locks = match self.variant {
-            Variant::KneeLocked => crate::dynamics::Locks::BOTH,
-            Variant::KneeFree => crate::dynamics::Locks::NONE,
-        };
-        let m = self.mass_matrix(&q);
-        let pivot = crate::dynamics::reduced_min_pivot(&m, locks);
-        if pivot > 1e-10 {
-            Ok(())
-        } else {
-            let field = if self.params.shank.mass + self.params.foot.mass == 0.0 {
-                "shank"
-            } else {
-                "thigh"
-            };
-            Err(ParamsError::SingularMassMatrix {
-                variant: match self.variant {
-                    Variant::KneeLocked => "knee_locked",
-                    Variant::KneeFree => "knee_free",
-                },
-                field,
-                pivot,
-            })
-        }
     }
 }

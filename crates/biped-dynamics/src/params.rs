@@ -1,6 +1,6 @@
 //! Physical parameters (model specification §2 and §10): the unchecked, serde-loadable
 //! [`ModelParams`], and [`ModelParams::check`], which turns them into a validated
-//! [`Model`] that can simulate.
+//! [`Model`](crate::model::Model) that can simulate.
 //!
 //! Defaults are the model's Table 1. A JSON file in the model's §10 shape overrides any
 //! subset of fields; missing fields keep their defaults.
@@ -9,7 +9,6 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 use crate::error::ParamsError;
-use crate::model::Model;
 
 /// Largest parameter file read \[bytes\] (1 MiB; a card-§10 file is a few hundred bytes).
 pub const MAX_PARAMS_FILE_BYTES: u64 = 1 << 20;
@@ -268,17 +267,9 @@ impl ModelParams {
         self.check(variant).map(|_| ())
     }
 
-    /// Validates the parameters for `variant` and builds the [`Model`] that simulates.
-    ///
-    /// Rejects non-finite values, negative masses and inertias, non-positive lengths,
-    /// values outside the documented physical ranges ([`GRAVITY_RANGE`],
-    /// [`MAX_ABS_SLOPE`], [`LENGTH_RANGE`], [`MAX_MASS`], [`MAX_INERTIA`],
-    /// [`MAX_ABS_KNEE`]), a centre of mass off its segment, a foot radius not smaller
-    /// than the shank, knee limits out of order, and a mass matrix that is singular in
-    /// `variant` (for instance a massless shank with free knees). Each range is checked
-    /// before the mass matrix, so an absurd value (`hip_mass` = 1e300) is named as such
-    /// rather than reported as a singular matrix.
-    pub fn check(self, variant: Variant) -> Result<Model, ParamsError> {
+    /// Checks every value against its documented physical range (everything
+    /// [`check`](Self::check) does before it builds the model and tests its mass matrix).
+    pub(crate) fn validate_ranges(&self) -> Result<(), ParamsError> {
         within(
             "gravity",
             self.gravity,
@@ -294,8 +285,8 @@ impl ModelParams {
             });
         }
         mass("hip_mass", self.hip_mass)?;
-        check_segment("thigh", &self.thigh)?;
-        check_segment("shank", &self.shank)?;
+        validate_segment("thigh", &self.thigh)?;
+        validate_segment("shank", &self.shank)?;
         non_negative("foot.radius", self.foot.radius)?;
         mass("foot.mass", self.foot.mass)?;
         if self.foot.radius >= self.shank.length {
@@ -322,9 +313,7 @@ impl ModelParams {
                 expected: "a walker with positive total mass",
             });
         }
-        let model = Model::new_unchecked(self, variant);
-        model.check_mass_matrix()?;
-        Ok(model)
+        Ok(())
     }
 }
 
@@ -392,7 +381,7 @@ fn positive(field: &'static str, value: f64) -> Result<(), ParamsError> {
     }
 }
 
-fn check_segment(name: &'static str, s: &Segment) -> Result<(), ParamsError> {
+fn validate_segment(name: &'static str, s: &Segment) -> Result<(), ParamsError> {
     let (length, mass_field, com, inertia) = match name {
         "thigh" => ("thigh.length", "thigh.mass", "thigh.com", "thigh.inertia"),
         _ => ("shank.length", "shank.mass", "shank.com", "shank.inertia"),
