@@ -4,4 +4,5 @@
 //! link time low on 2-core CI).
 
 mod experiments;
+mod module_graph;
 mod revision4;
