@@ -2,7 +2,9 @@
 //! energy bookkeeping of whole simulated steps.
 
 use approx::assert_abs_diff_eq;
-use biped_dynamics::integrate::{DenseStep, Dop853, GuardSpec, HybridOde, Tolerances};
+use biped_dynamics::integrate::{
+    DenseStep, Dop853, GuardSpec, HybridOde, StageSampled, Tolerances,
+};
 use biped_dynamics::{
     JointTorques, Knees, Locks, Model, ModelParams, Passive, STATE_DIM, SimEvent, SimObserver,
     SimOptions, StepOutcome, StepRecord, Variant, WalkProgress, Walker,
@@ -39,6 +41,8 @@ impl HybridOde<8> for Free<'_> {
     }
     fn guards(&self, _t: f64, _y: &[f64; 8], _out: &mut [f64]) {}
 }
+
+impl StageSampled<8> for Free<'_> {}
 
 fn energy(model: &Model, q: &[f64; 4], qd: &[f64; 4], roll_origin: f64) -> f64 {
     model.kinetic_energy(q, qd)

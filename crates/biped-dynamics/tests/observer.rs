@@ -273,7 +273,7 @@ fn bump_step(bump: &mut StanceKneeBump, graze_forces: bool) -> (Option<f64>, Vec
 
 /// Model §4 (event accuracy) for a force guard: a stop torque that dips through zero and
 /// back inside one integrator step unlocks the knee. The force guards are screened on
-/// the step's stage states (`HybridOde::rhs_sampled`); without grazing detection of the
+/// the step's stage states (`StageSampled::rhs_sampled`); without grazing detection of the
 /// force guards the same dip is stepped over.
 #[test]
 fn a_stop_torque_dip_inside_one_integrator_step_unlocks_the_knee() {

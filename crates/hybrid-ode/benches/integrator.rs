@@ -7,7 +7,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use hybrid_ode::{Direction, Dop853, GuardSpec, HybridOde, Tolerances};
+use hybrid_ode::{Direction, Dop853, GuardSpec, HybridOde, StageSampled, Tolerances};
 
 struct Oscillator;
 
@@ -24,6 +24,8 @@ impl HybridOde<2> for Oscillator {
     }
     fn guards(&self, _t: f64, _y: &[f64; 2], _out: &mut [f64]) {}
 }
+
+impl StageSampled<2> for Oscillator {}
 
 struct Ball;
 
@@ -42,6 +44,8 @@ impl HybridOde<2> for Ball {
         out[0] = y[0];
     }
 }
+
+impl StageSampled<2> for Ball {}
 
 fn oscillator(c: &mut Criterion) {
     let mut ig = Dop853::<2>::new(Tolerances::default()).unwrap();

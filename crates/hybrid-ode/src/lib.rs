@@ -1,7 +1,7 @@
 //! # hybrid-ode
 //!
 //! ```
-//! use hybrid_ode::{Direction, Dop853, GuardSpec, HybridOde, StopCause, Tolerances};
+//! use hybrid_ode::{Direction, Dop853, GuardSpec, HybridOde, StageSampled, StopCause, Tolerances};
 //!
 //! /// A ball falling under gravity; the guard is its height.
 //! struct Ball;
@@ -11,6 +11,7 @@
 //!     fn guard_spec(&self, _i: usize) -> GuardSpec { GuardSpec::new(Direction::Falling) }
 //!     fn guards(&self, _t: f64, y: &[f64; 2], out: &mut [f64]) { out[0] = y[0]; }
 //! }
+//! impl StageSampled<2> for Ball {}
 //!
 //! let mut ig = Dop853::<2>::new(Tolerances::default()).unwrap();
 //! let end = ig.advance(&Ball, 0.0, &[1.0, 0.0], 10.0).unwrap();
@@ -145,28 +146,6 @@ pub trait HybridOde<const N: usize> {
         self.guards(t, y, out);
     }
 
-    /// Guards (bit `i` for guard `i`) that the system evaluates itself at the ten
-    /// interior stage states of a step (nodes 0.05 … 0.86), as a by-product of the
-    /// right-hand side, through [`HybridOde::rhs_sampled`]. A grazing guard in this mask
-    /// is screened for dips on those samples and its exact values at the step's ends
-    /// (twelve in all, the widest gap 0.27 of the step) instead of on the Hermite
-    /// interpolant, so [`HybridOde::grazing_guards`]
-    /// need not evaluate it. Worth it for guards that cost what the right-hand side
-    /// costs (a force that needs the same dynamics solve). Default: none.
-    fn stage_sampled_guards(&self) -> u64 {
-        0
-    }
-
-    /// The right-hand side at a stage state, and the guards of
-    /// [`HybridOde::stage_sampled_guards`] at that state into `samples` (entries of
-    /// other guards may be left untouched). `dy` must equal what [`HybridOde::rhs`]
-    /// gives. Default: [`HybridOde::rhs`], then [`HybridOde::guards`] into `samples`.
-    fn rhs_sampled(&self, t: f64, y: &[f64; N], dy: &mut [f64; N], samples: &mut [f64]) {
-        self.rhs(t, y, dy);
-        let n = self.num_guards().min(samples.len());
-        self.guards(t, y, &mut samples[..n]);
-    }
-
     /// Bounds on the rate of change of the guards along a step's path, for the grazing
     /// screen's proofs: `out[i]` (for every guard `i < num_guards()`) must bound
     /// `|d/dt g_i(t, y(t))|` for every differentiable path `y` on `[region.t_a,
@@ -199,6 +178,35 @@ pub trait HybridOde<const N: usize> {
     /// are cheaper than the whole right-hand side. Default: [`HybridOde::rhs`].
     fn quadrature_rates(&self, t: f64, y: &[f64; N], out: &mut [f64; N]) {
         self.rhs(t, y, out);
+    }
+}
+
+/// DOP853's stage sampling, an extension of [`HybridOde`]: a system whose costly guards
+/// (a force that needs the same dynamics solve as the right-hand side) are cheaper as a
+/// by-product of the stage evaluations declares them here. [`Dop853::advance`] bounds on
+/// this trait; a system without such guards implements it empty
+/// (`impl StageSampled<N> for MySystem {}`), keeping the defaults.
+pub trait StageSampled<const N: usize>: HybridOde<N> {
+    /// Guards (bit `i` for guard `i`) that the system evaluates itself at the ten
+    /// interior stage states of a step (nodes 0.05 … 0.86), as a by-product of the
+    /// right-hand side, through [`StageSampled::rhs_sampled`]. A grazing guard in this mask
+    /// is screened for dips on those samples and its exact values at the step's ends
+    /// (twelve in all, the widest gap 0.27 of the step) instead of on the Hermite
+    /// interpolant, so [`HybridOde::grazing_guards`]
+    /// need not evaluate it. Worth it for guards that cost what the right-hand side
+    /// costs (a force that needs the same dynamics solve). Default: none.
+    fn stage_sampled_guards(&self) -> u64 {
+        0
+    }
+
+    /// The right-hand side at a stage state, and the guards of
+    /// [`StageSampled::stage_sampled_guards`] at that state into `samples` (entries of
+    /// other guards may be left untouched). `dy` must equal what [`HybridOde::rhs`]
+    /// gives. Default: [`HybridOde::rhs`], then [`HybridOde::guards`] into `samples`.
+    fn rhs_sampled(&self, t: f64, y: &[f64; N], dy: &mut [f64; N], samples: &mut [f64]) {
+        self.rhs(t, y, dy);
+        let n = self.num_guards().min(samples.len());
+        self.guards(t, y, &mut samples[..n]);
     }
 }
 

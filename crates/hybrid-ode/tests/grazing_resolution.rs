@@ -15,7 +15,9 @@
 //! still all found, at the same times, and a bound that lies (zero) loses them, so the
 //! proof is what skips the samples.
 
-use hybrid_ode::{Direction, Dop853, GuardSpec, HybridOde, StepRegion, StopCause, Tolerances};
+use hybrid_ode::{
+    Direction, Dop853, GuardSpec, HybridOde, StageSampled, StepRegion, StopCause, Tolerances,
+};
 
 /// Half the excursion's length \[s\].
 const R: f64 = 0.5e-3;
@@ -85,15 +87,18 @@ impl HybridOde<1> for ClockWithDip {
             self.guards(t, y, out);
         }
     }
-    fn stage_sampled_guards(&self) -> u64 {
-        u64::from(self.stage_sampled)
-    }
     fn guard_rate_bounds(&self, region: &StepRegion<1>, out: &mut [f64]) {
         out[0] = match self.bound {
             Bound::None => f64::INFINITY,
             Bound::Exact => self.slope_bound(region.y_lo[0], region.y_hi[0]) * region.rate[0],
             Bound::Zero => 0.0,
         };
+    }
+}
+
+impl StageSampled<1> for ClockWithDip {
+    fn stage_sampled_guards(&self) -> u64 {
+        u64::from(self.stage_sampled)
     }
     fn rhs_sampled(&self, t: f64, y: &[f64; 1], dy: &mut [f64; 1], samples: &mut [f64]) {
         self.rhs(t, y, dy);

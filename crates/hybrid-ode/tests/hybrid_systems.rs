@@ -7,7 +7,9 @@
 //!   integral (computed independently here by the arithmetic-geometric mean).
 
 use approx::assert_abs_diff_eq;
-use hybrid_ode::{Direction, Dop853, EventState, GuardSpec, HybridOde, StopCause, Tolerances};
+use hybrid_ode::{
+    Direction, Dop853, EventState, GuardSpec, HybridOde, StageSampled, StopCause, Tolerances,
+};
 
 const G: f64 = 9.81;
 
@@ -29,6 +31,8 @@ impl HybridOde<2> for BouncingBall {
         out[0] = y[0];
     }
 }
+
+impl StageSampled<2> for BouncingBall {}
 
 /// Bounce times of a ball dropped from rest at height h with restitution e:
 /// t_1 = √(2h/g), then each flight lasts 2·e^k·v_1/g with v_1 = g·t_1.
@@ -94,6 +98,8 @@ impl HybridOde<2> for PendulumWithWall {
         out[0] = y[0];
     }
 }
+
+impl StageSampled<2> for PendulumWithWall {}
 
 /// Complete elliptic integral of the first kind K(k) = π / (2·AGM(1, √(1 − k²))).
 fn elliptic_k(k: f64) -> f64 {
@@ -209,6 +215,9 @@ impl HybridOde<2> for CosineWithCostlyGuard {
         out[0] = y[0] + 1.0 - 1e-8;
     }
     fn grazing_guards(&self, _t: f64, _y: &[f64; 2], _out: &mut [f64]) {}
+}
+
+impl StageSampled<2> for CosineWithCostlyGuard {
     fn stage_sampled_guards(&self) -> u64 {
         u64::from(self.stage_sampled)
     }

@@ -35,6 +35,13 @@ where
     }
 }
 
+impl<const N: usize, F, G> StageSampled<N> for Ode<F, G>
+where
+    F: Fn(f64, &[f64; N], &mut [f64; N]),
+    G: Fn(f64, &[f64; N], &mut [f64]),
+{
+}
+
 fn no_guards<const N: usize>(_: f64, _: &[f64; N], _: &mut [f64]) {}
 
 /// Harmonic oscillator x'' = -x; with x(0) = 1, v(0) = 0: x = cos t, v = -sin t.

@@ -10,7 +10,9 @@
 //! accepted step spans the kink after it). Without the guard the kinks sit inside steps
 //! and the error is orders of magnitude larger (checked, so the test can fail).
 
-use hybrid_ode::{Direction, Dop853, EventState, GuardSpec, HybridOde, StopCause, Tolerances};
+use hybrid_ode::{
+    Direction, Dop853, EventState, GuardSpec, HybridOde, StageSampled, StopCause, Tolerances,
+};
 use std::f64::consts::PI;
 
 const U: f64 = 1.0;
@@ -46,6 +48,8 @@ impl HybridOde<3> for SpringRotor {
         out[2] = (U * y[1]).abs();
     }
 }
+
+impl StageSampled<3> for SpringRotor {}
 
 /// W at t = 1.25 and the number of kink events, segment after segment.
 fn work(kink_guard: bool, mode: EventState) -> (f64, usize) {

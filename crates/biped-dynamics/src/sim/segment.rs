@@ -1,0 +1,572 @@
+//! One continuous segment as a hybrid ODE: the guards of the current mode (kinematic
+//! and force guards, controller switches, joint-power kinks), their rate bounds for the
+//! grazing screen's proofs, and the stage-sampled force guards.
+
+use super::*;
+
+/// What a guard in the current mode watches, in priority order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum GuardKind {
+    Fall,
+    StanceLiftOff,
+    /// Knee-free, unarmed: c falls through c₀ − δ.
+    Scuff,
+    /// Knee-free, armed: c falls through δ; knee-locked: the compass-gait guard.
+    HeelStrike,
+    /// Knee-free, unarmed: c rises through h_arm.
+    Arm,
+    KneeExtensionStop(Leg),
+    KneeFlexionStop(Leg),
+    Unlock(Leg),
+    Switch(usize),
+    /// A joint's power u·rate (joint 0 hip, 1 stance knee, 2 swing knee) of the
+    /// controller's torques (`disturbance: false`) or a disturbance's: its zero crossings
+    /// are the kinks of |u·rate|, located so that the work quadratures integrate smooth
+    /// pieces (model §6, revision 5: W_act to 1e-8).
+    Power {
+        joint: usize,
+        disturbance: bool,
+    },
+}
+
+impl GuardKind {
+    /// Whether the guard is a force (normal force, stop torque): it needs the dynamics
+    /// solve.
+    pub(super) fn is_force(self) -> bool {
+        matches!(self, GuardKind::StanceLiftOff | GuardKind::Unlock(_))
+    }
+}
+
+pub(super) const MAX_GUARDS: usize = 48;
+
+/// The ODE of one continuous segment (fixed knee locks and controller phase).
+pub(super) struct Segment<'a, A: Actuation> {
+    pub(super) model: &'a Model,
+    pub(super) act: &'a A,
+    pub(super) locks: Locks,
+    pub(super) knees: Knees,
+    pub(super) step_start: f64,
+    pub(super) fall_height: f64,
+    pub(super) arming_height: f64,
+    pub(super) contact_tolerance: f64,
+    /// c₀ − δ: the Scuff level of this step.
+    pub(super) scuff_level: f64,
+    /// Whether the force guards (lift-off, unlock) take part in grazing detection.
+    pub(super) graze_forces: bool,
+    pub(super) kinds: [GuardKind; MAX_GUARDS],
+    pub(super) n_guards: usize,
+    pub(super) n_switch: usize,
+}
+
+impl<'a, A: Actuation> Segment<'a, A> {
+    pub(super) fn new(
+        model: &'a Model,
+        options: &SimOptions,
+        act: &'a A,
+        knees: Knees,
+        touchdown: Touchdown,
+        step_start: f64,
+    ) -> Self {
+        let mut kinds = [GuardKind::Fall; MAX_GUARDS];
+        let mut n = 0;
+        let mut push = |k: GuardKind| {
+            if n < MAX_GUARDS {
+                kinds[n] = k;
+                n += 1;
+            }
+        };
+        push(GuardKind::Fall);
+        push(GuardKind::StanceLiftOff);
+        let free = model.variant() == Variant::KneeFree;
+        if !free || touchdown.armed {
+            push(GuardKind::HeelStrike);
+        } else {
+            push(GuardKind::Scuff);
+            push(GuardKind::Arm);
+        }
+        if free {
+            for (leg, state) in [(Leg::Stance, knees.stance), (Leg::Swing, knees.swing)] {
+                match state {
+                    KneeState::Free => {
+                        push(GuardKind::KneeExtensionStop(leg));
+                        push(GuardKind::KneeFlexionStop(leg));
+                    }
+                    _ => {
+                        let latched =
+                            leg == Leg::Stance && options.stance_lock == StanceLock::Bilateral;
+                        if !latched {
+                            push(GuardKind::Unlock(leg));
+                        }
+                    }
+                }
+            }
+        }
+        for i in 0..act.num_switches() {
+            push(GuardKind::Switch(i));
+        }
+        // A locked knee does no work (its rate is held at zero): no kink to locate.
+        let moving = [
+            true,
+            free && knees.stance == KneeState::Free,
+            free && knees.swing == KneeState::Free,
+        ];
+        for (joint, _) in moving.iter().enumerate().filter(|(_, m)| **m) {
+            for disturbance in [false, true] {
+                push(GuardKind::Power { joint, disturbance });
+            }
+        }
+        let n_switch = kinds[..n]
+            .iter()
+            .filter(|k| matches!(k, GuardKind::Switch(_)))
+            .count();
+        let locks = match model.variant() {
+            Variant::KneeLocked => Locks::BOTH,
+            Variant::KneeFree => knees.locks(),
+        };
+        Segment {
+            model,
+            act,
+            locks,
+            knees,
+            step_start,
+            fall_height: options.fall_fraction * model.leg_length(),
+            arming_height: options.arming_height,
+            contact_tolerance: options.contact_tolerance,
+            scuff_level: touchdown.scuff_level,
+            graze_forces: options.grazing_force_guards,
+            kinds,
+            n_guards: n,
+            n_switch,
+        }
+    }
+
+    pub(super) fn observation<'o>(
+        &'o self,
+        t: f64,
+        q: &'o [f64; 4],
+        qd: &'o [f64; 4],
+    ) -> Observation<'o> {
+        Observation {
+            model: self.model,
+            t,
+            step_start: self.step_start,
+            q,
+            qd,
+        }
+    }
+}
+
+pub(super) fn split(y: &[f64; STATE_DIM]) -> ([f64; 4], [f64; 4]) {
+    ([y[0], y[1], y[2], y[3]], [y[4], y[5], y[6], y[7]])
+}
+
+pub(super) fn knee_angle(q: &[f64; 4], leg: Leg) -> f64 {
+    match leg {
+        Leg::Stance => q[1] - q[0],
+        Leg::Swing => q[2] - q[3],
+    }
+}
+
+pub(super) fn knee_rate(qd: &[f64; 4], leg: Leg) -> f64 {
+    knee_angle(qd, leg)
+}
+
+impl<A: Actuation> Segment<'_, A> {
+    /// The value of a guard that depends on the configuration, the rates and time only
+    /// (no dynamics solve); `None` for the force guards.
+    pub(super) fn kinematic_guard(
+        &self,
+        kind: GuardKind,
+        q: &[f64; 4],
+        geometry: (f64, f64),
+        switches: &[f64],
+        powers: &[[f64; 3]; 2],
+    ) -> Option<f64> {
+        let (clearance, hip_height) = geometry;
+        let knee = self.model.params().knee;
+        Some(match kind {
+            GuardKind::Fall => hip_height - self.fall_height,
+            GuardKind::HeelStrike => match self.model.variant() {
+                // Compass-gait guard of model §4: g = φ_sw + φ_st (thighs).
+                Variant::KneeLocked => q[1] + q[2],
+                // Armed touchdown: c falls through δ (a tangential touch counts).
+                Variant::KneeFree => clearance - self.contact_tolerance,
+            },
+            GuardKind::Scuff => clearance - self.scuff_level,
+            GuardKind::Arm => clearance - self.arming_height,
+            GuardKind::KneeExtensionStop(leg) => knee_angle(q, leg) - knee.min,
+            GuardKind::KneeFlexionStop(leg) => knee_angle(q, leg) - knee.max,
+            GuardKind::Switch(k) => switches[k],
+            GuardKind::Power { joint, disturbance } => powers[usize::from(disturbance)][joint],
+            GuardKind::StanceLiftOff | GuardKind::Unlock(_) => return None,
+        })
+    }
+
+    pub(super) fn switch_values(&self, t: f64, q: &[f64; 4], qd: &[f64; 4]) -> [f64; MAX_GUARDS] {
+        let mut switches = [0.0; MAX_GUARDS];
+        if self.n_switch > 0 {
+            self.act
+                .switch_functions(&self.observation(t, q, qd), &mut switches[..self.n_switch]);
+        }
+        switches
+    }
+
+    /// The joint powers u·rate of the controller's torques (row 0) and of the
+    /// disturbance's (row 1), joints in [`crate::dynamics::joint_rates`] order.
+    pub(super) fn powers(u: &ActuatorTorques, qd: &[f64; 4]) -> [[f64; 3]; 2] {
+        let r = crate::dynamics::joint_rates(qd);
+        let row = |j: &JointTorques| [j.hip * r[0], j.stance_knee * r[1], j.swing_knee * r[2]];
+        [row(&u.control), row(&u.disturbance)]
+    }
+
+    /// Rate bounds of the guards over a step's region (the grazing screen's proofs,
+    /// [`HybridOde::guard_rate_bounds`]): the geometric guards from the angle ranges and
+    /// rates, the knee stops from the angle rates, the switches from the torque law, the
+    /// joint powers from constant torques times the joint accelerations; the force guards
+    /// have none.
+    pub(super) fn rate_bounds(&self, r: &StepRegion<STATE_DIM>, out: &mut [f64]) {
+        let four = |v: &[f64; STATE_DIM], o: usize| [v[o], v[o + 1], v[o + 2], v[o + 3]];
+        let (q_lo, q_hi, qr) = (four(&r.y_lo, 0), four(&r.y_hi, 0), four(&r.rate, 0));
+        let [clearance, lead, hip] = self.model.geometry_rate_bounds(&q_lo, &q_hi, &qr);
+        let motion = MotionRegion {
+            model: self.model,
+            t_a: r.t_a,
+            t_b: r.t_b,
+            step_start: self.step_start,
+            q_lo,
+            q_hi,
+            q_rate: qr,
+            qd_rate: four(&r.rate, 4),
+            swing_lead_rate: lead,
+        };
+        // |d/dt| of the joint rates (differences of segment rates).
+        let a = motion.qd_rate;
+        let joint_acc = [a[2] + a[1], a[1] + a[0], a[2] + a[3]];
+        let torques = self.act.torques_constant_between_switches().then(|| {
+            let qd = four(&r.y_lo, 4);
+            self.act
+                .torques(&self.observation(r.t_a, &motion.q_lo, &qd))
+        });
+        for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
+            out[i] = match *kind {
+                GuardKind::Fall => hip,
+                GuardKind::HeelStrike if self.model.variant() == Variant::KneeLocked => {
+                    qr[1] + qr[2]
+                }
+                GuardKind::HeelStrike | GuardKind::Scuff | GuardKind::Arm => clearance,
+                GuardKind::KneeExtensionStop(leg) | GuardKind::KneeFlexionStop(leg) => match leg {
+                    Leg::Stance => qr[1] + qr[0],
+                    Leg::Swing => qr[2] + qr[3],
+                },
+                GuardKind::Switch(k) => self.act.switch_rate_bound(k, &motion),
+                GuardKind::Power { joint, disturbance } => torques.map_or(f64::INFINITY, |u| {
+                    let j = if disturbance {
+                        u.disturbance
+                    } else {
+                        u.control
+                    };
+                    [j.hip, j.stance_knee, j.swing_knee][joint].abs() * joint_acc[joint]
+                }),
+                GuardKind::StanceLiftOff | GuardKind::Unlock(_) => f64::INFINITY,
+            };
+        }
+    }
+
+    /// Every guard at (t, y); the dynamics solve only if `forces`.
+    pub(super) fn evaluate(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64], forces: bool) {
+        let (q, qd) = split(y);
+        // One trigonometric evaluation serves the dynamics solve and the geometric guards.
+        let trig = crate::dynamics::Trig::new(&q);
+        let u = self.act.torques(&self.observation(t, &q, &qd));
+        let acc = forces.then(|| {
+            self.model
+                .accelerations_trig(&trig, &qd, &u.total(), self.locks)
+        });
+        let (clearance, _, hip_height) = self.model.guard_geometry(&trig);
+        let switches = self.switch_values(t, &q, &qd);
+        let powers = Self::powers(&u, &qd);
+        for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
+            let geometry = (clearance, hip_height);
+            if let Some(v) = self.kinematic_guard(*kind, &q, geometry, &switches, &powers) {
+                out[i] = v;
+                continue;
+            }
+            let Some(acc) = acc else { continue };
+            out[i] = force_guard(*kind, acc);
+        }
+    }
+}
+
+/// The value of a force guard from the dynamics solve (NaN if it failed).
+pub(super) fn force_guard(kind: GuardKind, acc: Option<crate::dynamics::Accelerations>) -> f64 {
+    acc.map_or(f64::NAN, |a| match kind {
+        GuardKind::StanceLiftOff => a.normal_force,
+        GuardKind::Unlock(Leg::Stance) => a.stance_stop_torque,
+        _ => a.swing_stop_torque,
+    })
+}
+
+impl<A: Actuation> Segment<'_, A> {
+    /// The state's rate: q̇, q̈ (NaN if the solve failed) and the three work rates.
+    pub(super) fn write_rates(
+        &self,
+        qd: &[f64; 4],
+        qdd: Option<[f64; 4]>,
+        u: &ActuatorTorques,
+        total: &JointTorques,
+        dy: &mut [f64; STATE_DIM],
+    ) {
+        match qdd {
+            Some(qdd) => {
+                dy[..4].copy_from_slice(qd);
+                dy[4..8].copy_from_slice(&qdd);
+            }
+            None => dy[..8].fill(f64::NAN),
+        }
+        dy[8] = u.control.power(qd).1;
+        dy[9] = u.disturbance.power(qd).1;
+        dy[10] = total.power(qd).0;
+    }
+}
+
+impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
+    fn rhs(&self, t: f64, y: &[f64; STATE_DIM], dy: &mut [f64; STATE_DIM]) {
+        let (q, qd) = split(y);
+        let u: ActuatorTorques = self.act.torques(&self.observation(t, &q, &qd));
+        let total = u.total();
+        let qdd = self
+            .model
+            .segment_accelerations(&q, &qd, &total, self.locks);
+        self.write_rates(&qd, qdd, &u, &total, dy);
+    }
+
+    fn quadrature_rates(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64; STATE_DIM]) {
+        // The work rates need the torques and the joint rates only, no dynamics solve.
+        let (q, qd) = split(y);
+        let u = self.act.torques(&self.observation(t, &q, &qd));
+        out[8] = u.control.power(&qd).1;
+        out[9] = u.disturbance.power(&qd).1;
+        out[10] = u.total().power(&qd).0;
+    }
+
+    fn num_guards(&self) -> usize {
+        self.n_guards
+    }
+
+    fn guard_spec(&self, i: usize) -> GuardSpec {
+        // Card §4 (event accuracy): a guard that crosses its level and comes back within
+        // one integrator step counts, so every guard is grazing; the force guards only
+        // when `graze_forces` (their samples cost a dynamics solve each).
+        let spec = |direction| GuardSpec {
+            direction,
+            grazing: true,
+        };
+        match self.kinds[i] {
+            GuardKind::Fall | GuardKind::Scuff | GuardKind::HeelStrike => spec(Direction::Falling),
+            GuardKind::StanceLiftOff => GuardSpec {
+                direction: Direction::Falling,
+                grazing: self.graze_forces,
+            },
+            GuardKind::Arm => spec(Direction::Rising),
+            GuardKind::KneeExtensionStop(_) => spec(Direction::Falling),
+            GuardKind::KneeFlexionStop(_) => spec(Direction::Rising),
+            GuardKind::Unlock(leg) => {
+                let at_min = match leg {
+                    Leg::Stance => self.knees.stance,
+                    Leg::Swing => self.knees.swing,
+                } == KneeState::AtExtensionStop;
+                GuardSpec {
+                    direction: if at_min {
+                        Direction::Falling
+                    } else {
+                        Direction::Rising
+                    },
+                    grazing: self.graze_forces,
+                }
+            }
+            GuardKind::Switch(k) => self.act.switch_spec(k),
+            GuardKind::Power { .. } => spec(Direction::Either),
+        }
+    }
+
+    fn error_components(&self) -> usize {
+        // q and q̇; the work quadratures follow the step (their integrands are smooth
+        // within a segment: the kinks of |u·rate| end segments, `GuardKind::Power`).
+        8
+    }
+
+    fn grazing_guards(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64]) {
+        // The kinematic guards need no dynamics solve; the force guards, when grazing,
+        // are sampled at the stages instead (`rhs_sampled`).
+        self.evaluate(t, y, out, false);
+    }
+
+    fn guard_rate_bounds(&self, region: &StepRegion<STATE_DIM>, out: &mut [f64]) {
+        self.rate_bounds(region, out);
+    }
+
+    fn guard(&self, i: usize, t: f64, y: &[f64; STATE_DIM]) -> f64 {
+        let kind = self.kinds[i];
+        if !kind.is_force() {
+            let (q, qd) = split(y);
+            let geometry = match kind {
+                GuardKind::Fall => (0.0, self.model.hip_height(&q)),
+                GuardKind::HeelStrike | GuardKind::Scuff | GuardKind::Arm => {
+                    (self.model.swing_clearance(&q), 0.0)
+                }
+                _ => (0.0, 0.0),
+            };
+            let switches = match kind {
+                GuardKind::Switch(_) => self.switch_values(t, &q, &qd),
+                _ => [0.0; MAX_GUARDS],
+            };
+            let powers = match kind {
+                GuardKind::Power { .. } => {
+                    Self::powers(&self.act.torques(&self.observation(t, &q, &qd)), &qd)
+                }
+                _ => [[0.0; 3]; 2],
+            };
+            if let Some(v) = self.kinematic_guard(kind, &q, geometry, &switches, &powers) {
+                return v;
+            }
+        }
+        // The force guards need the dynamics solve: evaluate them all.
+        let mut out = [0.0; MAX_GUARDS];
+        self.evaluate(t, y, &mut out[..self.n_guards], true);
+        out[i]
+    }
+
+    fn guards(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64]) {
+        self.evaluate(t, y, out, true);
+    }
+}
+
+impl<A: Actuation> StageSampled<STATE_DIM> for Segment<'_, A> {
+    fn stage_sampled_guards(&self) -> u64 {
+        if !self.graze_forces {
+            return 0;
+        }
+        self.kinds[..self.n_guards]
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| k.is_force())
+            .fold(0, |m, (i, _)| m | (1 << i))
+    }
+
+    fn rhs_sampled(
+        &self,
+        t: f64,
+        y: &[f64; STATE_DIM],
+        dy: &mut [f64; STATE_DIM],
+        out: &mut [f64],
+    ) {
+        // The stage's dynamics solve gives the force guards for the price of the stop
+        // torques and the ground force (model §4: every guard grazing, the force guards
+        // included); q̈ is the same as `rhs`'s, bit for bit.
+        let (q, qd) = split(y);
+        let u = self.act.torques(&self.observation(t, &q, &qd));
+        let total = u.total();
+        let trig = crate::dynamics::Trig::new(&q);
+        let acc = self
+            .model
+            .accelerations_trig(&trig, &qd, &total, self.locks);
+        self.write_rates(&qd, acc.map(|a| a.qdd), &u, &total, dy);
+        for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
+            if kind.is_force() {
+                out[i] = force_guard(*kind, acc);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod rate_bound_tests {
+    use super::*;
+    use crate::params::ModelParams;
+    use proptest::prelude::*;
+
+    /// Constant torques on every joint (the premise of the joint powers' bound).
+    struct Held(JointTorques);
+
+    impl Actuation for Held {
+        fn begin_step(&mut self, _start: &StepStart, _obs: &Observation<'_>) {}
+        fn torques(&self, _obs: &Observation<'_>) -> ActuatorTorques {
+            ActuatorTorques {
+                control: self.0,
+                disturbance: JointTorques::ZERO,
+            }
+        }
+        fn torques_constant_between_switches(&self) -> bool {
+            true
+        }
+    }
+
+    fn four(r: std::ops::Range<f64>) -> impl Strategy<Value = [f64; 4]> {
+        proptest::array::uniform4(r)
+    }
+
+    proptest! {
+        /// Along straight paths in (φ, φ̇) the guards change no faster than their
+        /// bounds say (difference quotients over 400 pieces), for both variants, free
+        /// and locked knees, armed and unarmed feet.
+        #[test]
+        fn guard_rates_hold_along_paths(
+            q0 in four(-1.2..1.2), v in four(-4.0..4.0),
+            qd0 in four(-4.0..4.0), a in four(-60.0..60.0),
+            h in 1e-3f64..0.06, u in four(-3.0..3.0),
+            free in any::<bool>(), armed in any::<bool>(), knees_free in any::<bool>(),
+        ) {
+            let variant = if free { Variant::KneeFree } else { Variant::KneeLocked };
+            let model = ModelParams::default().check(variant).unwrap();
+            let options = SimOptions::default();
+            let act = Held(JointTorques { hip: u[0], stance_knee: u[1], swing_knee: u[2] });
+            let knee = if knees_free { KneeState::Free } else { KneeState::AtExtensionStop };
+            let knees = Knees { stance: knee, swing: knee };
+            let touchdown = Touchdown { armed, scuff_level: -0.01 };
+            let seg = Segment::new(&model, &options, &act, knees, touchdown, 0.0);
+            let y_at = |s: f64| {
+                let mut y = [0.0; STATE_DIM];
+                for i in 0..4 {
+                    y[i] = q0[i] + v[i] * s;
+                    y[4 + i] = qd0[i] + a[i] * s;
+                }
+                y
+            };
+            let (ya, yb) = (y_at(0.0), y_at(h));
+            let mut region = StepRegion {
+                t_a: 0.0,
+                t_b: h,
+                y_lo: [0.0; STATE_DIM],
+                y_hi: [0.0; STATE_DIM],
+                rate: [0.0; STATE_DIM],
+            };
+            for k in 0..8 {
+                region.y_lo[k] = ya[k].min(yb[k]);
+                region.y_hi[k] = ya[k].max(yb[k]);
+                region.rate[k] = if k < 4 { v[k].abs() } else { a[k - 4].abs() };
+            }
+            let ng = seg.num_guards();
+            let mut bound = [0.0; MAX_GUARDS];
+            seg.rate_bounds(&region, &mut bound[..ng]);
+            let n = 400;
+            let ds = h / f64::from(n);
+            let mut prev = [0.0; MAX_GUARDS];
+            seg.guards(0.0, &ya, &mut prev[..ng]);
+            for k in 1..=n {
+                let s = h * f64::from(k) / f64::from(n);
+                let mut g = [0.0; MAX_GUARDS];
+                seg.guards(s, &y_at(s), &mut g[..ng]);
+                for i in 0..ng {
+                    if bound[i].is_finite() {
+                        let slope = (g[i] - prev[i]).abs() / ds;
+                        prop_assert!(
+                            slope <= bound[i] * (1.0 + 1e-9) + 1e-9,
+                            "guard {:?}: slope {} > bound {}", seg.kinds[i], slope, bound[i]
+                        );
+                    }
+                }
+                prev = g;
+            }
+        }
+    }
+}
