@@ -54,8 +54,11 @@ pub struct Update<const N: usize> {
 /// All randomness comes from one [`Xoshiro256PlusPlus`] seeded with
 /// [`seed_from_u64`](SeedableRng::seed_from_u64); the whole state (config, τ̄, σ, V, D, RNG,
 /// counters) round-trips through [`to_json`](Self::to_json) / [`from_json`](Self::from_json)
-/// and a loaded learner continues bit for bit.
-#[derive(Debug, Clone, PartialEq)]
+/// and a loaded learner continues bit for bit. The learner is itself a serde value
+/// (`Serialize` + `Deserialize`, through the same versioned state, validated on the way
+/// in), so a containing document holds it as a JSON object rather than a string.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(into = "LearnerState<N>", try_from = "LearnerState<N>")]
 pub struct ActorCritic<const N: usize> {
     config: ValidConfig<N>,
     policy: GaussianPolicy<N>,
@@ -364,7 +367,7 @@ impl<const N: usize> ActorCritic<N> {
     /// # Errors
     /// [`PersistError::Json`] if serialization fails (it does not for a valid learner).
     pub fn to_json(&self) -> Result<String, PersistError> {
-        Ok(serde_json::to_string(&LearnerState::from(self.clone()))?)
+        Ok(serde_json::to_string(self)?)
     }
 
     /// A learner from [`to_json`](Self::to_json) output; it continues exactly where the
@@ -376,6 +379,7 @@ impl<const N: usize> ActorCritic<N> {
     /// non-finite value, τ̄ outside its bounds, …); the message names the field.
     pub fn from_json(json: &str) -> Result<Self, PersistError> {
         let state: LearnerState<N> = serde_json::from_str(json)?;
+        // Validated apart from the parse, so the message names the field and no position.
         Self::try_from(state).map_err(|e| PersistError::Json(serde::de::Error::custom(e)))
     }
 }
@@ -391,7 +395,7 @@ fn finite(quantity: &'static str, value: f64) -> Result<(), LearnError> {
 /// Version of the JSON format written by [`ActorCritic::to_json`].
 pub const FORMAT_VERSION: u32 = 1;
 
-/// The serialized form of a learner.
+/// The serialized form of a learner (what `ActorCritic`'s serde impls go through).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct LearnerState<const N: usize> {
     format_version: u32,

@@ -89,6 +89,7 @@ pub mod policy;
 pub mod selection;
 mod serde_util;
 pub mod toy;
+pub mod training;
 
 pub use config::{
     CriticConfig, LearnerConfig, PAPER_SIGMA, PAPER_THETA_S, SigmaSchedule, ValidConfig,

@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ConfigError;
 use crate::serde_util::arr;
+use crate::training::Steerable;
 
 /// When τ̄ is evaluated and when exploration restarts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -298,12 +299,7 @@ impl<const N: usize> TrustRegion<N> {
     /// schedule until `learner` settles, then every [`settled_every`](Self::settled_every)
     /// episodes if set.
     #[must_use]
-    pub fn due(
-        &self,
-        selector: &Selector<N>,
-        learner: &crate::ActorCritic<N>,
-        episodes: u64,
-    ) -> bool {
+    pub fn due<L: Steerable<N>>(&self, selector: &Selector<N>, learner: &L, episodes: u64) -> bool {
         match (self.settled_every, learner.settled()) {
             (Some(every), Some(_)) => episodes > 0 && episodes.is_multiple_of(every),
             _ => selector.due(episodes),
@@ -313,14 +309,14 @@ impl<const N: usize> TrustRegion<N> {
     /// Applies the region to `learner` given the best candidate so far and whether the
     /// latest evaluation improved on it: pulls τ̄ back towards the best (after no
     /// improvement), projects it into the box and settles the learner, if the best reaches
-    /// the threshold. Returns whether it acted.
+    /// the threshold. Returns whether it acted. Any [`Steerable`] learner; the
+    /// actor-critic is one.
     ///
     /// # Errors
-    /// As [`check`](Self::check), and as
-    /// [`ActorCritic::settle`](crate::ActorCritic::settle).
-    pub fn apply(
+    /// As [`validate`](Self::validate), and as [`Steerable::settle`].
+    pub fn apply<L: Steerable<N>>(
         &self,
-        learner: &mut crate::ActorCritic<N>,
+        learner: &mut L,
         best: Option<&Candidate<N>>,
         improved: bool,
         episodes: u64,

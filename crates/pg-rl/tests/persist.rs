@@ -146,3 +146,26 @@ fn invalid_saved_state_is_rejected() {
     assert!(ActorCritic::<2>::from_json("{").is_err());
     assert!(ActorCritic::<3>::from_json(&json).is_err(), "wrong N");
 }
+
+/// The learner is a serde value: inside another document it is a JSON object (the same
+/// state `to_json` writes), it reads back equal, and an invalid state is refused through
+/// `Deserialize` as through `from_json`, naming the field.
+#[test]
+fn the_learner_is_a_serde_value() {
+    #[derive(serde::Serialize, serde::Deserialize)]
+    struct Doc {
+        learner: ActorCritic<2>,
+    }
+    let mut l = ActorCritic::from_config(config(5), 9).unwrap();
+    run(&mut l, 4);
+    let doc = serde_json::to_value(Doc { learner: l.clone() }).unwrap();
+    assert!(doc["learner"].is_object(), "an object, not a string");
+    let state: serde_json::Value = serde_json::from_str(&l.to_json().unwrap()).unwrap();
+    assert_eq!(doc["learner"], state);
+    let back: Doc = serde_json::from_value(doc.clone()).unwrap();
+    assert_eq!(back.learner, l);
+    let mut bad = doc;
+    bad["learner"]["mean"][0] = (-1.0).into();
+    let err = serde_json::from_value::<Doc>(bad).err().unwrap();
+    assert!(err.to_string().contains("mean[0]"), "{err}");
+}

@@ -130,6 +130,19 @@ pub enum LearnerError {
     NoEpisode,
 }
 
+/// pg-rl's training loop on the walker: the loop's own errors become [`LearnerError`]s,
+/// a hook's error (the walker's scoring, a checkpoint, the history) is passed on as it is.
+impl From<pg_rl::training::TrainError<ControlError, ExperimentError>> for ExperimentError {
+    fn from(e: pg_rl::training::TrainError<ControlError, ExperimentError>) -> Self {
+        use pg_rl::training::TrainError;
+        match e {
+            TrainError::Episode(e) => ExperimentError::Learner(LearnerError::Episode(e)),
+            TrainError::Steering(e) => ExperimentError::Learner(LearnerError::Config(e)),
+            TrainError::Hook(e) => e,
+        }
+    }
+}
+
 /// The machine-readable name of a run that ended in an error (`chattering`, ...).
 pub fn error_reason(e: &ControlError) -> String {
     match e {

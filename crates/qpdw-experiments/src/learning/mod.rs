@@ -20,7 +20,10 @@ pub use presets::{LearnerSpec, PRESETS, Preset, PresetEntry, STABLE_SETTLE_SCORE
 use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Model, ModelParams, Variant};
-use pg_rl::{ActorCritic, Candidate, Selector, TrustRegion};
+use pg_rl::training::{
+    Checkpointer, EpisodeObserver, EpisodeOutcome, Snapshot, Steering, Trainer,
+};
+use pg_rl::{ActorCritic, Selector};
 use qpdw_control::{WalkOutcome, WalkSummary, WalkerEnv, WalkerEnvConfig};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -188,26 +191,12 @@ pub fn train_seed(
         }
         None => None,
     };
-    let mut state = TrainingState::new(model, &spec, config, seed, resumed)?;
-    while state.run.episodes.len() < config.episodes {
-        state.episode(model, config)?;
-        on_episode();
-        let n = state.run.episodes.len();
-        if let Some(p) = &path
-            && config.checkpoint_every > 0
-            && (n % config.checkpoint_every == 0 || n == config.episodes)
-        {
-            let learner = state.learner.to_json().map_err(learner_err)?;
-            Checkpoint::new(
-                identity.clone(),
-                learner,
-                state.run.clone(),
-                state.selector.clone(),
-            )?
-            .save(p)?;
-        }
-    }
-    state.finish(model, &config.env)
+    let checkpointer = path.map(|path| CheckpointFile {
+        path,
+        identity,
+        every: config.checkpoint_every,
+    });
+    train(model, &spec, config, seed, resumed, checkpointer, on_episode)
 }
 
 /// Trains one seed with an explicit [`LearnerSpec`] (no checkpoints); `config.preset`
@@ -219,169 +208,200 @@ pub fn train_spec(
     config: &TrainConfig,
     seed: u64,
 ) -> Result<SeedRun, ExperimentError> {
-    let mut state = TrainingState::new(model, spec, config, seed, None)?;
-    while state.run.episodes.len() < config.episodes {
-        state.episode(model, config)?;
-    }
-    state.finish(model, &config.env)
+    train(model, spec, config, seed, None, None, &|| {})
 }
 
-/// A training run in progress: learner, environment, history and selection.
-struct TrainingState {
-    learner: ActorCritic<4>,
-    env: WalkerEnv,
-    run: SeedRun,
-    selector: Option<Selector<4>>,
-    failures_before: usize,
-    evaluation: EvaluationConfig,
-    trust_region: Option<TrustRegion<4>>,
-}
+/// A learner, its history and its selection state, as a checkpoint restores them.
+type Resumed = (ActorCritic<4>, SeedRun, Option<Selector<4>>);
 
-impl TrainingState {
-    fn new(
-        model: &Model,
-        spec: &LearnerSpec,
-        config: &TrainConfig,
-        seed: u64,
-        resumed: Option<(ActorCritic<4>, SeedRun, Option<Selector<4>>)>,
-    ) -> Result<Self, ExperimentError> {
-        let env_config = WalkerEnvConfig {
-            regularity: spec.regularity,
-            ..config.env
-        };
-        spec.evaluation.validate()?;
-        let env = WalkerEnv::new(model.clone(), env_config)?;
-        let fresh_selector = || {
+/// One seed through pg-rl's training loop: the actor-critic on the walker, steered by the
+/// walker's evaluation ([`score_controller_with`]) if the spec selects, the history kept
+/// by a [`SeedRecorder`], checkpoints written by a [`CheckpointFile`]; then the returned
+/// controller ([`finish`]).
+fn train(
+    model: &Model,
+    spec: &LearnerSpec,
+    config: &TrainConfig,
+    seed: u64,
+    resumed: Option<Resumed>,
+    checkpointer: Option<CheckpointFile>,
+    on_episode: &(dyn Fn() + Sync),
+) -> Result<SeedRun, ExperimentError> {
+    let env_config = WalkerEnvConfig {
+        regularity: spec.regularity,
+        ..config.env
+    };
+    spec.evaluation.validate()?;
+    let env = WalkerEnv::new(model.clone(), env_config)?;
+    let (learner, run, selector) = match resumed {
+        Some(r) => r,
+        None => (
+            ActorCritic::from_config(spec.learner.clone(), seed).map_err(learner_err)?,
+            SeedRun::fresh(seed, config.preset, config.episodes),
             spec.selection
                 .map(Selector::new)
                 .transpose()
-                .map_err(learner_err)
-        };
-        let (learner, run, selector) = match resumed {
-            Some(r) => r,
-            None => (
-                ActorCritic::from_config(spec.learner.clone(), seed).map_err(learner_err)?,
-                SeedRun {
-                    seed,
-                    preset: config.preset,
-                    episodes: Vec::with_capacity(config.episodes),
-                    numerical_failures: 0,
-                    returned: [0.0; 4],
-                    returned_episode: None,
-                    evaluations: Vec::new(),
-                    restarts: 0,
-                    unpolished: None,
-                    simulated_steps: SimulatedSteps::default(),
-                },
-                fresh_selector()?,
-            ),
-        };
-        Ok(TrainingState {
-            learner,
-            env,
-            // A resumed run counts its numerical failures on from the checkpoint's.
-            failures_before: run.numerical_failures,
-            run,
-            selector,
-            evaluation: spec.evaluation,
-            trust_region: spec.trust_region,
-        })
-    }
+                .map_err(learner_err)?,
+        ),
+    };
+    let evaluation = spec.evaluation;
+    let scorer = |mean, best, done: u64| -> Result<_, ExperimentError> {
+        let mut score = score_controller_with(model, &config.env, &evaluation, mean, best)?;
+        score.episode = done as usize;
+        Ok((score.score, score))
+    };
+    let steering = selector.map(|sel| Steering::new(sel, spec.trust_region, scorer));
+    let recorder = SeedRecorder {
+        // A resumed run counts its numerical failures on from the checkpoint's.
+        failures_before: run.numerical_failures,
+        run,
+        on_episode,
+    };
+    let trained = Trainer::new(learner, env)
+        .episodes(config.episodes as u64)
+        .completed(recorder.run.episodes.len() as u64)
+        .max_steps(Some(env_config.max_steps))
+        .evaluation(steering)
+        .checkpointer(checkpointer)
+        .observer(recorder)
+        .run()?;
+    let selector = trained.evaluation.map(Steering::into_selector);
+    finish(
+        model,
+        &config.env,
+        &evaluation,
+        trained.observer.run,
+        selector.as_ref(),
+        &trained.learner,
+    )
+}
 
-    /// One learning episode, then the evaluation and restart if due.
-    fn episode(&mut self, model: &Model, config: &TrainConfig) -> Result<(), ExperimentError> {
-        let index = self.run.episodes.len();
-        let stat = run_one_episode(&mut self.learner, &mut self.env, index)?;
-        self.run.simulated_steps.learning += stat.steps as u64 + u64::from(stat.failed);
-        self.run.episodes.push(stat);
-        self.run.numerical_failures = self.failures_before + self.env.numerical_failures();
-        let done = self.run.episodes.len() as u64;
-        let due = match (&self.selector, &self.trust_region) {
-            (Some(sel), Some(region)) => region.due(sel, &self.learner, done),
-            (Some(sel), None) => sel.due(done),
-            (None, _) => false,
-        };
-        if due && let Some(sel) = self.selector.as_mut() {
-            let mean = self.learner.mean_action();
-            let best = sel.best().map(|b| b.score);
-            let mut score =
-                score_controller_with(model, &config.env, &self.evaluation, mean, best)?;
-            score.episode = done as usize;
-            self.run.simulated_steps.evaluation += score.simulated_steps;
-            let improved = sel.offer(Candidate {
-                episode: done,
-                mean,
-                score: score.score,
-            });
-            self.run.evaluations.push(score);
-            if let Some(region) = &self.trust_region {
-                region
-                    .apply(&mut self.learner, sel.best(), improved, done)
-                    .map_err(learner_err)?;
-                // τ̄ after the episode is the mean after the whole end-of-episode update.
-                if let Some(last) = self.run.episodes.last_mut() {
-                    last.mean = self.learner.mean_action();
-                }
-            }
-            if let Some(from) = sel.should_restart(done) {
-                self.learner.restart();
-                if let Some(mean) = from {
-                    self.learner.set_mean(mean).map_err(learner_err)?;
-                }
-                sel.restarted(done);
-                self.run.restarts += 1;
-            }
+impl SeedRun {
+    /// The empty history of a fresh run.
+    fn fresh(seed: u64, preset: Preset, episodes: usize) -> SeedRun {
+        SeedRun {
+            seed,
+            preset,
+            episodes: Vec::with_capacity(episodes),
+            numerical_failures: 0,
+            returned: [0.0; 4],
+            returned_episode: None,
+            evaluations: Vec::new(),
+            restarts: 0,
+            unpolished: None,
+            simulated_steps: SimulatedSteps::default(),
         }
-        Ok(())
-    }
-
-    /// The returned controller: the best evaluated τ̄ (polished if the spec says so), else
-    /// the final τ̄.
-    fn finish(mut self, model: &Model, env: &WalkerEnvConfig) -> Result<SeedRun, ExperimentError> {
-        match self.selector.as_ref().and_then(|s| s.best()) {
-            Some(best) => {
-                self.run.returned = best.mean;
-                self.run.returned_episode = Some(best.episode as usize);
-                let iterations = self.evaluation.polish_iterations;
-                if iterations > 0 {
-                    let polished = crate::baselines::polish(model, env, best.mean, iterations)?;
-                    if polished != best.mean {
-                        self.run.unpolished = Some(best.mean);
-                        self.run.returned = polished;
-                    }
-                }
-            }
-            None => {
-                self.run.returned = self.learner.mean_action();
-                self.run.returned_episode = None;
-            }
-        }
-        Ok(self.run)
     }
 }
 
-fn run_one_episode(
-    learner: &mut ActorCritic<4>,
-    env: &mut WalkerEnv,
-    index: usize,
-) -> Result<EpisodeStat, ExperimentError> {
-    let record = learner
-        .run_episode(env, Some(env.config().max_steps))
-        .map_err(learner_err)?;
-    let summary = env
-        .episode()
-        .map(|e| e.summary())
-        .ok_or_else(|| learner_err(crate::LearnerError::NoEpisode))?;
-    Ok(EpisodeStat {
-        episode: index,
-        steps: summary.steps_walked,
-        total_reward: record.total_reward,
-        distance: summary.distance,
-        stumbles: summary.stumbles,
-        failed: matches!(record.end, pg_rl::EpisodeEnd::Terminated),
-        mean: record.mean,
-        sigma: record.sigma,
-    })
+/// The training loop's observer: a seed's history ([`SeedRun`]) from the walker's
+/// episodes (steps, distance, stumbles, simulated steps, numerical failures) and the
+/// evaluations, then the caller's progress callback.
+struct SeedRecorder<'a> {
+    run: SeedRun,
+    failures_before: usize,
+    on_episode: &'a (dyn Fn() + Sync),
+}
+
+impl EpisodeObserver<ActorCritic<4>, WalkerEnv, ControllerScore, ExperimentError, 4>
+    for SeedRecorder<'_>
+{
+    fn on_episode(
+        &mut self,
+        outcome: &EpisodeOutcome<4, ControllerScore>,
+        _: &ActorCritic<4>,
+        env: &WalkerEnv,
+    ) -> Result<(), ExperimentError> {
+        let summary = env
+            .episode()
+            .map(|e| e.summary())
+            .ok_or_else(|| learner_err(crate::LearnerError::NoEpisode))?;
+        let record = &outcome.record;
+        let stat = EpisodeStat {
+            episode: self.run.episodes.len(),
+            steps: summary.steps_walked,
+            total_reward: record.total_reward,
+            distance: summary.distance,
+            stumbles: summary.stumbles,
+            failed: matches!(record.end, pg_rl::EpisodeEnd::Terminated),
+            // The mean after the whole end-of-episode update (steering included).
+            mean: record.mean,
+            sigma: record.sigma,
+        };
+        let run = &mut self.run;
+        run.simulated_steps.learning += stat.steps as u64 + u64::from(stat.failed);
+        run.episodes.push(stat);
+        run.numerical_failures = self.failures_before + env.numerical_failures();
+        if let Some(score) = &outcome.evaluation {
+            run.simulated_steps.evaluation += score.simulated_steps;
+            run.evaluations.push(score.clone());
+        }
+        if outcome.restarted {
+            run.restarts += 1;
+        }
+        (self.on_episode)();
+        Ok(())
+    }
+}
+
+/// The training loop's checkpointer: a [`Checkpoint`] file every `every` episodes and
+/// after the last one.
+struct CheckpointFile {
+    path: PathBuf,
+    identity: crate::checkpoint::RunIdentity,
+    every: usize,
+}
+
+impl<'a> Checkpointer<ActorCritic<4>, SeedRecorder<'a>, ExperimentError, 4> for CheckpointFile {
+    fn due(&self, episodes: u64, total: u64) -> bool {
+        self.every > 0 && (episodes.is_multiple_of(self.every as u64) || episodes == total)
+    }
+
+    fn save(
+        &mut self,
+        s: &Snapshot<'_, ActorCritic<4>, SeedRecorder<'a>, 4>,
+    ) -> Result<(), ExperimentError> {
+        let learner = s.learner.to_json().map_err(learner_err)?;
+        Checkpoint::new(
+            self.identity.clone(),
+            learner,
+            s.observer.run.clone(),
+            s.selector.cloned(),
+        )?
+        .save(&self.path)?;
+        Ok(())
+    }
+}
+
+/// The returned controller: the best evaluated τ̄ (polished if the spec says so), else
+/// the final τ̄.
+fn finish(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    evaluation: &EvaluationConfig,
+    mut run: SeedRun,
+    selector: Option<&Selector<4>>,
+    learner: &ActorCritic<4>,
+) -> Result<SeedRun, ExperimentError> {
+    match selector.and_then(|s| s.best()) {
+        Some(best) => {
+            run.returned = best.mean;
+            run.returned_episode = Some(best.episode as usize);
+            let iterations = evaluation.polish_iterations;
+            if iterations > 0 {
+                let polished = crate::baselines::polish(model, env, best.mean, iterations)?;
+                if polished != best.mean {
+                    run.unpolished = Some(best.mean);
+                    run.returned = polished;
+                }
+            }
+        }
+        None => {
+            run.returned = learner.mean_action();
+            run.returned_episode = None;
+        }
+    }
+    Ok(run)
 }
 
 /// Trains every seed of `seeds` in parallel. Each seed is independent and the results

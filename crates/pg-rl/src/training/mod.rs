@@ -1,0 +1,190 @@
+//! One training loop for every learner of an N-dimensional action.
+//!
+//! A [`Learner`] is trained episode by episode: [`begin_episode`](Learner::begin_episode),
+//! then per step [`act`](Learner::act) → [`Environment::step`](crate::Environment::step) →
+//! [`learn`](Learner::learn), then [`end_episode`](Learner::end_episode). The
+//! actor-critic ([`ActorCritic`](crate::ActorCritic)) learns from every transition; the
+//! black-box searches ([`RandomSearch`], [`SepCmaEs`]) hold one candidate per episode and
+//! are told its return at the episode's end (ask/tell).
+//!
+//! The [`Trainer`] runs the episodes, in the manner of argmin's `Executor`, with hooks:
+//!
+//! * an evaluation ([`Steering`]): every so often a [`Scorer`] scores the deterministic
+//!   controller (the learner's [`mean_action`](Learner::mean_action)); the loop offers
+//!   the score to a [`Selector`](crate::Selector), applies a
+//!   [`TrustRegion`](crate::TrustRegion) and restarts exploration when the selector says
+//!   so. Steering needs a [`Steerable`] learner; without it ([`NoEvaluation`]) any
+//!   learner runs;
+//! * a [`Checkpointer`]: asked after every episode whether a checkpoint is due, and given
+//!   a [`Snapshot`] of the loop (learner, selection, observer) to save; resuming is
+//!   building the loop again from the saved parts ([`Trainer::completed`]);
+//! * an [`EpisodeObserver`]: per step and per episode, for progress, logging and
+//!   whatever the caller keeps (e.g. a walker's episode statistics).
+//!
+//! Hooks fail with the caller's own error type `H`, which [`TrainError::Hook`] carries
+//! unchanged, beside the loop's own errors.
+//!
+//! ## Worked example: plug in a learner
+//! A learner that always proposes the same action (and so learns nothing) is enough to
+//! see the seam: implement [`Learner`], hand it to a [`Trainer`].
+//!
+//! ```
+//! use pg_rl::training::{Learner, Trainer};
+//! use pg_rl::toy::QuadraticBandit;
+//! use pg_rl::{LearnError, PolicyError, StateVector, Transition};
+//!
+//! /// Proposes `action` for ever; keeps the last episode's return.
+//! struct Fixed { action: [f64; 1], rng: rand::rngs::Xoshiro256PlusPlus, ret: f64 }
+//!
+//! impl Learner<1> for Fixed {
+//!     fn begin_episode(&mut self) -> Result<(), LearnError> { self.ret = 0.0; Ok(()) }
+//!     fn act(&mut self) -> Result<[f64; 1], PolicyError> { Ok(self.action) }
+//!     fn learn<S: StateVector + ?Sized>(
+//!         &mut self,
+//!         t: &Transition<'_, S, 1>,
+//!     ) -> Result<(), LearnError> {
+//!         self.ret += t.reward;
+//!         Ok(())
+//!     }
+//!     fn end_episode(&mut self) -> Result<(), LearnError> { Ok(()) }
+//!     fn mean_action(&self) -> [f64; 1] { self.action }
+//!     fn sigma(&self) -> [f64; 1] { [0.0] }
+//!     fn rng_mut(&mut self) -> &mut dyn rand::Rng { &mut self.rng }
+//! }
+//!
+//! use rand::SeedableRng;
+//! let learner = Fixed {
+//!     action: [1.0],
+//!     rng: rand::rngs::Xoshiro256PlusPlus::seed_from_u64(0),
+//!     ret: 0.0,
+//! };
+//! let trained = Trainer::new(learner, QuadraticBandit::new([1.5]))
+//!     .episodes(3)
+//!     .max_steps(Some(1))
+//!     .run::<std::convert::Infallible>()?;
+//! assert_eq!(trained.episodes, 3);
+//! assert_eq!(trained.learner.ret, -0.25); // r = −(1 − 1.5)²
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod black_box;
+mod hooks;
+mod trainer;
+
+pub use black_box::{BestReturn, RandomSearch, SepCmaEs};
+pub use hooks::{
+    Checkpointer, EpisodeObserver, EpisodeOutcome, NoEvaluation, Scorer, Snapshot, Steering,
+    StepRecord,
+};
+pub use trainer::{TrainError, Trained, Trainer};
+
+use crate::env::StateVector;
+use crate::error::{ConfigError, LearnError, PolicyError};
+use crate::learner::{Settled, Transition};
+
+/// A learner of an N-dimensional action, trained episode by episode (see the
+/// [module docs](self)).
+pub trait Learner<const N: usize> {
+    /// Starts an episode (the actor-critic: D ← 0; a black box: takes its next candidate).
+    ///
+    /// # Errors
+    /// When the learner cannot start an episode.
+    fn begin_episode(&mut self) -> Result<(), LearnError>;
+
+    /// The action of the next step (the actor-critic: τ ~ π(· | τ̄); a black box: the
+    /// episode's candidate).
+    ///
+    /// # Errors
+    /// [`PolicyError`] when no admissible action can be drawn.
+    fn act(&mut self) -> Result<[f64; N], PolicyError>;
+
+    /// Learns from one transition (a black box adds its reward to the episode's return).
+    ///
+    /// # Errors
+    /// [`LearnError`] for an invalid transition or an update that fails.
+    fn learn<S: StateVector + ?Sized>(&mut self, t: &Transition<'_, S, N>)
+    -> Result<(), LearnError>;
+
+    /// Ends an episode (the actor-critic: the σ schedule's step; a black box: told the
+    /// episode's return).
+    ///
+    /// # Errors
+    /// When the learner cannot take the episode's result.
+    fn end_episode(&mut self) -> Result<(), LearnError>;
+
+    /// The deterministic controller the learner stands for now.
+    fn mean_action(&self) -> [f64; N];
+
+    /// The exploration scale reported per episode (the actor-critic: its current σ).
+    fn sigma(&self) -> [f64; N];
+
+    /// The generator an environment's [`reset`](crate::Environment::reset) draws from
+    /// (the learner's own, so that one seed fixes a whole run).
+    fn rng_mut(&mut self) -> &mut dyn rand::Rng;
+}
+
+/// A learner whose policy the loop's evaluation may steer (selection, trust region and
+/// exploration restarts; [`Steering`]). The actor-critic is one; the black boxes are not.
+pub trait Steerable<const N: usize>: Learner<N> {
+    /// Sets the mean action (clamped into its bounds).
+    ///
+    /// # Errors
+    /// If a component is not finite; nothing changes then.
+    fn set_mean(&mut self, mean: [f64; N]) -> Result<(), ConfigError>;
+
+    /// Restarts exploration from the configured initial state.
+    fn restart(&mut self);
+
+    /// Fixes exploration at `sigma` and multiplies the learning rate by `rate`.
+    ///
+    /// # Errors
+    /// For an invalid σ or rate; nothing changes then.
+    fn settle(&mut self, sigma: [f64; N], rate: f64) -> Result<(), ConfigError>;
+
+    /// The settled exploration, if any.
+    fn settled(&self) -> Option<&Settled<N>>;
+}
+
+impl<const N: usize> Learner<N> for crate::ActorCritic<N> {
+    fn begin_episode(&mut self) -> Result<(), LearnError> {
+        crate::ActorCritic::begin_episode(self);
+        Ok(())
+    }
+    fn act(&mut self) -> Result<[f64; N], PolicyError> {
+        crate::ActorCritic::act(self)
+    }
+    fn learn<S: StateVector + ?Sized>(
+        &mut self,
+        t: &Transition<'_, S, N>,
+    ) -> Result<(), LearnError> {
+        crate::ActorCritic::learn(self, t).map(|_| ())
+    }
+    fn end_episode(&mut self) -> Result<(), LearnError> {
+        crate::ActorCritic::end_episode(self);
+        Ok(())
+    }
+    fn mean_action(&self) -> [f64; N] {
+        crate::ActorCritic::mean_action(self)
+    }
+    fn sigma(&self) -> [f64; N] {
+        crate::ActorCritic::sigma(self)
+    }
+    fn rng_mut(&mut self) -> &mut dyn rand::Rng {
+        crate::ActorCritic::rng_mut(self)
+    }
+}
+
+impl<const N: usize> Steerable<N> for crate::ActorCritic<N> {
+    fn set_mean(&mut self, mean: [f64; N]) -> Result<(), ConfigError> {
+        crate::ActorCritic::set_mean(self, mean)
+    }
+    fn restart(&mut self) {
+        crate::ActorCritic::restart(self);
+    }
+    fn settle(&mut self, sigma: [f64; N], rate: f64) -> Result<(), ConfigError> {
+        crate::ActorCritic::settle(self, sigma, rate)
+    }
+    fn settled(&self) -> Option<&Settled<N>> {
+        crate::ActorCritic::settled(self)
+    }
+}
