@@ -10,4 +10,5 @@ mod policy;
 mod schedule;
 mod selection;
 mod steering;
+mod training;
 mod update;

@@ -9,13 +9,18 @@
 //!
 //! and the model-based reference: the τ that minimises the spectral radius of the gait
 //! among τ that walk the 50-step cap, by Nelder–Mead from a few starts ([`most_stable`]).
-//! All deterministic by seed (one `Xoshiro256PlusPlus` per seed).
+//! All deterministic by seed (one `Xoshiro256PlusPlus` per seed). The searches are pg-rl's
+//! [`RandomSearch`] and [`SepCmaEs`], run through pg-rl's training loop
+//! ([`pg_rl::training::Trainer`]) like the actor-critic; this module supplies the walker,
+//! the box and the judging.
 
-use biped_dynamics::{Model, ModelParams, Variant};
-use qpdw_control::{ControlVector, DisturbanceSchedule, WalkerEnvConfig, regular_reward, walk};
-use rand::rngs::Xoshiro256PlusPlus;
-use rand::{Rng, RngExt, SeedableRng};
-use rand_distr::StandardNormal;
+use biped_dynamics::{Accuracy, Model, ModelParams, Variant};
+use pg_rl::Bounds;
+use pg_rl::training::{
+    BestReturn, EpisodeObserver, EpisodeOutcome, Learner, RandomSearch, SepCmaEs, StepRecord,
+    Trainer,
+};
+use qpdw_control::{WalkerEnv, WalkerEnvConfig};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -76,29 +81,6 @@ pub struct BlackBoxRun {
     pub first_stable: Option<FirstStable>,
 }
 
-/// One episode: τ from (θˢ, ωˢ) for ≤ `env.max_steps` steps; (return, steps walked,
-/// steps simulated).
-fn episode(
-    model: &Model,
-    env: &WalkerEnvConfig,
-    tau: [f64; 4],
-) -> Result<(f64, usize, u64), ExperimentError> {
-    let s = walk(
-        model.clone(),
-        env.theta0,
-        env.omega0,
-        ControlVector::from_array(tau)?,
-        env.max_steps,
-        DisturbanceSchedule::none(),
-    )?;
-    let r = s
-        .steps
-        .windows(2)
-        .map(|w| regular_reward(w[0].theta, w[1].theta, 1.0))
-        .sum();
-    Ok((r, s.steps_walked, crate::learning::steps_simulated(&s)))
-}
-
 fn clamp_box(mut t: [f64; 4]) -> [f64; 4] {
     for (x, b) in t.iter_mut().zip(SEARCH_BOX) {
         *x = x.clamp(b[0], b[1]);
@@ -106,22 +88,37 @@ fn clamp_box(mut t: [f64; 4]) -> [f64; 4] {
     t
 }
 
-/// Bookkeeping shared by both learners: best return and the first 50-step walker.
+/// The training loop's observer for the black boxes: the first 50-step walker and the
+/// first stable walker among the episodes' candidates, and the steps simulated.
 struct Tracker<'a> {
     model: &'a Model,
     env: &'a WalkerEnvConfig,
     episodes: usize,
-    best: Option<(f64, [f64; 4])>,
+    /// The candidate of the episode running (every step of an episode takes it).
+    candidate: Option<[f64; 4]>,
     first_walk: Option<usize>,
     simulated: u64,
     first_stable: Option<FirstStable>,
 }
 
-impl Tracker<'_> {
-    fn evaluate(&mut self, tau: [f64; 4]) -> Result<f64, ExperimentError> {
-        let (ret, steps, simulated) = episode(self.model, self.env, tau)?;
+impl<L> EpisodeObserver<L, WalkerEnv, (), ExperimentError, 4> for Tracker<'_> {
+    fn on_step(&mut self, step: &StepRecord<4>) -> Result<(), ExperimentError> {
+        self.candidate = Some(step.action);
+        Ok(())
+    }
+
+    fn on_episode(
+        &mut self,
+        _: &EpisodeOutcome<4, ()>,
+        _: &L,
+        walker: &WalkerEnv,
+    ) -> Result<(), ExperimentError> {
+        let no_episode = || ExperimentError::Learner(crate::LearnerError::NoEpisode);
+        let summary = walker.episode().ok_or_else(no_episode)?.summary();
+        let tau = self.candidate.take().ok_or_else(no_episode)?;
+        let steps = summary.steps_walked;
         self.episodes += 1;
-        self.simulated += simulated;
+        self.simulated += crate::learning::steps_simulated(&summary);
         if self.first_stable.is_none()
             && steps >= self.env.max_steps
             && is_stable_walker(self.model, self.env, tau)?
@@ -138,14 +135,17 @@ impl Tracker<'_> {
         {
             self.first_walk = Some(self.episodes);
         }
-        if self.best.is_none_or(|(b, _)| ret > b) {
-            self.best = Some((ret, tau));
-        }
-        Ok(ret)
+        Ok(())
     }
 }
 
 /// Runs `learner` on one seed with `budget` episodes and judges the τ it returns.
+///
+/// The episodes run through pg-rl's training loop on a [`WalkerEnv`] from (θˢ, ωˢ) with
+/// reward regularity κ = 1 (eq. 8), at the model's accuracy, and a numerical breakdown
+/// of the simulator stops the run with an error (the black boxes' episodes were measured
+/// so); the learners are pg-rl's [`RandomSearch`] and [`SepCmaEs`] (λ = 8, μ = 4) over
+/// [`SEARCH_BOX`].
 pub fn run_black_box(
     params: &ModelParams,
     env: &WalkerEnvConfig,
@@ -154,27 +154,39 @@ pub fn run_black_box(
     budget: usize,
 ) -> Result<BlackBoxRun, ExperimentError> {
     let model = params.check(Variant::KneeFree)?;
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut t = Tracker {
+    let walker_config = WalkerEnvConfig {
+        regularity: 1.0,
+        numerical_failure_is_terminal: false,
+        accuracy: Accuracy::Default,
+        ..*env
+    };
+    let walker = WalkerEnv::new(model.clone(), walker_config)?;
+    let tracker = Tracker {
         model: &model,
         env,
         episodes: 0,
-        best: None,
+        candidate: None,
         first_walk: None,
         simulated: 0,
         first_stable: None,
     };
-    match learner {
-        BlackBox::RandomSearch => {
-            while t.episodes < budget {
-                let tau = SEARCH_BOX.map(|b| b[0] + (b[1] - b[0]) * rng.random::<f64>());
-                t.evaluate(tau)?;
-            }
+    let bounds = SEARCH_BOX.map(|b| Bounds::new(b[0], b[1]));
+    let learner_err = |e: pg_rl::ConfigError| ExperimentError::Learner(e.into());
+    let cma = |start| SepCmaEs::new(bounds, start, 8, 4, budget as u64, seed).map_err(learner_err);
+    let (best, t) = match learner {
+        BlackBox::RandomSearch => search(
+            RandomSearch::new(bounds, seed).map_err(learner_err)?,
+            walker,
+            tracker,
+            budget,
+            RandomSearch::best,
+        )?,
+        BlackBox::CmaEs => search(cma([0.5; 4])?, walker, tracker, budget, SepCmaEs::best)?,
+        BlackBox::CmaEsFromZero => {
+            search(cma([0.0; 4])?, walker, tracker, budget, SepCmaEs::best)?
         }
-        BlackBox::CmaEs => sep_cma_es(&mut t, &mut rng, budget, [0.5; 4])?,
-        BlackBox::CmaEsFromZero => sep_cma_es(&mut t, &mut rng, budget, [0.0; 4])?,
-    }
-    let (best_return, tau) = t.best.unwrap_or((0.0, [0.0; 4]));
+    };
+    let (best_return, tau) = best.map_or((0.0, [0.0; 4]), |b| (b.total_reward, b.action));
     Ok(BlackBoxRun {
         seed,
         best_return,
@@ -185,78 +197,22 @@ pub fn run_black_box(
     })
 }
 
-/// sep-CMA-ES maximising the return, standard weights and learning rates (Hansen's
-/// tutorial, with c_μ scaled by (n + 2)/3 for the diagonal variant), from the mean
-/// `start` in box-normalised coordinates (0.5: the centre, 0: τ = 0).
-fn sep_cma_es<R: Rng>(
-    t: &mut Tracker<'_>,
-    rng: &mut R,
+/// `budget` episodes of `learner` on the walker through the training loop; its best
+/// candidate and the tracker.
+fn search<'a, L: Learner<4>>(
+    learner: L,
+    walker: WalkerEnv,
+    tracker: Tracker<'a>,
     budget: usize,
-    start: [f64; 4],
-) -> Result<(), ExperimentError> {
-    const N: usize = 4;
-    let (lambda, mu) = (8usize, 4usize);
-    let raw: Vec<f64> = (0..mu)
-        .map(|i| (mu as f64 + 0.5).ln() - ((i + 1) as f64).ln())
-        .collect();
-    let sum: f64 = raw.iter().sum();
-    let w: Vec<f64> = raw.iter().map(|x| x / sum).collect();
-    let mueff = 1.0 / w.iter().map(|x| x * x).sum::<f64>();
-    let n = N as f64;
-    let cs = (mueff + 2.0) / (n + mueff + 5.0);
-    let ds = 1.0 + 2.0 * (((mueff - 1.0) / (n + 1.0)).sqrt() - 1.0).max(0.0) + cs;
-    let cc = (4.0 + mueff / n) / (n + 4.0 + 2.0 * mueff / n);
-    let c1 = 2.0 / ((n + 1.3).powi(2) + mueff);
-    let cmu = ((2.0 * (mueff - 2.0 + 1.0 / mueff) / ((n + 2.0).powi(2) + mueff)) * (n + 2.0) / 3.0)
-        .min(1.0 - c1);
-    let chi = n.sqrt() * (1.0 - 1.0 / (4.0 * n) + 1.0 / (21.0 * n * n));
-    // Work in box-normalised coordinates (each axis scaled to [0, 1]).
-    let scale = SEARCH_BOX.map(|b| b[1] - b[0]);
-    let mut m = start;
-    let mut sigma = 0.25_f64;
-    let mut diag = [1.0_f64; N];
-    let (mut ps, mut pc) = ([0.0; N], [0.0; N]);
-    let mut generation = 0usize;
-    while t.episodes + lambda <= budget {
-        let mut pop: Vec<([f64; N], [f64; N], f64)> = Vec::with_capacity(lambda);
-        for _ in 0..lambda {
-            let z: [f64; N] = std::array::from_fn(|_| rng.sample(StandardNormal));
-            let y: [f64; N] = std::array::from_fn(|i| diag[i].sqrt() * z[i]);
-            let x: [f64; N] = std::array::from_fn(|i| (m[i] + sigma * y[i]).clamp(0.0, 1.0));
-            let tau = clamp_box(std::array::from_fn(|i| SEARCH_BOX[i][0] + scale[i] * x[i]));
-            let f = t.evaluate(tau)?;
-            pop.push((z, y, f));
-        }
-        // Best return first; the sort is stable, so ties keep sampling order.
-        pop.sort_by(|a, b| b.2.total_cmp(&a.2));
-        let zw: [f64; N] = std::array::from_fn(|i| (0..mu).map(|k| w[k] * pop[k].0[i]).sum());
-        let yw: [f64; N] = std::array::from_fn(|i| (0..mu).map(|k| w[k] * pop[k].1[i]).sum());
-        for i in 0..N {
-            m[i] = (m[i] + sigma * yw[i]).clamp(0.0, 1.0);
-            ps[i] = (1.0 - cs) * ps[i] + (cs * (2.0 - cs) * mueff).sqrt() * zw[i];
-        }
-        generation += 1;
-        let ps_norm = ps.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let hs = ps_norm / (1.0 - (1.0 - cs).powi(2 * generation as i32)).sqrt() / chi
-            < 1.4 + 2.0 / (n + 1.0);
-        for i in 0..N {
-            pc[i] = (1.0 - cc) * pc[i]
-                + if hs {
-                    (cc * (2.0 - cc) * mueff).sqrt() * yw[i]
-                } else {
-                    0.0
-                };
-            let rank_mu: f64 = (0..mu).map(|k| w[k] * pop[k].1[i] * pop[k].1[i]).sum();
-            diag[i] = ((1.0 - c1 - cmu) * diag[i] + c1 * pc[i] * pc[i] + cmu * rank_mu).max(1e-12);
-        }
-        sigma = (sigma * ((cs / ds) * (ps_norm / chi - 1.0)).exp()).min(1.0);
-    }
-    // Spend what is left of the budget on the mean.
-    while t.episodes < budget {
-        let tau = clamp_box(std::array::from_fn(|i| SEARCH_BOX[i][0] + scale[i] * m[i]));
-        t.evaluate(tau)?;
-    }
-    Ok(())
+    best: fn(&L) -> Option<BestReturn<4>>,
+) -> Result<(Option<BestReturn<4>>, Tracker<'a>), ExperimentError> {
+    let max_steps = walker.config().max_steps;
+    let trained = Trainer::new(learner, walker)
+        .episodes(budget as u64)
+        .max_steps(Some(max_steps))
+        .observer(tracker)
+        .run()?;
+    Ok((best(&trained.learner), trained.observer))
 }
 
 /// A black-box learner over many seeds, aggregated like [`stability::PresetStudy`].

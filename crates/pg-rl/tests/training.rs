@@ -1,0 +1,283 @@
+//! The training loop ([`pg_rl::training`]): the loop runs the actor-critic exactly as its
+//! own episode runner does, resumes bit for bit from a snapshot, passes hook errors on
+//! unchanged, and runs the black-box searches (box, budget, best candidate).
+
+use std::convert::Infallible;
+
+use pg_rl::toy::{DelayedChain, QuadraticBandit};
+use pg_rl::training::{
+    Checkpointer, EpisodeObserver, EpisodeOutcome, Learner, RandomSearch, SepCmaEs, Snapshot,
+    Steering, StepRecord, TrainError, Trainer,
+};
+use pg_rl::{
+    ActorCritic, Bounds, ConfigError, EpisodeRecord, LearnerConfig, RestartPoint,
+    SelectionConfig, Selector, TrustRegion,
+};
+use proptest::prelude::*;
+
+fn chain() -> DelayedChain<2> {
+    DelayedChain::new([0.8, 0.3], 3)
+}
+
+fn chain_learner(seed: u64) -> ActorCritic<2> {
+    let c = LearnerConfig::new([0.3, 0.05], chain().discretizer(-2.0, 8).unwrap());
+    ActorCritic::from_config(c, seed).unwrap()
+}
+
+/// Keeps every episode record, the evaluations' reports and every step's action.
+#[derive(Debug, Default, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Log<R> {
+    records: Vec<EpisodeRecord<1>>,
+    reports: Vec<Option<R>>,
+    restarts: usize,
+    #[serde(skip)]
+    actions: Vec<[f64; 1]>,
+}
+
+impl<L, E, R: Clone, H> EpisodeObserver<L, E, R, H, 1> for Log<R> {
+    fn on_step(&mut self, step: &StepRecord<1>) -> Result<(), H> {
+        self.actions.push(step.action);
+        Ok(())
+    }
+    fn on_episode(&mut self, o: &EpisodeOutcome<1, R>, _: &L, _: &E) -> Result<(), H> {
+        self.records.push(o.record.clone());
+        self.reports.push(o.evaluation.clone());
+        self.restarts += usize::from(o.restarted);
+        Ok(())
+    }
+}
+
+#[test]
+fn the_loop_runs_the_actor_critic_as_its_own_episode_runner_does() {
+    let mut own = chain_learner(11);
+    let mut env = chain();
+    let records: Vec<EpisodeRecord<2>> = (0..40)
+        .map(|_| own.run_episode(&mut env, Some(10)).unwrap())
+        .collect();
+    let mut seen = Vec::new();
+    let trained = Trainer::new(chain_learner(11), chain())
+        .episodes(40)
+        .max_steps(Some(10))
+        .observer(
+            |o: &EpisodeOutcome<2, ()>, _: &ActorCritic<2>, _: &DelayedChain<2>| {
+                seen.push(o.record.clone());
+                Ok::<(), Infallible>(())
+            },
+        )
+        .run()
+        .unwrap();
+    assert_eq!(trained.episodes, 40);
+    assert_eq!(trained.learner, own, "the same learner, bit for bit");
+    assert_eq!(seen, records, "the same episodes");
+}
+
+fn bandit_learner(seed: u64) -> ActorCritic<1> {
+    let c = LearnerConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap());
+    ActorCritic::from_config(c, seed).unwrap()
+}
+
+fn selector() -> Selector<1> {
+    Selector::new(SelectionConfig {
+        every: 3,
+        patience: Some(9),
+        target: -0.01,
+        restart: RestartPoint::Initial,
+    })
+    .unwrap()
+}
+
+fn region() -> TrustRegion<1> {
+    TrustRegion {
+        threshold: -0.3,
+        radius: [0.2],
+        sigma: [0.1],
+        rate: 0.5,
+        pull: 0.5,
+        deadline: None,
+        rate_decay: 0.9,
+        settled_every: Some(6),
+    }
+}
+
+type Scorer = fn([f64; 1], Option<f64>, u64) -> Result<(f64, f64), Infallible>;
+
+/// The score of τ̄ on the bandit, reporting τ̄ itself.
+const SCORE: Scorer = |m, _, _| Ok((-(m[0] - 1.5) * (m[0] - 1.5), m[0]));
+
+/// Saves (learner, selector, log) as JSON after episode `at`.
+struct Saver {
+    at: u64,
+    saved: Option<String>,
+}
+
+impl<E> Checkpointer<ActorCritic<1>, Log<f64>, E, 1> for Saver {
+    fn due(&self, episodes: u64, _: u64) -> bool {
+        episodes == self.at
+    }
+    fn save(&mut self, s: &Snapshot<'_, ActorCritic<1>, Log<f64>, 1>) -> Result<(), E> {
+        self.saved = Some(serde_json::to_string(&(s.learner, s.selector, s.observer)).unwrap());
+        Ok(())
+    }
+}
+
+type Parts = (ActorCritic<1>, Option<Selector<1>>, Log<f64>);
+
+fn steered(learner: ActorCritic<1>, sel: Selector<1>, log: Log<f64>, done: u64, at: u64) -> (Parts, Option<String>) {
+    let t = Trainer::new(learner, QuadraticBandit::new([1.5]))
+        .episodes(90)
+        .completed(done)
+        .max_steps(Some(1))
+        .evaluation(Steering::new(sel, Some(region()), SCORE))
+        .checkpointer(Saver { at, saved: None })
+        .observer(log)
+        .run::<Infallible>()
+        .unwrap();
+    let sel = t.evaluation.into_selector();
+    ((t.learner, Some(sel), t.observer), t.checkpointer.saved)
+}
+
+#[test]
+fn a_steered_run_resumes_bit_for_bit_from_its_snapshot() {
+    let ((learner, sel, log), saved) =
+        steered(bandit_learner(5), selector(), Log::default(), 0, 37);
+    assert_eq!(log.records.len(), 90);
+    assert!(log.reports.iter().flatten().count() >= 10, "{:?}", log.reports);
+    assert!(
+        learner.settled().is_some(),
+        "the trust region acted on this run (so resuming it is a real test)"
+    );
+    let (l, s, mut resumed_log): Parts = serde_json::from_str(&saved.unwrap()).unwrap();
+    assert_eq!(resumed_log.records.len(), 37);
+    resumed_log.actions.clear();
+    let ((l2, s2, log2), _) = steered(l, s.unwrap(), resumed_log, 37, 0);
+    assert_eq!(l2, learner);
+    assert_eq!(s2, sel);
+    assert_eq!(log2.records, log.records);
+    assert_eq!(log2.reports, log.reports);
+}
+
+#[test]
+fn evaluations_follow_the_schedule() {
+    let ((_, _, log), _) = steered(bandit_learner(8), selector(), Log::default(), 0, 0);
+    let at: Vec<u64> = (1..=90u64)
+        .filter(|&done| log.reports[done as usize - 1].is_some())
+        .collect();
+    assert_eq!(at[0], 3, "the first evaluation after `every` episodes");
+    assert!(at.iter().all(|d| d % 3 == 0), "{at:?}");
+    assert!(
+        at.windows(2).any(|w| w[1] - w[0] == 6),
+        "once settled, every `settled_every` episodes: {at:?}"
+    );
+}
+
+#[test]
+fn a_hook_error_stops_the_run_and_is_passed_on() {
+    let mut n = 0;
+    let err = Trainer::new(bandit_learner(1), QuadraticBandit::new([1.5]))
+        .episodes(10)
+        .max_steps(Some(1))
+        .observer(|_: &EpisodeOutcome<1, ()>, _: &ActorCritic<1>, _: &QuadraticBandit<1>| {
+            n += 1;
+            if n == 3 { Err("stop") } else { Ok(()) }
+        })
+        .run()
+        .err()
+        .unwrap();
+    assert!(matches!(err, TrainError::Hook("stop")), "{err:?}");
+    assert_eq!(n, 3, "no episode after the failing hook");
+}
+
+fn unit_box() -> [Bounds; 2] {
+    [Bounds::new(0.0, 3.0), Bounds::new(-1.0, 0.5)]
+}
+
+/// Candidates of a search through a per-step observer.
+fn candidates<L: Learner<2>>(learner: L, episodes: u64) -> (L, Vec<[f64; 2]>, Vec<f64>) {
+    struct Seen(Vec<[f64; 2]>, Vec<f64>);
+    impl<L, E> EpisodeObserver<L, E, (), Infallible, 2> for Seen {
+        fn on_step(&mut self, s: &StepRecord<2>) -> Result<(), Infallible> {
+            self.0.push(s.action);
+            Ok(())
+        }
+        fn on_episode(&mut self, o: &EpisodeOutcome<2, ()>, _: &L, _: &E) -> Result<(), Infallible> {
+            self.1.push(o.record.total_reward);
+            Ok(())
+        }
+    }
+    let t = Trainer::new(learner, QuadraticBandit::new([1.0, 0.2]))
+        .episodes(episodes)
+        .max_steps(Some(1))
+        .observer(Seen(Vec::new(), Vec::new()))
+        .run()
+        .unwrap();
+    (t.learner, t.observer.0, t.observer.1)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// Random search: every candidate in the box, the same seed the same candidates, and
+    /// the best is the first candidate of the largest return.
+    #[test]
+    fn random_search_stays_in_its_box_and_keeps_the_best(seed in any::<u64>()) {
+        let (l, c, r) = candidates(RandomSearch::new(unit_box(), seed).unwrap(), 25);
+        prop_assert_eq!(c.len(), 25);
+        for x in &c {
+            for (v, b) in x.iter().zip(unit_box()) {
+                prop_assert!(b.contains(*v), "{:?}", x);
+            }
+        }
+        let (_, c2, _) = candidates(RandomSearch::new(unit_box(), seed).unwrap(), 25);
+        prop_assert_eq!(&c, &c2);
+        let top = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let first = r.iter().position(|&x| x == top).unwrap();
+        let best = l.best().unwrap();
+        prop_assert_eq!(best.total_reward, top);
+        prop_assert_eq!(best.action, c[first]);
+    }
+
+    /// sep-CMA-ES: candidates in the box; generations while a whole one fits into the
+    /// budget, then the mean for the rest (20 = 2 × 8 + 4).
+    #[test]
+    fn sep_cma_es_spends_the_last_partial_generation_on_the_mean(seed in any::<u64>()) {
+        let (l, c, _) = candidates(SepCmaEs::new(unit_box(), [0.5, 0.5], 8, 4, 20, seed).unwrap(), 20);
+        for x in &c {
+            for (v, b) in x.iter().zip(unit_box()) {
+                prop_assert!(b.contains(*v), "{:?}", x);
+            }
+        }
+        for x in &c[16..] {
+            prop_assert_eq!(*x, l.mean_action(), "the mean after the last generation");
+        }
+        prop_assert!(c[..16].windows(2).all(|w| w[0] != w[1]), "sampled candidates differ");
+    }
+}
+
+#[test]
+fn sep_cma_es_finds_the_bandits_peak() {
+    let (l, _, r) = candidates(SepCmaEs::new(unit_box(), [0.0, 0.0], 8, 4, 400, 3).unwrap(), 400);
+    let best = l.best().unwrap();
+    assert!(best.total_reward > -1e-3, "{best:?}");
+    assert!(r[..8].iter().all(|&x| x < best.total_reward));
+    let m = l.mean_action();
+    assert!((m[0] - 1.0).abs() < 0.05 && (m[1] - 0.2).abs() < 0.05, "{m:?}");
+}
+
+#[test]
+fn black_box_settings_are_checked_naming_the_field() {
+    let bad_box = [Bounds::new(0.0, 3.0), Bounds::new(1.0, 1.0)];
+    let e = RandomSearch::new(bad_box, 0).unwrap_err();
+    assert_eq!(e.field(), "search_box[1]");
+    let e = RandomSearch::new([Bounds::NON_NEGATIVE, Bounds::new(0.0, 1.0)], 0).unwrap_err();
+    assert_eq!(e.field(), "search_box[0]");
+    let cma = |start, lambda, mu| SepCmaEs::new(unit_box(), start, lambda, mu, 10, 0);
+    assert_eq!(cma([0.5, 1.5], 8, 4).unwrap_err().field(), "start[1]");
+    assert_eq!(cma([0.5, 0.5], 1, 1).unwrap_err().field(), "lambda");
+    assert_eq!(cma([0.5, 0.5], 8, 0).unwrap_err().field(), "mu");
+    assert_eq!(cma([0.5, 0.5], 8, 9).unwrap_err().field(), "mu");
+    assert!(cma([0.5, 0.5], 8, 8).is_ok());
+    assert!(matches!(
+        RandomSearch::new(bad_box, 0),
+        Err(ConfigError::Unordered { .. })
+    ));
+}
