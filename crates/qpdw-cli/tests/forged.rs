@@ -36,12 +36,12 @@ fn forged(name: &str, forge: impl FnOnce(&mut Value, &mut Value)) -> PathBuf {
     );
     let path = checkpoint_path(&dir);
     let cp: Checkpoint = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
-    let mut learner: Value = serde_json::from_str(&cp.learner).unwrap();
+    let mut learner: Value = serde_json::to_value(&cp.learner).unwrap();
     let mut rest = json!({"run": cp.run, "selector": cp.selector});
     forge(&mut learner, &mut rest);
     let again = Checkpoint::new(
         cp.identity.clone(),
-        learner.to_string(),
+        serde_json::from_value(learner).unwrap(),
         serde_json::from_value(rest["run"].take()).unwrap(),
         serde_json::from_value(rest["selector"].take()).unwrap(),
     )

@@ -1,4 +1,4 @@
-//! Training checkpoints that cannot mix or drop data (format 4).
+//! Training checkpoints that cannot mix or drop data (format 5; format 4 is read too).
 //!
 //! A checkpoint records everything that defines its run, the [`RunIdentity`]: the
 //! physical parameters and model variant, the whole [`TrainConfig`] (preset, episodes,
@@ -24,7 +24,7 @@
 use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Model, ModelParams, Variant};
-use pg_rl::Selector;
+use pg_rl::{ActorCritic, Selector};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -40,8 +40,15 @@ pub mod consistency;
 /// numerics than it started with, so it is refused. Format 4 is format 3 written by the
 /// simulator of model revision 5 (joint-power kinks located as events, W_act to 1e-8,
 /// the 1 ms grazing resolution: W_act and c_mt move by up to 2e-4, trajectories by
-/// 1e-12), refused for the same reason.
-pub const FORMAT: u32 = 4;
+/// 1e-12), refused for the same reason. Format 5 is format 4 with the learner state as
+/// a JSON object (pg-rl's `ActorCritic` as a serde value) instead of JSON inside a JSON
+/// string; the numerics are format 4's, so a format-4 checkpoint is read
+/// ([`PREVIOUS_FORMAT`]) and continues bit for bit.
+pub const FORMAT: u32 = 5;
+
+/// The format read besides [`FORMAT`]: format 4, whose learner state is a string holding
+/// JSON. Its checksum is verified as written; it is then read as format 5.
+pub const PREVIOUS_FORMAT: u32 = 4;
 
 /// Largest checkpoint read for a run of `episodes` episodes: 1 MiB plus 1 KiB per
 /// episode (a compact episode record is about 300 bytes), so `/dev/zero` or a runaway
@@ -98,8 +105,8 @@ pub struct Checkpoint {
     pub identity_checksum: String,
     /// Episodes in `run` (a cut history no longer matches).
     pub history_len: usize,
-    /// pg-rl's serialized learner.
-    pub learner: String,
+    /// The learner's whole state (pg-rl's versioned learner JSON, as an object).
+    pub learner: ActorCritic<4>,
     /// History so far.
     pub run: SeedRun,
     /// The selection state: the evaluations so far and the best controller (presets
@@ -127,7 +134,7 @@ pub enum CheckpointError {
     },
     /// Written by another version.
     #[error(
-        "checkpoint {path} has format {found}, this version reads format {FORMAT} only: start afresh with --force"
+        "checkpoint {path} has format {found}, this version reads formats {PREVIOUS_FORMAT} and {FORMAT} only: start afresh with --force"
     )]
     Format {
         /// The file.
@@ -264,7 +271,7 @@ impl Checkpoint {
     /// A checkpoint of `run` for `identity` with the learner state `learner`.
     pub fn new(
         identity: RunIdentity,
-        learner: String,
+        learner: ActorCritic<4>,
         run: SeedRun,
         selector: Option<Selector<4>>,
     ) -> Result<Checkpoint, CheckpointError> {
@@ -307,15 +314,24 @@ impl Checkpoint {
             .map_err(|e| serde::de::Error::custom(format!("not UTF-8 ({e})")))
             .and_then(io::validate_unique_keys)
             .map_err(corrupt)?;
-        let value: Value = serde_json::from_slice(&bytes).map_err(corrupt)?;
+        let mut value: Value = serde_json::from_slice(&bytes).map_err(corrupt)?;
         let found = value.get("format").and_then(Value::as_u64).unwrap_or(1);
-        if found != u64::from(FORMAT) {
+        let previous = found == u64::from(PREVIOUS_FORMAT);
+        if found != u64::from(FORMAT) && !previous {
             return Err(CheckpointError::Format {
                 path: path.to_path_buf(),
                 found,
             });
         }
-        let cp: Checkpoint = serde_json::from_value(value).map_err(corrupt)?;
+        if previous {
+            upgrade(&mut value, path)?;
+        }
+        let mut cp: Checkpoint = serde_json::from_value(value).map_err(corrupt)?;
+        if previous {
+            // The format-4 checksum was verified over the file as written.
+            cp.checksum = String::new();
+            cp.checksum = checksum_of(&cp)?;
+        }
         cp.verify(path, expected)?;
         Ok(cp)
     }
@@ -391,6 +407,41 @@ impl Checkpoint {
         }
         Ok(())
     }
+}
+
+/// A format-4 checkpoint as format 5: its whole checksum verified over the file as
+/// written, then the learner string parsed into the object it holds.
+fn upgrade(value: &mut Value, path: &Path) -> Result<(), CheckpointError> {
+    let mut blank = value.clone();
+    let written = match blank.get_mut("checksum") {
+        Some(c) => std::mem::replace(c, Value::String(String::new())),
+        None => Value::Null,
+    };
+    if Value::String(checksum_of(&blank)?) != written {
+        return Err(CheckpointError::Checksum {
+            path: path.to_path_buf(),
+            what: "checksum",
+        });
+    }
+    let learner = match value.get("learner") {
+        Some(Value::String(text)) => {
+            serde_json::from_str(text).map_err(|source| CheckpointError::Corrupt {
+                path: path.to_path_buf(),
+                source,
+            })?
+        }
+        _ => {
+            return Err(CheckpointError::Corrupt {
+                path: path.to_path_buf(),
+                source: serde::de::Error::custom(
+                    "a format-4 checkpoint holds its learner as a string",
+                ),
+            });
+        }
+    };
+    value["learner"] = learner;
+    value["format"] = Value::from(FORMAT);
+    Ok(())
 }
 
 /// Whether something is at `path`, a dangling symbolic link included (which
@@ -507,6 +558,83 @@ fn show(v: Option<&Value>) -> String {
 mod tests {
     use super::*;
     use serde_json::json;
+
+    /// A run of 6 episodes killed during episode 5 (its last checkpoint: episode 4), the
+    /// checkpoint rewritten as format 4 wrote it (the learner as a JSON string, the
+    /// checksums of that file), and the same run uninterrupted.
+    fn format_4_checkpoint(name: &str) -> (PathBuf, PathBuf, crate::learning::SeedRun) {
+        use crate::learning::{self, TrainConfig};
+        let dir =
+            std::env::temp_dir().join(format!("qpdw-format4-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let model = learning::knee_free(&ModelParams::default()).unwrap();
+        let config = TrainConfig {
+            preset: Preset::Recommended,
+            episodes: 6,
+            checkpoint_every: 2,
+            ..TrainConfig::default()
+        };
+        let fresh = learning::train_seed(&model, &config, 3, None, &|| {}).unwrap();
+        let count = std::sync::atomic::AtomicUsize::new(0);
+        let killed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            learning::train_seed(&model, &config, 3, Some(&dir), &|| {
+                if count.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1 == 5 {
+                    panic!("simulated kill");
+                }
+            })
+        }));
+        assert!(killed.is_err());
+        let file = path(&dir, config.preset, 3);
+        let mut v: Value = serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
+        assert_eq!(v["format"], json!(FORMAT));
+        assert!(v["learner"].is_object(), "format 5 holds the learner as an object");
+        v["format"] = json!(PREVIOUS_FORMAT);
+        v["learner"] = Value::String(v["learner"].to_string());
+        v["checksum"] = json!("");
+        v["checksum"] = Value::String(checksum_of(&v).unwrap());
+        std::fs::write(&file, serde_json::to_vec(&v).unwrap()).unwrap();
+        (dir, file, fresh)
+    }
+
+    #[test]
+    fn a_format_4_checkpoint_resumes_bit_for_bit() {
+        use crate::learning::{self, TrainConfig};
+        let (dir, _, fresh) = format_4_checkpoint("resume");
+        let model = learning::knee_free(&ModelParams::default()).unwrap();
+        let config = TrainConfig {
+            preset: Preset::Recommended,
+            episodes: 6,
+            checkpoint_every: 2,
+            ..TrainConfig::default()
+        };
+        let resumed = learning::train_seed(&model, &config, 3, Some(&dir), &|| {}).unwrap();
+        assert_eq!(resumed, fresh);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_format_4_checkpoint_is_held_to_its_own_checksum() {
+        let (dir, file, _) = format_4_checkpoint("edited");
+        let mut v: Value = serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
+        let text = v["learner"].as_str().unwrap().replace("\"episodes\":4", "\"episodes\":3");
+        assert_ne!(Value::String(text.clone()), v["learner"], "the edit applies");
+        v["learner"] = Value::String(text);
+        std::fs::write(&file, serde_json::to_vec(&v).unwrap()).unwrap();
+        let model = crate::learning::knee_free(&ModelParams::default()).unwrap();
+        let config = crate::learning::TrainConfig {
+            preset: Preset::Recommended,
+            episodes: 6,
+            checkpoint_every: 2,
+            ..Default::default()
+        };
+        let err = Checkpoint::load(&file, &RunIdentity::new(&model, &config, 3)).unwrap_err();
+        assert!(
+            matches!(err, CheckpointError::Checksum { what: "checksum", .. }),
+            "{err}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn fnv1a64_matches_the_reference_vectors() {

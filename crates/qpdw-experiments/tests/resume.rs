@@ -194,9 +194,9 @@ fn a_truncated_or_old_format_checkpoint_is_refused() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A checkpoint of the previous format (format 3: the simulator before model revision
-/// 5's work and grazing numerics) would resume with other numerics than it started
-/// with: refused, before its checksums.
+/// A checkpoint of format 3 (the simulator before model revision 5's work and grazing
+/// numerics) would resume with other numerics than it started with: refused, before
+/// its checksums.
 #[test]
 fn a_checkpoint_of_the_previous_numerics_is_refused() {
     let (dir, path) = killed_run("format3");

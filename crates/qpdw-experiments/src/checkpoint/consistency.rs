@@ -11,9 +11,9 @@
 //!   restarts and the returned controller's episode are no later than the episodes
 //!   done.
 //!
-//! The learner and the selector are read through their JSON (pg-rl keeps their fields
-//! private), by the names pg-rl writes; a field this check does not know is left to
-//! pg-rl's own validation when the learner is restored.
+//! The learner's generator and the selector are read through their JSON (pg-rl keeps
+//! their fields private), by the names pg-rl writes; everything else about the learner
+//! was validated by pg-rl when the checkpoint was read.
 
 use std::path::Path;
 
@@ -31,12 +31,10 @@ pub(super) fn validate(cp: &Checkpoint, path: &Path) -> Result<(), CheckpointErr
 
 fn validate_counters(cp: &Checkpoint) -> Result<(), String> {
     let done = cp.run.episodes.len() as u64;
-    let learner: Value = serde_json::from_str(&cp.learner)
-        .map_err(|e| format!("the learner state is not JSON ({e})"))?;
+    let learner = serde_json::to_value(&cp.learner).map_err(|e| e.to_string())?;
     validate_generator(&learner)?;
-    if let Some(n) = learner.get("episodes").and_then(Value::as_u64)
-        && n != done
-    {
+    let n = cp.learner.episodes();
+    if n != done {
         return Err(format!(
             "the learner has completed {n} episodes, the history holds {done}"
         ));

@@ -186,8 +186,7 @@ pub fn train_seed(
     let resumed = match path.as_deref().filter(|p| crate::checkpoint::present(p)) {
         Some(p) => {
             let cp = Checkpoint::load(p, &identity)?;
-            let learner = ActorCritic::<4>::from_json(&cp.learner).map_err(learner_err)?;
-            Some((learner, cp.run, cp.selector))
+            Some((cp.learner, cp.run, cp.selector))
         }
         None => None,
     };
@@ -361,10 +360,9 @@ impl<'a> Checkpointer<ActorCritic<4>, SeedRecorder<'a>, ExperimentError, 4> for 
         &mut self,
         s: &Snapshot<'_, ActorCritic<4>, SeedRecorder<'a>, 4>,
     ) -> Result<(), ExperimentError> {
-        let learner = s.learner.to_json().map_err(learner_err)?;
         Checkpoint::new(
             self.identity.clone(),
-            learner,
+            s.learner.clone(),
             s.observer.run.clone(),
             s.selector.cloned(),
         )?
