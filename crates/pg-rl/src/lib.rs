@@ -42,14 +42,29 @@
 //! * [`episode`]: [`ActorCritic::run_episode`], [`EpisodeRecord`], [`Observer`];
 //! * [`selection`]: [`Selector`], periodic deterministic evaluation that keeps the best
 //!   controller, and exploration restarts ([`ActorCritic::restart`]) on stagnation;
+//!   [`TrustRegion`], which steers the policy towards the best controller;
+//! * [`training`]: one training loop for every learner. The
+//!   [`Learner`](training::Learner) trait (begin an episode, act, learn from a transition,
+//!   end the episode, mean action, σ) and [`Steerable`](training::Steerable) (set the
+//!   mean, restart, settle) for learners the evaluation may steer; the
+//!   [`Trainer`](training::Trainer) with its hooks: the evaluation
+//!   ([`Steering`](training::Steering) around a caller's [`Scorer`](training::Scorer):
+//!   selection, trust region, restarts), a [`Checkpointer`](training::Checkpointer)
+//!   (given a [`Snapshot`](training::Snapshot); resume is building the loop from the saved
+//!   parts) and an [`EpisodeObserver`](training::EpisodeObserver) (per step and per
+//!   episode); hook errors come back unchanged in [`TrainError::Hook`](training::TrainError).
+//!   The actor-critic and the black-box searches [`RandomSearch`](training::RandomSearch)
+//!   and [`SepCmaEs`](training::SepCmaEs) (ask/tell over episodes) are `Learner`s;
 //! * [`normal`]: tail-accurate erf/erfc/erfcx and normal-distribution helpers;
 //! * [`toy`]: problems with known answers.
 //!
 //! ## Reproducibility
 //! All randomness (sampling, and the environment's reset) comes from one
 //! `rand::rngs::Xoshiro256PlusPlus` seeded with `seed_from_u64`. The learner's whole state
-//! serializes to JSON ([`ActorCritic::to_json`]); a learner loaded with
-//! [`ActorCritic::from_json`] continues bit for bit as the saved one would have.
+//! serializes to JSON ([`ActorCritic::to_json`]; the learner is also a serde value, so a
+//! containing document holds it as an object); a learner loaded with
+//! [`ActorCritic::from_json`] (or deserialized) continues bit for bit as the saved one
+//! would have.
 //!
 //! ## Example
 //! Learn the peak of a 1-D quadratic bandit, r(τ) = −(τ − 1.5)²:

@@ -109,7 +109,7 @@ impl<const N: usize> Selector<N> {
     /// A selector with no candidate yet.
     ///
     /// # Errors
-    /// As [`SelectionConfig::check`].
+    /// As [`SelectionConfig::validate`].
     pub fn new(config: SelectionConfig) -> Result<Self, ConfigError> {
         config.validate()?;
         Ok(Self {

@@ -10,8 +10,8 @@ use pg_rl::training::{
     Steering, StepRecord, TrainError, Trainer,
 };
 use pg_rl::{
-    ActorCritic, Bounds, ConfigError, EpisodeRecord, LearnerConfig, RestartPoint,
-    SelectionConfig, Selector, TrustRegion,
+    ActorCritic, Bounds, ConfigError, EpisodeRecord, LearnerConfig, RestartPoint, SelectionConfig,
+    Selector, TrustRegion,
 };
 use proptest::prelude::*;
 
@@ -122,7 +122,13 @@ impl<E> Checkpointer<ActorCritic<1>, Log<f64>, E, 1> for Saver {
 
 type Parts = (ActorCritic<1>, Option<Selector<1>>, Log<f64>);
 
-fn steered(learner: ActorCritic<1>, sel: Selector<1>, log: Log<f64>, done: u64, at: u64) -> (Parts, Option<String>) {
+fn steered(
+    learner: ActorCritic<1>,
+    sel: Selector<1>,
+    log: Log<f64>,
+    done: u64,
+    at: u64,
+) -> (Parts, Option<String>) {
     let t = Trainer::new(learner, QuadraticBandit::new([1.5]))
         .episodes(90)
         .completed(done)
@@ -141,7 +147,11 @@ fn a_steered_run_resumes_bit_for_bit_from_its_snapshot() {
     let ((learner, sel, log), saved) =
         steered(bandit_learner(5), selector(), Log::default(), 0, 37);
     assert_eq!(log.records.len(), 90);
-    assert!(log.reports.iter().flatten().count() >= 10, "{:?}", log.reports);
+    assert!(
+        log.reports.iter().flatten().count() >= 10,
+        "{:?}",
+        log.reports
+    );
     assert!(
         learner.settled().is_some(),
         "the trust region acted on this run (so resuming it is a real test)"
@@ -176,10 +186,12 @@ fn a_hook_error_stops_the_run_and_is_passed_on() {
     let err = Trainer::new(bandit_learner(1), QuadraticBandit::new([1.5]))
         .episodes(10)
         .max_steps(Some(1))
-        .observer(|_: &EpisodeOutcome<1, ()>, _: &ActorCritic<1>, _: &QuadraticBandit<1>| {
-            n += 1;
-            if n == 3 { Err("stop") } else { Ok(()) }
-        })
+        .observer(
+            |_: &EpisodeOutcome<1, ()>, _: &ActorCritic<1>, _: &QuadraticBandit<1>| {
+                n += 1;
+                if n == 3 { Err("stop") } else { Ok(()) }
+            },
+        )
         .run()
         .err()
         .unwrap();
@@ -199,7 +211,12 @@ fn candidates<L: Learner<2>>(learner: L, episodes: u64) -> (L, Vec<[f64; 2]>, Ve
             self.0.push(s.action);
             Ok(())
         }
-        fn on_episode(&mut self, o: &EpisodeOutcome<2, ()>, _: &L, _: &E) -> Result<(), Infallible> {
+        fn on_episode(
+            &mut self,
+            o: &EpisodeOutcome<2, ()>,
+            _: &L,
+            _: &E,
+        ) -> Result<(), Infallible> {
             self.1.push(o.record.total_reward);
             Ok(())
         }
@@ -255,12 +272,18 @@ proptest! {
 
 #[test]
 fn sep_cma_es_finds_the_bandits_peak() {
-    let (l, _, r) = candidates(SepCmaEs::new(unit_box(), [0.0, 0.0], 8, 4, 400, 3).unwrap(), 400);
+    let (l, _, r) = candidates(
+        SepCmaEs::new(unit_box(), [0.0, 0.0], 8, 4, 400, 3).unwrap(),
+        400,
+    );
     let best = l.best().unwrap();
     assert!(best.total_reward > -1e-3, "{best:?}");
     assert!(r[..8].iter().all(|&x| x < best.total_reward));
     let m = l.mean_action();
-    assert!((m[0] - 1.0).abs() < 0.05 && (m[1] - 0.2).abs() < 0.05, "{m:?}");
+    assert!(
+        (m[0] - 1.0).abs() < 0.05 && (m[1] - 0.2).abs() < 0.05,
+        "{m:?}"
+    );
 }
 
 #[test]

@@ -182,9 +182,7 @@ pub fn run_black_box(
             RandomSearch::best,
         )?,
         BlackBox::CmaEs => search(cma([0.5; 4])?, walker, tracker, budget, SepCmaEs::best)?,
-        BlackBox::CmaEsFromZero => {
-            search(cma([0.0; 4])?, walker, tracker, budget, SepCmaEs::best)?
-        }
+        BlackBox::CmaEsFromZero => search(cma([0.0; 4])?, walker, tracker, budget, SepCmaEs::best)?,
     };
     let (best_return, tau) = best.map_or((0.0, [0.0; 4]), |b| (b.total_reward, b.action));
     Ok(BlackBoxRun {

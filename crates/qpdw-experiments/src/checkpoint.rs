@@ -564,8 +564,7 @@ mod tests {
     /// checksums of that file), and the same run uninterrupted.
     fn format_4_checkpoint(name: &str) -> (PathBuf, PathBuf, crate::learning::SeedRun) {
         use crate::learning::{self, TrainConfig};
-        let dir =
-            std::env::temp_dir().join(format!("qpdw-format4-{}-{name}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("qpdw-format4-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         let model = learning::knee_free(&ModelParams::default()).unwrap();
@@ -588,7 +587,10 @@ mod tests {
         let file = path(&dir, config.preset, 3);
         let mut v: Value = serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
         assert_eq!(v["format"], json!(FORMAT));
-        assert!(v["learner"].is_object(), "format 5 holds the learner as an object");
+        assert!(
+            v["learner"].is_object(),
+            "format 5 holds the learner as an object"
+        );
         v["format"] = json!(PREVIOUS_FORMAT);
         v["learner"] = Value::String(v["learner"].to_string());
         v["checksum"] = json!("");
@@ -617,8 +619,15 @@ mod tests {
     fn a_format_4_checkpoint_is_held_to_its_own_checksum() {
         let (dir, file, _) = format_4_checkpoint("edited");
         let mut v: Value = serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
-        let text = v["learner"].as_str().unwrap().replace("\"episodes\":4", "\"episodes\":3");
-        assert_ne!(Value::String(text.clone()), v["learner"], "the edit applies");
+        let text = v["learner"]
+            .as_str()
+            .unwrap()
+            .replace("\"episodes\":4", "\"episodes\":3");
+        assert_ne!(
+            Value::String(text.clone()),
+            v["learner"],
+            "the edit applies"
+        );
         v["learner"] = Value::String(text);
         std::fs::write(&file, serde_json::to_vec(&v).unwrap()).unwrap();
         let model = crate::learning::knee_free(&ModelParams::default()).unwrap();
@@ -630,7 +639,13 @@ mod tests {
         };
         let err = Checkpoint::load(&file, &RunIdentity::new(&model, &config, 3)).unwrap_err();
         assert!(
-            matches!(err, CheckpointError::Checksum { what: "checksum", .. }),
+            matches!(
+                err,
+                CheckpointError::Checksum {
+                    what: "checksum",
+                    ..
+                }
+            ),
             "{err}"
         );
         let _ = std::fs::remove_dir_all(&dir);

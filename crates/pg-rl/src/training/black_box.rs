@@ -288,6 +288,9 @@ impl<const N: usize> SepCmaEs<N> {
     }
 
     /// Tell: one generation's update from its λ samples.
+    // Component by component as in Hansen's tutorial (and as the search was written in
+    // qpdw-experiments before, so the arithmetic is the same operation for operation).
+    #[allow(clippy::needless_range_loop)]
     fn update(&mut self) {
         let (mu, w, mueff) = (self.mu, &self.weights, self.mueff);
         let n = N as f64;
@@ -320,9 +323,9 @@ impl<const N: usize> SepCmaEs<N> {
                     0.0
                 };
             let rank_mu: f64 = (0..mu).map(|k| w[k] * pop[k].y[i] * pop[k].y[i]).sum();
-            self.diag[i] = ((1.0 - c1 - cmu) * self.diag[i] + c1 * self.pc[i] * self.pc[i]
-                + cmu * rank_mu)
-                .max(1e-12);
+            self.diag[i] =
+                ((1.0 - c1 - cmu) * self.diag[i] + c1 * self.pc[i] * self.pc[i] + cmu * rank_mu)
+                    .max(1e-12);
         }
         self.sigma = (self.sigma * ((cs / ds) * (ps_norm / chi - 1.0)).exp()).min(1.0);
         pop.clear();

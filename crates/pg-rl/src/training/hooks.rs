@@ -5,8 +5,8 @@ use crate::env::Status;
 use crate::episode::EpisodeRecord;
 use crate::selection::{Candidate, Selector, TrustRegion};
 
-use super::trainer::TrainError;
 use super::Steerable;
+use super::trainer::TrainError;
 
 /// One step as the loop saw it, as passed to [`EpisodeObserver::on_step`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,7 +71,12 @@ impl<L, E, R, H, const N: usize, F> EpisodeObserver<L, E, R, H, N> for F
 where
     F: FnMut(&EpisodeOutcome<N, R>, &L, &E) -> Result<(), H>,
 {
-    fn on_episode(&mut self, outcome: &EpisodeOutcome<N, R>, learner: &L, env: &E) -> Result<(), H> {
+    fn on_episode(
+        &mut self,
+        outcome: &EpisodeOutcome<N, R>,
+        learner: &L,
+        env: &E,
+    ) -> Result<(), H> {
         self(outcome, learner, env)
     }
 }
@@ -85,7 +90,12 @@ where
         self.0.on_step(step)?;
         self.1.on_step(step)
     }
-    fn on_episode(&mut self, outcome: &EpisodeOutcome<N, R>, learner: &L, env: &E) -> Result<(), H> {
+    fn on_episode(
+        &mut self,
+        outcome: &EpisodeOutcome<N, R>,
+        learner: &L,
+        env: &E,
+    ) -> Result<(), H> {
         self.0.on_episode(outcome, learner, env)?;
         self.1.on_episode(outcome, learner, env)
     }

@@ -102,8 +102,10 @@ pub trait Learner<const N: usize> {
     ///
     /// # Errors
     /// [`LearnError`] for an invalid transition or an update that fails.
-    fn learn<S: StateVector + ?Sized>(&mut self, t: &Transition<'_, S, N>)
-    -> Result<(), LearnError>;
+    fn learn<S: StateVector + ?Sized>(
+        &mut self,
+        t: &Transition<'_, S, N>,
+    ) -> Result<(), LearnError>;
 
     /// Ends an episode (the actor-critic: the σ schedule's step; a black box: told the
     /// episode's return).

@@ -7,8 +7,7 @@ use crate::learner::Transition;
 
 use super::Learner;
 use super::hooks::{
-    Checkpointer, EpisodeObserver, EpisodeOutcome, Evaluation, NoEvaluation, Snapshot,
-    StepRecord,
+    Checkpointer, EpisodeObserver, EpisodeOutcome, Evaluation, NoEvaluation, Snapshot, StepRecord,
 };
 
 /// Why a training run stopped: the environment's error type `X`, the hooks' `H`.
@@ -147,6 +146,8 @@ impl<const N: usize, L: Learner<N>, E: Environment<N>, V, C, O> Trainer<N, L, E,
     /// # Errors
     /// [`TrainError`]: an episode that failed, a steering that was refused, or a hook's
     /// own error. The parts are dropped then (a checkpoint holds what was saved).
+    // The type names the five parts the run hands back and both error types.
+    #[allow(clippy::type_complexity)]
     pub fn run<H>(mut self) -> Result<Trained<L, E, V, C, O>, TrainError<E::Error, H>>
     where
         V: Evaluation<L, H, N>,

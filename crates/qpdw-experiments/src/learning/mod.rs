@@ -20,9 +20,7 @@ pub use presets::{LearnerSpec, PRESETS, Preset, PresetEntry, STABLE_SETTLE_SCORE
 use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Model, ModelParams, Variant};
-use pg_rl::training::{
-    Checkpointer, EpisodeObserver, EpisodeOutcome, Snapshot, Steering, Trainer,
-};
+use pg_rl::training::{Checkpointer, EpisodeObserver, EpisodeOutcome, Snapshot, Steering, Trainer};
 use pg_rl::{ActorCritic, Selector};
 use qpdw_control::{WalkOutcome, WalkSummary, WalkerEnv, WalkerEnvConfig};
 use rayon::prelude::*;
@@ -195,7 +193,15 @@ pub fn train_seed(
         identity,
         every: config.checkpoint_every,
     });
-    train(model, &spec, config, seed, resumed, checkpointer, on_episode)
+    train(
+        model,
+        &spec,
+        config,
+        seed,
+        resumed,
+        checkpointer,
+        on_episode,
+    )
 }
 
 /// Trains one seed with an explicit [`LearnerSpec`] (no checkpoints); `config.preset`
@@ -333,7 +339,7 @@ impl EpisodeObserver<ActorCritic<4>, WalkerEnv, ControllerScore, ExperimentError
         run.numerical_failures = self.failures_before + env.numerical_failures();
         if let Some(score) = &outcome.evaluation {
             run.simulated_steps.evaluation += score.simulated_steps;
-            run.evaluations.push(score.clone());
+            run.evaluations.push(*score);
         }
         if outcome.restarted {
             run.restarts += 1;
