@@ -2,10 +2,14 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::env::{Environment, Status};
-use crate::error::EpisodeError;
-use crate::learner::{ActorCritic, Transition};
+use std::convert::Infallible;
+
+use crate::env::{Environment, StateVector, Status};
+use crate::error::{EpisodeError, LearnError};
+use crate::learner::{ActorCritic, Transition, Update};
 use crate::serde_util::arr;
+use crate::training::StepRecord;
+use crate::training::episode::{DriveError, StepHooks, drive};
 
 /// Options for [`ActorCritic::run_episode_with`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -141,7 +145,9 @@ impl<const N: usize> ActorCritic<N> {
         self.run_episode_with(env, &options, &mut ())
     }
 
-    /// [`run_episode`](Self::run_episode) with options and an observer.
+    /// [`run_episode`](Self::run_episode) with options and an observer. The episode runs
+    /// through the same runner as the training loop's ([`training`](crate::training)),
+    /// with the actor-critic's own update so that the observer sees each TD error.
     ///
     /// # Errors
     /// [`EpisodeError`] if the environment, the policy or an update fails. The updates of
@@ -153,72 +159,63 @@ impl<const N: usize> ActorCritic<N> {
         observer: &mut O,
     ) -> Result<EpisodeRecord<N>, EpisodeError<E::Error>> {
         let episode = self.episodes();
-        let sigma = self.sigma();
-        self.begin_episode();
-        let mut state = env
-            .reset(self.rng_mut())
-            .map_err(|source| EpisodeError::Env { step: 0, source })?;
-        observer.on_episode_start(episode);
-        let mut steps = 0;
-        let mut total_reward = 0.0;
-        let mut td_errors = Vec::new();
-        let end = loop {
-            if options.max_steps.is_some_and(|m| steps >= m) {
-                break EpisodeEnd::StepCap;
-            }
-            let action = self.act().map_err(|source| EpisodeError::Policy {
-                step: steps,
-                source,
-            })?;
-            let next = env.step(&action).map_err(|source| EpisodeError::Env {
-                step: steps,
-                source,
-            })?;
-            let update = self
-                .learn(&Transition {
-                    state: &state,
-                    action: &action,
-                    reward: next.reward,
-                    next_state: &next.state,
-                    status: next.status,
-                })
-                .map_err(|source| EpisodeError::Learn {
-                    step: steps,
-                    source,
-                })?;
-            total_reward += next.reward;
-            if options.record_td_errors {
-                td_errors.push(update.td_error);
-            }
-            observer.on_step(&LearningStep {
-                episode,
-                step: steps,
-                action,
-                reward: next.reward,
-                status: next.status,
-                td_error: update.td_error,
-                cell: update.cell,
-                mean: self.mean_action(),
-            });
-            steps += 1;
-            state = next.state;
-            match next.status {
-                Status::Continue => {}
-                Status::Terminated => break EpisodeEnd::Terminated,
-                Status::Truncated => break EpisodeEnd::Truncated,
-            }
+        let mut hooks = ActorCriticSteps {
+            observer: &mut *observer,
+            record_td_errors: options.record_td_errors,
+            td_errors: Vec::new(),
         };
-        self.end_episode();
-        let record = EpisodeRecord {
-            episode,
-            steps,
-            total_reward,
-            end,
-            td_errors,
-            mean: self.mean_action(),
-            sigma,
-        };
+        let mut record =
+            drive(self, env, episode, options.max_steps, &mut hooks).map_err(|e| match e {
+                DriveError::Episode(e) => e,
+                DriveError::Hook(never) => match never {},
+            })?;
+        record.td_errors = hooks.td_errors;
         observer.on_episode_end(&record);
         Ok(record)
+    }
+}
+
+/// The actor-critic's per-step hooks: its own update (with the TD error and critic
+/// cell), told to the [`Observer`].
+struct ActorCriticSteps<'a, O: ?Sized> {
+    observer: &'a mut O,
+    record_td_errors: bool,
+    td_errors: Vec<f64>,
+}
+
+impl<const N: usize, E, O: Observer<N> + ?Sized> StepHooks<ActorCritic<N>, E, Infallible, N>
+    for ActorCriticSteps<'_, O>
+{
+    type Update = Update<N>;
+    fn learn<S: StateVector + ?Sized>(
+        &mut self,
+        learner: &mut ActorCritic<N>,
+        t: &Transition<'_, S, N>,
+    ) -> Result<Update<N>, LearnError> {
+        learner.learn(t)
+    }
+    fn started(&mut self, episode: u64) {
+        self.observer.on_episode_start(episode);
+    }
+    fn step(
+        &mut self,
+        learner: &ActorCritic<N>,
+        step: &StepRecord<N>,
+        update: &Update<N>,
+    ) -> Result<(), Infallible> {
+        if self.record_td_errors {
+            self.td_errors.push(update.td_error);
+        }
+        self.observer.on_step(&LearningStep {
+            episode: step.episode,
+            step: step.step,
+            action: step.action,
+            reward: step.reward,
+            status: step.status,
+            td_error: update.td_error,
+            cell: update.cell,
+            mean: learner.mean_action(),
+        });
+        Ok(())
     }
 }

@@ -68,6 +68,7 @@
 //! ```
 
 mod black_box;
+pub(crate) mod episode;
 mod hooks;
 mod trainer;
 

@@ -1,11 +1,11 @@
 //! The training loop: [`Trainer`], its result [`Trained`] and its error [`TrainError`].
 
-use crate::env::{Environment, Status};
-use crate::episode::{EpisodeEnd, EpisodeRecord};
-use crate::error::{ConfigError, EpisodeError};
+use crate::env::{Environment, StateVector};
+use crate::error::{ConfigError, EpisodeError, LearnError};
 use crate::learner::Transition;
 
 use super::Learner;
+use super::episode::{DriveError, StepHooks, drive};
 use super::hooks::{
     Checkpointer, EpisodeObserver, EpisodeOutcome, Evaluation, NoEvaluation, Snapshot, StepRecord,
 };
@@ -155,13 +155,20 @@ impl<const N: usize, L: Learner<N>, E: Environment<N>, V, C, O> Trainer<N, L, E,
         O: EpisodeObserver<L, E, V::Report, H, N>,
     {
         while self.completed < self.total {
-            let mut record = run_episode(
+            let mut record = drive(
                 &mut self.learner,
                 &mut self.env,
                 self.completed,
                 self.max_steps,
-                &mut self.observer,
-            )?;
+                &mut LoopSteps {
+                    observer: &mut self.observer,
+                    _report: std::marker::PhantomData,
+                },
+            )
+            .map_err(|e| match e {
+                DriveError::Episode(e) => TrainError::Episode(e),
+                DriveError::Hook(e) => TrainError::Hook(e),
+            })?;
             self.completed += 1;
             let evaluated =
                 self.evaluation
@@ -199,92 +206,26 @@ impl<const N: usize, L: Learner<N>, E: Environment<N>, V, C, O> Trainer<N, L, E,
     }
 }
 
-/// One episode of any learner: `begin_episode`, `env.reset` (with the learner's
-/// generator), then act → step → learn until the environment ends the episode or
-/// `max_steps` steps were taken, then `end_episode`.
-fn run_episode<const N: usize, L, E, R, H, O>(
-    learner: &mut L,
-    env: &mut E,
-    episode: u64,
-    max_steps: Option<usize>,
-    observer: &mut O,
-) -> Result<EpisodeRecord<N>, TrainError<E::Error, H>>
+/// The loop's per-step hooks: the trait's `learn`, then the observer's `on_step`.
+struct LoopSteps<'a, O, R> {
+    observer: &'a mut O,
+    _report: std::marker::PhantomData<R>,
+}
+
+impl<const N: usize, L, E, R, H, O> StepHooks<L, E, H, N> for LoopSteps<'_, O, R>
 where
     L: Learner<N>,
-    E: Environment<N>,
     O: EpisodeObserver<L, E, R, H, N>,
 {
-    let failed = |e| TrainError::Episode(e);
-    let sigma = learner.sigma();
-    learner
-        .begin_episode()
-        .map_err(|source| failed(EpisodeError::Learn { step: 0, source }))?;
-    let mut state = env
-        .reset(learner.rng_mut())
-        .map_err(|source| failed(EpisodeError::Env { step: 0, source }))?;
-    let mut steps = 0;
-    let mut total_reward = 0.0;
-    let end = loop {
-        if max_steps.is_some_and(|m| steps >= m) {
-            break EpisodeEnd::StepCap;
-        }
-        let action = learner.act().map_err(|source| {
-            failed(EpisodeError::Policy {
-                step: steps,
-                source,
-            })
-        })?;
-        let next = env.step(&action).map_err(|source| {
-            failed(EpisodeError::Env {
-                step: steps,
-                source,
-            })
-        })?;
-        learner
-            .learn(&Transition {
-                state: &state,
-                action: &action,
-                reward: next.reward,
-                next_state: &next.state,
-                status: next.status,
-            })
-            .map_err(|source| {
-                failed(EpisodeError::Learn {
-                    step: steps,
-                    source,
-                })
-            })?;
-        total_reward += next.reward;
-        observer
-            .on_step(&StepRecord {
-                episode,
-                step: steps,
-                action,
-                reward: next.reward,
-                status: next.status,
-            })
-            .map_err(TrainError::Hook)?;
-        steps += 1;
-        state = next.state;
-        match next.status {
-            Status::Continue => {}
-            Status::Terminated => break EpisodeEnd::Terminated,
-            Status::Truncated => break EpisodeEnd::Truncated,
-        }
-    };
-    learner.end_episode().map_err(|source| {
-        failed(EpisodeError::Learn {
-            step: steps,
-            source,
-        })
-    })?;
-    Ok(EpisodeRecord {
-        episode,
-        steps,
-        total_reward,
-        end,
-        td_errors: Vec::new(),
-        mean: learner.mean_action(),
-        sigma,
-    })
+    type Update = ();
+    fn learn<S: StateVector + ?Sized>(
+        &mut self,
+        learner: &mut L,
+        t: &Transition<'_, S, N>,
+    ) -> Result<(), LearnError> {
+        learner.learn(t)
+    }
+    fn step(&mut self, _: &L, step: &StepRecord<N>, _: &()) -> Result<(), H> {
+        self.observer.on_step(step)
+    }
 }

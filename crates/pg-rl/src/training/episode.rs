@@ -1,0 +1,127 @@
+//! The one episode runner: every learner's episodes, the loop's and
+//! [`ActorCritic::run_episode_with`](crate::ActorCritic::run_episode_with)'s alike.
+
+use crate::env::{Environment, StateVector, Status};
+use crate::episode::{EpisodeEnd, EpisodeRecord};
+use crate::error::{EpisodeError, LearnError};
+use crate::learner::Transition;
+
+use super::Learner;
+use super::hooks::StepRecord;
+
+/// Why an episode stopped: the episode itself, or a step hook.
+pub(crate) enum DriveError<X, H> {
+    Episode(EpisodeError<X>),
+    Hook(H),
+}
+
+/// What a runner does per step beside acting and stepping: how the learner learns (the
+/// actor-critic's own update, with its TD error, or the trait's) and what is told of it.
+pub(crate) trait StepHooks<L, E, H, const N: usize> {
+    /// What one update reports.
+    type Update;
+    /// Learns from one transition.
+    fn learn<S: StateVector + ?Sized>(
+        &mut self,
+        learner: &mut L,
+        t: &Transition<'_, S, N>,
+    ) -> Result<Self::Update, LearnError>;
+    /// After `reset`, before the first step.
+    fn started(&mut self, episode: u64) {
+        let _ = episode;
+    }
+    /// After each step's update.
+    fn step(&mut self, learner: &L, step: &StepRecord<N>, update: &Self::Update) -> Result<(), H>;
+}
+
+/// One episode: the σ of the episode read, `begin_episode`, `env.reset` (with the
+/// learner's generator), then act → step → learn until the environment ends the episode
+/// or `max_steps` steps were taken, then `end_episode`. The record's `td_errors` are
+/// left empty (a hook keeps them).
+pub(crate) fn drive<const N: usize, L, E, H, K>(
+    learner: &mut L,
+    env: &mut E,
+    episode: u64,
+    max_steps: Option<usize>,
+    hooks: &mut K,
+) -> Result<EpisodeRecord<N>, DriveError<E::Error, H>>
+where
+    L: Learner<N>,
+    E: Environment<N>,
+    K: StepHooks<L, E, H, N>,
+{
+    let failed = |e| DriveError::Episode(e);
+    let sigma = learner.sigma();
+    learner
+        .begin_episode()
+        .map_err(|source| failed(EpisodeError::Learn { step: 0, source }))?;
+    let mut state = env
+        .reset(learner.rng_mut())
+        .map_err(|source| failed(EpisodeError::Env { step: 0, source }))?;
+    hooks.started(episode);
+    let mut steps = 0;
+    let mut total_reward = 0.0;
+    let end = loop {
+        if max_steps.is_some_and(|m| steps >= m) {
+            break EpisodeEnd::StepCap;
+        }
+        let action = learner.act().map_err(|source| {
+            failed(EpisodeError::Policy {
+                step: steps,
+                source,
+            })
+        })?;
+        let next = env.step(&action).map_err(|source| {
+            failed(EpisodeError::Env {
+                step: steps,
+                source,
+            })
+        })?;
+        let transition = Transition {
+            state: &state,
+            action: &action,
+            reward: next.reward,
+            next_state: &next.state,
+            status: next.status,
+        };
+        let update = hooks.learn(learner, &transition).map_err(|source| {
+            failed(EpisodeError::Learn {
+                step: steps,
+                source,
+            })
+        })?;
+        total_reward += next.reward;
+        let record = StepRecord {
+            episode,
+            step: steps,
+            action,
+            reward: next.reward,
+            status: next.status,
+        };
+        hooks
+            .step(learner, &record, &update)
+            .map_err(DriveError::Hook)?;
+        steps += 1;
+        state = next.state;
+        match next.status {
+            Status::Continue => {}
+            Status::Terminated => break EpisodeEnd::Terminated,
+            Status::Truncated => break EpisodeEnd::Truncated,
+        }
+    };
+    learner.end_episode().map_err(|source| {
+        failed(EpisodeError::Learn {
+            step: steps,
+            source,
+        })
+    })?;
+    Ok(EpisodeRecord {
+        episode,
+        steps,
+        total_reward,
+        end,
+        td_errors: Vec::new(),
+        mean: learner.mean_action(),
+        sigma,
+    })
+}
