@@ -2,6 +2,12 @@
 //! from (θˢ, ωˢ) to 20 steps or a failure, over many seeds in parallel; checkpoints with
 //! atomic writes and bit-identical resume.
 //!
+//! A seed runs through pg-rl's training loop ([`pg_rl::training::Trainer`]); this module
+//! supplies the walker's parts: the environment, the score of a τ̄
+//! ([`score_controller_with`]) for the loop's evaluation, the observer that keeps the
+//! [`SeedRun`] history, and the checkpointer that writes a [`Checkpoint`] (resume is the
+//! loop built again from a loaded checkpoint).
+//!
 //! Presets ([`Preset`], [`presets`]) name the learner variants compared in
 //! docs/results.md: the paper-faithful learner and the options that make it learn on the
 //! card's walker. [`evaluation`] scores a deterministic τ̄ (the evaluations that select
