@@ -161,7 +161,9 @@ struct Sample<const N: usize> {
 /// (Hansen's tutorial, c_μ scaled by (n + 2)/3 for the diagonal variant). It works in
 /// box-normalised coordinates (each axis scaled to [0, 1]) from the mean `start`, σ₀ = ¼,
 /// candidates clamped into the box. A generation of λ candidates is begun only while λ
-/// episodes of the budget remain; the rest of the budget is spent on the mean. The λ
+/// episodes of the budget remain; the rest of the budget (and any episode past it) is
+/// spent on the mean. The best candidate is kept ([`best`](Self::best)); ties keep the
+/// earlier one. The λ
 /// normal vectors of a generation are drawn candidate by candidate, N standard normals
 /// each, from one `Xoshiro256PlusPlus` seeded with `seed_from_u64`.
 #[derive(Debug, Clone, PartialEq)]
