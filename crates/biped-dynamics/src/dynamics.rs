@@ -34,7 +34,7 @@ impl Locks {
 
     /// Maps each full coordinate to its reduced coordinate (a locked knee makes its
     /// thigh and shank one coordinate). Returns (map, number of reduced coordinates).
-    fn reduction(self) -> ([usize; 4], usize) {
+    pub(crate) fn reduction(self) -> ([usize; 4], usize) {
         match (self.stance, self.swing) {
             (false, false) => ([0, 1, 2, 3], 4),
             (true, false) => ([0, 0, 1, 2], 3),

@@ -30,7 +30,9 @@
 pub mod actuation;
 pub mod dynamics;
 pub mod error;
+mod force_rates;
 pub mod impact;
+mod interval;
 pub mod kinematics;
 pub mod model;
 pub mod params;

@@ -183,6 +183,36 @@ fn a_rate_bound_skips_free_steps_and_still_finds_every_excursion() {
     );
 }
 
+/// The same for a stage-sampled guard (a force: its stage samples and the samples that
+/// fill stage gaps wider than the resolution cost a dynamics solve each): a step its
+/// rate bound proves one-sided is neither stage-screened nor gap-sampled, and every
+/// 1 ms excursion is still found at the same times.
+#[test]
+fn a_rate_bound_skips_the_gap_samples_of_a_stage_sampled_guard_and_still_finds_every_excursion() {
+    let sampled = found_with(true, 1e-3, Bound::None);
+    let proven = found_with(true, 1e-3, Bound::Exact);
+    assert!(
+        proven.widest >= 0.099,
+        "the steps must be long: {}",
+        proven.widest
+    );
+    assert_eq!(sampled.hits, 400);
+    assert_eq!(proven.hits, 400);
+    assert_eq!(proven.ends, sampled.ends);
+    assert!(
+        2 * proven.guard_evals < sampled.guard_evals,
+        "{} guard evaluations with the bound, {} without",
+        proven.guard_evals,
+        sampled.guard_evals
+    );
+    let lied = found_with(true, 1e-3, Bound::Zero);
+    assert!(
+        lied.hits < 100,
+        "{} of 400 found with a zero bound",
+        lied.hits
+    );
+}
+
 #[test]
 fn every_1_ms_excursion_of_an_interpolant_sampled_guard_is_found() {
     let (hits, widest) = found(false, 1e-3);

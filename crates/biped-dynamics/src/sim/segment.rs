@@ -39,6 +39,14 @@ impl GuardKind {
 
 pub(super) const MAX_GUARDS: usize = 48;
 
+/// Shortest integrator step \[s\] whose force guards get a rate bound. The bound costs
+/// about fifteen dynamics solves (interval arithmetic, `Model::force_rate_bounds`); a
+/// proof saves the force guards' stage-gap samples, about one solve per millisecond of
+/// the step's stage gaps wider than the 1 ms resolution, so shorter steps would pay
+/// more for the bound than it can save. Leaving a bound out is always sound (the guard
+/// is sampled).
+const FORCE_BOUND_MIN_STEP: f64 = 0.02;
+
 /// The ODE of one continuous segment (fixed knee locks and controller phase).
 pub(super) struct Segment<'a, A: Actuation> {
     pub(super) model: &'a Model,
@@ -223,9 +231,12 @@ impl<A: Actuation> Segment<'_, A> {
     /// [`HybridOde::guard_rate_bounds`]): the geometric guards from the angle ranges and
     /// rates, the knee stops from the angle rates, the switches from the torque law, the
     /// joint powers from constant torques times the joint accelerations; the force guards
-    /// have none.
+    /// (when grazing) from constant torques by interval arithmetic over the box
+    /// (`Model::force_rate_bounds`).
+
     pub(super) fn rate_bounds(&self, r: &StepRegion<STATE_DIM>, out: &mut [f64]) {
         let four = |v: &[f64; STATE_DIM], o: usize| [v[o], v[o + 1], v[o + 2], v[o + 3]];
+        let eight = |v: &[f64; STATE_DIM]| -> [f64; 8] { std::array::from_fn(|k| v[k]) };
         let (q_lo, q_hi, qr) = (four(&r.y_lo, 0), four(&r.y_hi, 0), four(&r.rate, 0));
         let [clearance, lead, hip] = self.model.geometry_rate_bounds(&q_lo, &q_hi, &qr);
         let motion = MotionRegion {
@@ -247,6 +258,13 @@ impl<A: Actuation> Segment<'_, A> {
             self.act
                 .torques(&self.observation(r.t_a, &motion.q_lo, &qd))
         });
+        // The force guards: bounded over the box when the torques are constant.
+        let long = r.t_b - r.t_a >= FORCE_BOUND_MIN_STEP;
+        let forces = torques.filter(|_| self.graze_forces && long).map(|u| {
+            let (lo, hi, rate) = (eight(&r.y_lo), eight(&r.y_hi), eight(&r.rate));
+            self.model
+                .force_rate_bounds(&lo, &hi, &rate, &u.total(), self.locks)
+        });
         for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
             out[i] = match *kind {
                 GuardKind::Fall => hip,
@@ -267,7 +285,13 @@ impl<A: Actuation> Segment<'_, A> {
                     };
                     [j.hip, j.stance_knee, j.swing_knee][joint].abs() * joint_acc[joint]
                 }),
-                GuardKind::StanceLiftOff | GuardKind::Unlock(_) => f64::INFINITY,
+                GuardKind::StanceLiftOff => forces.map_or(f64::INFINITY, |f| f.normal_force),
+                GuardKind::Unlock(Leg::Stance) => {
+                    forces.map_or(f64::INFINITY, |f| f.stance_stop_torque)
+                }
+                GuardKind::Unlock(Leg::Swing) => {
+                    forces.map_or(f64::INFINITY, |f| f.swing_stop_torque)
+                }
             };
         }
     }

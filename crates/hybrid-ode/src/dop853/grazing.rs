@@ -262,31 +262,43 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
             return 0;
         }
         self.sample_grid(step);
-        let on_stages = self.screen_stages(cand);
-        let (ng, ns, w) = (self.ng, self.ns, &mut *self.w);
+        let (ng, ns) = (self.ng, self.ns);
         let (t, h) = (step.t, step.h);
-        let mut flagged = (self.graze_mask & cand) | on_stages;
+        let mut flagged = self.graze_mask & cand;
         let mut screen = self.graze_mask & !self.stage_mask & !cand;
-        let stage_screen = self.stage_mask & !cand;
-        let any_full = w.full[..ns].iter().any(|f| *f);
-        if screen == 0 && (stage_screen == 0 || !any_full) {
+        let mut stage_screen = self.stage_mask & !cand;
+        let any_full = self.w.full[..ns].iter().any(|f| *f);
+        // Samples cost evaluations when a guard is screened on the Hermite grid, or a
+        // stage-sampled one has stage gaps wider than the resolution to fill.
+        let costly =
+            |screen: u64, stage_screen: u64| screen != 0 || (stage_screen != 0 && any_full);
+        if !costly(screen, stage_screen) {
+            return flagged | self.screen_stages(stage_screen);
+        }
+        let w = &mut *self.w;
+        let herm = Hermite::new(t, step.y, step.y_new, h, &w.k[0], &w.k[12]);
+        // Guards proven to stay on one side need no samples (and cannot dip): neither
+        // the grid's nor, for a stage-sampled guard, its stage samples and stage-gap
+        // samples.
+        let mut rates = [f64::INFINITY; MAX_GUARDS];
+        self.sys
+            .guard_rate_bounds(&herm.region(step.y_new), &mut rates[..ng]);
+        self.stats.rate_bounds += 1;
+        for i in bits(screen | stage_screen) {
+            if proven_one_sided(w.specs[i].direction, w.g_a[i], w.g_b[i], rates[i] * h) {
+                screen &= !(1 << i);
+                stage_screen &= !(1 << i);
+            }
+        }
+        flagged |= self.screen_stages(stage_screen);
+        if !costly(screen, stage_screen) {
             return flagged;
         }
-        let herm = Hermite::new(t, step.y, step.y_new, h, &w.k[0], &w.k[12]);
-        if screen != 0 {
-            // Guards proven to stay on one side need no samples (and cannot dip).
-            let mut rates = [f64::INFINITY; MAX_GUARDS];
-            self.sys
-                .guard_rate_bounds(&herm.region(step.y_new), &mut rates[..ng]);
-            self.stats.rate_bounds += 1;
-            for i in bits(screen) {
-                if proven_one_sided(w.specs[i].direction, w.g_a[i], w.g_b[i], rates[i] * h) {
-                    screen &= !(1 << i);
-                }
-            }
-            if screen == 0 && (stage_screen == 0 || !any_full) {
-                return flagged;
-            }
+        let w = &mut *self.w;
+        // Stage-gap samples evaluate every guard only while a stage-sampled guard needs
+        // them.
+        if stage_screen == 0 {
+            w.full[..ns].fill(false);
         }
         w.samples[0][..ng].copy_from_slice(&w.g_a[..ng]);
         w.samples[ns - 1][..ng].copy_from_slice(&w.g_b[..ng]);
@@ -340,10 +352,9 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         flagged
     }
 
-    /// The stage-sampled grazing guards not already crossing (`cand`) whose stage
-    /// samples, in node order between the step's exact end values, may dip across.
-    pub(super) fn screen_stages(&mut self, cand: u64) -> u64 {
-        let screen = self.stage_mask & !cand;
+    /// The stage-sampled grazing guards of `screen` whose stage samples, in node order
+    /// between the step's exact end values, may dip across.
+    pub(super) fn screen_stages(&mut self, screen: u64) -> u64 {
         let w = &mut *self.w;
         let mut flagged = 0u64;
         for i in bits(screen) {

@@ -1,0 +1,196 @@
+//! A small interval arithmetic for the force guards' rate bounds
+//! ([`crate::force_rates`]), in midpoint–radius form: `⟨m, r⟩` stands for `[m − r,
+//! m + r]`, and every operation's result encloses every real result of its operands'
+//! points. Each IEEE operation is correctly rounded (relative error at most `u = ε/2`),
+//! so the radius of a result adds `ε·|m|` for the rounding of the midpoint, and the
+//! radius itself is computed with a relative `4ε` margin (plus the smallest normal
+//! number, against underflow). Midpoint–radius products are branch-free, which keeps
+//! the bound cheap; NaN and overflow propagate into the midpoint or radius, so a
+//! bound built from them is not finite (the caller then has no bound).
+
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+/// An interval `[m − r, m + r]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Iv {
+    m: f64,
+    r: f64,
+}
+
+const EPS: f64 = f64::EPSILON;
+/// The radius's own rounding margin.
+const GROW: f64 = 1.0 + 4.0 * f64::EPSILON;
+
+impl Iv {
+    /// `[0, 0]`.
+    pub(crate) const ZERO: Iv = Iv { m: 0.0, r: 0.0 };
+
+    /// The midpoint.
+    pub(crate) fn mid(self) -> f64 {
+        self.m
+    }
+
+    /// The interval widened by `d ≥ 0` on both sides.
+    pub(crate) fn widen(self, d: f64) -> Iv {
+        Iv {
+            m: self.m,
+            r: (self.r + d) * GROW,
+        }
+    }
+
+    /// The interval between two numbers (in either order).
+    pub(crate) fn hull(a: f64, b: f64) -> Iv {
+        let m = 0.5 * a + 0.5 * b;
+        let r = (0.5 * (b - a)).abs();
+        Iv {
+            m,
+            r: r * GROW + EPS * m.abs() + f64::MIN_POSITIVE,
+        }
+    }
+
+    /// The point interval `[x, x]`.
+    pub(crate) fn point(x: f64) -> Iv {
+        Iv { m: x, r: 0.0 }
+    }
+
+    /// The lower end (rounded down by the margin of `hull`'s inverse).
+    pub(crate) fn lo(self) -> f64 {
+        (self.m - self.r) - EPS * (self.m.abs() + self.r)
+    }
+
+    /// The upper end.
+    pub(crate) fn hi(self) -> f64 {
+        (self.m + self.r) + EPS * (self.m.abs() + self.r)
+    }
+
+    /// The largest magnitude in the interval (not finite after a NaN or overflow).
+    pub(crate) fn mag(self) -> f64 {
+        (self.m.abs() + self.r) * GROW
+    }
+
+    /// `self + o`.
+    #[inline]
+    pub(crate) fn add(self, o: Iv) -> Iv {
+        let m = self.m + o.m;
+        Iv {
+            m,
+            r: (self.r + o.r) * GROW + EPS * m.abs(),
+        }
+    }
+
+    /// `self − o`.
+    #[inline]
+    pub(crate) fn sub(self, o: Iv) -> Iv {
+        let m = self.m - o.m;
+        Iv {
+            m,
+            r: (self.r + o.r) * GROW + EPS * m.abs(),
+        }
+    }
+
+    /// `self · o`: `|x·y − m_x·m_y| ≤ |m_x| r_y + r_x |m_y| + r_x r_y`.
+    #[inline]
+    pub(crate) fn mul(self, o: Iv) -> Iv {
+        let m = self.m * o.m;
+        let r = self.m.abs() * o.r + self.r * o.m.abs() + self.r * o.r;
+        Iv {
+            m,
+            r: r * GROW + EPS * m.abs() + f64::MIN_POSITIVE,
+        }
+    }
+
+    /// `c · self` for an exact constant `c`.
+    #[inline]
+    pub(crate) fn scale(self, c: f64) -> Iv {
+        let m = c * self.m;
+        Iv {
+            m,
+            r: c.abs() * self.r * GROW + EPS * m.abs() + f64::MIN_POSITIVE,
+        }
+    }
+
+    /// `self²`.
+    pub(crate) fn sqr(self) -> Iv {
+        self.mul(self)
+    }
+
+    /// `(sin, cos)` over the interval. The end values come from `libm::sincos` (error
+    /// below one ulp, so below 1.2e-16 on [−1, 1]; the ends are widened by 4.5e-16);
+    /// an interior extremum (π/2 + 2kπ, −π/2 + 2kπ for the sine, 2kπ, π + 2kπ for the
+    /// cosine) sets ±1.
+    pub(crate) fn sin_cos(self) -> (Iv, Iv) {
+        let whole = Iv { m: 0.0, r: 1.0 };
+        let (lo, hi) = (self.lo(), self.hi());
+        // Also catches NaN and infinite ends.
+        if !(hi - lo < PI) {
+            return (whole, whole);
+        }
+        let (sl, cl) = libm::sincos(lo);
+        let (sh, ch) = libm::sincos(hi);
+        let holds = |c: f64| {
+            // Whether c + 2kπ lies in [lo, hi] for some integer k.
+            let k = ((lo - c) / TAU).ceil();
+            c + k * TAU <= hi
+        };
+        let widen = |a: f64, b: f64, max_in: bool, min_in: bool| {
+            let l = if min_in { -1.0 } else { a.min(b) - 4.5e-16 };
+            let h = if max_in { 1.0 } else { a.max(b) + 4.5e-16 };
+            Iv::hull(l, h)
+        };
+        let s = widen(sl, sh, holds(FRAC_PI_2), holds(-FRAC_PI_2));
+        let c = widen(cl, ch, holds(0.0), holds(PI));
+        (s, c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Iv;
+    use proptest::prelude::*;
+
+    fn inside(x: f64, iv: Iv) -> bool {
+        iv.lo() <= x && x <= iv.hi()
+    }
+
+    proptest! {
+        /// Every operation's result at points of the operands lies in its interval.
+        #[test]
+        fn operations_enclose_their_point_results(
+            a in -1e3f64..1e3, wa in 0.0f64..10.0, b in -1e3f64..1e3, wb in 0.0f64..10.0,
+            ta in 0.0f64..1.0, tb in 0.0f64..1.0, c in -50.0f64..50.0,
+        ) {
+            let (x, y) = (Iv::hull(a, a + wa), Iv::hull(b, b + wb));
+            let (px, py) = (a + ta * wa, b + tb * wb);
+            prop_assert!(inside(px + py, x.add(y)));
+            prop_assert!(inside(px - py, x.sub(y)));
+            prop_assert!(inside(px * py, x.mul(y)));
+            prop_assert!(inside(c * px, x.scale(c)));
+            prop_assert!(inside(px * px, x.sqr()));
+        }
+
+        /// The sine and cosine of every point (401 per interval) lie in the enclosure,
+        /// extrema inside the interval included.
+        #[test]
+        fn sin_cos_encloses(lo in -20.0f64..20.0, w in 0.0f64..3.2) {
+            let x_iv = Iv::hull(lo, lo + w);
+            let (s, c) = x_iv.sin_cos();
+            for k in 0..=400 {
+                // Clamped: the last point's rounding may leave the interval.
+                let x = (lo + w * f64::from(k) / 400.0).min(lo + w);
+                prop_assert!(inside(x.sin(), s), "sin {x} not in {s:?}");
+                prop_assert!(inside(x.cos(), c), "cos {x} not in {c:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn nan_and_overflow_give_no_bound() {
+        assert!(!Iv::point(f64::NAN).mag().is_finite());
+        let big = Iv::point(1e300);
+        assert!(!big.mul(big).mag().is_finite());
+        let inf = Iv::hull(0.0, f64::INFINITY);
+        assert!(!inf.mul(Iv::point(0.0)).mag().is_finite());
+        let (s, c) = Iv::hull(0.0, f64::NAN).sin_cos();
+        assert!(s.lo() <= -1.0 && s.hi() >= 1.0 && c.lo() <= -1.0 && c.hi() >= 1.0);
+    }
+}
