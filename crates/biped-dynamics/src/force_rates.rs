@@ -195,14 +195,16 @@ fn invert(a: &[[f64; 4]; 4], d: usize) -> Option<[[f64; 4]; 4]> {
 impl Model {
     /// The force guards' rate bounds over the box `lo ≤ (q, q̇) ≤ hi` for paths with
     /// `|(q, q̇)'| ≤ rate` (components 0–3 the angles, 4–7 their rates), under constant
-    /// torques `u` and the knee `locks` (see the module documentation).
+    /// torques `u` and the knee `locks` (see the module documentation). Only the stop
+    /// torques of the knees in `stops` are bounded (the others are left infinite: a
+    /// mode without their unlock guard does not need them).
     pub(crate) fn force_rate_bounds(
         &self,
         lo: &[f64; 8],
         hi: &[f64; 8],
         rate: &[f64; 8],
         u: &JointTorques,
-        locks: Locks,
+        (locks, stops): (Locks, Locks),
     ) -> ForceRates {
         if !(lo.iter().chain(hi).chain(rate).all(|x| x.is_finite())) {
             return ForceRates::NONE;
@@ -222,16 +224,25 @@ impl Model {
         // (∂q̈/∂x = P z), plus the normal force's explicit part: the rows are
         // ρ = (b ∘ sin φ)ᵀ P for the normal force and σ_r = M_r P − e_r for the stop
         // torque of row r (the residual M_r q̈ − f_r differentiates to σ_r·z).
+        let need = [
+            true,
+            stops.stance && locks.stance,
+            stops.swing && locks.swing,
+        ];
         let mut rows = [[ZERO; 4]; 3];
         for k in 0..4 {
             for i in 0..4 {
                 rows[0][k] = rows[0][k].add(t.s[i].mul(p[i][k]).scale(self.b[i]));
-                rows[1][k] = rows[1][k].add(m[1][i].mul(p[i][k]));
-                rows[2][k] = rows[2][k].add(m[2][i].mul(p[i][k]));
+            }
+            for r in [1, 2].into_iter().filter(|&r| need[r]) {
+                for i in 0..4 {
+                    rows[r][k] = rows[r][k].add(m[r][i].mul(p[i][k]));
+                }
             }
         }
-        rows[1][1] = rows[1][1].sub(Iv::point(1.0));
-        rows[2][2] = rows[2][2].sub(Iv::point(1.0));
+        for r in [1, 2] {
+            rows[r][r] = rows[r][r].sub(Iv::point(1.0));
+        }
         let mut bound = [0.0f64; 3];
         for j in 0..4 {
             let z_q = sub4(&self.box_df_dq(&t, &w, j), &self.box_dm_dq_a(&t, &a, j));
@@ -240,7 +251,7 @@ impl Model {
             // by q̇_j.
             let own_q = t.c[j].mul(a[j]).sub(t.s[j].mul(w[j])).scale(self.b[j]);
             let own_v = t.c[j].mul(v[j]).scale(2.0 * self.b[j]);
-            for (k, row) in rows.iter().enumerate() {
+            for (k, row) in rows.iter().enumerate().filter(|(k, _)| need[*k]) {
                 let (mut by_q, mut by_v) = (dot(row, &z_q), dot(row, &z_v));
                 if k == 0 {
                     by_q = by_q.add(own_q);
@@ -258,8 +269,16 @@ impl Model {
         };
         ForceRates {
             normal_force: widen(bound[0]),
-            stance_stop_torque: if locks.stance { widen(bound[1]) } else { 0.0 },
-            swing_stop_torque: if locks.swing { widen(bound[2]) } else { 0.0 },
+            stance_stop_torque: match (locks.stance, stops.stance) {
+                (false, _) => 0.0,
+                (true, true) => widen(bound[1]),
+                (true, false) => f64::INFINITY,
+            },
+            swing_stop_torque: match (locks.swing, stops.swing) {
+                (false, _) => 0.0,
+                (true, true) => widen(bound[2]),
+                (true, false) => f64::INFINITY,
+            },
         }
     }
 
@@ -431,7 +450,7 @@ mod tests {
             let lo: [f64; 8] = std::array::from_fn(|k| ya[k].min(yb[k]));
             let hi: [f64; 8] = std::array::from_fn(|k| ya[k].max(yb[k]));
             let rate: [f64; 8] = std::array::from_fn(|k| if k < 4 { v[k].abs() } else { acc[k - 4].abs() });
-            let b = model.force_rate_bounds(&lo, &hi, &rate, &u, locks);
+            let b = model.force_rate_bounds(&lo, &hi, &rate, &u, (locks, Locks::BOTH));
             let bound = [b.normal_force, b.stance_stop_torque, b.swing_stop_torque];
             let n = 400;
             let ds = h / f64::from(n);
@@ -473,7 +492,7 @@ mod tests {
         let hi: [f64; 8] = std::array::from_fn(|k| ya[k].max(yb[k]));
         let rate: [f64; 8] =
             std::array::from_fn(|k| if k < 4 { v[k].abs() } else { acc[k - 4].abs() });
-        let b = model.force_rate_bounds(&lo, &hi, &rate, &u, Locks::BOTH);
+        let b = model.force_rate_bounds(&lo, &hi, &rate, &u, (Locks::BOTH, Locks::BOTH));
         let (fa, fb) = (
             forces(&model, &ya, &u, Locks::BOTH),
             forces(&model, &yb, &u, Locks::BOTH),

@@ -208,6 +208,14 @@ pub trait StageSampled<const N: usize>: HybridOde<N> {
         let n = self.num_guards().min(samples.len());
         self.guards(t, y, &mut samples[..n]);
     }
+
+    /// Evaluate at least the guards of [`StageSampled::stage_sampled_guards`] at `(t, y)`
+    /// into `out` (the others may be left untouched). The samples that fill stage gaps
+    /// wider than [`Tolerances::graze_resolution`] call this when no other guard is
+    /// screened in the step. Default: [`HybridOde::guards`].
+    fn sampled_guards(&self, t: f64, y: &[f64; N], out: &mut [f64]) {
+        self.guards(t, y, out);
+    }
 }
 
 /// Where a step's path runs, for [`HybridOde::guard_rate_bounds`]: the path stays in the

@@ -260,10 +260,15 @@ impl<A: Actuation> Segment<'_, A> {
         });
         // The force guards: bounded over the box when the torques are constant.
         let long = r.t_b - r.t_a >= FORCE_BOUND_MIN_STEP;
+        let kinds = &self.kinds[..self.n_guards];
+        let stops = Locks {
+            stance: kinds.contains(&GuardKind::Unlock(Leg::Stance)),
+            swing: kinds.contains(&GuardKind::Unlock(Leg::Swing)),
+        };
         let forces = torques.filter(|_| self.graze_forces && long).map(|u| {
             let (lo, hi, rate) = (eight(&r.y_lo), eight(&r.y_hi), eight(&r.rate));
             self.model
-                .force_rate_bounds(&lo, &hi, &rate, &u.total(), self.locks)
+                .force_rate_bounds(&lo, &hi, &rate, &u.total(), (self.locks, stops))
         });
         for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
             out[i] = match *kind {
@@ -466,6 +471,22 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
 }
 
 impl<A: Actuation> StageSampled<STATE_DIM> for Segment<'_, A> {
+    fn sampled_guards(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64]) {
+        // The force guards alone (a stage-gap sample when no kinematic guard is
+        // screened): the same torques and dynamics solve as `evaluate`, bit for bit.
+        let (q, qd) = split(y);
+        let trig = crate::dynamics::Trig::new(&q);
+        let u = self.act.torques(&self.observation(t, &q, &qd));
+        let acc = self
+            .model
+            .accelerations_trig(&trig, &qd, &u.total(), self.locks);
+        for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
+            if kind.is_force() {
+                out[i] = force_guard(*kind, acc);
+            }
+        }
+    }
+
     fn stage_sampled_guards(&self) -> u64 {
         if !self.graze_forces {
             return 0;

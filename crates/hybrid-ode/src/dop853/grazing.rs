@@ -317,7 +317,10 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
                 w.samples[j][i] = w.g_a[i] + th * (w.g_b[i] - w.g_a[i]);
             }
             let yh = herm.eval(w.ts[j]);
-            if w.full[j] {
+            if w.full[j] && screen == 0 {
+                self.sys
+                    .sampled_guards(w.ts[j], &yh, &mut w.samples[j][..ng]);
+            } else if w.full[j] {
                 self.sys.guards(w.ts[j], &yh, &mut w.samples[j][..ng]);
             } else {
                 self.sys
