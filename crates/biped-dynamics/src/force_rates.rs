@@ -136,6 +136,8 @@ fn projector(m: &M4, map: &[usize; 4], d: usize) -> Option<M4> {
     }
     // The sums above add magnitudes; a relative 1e-12 covers their rounding.
     let e = e * (1.0 + 1e-12);
+    // Written negated on purpose: a NaN must also give no enclosure.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if !(e < 0.5) || !norm_c.is_finite() {
         return None;
     }
@@ -169,6 +171,8 @@ fn invert(a: &[[f64; 4]; 4], d: usize) -> Option<[[f64; 4]; 4]> {
     }
     for col in 0..d {
         let piv = (col..d).max_by(|&x, &y| m[x][col].abs().total_cmp(&m[y][col].abs()))?;
+        // Written negated on purpose: a NaN pivot must also be rejected.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if !(m[piv][col].abs() > 0.0) {
             return None;
         }

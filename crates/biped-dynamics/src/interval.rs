@@ -122,6 +122,7 @@ impl Iv {
         let whole = Iv { m: 0.0, r: 1.0 };
         let (lo, hi) = (self.lo(), self.hi());
         // Also catches NaN and infinite ends.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN ends included
         if !(hi - lo < PI) {
             return (whole, whole);
         }

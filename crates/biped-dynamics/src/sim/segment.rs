@@ -232,8 +232,7 @@ impl<A: Actuation> Segment<'_, A> {
     /// rates, the knee stops from the angle rates, the switches from the torque law, the
     /// joint powers from constant torques times the joint accelerations; the force guards
     /// (when grazing) from constant torques by interval arithmetic over the box
-    /// (`Model::force_rate_bounds`).
-
+    /// (`Model::force_rate_bounds`, steps of at least [`FORCE_BOUND_MIN_STEP`]).
     pub(super) fn rate_bounds(&self, r: &StepRegion<STATE_DIM>, out: &mut [f64]) {
         let four = |v: &[f64; STATE_DIM], o: usize| [v[o], v[o + 1], v[o + 2], v[o + 3]];
         let eight = |v: &[f64; STATE_DIM]| -> [f64; 8] { std::array::from_fn(|k| v[k]) };
