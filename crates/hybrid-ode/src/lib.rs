@@ -56,7 +56,7 @@
 //!   minimiser, so a dip across zero that starts and ends within one step is caught.
 //!   A guard whose end values and rate bound ([`HybridOde::guard_rate_bounds`], over the
 //!   Hermite interpolant's box) prove it stays on one side through the step is not
-//!   sampled at all.
+//!   sampled at all, a stage-sampled guard ([`StageSampled`]) included.
 //! * **Location**: Brent's root finder on the dense output, to a time tolerance of
 //!   `4·ε·max(1, |t|)`. The earliest crossing wins (ties to the lowest index); guards
 //!   crossing within [`SIMULTANEOUS_EVENT_WINDOW`] of it are reported in
@@ -153,8 +153,9 @@ pub trait HybridOde<const N: usize> {
     /// region.rate[k]`, or be `f64::INFINITY` (no bound). A grazing guard whose values at
     /// the step's ends and bound prove it stays strictly on one side (`L·h < |g_a| +
     /// |g_b|`, both on the near side, or the far-side mirror) is not sampled inside the
-    /// step; a step whose screened guards are all proven costs no screen evaluation at
-    /// all. The box and the rates are those of the step's free cubic Hermite
+    /// step (a stage-sampled one is neither screened on its stage samples nor sampled in
+    /// its stage gaps); a step whose screened guards are all proven costs no screen
+    /// evaluation at all. The box and the rates are those of the step's free cubic Hermite
     /// interpolant, on which the screen samples. Default: no bound (every step sampled).
     fn guard_rate_bounds(&self, region: &StepRegion<N>, out: &mut [f64]) {
         let _ = region;
