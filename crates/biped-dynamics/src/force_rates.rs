@@ -19,7 +19,7 @@
 //! in the box is `Σ_n Eⁿ C`, so its entries lie within `‖C‖∞·e/(1 − e)` of `C`'s.
 
 use crate::dynamics::{JointTorques, Locks};
-use crate::interval::Iv;
+use crate::interval::{Iv, taylor_sin_cos};
 use crate::model::Model;
 
 type V4 = [Iv; 4];
@@ -65,10 +65,17 @@ impl BoxTrig {
             sd: [[ZERO; 4]; 4],
             cd: [[ZERO; 4]; 4],
         };
+        let mid: [(f64, f64); 4] = std::array::from_fn(|i| libm::sincos(q[i].mid()));
         for i in 0..4 {
-            (t.s[i], t.c[i]) = q[i].sin_cos();
+            (t.s[i], t.c[i]) = taylor_sin_cos(mid[i].0, mid[i].1, q[i].rad(), 1.2e-16);
             for k in (i + 1)..4 {
-                let (s, c) = q[i].sub(q[k]).sin_cos();
+                // Around the exact difference of the midpoints (all of Q_i − Q_k lies
+                // within r_i + r_k of it), its sine and cosine by the difference
+                // formulas from the midpoints' (four values within 1.2e-16, three
+                // roundings: within 1.2e-15).
+                let ((si, ci), (sk, ck)) = (mid[i], mid[k]);
+                let r = (q[i].rad() + q[k].rad()) * (1.0 + 4.0 * f64::EPSILON);
+                let (s, c) = taylor_sin_cos(si * ck - ci * sk, ci * ck + si * sk, r, 1.2e-15);
                 t.sd[i][k] = s;
                 t.sd[k][i] = s.scale(-1.0);
                 t.cd[i][k] = c;

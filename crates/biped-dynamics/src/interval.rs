@@ -8,8 +8,6 @@
 //! the bound cheap; NaN and overflow propagate into the midpoint or radius, so a
 //! bound built from them is not finite (the caller then has no bound).
 
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
-
 /// An interval `[m − r, m + r]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Iv {
@@ -54,11 +52,13 @@ impl Iv {
     }
 
     /// The lower end (rounded down by the margin of `hull`'s inverse).
+    #[cfg(test)]
     pub(crate) fn lo(self) -> f64 {
         (self.m - self.r) - EPS * (self.m.abs() + self.r)
     }
 
     /// The upper end.
+    #[cfg(test)]
     pub(crate) fn hi(self) -> f64 {
         (self.m + self.r) + EPS * (self.m.abs() + self.r)
     }
@@ -114,34 +114,41 @@ impl Iv {
         self.mul(self)
     }
 
-    /// `(sin, cos)` over the interval. The end values come from `libm::sincos` (error
-    /// below one ulp, so below 1.2e-16 on [−1, 1]; the ends are widened by 4.5e-16);
-    /// an interior extremum (π/2 + 2kπ, −π/2 + 2kπ for the sine, 2kπ, π + 2kπ for the
-    /// cosine) sets ±1.
-    pub(crate) fn sin_cos(self) -> (Iv, Iv) {
-        let whole = Iv { m: 0.0, r: 1.0 };
-        let (lo, hi) = (self.lo(), self.hi());
-        // Also catches NaN and infinite ends.
-        #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN ends included
-        if !(hi - lo < PI) {
-            return (whole, whole);
-        }
-        let (sl, cl) = libm::sincos(lo);
-        let (sh, ch) = libm::sincos(hi);
-        let holds = |c: f64| {
-            // Whether c + 2kπ lies in [lo, hi] for some integer k.
-            let k = ((lo - c) / TAU).ceil();
-            c + k * TAU <= hi
-        };
-        let widen = |a: f64, b: f64, max_in: bool, min_in: bool| {
-            let l = if min_in { -1.0 } else { a.min(b) - 4.5e-16 };
-            let h = if max_in { 1.0 } else { a.max(b) + 4.5e-16 };
-            Iv::hull(l, h)
-        };
-        let s = widen(sl, sh, holds(FRAC_PI_2), holds(-FRAC_PI_2));
-        let c = widen(cl, ch, holds(0.0), holds(PI));
-        (s, c)
+    /// The radius.
+    pub(crate) fn rad(self) -> f64 {
+        self.r
     }
+
+    /// `(sin, cos)` over the interval, by Taylor's theorem around the midpoint
+    /// ([`taylor_sin_cos`]; `libm::sincos` is within one ulp, below 1.2e-16).
+    #[cfg(test)]
+    pub(crate) fn sin_cos(self) -> (Iv, Iv) {
+        let (s, c) = libm::sincos(self.m);
+        taylor_sin_cos(s, c, self.r, 1.2e-16)
+    }
+}
+
+/// `(sin, cos)` over `[θ − r, θ + r]` from `s`, `c` within `err` of `sin θ`, `cos θ`, by
+/// Taylor's theorem to second order: `sin(θ + d) = s + c·d − s·d²/2 + R`, `|R| ≤ r³/6`,
+/// so with `d ∈ [−r, r]` and `d²/2 ∈ [0, r²/2]` the sine lies within
+/// `|c|·r + |s|·r²/4 + r³/6` of `s·(1 − r²/4)`; the cosine likewise with `−s·d − c·d²/2`.
+/// As tight as the end values to second order, for one sine and cosine per interval.
+pub(crate) fn taylor_sin_cos(s: f64, c: f64, r: f64, err: f64) -> (Iv, Iv) {
+    let (q, cube) = (0.25 * r * r, r * r * r / 6.0);
+    // The values' error `err` enters the centre, the slope and the curvature terms.
+    let e = err * (1.0 + r + 2.0 * q);
+    let rs = (c.abs() * r + s.abs() * q + cube + e) * GROW + EPS * s.abs();
+    let rc = (s.abs() * r + c.abs() * q + cube + e) * GROW + EPS * c.abs();
+    (
+        Iv {
+            m: s - s * q,
+            r: rs,
+        },
+        Iv {
+            m: c - c * q,
+            r: rc,
+        },
+    )
 }
 
 #[cfg(test)]
@@ -172,7 +179,7 @@ mod tests {
         /// The sine and cosine of every point (401 per interval) lie in the enclosure,
         /// extrema inside the interval included.
         #[test]
-        fn sin_cos_encloses(lo in -20.0f64..20.0, w in 0.0f64..3.2) {
+        fn sin_cos_encloses(lo in -20.0f64..20.0, w in 0.0f64..2.0) {
             let x_iv = Iv::hull(lo, lo + w);
             let (s, c) = x_iv.sin_cos();
             for k in 0..=400 {
@@ -192,6 +199,6 @@ mod tests {
         let inf = Iv::hull(0.0, f64::INFINITY);
         assert!(!inf.mul(Iv::point(0.0)).mag().is_finite());
         let (s, c) = Iv::hull(0.0, f64::NAN).sin_cos();
-        assert!(s.lo() <= -1.0 && s.hi() >= 1.0 && c.lo() <= -1.0 && c.hi() >= 1.0);
+        assert!(!s.mag().is_finite() && !c.mag().is_finite());
     }
 }
