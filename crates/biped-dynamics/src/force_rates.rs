@@ -335,7 +335,17 @@ impl Model {
             dm[0][j] = dm[0][j].add(roll);
             dm[j][0] = dm[j][0].add(roll);
         }
-        mat_vec(&dm, a)
+        // Only row and column j are non-zero: (dM·q̈)_i = dM_ij q̈_j for i ≠ j, and
+        // row j in full.
+        let mut out = [ZERO; 4];
+        for i in 0..4 {
+            out[i] = if i == j {
+                dot(&dm[j], a)
+            } else {
+                dm[i][j].mul(a[j])
+            };
+        }
+        out
     }
 
     /// f = Q(u) − h − G over the box (as [`Model::bias`], [`Model::gravity_terms`]);
