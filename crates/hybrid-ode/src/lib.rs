@@ -146,6 +146,17 @@ pub trait HybridOde<const N: usize> {
         self.guards(t, y, out);
     }
 
+    /// Evaluate at least the guards in `mask` (grazing guards the pre-screen still
+    /// samples inside the step: those not proven one-sided by
+    /// [`HybridOde::guard_rate_bounds`]) into `out` (the others may be left untouched).
+    /// The screen calls this at every interior sample, so a system whose guards share
+    /// costly pieces should compute only those the mask needs. Default:
+    /// [`HybridOde::grazing_guards`].
+    fn screened_guards(&self, t: f64, y: &[f64; N], mask: u64, out: &mut [f64]) {
+        let _ = mask;
+        self.grazing_guards(t, y, out);
+    }
+
     /// Bounds on the rate of change of the guards along a step's path, for the grazing
     /// screen's proofs: `out[i]` (for every guard `i < num_guards()`) must bound
     /// `|d/dt g_i(t, y(t))|` for every differentiable path `y` on `[region.t_a,

@@ -64,6 +64,36 @@ pub(super) struct Segment<'a, A: Actuation> {
     pub(super) kinds: [GuardKind; MAX_GUARDS],
     pub(super) n_guards: usize,
     pub(super) n_switch: usize,
+    /// The guards (bit i for guard i) that need the geometry (sines and cosines), a
+    /// dynamics solve, the torques (joint powers), the switch functions.
+    pub(super) needs: GuardNeeds,
+}
+
+/// Guard masks by the shared pieces their values need (see [`Segment::evaluate_masked`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct GuardNeeds {
+    pub(super) geometry: u64,
+    pub(super) force: u64,
+    pub(super) power: u64,
+    pub(super) switch: u64,
+}
+
+impl GuardNeeds {
+    fn of(kinds: &[GuardKind], locked: bool) -> GuardNeeds {
+        let mut n = GuardNeeds::default();
+        for (i, k) in kinds.iter().enumerate() {
+            let bit = 1u64 << i;
+            match k {
+                GuardKind::Fall | GuardKind::Scuff | GuardKind::Arm => n.geometry |= bit,
+                GuardKind::HeelStrike if !locked => n.geometry |= bit,
+                GuardKind::StanceLiftOff | GuardKind::Unlock(_) => n.force |= bit,
+                GuardKind::Power { .. } => n.power |= bit,
+                GuardKind::Switch(_) => n.switch |= bit,
+                _ => {}
+            }
+        }
+        n
+    }
 }
 
 impl<'a, A: Actuation> Segment<'a, A> {
@@ -145,6 +175,7 @@ impl<'a, A: Actuation> Segment<'a, A> {
             kinds,
             n_guards: n,
             n_switch,
+            needs: GuardNeeds::of(&kinds[..n], model.variant() == Variant::KneeLocked),
         }
     }
 
@@ -302,18 +333,61 @@ impl<A: Actuation> Segment<'_, A> {
 
     /// Every guard at (t, y); the dynamics solve only if `forces`.
     pub(super) fn evaluate(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64], forces: bool) {
+        self.evaluate_masked(t, y, out, forces, u64::MAX);
+    }
+
+    /// The guards of `mask` at (t, y) into `out` (the others untouched); the dynamics
+    /// solve only if `forces` and a force guard is asked for. Each shared piece (the
+    /// sines and cosines, the torques, the switch functions) is computed only if a guard
+    /// asked for needs it, by the same functions as for the whole vector, so every
+    /// value is the same bits whatever the mask.
+    pub(super) fn evaluate_masked(
+        &self,
+        t: f64,
+        y: &[f64; STATE_DIM],
+        out: &mut [f64],
+        forces: bool,
+        mask: u64,
+    ) {
         let (q, qd) = split(y);
+        let kinds = &self.kinds[..self.n_guards];
+        let asked = |i: usize| (mask >> i) & 1 == 1;
+        let n = self.needs;
+        let geometric = mask & n.geometry != 0;
+        let force = forces && mask & n.force != 0;
+        let powered = mask & n.power != 0;
         // One trigonometric evaluation serves the dynamics solve and the geometric guards.
-        let trig = crate::dynamics::Trig::new(&q);
-        let u = self.act.torques(&self.observation(t, &q, &qd));
-        let acc = forces.then(|| {
-            self.model
-                .accelerations_trig(&trig, &qd, &u.total(), self.locks)
-        });
-        let (clearance, _, hip_height) = self.model.guard_geometry(&trig);
-        let switches = self.switch_values(t, &q, &qd);
-        let powers = Self::powers(&u, &qd);
-        for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
+        let trig = (geometric || force).then(|| crate::dynamics::Trig::new(&q));
+        let u = (force || powered).then(|| self.act.torques(&self.observation(t, &q, &qd)));
+        let acc = match (force, &trig, &u) {
+            (true, Some(trig), Some(u)) => {
+                Some(
+                    self.model
+                        .accelerations_trig(trig, &qd, &u.total(), self.locks),
+                )
+            }
+            _ => None,
+        };
+        let (clearance, hip_height) = match &trig {
+            Some(trig) if geometric => {
+                let (clearance, _, hip_height) = self.model.guard_geometry(trig);
+                (clearance, hip_height)
+            }
+            _ => (0.0, 0.0),
+        };
+        let switches = if mask & n.switch != 0 {
+            self.switch_values(t, &q, &qd)
+        } else {
+            [0.0; MAX_GUARDS]
+        };
+        let powers = match &u {
+            Some(u) if powered => Self::powers(u, &qd),
+            _ => [[0.0; 3]; 2],
+        };
+        for (i, kind) in kinds.iter().enumerate() {
+            if !asked(i) {
+                continue;
+            }
             let geometry = (clearance, hip_height);
             if let Some(v) = self.kinematic_guard(*kind, &q, geometry, &switches, &powers) {
                 out[i] = v;
@@ -427,6 +501,12 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
         // The kinematic guards need no dynamics solve; the force guards, when grazing,
         // are sampled at the stages instead (`rhs_sampled`).
         self.evaluate(t, y, out, false);
+    }
+
+    fn screened_guards(&self, t: f64, y: &[f64; STATE_DIM], mask: u64, out: &mut [f64]) {
+        // Only what the screened guards need (the knee-locked heel strike alone is a sum
+        // of two angles: no sines, no torques).
+        self.evaluate_masked(t, y, out, false, mask);
     }
 
     fn guard_rate_bounds(&self, region: &StepRegion<STATE_DIM>, out: &mut [f64]) {
@@ -547,6 +627,38 @@ mod rate_bound_tests {
 
     fn four(r: std::ops::Range<f64>) -> impl Strategy<Value = [f64; 4]> {
         proptest::array::uniform4(r)
+    }
+
+    proptest! {
+        /// A masked evaluation gives every asked guard the bits of the whole vector
+        /// (forces included or not), both variants, free and locked knees.
+        #[test]
+        fn masked_guards_equal_the_whole_vector(
+            q in four(-1.2..1.2), qd in four(-4.0..4.0), u in four(-3.0..3.0),
+            mask in any::<u64>(), forces in any::<bool>(),
+            free in any::<bool>(), armed in any::<bool>(), knees_free in any::<bool>(),
+        ) {
+            let variant = if free { Variant::KneeFree } else { Variant::KneeLocked };
+            let model = ModelParams::default().check(variant).unwrap();
+            let options = SimOptions::default();
+            let act = Held(JointTorques { hip: u[0], stance_knee: u[1], swing_knee: u[2] });
+            let knee = if knees_free { KneeState::Free } else { KneeState::AtExtensionStop };
+            let knees = Knees { stance: knee, swing: knee };
+            let touchdown = Touchdown { armed, scuff_level: -0.01 };
+            let seg = Segment::new(&model, &options, &act, knees, touchdown, 0.0);
+            let mut y = [0.0; STATE_DIM];
+            y[..4].copy_from_slice(&q);
+            y[4..8].copy_from_slice(&qd);
+            let ng = seg.num_guards();
+            let (mut whole, mut masked) = ([0.0; MAX_GUARDS], [f64::NAN; MAX_GUARDS]);
+            seg.evaluate(0.1, &y, &mut whole[..ng], forces);
+            seg.evaluate_masked(0.1, &y, &mut masked[..ng], forces, mask);
+            for i in (0..ng).filter(|i| (mask >> i) & 1 == 1) {
+                if forces || !seg.kinds[i].is_force() {
+                    prop_assert_eq!(masked[i].to_bits(), whole[i].to_bits(), "guard {:?}", seg.kinds[i]);
+                }
+            }
+        }
     }
 
     proptest! {

@@ -324,7 +324,7 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
                 self.sys.guards(w.ts[j], &yh, &mut w.samples[j][..ng]);
             } else {
                 self.sys
-                    .grazing_guards(w.ts[j], &yh, &mut w.samples[j][..ng]);
+                    .screened_guards(w.ts[j], &yh, screen, &mut w.samples[j][..ng]);
             }
         }
         self.stats.guard_evals += evals;
