@@ -1,6 +1,6 @@
 //! The chattering checks of `SimOptions` (`chatter_events` within `chatter_window`, and
 //! `max_events_per_step`), driven by a law whose switching function fires at known,
-//! evenly spaced times. Written to kill mutants of `sim.rs` (docs/reliability.md,
+//! evenly spaced times. Written to kill mutants of `sim/` (docs/reliability.md,
 //! mutation testing).
 
 use biped_dynamics::integrate::{Direction, GuardSpec};

@@ -2,7 +2,7 @@
 //! c₀ − δ, the knee stops at κ_min and κ_max (also with a knee offset), and a stance
 //! knee that unlocks when its stop torque falls through zero. Each is checked on the
 //! state at the event, to the event accuracy |g| ≤ 1e-12. Written to kill mutants of
-//! `sim.rs` (docs/reliability.md, mutation testing).
+//! `sim/` (docs/reliability.md, mutation testing).
 
 use biped_dynamics::integrate::DenseStep;
 use biped_dynamics::{

@@ -2,7 +2,7 @@
 //! a free knee resting on a stop locks only if the stop must push, the bilateral latch
 //! holds the stance knee only, a locking knee is put exactly on its stop with the stance
 //! foot kept in place, and the step's knee-impact counts. Written to kill mutants of
-//! `sim.rs` (docs/reliability.md, mutation testing).
+//! `sim/` (docs/reliability.md, mutation testing).
 
 use biped_dynamics::integrate::DenseStep;
 use biped_dynamics::{

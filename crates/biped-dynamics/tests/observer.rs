@@ -1,6 +1,6 @@
 //! The observer contract of [`Walker::step`] and a guard that dips across zero inside
 //! one integrator step (grazing detection, model §4 event accuracy). Written to kill
-//! mutants of `sim.rs` (docs/reliability.md, mutation testing).
+//! mutants of `sim/` (docs/reliability.md, mutation testing).
 
 use biped_dynamics::integrate::{DenseStep, Direction, GuardSpec};
 use biped_dynamics::{

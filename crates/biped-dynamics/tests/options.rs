@@ -1,7 +1,7 @@
-//! The simulator's options and small value types of `sim.rs`: every option check at its
+//! The simulator's options and small value types of `sim/`: every option check at its
 //! boundary (the first bad field is named, the boundary value itself on the right side),
 //! the named accuracies, the failure names and the component-wise work sum. Written to
-//! kill mutants of `sim.rs` (docs/reliability.md, mutation testing).
+//! kill mutants of `sim/` (docs/reliability.md, mutation testing).
 
 use biped_dynamics::integrate::Tolerances;
 use biped_dynamics::{Accuracy, Failure, ModelParams, SimError, SimOptions, Variant, Walker, Work};
