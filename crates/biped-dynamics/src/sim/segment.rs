@@ -40,11 +40,12 @@ impl GuardKind {
 pub(super) const MAX_GUARDS: usize = 48;
 
 /// Shortest integrator step \[s\] whose force guards get a rate bound. The bound costs
-/// about fifteen dynamics solves (interval arithmetic, `Model::force_rate_bounds`); a
-/// proof saves the force guards' stage-gap samples, about one solve per millisecond of
-/// the step's stage gaps wider than the 1 ms resolution, so shorter steps would pay
-/// more for the bound than it can save. Leaving a bound out is always sound (the guard
-/// is sampled).
+/// about nine stage-gap samples (11 k instructions against 1.2 k a sample, measured on
+/// the default walk; interval arithmetic, `Model::force_rate_bounds`); a proof saves
+/// the force guards' stage-gap samples, about 0.6 per millisecond of the step (its
+/// stage gaps wider than the 1 ms resolution), and not every bound proves, so shorter
+/// steps would pay more for the bound than it saves (10 ms and 20 ms measured the
+/// same). Leaving a bound out is always sound (the guard is sampled).
 const FORCE_BOUND_MIN_STEP: f64 = 0.02;
 
 /// The ODE of one continuous segment (fixed knee locks and controller phase).
