@@ -56,7 +56,7 @@
 //!   minimiser, so a dip across zero that starts and ends within one step is caught.
 //!   A guard whose end values and rate bound ([`HybridOde::guard_rate_bounds`], over the
 //!   Hermite interpolant's box) prove it stays on one side through the step is not
-//!   sampled at all.
+//!   sampled at all, a stage-sampled guard ([`StageSampled`]) included.
 //! * **Location**: Brent's root finder on the dense output, to a time tolerance of
 //!   `4·ε·max(1, |t|)`. The earliest crossing wins (ties to the lowest index); guards
 //!   crossing within [`SIMULTANEOUS_EVENT_WINDOW`] of it are reported in
@@ -146,6 +146,17 @@ pub trait HybridOde<const N: usize> {
         self.guards(t, y, out);
     }
 
+    /// Evaluate at least the guards in `mask` (grazing guards the pre-screen still
+    /// samples inside the step: those not proven one-sided by
+    /// [`HybridOde::guard_rate_bounds`]) into `out` (the others may be left untouched).
+    /// The screen calls this at every interior sample, so a system whose guards share
+    /// costly pieces should compute only those the mask needs. Default:
+    /// [`HybridOde::grazing_guards`].
+    fn screened_guards(&self, t: f64, y: &[f64; N], mask: u64, out: &mut [f64]) {
+        let _ = mask;
+        self.grazing_guards(t, y, out);
+    }
+
     /// Bounds on the rate of change of the guards along a step's path, for the grazing
     /// screen's proofs: `out[i]` (for every guard `i < num_guards()`) must bound
     /// `|d/dt g_i(t, y(t))|` for every differentiable path `y` on `[region.t_a,
@@ -153,8 +164,9 @@ pub trait HybridOde<const N: usize> {
     /// region.rate[k]`, or be `f64::INFINITY` (no bound). A grazing guard whose values at
     /// the step's ends and bound prove it stays strictly on one side (`L·h < |g_a| +
     /// |g_b|`, both on the near side, or the far-side mirror) is not sampled inside the
-    /// step; a step whose screened guards are all proven costs no screen evaluation at
-    /// all. The box and the rates are those of the step's free cubic Hermite
+    /// step (a stage-sampled one is neither screened on its stage samples nor sampled in
+    /// its stage gaps); a step whose screened guards are all proven costs no screen
+    /// evaluation at all. The box and the rates are those of the step's free cubic Hermite
     /// interpolant, on which the screen samples. Default: no bound (every step sampled).
     fn guard_rate_bounds(&self, region: &StepRegion<N>, out: &mut [f64]) {
         let _ = region;
@@ -207,6 +219,14 @@ pub trait StageSampled<const N: usize>: HybridOde<N> {
         self.rhs(t, y, dy);
         let n = self.num_guards().min(samples.len());
         self.guards(t, y, &mut samples[..n]);
+    }
+
+    /// Evaluate at least the guards of [`StageSampled::stage_sampled_guards`] at `(t, y)`
+    /// into `out` (the others may be left untouched). The samples that fill stage gaps
+    /// wider than [`Tolerances::graze_resolution`] call this when no other guard is
+    /// screened in the step. Default: [`HybridOde::guards`].
+    fn sampled_guards(&self, t: f64, y: &[f64; N], out: &mut [f64]) {
+        self.guards(t, y, out);
     }
 }
 

@@ -39,6 +39,15 @@ impl GuardKind {
 
 pub(super) const MAX_GUARDS: usize = 48;
 
+/// Shortest integrator step \[s\] whose force guards get a rate bound. The bound costs
+/// about nine stage-gap samples (11 k instructions against 1.2 k a sample, measured on
+/// the default walk; interval arithmetic, `Model::force_rate_bounds`); a proof saves
+/// the force guards' stage-gap samples, about 0.6 per millisecond of the step (its
+/// stage gaps wider than the 1 ms resolution), and not every bound proves, so shorter
+/// steps would pay more for the bound than it saves (10 ms and 20 ms measured the
+/// same). Leaving a bound out is always sound (the guard is sampled).
+const FORCE_BOUND_MIN_STEP: f64 = 0.02;
+
 /// The ODE of one continuous segment (fixed knee locks and controller phase).
 pub(super) struct Segment<'a, A: Actuation> {
     pub(super) model: &'a Model,
@@ -56,6 +65,36 @@ pub(super) struct Segment<'a, A: Actuation> {
     pub(super) kinds: [GuardKind; MAX_GUARDS],
     pub(super) n_guards: usize,
     pub(super) n_switch: usize,
+    /// The guards (bit i for guard i) that need the geometry (sines and cosines), a
+    /// dynamics solve, the torques (joint powers), the switch functions.
+    pub(super) needs: GuardNeeds,
+}
+
+/// Guard masks by the shared pieces their values need (see [`Segment::evaluate_masked`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct GuardNeeds {
+    pub(super) geometry: u64,
+    pub(super) force: u64,
+    pub(super) power: u64,
+    pub(super) switch: u64,
+}
+
+impl GuardNeeds {
+    fn of(kinds: &[GuardKind], locked: bool) -> GuardNeeds {
+        let mut n = GuardNeeds::default();
+        for (i, k) in kinds.iter().enumerate() {
+            let bit = 1u64 << i;
+            match k {
+                GuardKind::Fall | GuardKind::Scuff | GuardKind::Arm => n.geometry |= bit,
+                GuardKind::HeelStrike if !locked => n.geometry |= bit,
+                GuardKind::StanceLiftOff | GuardKind::Unlock(_) => n.force |= bit,
+                GuardKind::Power { .. } => n.power |= bit,
+                GuardKind::Switch(_) => n.switch |= bit,
+                _ => {}
+            }
+        }
+        n
+    }
 }
 
 impl<'a, A: Actuation> Segment<'a, A> {
@@ -137,6 +176,7 @@ impl<'a, A: Actuation> Segment<'a, A> {
             kinds,
             n_guards: n,
             n_switch,
+            needs: GuardNeeds::of(&kinds[..n], model.variant() == Variant::KneeLocked),
         }
     }
 
@@ -223,9 +263,11 @@ impl<A: Actuation> Segment<'_, A> {
     /// [`HybridOde::guard_rate_bounds`]): the geometric guards from the angle ranges and
     /// rates, the knee stops from the angle rates, the switches from the torque law, the
     /// joint powers from constant torques times the joint accelerations; the force guards
-    /// have none.
+    /// (when grazing) from constant torques by interval arithmetic over the box
+    /// (`Model::force_rate_bounds`, steps of at least [`FORCE_BOUND_MIN_STEP`]).
     pub(super) fn rate_bounds(&self, r: &StepRegion<STATE_DIM>, out: &mut [f64]) {
         let four = |v: &[f64; STATE_DIM], o: usize| [v[o], v[o + 1], v[o + 2], v[o + 3]];
+        let eight = |v: &[f64; STATE_DIM]| -> [f64; 8] { std::array::from_fn(|k| v[k]) };
         let (q_lo, q_hi, qr) = (four(&r.y_lo, 0), four(&r.y_hi, 0), four(&r.rate, 0));
         let [clearance, lead, hip] = self.model.geometry_rate_bounds(&q_lo, &q_hi, &qr);
         let motion = MotionRegion {
@@ -247,6 +289,18 @@ impl<A: Actuation> Segment<'_, A> {
             self.act
                 .torques(&self.observation(r.t_a, &motion.q_lo, &qd))
         });
+        // The force guards: bounded over the box when the torques are constant.
+        let long = r.t_b - r.t_a >= FORCE_BOUND_MIN_STEP;
+        let kinds = &self.kinds[..self.n_guards];
+        let stops = Locks {
+            stance: kinds.contains(&GuardKind::Unlock(Leg::Stance)),
+            swing: kinds.contains(&GuardKind::Unlock(Leg::Swing)),
+        };
+        let forces = torques.filter(|_| self.graze_forces && long).map(|u| {
+            let (lo, hi, rate) = (eight(&r.y_lo), eight(&r.y_hi), eight(&r.rate));
+            self.model
+                .force_rate_bounds(&lo, &hi, &rate, &u.total(), (self.locks, stops))
+        });
         for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
             out[i] = match *kind {
                 GuardKind::Fall => hip,
@@ -267,25 +321,74 @@ impl<A: Actuation> Segment<'_, A> {
                     };
                     [j.hip, j.stance_knee, j.swing_knee][joint].abs() * joint_acc[joint]
                 }),
-                GuardKind::StanceLiftOff | GuardKind::Unlock(_) => f64::INFINITY,
+                GuardKind::StanceLiftOff => forces.map_or(f64::INFINITY, |f| f.normal_force),
+                GuardKind::Unlock(Leg::Stance) => {
+                    forces.map_or(f64::INFINITY, |f| f.stance_stop_torque)
+                }
+                GuardKind::Unlock(Leg::Swing) => {
+                    forces.map_or(f64::INFINITY, |f| f.swing_stop_torque)
+                }
             };
         }
     }
 
     /// Every guard at (t, y); the dynamics solve only if `forces`.
     pub(super) fn evaluate(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64], forces: bool) {
+        self.evaluate_masked(t, y, out, forces, u64::MAX);
+    }
+
+    /// The guards of `mask` at (t, y) into `out` (the others untouched); the dynamics
+    /// solve only if `forces` and a force guard is asked for. Each shared piece (the
+    /// sines and cosines, the torques, the switch functions) is computed only if a guard
+    /// asked for needs it, by the same functions as for the whole vector, so every
+    /// value is the same bits whatever the mask.
+    pub(super) fn evaluate_masked(
+        &self,
+        t: f64,
+        y: &[f64; STATE_DIM],
+        out: &mut [f64],
+        forces: bool,
+        mask: u64,
+    ) {
         let (q, qd) = split(y);
+        let kinds = &self.kinds[..self.n_guards];
+        let asked = |i: usize| (mask >> i) & 1 == 1;
+        let n = self.needs;
+        let geometric = mask & n.geometry != 0;
+        let force = forces && mask & n.force != 0;
+        let powered = mask & n.power != 0;
         // One trigonometric evaluation serves the dynamics solve and the geometric guards.
-        let trig = crate::dynamics::Trig::new(&q);
-        let u = self.act.torques(&self.observation(t, &q, &qd));
-        let acc = forces.then(|| {
-            self.model
-                .accelerations_trig(&trig, &qd, &u.total(), self.locks)
-        });
-        let (clearance, _, hip_height) = self.model.guard_geometry(&trig);
-        let switches = self.switch_values(t, &q, &qd);
-        let powers = Self::powers(&u, &qd);
-        for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
+        let trig = (geometric || force).then(|| crate::dynamics::Trig::new(&q));
+        let u = (force || powered).then(|| self.act.torques(&self.observation(t, &q, &qd)));
+        let acc = match (force, &trig, &u) {
+            (true, Some(trig), Some(u)) => {
+                Some(
+                    self.model
+                        .accelerations_trig(trig, &qd, &u.total(), self.locks),
+                )
+            }
+            _ => None,
+        };
+        let (clearance, hip_height) = match &trig {
+            Some(trig) if geometric => {
+                let (clearance, _, hip_height) = self.model.guard_geometry(trig);
+                (clearance, hip_height)
+            }
+            _ => (0.0, 0.0),
+        };
+        let switches = if mask & n.switch != 0 {
+            self.switch_values(t, &q, &qd)
+        } else {
+            [0.0; MAX_GUARDS]
+        };
+        let powers = match &u {
+            Some(u) if powered => Self::powers(u, &qd),
+            _ => [[0.0; 3]; 2],
+        };
+        for (i, kind) in kinds.iter().enumerate() {
+            if !asked(i) {
+                continue;
+            }
             let geometry = (clearance, hip_height);
             if let Some(v) = self.kinematic_guard(*kind, &q, geometry, &switches, &powers) {
                 out[i] = v;
@@ -401,6 +504,12 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
         self.evaluate(t, y, out, false);
     }
 
+    fn screened_guards(&self, t: f64, y: &[f64; STATE_DIM], mask: u64, out: &mut [f64]) {
+        // Only what the screened guards need (the knee-locked heel strike alone is a sum
+        // of two angles: no sines, no torques).
+        self.evaluate_masked(t, y, out, false, mask);
+    }
+
     fn guard_rate_bounds(&self, region: &StepRegion<STATE_DIM>, out: &mut [f64]) {
         self.rate_bounds(region, out);
     }
@@ -442,6 +551,22 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
 }
 
 impl<A: Actuation> StageSampled<STATE_DIM> for Segment<'_, A> {
+    fn sampled_guards(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64]) {
+        // The force guards alone (a stage-gap sample when no kinematic guard is
+        // screened): the same torques and dynamics solve as `evaluate`, bit for bit.
+        let (q, qd) = split(y);
+        let trig = crate::dynamics::Trig::new(&q);
+        let u = self.act.torques(&self.observation(t, &q, &qd));
+        let acc = self
+            .model
+            .accelerations_trig(&trig, &qd, &u.total(), self.locks);
+        for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
+            if kind.is_force() {
+                out[i] = force_guard(*kind, acc);
+            }
+        }
+    }
+
     fn stage_sampled_guards(&self) -> u64 {
         if !self.graze_forces {
             return 0;
@@ -503,6 +628,38 @@ mod rate_bound_tests {
 
     fn four(r: std::ops::Range<f64>) -> impl Strategy<Value = [f64; 4]> {
         proptest::array::uniform4(r)
+    }
+
+    proptest! {
+        /// A masked evaluation gives every asked guard the bits of the whole vector
+        /// (forces included or not), both variants, free and locked knees.
+        #[test]
+        fn masked_guards_equal_the_whole_vector(
+            q in four(-1.2..1.2), qd in four(-4.0..4.0), u in four(-3.0..3.0),
+            mask in any::<u64>(), forces in any::<bool>(),
+            free in any::<bool>(), armed in any::<bool>(), knees_free in any::<bool>(),
+        ) {
+            let variant = if free { Variant::KneeFree } else { Variant::KneeLocked };
+            let model = ModelParams::default().check(variant).unwrap();
+            let options = SimOptions::default();
+            let act = Held(JointTorques { hip: u[0], stance_knee: u[1], swing_knee: u[2] });
+            let knee = if knees_free { KneeState::Free } else { KneeState::AtExtensionStop };
+            let knees = Knees { stance: knee, swing: knee };
+            let touchdown = Touchdown { armed, scuff_level: -0.01 };
+            let seg = Segment::new(&model, &options, &act, knees, touchdown, 0.0);
+            let mut y = [0.0; STATE_DIM];
+            y[..4].copy_from_slice(&q);
+            y[4..8].copy_from_slice(&qd);
+            let ng = seg.num_guards();
+            let (mut whole, mut masked) = ([0.0; MAX_GUARDS], [f64::NAN; MAX_GUARDS]);
+            seg.evaluate(0.1, &y, &mut whole[..ng], forces);
+            seg.evaluate_masked(0.1, &y, &mut masked[..ng], forces, mask);
+            for i in (0..ng).filter(|i| (mask >> i) & 1 == 1) {
+                if forces || !seg.kinds[i].is_force() {
+                    prop_assert_eq!(masked[i].to_bits(), whole[i].to_bits(), "guard {:?}", seg.kinds[i]);
+                }
+            }
+        }
     }
 
     proptest! {
