@@ -385,3 +385,37 @@ fn resume_after_settling_equals_an_uninterrupted_run() {
 fn cv(tau: [f64; 4]) -> qpdw_control::ControlVector {
     qpdw_control::ControlVector::from_array(tau).unwrap()
 }
+
+/// The tuning entry point holds the same limits as `train`: an episode count past them is
+/// a typed error naming the field, before anything is allocated or simulated.
+#[test]
+fn train_spec_refuses_an_episode_count_past_the_limit() {
+    let model = learning::knee_free(&ModelParams::default()).unwrap();
+    let cfg = TrainConfig {
+        episodes: usize::MAX,
+        ..TrainConfig::default()
+    };
+    let spec = Preset::Stable.spec();
+    let err = learning::train_spec(&model, &spec, &cfg, 0).unwrap_err();
+    assert!(err.to_string().contains("episodes"), "{err}");
+    let err = learning::train_spec_many(&model, &spec, &cfg, &[0, 1]).unwrap_err();
+    assert!(err.to_string().contains("episodes"), "{err}");
+}
+
+/// The black boxes and the model-based search hold the limits too: a budget or an
+/// iteration count past them is refused at once with the field's name (it would
+/// otherwise run for ever).
+#[test]
+fn the_baselines_refuse_budgets_past_the_limits() {
+    use qpdw_experiments::baselines::{BlackBox, most_stable, run_black_box, study_black_box};
+    let params = ModelParams::default();
+    let env = env();
+    for learner in BlackBox::ALL {
+        let err = run_black_box(&params, &env, learner, 0, usize::MAX).unwrap_err();
+        assert!(err.to_string().contains("episodes"), "{err}");
+        let err = study_black_box(&params, &env, learner, &[0, 1], 1 << 40).unwrap_err();
+        assert!(err.to_string().contains("episodes"), "{err}");
+    }
+    let err = most_stable(&params, &env, &[[0.9, 0.2, 0.9, 0.5]], usize::MAX).unwrap_err();
+    assert!(err.to_string().contains("iterations"), "{err}");
+}

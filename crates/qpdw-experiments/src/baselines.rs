@@ -146,6 +146,7 @@ pub fn run_black_box(
     seed: u64,
     budget: usize,
 ) -> Result<BlackBoxRun, ExperimentError> {
+    crate::limits::train(1, budget, 0, 1)?;
     let model = params.check(Variant::KneeFree)?;
     let walker_config = WalkerEnvConfig {
         regularity: 1.0,
@@ -235,6 +236,7 @@ pub fn study_black_box(
     seeds: &[u64],
     budget: usize,
 ) -> Result<BlackBoxStudy, ExperimentError> {
+    crate::limits::train(seeds.len(), budget, 0, 1)?;
     let runs: Vec<BlackBoxRun> = seeds
         .par_iter()
         .map(|&s| run_black_box(params, env, learner, s, budget))
@@ -294,6 +296,13 @@ pub fn most_stable(
     starts: &[[f64; 4]],
     iterations: usize,
 ) -> Result<MostStable, ExperimentError> {
+    crate::limits::count(
+        "iterations",
+        iterations,
+        0,
+        crate::limits::MAX_POLISH_ITERATIONS,
+    )?;
+    crate::limits::count("starts", starts.len(), 0, crate::limits::MAX_SEEDS)?;
     let model = params.check(Variant::KneeFree)?;
     let mut cost = SearchCost::default();
     let mut best: Option<(f64, [f64; 4])> = None;

@@ -51,6 +51,18 @@ pub fn train_seed(
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<SeedRun, ExperimentError> {
     crate::limits::train(1, config.episodes, config.checkpoint_every, 1)?;
+    train_checked_seed(model, config, seed, checkpoint_dir, on_episode)
+}
+
+/// [`train_seed`] once the run's limits are checked (by it, or by [`train_many`] for
+/// all its seeds at once, so that they are checked once per run).
+fn train_checked_seed(
+    model: &Model,
+    config: &TrainConfig,
+    seed: u64,
+    checkpoint_dir: Option<&Path>,
+    on_episode: &(dyn Fn() + Sync),
+) -> Result<SeedRun, ExperimentError> {
     let path = checkpoint_dir.map(|d| checkpoint_path(d, config.preset, seed));
     let spec = config.preset.spec();
     let identity = checkpoint::RunIdentity::new(model, config, seed);
@@ -86,6 +98,7 @@ pub fn train_spec(
     config: &TrainConfig,
     seed: u64,
 ) -> Result<SeedRun, ExperimentError> {
+    crate::limits::train(1, config.episodes, 0, 1)?;
     train(model, spec, config, seed, None, None, &|| {})
 }
 
@@ -295,7 +308,7 @@ pub fn train_many(
     crate::limits::train(seeds.len(), config.episodes, config.checkpoint_every, 1)?;
     seeds
         .par_iter()
-        .map(|&s| train_seed(model, config, s, checkpoint_dir, on_episode))
+        .map(|&s| train_checked_seed(model, config, s, checkpoint_dir, on_episode))
         .collect()
 }
 
@@ -310,7 +323,7 @@ pub fn train_spec_many(
     crate::limits::train(seeds.len(), config.episodes, 0, 1)?;
     seeds
         .par_iter()
-        .map(|&s| train_spec(model, spec, config, s))
+        .map(|&s| train(model, spec, config, s, None, None, &|| {}))
         .collect()
 }
 
