@@ -138,7 +138,13 @@ impl Trig {
         let mut s = [0.0; 4];
         let mut c = [0.0; 4];
         for i in 0..4 {
-            let (si, ci) = libm::sincos(q[i]);
+            // A locked knee keeps its thigh and shank at the same angle, bit for bit (the
+            // reduced solve gives them the same acceleration): reuse the sine and cosine
+            // of an equal angle (the same bits: libm::sincos is a function of its input).
+            let (si, ci) = match (0..i).find(|&k| q[k].to_bits() == q[i].to_bits()) {
+                Some(k) => (s[k], c[k]),
+                None => libm::sincos(q[i]),
+            };
             s[i] = si;
             c[i] = ci;
         }

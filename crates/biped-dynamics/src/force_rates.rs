@@ -65,7 +65,16 @@ impl BoxTrig {
             sd: [[ZERO; 4]; 4],
             cd: [[ZERO; 4]; 4],
         };
-        let mid: [(f64, f64); 4] = std::array::from_fn(|i| libm::sincos(q[i].mid()));
+        let mut mid = [(0.0, 0.0); 4];
+        for i in 0..4 {
+            // An equal midpoint (a locked knee's thigh and shank) reuses its sine and
+            // cosine: the same bits as a second libm::sincos call.
+            let x = q[i].mid();
+            mid[i] = match (0..i).find(|&k| q[k].mid().to_bits() == x.to_bits()) {
+                Some(k) => mid[k],
+                None => libm::sincos(x),
+            };
+        }
         for i in 0..4 {
             (t.s[i], t.c[i]) = taylor_sin_cos(mid[i].0, mid[i].1, q[i].rad(), 1.2e-16);
             for k in (i + 1)..4 {
@@ -91,10 +100,6 @@ fn dot(a: &V4, b: &V4) -> Iv {
         .add(a[1].mul(b[1]))
         .add(a[2].mul(b[2]))
         .add(a[3].mul(b[3]))
-}
-
-fn mat_vec(m: &M4, v: &V4) -> V4 {
-    [dot(&m[0], v), dot(&m[1], v), dot(&m[2], v), dot(&m[3], v)]
 }
 
 fn sub4(a: &V4, b: &V4) -> V4 {
@@ -230,7 +235,16 @@ impl Model {
         };
         let w: V4 = v.map(Iv::sqr);
         let f = self.box_forces(&t, &w, u);
-        let a = mat_vec(&p, &f);
+        // P's rows (and columns) of coordinates sharing a reduced coordinate are the same
+        // entries, so their products are the same bits: computed once.
+        let first = |i: usize| (0..i).find(|&k| map[k] == map[i]);
+        let mut a = [ZERO; 4];
+        for i in 0..4 {
+            a[i] = match first(i) {
+                Some(k) => a[k],
+                None => dot(&p[i], &f),
+            };
+        }
         // Each force's partial by a coordinate x is a row times z = ∂f/∂x − (∂M/∂x) q̈
         // (∂q̈/∂x = P z), plus the normal force's explicit part: the rows are
         // ρ = (b ∘ sin φ)ᵀ P for the normal force and σ_r = M_r P − e_r for the stop
@@ -242,6 +256,12 @@ impl Model {
         ];
         let mut rows = [[ZERO; 4]; 3];
         for k in 0..4 {
+            if let Some(k0) = first(k) {
+                for row in &mut rows {
+                    row[k] = row[k0];
+                }
+                continue;
+            }
             for i in 0..4 {
                 rows[0][k] = rows[0][k].add(t.s[i].mul(p[i][k]).scale(self.b[i]));
             }
@@ -431,6 +451,7 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use crate::dynamics::{JointTorques, Locks};
+    use crate::interval::{Iv, taylor_sin_cos};
     use crate::params::{ModelParams, Variant};
     use proptest::prelude::*;
 
@@ -488,6 +509,49 @@ mod tests {
                 prev = g;
             }
         }
+    }
+
+    proptest! {
+        /// The sines and cosines of equal angles are shared (a locked knee's thigh and
+        /// shank), the point's (`Trig::new`) and the box's (`BoxTrig::new`): every entry
+        /// has the bits of its own computation.
+        #[test]
+        fn shared_sines_have_the_bits_of_their_own(
+            q in four(-0.8..0.8), r in four(0.0..0.05), pattern in 0usize..4,
+        ) {
+            let (mut q, mut r) = (q, r);
+            if pattern & 1 == 1 {
+                (q[1], r[1]) = (q[0], r[0]);
+            }
+            if pattern & 2 == 2 {
+                (q[3], r[3]) = (q[2], r[2]);
+            }
+            let t = crate::dynamics::Trig::new(&q);
+            let iv: [Iv; 4] = std::array::from_fn(|i| Iv::hull(q[i] - r[i], q[i] + r[i]));
+            let b = super::BoxTrig::new(&iv);
+            for i in 0..4 {
+                let (s, c) = libm::sincos(q[i]);
+                prop_assert_eq!((t.s[i].to_bits(), t.c[i].to_bits()), (s.to_bits(), c.to_bits()));
+                let (s, c) = libm::sincos(iv[i].mid());
+                let (bs, bc) = taylor_sin_cos(s, c, iv[i].rad(), 1.2e-16);
+                for (x, y) in [(b.s[i], bs), (b.c[i], bc)] {
+                    prop_assert_eq!(
+                        (x.mid().to_bits(), x.rad().to_bits()),
+                        (y.mid().to_bits(), y.rad().to_bits())
+                    );
+                }
+            }
+        }
+    }
+
+    /// Only bitwise equal angles share: +0 and −0 compare equal but their sines differ
+    /// in sign.
+    #[test]
+    fn signed_zeros_do_not_share() {
+        let t = crate::dynamics::Trig::new(&[0.0, -0.0, 0.3, 0.3]);
+        assert_eq!(t.s[0].to_bits(), 0.0f64.to_bits());
+        assert_eq!(t.s[1].to_bits(), (-0.0f64).to_bits());
+        assert_eq!(t.s[3].to_bits(), libm::sincos(0.3).0.to_bits());
     }
 
     /// The bound is not vacuous: on a stance-like state and a 10 ms box it is finite
