@@ -223,7 +223,10 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
     /// [`Tolerances::graze_resolution`] (for the stage-sampled guards, the widest gap
     /// between stage nodes), a uniform grid with spacing at most the resolution, so that
     /// every excursion at least that long holds a sample.
-    pub(super) fn sample_grid(&mut self, step: &AcceptedStep<'_, N>) {
+    ///
+    /// Returns whether the samples in stage gaps wider than the resolution are still to
+    /// be marked ([`Pass::mark_wide_gaps`]); otherwise `full` is cleared.
+    pub(super) fn sample_grid(&mut self, step: &AcceptedStep<'_, N>) -> bool {
         let (t, h, res) = (step.t, step.h, self.tol.graze_resolution);
         let w = &mut *self.w;
         let fine =
@@ -241,11 +244,29 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         }
         w.ts[0] = t;
         w.ts[self.ns - 1] = step.t_new;
-        // Samples inside a stage gap wider than the resolution evaluate every guard.
+        // Samples inside a stage gap wider than the resolution evaluate every guard; they
+        // are marked only if the step's proofs leave samples to take.
         if !(fine && self.stage_mask != 0) {
             w.full[..self.ns].fill(false);
-            return;
+            return false;
         }
+        true
+    }
+
+    /// Whether a sample of the grid lies in a stage gap wider than the resolution (the
+    /// marks of [`Pass::mark_wide_gaps`], up to the first).
+    fn any_wide_gap(&self, t: f64, h: f64) -> bool {
+        let res = self.tol.graze_resolution;
+        let mut cursor = GapCursor::default();
+        self.w.ts[..self.ns]
+            .iter()
+            .any(|tj| cursor.width((tj - t) / h) * h > res)
+    }
+
+    /// Marks (in `full`) the samples inside a stage gap wider than the resolution.
+    fn mark_wide_gaps(&mut self, t: f64, h: f64) {
+        let res = self.tol.graze_resolution;
+        let w = &mut *self.w;
         // The fractions rise with `j`, so the gap holding each one is found by a pointer
         // that only moves forward (as `stage_gap_at`, which scans from the first gap).
         let mut cursor = GapCursor::default();
@@ -261,13 +282,13 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         if self.graze_mask == 0 {
             return 0;
         }
-        self.sample_grid(step);
+        let gaps = self.sample_grid(step);
         let (ng, ns) = (self.ng, self.ns);
         let (t, h) = (step.t, step.h);
         let mut flagged = self.graze_mask & cand;
         let mut screen = self.graze_mask & !self.stage_mask & !cand;
         let mut stage_screen = self.stage_mask & !cand;
-        let any_full = self.w.full[..ns].iter().any(|f| *f);
+        let any_full = gaps && self.any_wide_gap(t, h);
         // Samples cost evaluations when a guard is screened on the Hermite grid, or a
         // stage-sampled one has stage gaps wider than the resolution to fill.
         let costly =
@@ -293,6 +314,9 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         flagged |= self.screen_stages(stage_screen);
         if !costly(screen, stage_screen) {
             return flagged;
+        }
+        if gaps {
+            self.mark_wide_gaps(t, h);
         }
         let w = &mut *self.w;
         // Stage-gap samples evaluate every guard only while a stage-sampled guard needs
