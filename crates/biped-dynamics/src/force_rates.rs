@@ -65,26 +65,40 @@ impl BoxTrig {
             sd: [[ZERO; 4]; 4],
             cd: [[ZERO; 4]; 4],
         };
+        // An equal interval (a locked knee's thigh and shank) reuses the sines and
+        // cosines of the first equal one, of its midpoint, of itself and of its
+        // differences: the same bits as computing them again.
+        let same = |a: Iv, b: Iv| {
+            a.mid().to_bits() == b.mid().to_bits() && a.rad().to_bits() == b.rad().to_bits()
+        };
+        let canon: [usize; 4] =
+            std::array::from_fn(|i| (0..i).find(|&k| same(q[k], q[i])).unwrap_or(i));
         let mut mid = [(0.0, 0.0); 4];
         for i in 0..4 {
-            // An equal midpoint (a locked knee's thigh and shank) reuses its sine and
-            // cosine: the same bits as a second libm::sincos call.
-            let x = q[i].mid();
-            mid[i] = match (0..i).find(|&k| q[k].mid().to_bits() == x.to_bits()) {
-                Some(k) => mid[k],
-                None => libm::sincos(x),
+            mid[i] = match canon[i] {
+                k if k < i => mid[k],
+                _ => libm::sincos(q[i].mid()),
             };
         }
         for i in 0..4 {
-            (t.s[i], t.c[i]) = taylor_sin_cos(mid[i].0, mid[i].1, q[i].rad(), 1.2e-16);
+            (t.s[i], t.c[i]) = match canon[i] {
+                k if k < i => (t.s[k], t.c[k]),
+                _ => taylor_sin_cos(mid[i].0, mid[i].1, q[i].rad(), 1.2e-16),
+            };
             for k in (i + 1)..4 {
-                // Around the exact difference of the midpoints (all of Q_i − Q_k lies
-                // within r_i + r_k of it), its sine and cosine by the difference
-                // formulas from the midpoints' (four values within 1.2e-16, three
-                // roundings: within 1.2e-15).
-                let ((si, ci), (sk, ck)) = (mid[i], mid[k]);
-                let r = (q[i].rad() + q[k].rad()) * (1.0 + 4.0 * f64::EPSILON);
-                let (s, c) = taylor_sin_cos(si * ck - ci * sk, ci * ck + si * sk, r, 1.2e-15);
+                let (a, b) = (canon[i], canon[k]);
+                // (a, b) comes before (i, k) in this loop order.
+                let (s, c) = if a < b && (a, b) != (i, k) {
+                    (t.sd[a][b], t.cd[a][b])
+                } else {
+                    // Around the exact difference of the midpoints (all of Q_i − Q_k
+                    // lies within r_i + r_k of it), its sine and cosine by the
+                    // difference formulas from the midpoints' (four values within
+                    // 1.2e-16, three roundings: within 1.2e-15).
+                    let ((si, ci), (sk, ck)) = (mid[i], mid[k]);
+                    let r = (q[i].rad() + q[k].rad()) * (1.0 + 4.0 * f64::EPSILON);
+                    taylor_sin_cos(si * ck - ci * sk, ci * ck + si * sk, r, 1.2e-15)
+                };
                 t.sd[i][k] = s;
                 t.sd[k][i] = s.scale(-1.0);
                 t.cd[i][k] = c;
@@ -517,7 +531,7 @@ mod tests {
         /// has the bits of its own computation.
         #[test]
         fn shared_sines_have_the_bits_of_their_own(
-            q in four(-0.8..0.8), r in four(0.0..0.05), pattern in 0usize..4,
+            q in four(-0.8..0.8), r in four(0.0..0.05), pattern in 0usize..8,
         ) {
             let (mut q, mut r) = (q, r);
             if pattern & 1 == 1 {
@@ -525,6 +539,10 @@ mod tests {
             }
             if pattern & 2 == 2 {
                 (q[3], r[3]) = (q[2], r[2]);
+            }
+            if pattern & 4 == 4 {
+                // The same midpoint, another radius.
+                (q[2], r[2]) = (q[0], 0.5 * r[0]);
             }
             let t = crate::dynamics::Trig::new(&q);
             let iv: [Iv; 4] = std::array::from_fn(|i| Iv::hull(q[i] - r[i], q[i] + r[i]));
@@ -534,7 +552,14 @@ mod tests {
                 prop_assert_eq!((t.s[i].to_bits(), t.c[i].to_bits()), (s.to_bits(), c.to_bits()));
                 let (s, c) = libm::sincos(iv[i].mid());
                 let (bs, bc) = taylor_sin_cos(s, c, iv[i].rad(), 1.2e-16);
-                for (x, y) in [(b.s[i], bs), (b.c[i], bc)] {
+                let mut pairs = vec![(b.s[i], bs), (b.c[i], bc)];
+                for k in (i + 1)..4 {
+                    let ((si, ci), (sk, ck)) = (libm::sincos(iv[i].mid()), libm::sincos(iv[k].mid()));
+                    let r = (iv[i].rad() + iv[k].rad()) * (1.0 + 4.0 * f64::EPSILON);
+                    let (ds, dc) = taylor_sin_cos(si * ck - ci * sk, ci * ck + si * sk, r, 1.2e-15);
+                    pairs.extend([(b.sd[i][k], ds), (b.sd[k][i], ds.scale(-1.0)), (b.cd[i][k], dc), (b.cd[k][i], dc)]);
+                }
+                for (x, y) in pairs {
                     prop_assert_eq!(
                         (x.mid().to_bits(), x.rad().to_bits()),
                         (y.mid().to_bits(), y.rad().to_bits())
