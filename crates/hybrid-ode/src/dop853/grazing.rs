@@ -164,10 +164,17 @@ pub(super) fn proven_one_sided(direction: Direction, g_a: f64, g_b: f64, lh: f64
 pub(super) fn fill_fine_grid(ts: &mut [f64], t: f64, h: f64, t_b: f64) {
     let intervals = ts.len() - 1;
     for (j, tj) in ts.iter_mut().enumerate() {
-        *tj = t + h * (j as f64 / intervals as f64);
+        *tj = fine_time(j, intervals, t, h, t_b);
     }
-    ts[0] = t;
-    ts[intervals] = t_b;
+}
+
+/// Sample `j` of the uniform grid of [`fill_fine_grid`] (its ends exactly `t`, `t_b`).
+fn fine_time(j: usize, intervals: usize, t: f64, h: f64, t_b: f64) -> f64 {
+    match j {
+        0 => t,
+        j if j == intervals => t_b,
+        j => t + h * (j as f64 / intervals as f64),
+    }
 }
 
 /// The node of stage-sample row `r` (row 12 is the step's end).
@@ -224,9 +231,12 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
     /// between stage nodes), a uniform grid with spacing at most the resolution, so that
     /// every excursion at least that long holds a sample.
     ///
-    /// Returns whether the samples in stage gaps wider than the resolution are still to
-    /// be marked ([`Pass::mark_wide_gaps`]); otherwise `full` is cleared.
-    pub(super) fn sample_grid(&mut self, step: &AcceptedStep<'_, N>) -> bool {
+    /// Returns whether the grid is fine, its interior then still to be filled
+    /// ([`fill_fine_grid`], only if the step's proofs leave samples to take: the
+    /// refinement rebuilds it from the ends), and whether the samples in stage gaps wider
+    /// than the resolution are still to be marked ([`Pass::mark_wide_gaps`]; otherwise
+    /// `full` is cleared).
+    pub(super) fn sample_grid(&mut self, step: &AcceptedStep<'_, N>) -> (bool, bool) {
         let (t, h, res) = (step.t, step.h, self.tol.graze_resolution);
         let w = &mut *self.w;
         let fine =
@@ -235,7 +245,6 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
             // The run loop caps h at (FINE_MAX + 1)·res, so this fits.
             let intervals = ((h / res).ceil() as usize).clamp(1, FINE_MAX + 1);
             self.ns = intervals + 1;
-            fill_fine_grid(&mut w.ts[..self.ns], t, h, step.t_new);
         } else {
             self.ns = NS;
             for (j, th) in THETAS.iter().enumerate() {
@@ -248,19 +257,19 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         // are marked only if the step's proofs leave samples to take.
         if !(fine && self.stage_mask != 0) {
             w.full[..self.ns].fill(false);
-            return false;
+            return (fine, false);
         }
-        true
+        (true, true)
     }
 
     /// Whether a sample of the grid lies in a stage gap wider than the resolution (the
     /// marks of [`Pass::mark_wide_gaps`], up to the first).
-    fn any_wide_gap(&self, t: f64, h: f64) -> bool {
+    /// The fine grid's times are computed as [`fill_fine_grid`] would (not yet filled).
+    fn any_wide_gap(&self, t: f64, h: f64, t_b: f64) -> bool {
         let res = self.tol.graze_resolution;
         let mut cursor = GapCursor::default();
-        self.w.ts[..self.ns]
-            .iter()
-            .any(|tj| cursor.width((tj - t) / h) * h > res)
+        let intervals = self.ns - 1;
+        (0..self.ns).any(|j| cursor.width((fine_time(j, intervals, t, h, t_b) - t) / h) * h > res)
     }
 
     /// Marks (in `full`) the samples inside a stage gap wider than the resolution.
@@ -282,13 +291,13 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         if self.graze_mask == 0 {
             return 0;
         }
-        let gaps = self.sample_grid(step);
+        let (fine, gaps) = self.sample_grid(step);
         let (ng, ns) = (self.ng, self.ns);
         let (t, h) = (step.t, step.h);
         let mut flagged = self.graze_mask & cand;
         let mut screen = self.graze_mask & !self.stage_mask & !cand;
         let mut stage_screen = self.stage_mask & !cand;
-        let any_full = gaps && self.any_wide_gap(t, h);
+        let any_full = gaps && self.any_wide_gap(t, h, step.t_new);
         // Samples cost evaluations when a guard is screened on the Hermite grid, or a
         // stage-sampled one has stage gaps wider than the resolution to fill.
         let costly =
@@ -314,6 +323,9 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         flagged |= self.screen_stages(stage_screen);
         if !costly(screen, stage_screen) {
             return flagged;
+        }
+        if fine {
+            fill_fine_grid(&mut self.w.ts[..ns], t, h, step.t_new);
         }
         if gaps {
             self.mark_wide_gaps(t, h);
