@@ -65,17 +65,40 @@ impl BoxTrig {
             sd: [[ZERO; 4]; 4],
             cd: [[ZERO; 4]; 4],
         };
-        let mid: [(f64, f64); 4] = std::array::from_fn(|i| libm::sincos(q[i].mid()));
+        // An equal interval (a locked knee's thigh and shank) reuses the sines and
+        // cosines of the first equal one, of its midpoint, of itself and of its
+        // differences: the same bits as computing them again.
+        let same = |a: Iv, b: Iv| {
+            a.mid().to_bits() == b.mid().to_bits() && a.rad().to_bits() == b.rad().to_bits()
+        };
+        let canon: [usize; 4] =
+            std::array::from_fn(|i| (0..i).find(|&k| same(q[k], q[i])).unwrap_or(i));
+        let mut mid = [(0.0, 0.0); 4];
         for i in 0..4 {
-            (t.s[i], t.c[i]) = taylor_sin_cos(mid[i].0, mid[i].1, q[i].rad(), 1.2e-16);
+            mid[i] = match canon[i] {
+                k if k < i => mid[k],
+                _ => libm::sincos(q[i].mid()),
+            };
+        }
+        for i in 0..4 {
+            (t.s[i], t.c[i]) = match canon[i] {
+                k if k < i => (t.s[k], t.c[k]),
+                _ => taylor_sin_cos(mid[i].0, mid[i].1, q[i].rad(), 1.2e-16),
+            };
             for k in (i + 1)..4 {
-                // Around the exact difference of the midpoints (all of Q_i − Q_k lies
-                // within r_i + r_k of it), its sine and cosine by the difference
-                // formulas from the midpoints' (four values within 1.2e-16, three
-                // roundings: within 1.2e-15).
-                let ((si, ci), (sk, ck)) = (mid[i], mid[k]);
-                let r = (q[i].rad() + q[k].rad()) * (1.0 + 4.0 * f64::EPSILON);
-                let (s, c) = taylor_sin_cos(si * ck - ci * sk, ci * ck + si * sk, r, 1.2e-15);
+                let (a, b) = (canon[i], canon[k]);
+                // (a, b) comes before (i, k) in this loop order.
+                let (s, c) = if a < b && (a, b) != (i, k) {
+                    (t.sd[a][b], t.cd[a][b])
+                } else {
+                    // Around the exact difference of the midpoints (all of Q_i − Q_k
+                    // lies within r_i + r_k of it), its sine and cosine by the
+                    // difference formulas from the midpoints' (four values within
+                    // 1.2e-16, three roundings: within 1.2e-15).
+                    let ((si, ci), (sk, ck)) = (mid[i], mid[k]);
+                    let r = (q[i].rad() + q[k].rad()) * (1.0 + 4.0 * f64::EPSILON);
+                    taylor_sin_cos(si * ck - ci * sk, ci * ck + si * sk, r, 1.2e-15)
+                };
                 t.sd[i][k] = s;
                 t.sd[k][i] = s.scale(-1.0);
                 t.cd[i][k] = c;
@@ -91,10 +114,6 @@ fn dot(a: &V4, b: &V4) -> Iv {
         .add(a[1].mul(b[1]))
         .add(a[2].mul(b[2]))
         .add(a[3].mul(b[3]))
-}
-
-fn mat_vec(m: &M4, v: &V4) -> V4 {
-    [dot(&m[0], v), dot(&m[1], v), dot(&m[2], v), dot(&m[3], v)]
 }
 
 fn sub4(a: &V4, b: &V4) -> V4 {
@@ -230,7 +249,16 @@ impl Model {
         };
         let w: V4 = v.map(Iv::sqr);
         let f = self.box_forces(&t, &w, u);
-        let a = mat_vec(&p, &f);
+        // P's rows (and columns) of coordinates sharing a reduced coordinate are the same
+        // entries, so their products are the same bits: computed once.
+        let first = |i: usize| (0..i).find(|&k| map[k] == map[i]);
+        let mut a = [ZERO; 4];
+        for i in 0..4 {
+            a[i] = match first(i) {
+                Some(k) => a[k],
+                None => dot(&p[i], &f),
+            };
+        }
         // Each force's partial by a coordinate x is a row times z = ∂f/∂x − (∂M/∂x) q̈
         // (∂q̈/∂x = P z), plus the normal force's explicit part: the rows are
         // ρ = (b ∘ sin φ)ᵀ P for the normal force and σ_r = M_r P − e_r for the stop
@@ -242,6 +270,12 @@ impl Model {
         ];
         let mut rows = [[ZERO; 4]; 3];
         for k in 0..4 {
+            if let Some(k0) = first(k) {
+                for row in &mut rows {
+                    row[k] = row[k0];
+                }
+                continue;
+            }
             for i in 0..4 {
                 rows[0][k] = rows[0][k].add(t.s[i].mul(p[i][k]).scale(self.b[i]));
             }
@@ -431,6 +465,7 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use crate::dynamics::{JointTorques, Locks};
+    use crate::interval::{Iv, taylor_sin_cos};
     use crate::params::{ModelParams, Variant};
     use proptest::prelude::*;
 
@@ -488,6 +523,60 @@ mod tests {
                 prev = g;
             }
         }
+    }
+
+    proptest! {
+        /// The sines and cosines of equal angles are shared (a locked knee's thigh and
+        /// shank), the point's (`Trig::new`) and the box's (`BoxTrig::new`): every entry
+        /// has the bits of its own computation.
+        #[test]
+        fn shared_sines_have_the_bits_of_their_own(
+            q in four(-0.8..0.8), r in four(0.0..0.05), pattern in 0usize..8,
+        ) {
+            let (mut q, mut r) = (q, r);
+            if pattern & 1 == 1 {
+                (q[1], r[1]) = (q[0], r[0]);
+            }
+            if pattern & 2 == 2 {
+                (q[3], r[3]) = (q[2], r[2]);
+            }
+            if pattern & 4 == 4 {
+                // The same midpoint, another radius.
+                (q[2], r[2]) = (q[0], 0.5 * r[0]);
+            }
+            let t = crate::dynamics::Trig::new(&q);
+            let iv: [Iv; 4] = std::array::from_fn(|i| Iv::hull(q[i] - r[i], q[i] + r[i]));
+            let b = super::BoxTrig::new(&iv);
+            for i in 0..4 {
+                let (s, c) = libm::sincos(q[i]);
+                prop_assert_eq!((t.s[i].to_bits(), t.c[i].to_bits()), (s.to_bits(), c.to_bits()));
+                let (s, c) = libm::sincos(iv[i].mid());
+                let (bs, bc) = taylor_sin_cos(s, c, iv[i].rad(), 1.2e-16);
+                let mut pairs = vec![(b.s[i], bs), (b.c[i], bc)];
+                for k in (i + 1)..4 {
+                    let ((si, ci), (sk, ck)) = (libm::sincos(iv[i].mid()), libm::sincos(iv[k].mid()));
+                    let r = (iv[i].rad() + iv[k].rad()) * (1.0 + 4.0 * f64::EPSILON);
+                    let (ds, dc) = taylor_sin_cos(si * ck - ci * sk, ci * ck + si * sk, r, 1.2e-15);
+                    pairs.extend([(b.sd[i][k], ds), (b.sd[k][i], ds.scale(-1.0)), (b.cd[i][k], dc), (b.cd[k][i], dc)]);
+                }
+                for (x, y) in pairs {
+                    prop_assert_eq!(
+                        (x.mid().to_bits(), x.rad().to_bits()),
+                        (y.mid().to_bits(), y.rad().to_bits())
+                    );
+                }
+            }
+        }
+    }
+
+    /// Only bitwise equal angles share: +0 and −0 compare equal but their sines differ
+    /// in sign.
+    #[test]
+    fn signed_zeros_do_not_share() {
+        let t = crate::dynamics::Trig::new(&[0.0, -0.0, 0.3, 0.3]);
+        assert_eq!(t.s[0].to_bits(), 0.0f64.to_bits());
+        assert_eq!(t.s[1].to_bits(), (-0.0f64).to_bits());
+        assert_eq!(t.s[3].to_bits(), libm::sincos(0.3).0.to_bits());
     }
 
     /// The bound is not vacuous: on a stance-like state and a 10 ms box it is finite
