@@ -191,3 +191,64 @@ fn a_stop_torque_flipped_by_a_narrow_bump_unlocks_the_knee_in_long_steps() {
         "the long steps must hide some"
     );
 }
+
+/// The passive walker with nothing declared (torques not declared constant): the force
+/// guards get no rate bound, so they are sampled at every 1 ms as without the proofs.
+struct Undeclared;
+
+impl Actuation for Undeclared {
+    fn begin_step(&mut self, _start: &StepStart, _obs: &Observation<'_>) {}
+    fn torques(&self, _obs: &Observation<'_>) -> ActuatorTorques {
+        ActuatorTorques::ZERO
+    }
+}
+
+/// The walk's observable record, step by step: every step's outcome and the state after
+/// it, printed with shortest round-trip floats (so equal text is equal bits).
+fn locked_walk<A: Actuation>(
+    act: &mut A,
+    theta: f64,
+    omega: f64,
+    steps: usize,
+) -> (Vec<String>, u64) {
+    let model = ModelParams::default().check(Variant::KneeLocked).unwrap();
+    let mut walker = Walker::with_options(model.clone(), SimOptions::default()).unwrap();
+    let mut run = WalkProgress::from_initial(&model, theta, omega).unwrap();
+    let mut record = Vec::new();
+    for _ in 0..steps {
+        let outcome = walker.step(&mut run, act, &mut ());
+        record.push(format!("{outcome:?} {:?}", run.state));
+        if !matches!(outcome, Ok(biped_dynamics::StepOutcome::HeelStrike(_))) {
+            break;
+        }
+    }
+    (record, walker.integrator_stats().guard_evals)
+}
+
+/// The force guards' rate bounds at walker level (model revision 5 with issue 24's
+/// proofs): on the knee-locked passive walker every long step proves the stance lift-off
+/// guard one-sided and skips its 1 ms samples; the walk (every heel strike, every state)
+/// is the same, bit for bit, as the walk that samples every guard without proofs.
+#[test]
+fn force_guard_proofs_leave_the_knee_locked_walk_unchanged() {
+    for (theta, omega) in [
+        (0.5425492360, 1.0928668106),
+        (0.50, 1.05),
+        (0.56, 1.12),
+        (0.53, 1.00),
+    ] {
+        let (proven, proven_evals) = locked_walk(&mut biped_dynamics::Passive, theta, omega, 40);
+        let (sampled, sampled_evals) = locked_walk(&mut Undeclared, theta, omega, 40);
+        // The force guards' samples are what the proofs skip (the kinematic guards are
+        // proven from the walker's geometry either way).
+        assert!(
+            2 * proven_evals < sampled_evals,
+            "{proven_evals} guard evaluations with the force proofs, {sampled_evals} without"
+        );
+        assert!(
+            proven.len() > 1,
+            "walks at least two steps from ({theta}, {omega})"
+        );
+        assert_eq!(proven, sampled, "from ({theta}, {omega})");
+    }
+}
