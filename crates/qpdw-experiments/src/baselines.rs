@@ -25,7 +25,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::cost::CostStudy;
-use crate::evaluation::gait::{FirstStable, is_stable_walker};
+use crate::evaluation::gait::{FirstStable, has_stable_gait};
 use crate::evaluation::polish::{SEARCH_BOX, SearchCost, clamp_box, nelder_mead, radius_objective};
 use crate::evaluation::{EVALUATION_CAP, evaluate, steps_simulated};
 use crate::stability::{self, ReturnedController};
@@ -112,22 +112,21 @@ impl<L> EpisodeObserver<L, WalkerEnv, (), ExperimentError, 4> for Tracker<'_> {
         let control = ControlVector::from_array(tau)?;
         self.episodes += 1;
         self.simulated += steps_simulated(&summary);
-        if self.first_stable.is_none()
-            && steps >= self.env.max_steps
-            && is_stable_walker(self.model, self.env, control)?
-        {
+        let pending = self.first_stable.is_none() || self.first_walk.is_none();
+        if !pending || steps < self.env.max_steps {
+            return Ok(());
+        }
+        // One 50-step walk serves both tests: a stable walker must walk the cap too.
+        if evaluate(self.model, self.env, control, EVALUATION_CAP)?.steps_walked < EVALUATION_CAP {
+            return Ok(());
+        }
+        if self.first_stable.is_none() && has_stable_gait(self.model, control)? {
             self.first_stable = Some(FirstStable {
                 simulated_steps: self.simulated,
                 episodes: self.episodes,
             });
         }
-        if self.first_walk.is_none()
-            && steps >= self.env.max_steps
-            && evaluate(self.model, self.env, control, EVALUATION_CAP)?.steps_walked
-                >= EVALUATION_CAP
-        {
-            self.first_walk = Some(self.episodes);
-        }
+        self.first_walk.get_or_insert(self.episodes);
         Ok(())
     }
 }

@@ -44,6 +44,12 @@ pub fn is_stable_walker(
     if evaluate(model, env, tau, EVALUATION_CAP)?.steps_walked < EVALUATION_CAP {
         return Ok(false);
     }
+    has_stable_gait(model, tau)
+}
+
+/// Whether the gait of `tau` (period 1 or 2) has ρ ≤ [`STABLE_RADIUS`]: the second half
+/// of [`is_stable_walker`], for a caller that already knows τ walks the cap.
+pub fn has_stable_gait(model: &Model, tau: ControlVector) -> Result<bool, ExperimentError> {
     Ok(gait_of(model, tau)?.is_some_and(|g| g.spectral_radius <= STABLE_RADIUS))
 }
 
