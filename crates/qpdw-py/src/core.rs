@@ -539,6 +539,19 @@ mod tests {
         .unwrap()
     }
 
+    /// A one-thread pool and two environments reset to the default start.
+    fn two_reset_envs(s: &EnvSettings) -> (rayon::ThreadPool, Vec<EnvCore>) {
+        let c = WalkerEnvConfig::default();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let mut envs = vec![EnvCore::new(); 2];
+        let reset = vec![Slot::Reset(c.theta0, c.omega0, vec![]); 2];
+        step_batch(&pool, s, &mut envs, reset).unwrap();
+        (pool, envs)
+    }
+
     const TAU: [f64; 4] = [0.724, 0.160, 0.565, 0.068];
 
     #[test]
@@ -658,14 +671,7 @@ mod tests {
     #[test]
     fn a_bad_action_leaves_the_batch_untouched() {
         let s = settings(20);
-        let c = WalkerEnvConfig::default();
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
-        let mut envs = vec![EnvCore::new(); 2];
-        let reset = vec![Slot::Reset(c.theta0, c.omega0, vec![]); 2];
-        step_batch(&pool, &s, &mut envs, reset).unwrap();
+        let (pool, mut envs) = two_reset_envs(&s);
         let before = envs.clone();
         let bad = vec![Slot::Step(TAU), Slot::Step([0.0, f64::NAN, 0.0, 0.0])];
         assert!(step_batch(&pool, &s, &mut envs, bad).is_err());
@@ -799,13 +805,7 @@ mod tests {
     fn starts_out_of_range_are_refused_before_any_environment_moves() {
         let s = settings(20);
         let c = WalkerEnvConfig::default();
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
-        let mut envs = vec![EnvCore::new(); 2];
-        let reset = vec![Slot::Reset(c.theta0, c.omega0, vec![]); 2];
-        step_batch(&pool, &s, &mut envs, reset).unwrap();
+        let (pool, mut envs) = two_reset_envs(&s);
         let before = format!("{envs:?}");
         let bad = vec![Slot::Step(TAU), Slot::Reset(c.theta0, 1e300, vec![])];
         let e = step_batch(&pool, &s, &mut envs, bad).unwrap_err();
