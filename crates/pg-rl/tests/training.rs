@@ -266,7 +266,15 @@ proptest! {
         for x in &c[16..] {
             prop_assert_eq!(*x, l.mean_action(), "the mean after the last generation");
         }
-        prop_assert!(c[..16].windows(2).all(|w| w[0] != w[1]), "sampled candidates differ");
+        // Each generation samples: its candidates are not all one point. (Two of them
+        // may coincide: a sample past the box is clamped onto its face or corner.)
+        for generation in c[..16].chunks(8) {
+            prop_assert!(
+                generation.windows(2).any(|w| w[0] != w[1]),
+                "a generation of one point: {:?}",
+                generation
+            );
+        }
     }
 }
 
