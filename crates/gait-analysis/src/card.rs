@@ -13,6 +13,7 @@ use biped_dynamics::{Model, StepOutcome, Variant, WalkProgress};
 use qpdw_control::ControlVector;
 use serde::{Deserialize, Serialize};
 
+use crate::attractor::{self, Attractor, AttractorSettings};
 use crate::error::AnalysisError;
 use crate::fixed_point::{FixedPoint, NewtonSettings, find_fixed_point};
 use crate::map::{Control, StrideMap};
@@ -131,6 +132,78 @@ pub fn find_gait(
     Ok(fp)
 }
 
+/// A walk's attractor with its exact orbit ([`attractor_gait`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AttractorGait {
+    /// What the walk settled on.
+    pub attractor: Attractor,
+    /// The periodic orbit, solved by Newton on P^p with its multipliers (periodic
+    /// attractors only).
+    pub gait: Option<FixedPoint>,
+    /// For a walk that is not periodic: the periodic orbit nearby that [`find_gait`]
+    /// solves (period 1, or 2 past a flip), which the walk does not settle on: unstable,
+    /// or with a basin the walk misses. `None` for a periodic walk, or when there is none.
+    pub unstable_orbit: Option<FixedPoint>,
+}
+
+/// Map steps of the walk [`attractor_gait`] classifies (after the guess's warm-up):
+/// enough to test every period up to 16 (48 strikes) four times over.
+pub const ATTRACTOR_STEPS: usize = 200;
+
+/// The gait a walk of `map` settles on: from the first of `guess.starts` that walks the
+/// warm-up, the map is iterated `steps` more times and the orbit classified
+/// ([`attractor::classify_orbit`]); a periodic orbit is then solved exactly
+/// ([`attractor::periodic_orbit`], any period up to 16), and for a walk that is not
+/// periodic, the nearby orbit [`find_gait`] solves is listed as the unstable orbit.
+///
+/// # Errors
+/// [`AnalysisError::NoGait`] when no start walks the warm-up and the `steps` after it;
+/// invalid settings; the map's other errors.
+pub fn attractor_gait(
+    map: &StrideMap,
+    guess: &GuessSettings,
+    newton: &NewtonSettings,
+    settings: &AttractorSettings,
+    steps: usize,
+) -> Result<AttractorGait, AnalysisError> {
+    settings.validate()?;
+    let mut reasons = Vec::new();
+    for &(theta, omega) in &guess.starts {
+        let x = match settled_guess(map, theta, omega, guess.warmup) {
+            Ok(x) => x,
+            Err(AnalysisError::NoGait { reason }) => {
+                reasons.push(reason);
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        let (orbit, err) = map.orbit(&x, steps);
+        if let Some(e) = err {
+            reasons.push(format!("from (θ, ω) = ({theta}, {omega}): {e}"));
+            continue;
+        }
+        let attractor = attractor::classify_orbit(map, &orbit, settings)?;
+        let last = *orbit.last().expect("an orbit starts with its start");
+        let gait = attractor::periodic_orbit(map, &attractor, &last, newton)?;
+        let unstable_orbit = match gait {
+            Some(_) => None,
+            None => find_gait(map, guess, newton).ok(),
+        };
+        return Ok(AttractorGait {
+            attractor,
+            gait,
+            unstable_orbit,
+        });
+    }
+    Err(AnalysisError::NoGait {
+        reason: if reasons.is_empty() {
+            "no starts given".into()
+        } else {
+            reasons.join("; ")
+        },
+    })
+}
+
 /// The gait of `map`'s closed loop ([`find_gait`] with the default guess starts and
 /// Newton settings). `Ok(None)` when there is no gait: no start walks the warm-up, or
 /// Newton does not converge.
@@ -165,11 +238,11 @@ pub fn gait_from_guess(
             AnalysisError::NoConvergence { .. }
             | AnalysisError::StepFailed { .. }
             | AnalysisError::OffSection { .. },
-        ) => return Ok(find_fixed_point(map, guess, 2, &newton).ok()),
+        ) => return Ok(distinct(find_fixed_point(map, guess, 2, &newton).ok())),
         Err(e) => return Err(e),
     };
     if fp.multipliers.first().is_some_and(|m| m.re < -1.0) {
-        let two = find_fixed_point(map, guess, 2, &newton).ok();
+        let two = distinct(find_fixed_point(map, guess, 2, &newton).ok());
         return Ok(two.or_else(|| period_two(map, &fp, &newton)).or(Some(fp)));
     }
     Ok(Some(fp))
@@ -189,7 +262,13 @@ fn period_two(map: &StrideMap, fp: &FixedPoint, newton: &NewtonSettings) -> Opti
     if err.is_some() {
         return None;
     }
-    find_fixed_point(map, orbit.last()?, 2, newton).ok()
+    distinct(find_fixed_point(map, orbit.last()?, 2, newton).ok())
+}
+
+/// A period-2 solution only if its two points differ (Newton on P² also converges to
+/// the period-1 point, which is not a period-2 gait).
+fn distinct(fp: Option<FixedPoint>) -> Option<FixedPoint> {
+    fp.filter(|fp| attractor::least_period(&fp.orbit, attractor::REPEAT_TOLERANCE) == fp.period)
 }
 
 /// The passive knee-locked period-1 limit cycle of the model walker (stage 1) at

@@ -3,6 +3,9 @@
 //! Quantitative gait analysis of the quasi-passive walker of the model
 //! specification (docs/model.md), on top of [`biped_dynamics`] and [`qpdw_control`]:
 //!
+//! - [`attractor`]: what a walk settles on (periodic of period p ≤ 16, aperiodic:
+//!   chaotic or quasi-periodic, or unsettled), the rule every judgement of a gait uses,
+//!   and the exact period-p orbit of a periodic walk;
 //! - [`section`]: the Poincaré section right after heel strike in minimal coordinates
 //!   x = (θ, φ̇_st, φ̇_sw), with the completeness argument for both variants;
 //! - [`map`]: the step-to-step map P for the passive walker or the closed loop with a
@@ -29,6 +32,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod attractor;
 pub mod basin;
 pub mod card;
 pub mod continuation;
@@ -38,9 +42,14 @@ pub mod map;
 pub mod references;
 pub mod section;
 
+pub use attractor::{
+    Aperiodicity, Attractor, AttractorKind, AttractorSettings, classify, classify_orbit,
+    lyapunov_exponent, periodic_orbit,
+};
 pub use basin::{Basin, BasinCell, BasinOutcome, BasinSettings, GridAxis, basin};
 pub use card::{
-    closed_loop_fixed_point, closed_loop_gait, find_gait, gait_from_guess, passive_limit_cycle,
+    AttractorGait, attractor_gait, closed_loop_fixed_point, closed_loop_gait, find_gait,
+    gait_from_guess, passive_limit_cycle,
 };
 pub use continuation::{
     BruteForceColumn, BruteForceSettings, ContinuationResult, ContinuationSettings, Parameter,

@@ -2,6 +2,7 @@
 //! map, fixed points and multipliers, continuation, basins, the model walker's gaits, and
 //! the validation ladder against the published walkers.
 
+mod attractor;
 mod basin;
 mod card;
 mod continuation;
