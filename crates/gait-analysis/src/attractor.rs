@@ -397,7 +397,7 @@ pub fn periodic_orbit(
 pub fn least_period(orbit: &[[f64; 3]], tolerance: f64) -> usize {
     let k = orbit.len();
     (1..k)
-        .filter(|d| k % d == 0)
+        .filter(|d| k.is_multiple_of(*d))
         .find(|&d| (0..k - d).all(|i| distance(&orbit[i + d], &orbit[i]) <= tolerance))
         .unwrap_or(k)
 }
