@@ -21,17 +21,6 @@ fn closed_loop(tau: [f64; 4]) -> StrideMap {
     StrideMap::new(model, Control::intermittent(tau).unwrap())
 }
 
-fn gait_of(map: &StrideMap, steps: usize) -> gait_analysis::AttractorGait {
-    attractor_gait(
-        map,
-        &GuessSettings::default(),
-        &NewtonSettings::default(),
-        &AttractorSettings::default(),
-        steps,
-    )
-    .unwrap()
-}
-
 /// A start on the passive walker's attractor at `slope`: the limit cycle at 0.03,
 /// walked 60 steps at each slope up to `slope` in steps of 0.001 rad (the brute-force
 /// diagram's sweep).
