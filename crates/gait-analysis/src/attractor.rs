@@ -204,6 +204,34 @@ impl Attractor {
     }
 }
 
+/// What a table or a JSON row says of a walk's attractor: `{"kind": …, "period": …}`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct AttractorSummary {
+    /// Periodic, aperiodic or unsettled.
+    pub kind: AttractorKind,
+    /// The period (periodic only; null otherwise).
+    pub period: Option<usize>,
+}
+
+impl From<&Attractor> for AttractorSummary {
+    fn from(a: &Attractor) -> Self {
+        AttractorSummary {
+            kind: a.kind,
+            period: a.period,
+        }
+    }
+}
+
+impl AttractorSummary {
+    /// `periodic (p = 2)`, `aperiodic`, `unsettled`: for tables and messages.
+    pub fn label(&self) -> String {
+        match self.period {
+            Some(p) => format!("periodic (p = {p})"),
+            None => self.kind.name().to_string(),
+        }
+    }
+}
+
 /// Pairs m(p) compared for period p.
 pub fn window(p: usize) -> usize {
     (2 * p).max(MIN_PAIRS)

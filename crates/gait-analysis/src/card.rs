@@ -138,7 +138,10 @@ pub struct AttractorGait {
     /// What the walk settled on.
     pub attractor: Attractor,
     /// The periodic orbit, solved by Newton on P^p with its multipliers (periodic
-    /// attractors only).
+    /// attractors only). Flattened in JSON: a periodic walk's object carries the fixed
+    /// point's fields (`period`, `orbit`, `theta`, `multipliers`, `spectral_radius`, …)
+    /// beside `attractor`; a walk that is not periodic carries none of them.
+    #[serde(flatten)]
     pub gait: Option<FixedPoint>,
     /// For a walk that is not periodic: the periodic orbit nearby that [`find_gait`]
     /// solves (period 1, or 2 past a flip), which the walk does not settle on: unstable,

@@ -170,12 +170,17 @@ enum Command {
         /// Pushed steps.
         #[arg(long, value_delimiter = ',', default_value = "10,20,30,40")]
         steps: Vec<usize>,
+        /// Print the run as one JSON object on stdout (the attractor of the undisturbed
+        /// walk, the recovery per push: null when that walk is not periodic).
+        #[arg(long)]
+        json: bool,
     },
     /// Fig. 3: the reward landscape of eq. (8).
     Reward,
-    /// The period-k fixed point of the step-to-step map and its Floquet multipliers:
-    /// the passive knee-locked walker (--variant locked) or the knee-free closed loop
-    /// with a fixed τ.
+    /// What the walk settles on (periodic of period p ≤ 16, aperiodic: chaotic or
+    /// quasi-periodic, or unsettled) and, for a periodic walk, the period-p fixed point
+    /// of the step-to-step map with its Floquet multipliers: the passive knee-locked
+    /// walker (--variant locked) or the knee-free closed loop with a fixed τ.
     LimitCycle {
         /// Model variant.
         #[arg(long, value_enum, default_value = "free")]
@@ -183,6 +188,9 @@ enum Command {
         /// Control vector amp,dur,flex,ext (knee-free; default: the learned τ̄ as for `gait`).
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         tau: Option<Vec<f64>>,
+        /// Print limit_cycle.json's object on stdout instead of the summary line.
+        #[arg(long)]
+        json: bool,
     },
     /// Continuation of the fixed point in the slope, period doublings and the
     /// bifurcation diagram (default: the passive knee-locked walker; with --tau the
@@ -637,19 +645,72 @@ fn walk_experiment(cli: &Cli, params: &ModelParams, out: &Outputs, o: &mut Strin
                 )?;
             }
         }
-        Command::Disturbance { gait, steps } => {
+        Command::Disturbance { gait, steps, json } => {
             let choice = tau_choice(gait.tau.as_deref(), cli.seed)?;
             let (tau, r) = commands::disturbance(params, choice, steps, out)?;
             note_learned(&tau);
-            writeln!(
-                o,
-                "θ* = {:?}; recovery steps per push {:?}; mean {}",
-                r.theta_star,
-                r.recovery,
-                r.mean_recovery.map_or("n/a".into(), |m| format!("{m:.2}"))
-            )?;
+            if *json {
+                writeln!(o, "{}", serde_json::to_string(&r)?)?;
+                return Ok(());
+            }
+            let attractor = gait_analysis::AttractorSummary::from(&r.attractor);
+            match &r.recovery {
+                Some(per_push) => writeln!(
+                    o,
+                    "{}: θ* = {:?}; recovery steps per push {:?}; mean {}",
+                    attractor.label(),
+                    r.theta_star,
+                    per_push,
+                    r.mean_recovery.map_or("n/a".into(), |m| format!("{m:.2}"))
+                )?,
+                None => writeln!(
+                    o,
+                    "{}: no periodic gait, so no recovery is counted (⟨θ_n⟩ = {:?})",
+                    attractor.label(),
+                    r.theta_star
+                )?,
+            }
         }
         _ => {}
+    }
+    Ok(())
+}
+
+/// `qpdw limit-cycle`'s summary: the attractor, then the periodic orbit or the unstable
+/// orbit nearby.
+fn write_limit_cycle(g: &gait_analysis::card::AttractorGait, o: &mut String) -> Result<()> {
+    let a = &g.attractor;
+    let orbit_line = |fp: &gait_analysis::FixedPoint| {
+        format!(
+            "period {}: θ* = {:?}, multipliers {:?}, spectral radius {:.4} ({:?})",
+            fp.period,
+            fp.theta,
+            fp.multipliers
+                .iter()
+                .map(|m| (m.re, m.im))
+                .collect::<Vec<_>>(),
+            fp.spectral_radius,
+            fp.stability
+        )
+    };
+    match (&g.gait, &g.unstable_orbit) {
+        (Some(fp), _) => writeln!(o, "periodic attractor, {}", orbit_line(fp))?,
+        (None, unstable) => {
+            let character = match (a.aperiodicity, a.lyapunov) {
+                (Some(c), Some(l)) => format!(" ({c:?}, largest Lyapunov exponent {l:.3} per step)"),
+                _ => String::new(),
+            };
+            writeln!(
+                o,
+                "{} attractor{character}: no periodic gait (no period up to {} repeats to {:e})",
+                a.kind.name(),
+                gait_analysis::attractor::MAX_PERIOD,
+                gait_analysis::attractor::REPEAT_TOLERANCE
+            )?;
+            if let Some(fp) = unstable {
+                writeln!(o, "unstable orbit nearby, {}", orbit_line(fp))?;
+            }
+        }
     }
     Ok(())
 }
@@ -672,25 +733,17 @@ fn analysis(
     o: &mut String,
 ) -> Result<()> {
     match &cli.command {
-        Command::LimitCycle { variant, tau } => {
+        Command::LimitCycle { variant, tau, json } => {
             let choice = tau_choice(tau.as_deref(), cli.seed)?;
             let r = commands::limit_cycle(params, variant.variant(), choice, out)?;
             if let Some(t) = &r.tau {
                 note_learned(t);
             }
-            let fp = &r.fixed_point;
-            writeln!(
-                o,
-                "period {}: θ* = {:?}, multipliers {:?}, spectral radius {:.4} ({:?})",
-                fp.period,
-                fp.theta,
-                fp.multipliers
-                    .iter()
-                    .map(|m| (m.re, m.im))
-                    .collect::<Vec<_>>(),
-                fp.spectral_radius,
-                fp.stability
-            )?;
+            if *json {
+                writeln!(o, "{}", serde_json::to_string(&r.gait)?)?;
+            } else {
+                write_limit_cycle(&r.gait, o)?;
+            }
         }
         Command::Continuation { tau, to } => {
             let mut settings = ContinuationRunSettings::default();

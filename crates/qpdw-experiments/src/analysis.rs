@@ -5,11 +5,12 @@
 //! figures of a report are written by [`crate::figures::analysis`].
 
 use biped_dynamics::{ModelParams, SimOptions, Variant};
-use gait_analysis::card::{GuessSettings, find_gait, fixed_point_from_starts};
+use gait_analysis::card::{ATTRACTOR_STEPS, AttractorGait, GuessSettings, attractor_gait};
+use gait_analysis::card::fixed_point_from_starts;
 use gait_analysis::continuation::{BruteForceColumn, BruteForceSettings};
 use gait_analysis::map::analysis_options;
 use gait_analysis::{
-    AnalysisError, Basin, BasinSettings, ContinuationResult, ContinuationSettings, Control,
+    AnalysisError, Attractor, AttractorSettings, Basin, BasinSettings, ContinuationResult, ContinuationSettings, Control,
     FixedPoint, NewtonSettings, StrideMap, brute_force, continuation,
 };
 use serde::{Deserialize, Serialize};
@@ -70,19 +71,52 @@ impl GaitSpec {
         Ok(StrideMap::with_options(model, self.control()?, options)?)
     }
 
-    /// The gait ([`find_gait`]: the period-1 fixed point, or the period-2 gait past a
-    /// flip) at `params`, with the analysis tolerances: what `qpdw limit-cycle`, `qpdw
-    /// basin` and the stability study report for this gait. The outer error is an
-    /// invalid gait (parameters, τ); the inner one says why the gait finder found none.
+    /// The gait a walk settles on ([`attractor_gait`]: the walk from the guess's first
+    /// walking start classified over [`ATTRACTOR_STEPS`] steps; a periodic orbit of any
+    /// period up to 16 solved exactly; for an aperiodic walk, the unstable orbit nearby)
+    /// at `params`, with the analysis tolerances: what `qpdw limit-cycle`, `qpdw basin`
+    /// and the report's limit cycles show for this gait. The outer error is an invalid
+    /// gait (parameters, τ); the inner one says why no walk was found.
     pub fn gait(
         &self,
         params: &ModelParams,
         guess: &GuessSettings,
         newton: &NewtonSettings,
-    ) -> Result<Result<FixedPoint, AnalysisError>, ExperimentError> {
+    ) -> Result<Result<AttractorGait, AnalysisError>, ExperimentError> {
         let map = self.map(params, analysis_options())?;
-        Ok(find_gait(&map, guess, newton))
+        Ok(attractor_gait(
+            &map,
+            guess,
+            newton,
+            &AttractorSettings::default(),
+            ATTRACTOR_STEPS,
+        ))
     }
+
+    /// The periodic gait of [`GaitSpec::gait`], or why there is none: no walk
+    /// ([`AnalysisError::NoGait`]), or a walk that settles on no periodic orbit (also
+    /// `NoGait`, naming the attractor).
+    pub fn periodic_gait(
+        &self,
+        params: &ModelParams,
+        guess: &GuessSettings,
+        newton: &NewtonSettings,
+    ) -> Result<Result<FixedPoint, AnalysisError>, ExperimentError> {
+        Ok(self.gait(params, guess, newton)?.and_then(periodic_only))
+    }
+}
+
+/// The periodic gait of a walk, or [`AnalysisError::NoGait`] naming its attractor.
+fn periodic_only(g: AttractorGait) -> Result<FixedPoint, AnalysisError> {
+    let a = &g.attractor;
+    g.gait.ok_or_else(|| AnalysisError::NoGait {
+        reason: format!(
+            "the walk settles on no periodic orbit: {}{}",
+            a.kind.name(),
+            a.lyapunov
+                .map_or(String::new(), |l| format!(" (Lyapunov exponent {l:.3} per step)"))
+        ),
+    })
 }
 
 /// Settings of [`run_limit_cycle`].
@@ -111,16 +145,19 @@ impl Default for LimitCycleSettings {
     }
 }
 
-/// One gait's result: its fixed point, or why there is none (e.g. the passive knee-free
-/// walker falls: no gait).
+/// One gait's result: what its walk settles on and the periodic orbit's fixed point, or
+/// why there is none (e.g. the passive knee-free walker falls: no gait).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GaitResult {
     /// The gait.
     pub gait: GaitSpec,
-    /// The gait's fixed point with multipliers ([`GaitSpec::gait`]: period 1, or 2 past
-    /// a flip).
+    /// What the walk settled on (`None`: no walk).
+    pub attractor: Option<Attractor>,
+    /// The periodic gait's fixed point with multipliers (periodic walks only).
     pub fixed_point: Option<FixedPoint>,
-    /// The analysis error's message when there is no fixed point.
+    /// For a walk that is not periodic: the unstable orbit nearby.
+    pub unstable_orbit: Option<FixedPoint>,
+    /// The analysis error's message when there is no walk.
     pub error: Option<String>,
 }
 
@@ -143,18 +180,26 @@ pub fn run_limit_cycle(
 ) -> Result<LimitCycleReport, ExperimentError> {
     let mut gaits = Vec::with_capacity(settings.gaits.len());
     for g in &settings.gaits {
-        let (fixed_point, error) = match g.gait(params, &settings.guess, &settings.newton)? {
-            Ok(fp) => (Some(fp), None),
+        let result = match g.gait(params, &settings.guess, &settings.newton)? {
+            Ok(a) => GaitResult {
+                gait: g.clone(),
+                attractor: Some(a.attractor),
+                fixed_point: a.gait,
+                unstable_orbit: a.unstable_orbit,
+                error: None,
+            },
             Err(e @ (AnalysisError::NoGait { .. } | AnalysisError::NoConvergence { .. })) => {
-                (None, Some(e.to_string()))
+                GaitResult {
+                    gait: g.clone(),
+                    attractor: None,
+                    fixed_point: None,
+                    unstable_orbit: None,
+                    error: Some(e.to_string()),
+                }
             }
             Err(e) => return Err(e.into()),
         };
-        gaits.push(GaitResult {
-            gait: g.clone(),
-            fixed_point,
-            error,
-        });
+        gaits.push(result);
     }
     let report = LimitCycleReport {
         params: *params,
@@ -334,23 +379,25 @@ pub struct BasinReport {
     pub params: ModelParams,
     /// Settings.
     pub settings: BasinRunSettings,
-    /// The target gait ([`GaitSpec::gait`]: period 1, or 2 past a flip).
+    /// The target gait ([`GaitSpec::periodic_gait`]: the periodic orbit the walk settles
+    /// on, any period up to 16).
     pub fixed_point: FixedPoint,
     /// The scan.
     pub basin: Basin,
 }
 
-/// The basin of the gait of `settings` over model-§5 starts (θ, ω): the gait
-/// ([`GaitSpec::gait`]; a start reaches a period-2 gait at either point of its orbit) with
-/// the analysis tolerances, the scan with the model's default simulator options (what the
-/// experiments run).
+/// The basin of the gait of `settings` over model-§5 starts (θ, ω): the periodic gait
+/// ([`GaitSpec::periodic_gait`]; a start reaches a period-p gait at any point of its
+/// orbit) with the analysis tolerances, the scan with the model's default simulator
+/// options (what the experiments run). A walk that settles on no periodic orbit has no
+/// basin: [`AnalysisError::NoGait`] naming its attractor.
 pub fn run_basin(
     params: &ModelParams,
     settings: &BasinRunSettings,
 ) -> Result<BasinReport, ExperimentError> {
     let fixed_point = settings
         .gait
-        .gait(params, &settings.guess, &settings.newton)??;
+        .periodic_gait(params, &settings.guess, &settings.newton)??;
     let scan_map = settings.gait.map(params, SimOptions::default())?;
     let basin = gait_analysis::basin(&scan_map, &fixed_point, &settings.grid)?;
     let report = BasinReport {

@@ -25,9 +25,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::cost::CostStudy;
-use crate::evaluation::gait::{FirstStable, has_stable_gait};
+use crate::evaluation::gait::{FirstStable, walked_gait};
 use crate::evaluation::polish::{SEARCH_BOX, SearchCost, clamp_box, nelder_mead, radius_objective};
-use crate::evaluation::{EVALUATION_CAP, evaluate, steps_simulated};
+use crate::evaluation::{EVALUATION_CAP, steps_simulated};
 use crate::stability::{self, ReturnedController};
 use crate::{ExperimentError, stats};
 
@@ -117,10 +117,11 @@ impl<L> EpisodeObserver<L, WalkerEnv, (), ExperimentError, 4> for Tracker<'_> {
             return Ok(());
         }
         // One 50-step walk serves both tests: a stable walker must walk the cap too.
-        if evaluate(self.model, self.env, control, EVALUATION_CAP)?.steps_walked < EVALUATION_CAP {
+        let walked = walked_gait(self.model, self.env, control, None)?;
+        if walked.summary.steps_walked < EVALUATION_CAP {
             return Ok(());
         }
-        if self.first_stable.is_none() && has_stable_gait(self.model, control)? {
+        if self.first_stable.is_none() && walked.is_stable() {
             self.first_stable = Some(FirstStable {
                 simulated_steps: self.simulated,
                 episodes: self.episodes,

@@ -8,7 +8,6 @@
 use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Accuracy, ModelParams, Variant};
-use gait_analysis::FixedPoint;
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 use serde::{Deserialize, Serialize};
 
@@ -174,14 +173,16 @@ pub fn reward(out: &Outputs) -> Result<Fig3Files, ExperimentError> {
 pub struct LimitCycleRun {
     /// The controller (knee-free only).
     pub tau: Option<ChosenTau>,
-    /// The gait ([`analysis::GaitSpec::gait`]: period 1, or 2 past a flip).
-    pub fixed_point: FixedPoint,
+    /// What the walk settled on, the periodic orbit solved exactly (periodic walks) or
+    /// the unstable orbit nearby ([`analysis::GaitSpec::gait`]).
+    pub gait: gait_analysis::card::AttractorGait,
 }
 
-/// `qpdw limit-cycle`: the gait ([`analysis::GaitSpec::gait`], the gait finder of `qpdw
-/// basin` and the stability study) of the passive knee-locked walker
-/// (`Variant::KneeLocked`, τ ignored) or of the knee-free closed loop under τ;
-/// `limit_cycle.json`.
+/// `qpdw limit-cycle`: the attractor and gait ([`analysis::GaitSpec::gait`], the gait
+/// finder of `qpdw basin`) of the passive knee-locked walker (`Variant::KneeLocked`, τ
+/// ignored) or of the knee-free closed loop under τ; `limit_cycle.json` (the
+/// [`AttractorGait`](gait_analysis::card::AttractorGait): `attractor` beside the periodic
+/// orbit's fields, or `unstable_orbit`).
 pub fn limit_cycle(
     params: &ModelParams,
     variant: Variant,
@@ -198,9 +199,9 @@ pub fn limit_cycle(
         }
     };
     let settings = analysis::LimitCycleSettings::default();
-    let fixed_point = spec.gait(params, &settings.guess, &settings.newton)??;
-    let run = LimitCycleRun { tau, fixed_point };
-    io::write_json_atomic(out.data.join("limit_cycle.json"), &run.fixed_point)?;
+    let gait = spec.gait(params, &settings.guess, &settings.newton)??;
+    let run = LimitCycleRun { tau, gait };
+    io::write_json_atomic(out.data.join("limit_cycle.json"), &run.gait)?;
     Ok(run)
 }
 

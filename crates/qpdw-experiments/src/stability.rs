@@ -14,7 +14,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::evaluation::EVALUATION_CAP;
-use crate::evaluation::gait::gait_of;
+use crate::evaluation::gait::{WalkedGait, walked_gait};
+use gait_analysis::AttractorSummary;
 use crate::learning::{self, Preset, SeedRun, SimulatedSteps, TrainConfig};
 use crate::{ExperimentError, stats, walks};
 
@@ -38,12 +39,19 @@ pub struct ReturnedController {
     pub steps: usize,
     /// How that walk ended.
     pub outcome: String,
-    /// Period of the gait found (1 or 2).
+    /// What the 50-step walk settled on (periodic of period p, aperiodic, unsettled).
+    pub attractor: AttractorSummary,
+    /// Period of the gait (periodic walks whose orbit was solved).
     pub period: Option<usize>,
-    /// Spectral radius of the gait's map (`None`: no gait found; counts as unstable).
+    /// Spectral radius of the gait's map (`None`: no periodic gait; counts as unstable).
     pub spectral_radius: Option<f64>,
-    /// Mean recovery steps over the recovered pushes of [`PUSH_STEPS`].
+    /// Mean recovery steps over the recovered pushes of [`PUSH_STEPS`] (`None`: none
+    /// recovered, or the walk is not periodic).
     pub mean_recovery: Option<f64>,
+    /// Mean recovery steps when every push of [`PUSH_STEPS`] recovers (`None`
+    /// otherwise).
+    #[serde(default)]
+    pub recovery_all: Option<f64>,
     /// Pushes recovered.
     pub recovered: usize,
     /// Fraction of the basin grid's starts that reach the gait (if scanned).
@@ -55,6 +63,21 @@ pub struct ReturnedController {
     /// The evaluations' share of the steps the training run simulated (0 without a run).
     #[serde(default)]
     pub evaluation_share: f64,
+}
+
+/// Mean recovery at and below which a periodic gait counts as recovering (issue 28's
+/// target: the paper's 1.2–2.3 steps).
+pub const STABLE_RECOVERY: f64 = 2.5;
+
+impl ReturnedController {
+    /// Walks the 50-step cap on a periodic gait and recovers from every push of
+    /// [`PUSH_STEPS`] in at most [`STABLE_RECOVERY`] steps on average: a stable gait in
+    /// the sense of the paper's Table 3.
+    pub fn is_stable_gait(&self) -> bool {
+        self.steps >= EVALUATION_CAP
+            && self.attractor.kind == gait_analysis::AttractorKind::Periodic
+            && self.recovery_all.is_some_and(|r| r <= STABLE_RECOVERY)
+    }
 }
 
 /// A `count × count` basin grid over the report's (θ, ω) window (θ ∈ [0.1, 1] rad,
@@ -76,13 +99,20 @@ pub fn judge(
     basin: Option<&BasinSettings>,
 ) -> Result<ReturnedController, ExperimentError> {
     let model = params.check(Variant::KneeFree)?;
-    let walk = crate::evaluation::evaluate(&model, env, tau, EVALUATION_CAP)?;
-    let gait = if walk.steps_walked > 0 {
-        gait_of(&model, tau)?
-    } else {
-        None
-    };
-    let dist = walks::disturbance(params, env.theta0, env.omega0, tau, &PUSH_STEPS, 50)?;
+    let WalkedGait {
+        summary: walk,
+        attractor,
+        gait,
+    } = walked_gait(&model, env, tau, None)?;
+    let dist = walks::disturbance_of(
+        params,
+        env.theta0,
+        env.omega0,
+        tau,
+        &PUSH_STEPS,
+        EVALUATION_CAP,
+        walk.clone(),
+    )?;
     let basin = match (&gait, basin) {
         (Some(fp), Some(grid)) => {
             let map = StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(tau));
@@ -105,10 +135,12 @@ pub fn judge(
         }),
         steps: walk.steps_walked,
         outcome: walk.outcome.name().to_string(),
+        attractor: AttractorSummary::from(&attractor),
         period: gait.as_ref().map(|g| g.period),
         spectral_radius: gait.as_ref().map(|g| g.spectral_radius),
         mean_recovery: dist.mean_recovery,
-        recovered: dist.recovery.iter().filter(|r| r.is_some()).count(),
+        recovery_all: dist.recovery_of_all(),
+        recovered: dist.recovered(),
         basin,
         c_mt: walk.c_mt,
         restarts: run.map_or(0, |r| r.restarts),
@@ -148,6 +180,14 @@ pub struct PresetStudy {
     pub rows: Vec<ReturnedController>,
     /// Seeds whose returned controller walks the 50-step cap.
     pub walking: usize,
+    /// Seeds whose returned controller walks the cap on a periodic gait.
+    #[serde(default)]
+    pub periodic: usize,
+    /// Seeds whose returned controller is a stable gait
+    /// ([`ReturnedController::is_stable_gait`]: periodic, every push recovered in
+    /// ≤ [`STABLE_RECOVERY`] steps on average).
+    #[serde(default)]
+    pub stable_gaits: usize,
     /// Median spectral radius over the seeds (no gait counts as unstable, +∞; `None`,
     /// null in JSON, when the median itself is unstable).
     pub median_spectral_radius: Option<f64>,
@@ -172,6 +212,12 @@ pub struct FinalPolicy {
     pub rows: Vec<ReturnedController>,
     /// Seeds whose final τ̄ walks the 50-step cap.
     pub walking: usize,
+    /// Seeds whose final τ̄ walks the cap on a periodic gait.
+    #[serde(default)]
+    pub periodic: usize,
+    /// Seeds whose final τ̄ is a stable gait ([`ReturnedController::is_stable_gait`]).
+    #[serde(default)]
+    pub stable_gaits: usize,
     /// Median spectral radius of the final τ̄'s gaits (no gait: +∞).
     pub median_spectral_radius: Option<f64>,
     /// Mean over the seeds with a recovered push of their mean recovery.
@@ -232,6 +278,8 @@ fn final_policy(
     let agg = aggregate(config.preset, config.episodes, rows, basin.is_some());
     Ok(FinalPolicy {
         walking: agg.walking,
+        periodic: agg.periodic,
+        stable_gaits: agg.stable_gaits,
         median_spectral_radius: agg.median_spectral_radius,
         mean_recovery: agg.mean_recovery,
         median_basin: agg.median_basin,
@@ -294,6 +342,11 @@ pub fn aggregate(
         preset,
         episodes,
         walking: rows.iter().filter(|r| r.steps >= EVALUATION_CAP).count(),
+        periodic: rows
+            .iter()
+            .filter(|r| r.steps >= EVALUATION_CAP && r.attractor.period.is_some())
+            .count(),
+        stable_gaits: rows.iter().filter(|r| r.is_stable_gait()).count(),
         median_spectral_radius: stats::median_with_infinity(&rho),
         mean_recovery: stats::mean(&rec),
         median_basin: if with_basin {
@@ -338,11 +391,15 @@ pub struct TrainSeed {
     pub walking_rate_end: f64,
     /// Deterministic steps of `tau` from (θˢ, ωˢ) under the 50-step cap.
     pub steps: usize,
-    /// Spectral radius of `tau`'s gait (period 1 or 2); `None` (null): no gait found,
-    /// which counts as unstable.
+    /// What `tau`'s 50-step walk settled on: `{"kind": "periodic" | "aperiodic" |
+    /// "unsettled", "period": p or null}`.
+    pub attractor: AttractorSummary,
+    /// Spectral radius of `tau`'s periodic gait; `None` (null): no periodic gait, which
+    /// counts as unstable.
     pub spectral_radius: Option<f64>,
     /// Mean recovery steps of `tau` over the card's four pushes ([`PUSH_STEPS`]); `None`
-    /// (null) if a push is not recovered (or the walk does not reach them).
+    /// (null) if a push is not recovered, the walk does not reach them, or the walk is
+    /// not periodic (no recovery is defined then).
     pub recovery: Option<f64>,
     /// Walker steps simulated by the training run, by purpose.
     pub simulated_steps: SimulatedSteps,
@@ -366,15 +423,15 @@ pub fn walking_rate_end(run: &SeedRun, cap: usize) -> f64 {
     tail.iter().filter(|e| e.steps >= cap).count() as f64 / tail.len() as f64
 }
 
-/// Mean recovery steps over the card's four pushes, `None` unless every push recovers.
+/// Mean recovery steps over the card's four pushes, `None` unless the walk is periodic
+/// and every push recovers.
 pub fn recovery_over_pushes(
     params: &ModelParams,
     env: &WalkerEnvConfig,
     tau: ControlVector,
 ) -> Result<Option<f64>, ExperimentError> {
     let d = walks::disturbance(params, env.theta0, env.omega0, tau, &PUSH_STEPS, 50)?;
-    let all: Option<Vec<usize>> = d.recovery.iter().copied().collect();
-    Ok(all.map(|r| r.iter().sum::<usize>() as f64 / r.len().max(1) as f64))
+    Ok(d.recovery_of_all())
 }
 
 /// What `qpdw train --json` prints: one object per run.
@@ -400,15 +457,20 @@ pub fn train_report(
         .par_iter()
         .map(|r| {
             let tau = ControlVector::from_array(r.returned)?;
-            let steps =
-                crate::evaluation::evaluate(&model, &config.env, tau, EVALUATION_CAP)?.steps_walked;
-            let gait = if steps > 0 {
-                gait_of(&model, tau)?
-            } else {
-                None
-            };
-            let recovery = if steps >= EVALUATION_CAP {
-                recovery_over_pushes(params, &config.env, tau)?
+            let walked = walked_gait(&model, &config.env, tau, None)?;
+            let steps = walked.summary.steps_walked;
+            let recovery = if steps >= EVALUATION_CAP && walked.attractor.is_periodic() {
+                let env = &config.env;
+                walks::disturbance_of(
+                    params,
+                    env.theta0,
+                    env.omega0,
+                    tau,
+                    &PUSH_STEPS,
+                    EVALUATION_CAP,
+                    walked.summary.clone(),
+                )?
+                .recovery_of_all()
             } else {
                 None
             };
@@ -420,7 +482,8 @@ pub fn train_report(
                 first_success: r.first_success(config.env.max_steps).map(|i| i + 1),
                 walking_rate_end: walking_rate_end(r, config.env.max_steps),
                 steps,
-                spectral_radius: gait.map(|g| g.spectral_radius),
+                attractor: AttractorSummary::from(&walked.attractor),
+                spectral_radius: walked.spectral_radius(),
                 recovery,
                 simulated_steps: r.simulated_steps,
             })

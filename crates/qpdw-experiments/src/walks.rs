@@ -1,15 +1,21 @@
 //! The deterministic walking experiments: the passive knee walker (§4.1), the learned
 //! gait (§4.2), its energy (§4.3), slopes and disturbances (§4.4).
 //!
-//! **Recovery** (Table 3, used everywhere): the *attractor* is the set of θ_n of the
-//! undisturbed walk over steps [`STEADY_FROM`].. (one value for a period-1 gait, two
-//! alternating values for a period-2 gait, which the learned gaits often are); a push
-//! acts during step k (between heel strikes k and k + 1), and the walker has *recovered*
-//! after m steps when θ_{k+m} is the first post-push θ_n within [`RECOVERY_TOLERANCE`]
-//! of an attractor value. A walk that falls, or is pushed again, before that has not
-//! recovered (reported as `None`). θ* (reported) is the attractor's mean.
+//! **Recovery** (Table 3, used everywhere) is only defined against a *periodic*
+//! attractor: the undisturbed walk's heel strikes (θ_n, ω_n) are classified by
+//! [`gait_analysis::attractor`] ([`attractor_of`]); an aperiodic or unsettled walk has no
+//! recovery count (`None`, null in JSON) and is not a stable gait. For a periodic walk of
+//! period p with orbit θ*_0 … θ*_{p−1} (in walk order), a push acts during step k
+//! (between heel strikes k and k + 1), and the walker has *recovered* after m steps when
+//! θ_{k+m} is the first post-push θ_n from which the walk follows the orbit in its cyclic
+//! order for a full period, each θ within [`RECOVERY_TOLERANCE`] of its orbit point
+//! (phase-aware: any phase of the orbit, the next strikes the next points; cut short by
+//! the next push or the walk's end). For p = 1 this is the first θ_n within the
+//! tolerance of θ*. A walk that falls, or is pushed again, before that has not recovered
+//! (`None` for that push). θ* (reported) is the mean θ_n over steps [`STEADY_FROM`]..
 
 use biped_dynamics::{ModelParams, TrajectorySample, Variant};
+use gait_analysis::{Attractor, AttractorSettings};
 use qpdw_control::{
     ControlVector, DisturbanceSchedule, StepPoint, WalkSummary, WalkerEnvConfig, WalkingEpisode,
 };
@@ -223,16 +229,33 @@ pub struct DisturbanceRun {
     pub steady: WalkSummary,
     /// θ* (steady-state mean of the undisturbed walk).
     pub theta_star: Option<f64>,
-    /// The attractor: steady-state θ_n values of the undisturbed walk.
-    pub attractor: Vec<f64>,
+    /// What the undisturbed walk settled on ([`attractor_of`]).
+    pub attractor: Attractor,
     /// Pushed walk.
     pub pushed: WalkSummary,
     /// The pushed steps.
     pub push_steps: Vec<usize>,
-    /// Recovery steps after each push (`None`: not recovered).
-    pub recovery: Vec<Option<usize>>,
-    /// Mean recovery over the recovered pushes.
+    /// Recovery steps after each push (an entry `None`: that push not recovered);
+    /// `None` (null) as a whole when the undisturbed walk is not periodic.
+    pub recovery: Option<Vec<Option<usize>>>,
+    /// Mean recovery over the recovered pushes (`None` when none recovered or the walk is
+    /// not periodic).
     pub mean_recovery: Option<f64>,
+}
+
+impl DisturbanceRun {
+    /// Pushes recovered (0 for a walk that is not periodic).
+    pub fn recovered(&self) -> usize {
+        self.recovery
+            .as_ref()
+            .map_or(0, |r| r.iter().filter(|m| m.is_some()).count())
+    }
+
+    /// Mean recovery over the pushes when every push recovers, else `None`.
+    pub fn recovery_of_all(&self) -> Option<f64> {
+        let all: Vec<usize> = self.recovery.as_ref()?.iter().copied().collect::<Option<_>>()?;
+        Some(all.iter().sum::<usize>() as f64 / all.len().max(1) as f64)
+    }
 }
 
 /// Runs `tau` undisturbed and with the paper's push on `push_steps`.
@@ -245,26 +268,44 @@ pub fn disturbance(
     max_steps: usize,
 ) -> Result<DisturbanceRun, ExperimentError> {
     let model = params.check(Variant::KneeFree)?;
-    let steady = WalkingEpisode::new(model.clone(), theta, omega)?.walk(tau, max_steps)?;
+    let steady = WalkingEpisode::new(model, theta, omega)?.walk(tau, max_steps)?;
+    disturbance_of(params, theta, omega, tau, push_steps, max_steps, steady)
+}
+
+/// [`disturbance`] for an undisturbed walk already taken (`steady`: `tau` from (θ, ω)
+/// under the cap `max_steps`): only the pushed walk is simulated.
+pub fn disturbance_of(
+    params: &ModelParams,
+    theta: f64,
+    omega: f64,
+    tau: ControlVector,
+    push_steps: &[usize],
+    max_steps: usize,
+    steady: WalkSummary,
+) -> Result<DisturbanceRun, ExperimentError> {
+    let model = params.check(Variant::KneeFree)?;
     let theta_star = steady_theta(&steady.steps);
-    let attractor: Vec<f64> = steady
-        .steps
-        .iter()
-        .filter(|p| p.n >= STEADY_FROM)
-        .map(|p| p.theta)
-        .collect();
+    let attractor = attractor_of(&steady.steps)?;
     let pushed = WalkingEpisode::new(model, theta, omega)?
         .with_disturbances(DisturbanceSchedule::on_steps(push_steps.iter().copied()))?
         .walk(tau, max_steps)?;
-    let recovery = push_steps
+    let recovery = attractor.is_periodic().then(|| {
+        let orbit = attractor.orbit_theta();
+        push_steps
+            .iter()
+            .enumerate()
+            .map(|(i, &k)| {
+                let next_push = push_steps.get(i + 1).copied().unwrap_or(usize::MAX);
+                recovery_steps(&pushed.steps, k, next_push, &orbit)
+            })
+            .collect::<Vec<_>>()
+    });
+    let rec: Vec<f64> = recovery
         .iter()
-        .enumerate()
-        .map(|(i, &k)| {
-            let next_push = push_steps.get(i + 1).copied().unwrap_or(usize::MAX);
-            recovery_steps(&pushed.steps, k, next_push, &attractor)
-        })
-        .collect::<Vec<_>>();
-    let rec: Vec<f64> = recovery.iter().flatten().map(|&m| m as f64).collect();
+        .flatten()
+        .flatten()
+        .map(|&m| m as f64)
+        .collect();
     Ok(DisturbanceRun {
         tau,
         steady,
@@ -277,25 +318,43 @@ pub fn disturbance(
     })
 }
 
-/// Steps m ≥ 1 until θ_{k+m} is back within [`RECOVERY_TOLERANCE`] of a value of the
-/// `attractor`, for a push during step k; `None` if the walk ends or is pushed again (at
-/// step `next_push`) first, or the attractor is empty.
+/// The attractor of a walk: its heel strikes (θ_n, ω_n), n = 0, 1, …, classified by
+/// [`gait_analysis::classify`] with the default settings (periods up to 16 to 1e-6;
+/// a 50-step walk tests every period up to 16).
+pub fn attractor_of(steps: &[StepPoint]) -> Result<Attractor, ExperimentError> {
+    let points: Vec<[f64; 2]> = steps.iter().map(|p| [p.theta, p.omega]).collect();
+    Ok(gait_analysis::classify(
+        &points,
+        &AttractorSettings::default(),
+    )?)
+}
+
+/// Steps m ≥ 1 until the walk is back on the periodic `orbit` (θ*_0 … θ*_{p−1} in walk
+/// order) after a push during step k: θ_{k+m} is the first θ_n from which p consecutive
+/// heel strikes (fewer if the next push, at step `next_push`, or the walk's end comes
+/// first) each lie within [`RECOVERY_TOLERANCE`] of the orbit point of their phase, for
+/// some phase. `None` if the walk ends or is pushed again first, or the orbit is empty.
 pub fn recovery_steps(
     steps: &[StepPoint],
     k: usize,
     next_push: usize,
-    attractor: &[f64],
+    orbit: &[f64],
 ) -> Option<usize> {
-    let near = |theta: f64| {
-        attractor
-            .iter()
-            .any(|a| (theta - a).abs() <= RECOVERY_TOLERANCE)
-    };
-    steps
+    let p = orbit.len();
+    let window: Vec<&StepPoint> = steps
         .iter()
-        .filter(|p| p.n > k && p.n <= next_push)
-        .find(|p| near(p.theta))
-        .map(|p| p.n - k)
+        .filter(|s| s.n > k && s.n <= next_push)
+        .collect();
+    let follows = |i: usize, phase: usize| {
+        window[i..]
+            .iter()
+            .take(p)
+            .enumerate()
+            .all(|(l, s)| (s.theta - orbit[(phase + l) % p]).abs() <= RECOVERY_TOLERANCE)
+    };
+    (0..window.len())
+        .find(|&i| (0..p).any(|phase| follows(i, phase)))
+        .map(|i| window[i].n - k)
 }
 
 /// How far θ_n strays after a push during step k: Σ over the steps k < n ≤ `next_push` of

@@ -1,56 +1,115 @@
-//! The gait of a fixed τ and the experimenter's test of a stable walker (walks the
-//! 50-step cap, gait of spectral radius ρ ≤ [`STABLE_RADIUS`]), shared by the training
-//! run's evaluations, the cost study, the stability study and the baselines.
+//! The gait of a fixed τ and the experimenter's test of a stable walker, shared by the
+//! training run's evaluations, the cost study, the stability study and the baselines.
+//!
+//! A gait is judged from a walk: τ walks [`EVALUATION_CAP`] steps from the
+//! environment's (θˢ, ωˢ), the walk's heel strikes are classified
+//! ([`crate::walks::attractor_of`]: periodic of period p ≤ 16, aperiodic or unsettled),
+//! and only a periodic walk has a gait: its orbit solved exactly by Newton on P^p from
+//! the walk's last heel strike, with its spectral radius ρ. A *stable walker* walks the
+//! cap on a periodic gait of ρ ≤ [`STABLE_RADIUS`]; a chaotic walk that never falls is
+//! not one.
 
-use biped_dynamics::Model;
-use gait_analysis::{FixedPoint, StepCounter, StrideMap};
-use qpdw_control::{ControlVector, WalkerEnvConfig};
+use biped_dynamics::{Model, WalkerState};
+use gait_analysis::{Attractor, FixedPoint, NewtonSettings, StepCounter, StrideMap};
+use qpdw_control::{ControlVector, WalkSummary, WalkerEnvConfig, WalkingEpisode};
 use serde::{Deserialize, Serialize};
 
-use super::{EVALUATION_CAP, evaluate};
-use crate::ExperimentError;
+use super::EVALUATION_CAP;
+use crate::{ExperimentError, walks};
 
-/// The gait of a fixed τ ([`gait_analysis::closed_loop_gait`]: period 1, or 2 past a
-/// flip). `None` if there is no gait (the walker falls from every guess start, or Newton
-/// does not converge).
-pub fn gait_of(model: &Model, tau: ControlVector) -> Result<Option<FixedPoint>, ExperimentError> {
-    gait_counted(model, tau, None)
+/// A walk of τ with what it settled on ([`walked_gait`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WalkedGait {
+    /// The walk (from the environment's start, cap [`EVALUATION_CAP`]).
+    pub summary: WalkSummary,
+    /// Its attractor.
+    pub attractor: Attractor,
+    /// The periodic orbit with its multipliers (periodic walks whose orbit Newton
+    /// solves; `None` otherwise).
+    pub gait: Option<FixedPoint>,
 }
 
-/// [`gait_of`], counting the steps it simulates into `counter` (a learner's evaluation
-/// budget).
-pub fn gait_counted(
+impl WalkedGait {
+    /// Spectral radius of the gait (`None`: no periodic gait).
+    pub fn spectral_radius(&self) -> Option<f64> {
+        self.gait.as_ref().map(|g| g.spectral_radius)
+    }
+
+    /// Walks the cap on a periodic gait of ρ ≤ [`STABLE_RADIUS`].
+    pub fn is_stable(&self) -> bool {
+        self.summary.steps_walked >= EVALUATION_CAP
+            && self.spectral_radius().is_some_and(|r| r <= STABLE_RADIUS)
+    }
+}
+
+/// Walks `tau` [`EVALUATION_CAP`] steps from `env`'s start and judges the walk
+/// ([`gait_of_walk`]); the steps of the orbit's Newton solve are counted into `counter`.
+pub fn walked_gait(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    tau: ControlVector,
+    counter: Option<&StepCounter>,
+) -> Result<WalkedGait, ExperimentError> {
+    let mut episode = WalkingEpisode::new(model.clone(), env.theta0, env.omega0)?;
+    let summary = episode.walk(tau, EVALUATION_CAP)?;
+    gait_of_walk(model, tau, summary, &episode.run().state, counter)
+}
+
+/// The attractor of a walk already taken (`summary`, ending in `last`, the state after
+/// its last heel strike) and, when it is periodic, its orbit solved by Newton on P^p
+/// from `last` ([`gait_analysis::periodic_orbit`]).
+pub fn gait_of_walk(
     model: &Model,
     tau: ControlVector,
+    summary: WalkSummary,
+    last: &WalkerState,
+    counter: Option<&StepCounter>,
+) -> Result<WalkedGait, ExperimentError> {
+    let attractor = walks::attractor_of(&summary.steps)?;
+    let gait = if attractor.is_periodic() {
+        periodic_gait(model, tau, &attractor, last, counter)?
+    } else {
+        None
+    };
+    Ok(WalkedGait {
+        summary,
+        attractor,
+        gait,
+    })
+}
+
+/// The exact orbit of a periodic `attractor` of `tau`'s closed loop, from `last`.
+pub fn periodic_gait(
+    model: &Model,
+    tau: ControlVector,
+    attractor: &Attractor,
+    last: &WalkerState,
     counter: Option<&StepCounter>,
 ) -> Result<Option<FixedPoint>, ExperimentError> {
     let mut map = StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(tau));
     if let Some(c) = counter {
         map = map.counting(c.clone());
     }
-    Ok(gait_analysis::closed_loop_gait(&map)?)
+    let guess = gait_analysis::section::encode(model, last)?;
+    Ok(gait_analysis::periodic_orbit(
+        &map,
+        attractor,
+        &guess,
+        &NewtonSettings::default(),
+    )?)
 }
 
 /// Largest spectral radius that counts as a stable walker.
 pub const STABLE_RADIUS: f64 = 0.5;
 
-/// Whether `tau` walks the 50-step cap from the environment's start and its gait
-/// (period 1 or 2) has ρ ≤ [`STABLE_RADIUS`].
+/// Whether `tau` walks the 50-step cap from the environment's start on a periodic gait
+/// of ρ ≤ [`STABLE_RADIUS`] ([`WalkedGait::is_stable`]).
 pub fn is_stable_walker(
     model: &Model,
     env: &WalkerEnvConfig,
     tau: ControlVector,
 ) -> Result<bool, ExperimentError> {
-    if evaluate(model, env, tau, EVALUATION_CAP)?.steps_walked < EVALUATION_CAP {
-        return Ok(false);
-    }
-    has_stable_gait(model, tau)
-}
-
-/// Whether the gait of `tau` (period 1 or 2) has ρ ≤ [`STABLE_RADIUS`]: the second half
-/// of [`is_stable_walker`], for a caller that already knows τ walks the cap.
-pub fn has_stable_gait(model: &Model, tau: ControlVector) -> Result<bool, ExperimentError> {
-    Ok(gait_of(model, tau)?.is_some_and(|g| g.spectral_radius <= STABLE_RADIUS))
+    Ok(walked_gait(model, env, tau, None)?.is_stable())
 }
 
 /// When a learner first held a stable walker.

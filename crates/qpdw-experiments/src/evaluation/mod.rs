@@ -138,12 +138,13 @@ pub struct ControllerScore {
     /// Steps walked with the card's pushes on steps 10, 20, … ([`EvaluationConfig::push_count`]
     /// of them; only evaluated when the undisturbed walk reaches the cap).
     pub pushed_steps: Option<usize>,
-    /// Mean recovery cost over the pushes: the steps until θ_n is back on the undisturbed
-    /// walk's attractor ([`walks::recovery_steps`]), [`RECOVERY_CAP`] for a push not
-    /// recovered (only when the pushed walk was run).
+    /// Mean recovery cost over the pushes: the steps until the walk is back on the
+    /// undisturbed walk's periodic orbit ([`walks::recovery_steps`]), [`RECOVERY_CAP`] for
+    /// a push not recovered, and for every push when the undisturbed walk is not
+    /// periodic (only when the pushed walk was run).
     pub recovery_cost: Option<f64>,
-    /// Spectral radius of the gait ([`crate::evaluation::gait::gait_of`]; only when the pushed
-    /// walk was run; `None` then means no gait was found).
+    /// Spectral radius of the periodic gait ([`gait::periodic_gait`]; only when the
+    /// pushed walk was run; `None` then means no periodic gait).
     pub spectral_radius: Option<f64>,
     /// The score: steps, + w_push·pushed_steps/pushed_cap (pushed_cap = 10 + 10·pushes), +
     /// w_rec·(cap_r − cost)/(cap_r − 1) with cap_r = [`RECOVERY_CAP`], +
@@ -160,6 +161,9 @@ pub struct ControllerScore {
     /// counts [`DEVIATION_CAP`]).
     #[serde(default)]
     pub recovery_deviation: Option<f64>,
+    /// What the undisturbed walk settled on (only when it walked the cap).
+    #[serde(default)]
+    pub attractor: Option<gait_analysis::AttractorSummary>,
 }
 
 /// Recovery deviation of a push the pushed walk does not survive \[rad\].
@@ -187,10 +191,10 @@ pub const RECOVERY_CAP: f64 = 10.0;
 
 /// Scores τ̄ for the selection (higher is better): walking the cap first, then surviving
 /// the card's pushes, then recovering from them quickly (what the paper's Table 3
-/// measures) and a small spectral radius of the gait (period 1, or 2 past a flip). The
-/// spectral radius guards against a gait whose θ_n wanders over a wide set (period 4,
-/// chaotic): the recovery test counts it as back as soon as θ_n is near any value of
-/// that set.
+/// measures) and a small spectral radius of the gait. Recovery and radius are only
+/// credited to a walk that settles on a periodic orbit ([`walks::attractor_of`]): an
+/// aperiodic or unsettled walk is not a stable gait, so every push counts as not
+/// recovered and the radius term is 0.
 ///
 /// The spectral radius (the expensive part: a Newton solve) is only computed when the
 /// candidate could still beat `best`, the best score so far; otherwise the score leaves
@@ -231,6 +235,7 @@ pub fn score_controller_with(
         score: steps as f64,
         simulated_steps: steps_simulated(&steady),
         recovery_deviation: None,
+        attractor: None,
     };
     if steps < EVALUATION_CAP {
         return Ok(score);
@@ -240,18 +245,16 @@ pub fn score_controller_with(
         .walk(tau, pushed_cap)?;
     // The branch shares the undisturbed walk's first steps (counted above).
     score.simulated_steps += steps_simulated(&pushed) - pushes[0] as u64;
-    let attractor: Vec<f64> = steady
-        .steps
-        .iter()
-        .filter(|p| p.n >= walks::STEADY_FROM)
-        .map(|p| p.theta)
-        .collect();
+    let attractor = walks::attractor_of(&steady.steps)?;
+    score.attractor = Some(gait_analysis::AttractorSummary::from(&attractor));
+    // No recovery is defined against a walk that is not periodic (an empty orbit).
+    let orbit = attractor.orbit_theta();
     let costs: Vec<f64> = pushes
         .iter()
         .enumerate()
         .map(|(i, &k)| {
             let next = pushes.get(i + 1).copied().unwrap_or(usize::MAX);
-            walks::recovery_steps(&pushed.steps, k, next, &attractor)
+            walks::recovery_steps(&pushed.steps, k, next, &orbit)
                 .map_or(RECOVERY_CAP, |m| (m as f64).min(RECOVERY_CAP))
         })
         .collect();
@@ -259,26 +262,31 @@ pub fn score_controller_with(
     score.pushed_steps = Some(pushed.steps_walked);
     score.recovery_cost = Some(cost);
     if weights.deviation_weight > 0.0 {
-        let deviation = mean_deviation(&pushed.steps, &pushes, pushed_cap, &attractor);
+        let deviation = mean_deviation(&pushed.steps, &pushes, pushed_cap, &orbit);
         score.recovery_deviation = Some(deviation);
         score.score += weights.deviation_weight * DEVIATION_SCALE / (DEVIATION_SCALE + deviation);
     }
     score.score += weights.pushed_weight * pushed.steps_walked as f64 / pushed_cap as f64
         + weights.recovery_weight * (RECOVERY_CAP - cost) / (RECOVERY_CAP - 1.0);
-    // The spectral radius (a Newton solve: the expensive part) only when it can count.
+    // The spectral radius (a Newton solve: the expensive part) only when it can count:
+    // a periodic walk, and a candidate that could still beat the best.
     if weights.radius_weight == 0.0
+        || !attractor.is_periodic()
         || best.is_some_and(|b| score.score + weights.radius_weight <= b)
     {
         return Ok(score);
     }
-    // Newton starts from the undisturbed walk's last heel strike: it has settled on the
-    // gait, so no warm-up walks are needed.
+    // Newton on P^p starts from the undisturbed walk's last heel strike: it is on the
+    // orbit to the repeat tolerance, so no warm-up walks are needed.
     let counter = StepCounter::new();
-    let map =
-        gait_analysis::StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(tau))
-            .counting(counter.clone());
-    let guess = gait_analysis::section::encode(model, &undisturbed.run().state)?;
-    let rho = gait_analysis::gait_from_guess(&map, &guess)?.map(|g| g.spectral_radius);
+    let rho = gait::periodic_gait(
+        model,
+        tau,
+        &attractor,
+        &undisturbed.run().state,
+        Some(&counter),
+    )?
+    .map(|g| g.spectral_radius);
     score.simulated_steps += counter.get();
     score.spectral_radius = rho;
     score.score += weights.radius_weight
@@ -332,7 +340,7 @@ pub fn evaluate(
 
 #[cfg(test)]
 mod tests {
-    use super::gait::gait_of;
+    use super::gait::walked_gait;
     use super::polish::polish;
     use super::*;
 
@@ -415,7 +423,7 @@ mod tests {
             ..WalkerEnvConfig::default()
         };
         let start = [0.9, 0.2, 0.9, 0.5];
-        let rho = |t: [f64; 4]| gait_of(&model, cv(t)).unwrap().map(|g| g.spectral_radius);
+        let rho = |t: [f64; 4]| walked_gait(&model, &env, cv(t), None).unwrap().spectral_radius();
         let polished = polish(&model, &env, start, 4).unwrap();
         assert_eq!(
             evaluate(&model, &env, cv(polished), EVALUATION_CAP)

@@ -6,8 +6,8 @@
 use biped_dynamics::Model;
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 
-use super::gait::{FirstStable, STABLE_RADIUS, gait_counted};
-use super::{EVALUATION_CAP, evaluate, steps_simulated};
+use super::gait::{FirstStable, STABLE_RADIUS, walked_gait};
+use super::{EVALUATION_CAP, steps_simulated};
 use crate::ExperimentError;
 
 /// The search box of τ = (HipAmp \[N·m\], HipDur \[s\], KneFlx \[N·m\], KneExt \[N·m\]).
@@ -29,7 +29,8 @@ pub(crate) struct SearchCost {
     pub(crate) first_stable: Option<FirstStable>,
 }
 
-/// Objective of [`most_stable`]: the spectral radius if τ walks the 50-step cap, else
+/// Objective of [`most_stable`]: the spectral radius of the periodic gait (5 for a walk
+/// that is not periodic) if τ walks the 50-step cap, else
 /// 10 + the steps missing (so walking always wins); τ outside the box is clamped. Every
 /// step it simulates (the walk and the gait search) is counted into `cost`.
 pub(crate) fn radius_objective(
@@ -40,14 +41,14 @@ pub(crate) fn radius_objective(
 ) -> Result<f64, ExperimentError> {
     let tau = ControlVector::from_array(clamp_box(tau))?;
     cost.evaluations += 1;
-    let walk = evaluate(model, env, tau, EVALUATION_CAP)?;
-    cost.simulated += steps_simulated(&walk);
-    if walk.steps_walked < EVALUATION_CAP {
-        return Ok(10.0 + (EVALUATION_CAP - walk.steps_walked) as f64);
-    }
     let counter = gait_analysis::StepCounter::new();
-    let rho = gait_counted(model, tau, Some(&counter))?.map_or(5.0, |g| g.spectral_radius);
-    cost.simulated += counter.get();
+    let walked = walked_gait(model, env, tau, Some(&counter))?;
+    cost.simulated += steps_simulated(&walked.summary) + counter.get();
+    if walked.summary.steps_walked < EVALUATION_CAP {
+        return Ok(10.0 + (EVALUATION_CAP - walked.summary.steps_walked) as f64);
+    }
+    // A walk that is not periodic has no gait: it counts as unstable.
+    let rho = walked.spectral_radius().unwrap_or(5.0);
     if cost.first_stable.is_none() && rho <= STABLE_RADIUS {
         cost.first_stable = Some(FirstStable {
             simulated_steps: cost.simulated,

@@ -280,11 +280,9 @@ fn table3_rows(
             tau: m,
             steps: r.steady.steps_walked,
             mean_theta: r.theta_star,
+            attractor: gait_analysis::AttractorSummary::from(&r.attractor),
             mean_recovery: r.mean_recovery,
-            recovered: (
-                r.recovery.iter().filter(|x| x.is_some()).count(),
-                r.recovery.len(),
-            ),
+            recovered: (r.recovered(), r.push_steps.len()),
         });
     }
     Ok(table3)
@@ -320,53 +318,52 @@ fn limit_cycles(
     returned: [f64; 4],
 ) -> Result<Vec<CycleRow>, ExperimentError> {
     use rayon::prelude::*;
-    let locked = params.check(biped_dynamics::Variant::KneeLocked)?;
-    let free = params.check(biped_dynamics::Variant::KneeFree)?;
-    let mut jobs: Vec<(String, Option<[f64; 4]>)> =
-        vec![("passive knee-locked walker (stage 1)".into(), None)];
-    jobs.push(("knee-free, τ = 0 (before learning)".into(), Some([0.0; 4])));
-    jobs.push((
-        "knee-free, returned controller (section 4)".into(),
-        Some(returned),
+    let mut jobs = vec![crate::analysis::GaitSpec::card_passive()];
+    jobs.push(crate::analysis::GaitSpec::card_closed_loop(
+        "knee-free, τ = 0 (before learning)",
+        [0.0; 4],
+    ));
+    jobs.push(crate::analysis::GaitSpec::card_closed_loop(
+        "knee-free, returned controller (section 4)",
+        returned,
     ));
     for r in table3 {
-        jobs.push((
+        jobs.push(crate::analysis::GaitSpec::card_closed_loop(
             format!("knee-free, τ̄ after {} episodes", r.episodes),
-            Some(r.tau),
+            r.tau,
         ));
     }
-    Ok(jobs
-        .par_iter()
-        .map(|(label, tau)| {
-            // The knee-free gaits through the one gait finder (period 1, or the period-2
-            // gait past a flip), as `qpdw limit-cycle` and the stability study find them.
-            let result = match tau {
-                None => gait_analysis::passive_limit_cycle(&locked),
-                Some(t) => gait_analysis::Control::intermittent(*t).and_then(|control| {
-                    gait_analysis::find_gait(
-                        &gait_analysis::StrideMap::new(free.clone(), control),
-                        &gait_analysis::card::GuessSettings::default(),
-                        &gait_analysis::NewtonSettings::default(),
-                    )
-                }),
-            };
-            let (fixed_point, error) = match result {
-                Ok(fp) => (Some(fp), None),
+    let guess = gait_analysis::card::GuessSettings::default();
+    let newton = gait_analysis::NewtonSettings::default();
+    jobs.par_iter()
+        .map(|spec| {
+            // Every gait through the one attractor finder, as `qpdw limit-cycle` finds it.
+            let row = match spec.gait(params, &guess, &newton)? {
+                Ok(g) => CycleRow {
+                    label: spec.label.clone(),
+                    tau: spec.tau,
+                    attractor: Some(g.attractor),
+                    fixed_point: g.gait,
+                    unstable_orbit: g.unstable_orbit,
+                    error: None,
+                },
                 Err(e) => {
                     // Keep the first reason only (the search reports every start).
                     let msg = e.to_string();
                     let short = msg.split("; ").next().unwrap_or(&msg).to_string();
-                    (None, Some(short))
+                    CycleRow {
+                        label: spec.label.clone(),
+                        tau: spec.tau,
+                        attractor: None,
+                        fixed_point: None,
+                        unstable_orbit: None,
+                        error: Some(short),
+                    }
                 }
             };
-            CycleRow {
-                label: label.clone(),
-                tau: *tau,
-                fixed_point,
-                error,
-            }
+            Ok(row)
         })
-        .collect())
+        .collect()
 }
 
 /// Every preset of the report, `study_episodes` episodes, on the tuning seeds and the

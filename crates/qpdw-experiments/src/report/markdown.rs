@@ -623,17 +623,21 @@ fn section_disturbance(
         "## 7. Disturbance (paper §4.4, Fig. 12, Fig. 15, Table 3)\n\n\
          Command: `qpdw disturbance`. A −1 N·m hip torque (pulling the swing leg back) for\n\
          0.1 s from 0.4 s after the step start, on steps {:?}. **Recovered** (used\n\
-         everywhere): the attractor is the set of θ_n of the undisturbed walk over steps\n\
-         n ≥ {} (one value for a period-1 gait, two for a period-2 gait); after a push in\n\
-         step k the recovery takes m steps, where θ_{{k+m}} is the first θ_n within {} rad\n\
-         of an attractor value (not recovered if the walk fails or is pushed again first).\n\n\
-         Learned gait: {} of {} pushes recovered, mean recovery {} steps; the pushed walk\n\
-         {} ({} steps).\n",
+         everywhere) is only defined for an undisturbed walk that settles on a *periodic*\n\
+         orbit (its heel strikes repeat with a period p ≤ {} to {:e}; an aperiodic or\n\
+         unsettled walk has no recovery and is not a stable gait): after a push in step k\n\
+         the recovery takes m steps, where θ_{{k+m}} is the first θ_n from which the walk\n\
+         follows the orbit's θ_n in their cyclic order for a full period, each within {} rad\n\
+         (not recovered if the walk fails or is pushed again first).\n\n\
+         Learned gait: {}; {} of {} pushes recovered, mean recovery {} steps; the pushed\n\
+         walk {} ({} steps).\n",
         d.push_steps,
-        walks::STEADY_FROM,
+        gait_analysis::attractor::MAX_PERIOD,
+        gait_analysis::attractor::REPEAT_TOLERANCE,
         walks::RECOVERY_TOLERANCE,
-        d.recovery.iter().filter(|x| x.is_some()).count(),
-        d.recovery.len(),
+        gait_analysis::AttractorSummary::from(&d.attractor).label(),
+        d.recovered(),
+        d.push_steps.len(),
         opt3(d.mean_recovery),
         d.pushed.outcome.name(),
         d.pushed.steps_walked
@@ -641,8 +645,8 @@ fn section_disturbance(
     let _ = writeln!(
         md,
         "Table 3 (preset `{}`, seed {}; τ̄ after the given number of episodes):\n\n\
-         | episodes | τ̄ | steps | ⟨θ_n⟩ | mean recovery steps | recovered | paper ⟨θ_n⟩ | paper recovery |\n\
-         |---|---|---|---|---|---|---|---|",
+         | episodes | τ̄ | steps | attractor | ⟨θ_n⟩ | mean recovery steps | recovered | paper ⟨θ_n⟩ | paper recovery |\n\
+         |---|---|---|---|---|---|---|---|---|",
         preset.name(),
         seed
     );
@@ -657,10 +661,11 @@ fn section_disturbance(
         let p = paper.iter().find(|p| p.0 == r.episodes);
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {}/{} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {}/{} | {} | {} |",
             r.episodes,
             tau_str(&r.tau),
             r.steps,
+            r.attractor.label(),
             opt3(r.mean_theta),
             opt3(r.mean_recovery),
             r.recovered.0,
@@ -676,50 +681,82 @@ fn section_disturbance(
     );
 }
 
+/// `periodic`, `aperiodic (chaotic, λ = 0.36)`, `unsettled`: an attractor for a table.
+fn attractor_label(a: &gait_analysis::Attractor) -> String {
+    let character = match (a.aperiodicity, a.lyapunov) {
+        (Some(c), Some(l)) => format!(" ({}, λ = {l:.2})", serde_plain(&c)),
+        _ => String::new(),
+    };
+    format!("{}{character}", a.kind.name())
+}
+
+/// A unit enum's serde name (`chaotic`, `quasi_periodic`).
+fn serde_plain<T: serde::Serialize>(v: &T) -> String {
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|j| j.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// One row of the limit-cycle table: an orbit with its multipliers.
+fn cycle_row(md: &mut String, label: &str, kind: &str, fp: &gait_analysis::FixedPoint, verdict: &str) {
+    let th: Vec<String> = fp.theta.iter().map(|t| format!("{t:.4}")).collect();
+    let mu: Vec<String> = fp
+        .multipliers
+        .iter()
+        .map(|m| {
+            if m.im.abs() > 1e-9 {
+                format!("{:.3}{:+.3}i", m.re, m.im)
+            } else {
+                format!("{:.3}", m.re)
+            }
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "| {} | {} | {} | {} | {} | {:.3} | {} |",
+        label,
+        kind,
+        fp.period,
+        th.join(", "),
+        mu.join(", "),
+        fp.spectral_radius,
+        verdict
+    );
+}
+
 fn section_cycles(md: &mut String, rows: &[CycleRow]) {
     let _ = writeln!(
         md,
         "## 8. Limit cycles and Floquet multipliers (beyond the paper)\n\n\
          Command: `qpdw limit-cycle --tau a,b,c,d`. The paper judges stability from return\n\
-         maps (Fig. 15) and recovery counts (Table 3); here the step-to-step map P at the\n\
-         post-heel-strike section x = (θ, φ̇_st, φ̇_sw) is solved for its fixed point by\n\
-         Newton's method and linearised (central differences): the gait is stable when every\n\
-         multiplier (eigenvalue of DP^k) lies inside the unit circle. A period-2 gait is a\n\
-         fixed point of P² (θ alternates between two values).\n\n\
-         | gait | period | θ* | multipliers (modulus) | spectral radius | verdict |\n|---|---|---|---|---|---|"
+         maps (Fig. 15) and recovery counts (Table 3); here the walk is first classified\n\
+         ({} steps after a {}-step warm-up: periodic when its heel strikes repeat with a\n\
+         period p ≤ {} to {:e}, aperiodic — chaotic or quasi-periodic by the largest\n\
+         Lyapunov exponent λ of the step map — or unsettled), and a periodic orbit is solved\n\
+         exactly: the step-to-step map P at the post-heel-strike section\n\
+         x = (θ, φ̇_st, φ̇_sw) is solved for its fixed point of P^p by Newton's method and\n\
+         linearised (central differences): the gait is stable when every multiplier\n\
+         (eigenvalue of DP^p) lies inside the unit circle. A walk that is not periodic has\n\
+         no gait; the period-1/2 orbit next to it is listed as unstable.\n\n\
+         | gait | attractor | period | θ* | multipliers (modulus) | spectral radius | verdict |\n|---|---|---|---|---|---|---|",
+        gait_analysis::card::ATTRACTOR_STEPS,
+        gait_analysis::card::GuessSettings::default().warmup,
+        gait_analysis::attractor::MAX_PERIOD,
+        gait_analysis::attractor::REPEAT_TOLERANCE,
     );
     for r in rows {
-        match &r.fixed_point {
-            Some(fp) => {
-                let th: Vec<String> = fp.theta.iter().map(|t| format!("{t:.4}")).collect();
-                let mu: Vec<String> = fp
-                    .multipliers
-                    .iter()
-                    .map(|m| {
-                        if m.im.abs() > 1e-9 {
-                            format!("{:.3}{:+.3}i", m.re, m.im)
-                        } else {
-                            format!("{:.3}", m.re)
-                        }
-                    })
-                    .collect();
+        let kind = r.attractor.as_ref().map_or("–".to_string(), attractor_label);
+        match (&r.fixed_point, &r.unstable_orbit) {
+            (Some(fp), _) => cycle_row(md, &r.label, &kind, fp, &format!("{:?}", fp.stability)),
+            (None, Some(fp)) => cycle_row(md, &r.label, &kind, fp, "no gait (orbit unstable)"),
+            (None, None) => {
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {} | {} | {:.3} | {:?} |",
+                    "| {} | {} | – | – | – | – | no gait: {} |",
                     r.label,
-                    fp.period,
-                    th.join(", "),
-                    mu.join(", "),
-                    fp.spectral_radius,
-                    fp.stability
-                );
-            }
-            None => {
-                let _ = writeln!(
-                    md,
-                    "| {} | – | – | – | – | no gait: {} |",
-                    r.label,
-                    r.error.as_deref().unwrap_or("not found").replace('|', "/")
+                    kind,
+                    r.error.as_deref().unwrap_or("no periodic orbit").replace('|', "/")
                 );
             }
         }
@@ -729,9 +766,9 @@ fn section_cycles(md: &mut String, rows: &[CycleRow]) {
         "\nThe spectral radius is the per-step (per-k-steps) contraction of a perturbation:\n\
          a push that displaces the state by δ leaves about ρ^m·δ after m periods, which is what\n\
          the recovery counts of Table 3 measure from the outside. A multiplier near −1 is a\n\
-         flip: θ_n alternates, and perturbations decay slowly (ρ^m); where the period-1 point\n\
-         has crossed −1 the table shows the period-2 gait born there (found by iterating the\n\
-         map from the period-1 point and solving P²(x) = x).\n"
+         flip: θ_n alternates, and perturbations decay slowly (ρ^m); past it the walk settles\n\
+         on the period-2 gait born there (and past further flips on period 4, 8, …, then\n\
+         chaos), which the table shows as the walk finds it.\n"
     );
 }
 

@@ -86,7 +86,9 @@ pub struct Table3Row {
     pub steps: usize,
     /// ⟨θ_n⟩ of the undisturbed walk.
     pub mean_theta: Option<f64>,
-    /// Mean recovery steps after the pushes.
+    /// What the undisturbed walk settled on (recovery is only counted when periodic).
+    pub attractor: gait_analysis::AttractorSummary,
+    /// Mean recovery steps after the pushes (`None`: none recovered, or not periodic).
     pub mean_recovery: Option<f64>,
     /// Pushes recovered / pushes.
     pub recovered: (usize, usize),
@@ -112,9 +114,13 @@ pub struct CycleRow {
     pub label: String,
     /// Control vector (None: passive).
     pub tau: Option<[f64; 4]>,
-    /// The fixed point, if found.
+    /// What the walk settled on (`None`: no walk).
+    pub attractor: Option<gait_analysis::Attractor>,
+    /// The periodic gait's fixed point (periodic walks only).
     pub fixed_point: Option<gait_analysis::FixedPoint>,
-    /// Why no fixed point was found.
+    /// For a walk that is not periodic: the unstable orbit nearby.
+    pub unstable_orbit: Option<gait_analysis::FixedPoint>,
+    /// Why no walk was found.
     pub error: Option<String>,
 }
 
