@@ -770,6 +770,13 @@ fn train_json_has_the_documented_shape() {
         assert!(s["steps"].as_u64().unwrap() <= 50);
         assert!(s["spectral_radius"].is_null() || s["spectral_radius"].as_f64().is_some());
         assert!(s["recovery"].is_null() || s["recovery"].as_f64().is_some());
+        // The attractor of the returned τ's walk; recovery only for a periodic one.
+        let kind = s["attractor"]["kind"].as_str().unwrap();
+        assert!(["periodic", "aperiodic", "unsettled"].contains(&kind), "{kind}");
+        assert_eq!(kind == "periodic", s["attractor"]["period"].as_u64().is_some());
+        if kind != "periodic" {
+            assert!(s["recovery"].is_null() && s["spectral_radius"].is_null());
+        }
         let final_tau = s["final_tau"].as_array().unwrap();
         assert_eq!(final_tau.len(), 4);
         let rate = s["walking_rate_end"].as_f64().unwrap();
@@ -787,6 +794,7 @@ fn train_json_has_the_documented_shape() {
         assert_eq!(
             keys,
             [
+                "attractor",
                 "final_tau",
                 "first_success",
                 "recovery",

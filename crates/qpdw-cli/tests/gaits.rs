@@ -68,16 +68,24 @@ fn a_period_two_gait_is_one_gait_in_limit_cycle_basin_and_the_study() {
     .unwrap();
 
     assert_eq!(judged.period, Some(2));
-    assert!(printed.starts_with("period 2:"), "{printed}");
+    assert_eq!(judged.attractor.period, Some(2));
+    assert!(printed.starts_with("periodic attractor, period 2:"), "{printed}");
     assert!(printed.contains("(Stable)"), "{printed}");
     let rho = judged.spectral_radius.unwrap();
     assert!(rho < 1.0, "{rho}");
-    // One finder on one map (the analysis tolerances), so one number, not two close
-    // ones: the JSON round trip of an f64 is exact (serde_json's float_roundtrip).
+    assert_eq!(lc["attractor"]["kind"], "periodic");
+    assert_eq!(lc["attractor"]["period"], 2);
+    // limit-cycle and basin share one finder on one map (the analysis tolerances): one
+    // number, bit for bit (serde_json's float_roundtrip). The judgement solves the same
+    // orbit by Newton from its own walk (the model's start, not the guess's): its
+    // fixed point agrees to Newton's tolerance (1e-10), and ρ to 1e-6 (the
+    // central-difference Jacobian's error, about 1e-7, bounds the difference).
+    assert_eq!(lc["spectral_radius"], basin["fixed_point"]["spectral_radius"]);
     for fp in [&lc, &basin["fixed_point"]] {
         assert_eq!(fp["period"].as_u64(), Some(2));
         assert_eq!(fp["orbit"].as_array().map(Vec::len), Some(2));
-        assert_eq!(fp["spectral_radius"].as_f64(), Some(rho));
+        let r = fp["spectral_radius"].as_f64().unwrap();
+        assert!((r - rho).abs() < 1e-6, "{r} vs {rho}");
     }
     let cells = basin["basin"]["cells"].as_array().unwrap().len();
     let converged = basin["basin"]["counts"]["converged"].as_u64().unwrap() as usize;
