@@ -2,7 +2,7 @@
 //! after a kill, stage-1 choice, the recovery definition).
 
 use biped_dynamics::ModelParams;
-use qpdw_control::{StepPoint, WalkerEnvConfig};
+use qpdw_control::{ControlVector, StepPoint, WalkerEnvConfig};
 use qpdw_experiments::evaluation;
 use qpdw_experiments::learning::{self, Preset, SeedRun, TrainConfig};
 use qpdw_experiments::stage1::{Stage1Row, choose_best};
@@ -185,11 +185,46 @@ fn recovery_counts_steps_until_theta_is_back_within_tolerance() {
     // Pushed again (step 4) before recovering → not recovered.
     let steps = points(&[star, star, star, far, far, far, near]);
     assert_eq!(recovery_steps(&steps, 2, 4, &[star]), None);
-    // A period-2 attractor: either branch counts.
+    // A period-2 orbit: back when two strikes follow it in order, in either phase.
     let (a, b) = (0.66, 0.69);
     let steps = points(&[a, b, a, 0.56, 0.72, b, a]);
     assert_eq!(recovery_steps(&steps, 2, usize::MAX, &[a, b]), Some(3));
+    assert_eq!(recovery_steps(&steps, 2, usize::MAX, &[b, a]), Some(3));
+    // Phase-aware: θ_5 is near a, but θ_6 is near a again (not b), so the walk is not
+    // back at 5; it is at 6 (a then b).
+    let steps = points(&[a, b, a, 0.56, 0.72, a, a, b]);
+    assert_eq!(recovery_steps(&steps, 2, usize::MAX, &[a, b]), Some(4));
+    // No orbit (a walk that is not periodic): no recovery.
     assert_eq!(recovery_steps(&steps, 2, usize::MAX, &[]), None);
+}
+
+/// Issue 28: the three returned controllers that walk chaotically from (θˢ, ωˢ) have no
+/// recovery count (null), whatever their pushed walks do, and are not stable gaits;
+/// τ = (1.02, 0.227, 0.92, 0.48) walks a period-2 gait that recovers.
+#[test]
+fn a_chaotic_walk_has_no_recovery() {
+    use qpdw_experiments::stability::{PUSH_STEPS, judge};
+    use qpdw_experiments::walks::disturbance;
+    let params = ModelParams::default();
+    let env = qpdw_experiments::stage1::learning_env(&params).unwrap();
+    for tau in [
+        [1.3848, 0.2106, 2.5935, 2.4014],
+        [1.2388, 0.2366, 0.3271, 0.9324],
+        [3.6083, 0.1082, 1.0912, 0.6156],
+    ] {
+        let t = ControlVector::from_array(tau).unwrap();
+        let d = disturbance(&params, env.theta0, env.omega0, t, &PUSH_STEPS, 50).unwrap();
+        assert_eq!(d.steady.steps_walked, 50, "{tau:?} walks the cap");
+        assert_eq!(d.attractor.kind, gait_analysis::AttractorKind::Aperiodic, "{tau:?}");
+        assert!(d.recovery.is_none() && d.mean_recovery.is_none() && d.recovered() == 0);
+        let j = judge(&params, &env, t, None, None).unwrap();
+        assert!(j.spectral_radius.is_none() && j.mean_recovery.is_none());
+        assert!(!j.is_stable_gait());
+    }
+    let t = ControlVector::from_array([1.02, 0.227, 0.92, 0.48]).unwrap();
+    let j = judge(&params, &env, t, None, None).unwrap();
+    assert_eq!(j.attractor.period, Some(2));
+    assert!(j.recovery_all.is_some() && j.spectral_radius.unwrap() < 0.5, "{j:?}");
 }
 
 /// The recovery deviation sums the distance of θ_n to the nearest attractor value over the
