@@ -169,26 +169,29 @@ fn animate_gait(
     Ok(())
 }
 
-/// The returned controller's stability: spectral radius and push recovery.
+/// The returned controller's stability: the attractor of its walk, and for a periodic
+/// gait the spectral radius and push recovery (a walk that is not periodic has neither).
 fn stability_line(judged: &ReturnedController) -> String {
+    let (Some(r), Some(p)) = (judged.spectral_radius, judged.period) else {
+        return format!(
+            "stability: the walk is {} (no period up to 16 repeats): not a stable gait, no \
+             spectral radius and no recovery count",
+            judged.attractor.label()
+        );
+    };
     format!(
-        "stability: spectral radius of the step-to-step map {}; mean recovery after the pushes on steps {:?}: {} ({} of {} pushes recovered)",
-        match (judged.spectral_radius, judged.period) {
-            (Some(r), Some(p)) => format!(
-                "{r:.3} (period {p}, {})",
-                if r < 1.0 {
-                    "stable"
-                } else {
-                    "an unstable orbit: the walk settles on another attractor"
-                }
-            ),
-            _ => "– (no gait found: unstable)".into(),
-        },
+        "stability: periodic gait, period {p}, spectral radius of the step-to-step map {r:.3}; \
+         mean recovery after the pushes on steps {:?}: {} ({} of {} pushes recovered){}",
         stability::PUSH_STEPS,
         judged
             .mean_recovery
             .map_or("– (none recovered)".into(), |m| format!("{m:.2} steps")),
         judged.recovered,
-        stability::PUSH_STEPS.len()
+        stability::PUSH_STEPS.len(),
+        if judged.is_stable_gait() {
+            ": a stable gait"
+        } else {
+            ""
+        }
     )
 }

@@ -150,11 +150,12 @@ fn main() -> AnyResult<()> {
             .zip(study.rows.iter().zip(&policy.walking_rate_end))
         {
             println!(
-                "seed {:>3}: final τ̄ {:.3?} steps {:>2} ρ {} rec {} ({}/4) | walking rate {rate:.2} \
+                "seed {:>3}: final τ̄ {:.3?} steps {:>2} {} ρ {} rec {} ({}/4) | walking rate {rate:.2} \
                  | eval share {:.2} | returned {:.3?} at {:?} walks {} ρ {}",
                 r.seed,
                 j.tau,
                 j.steps,
+                j.attractor.label(),
                 cell(j.spectral_radius, 3),
                 cell(j.mean_recovery, 2),
                 j.recovered,
@@ -171,14 +172,16 @@ fn main() -> AnyResult<()> {
         .map(|r| r.simulated_steps.evaluation_share())
         .fold(0.0, f64::max);
     println!(
-        "{} {} seeds × {} ep: final τ̄ walks {}/{}, median ρ {}, mean rec {}, basin {} | \
-         policy walks {}/{}, mean tail steps {:.1} | eval share max {:.2} | \
-         returned walks {}/{} ρ {} rec {} | {:.1} s",
+        "{} {} seeds × {} ep: final τ̄ walks {}/{} (periodic {}, stable gaits {}), median ρ {}, \
+         mean rec {}, basin {} | policy walks {}/{}, mean tail steps {:.1} | eval share max \
+         {:.2} | returned walks {}/{} (stable gaits {}) ρ {} rec {} | {:.1} s",
         args.preset.name(),
         args.seeds.len(),
         args.episodes,
         policy.walking,
         policy.rows.len(),
+        policy.periodic,
+        policy.stable_gaits,
         cell(policy.median_spectral_radius, 3),
         cell(policy.mean_recovery, 2),
         cell(policy.median_basin.map(|b| 100.0 * b), 1),
@@ -188,6 +191,7 @@ fn main() -> AnyResult<()> {
         max_share,
         study.walking,
         study.rows.len(),
+        study.stable_gaits,
         cell(study.median_spectral_radius, 3),
         cell(study.mean_recovery, 2),
         seconds,
