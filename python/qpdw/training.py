@@ -55,8 +55,11 @@ def train(
 ) -> dict:
     """Trains ``preset``'s learner on every seed and returns the object that
     ``qpdw train --json`` prints (``preset``, ``episodes``, and per seed in the order
-    given: ``seed``, the returned ``tau``, ``first_success``, ``steps``,
-    ``spectral_radius``, …), with the same numbers bit for bit.
+    given: ``seed``, the returned ``tau``, ``first_success``, ``steps``, ``attractor``
+    (``{"kind": "periodic" | "aperiodic" | "unsettled", "period": p or None}``: what the
+    returned τ's walk settles on), ``spectral_radius`` and ``recovery`` (both ``None``
+    unless that walk is periodic: a chaotic walk is not a stable gait), …), with the
+    same numbers bit for bit.
 
     The run is the command's own library function: the learning episodes start at
     stage 1's (θˢ, ωˢ) of ``params`` (a card-§10 dict over the defaults, as the CLI's

@@ -35,6 +35,17 @@ def test_train_equals_the_cli_json(qpdw_cli, tmp_path, preset, first_seed, accur
     assert got == ref
 
 
+def test_rows_name_the_attractor_and_judge_only_periodic_walks():
+    report = qpdw.train("stable", seeds=[0, 1], episodes=EPISODES)
+    for row in report["seeds"]:
+        kind = row["attractor"]["kind"]
+        assert kind in ("periodic", "aperiodic", "unsettled")
+        assert (kind == "periodic") == isinstance(row["attractor"]["period"], int)
+        if kind != "periodic":
+            # A walk that is not periodic is not a stable gait: no radius, no recovery.
+            assert row["spectral_radius"] is None and row["recovery"] is None
+
+
 def test_the_thread_count_does_not_change_the_numbers():
     a = qpdw.train("stable", seeds=[2, 0, 1], episodes=EPISODES, threads=1)
     b = qpdw.train("stable", seeds=[2, 0, 1], episodes=EPISODES, threads=2)
