@@ -1,6 +1,7 @@
-//! The controller a training run returns, judged as the issue-10 criteria judge it:
-//! does it walk the 50-step cap deterministically from (θˢ, ωˢ), how stable is its gait
-//! (spectral radius of the step-to-step map, period 1 or 2), how fast does it recover from
+//! The controller a training run returns, judged as the issue-10 and issue-28 criteria
+//! judge it: does it walk the 50-step cap deterministically from (θˢ, ωˢ), on which
+//! attractor (model §6.2: only a periodic walk is a gait), how stable is that gait (its
+//! period and the spectral radius of the step-to-step map), how fast does it recover from
 //! the card's pushes, and how large is its basin over (θ, ω) starts.
 //!
 //! [`learn_tau`] is the one entry point the binary, the example and the report share:

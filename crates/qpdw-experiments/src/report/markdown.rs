@@ -281,14 +281,16 @@ fn section_returned(md: &mut String, studies: &[ReturnedStudy], c: &ReportConfig
          Command: `qpdw train --preset NAME --seeds 16 --episodes {} --json` (add `--seed {}` for\n\
          the held-out set). What each preset *returns* after {} episodes — its final τ̄, or\n\
          with selection the best τ̄ of its periodic deterministic evaluations — judged from\n\
-         (θˢ, ωˢ): walks the 50-step cap; spectral radius of the gait's step-to-step map\n\
-         (period 1, or 2 past a flip; median over the seeds, a seed without a gait counting\n\
-         as unstable); mean recovery after the card's pushes on steps 10, 20, 30, 40 (mean\n\
-         over seeds of the mean over recovered pushes); median basin fraction over a\n\
+         (θˢ, ωˢ): walks the 50-step cap; on a *periodic* gait (model §6.2: a chaotic walk\n\
+         that never falls is not a gait); a *stable gait* (periodic, every one of the card's\n\
+         pushes on steps 10, 20, 30, 40 recovered, in ≤ 2.5 steps on average); spectral\n\
+         radius of the periodic gait's step-to-step map (median over the seeds, a seed\n\
+         without a periodic gait counting as unstable); mean recovery (mean over the\n\
+         periodic seeds of the mean over recovered pushes); median basin fraction over a\n\
          {}×{} grid of starts (θ ∈ [0.1, 1], ω ∈ [0, 3], presets with selection only).\n\
-         Tuning seeds {}..{}, held-out seeds {}..{}.\n\n\
-         | preset | walks 50 (tuning) | held out | median ρ (tuning) | held out | mean recovery (tuning) | held out | median basin (tuning) | held out |\n\
-         |---|---|---|---|---|---|---|---|---|",
+         Tuning seeds {}..{}, held-out seeds {}..{}; each cell tuning / held out.\n\n\
+         | preset | walks 50 | periodic | stable gait | median ρ | mean recovery | median basin |\n\
+         |---|---|---|---|---|---|---|",
         c.study_episodes,
         c.held_out_base,
         c.study_episodes,
@@ -301,14 +303,17 @@ fn section_returned(md: &mut String, studies: &[ReturnedStudy], c: &ReportConfig
     );
     let pct = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{:.0} %", 100.0 * v));
     for (p, a, b) in studies {
+        let n = a.rows.len();
         let _ = writeln!(
             md,
-            "| `{}` | {}/{} | {}/{} | {} | {} | {} | {} | {} | {} |",
+            "| `{}` | {}/{n} / {}/{n} | {}/{n} / {}/{n} | {}/{n} / {}/{n} | {} / {} | {} / {} | {} / {} |",
             p.name(),
             a.walking,
-            a.rows.len(),
             b.walking,
-            b.rows.len(),
+            a.periodic,
+            b.periodic,
+            a.stable_gaits,
+            b.stable_gaits,
             radius_str(a.median_spectral_radius),
             radius_str(b.median_spectral_radius),
             opt3(a.mean_recovery),
@@ -319,8 +324,8 @@ fn section_returned(md: &mut String, studies: &[ReturnedStudy], c: &ReportConfig
     }
     let _ = writeln!(
         md,
-        "\nIssue-10 targets: walks in ≥ 15 of 16 seeds, median ρ ≤ 0.5, mean recovery ≤ 2.5\n\
-         steps, basin ≥ 10 %. Per-seed rows (τ, episode selected, first walking evaluation,\n\
+        "\nTargets (issues 10 and 28): a stable gait in ≥ 15 of 16 seeds, median ρ ≤ 0.5, basin\n\
+         ≥ 10 %. Per-seed rows (τ, episode selected, first walking evaluation, attractor,\n\
          period, ρ, recovery, basin, c_mt) are in `data/returned_controllers.json`.\n"
     );
     section_final_policy(md, studies, c);
@@ -338,8 +343,8 @@ fn section_final_policy(md: &mut String, studies: &[ReturnedStudy], c: &ReportCo
          seeds where at least half of the last 40 training episodes reach the 20-step cap\n\
          (`walking_rate_end` ≥ 0.5) and the mean steps of those episodes. *Final = returned*:\n\
          seeds whose final τ̄ is the returned controller. Tuning / held-out seeds.\n\n\
-         | preset | final τ̄ walks 50 | median ρ | mean recovery | median basin | policy walks | mean steps, last 40 | final = returned |\n\
-         |---|---|---|---|---|---|---|---|",
+         | preset | final τ̄ walks 50 | periodic | stable gait | median ρ | mean recovery | median basin | policy walks | mean steps, last 40 | final = returned |\n\
+         |---|---|---|---|---|---|---|---|---|---|",
         c.study_episodes
     );
     let pct = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{:.0} %", 100.0 * v));
@@ -350,10 +355,14 @@ fn section_final_policy(md: &mut String, studies: &[ReturnedStudy], c: &ReportCo
         let n = fa.rows.len();
         let _ = writeln!(
             md,
-            "| `{}` | {}/{n} / {}/{n} | {} / {} | {} / {} | {} / {} | {}/{n} / {}/{n} | {:.1} / {:.1} | {}/{n} / {}/{n} |",
+            "| `{}` | {}/{n} / {}/{n} | {}/{n} / {}/{n} | {}/{n} / {}/{n} | {} / {} | {} / {} | {} / {} | {}/{n} / {}/{n} | {:.1} / {:.1} | {}/{n} / {}/{n} |",
             p.name(),
             fa.walking,
             fb.walking,
+            fa.periodic,
+            fb.periodic,
+            fa.stable_gaits,
+            fb.stable_gaits,
             radius_str(fa.median_spectral_radius),
             radius_str(fb.median_spectral_radius),
             opt3(fa.mean_recovery),
@@ -370,9 +379,10 @@ fn section_final_policy(md: &mut String, studies: &[ReturnedStudy], c: &ReportCo
     }
     let _ = writeln!(
         md,
-        "\nIssue-20 targets for the default learner, on both seed sets: the policy walks in\n\
-         ≥ 15 of 16 seeds; the final τ̄ walks in ≥ 15 of 16, median ρ ≤ 0.5, mean recovery\n\
-         ≤ 2.5 steps, median basin ≥ 10 %. Per-seed rows: `data/returned_controllers.json`\n\
+        "\nTargets for the default learner (issues 20 and 28), on both seed sets: the policy\n\
+         walks in ≥ 15 of 16 seeds; the final τ̄ is a stable gait (walks the cap on a\n\
+         periodic gait, recovers in ≤ 2.5 steps) in ≥ 15 of 16, median ρ ≤ 0.5, median basin\n\
+         ≥ 10 %. Per-seed rows: `data/returned_controllers.json`\n\
          (`final_policy`).\n"
     );
 }
