@@ -215,7 +215,11 @@ fn a_chaotic_walk_has_no_recovery() {
         let t = ControlVector::from_array(tau).unwrap();
         let d = disturbance(&params, env.theta0, env.omega0, t, &PUSH_STEPS, 50).unwrap();
         assert_eq!(d.steady.steps_walked, 50, "{tau:?} walks the cap");
-        assert_eq!(d.attractor.kind, gait_analysis::AttractorKind::Aperiodic, "{tau:?}");
+        assert_eq!(
+            d.attractor.kind,
+            gait_analysis::AttractorKind::Aperiodic,
+            "{tau:?}"
+        );
         assert!(d.recovery.is_none() && d.mean_recovery.is_none() && d.recovered() == 0);
         let j = judge(&params, &env, t, None, None).unwrap();
         assert!(j.spectral_radius.is_none() && j.mean_recovery.is_none());
@@ -224,7 +228,10 @@ fn a_chaotic_walk_has_no_recovery() {
     let t = ControlVector::from_array([1.02, 0.227, 0.92, 0.48]).unwrap();
     let j = judge(&params, &env, t, None, None).unwrap();
     assert_eq!(j.attractor.period, Some(2));
-    assert!(j.recovery_all.is_some() && j.spectral_radius.unwrap() < 0.5, "{j:?}");
+    assert!(
+        j.recovery_all.is_some() && j.spectral_radius.unwrap() < 0.5,
+        "{j:?}"
+    );
 }
 
 /// The recovery deviation sums the distance of θ_n to the nearest attractor value over the

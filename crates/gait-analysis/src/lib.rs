@@ -43,8 +43,8 @@ pub mod references;
 pub mod section;
 
 pub use attractor::{
-    Aperiodicity, Attractor, AttractorKind, AttractorSettings, AttractorSummary, classify, classify_orbit,
-    lyapunov_exponent, periodic_orbit,
+    Aperiodicity, Attractor, AttractorKind, AttractorSettings, AttractorSummary, classify,
+    classify_orbit, lyapunov_exponent, periodic_orbit,
 };
 pub use basin::{Basin, BasinCell, BasinOutcome, BasinSettings, GridAxis, basin};
 pub use card::{

@@ -17,7 +17,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::ConfigError;
-use crate::serde_util::arr;
+use crate::serde_util::{arr, opt_arr};
 use crate::training::Steerable;
 
 /// When τ̄ is evaluated and when exploration restarts.
@@ -229,6 +229,18 @@ pub struct TrustRegion<const N: usize> {
     /// through; once it has settled near one, fewer suffice.
     #[serde(default)]
     pub settled_every: Option<u64>,
+    /// The best score from which the settled learner anneals (`rate_decay`) and the
+    /// evaluations thin out (`settled_every`); `None`: as soon as the region acts. Below
+    /// it a settled learner keeps its settled rate and the selection's schedule: it walks
+    /// near the best but goes on searching for the controller it is after, instead of
+    /// freezing on the first one that passes `threshold`.
+    #[serde(default)]
+    pub anneal_from: Option<f64>,
+    /// σ once the learner anneals (`None`: [`sigma`](Self::sigma) throughout): a wider
+    /// σ searches near the best until it reaches [`anneal_from`](Self::anneal_from), a
+    /// narrower one then lets the stochastic policy walk the gait found.
+    #[serde(default, with = "opt_arr")]
+    pub anneal_sigma: Option<[f64; N]>,
 }
 
 fn one() -> f64 {
@@ -263,6 +275,9 @@ impl<const N: usize> TrustRegion<N> {
             }
         }
         crate::policy::validate_sigma(&self.sigma, "trust_region.sigma")?;
+        if let Some(sigma) = &self.anneal_sigma {
+            crate::policy::validate_sigma(sigma, "trust_region.anneal_sigma")?;
+        }
         if !(0.0..=1.0).contains(&self.rate) {
             return Err(bad("trust_region.rate".into(), self.rate, "in [0, 1]"));
         }
@@ -283,6 +298,15 @@ impl<const N: usize> TrustRegion<N> {
                 "in (0, 1]",
             ));
         }
+        if let Some(t) = self.anneal_from
+            && !(t.is_finite() && t >= self.threshold)
+        {
+            return Err(bad(
+                "trust_region.anneal_from".into(),
+                t,
+                "finite and at least the threshold",
+            ));
+        }
         if let Some((_, t)) = self.deadline
             && !(t.is_finite() && t <= self.threshold)
         {
@@ -296,14 +320,22 @@ impl<const N: usize> TrustRegion<N> {
     }
 
     /// Whether an evaluation is due after `episodes` completed episodes: the selection's
-    /// schedule until `learner` settles, then every [`settled_every`](Self::settled_every)
-    /// episodes if set.
+    /// schedule until `learner` settles (and its best reaches
+    /// [`anneal_from`](Self::anneal_from), if set), then every
+    /// [`settled_every`](Self::settled_every) episodes if set.
     #[must_use]
     pub fn due<L: Steerable<N>>(&self, selector: &Selector<N>, learner: &L, episodes: u64) -> bool {
-        match (self.settled_every, learner.settled()) {
-            (Some(every), Some(_)) => episodes > 0 && episodes.is_multiple_of(every),
+        let annealing = learner.settled().is_some() && self.anneals(selector.best());
+        match self.settled_every {
+            Some(every) if annealing => episodes > 0 && episodes.is_multiple_of(every),
             _ => selector.due(episodes),
         }
+    }
+
+    /// Whether a settled learner with this best anneals ([`anneal_from`](Self::anneal_from)).
+    fn anneals(&self, best: Option<&Candidate<N>>) -> bool {
+        self.anneal_from
+            .is_none_or(|t| best.is_some_and(|b| b.score >= t))
     }
 
     /// Applies the region to `learner` given the best candidate so far and whether the
@@ -335,10 +367,16 @@ impl<const N: usize> TrustRegion<N> {
             *m = b + (keep * (*m - b)).clamp(-r, r);
         }
         learner.set_mean(mean)?;
-        let rate = learner
-            .settled()
-            .map_or(self.rate, |s| s.rate * self.rate_decay);
-        learner.settle(self.sigma, rate)?;
+        let annealing = self.anneals(Some(best));
+        let rate = match learner.settled() {
+            Some(s) if annealing => s.rate * self.rate_decay,
+            _ => self.rate,
+        };
+        let sigma = match self.anneal_sigma {
+            Some(sigma) if annealing => sigma,
+            _ => self.sigma,
+        };
+        learner.settle(sigma, rate)?;
         Ok(true)
     }
 }

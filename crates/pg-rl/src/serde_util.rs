@@ -37,6 +37,41 @@ pub(crate) mod arr {
     }
 }
 
+/// `#[serde(default, with = "crate::serde_util::opt_arr")]` for an `Option<[T; N]>` field:
+/// `null` or a JSON array of length `N`.
+pub(crate) mod opt_arr {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub(crate) fn serialize<S, T, const N: usize>(
+        a: &Option<[T; N]>,
+        s: S,
+    ) -> Result<S::Ok, S::Error>
+    where
+        S: Serializer,
+        T: Serialize,
+    {
+        match a {
+            Some(a) => s.collect_seq(a.iter()),
+            None => s.serialize_none(),
+        }
+    }
+
+    pub(crate) fn deserialize<'de, D, T, const N: usize>(d: D) -> Result<Option<[T; N]>, D::Error>
+    where
+        D: Deserializer<'de>,
+        T: Deserialize<'de>,
+    {
+        Ok(Option::<Vec<T>>::deserialize(d)?
+            .map(|v| {
+                let len = v.len();
+                v.try_into().map_err(|_| {
+                    serde::de::Error::invalid_length(len, &"an array of the learner's length")
+                })
+            })
+            .transpose()?)
+    }
+}
+
 /// `#[serde(with = "crate::serde_util::ext_f64")]` for an `f64` that may be `±∞` or NaN:
 /// finite values are JSON numbers, the others the strings `"inf"`, `"-inf"`, `"nan"`.
 pub(crate) mod ext_f64 {

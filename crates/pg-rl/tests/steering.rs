@@ -21,6 +21,8 @@ fn region() -> TrustRegion<2> {
         deadline: None,
         rate_decay: 1.0,
         settled_every: None,
+        anneal_from: None,
+        anneal_sigma: None,
     }
 }
 
@@ -138,6 +140,66 @@ fn the_settled_rate_scales_the_policy_step_and_anneals() {
     l.restart();
     assert!(l.settled().is_none());
     assert_eq!(l.sigma(), [0.3, 0.05]);
+}
+
+/// Below `anneal_from` the settled learner keeps searching: its rate stays at `rate`
+/// (no annealing) with the search σ, and evaluations stay on the selection's schedule;
+/// from it on the rate anneals, σ drops to `anneal_sigma` and evaluations thin out.
+#[test]
+fn annealing_starts_only_once_the_best_reaches_anneal_from() {
+    let r = TrustRegion {
+        rate_decay: 0.5,
+        anneal_from: Some(50.7),
+        anneal_sigma: Some([0.01, 0.001]),
+        settled_every: Some(25),
+        ..region()
+    };
+    let walking = best([1.0, 0.2], 50.3);
+    let mut l = learner([1.0, 0.2]);
+    for _ in 0..3 {
+        assert!(r.apply(&mut l, Some(&walking), false, 10).unwrap());
+        assert_eq!(l.settled().unwrap().rate, 0.5);
+        assert_eq!(l.sigma(), [0.03, 0.005]);
+    }
+    let config = pg_rl::SelectionConfig {
+        every: 10,
+        patience: None,
+        target: 50.0,
+        restart: pg_rl::RestartPoint::Initial,
+    };
+    let mut selector = pg_rl::Selector::<2>::new(config).unwrap();
+    selector.offer(walking);
+    // Settled but not annealing: every 10, not every 25.
+    assert!(r.due(&selector, &l, 30) && !r.due(&selector, &l, 25));
+    let stable = best([1.0, 0.2], 50.8);
+    selector.offer(stable);
+    for expected in [0.25, 0.125] {
+        r.apply(&mut l, Some(&stable), false, 10).unwrap();
+        approx::assert_abs_diff_eq!(l.settled().unwrap().rate, expected, epsilon = 1e-15);
+        assert_eq!(l.sigma(), [0.01, 0.001]);
+    }
+    assert!(r.due(&selector, &l, 25) && !r.due(&selector, &l, 30));
+    // anneal_from below the threshold and a bad anneal σ are refused, naming the field.
+    let low = TrustRegion {
+        anneal_from: Some(49.0),
+        ..region()
+    };
+    assert!(
+        low.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("trust_region.anneal_from")
+    );
+    let bad = TrustRegion {
+        anneal_sigma: Some([0.0, 0.1]),
+        ..region()
+    };
+    assert!(
+        bad.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("trust_region.anneal_sigma")
+    );
 }
 
 #[test]

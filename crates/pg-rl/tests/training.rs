@@ -96,6 +96,8 @@ fn region() -> TrustRegion<1> {
         deadline: None,
         rate_decay: 0.9,
         settled_every: Some(6),
+        anneal_from: None,
+        anneal_sigma: None,
     }
 }
 

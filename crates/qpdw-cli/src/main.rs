@@ -697,7 +697,9 @@ fn write_limit_cycle(g: &gait_analysis::card::AttractorGait, o: &mut String) -> 
         (Some(fp), _) => writeln!(o, "periodic attractor, {}", orbit_line(fp))?,
         (None, unstable) => {
             let character = match (a.aperiodicity, a.lyapunov) {
-                (Some(c), Some(l)) => format!(" ({c:?}, largest Lyapunov exponent {l:.3} per step)"),
+                (Some(c), Some(l)) => {
+                    format!(" ({c:?}, largest Lyapunov exponent {l:.3} per step)")
+                }
                 _ => String::new(),
             };
             writeln!(

@@ -772,8 +772,14 @@ fn train_json_has_the_documented_shape() {
         assert!(s["recovery"].is_null() || s["recovery"].as_f64().is_some());
         // The attractor of the returned τ's walk; recovery only for a periodic one.
         let kind = s["attractor"]["kind"].as_str().unwrap();
-        assert!(["periodic", "aperiodic", "unsettled"].contains(&kind), "{kind}");
-        assert_eq!(kind == "periodic", s["attractor"]["period"].as_u64().is_some());
+        assert!(
+            ["periodic", "aperiodic", "unsettled"].contains(&kind),
+            "{kind}"
+        );
+        assert_eq!(
+            kind == "periodic",
+            s["attractor"]["period"].as_u64().is_some()
+        );
         if kind != "periodic" {
             assert!(s["recovery"].is_null() && s["spectral_radius"].is_null());
         }

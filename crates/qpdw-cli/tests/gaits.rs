@@ -69,7 +69,10 @@ fn a_period_two_gait_is_one_gait_in_limit_cycle_basin_and_the_study() {
 
     assert_eq!(judged.period, Some(2));
     assert_eq!(judged.attractor.period, Some(2));
-    assert!(printed.starts_with("periodic attractor, period 2:"), "{printed}");
+    assert!(
+        printed.starts_with("periodic attractor, period 2:"),
+        "{printed}"
+    );
     assert!(printed.contains("(Stable)"), "{printed}");
     let rho = judged.spectral_radius.unwrap();
     assert!(rho < 1.0, "{rho}");
@@ -80,7 +83,10 @@ fn a_period_two_gait_is_one_gait_in_limit_cycle_basin_and_the_study() {
     // orbit by Newton from its own walk (the model's start, not the guess's): its
     // fixed point agrees to Newton's tolerance (1e-10), and ρ to 1e-6 (the
     // central-difference Jacobian's error, about 1e-7, bounds the difference).
-    assert_eq!(lc["spectral_radius"], basin["fixed_point"]["spectral_radius"]);
+    assert_eq!(
+        lc["spectral_radius"],
+        basin["fixed_point"]["spectral_radius"]
+    );
     for fp in [&lc, &basin["fixed_point"]] {
         assert_eq!(fp["period"].as_u64(), Some(2));
         assert_eq!(fp["orbit"].as_array().map(Vec::len), Some(2));

@@ -5,13 +5,14 @@
 //! figures of a report are written by [`crate::figures::analysis`].
 
 use biped_dynamics::{ModelParams, SimOptions, Variant};
-use gait_analysis::card::{ATTRACTOR_STEPS, AttractorGait, GuessSettings, attractor_gait};
 use gait_analysis::card::fixed_point_from_starts;
+use gait_analysis::card::{ATTRACTOR_STEPS, AttractorGait, GuessSettings, attractor_gait};
 use gait_analysis::continuation::{BruteForceColumn, BruteForceSettings};
 use gait_analysis::map::analysis_options;
 use gait_analysis::{
-    AnalysisError, Attractor, AttractorSettings, Basin, BasinSettings, ContinuationResult, ContinuationSettings, Control,
-    FixedPoint, NewtonSettings, StrideMap, brute_force, continuation,
+    AnalysisError, Attractor, AttractorSettings, Basin, BasinSettings, ContinuationResult,
+    ContinuationSettings, Control, FixedPoint, NewtonSettings, StrideMap, brute_force,
+    continuation,
 };
 use serde::{Deserialize, Serialize};
 
@@ -113,8 +114,9 @@ fn periodic_only(g: AttractorGait) -> Result<FixedPoint, AnalysisError> {
         reason: format!(
             "the walk settles on no periodic orbit: {}{}",
             a.kind.name(),
-            a.lyapunov
-                .map_or(String::new(), |l| format!(" (Lyapunov exponent {l:.3} per step)"))
+            a.lyapunov.map_or(String::new(), |l| format!(
+                " (Lyapunov exponent {l:.3} per step)"
+            ))
         ),
     })
 }

@@ -16,9 +16,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::evaluation::EVALUATION_CAP;
 use crate::evaluation::gait::{WalkedGait, walked_gait};
-use gait_analysis::AttractorSummary;
 use crate::learning::{self, Preset, SeedRun, SimulatedSteps, TrainConfig};
 use crate::{ExperimentError, stats, walks};
+use gait_analysis::AttractorSummary;
 
 /// The card's pushed steps (§7; Table 3).
 pub const PUSH_STEPS: [usize; 4] = [10, 20, 30, 40];

@@ -253,7 +253,12 @@ impl DisturbanceRun {
 
     /// Mean recovery over the pushes when every push recovers, else `None`.
     pub fn recovery_of_all(&self) -> Option<f64> {
-        let all: Vec<usize> = self.recovery.as_ref()?.iter().copied().collect::<Option<_>>()?;
+        let all: Vec<usize> = self
+            .recovery
+            .as_ref()?
+            .iter()
+            .copied()
+            .collect::<Option<_>>()?;
         Some(all.iter().sum::<usize>() as f64 / all.len().max(1) as f64)
     }
 }

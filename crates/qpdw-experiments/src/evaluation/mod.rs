@@ -423,7 +423,11 @@ mod tests {
             ..WalkerEnvConfig::default()
         };
         let start = [0.9, 0.2, 0.9, 0.5];
-        let rho = |t: [f64; 4]| walked_gait(&model, &env, cv(t), None).unwrap().spectral_radius();
+        let rho = |t: [f64; 4]| {
+            walked_gait(&model, &env, cv(t), None)
+                .unwrap()
+                .spectral_radius()
+        };
         let polished = polish(&model, &env, start, 4).unwrap();
         assert_eq!(
             evaluate(&model, &env, cv(polished), EVALUATION_CAP)

@@ -235,6 +235,8 @@ fn stable() -> LearnerSpec {
         deadline: Some((300, EVALUATION_CAP as f64)),
         rate_decay: 0.7,
         settled_every: Some(25),
+        anneal_from: None,
+        anneal_sigma: None,
     });
     s
 }

@@ -709,7 +709,13 @@ fn serde_plain<T: serde::Serialize>(v: &T) -> String {
 }
 
 /// One row of the limit-cycle table: an orbit with its multipliers.
-fn cycle_row(md: &mut String, label: &str, kind: &str, fp: &gait_analysis::FixedPoint, verdict: &str) {
+fn cycle_row(
+    md: &mut String,
+    label: &str,
+    kind: &str,
+    fp: &gait_analysis::FixedPoint,
+    verdict: &str,
+) {
     let th: Vec<String> = fp.theta.iter().map(|t| format!("{t:.4}")).collect();
     let mu: Vec<String> = fp
         .multipliers
@@ -756,7 +762,10 @@ fn section_cycles(md: &mut String, rows: &[CycleRow]) {
         gait_analysis::attractor::REPEAT_TOLERANCE,
     );
     for r in rows {
-        let kind = r.attractor.as_ref().map_or("–".to_string(), attractor_label);
+        let kind = r
+            .attractor
+            .as_ref()
+            .map_or("–".to_string(), attractor_label);
         match (&r.fixed_point, &r.unstable_orbit) {
             (Some(fp), _) => cycle_row(md, &r.label, &kind, fp, &format!("{:?}", fp.stability)),
             (None, Some(fp)) => cycle_row(md, &r.label, &kind, fp, "no gait (orbit unstable)"),
@@ -766,7 +775,10 @@ fn section_cycles(md: &mut String, rows: &[CycleRow]) {
                     "| {} | {} | – | – | – | – | no gait: {} |",
                     r.label,
                     kind,
-                    r.error.as_deref().unwrap_or("no periodic orbit").replace('|', "/")
+                    r.error
+                        .as_deref()
+                        .unwrap_or("no periodic orbit")
+                        .replace('|', "/")
                 );
             }
         }
