@@ -89,10 +89,11 @@ pub const PRESETS: [PresetEntry; 7] = [
     PresetEntry {
         preset: Preset::Stable,
         name: "stable",
-        description: "selecting whose evaluations steer τ̄: once the best evaluated τ̄ walks and \
-                      recovers, τ̄ stays within 0.1 σ₀ of it and is pulled back after an \
-                      evaluation that does not improve, σ settles at 0.1 σ₀, α_p anneals and \
-                      evaluations fall from every 10 to every 25 episodes (the default)",
+        description: "selecting whose evaluations steer τ̄: once the best evaluated τ̄ walks, τ̄ \
+                      searches within a box around it (pulled back after an evaluation that \
+                      does not improve, σ and α_p settled); once the best is a stable gait \
+                      (periodic, recovering in about 2.5 steps), α_p anneals and evaluations \
+                      fall from every 10 to every 25 episodes (the default)",
         spec: stable,
     },
 ];
@@ -215,35 +216,38 @@ fn selecting() -> LearnerSpec {
     s
 }
 
-/// Issue 20: the evaluations steer the policy ([`TrustRegion`]; tuned on seeds 0..15,
-/// docs/results-notes.md). Evaluations every 10 episodes until the learner settles (to
-/// catch a walking τ̄ it passes through), every 25 after (the budget: about a fifth of
-/// the simulated steps). Once the best evaluated τ̄ scores [`STABLE_SETTLE_SCORE`] (walks
-/// the 50-step cap and recovers from the four pushes in about 2.5 steps; from episode 300
-/// on, walking the cap suffices): τ̄ is kept within 0.1 σ₀ of the best, pulled all the way
-/// back to it after an evaluation that does not improve on it, σ settles at 0.1 σ₀ and α_p
-/// drops to 0.1 × and then anneals by × 0.7 per evaluation.
+/// Issues 20 and 28: the evaluations steer the policy ([`TrustRegion`]; tuned on seeds
+/// 0..15, docs/results-notes.md). Evaluations every 10 episodes (to catch a walking τ̄
+/// the learner passes through). Once the best evaluated τ̄ walks the 50-step cap (score
+/// ≥ 50) the learner *searches near it*: τ̄ is kept within the box best ± (0.2, 0.004,
+/// 0.2, 0.2), pulled all the way back to the best after an evaluation that does not
+/// improve on it, σ = (0.2, 0.004, 0.2, 0.2) and α_p at 0.3 ×. Only once the best is a
+/// stable gait (score ≥ [`STABLE_SETTLE_SCORE`]: a periodic walk that recovers from the
+/// four pushes in about 2.5 steps with ρ ≈ 0.5; a chaotic walk scores at most 50.09)
+/// does α_p anneal by × 0.7 per evaluation and do evaluations thin out to every 25
+/// episodes. No episode number enters the rule: what the evaluations measure settles
+/// the learner.
 fn stable() -> LearnerSpec {
     let mut s = selecting();
-    let tenth = s.learner.policy.sigma.map(|x| 0.1 * x);
+    let search = [0.2, 0.004, 0.2, 0.2];
     s.trust_region = Some(TrustRegion {
-        threshold: STABLE_SETTLE_SCORE,
-        radius: tenth,
-        sigma: tenth,
-        rate: 0.1,
+        threshold: EVALUATION_CAP as f64,
+        radius: search,
+        sigma: search,
+        rate: 0.3,
         pull: 1.0,
-        deadline: Some((300, EVALUATION_CAP as f64)),
+        deadline: None,
         rate_decay: 0.7,
         settled_every: Some(25),
-        anneal_from: None,
+        anneal_from: Some(STABLE_SETTLE_SCORE),
         anneal_sigma: None,
     });
     s
 }
 
-/// The evaluation score at which the stable preset settles: 50 (walks the cap) + the
-/// pushed-walk, recovery and radius terms of a gait that recovers in about 2.5 steps with
-/// ρ ≈ 0.5.
+/// The evaluation score from which the stable preset anneals: 50 (walks the cap) + the
+/// pushed-walk, recovery and radius terms of a periodic gait that recovers in about 2.5
+/// steps with ρ ≈ 0.5.
 pub const STABLE_SETTLE_SCORE: f64 = 50.7;
 
 /// A learner variant in full: what [`train_spec`](super::train_spec) trains (a [`Preset`] names one).
