@@ -300,8 +300,29 @@ fn main() -> ExitCode {
             say(&format!("{} (see --help)", usage_line(&e.to_string())));
             return ExitCode::from(2);
         }
-        Err(e) => e.exit(),
+        // Help and version: printed as clap prints them, but a failed stdout (a full
+        // disk, a closed pipe) is an error, not exit 0.
+        Err(e) => {
+            use std::io::Write;
+            let printed = stdout_open()
+                .and_then(|()| e.print())
+                .and_then(|()| std::io::stdout().flush());
+            return match printed {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(err) => {
+                    say(&format!("error: cannot write the output to stdout: {err}"));
+                    ExitCode::from(1)
+                }
+            };
+        }
     };
+    // A closed stdout is refused before any work: the standard library drops writes to
+    // a closed descriptor without an error, and a file opened later would take its
+    // number.
+    if let Err(e) = stdout_open() {
+        say(&format!("error: cannot write the output to stdout: {e}"));
+        return ExitCode::from(1);
+    }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Run(e)) => {
@@ -346,9 +367,48 @@ fn usage_line(text: &str) -> String {
     }
 }
 
+/// Whether file descriptor 1 was closed when the process started (set by
+/// [`STDOUT_AT_START`] before `main`).
+static STDOUT_CLOSED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Records whether stdout is open, before the standard library's start-up code runs:
+/// that code opens `/dev/null` on a closed standard descriptor, after which every
+/// write to stdout "succeeds" and `qpdw simulate --json >&-` would exit 0 with its
+/// output lost. A constructor in `.init_array` runs before `main` (ELF: Linux).
+#[cfg(target_os = "linux")]
+#[used]
+#[unsafe(link_section = ".init_array")]
+static STDOUT_AT_START: extern "C" fn() = {
+    extern "C" fn check() {
+        // SAFETY: descriptor 1 is only borrowed for the duplicate, which fails with
+        // EBADF when it is closed; nothing else runs yet.
+        let fd = unsafe { std::os::fd::BorrowedFd::borrow_raw(1) };
+        if fd.try_clone_to_owned().is_err() {
+            STDOUT_CLOSED.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
+    check
+};
+
+/// Whether stdout can take the output: refused when descriptor 1 was closed at start
+/// (`EBADF`; see [`STDOUT_AT_START`]) or is closed now.
+fn stdout_open() -> std::io::Result<()> {
+    if STDOUT_CLOSED.load(std::sync::atomic::Ordering::Relaxed) {
+        return Err(std::io::Error::from_raw_os_error(9));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsFd;
+        std::io::stdout().as_fd().try_clone_to_owned().map(drop)
+    }
+    #[cfg(not(unix))]
+    Ok(())
+}
+
 /// Writes the command's whole output to stdout and flushes it.
 fn write_stdout(text: &str) -> Result<(), Failure> {
     use std::io::Write;
+    stdout_open().map_err(Failure::Stdout)?;
     let mut out = std::io::stdout().lock();
     out.write_all(text.as_bytes())
         .and_then(|()| out.flush())
@@ -420,12 +480,14 @@ fn validate_limits(cli: &Cli) -> Result<()> {
         Command::Simulate {
             theta,
             omega,
+            state,
             slope,
             max_steps,
             disturb_steps,
             ..
         } => {
             limits::simulate(theta.zip(*omega), *max_steps, disturb_steps)?;
+            state.as_deref().map(limits::full_state).transpose()?;
             slope.map(limits::slope).transpose()?;
         }
         Command::Basin { n, max_steps, .. } => limits::basin(*n, *max_steps)?,

@@ -337,6 +337,24 @@ const CASES: &[Case] = &[
     },
     Case {
         class: 3,
+        args: "simulate --variant free --state 0.2,0.2,-0.2,-0.3,-1,-1,1.5,1e300",
+        setup: &[],
+        names: "`state` = 1e300 (component 8)",
+    },
+    Case {
+        class: 3,
+        args: "simulate --variant free --state 0.2,0.2,-0.2,-0.3,-1,-101,1.5,1",
+        setup: &[],
+        names: "|φ̇2| ≤ 100 rad/s",
+    },
+    Case {
+        class: 3,
+        args: "simulate --variant free --state 4,0.2,-0.2,-0.3,-1,-1,1.5,1",
+        setup: &[],
+        names: "|φ1| < π",
+    },
+    Case {
+        class: 3,
         args: "simulate --variant free --theta 0.5 --omega 1 --slope 1.2",
         setup: &[],
         names: "slope",

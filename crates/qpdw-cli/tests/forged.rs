@@ -139,3 +139,89 @@ fn a_symlinked_checkpoint_is_refused_dangling_or_not() {
     assert!(path.symlink_metadata().is_ok(), "the link is left alone");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A checkpoint's learner and selector carry their own configuration, which the
+/// checksums do not protect: re-signed with another α_p, a selector that `Selector::new`
+/// refuses (`every` = 0), no selector, or a redraw budget that would spin on a box of
+/// width 1e-9, it is refused against the run's spec; so are a σ or a settled state the
+/// run's schedule cannot give. One run, each forgery written over its checkpoint.
+#[test]
+fn a_learner_or_selector_other_than_the_run_spec_is_refused() {
+    type Forge = Box<dyn Fn(&mut Value, &mut Value)>;
+    let cases: Vec<(Forge, Vec<&str>)> = vec![
+        (
+            Box::new(|l, _| l["config"]["alpha_p"] = json!(0.2)),
+            vec!["learner.config.alpha_p", "0.2", "0.3"],
+        ),
+        (
+            Box::new(|l, _| {
+                l["config"]["policy"]["max_redraws"] = json!(u32::MAX);
+                l["config"]["policy"]["mean_bounds"][0] =
+                    json!({"lower": 1.0, "upper": 1.000000001});
+                l["config"]["policy"]["initial_mean"][0] = json!(1.0);
+                l["mean"][0] = json!(1.0);
+            }),
+            // The first field that differs, in key order.
+            vec!["learner.config.policy.initial_mean[0]", "1.0"],
+        ),
+        (
+            Box::new(|l, _| l["config"]["policy"]["max_redraws"] = json!(u32::MAX)),
+            vec!["learner.config.policy.max_redraws", "4294967295", "10000"],
+        ),
+        (
+            Box::new(|_, r| r["selector"]["config"]["every"] = json!(0)),
+            vec!["selector.config.every", "0"],
+        ),
+        (
+            Box::new(|_, r| r["selector"] = Value::Null),
+            vec!["`selector`", "null"],
+        ),
+        (
+            Box::new(|l, _| l["sigma"] = json!([5.0, 0.05, 0.3, 0.3])),
+            vec!["learner.sigma[0]", "5.0"],
+        ),
+        (
+            Box::new(|l, _| {
+                l["settled"] = json!({"sigma": [0.5, 0.5, 0.5, 0.5], "rate": 0.1});
+                l["sigma"] = json!([0.5, 0.5, 0.5, 0.5]);
+            }),
+            vec!["learner.settled.sigma"],
+        ),
+    ];
+    let dir = scratch("forged-spec");
+    let first = train(&dir, "");
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let path = checkpoint_path(&dir);
+    let original = std::fs::read(&path).unwrap();
+    for (forge, names) in cases {
+        let cp: Checkpoint = serde_json::from_slice(&original).unwrap();
+        let mut learner: Value = serde_json::to_value(&cp.learner).unwrap();
+        let mut rest = json!({"run": cp.run, "selector": cp.selector});
+        forge(&mut learner, &mut rest);
+        let again = Checkpoint::new(
+            cp.identity.clone(),
+            serde_json::from_value(learner).unwrap(),
+            serde_json::from_value(rest["run"].take()).unwrap(),
+            serde_json::from_value(rest["selector"].take()).unwrap(),
+        )
+        .unwrap();
+        again.save(&path).unwrap();
+        let before = files_under(&dir.join("out"));
+        let out = train(&dir, "--resume");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{names:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        for n in &names {
+            assert!(stderr.contains(n), "should name `{n}`: {stderr}");
+        }
+        assert_eq!(files_under(&dir.join("out")), before, "nothing written");
+    }
+    // The original still resumes (the forgeries were refused, not the file's place).
+    std::fs::write(&path, &original).unwrap();
+    assert!(train(&dir, "--resume").status.success());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -208,3 +208,75 @@ fn an_animation_file_is_staged_and_replaced_whole() {
     assert_eq!(entries_under(&dir), ["walk.svg"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn help_and_version_into_a_full_disk_end_with_status_1() {
+    for a in [
+        "--help",
+        "--version",
+        "simulate --help",
+        "train --help",
+        "help simulate",
+        "help",
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_qpdw"))
+            .args(args(a))
+            .stdout(
+                std::fs::OpenOptions::new()
+                    .write(true)
+                    .open("/dev/full")
+                    .unwrap(),
+            )
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1), "{a}");
+        assert_one_line_about_stdout(&out.stderr);
+        // Into a pipe the same commands still print and succeed.
+        let ok = Command::new(env!("CARGO_BIN_EXE_qpdw"))
+            .args(args(a))
+            .output()
+            .unwrap();
+        assert_eq!(ok.status.code(), Some(0), "{a}");
+        assert!(!ok.stdout.is_empty(), "{a}");
+    }
+}
+
+/// `qpdw ARGS >&-`: the command with its stdout closed (not redirected: closed).
+#[cfg(unix)]
+fn with_stdout_closed(dir: &Path, a: &[String]) -> std::process::Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg(r#"exec "$0" "$@" >&-"#)
+        .arg(env!("CARGO_BIN_EXE_qpdw"))
+        .args(a)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap()
+}
+
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_ends_with_status_1_and_moves_no_results_in() {
+    let dir = scratch("closed-stdout");
+    let out = with_stdout_closed(&dir, &args(LONG_WALK));
+    assert_eq!(out.status.code(), Some(1));
+    assert_one_line_about_stdout(&out.stderr);
+    for cmd in [
+        "--quiet --out out train --seeds 1 --episodes 3 --json",
+        "--quiet --out out stage1",
+        "--help",
+        "--version",
+    ] {
+        let out = with_stdout_closed(&dir, &args(cmd));
+        assert_eq!(out.status.code(), Some(1), "{cmd}");
+        assert_one_line_about_stdout(&out.stderr);
+        assert!(
+            entries_under(&dir).is_empty(),
+            "{cmd}: {:?}",
+            entries_under(&dir)
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

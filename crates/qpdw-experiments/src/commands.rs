@@ -325,9 +325,26 @@ pub fn train_in_memory(
     episodes: usize,
     accuracy: Accuracy,
 ) -> Result<TrainReport, ExperimentError> {
+    train_in_memory_until(params, preset, spec, seeds, episodes, accuracy, &|| false)
+}
+
+/// [`train_in_memory`] that stops between episodes once `stop` returns true
+/// ([`learning::train_spec_many_until`]): `qpdw.train` passes a flag its caller's
+/// Ctrl-C sets. The spec is checked ([`learning::LearnerSpec::validate`]) before any
+/// episode.
+pub fn train_in_memory_until(
+    params: &ModelParams,
+    preset: Preset,
+    spec: &LearnerSpec,
+    seeds: &[u64],
+    episodes: usize,
+    accuracy: Accuracy,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<TrainReport, ExperimentError> {
+    spec.validate()?;
     let tc = train_config(params, preset, episodes, accuracy, 0)?;
     let model = learning::knee_free(params)?;
-    let runs = learning::train_spec_many(&model, spec, &tc, seeds)?;
+    let runs = learning::train_spec_many_until(&model, spec, &tc, seeds, stop)?;
     crate::stability::train_report(params, &tc, &runs)
 }
 

@@ -85,6 +85,16 @@ pub enum ExperimentError {
     /// A checkpoint could not be used (missing, damaged, or of another run).
     #[error(transparent)]
     Checkpoint(#[from] learning::checkpoint::CheckpointError),
+    /// A learner option is out of its range ([`learning::LearnerSpec::validate`]).
+    #[error(transparent)]
+    Spec(#[from] learning::SpecError),
+    /// A training run was asked to stop between episodes (Ctrl-C in Python,
+    /// [`learning::train_spec_many_until`]); no result is returned.
+    #[error("training interrupted after episode {episodes} of a seed: nothing returned")]
+    Interrupted {
+        /// Episodes the seed that saw the request had completed.
+        episodes: usize,
+    },
     /// An experiment setting is invalid.
     #[error("invalid setting `{field}`: {reason}")]
     Config {

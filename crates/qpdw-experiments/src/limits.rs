@@ -153,6 +153,40 @@ pub fn initial_condition(theta: f64, omega: f64) -> Result<(), LimitError> {
     Ok(())
 }
 
+/// A full-state start φ1…φ4, φ̇1…φ̇4 (`simulate --state`): eight numbers, the angles
+/// finite with |φ| < π rad and the rates finite with |φ̇| ≤ [`MAX_ABS_OMEGA`], the
+/// bounds of `--theta` and `--omega`.
+pub fn full_state(v: &[f64]) -> Result<(), LimitError> {
+    if v.len() != 8 {
+        return Err(out_of_range(
+            "state",
+            format!("{} numbers", v.len()),
+            "8 comma-separated numbers (4 angles, 4 rates)",
+        ));
+    }
+    for (i, &x) in v.iter().enumerate() {
+        let (ok, allowed) = if i < 4 {
+            (
+                x.is_finite() && x.abs() < std::f64::consts::PI,
+                format!("a finite angle with |φ{}| < π rad", i + 1),
+            )
+        } else {
+            (
+                x.is_finite() && x.abs() <= MAX_ABS_OMEGA,
+                format!("a finite rate with |φ̇{}| ≤ {MAX_ABS_OMEGA} rad/s", i - 3),
+            )
+        };
+        if !ok {
+            return Err(out_of_range(
+                "state",
+                format!("{} (component {})", real(x), i + 1),
+                allowed,
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// A `simulate` run: the (θ, ω) initial condition when the run starts from one (a
 /// full-state start is checked by the simulator itself, model §5), step cap and pushed
 /// steps.

@@ -164,6 +164,23 @@ pub enum CheckpointError {
         /// Its value in this run.
         run: String,
     },
+    /// The learner state or the selection state holds a configuration other than the
+    /// run's (the preset's spec, which the identity names): a forged checkpoint whose
+    /// checksums were recomputed.
+    #[error(
+        "checkpoint {path} holds a learner this run does not define: `{field}` is {checkpoint} there, {run} in the run's spec"
+    )]
+    Learner {
+        /// The file.
+        path: PathBuf,
+        /// The first differing field, as a JSON path in the file
+        /// (`learner.config.alpha_p`, `selector.config.every`, `selector`).
+        field: String,
+        /// Its value in the checkpoint.
+        checkpoint: String,
+        /// Its value in the run's spec.
+        run: String,
+    },
     /// The history is inconsistent with the record.
     #[error("checkpoint {path} has an inconsistent history: {reason}")]
     History {
@@ -360,8 +377,40 @@ impl Checkpoint {
                 run,
             });
         }
+        self.verify_learner(path, &expected.learner)?;
         self.verify_history(path)?;
         consistency::validate(self, path)
+    }
+
+    /// The learner's configuration and the selector's are the run's spec (checked
+    /// against the same bounds as a fresh run first): a checkpoint carries its own
+    /// copies, which the checksums do not protect against a deliberate edit.
+    fn verify_learner(&self, path: &Path, spec: &LearnerSpec) -> Result<(), CheckpointError> {
+        spec.validate().map_err(|e| CheckpointError::Inconsistent {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        let differs = |(field, checkpoint, run)| CheckpointError::Learner {
+            path: path.to_path_buf(),
+            field,
+            checkpoint,
+            run,
+        };
+        let ours = to_value(self.learner.config().get())?;
+        if let Some(d) = first_difference(&ours, &to_value(&spec.learner)?, "learner.config") {
+            return Err(differs(d));
+        }
+        let selection = self.selector.as_ref().map(|s| *s.config());
+        let (a, b) = (to_value(&selection)?, to_value(&spec.selection)?);
+        let field = if selection.is_some() && spec.selection.is_some() {
+            "selector.config"
+        } else {
+            "selector"
+        };
+        match first_difference(&a, &b, field) {
+            Some(d) => Err(differs(d)),
+            None => Ok(()),
+        }
     }
 
     fn verify_history(&self, path: &Path) -> Result<(), CheckpointError> {

@@ -16,8 +16,10 @@
 pub mod checkpoint;
 pub mod presets;
 pub mod run;
+pub mod spec_limits;
 pub use presets::{LearnerSpec, PRESETS, Preset, PresetEntry, STABLE_SETTLE_SCORE};
 pub use run::{EpisodeStat, SeedRun, SimulatedSteps, TrainConfig};
+pub use spec_limits::SpecError;
 
 use std::path::{Path, PathBuf};
 
@@ -85,8 +87,26 @@ fn train_checked_seed(
         seed,
         resumed,
         checkpointer,
-        on_episode,
+        Hooks {
+            on_episode,
+            stop: &never,
+        },
     )
+}
+
+/// The stop request of a run that is never interrupted.
+fn never() -> bool {
+    false
+}
+
+/// What the caller sees of a seed's run between episodes: `on_episode` after each one
+/// (progress bars), then `stop`, which ends the run with
+/// [`ExperimentError::Interrupted`] when it returns true (the episode is recorded, its
+/// checkpoint not written: the last one written stays the run's).
+#[derive(Clone, Copy)]
+struct Hooks<'a> {
+    on_episode: &'a (dyn Fn() + Sync),
+    stop: &'a (dyn Fn() -> bool + Sync),
 }
 
 /// Trains one seed with an explicit [`LearnerSpec`] (no checkpoints); `config.preset`
@@ -99,7 +119,11 @@ pub fn train_spec(
     seed: u64,
 ) -> Result<SeedRun, ExperimentError> {
     crate::limits::train(1, config.episodes, 0, 1)?;
-    train(model, spec, config, seed, None, None, &|| {})
+    let hooks = Hooks {
+        on_episode: &|| {},
+        stop: &never,
+    };
+    train(model, spec, config, seed, None, None, hooks)
 }
 
 /// A learner, its history and its selection state, as a checkpoint restores them.
@@ -116,13 +140,13 @@ fn train(
     seed: u64,
     resumed: Option<Resumed>,
     checkpointer: Option<CheckpointFile>,
-    on_episode: &(dyn Fn() + Sync),
+    hooks: Hooks<'_>,
 ) -> Result<SeedRun, ExperimentError> {
     let env_config = WalkerEnvConfig {
         regularity: spec.regularity,
         ..config.env
     };
-    spec.evaluation.validate()?;
+    spec.validate()?;
     let env = WalkerEnv::new(model.clone(), env_config)?;
     let (learner, run, selector) = match resumed {
         Some(r) => r,
@@ -147,7 +171,7 @@ fn train(
         // A resumed run counts its numerical failures on from the checkpoint's.
         failures_before: run.numerical_failures,
         run,
-        on_episode,
+        hooks,
     };
     let trained = Trainer::new(learner, env)
         .episodes(config.episodes as u64)
@@ -192,7 +216,7 @@ impl SeedRun {
 struct SeedRecorder<'a> {
     run: SeedRun,
     failures_before: usize,
-    on_episode: &'a (dyn Fn() + Sync),
+    hooks: Hooks<'a>,
 }
 
 impl EpisodeObserver<ActorCritic<4>, WalkerEnv, ControllerScore, ExperimentError, 4>
@@ -231,7 +255,12 @@ impl EpisodeObserver<ActorCritic<4>, WalkerEnv, ControllerScore, ExperimentError
         if outcome.restarted {
             run.restarts += 1;
         }
-        (self.on_episode)();
+        (self.hooks.on_episode)();
+        if (self.hooks.stop)() {
+            return Err(ExperimentError::Interrupted {
+                episodes: run.episodes.len(),
+            });
+        }
         Ok(())
     }
 }
@@ -320,10 +349,28 @@ pub fn train_spec_many(
     config: &TrainConfig,
     seeds: &[u64],
 ) -> Result<Vec<SeedRun>, ExperimentError> {
+    train_spec_many_until(model, spec, config, seeds, &never)
+}
+
+/// [`train_spec_many`] that stops between episodes once `stop` returns true (it is
+/// asked after every episode of every seed): then [`ExperimentError::Interrupted`]
+/// and no result. `qpdw.train` stops on Ctrl-C so. A run that is not stopped is
+/// [`train_spec_many`]'s, bit for bit.
+pub fn train_spec_many_until(
+    model: &Model,
+    spec: &LearnerSpec,
+    config: &TrainConfig,
+    seeds: &[u64],
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<Vec<SeedRun>, ExperimentError> {
     crate::limits::train(seeds.len(), config.episodes, 0, 1)?;
+    let hooks = Hooks {
+        on_episode: &|| {},
+        stop,
+    };
     seeds
         .par_iter()
-        .map(|&s| train(model, spec, config, s, None, None, &|| {}))
+        .map(|&s| train(model, spec, config, s, None, None, hooks))
         .collect()
 }
 

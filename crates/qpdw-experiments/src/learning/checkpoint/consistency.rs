@@ -10,6 +10,10 @@
 //!   and the best evaluated controller, the last progress of the selection, the
 //!   restarts and the returned controller's episode are no later than the episodes
 //!   done.
+//! * The exploration is one the run can reach: σ is the configured σ under a constant
+//!   schedule, between the schedule's floor and the configured σ otherwise, and the
+//!   trust region's σ once settled; a learner settles only under a trust region, at
+//!   its σ, with an α_p multiplier no larger than the region's (it anneals down).
 //!
 //! The learner's generator and the selector are read through their JSON (pg-rl keeps
 //! their fields private), by the names pg-rl writes; everything else about the learner
@@ -33,6 +37,7 @@ fn validate_counters(cp: &Checkpoint) -> Result<(), String> {
     let done = cp.run.episodes.len() as u64;
     let learner = serde_json::to_value(&cp.learner).map_err(|e| e.to_string())?;
     validate_generator(&learner)?;
+    validate_exploration(cp)?;
     let n = cp.learner.episodes();
     if n != done {
         return Err(format!(
@@ -59,6 +64,49 @@ fn validate_counters(cp: &Checkpoint) -> Result<(), String> {
         within_u64("selector.last_progress", last, done)?;
         let restarts = sel.get("restarts").and_then(Value::as_u64);
         within_u64("selector.restarts", restarts, done)?;
+    }
+    Ok(())
+}
+
+/// σ and the settled state against the configuration (see the module docs).
+fn validate_exploration(cp: &Checkpoint) -> Result<(), String> {
+    use pg_rl::SigmaSchedule;
+    let config = cp.learner.config();
+    let sigma0 = config.policy.sigma;
+    let (lo, hi) = match (cp.learner.settled(), &cp.identity.learner.trust_region) {
+        (Some(s), Some(tr)) => {
+            if s.sigma != tr.sigma {
+                return Err(format!(
+                    "the settled σ `learner.settled.sigma` = {:?} is not the trust region's {:?}",
+                    s.sigma, tr.sigma
+                ));
+            }
+            if s.rate > tr.rate {
+                return Err(format!(
+                    "the settled α_p multiplier `learner.settled.rate` = {:?} exceeds the trust region's {:?}",
+                    s.rate, tr.rate
+                ));
+            }
+            (s.sigma, s.sigma)
+        }
+        (Some(_), None) => {
+            return Err("`learner.settled` is set, but the run's spec has no trust region".into());
+        }
+        (None, _) => match &config.sigma_schedule {
+            SigmaSchedule::Constant => (sigma0, sigma0),
+            SigmaSchedule::Geometric { floor, .. } | SigmaSchedule::Adaptive { floor, .. } => {
+                (*floor, sigma0)
+            }
+        },
+    };
+    let sigma = cp.learner.sigma();
+    for i in 0..4 {
+        if !(lo[i] <= sigma[i] && sigma[i] <= hi[i]) {
+            return Err(format!(
+                "`learner.sigma[{i}]` = {:?} is outside [{:?}, {:?}], the σ this run's schedule gives",
+                sigma[i], lo[i], hi[i]
+            ));
+        }
     }
     Ok(())
 }
