@@ -726,4 +726,121 @@ mod rate_bound_tests {
             }
         }
     }
+
+    /// Constant controller and disturbance torques (a push held over the step).
+    struct Pushed(ActuatorTorques);
+
+    impl Actuation for Pushed {
+        fn begin_step(&mut self, _start: &StepStart, _obs: &Observation<'_>) {}
+        fn torques(&self, _obs: &Observation<'_>) -> ActuatorTorques {
+            self.0
+        }
+        fn torques_constant_between_switches(&self) -> bool {
+            true
+        }
+    }
+
+    fn knee_state(k: u8) -> KneeState {
+        match k % 3 {
+            0 => KneeState::Free,
+            1 => KneeState::AtExtensionStop,
+            _ => KneeState::AtFlexionStop,
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(512))]
+        /// The walker's proofs (`HybridOde::guard_rate_bounds`, the trait method the
+        /// integrator calls) over random boxes: a curved path (each component a
+        /// parabola in time) inside a box that contains it with random margins, rate
+        /// bounds at or above the path's own, every knee state pattern, both stance
+        /// locks, force guards screened or not, controller and disturbance torques. The
+        /// bound is never below the rate sampled along the path (difference quotients
+        /// over 300 pieces): a bound over a box holds for every path in it.
+        #[test]
+        fn guard_rate_bounds_hold_over_random_boxes(
+            c in proptest::array::uniform8(-1.0f64..1.0), v in proptest::array::uniform8(-4.0f64..4.0),
+            w in proptest::array::uniform8(-200.0f64..200.0), margin in proptest::array::uniform8(0.0f64..0.05),
+            slack in proptest::array::uniform8(0.0f64..1.0),
+            h in 1e-3f64..0.05, u in four(-3.0..3.0), d in four(-3.0..3.0),
+            free in any::<bool>(), armed in any::<bool>(), stance in 0u8..3, swing in 0u8..3,
+            bilateral in any::<bool>(), graze in any::<bool>(),
+        ) {
+            let variant = if free { Variant::KneeFree } else { Variant::KneeLocked };
+            let model = ModelParams::default().check(variant).unwrap();
+            let options = SimOptions {
+                stance_lock: if bilateral { StanceLock::Bilateral } else { StanceLock::Unilateral },
+                grazing_force_guards: graze,
+                ..SimOptions::default()
+            };
+            let act = Pushed(ActuatorTorques {
+                control: JointTorques { hip: u[0], stance_knee: u[1], swing_knee: u[2] },
+                disturbance: JointTorques { hip: d[0], stance_knee: d[1], swing_knee: d[2] },
+            });
+            let knees = Knees { stance: knee_state(stance), swing: knee_state(swing) };
+            let touchdown = Touchdown { armed, scuff_level: -0.01 * u[3].abs() };
+            let seg = Segment::new(&model, &options, &act, knees, touchdown, -0.1);
+            // The angles scaled into ±1.2 rad, the rates' accelerations up to 800 rad/s².
+            let y_at = |s: f64| {
+                let mut y = [0.0; STATE_DIM];
+                for k in 0..8 {
+                    let scale = if k < 4 { 1.2 } else { 4.0 };
+                    y[k] = scale * c[k] + v[k] * s + (if k < 4 { 0.05 } else { 2.0 }) * w[k] * s * s;
+                }
+                y
+            };
+            let n = 300;
+            let mut region = StepRegion {
+                t_a: 0.2,
+                t_b: 0.2 + h,
+                y_lo: [f64::INFINITY; STATE_DIM],
+                y_hi: [f64::NEG_INFINITY; STATE_DIM],
+                rate: [0.0; STATE_DIM],
+            };
+            let path: Vec<[f64; STATE_DIM]> =
+                (0..=n).map(|k| y_at(h * f64::from(k) / f64::from(n))).collect();
+            for k in 0..8 {
+                let quad = if k < 4 { 0.05 } else { 2.0 } * w[k];
+                // The parabola's extremum, if inside the step, bounds the box too.
+                let vertex = -v[k] / (2.0 * quad);
+                let mut ends = vec![y_at(0.0)[k], y_at(h)[k]];
+                if vertex > 0.0 && vertex < h {
+                    ends.push(y_at(vertex)[k]);
+                }
+                let lo = ends.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = ends.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                region.y_lo[k] = lo - margin[k];
+                region.y_hi[k] = hi + margin[k];
+                let peak = v[k].abs().max((v[k] + 2.0 * quad * h).abs());
+                region.rate[k] = peak * (1.0 + slack[k]);
+            }
+            for y in &path {
+                for k in 0..8 {
+                    prop_assume!(y[k] >= region.y_lo[k] - 1e-12 && y[k] <= region.y_hi[k] + 1e-12);
+                }
+            }
+            let ng = seg.num_guards();
+            let mut bound = [f64::NAN; MAX_GUARDS];
+            HybridOde::guard_rate_bounds(&seg, &region, &mut bound[..ng]);
+            for i in 0..ng {
+                prop_assert!(bound[i] >= 0.0, "guard {:?}: bound {}", seg.kinds[i], bound[i]);
+            }
+            let ds = h / f64::from(n);
+            let mut prev = [0.0; MAX_GUARDS];
+            seg.guards(region.t_a, &path[0], &mut prev[..ng]);
+            for (k, y) in path.iter().enumerate().skip(1) {
+                let t = region.t_a + h * k as f64 / f64::from(n);
+                let mut g = [0.0; MAX_GUARDS];
+                seg.guards(t, y, &mut g[..ng]);
+                for i in 0..ng {
+                    let slope = (g[i] - prev[i]).abs() / ds;
+                    prop_assert!(
+                        slope <= bound[i] * (1.0 + 1e-9) + 1e-9,
+                        "guard {:?}: slope {} > bound {}", seg.kinds[i], slope, bound[i]
+                    );
+                }
+                prev = g;
+            }
+        }
+    }
 }
