@@ -19,6 +19,11 @@ PRESETS = tuple(_qpdw.preset_names())
 MAX_PRESETS = 64
 
 
+#: Deepest nesting of one learner option's value (the spec's deepest field,
+#: ``learner.critic.discretizer.axes[0].component``, is five levels down).
+MAX_OPTION_DEPTH = 64
+
+
 def _json_value(o):
     """NumPy scalars and arrays as plain JSON values."""
     if isinstance(o, np.generic):
@@ -28,9 +33,66 @@ def _json_value(o):
     raise TypeError(f"{type(o).__name__} is not a JSON value")
 
 
+def _text(name: str, value) -> str:
+    """A string argument that the native module can take: a ``str`` (else
+    ``TypeError``) holding valid text (a lone surrogate such as ``"\\ud800"`` is a
+    ``ValueError`` naming the argument, not a ``UnicodeEncodeError``)."""
+    if not isinstance(value, str):
+        raise TypeError(f"invalid `{name}` = {value!r:.200}: expected a str")
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        raise ValueError(f"invalid `{name}` = {value!r:.200}: not valid text (it holds a lone surrogate)") from None
+    return value
+
+
+def _short_int(n: int) -> str:
+    """An int as a message shows it: in full up to 21 digits, else as ``1.000e400``."""
+    text = str(abs(n))
+    if len(text) <= 21:
+        return str(n)
+    sign = "-" if n < 0 else ""
+    return f"{sign}{text[0]}.{text[1:4]}e{len(text) - 1}"
+
+
+def _check_option(key: str, value) -> None:
+    """Walks one option's value (without recursion, so a 10**5-deep value is refused
+    rather than a ``RecursionError``), naming the first part that cannot be a learner
+    option by its path (``learner.alpha_p``): nesting deeper than
+    :data:`MAX_OPTION_DEPTH`, a key that is not a ``str`` or not valid text, an int
+    outside the 64-bit range, a float that is not finite."""
+    stack = [(_text("learner option", key), value, 1)]
+    while stack:
+        path, v, depth = stack.pop()
+        if depth > MAX_OPTION_DEPTH:
+            raise ValueError(f"invalid learner option `{path:.200}`: nested deeper than {MAX_OPTION_DEPTH} levels")
+        if isinstance(v, (np.generic, np.ndarray)):
+            v = _json_value(v)
+        if isinstance(v, bool) or v is None:
+            continue
+        if isinstance(v, int):
+            if not -(2**63) <= v < 2**64:
+                raise ValueError(
+                    f"invalid learner option `{path:.200}` = {_short_int(v)}: out of range: a number must fit a 64-bit integer or a finite float"
+                )
+        elif isinstance(v, float):
+            if not np.isfinite(v):
+                raise ValueError(f"invalid learner option `{path:.200}` = {v!r}: not a finite number")
+        elif isinstance(v, str):
+            _text(path, v)
+        elif isinstance(v, dict):
+            for k, item in v.items():
+                if not isinstance(k, str):
+                    raise TypeError(f"invalid learner option `{path:.200}`: key {k!r:.200} is not a str")
+                stack.append((f"{path}.{_text(path, k)}", item, depth + 1))
+        elif isinstance(v, (list, tuple)):
+            stack.extend((f"{path}[{i}]", item, depth + 1) for i, item in enumerate(v))
+
+
 def _options_json(options: dict[str, Any]) -> str:
     """The learner options as one JSON object, naming an option that is not JSON."""
     for key, value in options.items():
+        _check_option(key, value)
         try:
             json.dumps(value, allow_nan=False, default=_json_value)
         except (TypeError, ValueError) as e:
@@ -41,7 +103,7 @@ def _options_json(options: dict[str, Any]) -> str:
 def learner_spec(preset: str = "stable", **options) -> dict:
     """The learner spec (the Rust ``LearnerSpec``) that :func:`train` would use for
     ``preset`` with these ``options``: the way to see every option's name and value."""
-    return json.loads(_qpdw.learner_spec_json(preset, _options_json(options)))
+    return json.loads(_qpdw.learner_spec_json(_text("preset", preset), _options_json(options)))
 
 
 def train(
@@ -68,8 +130,14 @@ def train(
     top-level field (``regularity=2.0``), a group as a dict laid over the preset's
     (``learner={"alpha_p": 0.2}``, ``selection={"every": 5}``), or a dotted path
     (``**{"learner.alpha_p": 0.2}``). An unknown field, a wrong type or a value out of
-    range raises ``ValueError`` naming it.
+    range raises ``ValueError`` naming it. Every option is checked before the first
+    episode.
+
+    Ctrl-C stops the run between episodes (within about one episode and an
+    evaluation: the native call asks Python for signals every 50 ms) and raises
+    ``KeyboardInterrupt``; nothing is returned or written.
     """
+    preset, accuracy = _text("preset", preset), _text("accuracy", accuracy)
     text = _qpdw.train_json(preset, seeds, episodes, accuracy, threads, params, _options_json(options))
     return json.loads(text)
 
@@ -106,18 +174,22 @@ def sweep(
     ``ray.init(address=...)`` on a cluster), each pair is one Ray task (one CPU, one
     thread); otherwise each preset trains in this process on ``threads`` threads. The
     rows are identical either way: every seed's run is deterministic and independent.
-    ``options`` are those of :func:`train`, applied to every preset; they are checked
-    against every preset before anything trains.
+    ``options`` are those of :func:`train`, applied to every preset. Every argument
+    (presets, seeds, episodes, accuracy, params, options against every preset) is
+    checked before anything trains or any Ray task is submitted. In-process, Ctrl-C
+    stops the sweep between episodes as it stops :func:`train`.
     """
     if isinstance(presets, (str, bytes)) or not isinstance(presets, Iterable):
         raise TypeError(f"invalid `presets` = {presets!r:.200}: expected a list of preset names, e.g. ['stable']")
     presets = list(itertools.islice(presets, MAX_PRESETS + 1))
     if not presets or len(presets) > MAX_PRESETS:
         raise ValueError(f"invalid `presets`: expected 1 to {MAX_PRESETS} preset names")
+    presets = [_text("presets", p) for p in presets]
+    accuracy = _text("accuracy", accuracy)
     seeds, episodes, threads = _qpdw.check_run(seeds, episodes, threads, len(presets))
     options_json = _options_json(options)
     for p in presets:
-        _qpdw.learner_spec_json(p, options_json)
+        _qpdw.check_train(p, accuracy, params, options_json)
     ray = _ray()
     if ray is None:
         rows = []

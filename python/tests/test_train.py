@@ -215,3 +215,93 @@ def test_sweep_on_ray_equals_in_process_and_the_cli(ray_cluster, qpdw_cli, tmp_p
 def test_sweep_errors_on_ray_are_value_errors(ray_cluster):
     with pytest.raises(ValueError, match="accuracy"):
         qpdw.sweep(["paper"], seeds=[0], episodes=2, accuracy="fast")
+
+
+class _NoTasks:
+    """Stands in for the Ray task: records what would have been submitted."""
+
+    def __init__(self):
+        self.submitted = []
+
+    def remote(self, *args):
+        self.submitted.append(args)
+        raise AssertionError("a task was submitted")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"accuracy": "fast"}, "accuracy"),
+        ({"params": {"thigh": {"mass": -1.0}}}, "thigh.mass"),
+        ({"params": {"hip_mass": 1e300}}, "hip_mass"),
+        ({"learner": {"alpha_p": 1e300}}, "learner.alpha_p"),
+        ({"presets": ["stable", "stabel"]}, "stabel"),
+    ],
+)
+def test_sweep_on_ray_checks_arguments_before_submitting(ray_cluster, monkeypatch, kwargs, match):
+    fake = _NoTasks()
+    monkeypatch.setattr(qpdw.training, "_remote_cell", fake)
+    args = {"presets": ["paper"], "seeds": [0, 1], "episodes": 2, **kwargs}
+    with pytest.raises(ValueError, match=match):
+        qpdw.sweep(**args)
+    assert fake.submitted == []
+
+
+def _nested(depth):
+    """{'alpha_p': {'alpha_p': … 0.1}} nested `depth` levels, built without recursion."""
+    v = 0.1
+    for _ in range(depth):
+        v = {"alpha_p": v}
+    return v
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        # Issue 32, item 5: every option checked before any episode.
+        ({"trust_region": {"rate": 2.0}}, "`trust_region.rate`"),
+        ({"trust_region": {"radius": [-1.0, 0.1, 0.1, 0.1]}}, r"`trust_region.radius\[0\]`"),
+        ({"trust_region": {"sigma": [1e300, 0.01, 0.03, 0.03]}}, r"`trust_region.sigma\[0\]`"),
+        (
+            {"learner": {"critic": {"discretizer": {"axes": [{"component": 5, "lower": 0.0, "upper": 1.0, "intervals": 4}]}}}},
+            r"`learner.critic.discretizer.axes\[0\].component`",
+        ),
+        (
+            {"learner.policy.action_bounds": [{"lower": "-inf", "upper": "inf"}] * 4},
+            r"`learner.policy.action_bounds\[0\].lower`",
+        ),
+        (
+            {"learner.policy.action_bounds": [{"lower": 0.0, "upper": 1e6}] * 4},
+            r"`learner.policy.action_bounds\[0\].upper` = 1000000.0.*≤ 100 N·m",
+        ),
+        ({"learner.policy.sigma": [1e300, 0.05, 0.3, 0.3]}, r"`learner.policy.sigma\[0\]`"),
+        ({"learner.alpha_p": 1e300}, r"`learner.alpha_p` = 1e300.*≤ 10"),
+        ({"learner.lr_scale": [1e308, 1.0, 1.0, 1.0]}, r"`learner.lr_scale\[0\]` = 1e308"),
+        ({"learner.critic.initial_value": -1e300}, "`learner.critic.initial_value`"),
+        # Item 8: errors name their argument.
+        ({"selection": {"every": 0}}, r"`selection.every`"),
+        ({"learner": {"alpha_p": 10**400}}, r"`learner.alpha_p` = 1.000e400"),
+        ({"learner": _nested(100_000)}, "nested deeper than 64 levels"),
+        ({"learner": {"\ud800": 1.0}}, "lone surrogate"),
+        ({"learner": {"policy": {"score": "\udfff"}}}, r"`learner.policy.score`.*lone surrogate"),
+        ({"learner": {3: 1.0}}, "key 3 is not a str"),
+    ],
+)
+def test_every_option_is_named_before_any_episode(options, match):
+    with pytest.raises((ValueError, TypeError), match=match) as e:
+        qpdw.train("stable", seeds=[0], episodes=100_000, **options)
+    assert "selection.selection" not in str(e.value)
+    assert "RecursionError" not in str(e.value)
+    with pytest.raises((ValueError, TypeError), match=match):
+        qpdw.learner_spec("stable", **options)
+
+
+@pytest.mark.parametrize("call", [qpdw.train, qpdw.learner_spec, lambda p: qpdw.sweep([p])])
+def test_a_lone_surrogate_preset_is_a_value_error_naming_it(call):
+    with pytest.raises(ValueError, match="`preset"):
+        call("stab\ud800le")
+
+
+def test_a_lone_surrogate_accuracy_is_a_value_error_naming_it():
+    with pytest.raises(ValueError, match="`accuracy`"):
+        qpdw.train("paper", seeds=[0], episodes=2, accuracy="\udc00")

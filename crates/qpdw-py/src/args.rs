@@ -13,6 +13,48 @@ use qpdw_experiments::limits;
 
 use crate::core::BindError;
 
+thread_local! {
+    /// A `KeyboardInterrupt` or `SystemExit` raised while an argument was read, kept
+    /// until the error reaches Python ([`BindError::Raised`]).
+    static RAISED: std::cell::RefCell<Option<PyErr>> = const { std::cell::RefCell::new(None) };
+}
+
+/// `Ok(e)` for an `Exception`; anything else (`KeyboardInterrupt`, `SystemExit`:
+/// Ctrl-C in a seeds generator or an action's `__float__`) is kept to be raised as it
+/// is, and `Err(BindError::Raised)` returned.
+fn interrupt(e: PyErr) -> Result<PyErr, BindError> {
+    if Python::attach(|py| e.is_instance_of::<pyo3::exceptions::PyException>(py)) {
+        Ok(e)
+    } else {
+        RAISED.with(|r| *r.borrow_mut() = Some(e));
+        Err(BindError::Raised)
+    }
+}
+
+/// `e` as the binding's error: an `Exception` becomes `otherwise(e)` (a `ValueError`
+/// or `TypeError` naming the argument), a `KeyboardInterrupt` or `SystemExit` stays
+/// itself ([`BindError::Raised`]).
+pub fn passthrough(e: PyErr, otherwise: impl FnOnce(PyErr) -> BindError) -> BindError {
+    interrupt(e).map_or_else(|raised| raised, otherwise)
+}
+
+/// The exception [`interrupt`] kept (a `RuntimeError` if there is none, which does not
+/// happen: `BindError::Raised` is made only with one).
+pub fn take_raised() -> PyErr {
+    RAISED.with(|r| r.borrow_mut().take()).unwrap_or_else(|| {
+        pyo3::exceptions::PyRuntimeError::new_err("a pending exception was lost")
+    })
+}
+
+/// `hasattr`'s answer: an `Exception` counts as false, as `hasattr` has it, a
+/// `KeyboardInterrupt` is raised ([`interrupt`]).
+fn flag(r: PyResult<bool>) -> Result<bool, BindError> {
+    match r {
+        Ok(b) => Ok(b),
+        Err(e) => interrupt(e).map(|_| false),
+    }
+}
+
 /// The `repr` of `obj` (bounded and escaped by [`BindError`]'s constructors).
 pub fn repr(obj: &Bound<'_, PyAny>) -> String {
     obj.repr()
@@ -56,8 +98,11 @@ pub fn real(obj: &Bound<'_, PyAny>, field: &str) -> Result<f64, BindError> {
     if !is_real(obj) {
         return Err(BindError::wrong_type(field, repr(obj), "a real number"));
     }
-    obj.extract::<f64>()
-        .map_err(|_| BindError::input(field, repr(obj), "out of range: not a finite float"))
+    obj.extract::<f64>().map_err(|e| {
+        passthrough(e, |_| {
+            BindError::input(field, repr(obj), "out of range: not a finite float")
+        })
+    })
 }
 
 /// An optional real number (`None` → `None`).
@@ -73,13 +118,13 @@ pub fn opt_real(obj: Option<&Bound<'_, PyAny>>, field: &str) -> Result<Option<f6
 fn integer(obj: &Bound<'_, PyAny>, field: &str) -> Result<Option<i128>, BindError> {
     let is_int = !is_bool(obj)
         && !obj.is_instance_of::<PyFloat>()
-        && (obj.is_instance_of::<PyInt>() || obj.hasattr("__index__").unwrap_or(false));
+        && (obj.is_instance_of::<PyInt>() || flag(obj.hasattr("__index__"))?);
     if !is_int {
         return Err(BindError::wrong_type(field, repr(obj), "an int"));
     }
     let index = obj
         .call_method0("__index__")
-        .map_err(|_| BindError::wrong_type(field, repr(obj), "an int"))?;
+        .map_err(|e| passthrough(e, |_| BindError::wrong_type(field, repr(obj), "an int")))?;
     Ok(index.extract::<i128>().ok())
 }
 
@@ -133,7 +178,7 @@ pub fn items<'py>(
     max: usize,
 ) -> Result<Vec<Bound<'py, PyAny>>, BindError> {
     let not_a_list = || BindError::wrong_type(field, repr(obj), format!("a list of {what}"));
-    if obj.is_instance_of::<PyString>() || obj.hasattr("decode").unwrap_or(false) {
+    if obj.is_instance_of::<PyString>() || flag(obj.hasattr("decode"))? {
         return Err(not_a_list());
     }
     let too_many = |n: String| {
@@ -143,14 +188,21 @@ pub fn items<'py>(
             format!("out of range: allowed at most {max} {what}"),
         )
     };
-    if let Ok(n) = obj.len()
-        && n > max
-    {
-        return Err(too_many(format!("{n} {what}")));
+    match obj.len() {
+        Ok(n) if n > max => return Err(too_many(format!("{n} {what}"))),
+        Ok(_) => {}
+        // No length (a generator) is fine; a KeyboardInterrupt in `__len__` is not.
+        Err(e) => {
+            interrupt(e)?;
+        }
     }
     let mut out = Vec::new();
-    for item in obj.try_iter().map_err(|_| not_a_list())? {
-        let item = item.map_err(|e| BindError::input(field, repr(obj), e.to_string()))?;
+    for item in obj
+        .try_iter()
+        .map_err(|e| passthrough(e, |_| not_a_list()))?
+    {
+        let item = item
+            .map_err(|e| passthrough(e, |e| BindError::input(field, repr(obj), e.to_string())))?;
         if out.len() == max {
             return Err(too_many(format!("more than {max} {what}")));
         }
@@ -220,9 +272,10 @@ pub fn four(obj: &Bound<'_, PyAny>, field: &str) -> Result<[f64; 4], BindError> 
         let list = a
             .call_method1("astype", ("float64",))
             .and_then(|f| f.call_method0("tolist"))
-            .map_err(|e| BindError::input(field, "array", e.to_string()))?;
-        list.extract()
-            .map_err(|e: PyErr| BindError::input(field, "array", e.to_string()))?
+            .map_err(|e| passthrough(e, |e| BindError::input(field, "array", e.to_string())))?;
+        list.extract().map_err(|e: PyErr| {
+            passthrough(e, |e| BindError::input(field, "array", e.to_string()))
+        })?
     } else {
         items(obj, field, "numbers", 4)?
             .iter()

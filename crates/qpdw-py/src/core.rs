@@ -76,6 +76,11 @@ pub enum BindError {
     /// `step` was called before `reset` or after the episode ended.
     #[error("step() called {0}: call reset() first")]
     NeedsReset(&'static str),
+    /// A Python exception that is not an `Exception` (`KeyboardInterrupt`,
+    /// `SystemExit`) was raised while an argument was read: it is raised again as it is,
+    /// not turned into a `ValueError` (the Python glue keeps it until then).
+    #[error("a KeyboardInterrupt or SystemExit was raised while an argument was read")]
+    Raised,
     /// A training run failed (the experiments crate's error, as text).
     #[error("{message}")]
     Train {

@@ -22,6 +22,9 @@ use qpdw_experiments::limits;
 
 impl From<BindError> for PyErr {
     fn from(e: BindError) -> PyErr {
+        if matches!(e, BindError::Raised) {
+            return args::take_raised();
+        }
         let runtime = match &e {
             BindError::NeedsReset(_) => true,
             BindError::Control(ControlError::Sim(s)) => s.is_numerical(),
@@ -795,7 +798,77 @@ fn train_json(
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| PyRuntimeError::new_err(format!("cannot build the thread pool: {e}")))?;
-    Ok(py.detach(|| pool.install(|| crate::train::train_json(&args)))?)
+    train_until_interrupted(py, &pool, &args)
+}
+
+/// How often a training call asks Python whether a signal (Ctrl-C) arrived.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// Trains on `pool` with the GIL released while this thread asks Python for signals
+/// every [`SIGNAL_POLL`] (`Python::check_signals`, which runs the handlers: only the
+/// main thread sees them). A signal whose handler raises (Ctrl-C's
+/// `KeyboardInterrupt`) asks the training to stop between episodes; the exception is
+/// raised once the seeds have stopped, and nothing is returned. Nothing is written, so
+/// nothing is left half done.
+fn train_until_interrupted(
+    py: Python<'_>,
+    pool: &rayon::ThreadPool,
+    args: &crate::train::TrainArgs,
+) -> PyResult<String> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let stop = AtomicBool::new(false);
+    let (result, raised) = py.detach(|| {
+        std::thread::scope(|scope| {
+            let (done, finished) = std::sync::mpsc::channel();
+            let stop = &stop;
+            let worker = scope.spawn(move || {
+                let out = pool.install(|| {
+                    crate::train::train_json_until(args, &|| stop.load(Ordering::Relaxed))
+                });
+                let _ = done.send(());
+                out
+            });
+            let mut raised: Option<PyErr> = None;
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
+                finished.recv_timeout(SIGNAL_POLL)
+            {
+                if raised.is_none()
+                    && let Err(e) = Python::attach(|py| py.check_signals())
+                {
+                    stop.store(true, Ordering::Relaxed);
+                    raised = Some(e);
+                }
+            }
+            let result = worker
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            (result, raised)
+        })
+    });
+    match raised {
+        Some(e) => Err(e),
+        None => Ok(result?),
+    }
+}
+
+/// Everything [`train_json`] checks before it trains, for `qpdw.sweep` to ask of every
+/// preset before a Ray task is submitted: the preset, the accuracy, the parameters and
+/// the options (as `options_json`), each error naming its argument.
+#[pyfunction]
+#[pyo3(signature = (preset, accuracy="default", params=None, options_json="{}"))]
+fn check_train(
+    preset: &str,
+    accuracy: &str,
+    params: Option<&Bound<'_, PyAny>>,
+    options_json: &str,
+) -> PyResult<()> {
+    let options = options_of(options_json)?;
+    let params = match params {
+        Some(p) if !p.is_none() => params_from_py(&ModelParams::default(), p)?,
+        _ => ModelParams::default(),
+    };
+    crate::train::check_train(&params, preset, accuracy, &options)?;
+    Ok(())
 }
 
 /// A learning run's size, checked as `qpdw train` checks it before any work: `seeds`
@@ -844,10 +917,15 @@ fn learner_spec_json(preset: &str, options_json: &str) -> PyResult<String> {
 fn options_of(options_json: &str) -> Result<serde_json::Map<String, serde_json::Value>, BindError> {
     match serde_json::from_str(options_json) {
         Ok(serde_json::Value::Object(map)) => Ok(map),
-        _ => Err(BindError::input(
+        Ok(_) => Err(BindError::input(
             "options",
             options_json,
             "expected a JSON object",
+        )),
+        Err(e) => Err(BindError::input(
+            "options",
+            options_json,
+            format!("not a JSON object of options: {e}"),
         )),
     }
 }
@@ -928,6 +1006,7 @@ fn _qpdw(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(default_params, m)?)?;
     m.add_function(wrap_pyfunction!(rust_step_timing, m)?)?;
     m.add_function(wrap_pyfunction!(train_json, m)?)?;
+    m.add_function(wrap_pyfunction!(check_train, m)?)?;
     m.add_function(wrap_pyfunction!(preset_names, m)?)?;
     m.add_function(wrap_pyfunction!(learner_spec_json, m)?)?;
     Ok(())

@@ -13,7 +13,6 @@ use biped_dynamics::{Accuracy, ModelParams};
 use qpdw_experiments::ExperimentError;
 use qpdw_experiments::commands;
 use qpdw_experiments::learning::{LearnerSpec, Preset};
-use qpdw_experiments::limits;
 use serde_json::{Map, Value};
 
 use crate::core::BindError;
@@ -132,44 +131,17 @@ fn set_option(spec: &mut Value, key: &str, value: Value) -> Result<(), BindError
     merge(slot, value, key)
 }
 
-/// The learner options' own range checks, before any training, naming the option; and
-/// the bounds on the work an option can ask for (`limits::MAX_POLISH_ITERATIONS`,
-/// `limits::MAX_POLICY_REDRAWS`).
+/// Every learner option checked before any training ([`LearnerSpec::validate`]: pg-rl's
+/// own checks, the trust region, the critic's axes, the τ range of `--tau`, the caps on
+/// the rates and on the work an option can ask for), naming the option.
 fn validate_spec(spec: &LearnerSpec) -> Result<(), BindError> {
-    limits::count(
-        "evaluation.polish_iterations",
-        spec.evaluation.polish_iterations,
-        0,
-        limits::MAX_POLISH_ITERATIONS,
-    )?;
-    let redraws = spec.learner.policy.max_redraws;
-    if u64::from(redraws) > limits::MAX_POLICY_REDRAWS {
-        return Err(BindError::input(
-            "learner.policy.max_redraws",
-            redraws,
-            format!(
-                "out of range: allowed 0 ≤ learner.policy.max_redraws ≤ {}",
-                limits::MAX_POLICY_REDRAWS
-            ),
-        ));
-    }
-    if let Err(e) = spec.learner.clone().check() {
-        return Err(BindError::input(
-            format!("learner.{}", e.field()),
-            "",
-            e.to_string(),
-        ));
-    }
-    if let Some(sel) = spec.selection
-        && let Err(e) = pg_rl::Selector::<4>::new(sel)
-    {
-        return Err(BindError::input(
-            format!("selection.{}", e.field()),
-            "",
-            e.to_string(),
-        ));
-    }
-    Ok(())
+    spec.validate().map_err(|e| {
+        BindError::input(
+            e.field,
+            e.value,
+            format!("out of range: allowed {}", e.allowed),
+        )
+    })
 }
 
 /// `preset`'s [`LearnerSpec`] with `options` laid over it, in order. Each option must
@@ -197,7 +169,7 @@ pub fn is_input_error(e: &ExperimentError) -> bool {
     use qpdw_control::ControlError;
     match e {
         ExperimentError::Params(_) | ExperimentError::Config { .. } => true,
-        ExperimentError::Limit(_) => true,
+        ExperimentError::Limit(_) | ExperimentError::Spec(_) => true,
         ExperimentError::Learner(qpdw_experiments::LearnerError::Config(_)) => true,
         ExperimentError::Sim(s) => !s.is_numerical(),
         ExperimentError::Control(ControlError::Sim(s)) => !s.is_numerical(),
@@ -209,16 +181,45 @@ pub fn is_input_error(e: &ExperimentError) -> bool {
 /// Runs `qpdw.train`: the JSON text `qpdw train --json` prints for these seeds (with
 /// the preset's own spec and no options, byte for byte).
 pub fn train_json(args: &TrainArgs) -> Result<String, BindError> {
+    train_json_until(args, &|| false)
+}
+
+/// Everything `qpdw.train` checks before it trains, naming the argument: the preset,
+/// the accuracy, the parameters (as the model that trains would be built from them)
+/// and the options laid over the preset's spec. `qpdw.sweep` asks it of every preset
+/// before any Ray task is submitted.
+pub fn check_train(
+    params: &ModelParams,
+    preset: &str,
+    accuracy: &str,
+    options: &Map<String, Value>,
+) -> Result<LearnerSpec, BindError> {
+    let preset = preset_of(preset)?;
+    accuracy_of(accuracy)?;
+    qpdw_experiments::learning::knee_free(params).map_err(|e| BindError::Train {
+        input: is_input_error(&e),
+        message: e.to_string(),
+    })?;
+    spec_with_options(preset, options)
+}
+
+/// [`train_json`] that stops between episodes once `stop` returns true (`qpdw.train`
+/// sets it on Ctrl-C): then `BindError::Train` with the interruption, no result.
+pub fn train_json_until(
+    args: &TrainArgs,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<String, BindError> {
     let preset = preset_of(&args.preset)?;
     let accuracy = accuracy_of(&args.accuracy)?;
     let spec = spec_with_options(preset, &args.options)?;
-    let report = commands::train_in_memory(
+    let report = commands::train_in_memory_until(
         &args.params,
         preset,
         &spec,
         &args.seeds,
         args.episodes,
         accuracy,
+        stop,
     )
     .map_err(|e| BindError::Train {
         input: is_input_error(&e),
@@ -306,6 +307,76 @@ mod tests {
             let e = spec_with_options(Preset::Stable, &options(opts.clone())).unwrap_err();
             assert!(e.to_string().contains(&format!("`{name}`")), "{opts}: {e}");
         }
+    }
+
+    #[test]
+    fn the_selection_and_trust_region_are_named_once() {
+        let e = spec_with_options(Preset::Stable, &options(json!({"selection": {"every": 0}})))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`selection.every`") && !e.contains("selection.selection"),
+            "{e}"
+        );
+        for (opts, name) in [
+            (json!({"trust_region": {"rate": 2.0}}), "trust_region.rate"),
+            (
+                json!({"trust_region.sigma": [1e300, 0.1, 0.1, 0.1]}),
+                "trust_region.sigma[0]",
+            ),
+            (json!({"learner.alpha_p": 1e300}), "learner.alpha_p"),
+            (
+                json!({"learner.lr_scale": [1e308, 1.0, 1.0, 1.0]}),
+                "learner.lr_scale[0]",
+            ),
+            (
+                json!({"learner.policy.sigma": [1e300, 0.05, 0.3, 0.3]}),
+                "learner.policy.sigma[0]",
+            ),
+            (
+                json!({"learner.policy.action_bounds": [{"lower": 0.0, "upper": 1e6}, {"lower": 0.0, "upper": "inf"}, {"lower": 0.0, "upper": "inf"}, {"lower": 0.0, "upper": "inf"}]}),
+                "learner.policy.action_bounds[0].upper",
+            ),
+            (
+                json!({"learner.policy.action_bounds": [{"lower": "-inf", "upper": "inf"}, {"lower": 0.0, "upper": "inf"}, {"lower": 0.0, "upper": "inf"}, {"lower": 0.0, "upper": "inf"}]}),
+                "learner.policy.action_bounds[0].lower",
+            ),
+            (
+                json!({"learner.critic.discretizer": {"axes": [{"component": 7, "lower": 0.0, "upper": 1.0, "intervals": 4}]}}),
+                "learner.critic.discretizer.axes[0].component",
+            ),
+        ] {
+            let e = spec_with_options(Preset::Stable, &options(opts.clone())).unwrap_err();
+            assert!(e.to_string().contains(&format!("`{name}`")), "{opts}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_stop_request_ends_the_run_between_episodes() {
+        let args = TrainArgs {
+            params: ModelParams::default(),
+            preset: "paper".into(),
+            seeds: vec![1, 2],
+            episodes: 50,
+            accuracy: "default".into(),
+            options: Map::new(),
+        };
+        let asked = std::sync::atomic::AtomicUsize::new(0);
+        let stop = || asked.fetch_add(1, std::sync::atomic::Ordering::SeqCst) >= 3;
+        let e = train_json_until(&args, &stop).unwrap_err();
+        assert!(e.to_string().contains("interrupted"), "{e}");
+        // Asked after each episode of each seed: the run stopped within a few episodes.
+        let n = asked.load(std::sync::atomic::Ordering::SeqCst);
+        assert!((4..=6).contains(&n), "asked {n} times");
+        // Never asked to stop, it is the uninterrupted run.
+        let short = TrainArgs {
+            episodes: 5,
+            ..args
+        };
+        assert_eq!(
+            train_json_until(&short, &|| false).unwrap(),
+            train_json(&short).unwrap()
+        );
     }
 
     #[test]

@@ -173,7 +173,7 @@ impl LearnerSpec {
                         format!("0 ≤ lower ≤ {max} {unit} (a τ is never negative)"),
                     ));
                 }
-                if !(b.upper <= max || b.upper == f64::INFINITY) {
+                if b.upper.is_nan() || (b.upper > max && b.upper != f64::INFINITY) {
                     return Err(bad(
                         format!("{group}[{i}].upper"),
                         format!("{:?}", b.upper),
@@ -225,7 +225,7 @@ impl LearnerSpec {
 /// Four numbers each within the `--tau` range of its component.
 fn within_tau(field: &str, v: &[f64; 4]) -> Result<(), SpecError> {
     for (i, (&x, (max, unit))) in v.iter().zip(TAU_MAX).enumerate() {
-        if !(x <= max) {
+        if x.is_nan() || x > max {
             return Err(bad(
                 format!("{field}[{i}]"),
                 format!("{x:?}"),
