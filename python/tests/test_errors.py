@@ -191,11 +191,12 @@ def test_constructor_arguments_of_the_wrong_type(kwargs, match):
 @pytest.mark.parametrize(
     ("kwargs", "error", "match"),
     [
-        ({"num_envs": 0}, ValueError, "`num_envs` = 0.*1 ≤ num_envs ≤ 10000"),
-        ({"num_envs": 10**9}, ValueError, "`num_envs` = 1000000000.*num_envs ≤ 10000"),
+        ({"num_envs": 0}, ValueError, "`num_envs` = 0.*1 ≤ num_envs ≤ 4000"),
+        ({"num_envs": 4001}, ValueError, "`num_envs` = 4001.*1 ≤ num_envs ≤ 4000"),
+        ({"num_envs": 10**9}, ValueError, "`num_envs` = 1000000000.*num_envs ≤ 4000"),
         ({"num_envs": 2**64}, ValueError, "`num_envs` = 18446744073709551616"),
         ({"num_envs": -(2**70)}, ValueError, "num_envs"),
-        ({"num_envs": 10_000, "max_steps": 201}, ValueError, "num_envs × max_steps ≤ 2000000"),
+        ({"num_envs": 4_000, "max_steps": 201}, ValueError, "num_envs × max_steps ≤ 800000"),
         ({"num_envs": 2.0}, TypeError, "num_envs"),
         ({"num_envs": "2"}, TypeError, "num_envs"),
         ({"num_envs": 2, "num_threads": 0}, ValueError, "num_threads"),

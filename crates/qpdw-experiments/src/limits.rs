@@ -390,15 +390,17 @@ pub fn available_cores() -> usize {
 // The bounds below are those of the Python binding (`qpdw-py`, docs/reliability.md,
 // "The Python binding"); it also uses the ones above, as the command line does.
 
-/// Most environments of one `qpdw.KneeWalkerVectorEnv`. Measured (python/, 20 000
-/// environments, `ru_maxrss`): about 1.8 kB each once built, 19 kB after the first
-/// reset, ~115 bytes per step an episode holds; one vector step of all 20 000 took 4 s
-/// on the shared two-core machine. So 10 000 environments take ~200 MB and ~2 s per
-/// vector step.
-pub const MAX_VECTOR_ENVS: usize = 10_000;
+/// Most environments of one `qpdw.KneeWalkerVectorEnv`. Measured (python/,
+/// `ru_maxrss`, docs/reliability.md "The Python binding"): about 2 kB each once built
+/// and 80 kB each after the first reset whatever `max_steps` is (the walker's
+/// integrator keeps a 76 kB event-loop scratch: guard samples on the grazing grid,
+/// stage samples), plus ~110 bytes per step an episode holds; a vector step of 10 000
+/// took 8 s on the shared two-core machine. So 4000 environments hold ~320 MB after a
+/// reset, and at most ~90 MB of step history ([`MAX_VECTOR_ENV_STEPS`]).
+pub const MAX_VECTOR_ENVS: usize = 4_000;
 /// Most steps the episodes of one vector environment can hold at once (num_envs ×
-/// max_steps): ~230 MB of step history at ~115 bytes a step.
-pub const MAX_VECTOR_ENV_STEPS: usize = 2_000_000;
+/// max_steps): ~90 MB of step history at ~110 bytes a step.
+pub const MAX_VECTOR_ENV_STEPS: usize = 800_000;
 /// Most trajectory samples of one `qpdw.simulate` run, counted for the longest walk its
 /// step cap allows (every step ends by the simulator's stall time, 3 s): 200 bytes
 /// each in Rust and again in the NumPy arrays returned, so at most ~200 MB (the same

@@ -759,8 +759,8 @@ mod tests {
             let e = limits::vector_env(n, steps).unwrap_err().to_string();
             assert!(e.contains("num_envs") || e.contains("max_steps"), "{e}");
         }
-        let e = limits::vector_env(10_000, 201).unwrap_err().to_string();
-        assert!(e.contains("num_envs ≤ 9950"), "{e}");
+        let e = limits::vector_env(4_000, 201).unwrap_err().to_string();
+        assert!(e.contains("num_envs ≤ 3980"), "{e}");
     }
 
     #[test]
