@@ -579,6 +579,48 @@ mod tests {
         assert_eq!(t.s[3].to_bits(), libm::sincos(0.3).0.to_bits());
     }
 
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(96))]
+        /// At a point box the enclosures are tight, so the bound for a path moving
+        /// coordinate j alone at unit rate is |∂F/∂x_j| itself: every partial of the
+        /// three forces (interval mass matrix, its derivatives, the forces and theirs,
+        /// the projector) against central differences of `Model::accelerations`, every
+        /// lock pattern, random torques. A wrong term in any of them changes a partial.
+        #[test]
+        fn a_point_box_gives_the_forces_partials(
+            q in four(-0.8..0.8), qd in four(-4.0..4.0), u in four(-3.0..3.0),
+            stance in any::<bool>(), swing in any::<bool>(),
+        ) {
+            let model = ModelParams::default().check(Variant::KneeFree).unwrap();
+            let u = JointTorques { hip: u[0], stance_knee: u[1], swing_knee: u[2] };
+            let locks = Locks { stance, swing };
+            let y: [f64; 8] = std::array::from_fn(|k| if k < 4 { q[k] } else { qd[k - 4] });
+            for j in 0..8 {
+                let mut rate = [0.0; 8];
+                rate[j] = 1.0;
+                let b = model.force_rate_bounds(&y, &y, &rate, &u, (locks, Locks::BOTH));
+                let bound = [b.normal_force, b.stance_stop_torque, b.swing_stop_torque];
+                let h = 1e-6;
+                let (mut up, mut down) = (y, y);
+                up[j] += h;
+                down[j] -= h;
+                let (fu, fd) = (forces(&model, &up, &u, locks), forces(&model, &down, &u, locks));
+                let held = [true, locks.stance, locks.swing];
+                for i in 0..3 {
+                    if !held[i] {
+                        prop_assert_eq!(bound[i], 0.0);
+                        continue;
+                    }
+                    let partial = ((fu[i] - fd[i]) / (2.0 * h)).abs();
+                    prop_assert!(
+                        (bound[i] - partial).abs() <= 1e-5 * partial.max(1.0),
+                        "force {i}, coordinate {j}: bound {} against |∂F/∂x| {partial}", bound[i]
+                    );
+                }
+            }
+        }
+    }
+
     /// The bound is not vacuous: on a stance-like state and a 10 ms box it is finite
     /// and within a modest factor of the largest difference quotient.
     #[test]

@@ -191,6 +191,32 @@ mod tests {
         }
     }
 
+    /// The rounding margins at the cases they exist for, checked on the midpoint and
+    /// radius themselves (`lo`/`hi` add a margin of their own): a hull whose midpoint
+    /// rounds (1 and 1 + ε), one whose half-width underflows (0 and the smallest
+    /// subnormal), a sum of radii that rounds down, and `widen` by exactly `d`.
+    #[test]
+    fn rounding_margins_keep_the_ends_inside() {
+        let contains = |iv: Iv, x: f64| (x - iv.mid()).abs() <= iv.rad();
+        for (a, b) in [(1.0, 1.0 + f64::EPSILON), (0.0, 5e-324), (-3.0, 7.0)] {
+            let h = Iv::hull(a, b);
+            assert!(contains(h, a) && contains(h, b), "{a}, {b}: {h:?}");
+        }
+        // 1 + 1e-16 rounds to 1: the radius's margin must make up for it.
+        let sum = Iv { m: 0.0, r: 1.0 }.add(Iv { m: 0.0, r: 1e-16 });
+        assert!(sum.rad() > 1.0, "{sum:?}");
+        let diff = Iv { m: 0.0, r: 1.0 }.sub(Iv { m: 0.0, r: 1e-16 });
+        assert!(diff.rad() > 1.0, "{diff:?}");
+        let w = Iv::point(1.0).widen(0.5);
+        assert!(contains(w, 0.5) && contains(w, 1.5), "{w:?}");
+        assert!(
+            w.rad() <= 0.5 * (1.0 + 1e-15),
+            "as tight as its margin: {w:?}"
+        );
+        let w = Iv::hull(1.0, 2.0).widen(0.25);
+        assert!(contains(w, 0.75) && contains(w, 2.25) && w.rad() <= 0.75 * (1.0 + 1e-14));
+    }
+
     #[test]
     fn nan_and_overflow_give_no_bound() {
         assert!(!Iv::point(f64::NAN).mag().is_finite());
