@@ -259,7 +259,8 @@ mod tests {
 
     #[test]
     fn each_option_is_named() {
-        let cases: Vec<(&str, Box<dyn Fn(&mut LearnerSpec)>)> = vec![
+        type Edit = Box<dyn Fn(&mut LearnerSpec)>;
+        let cases: Vec<(&str, Edit)> = vec![
             ("learner.alpha_p", Box::new(|s| s.learner.alpha_p = 1e300)),
             ("learner.alpha_p", Box::new(|s| s.learner.alpha_p = -1.0)),
             (
