@@ -153,6 +153,40 @@ pub fn initial_condition(theta: f64, omega: f64) -> Result<(), LimitError> {
     Ok(())
 }
 
+/// A full-state start φ1…φ4, φ̇1…φ̇4 (`simulate --state`): eight numbers, the angles
+/// finite with |φ| < π rad and the rates finite with |φ̇| ≤ [`MAX_ABS_OMEGA`], the
+/// bounds of `--theta` and `--omega`.
+pub fn full_state(v: &[f64]) -> Result<(), LimitError> {
+    if v.len() != 8 {
+        return Err(out_of_range(
+            "state",
+            format!("{} numbers", v.len()),
+            "8 comma-separated numbers (4 angles, 4 rates)",
+        ));
+    }
+    for (i, &x) in v.iter().enumerate() {
+        let (ok, allowed) = if i < 4 {
+            (
+                x.is_finite() && x.abs() < std::f64::consts::PI,
+                format!("a finite angle with |φ{}| < π rad", i + 1),
+            )
+        } else {
+            (
+                x.is_finite() && x.abs() <= MAX_ABS_OMEGA,
+                format!("a finite rate with |φ̇{}| ≤ {MAX_ABS_OMEGA} rad/s", i - 3),
+            )
+        };
+        if !ok {
+            return Err(out_of_range(
+                "state",
+                format!("{} (component {})", real(x), i + 1),
+                allowed,
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// A `simulate` run: the (θ, ω) initial condition when the run starts from one (a
 /// full-state start is checked by the simulator itself, model §5), step cap and pushed
 /// steps.
@@ -356,15 +390,17 @@ pub fn available_cores() -> usize {
 // The bounds below are those of the Python binding (`qpdw-py`, docs/reliability.md,
 // "The Python binding"); it also uses the ones above, as the command line does.
 
-/// Most environments of one `qpdw.KneeWalkerVectorEnv`. Measured (python/, 20 000
-/// environments, `ru_maxrss`): about 1.8 kB each once built, 19 kB after the first
-/// reset, ~115 bytes per step an episode holds; one vector step of all 20 000 took 4 s
-/// on the shared two-core machine. So 10 000 environments take ~200 MB and ~2 s per
-/// vector step.
-pub const MAX_VECTOR_ENVS: usize = 10_000;
+/// Most environments of one `qpdw.KneeWalkerVectorEnv`. Measured (python/,
+/// `ru_maxrss`, docs/reliability.md "The Python binding"): about 2 kB each once built
+/// and 80 kB each after the first reset whatever `max_steps` is (the walker's
+/// integrator keeps a 76 kB event-loop scratch: guard samples on the grazing grid,
+/// stage samples), plus ~110 bytes per step an episode holds; a vector step of 10 000
+/// took 8 s on the shared two-core machine. So 4000 environments hold ~320 MB after a
+/// reset, and at most ~90 MB of step history ([`MAX_VECTOR_ENV_STEPS`]).
+pub const MAX_VECTOR_ENVS: usize = 4_000;
 /// Most steps the episodes of one vector environment can hold at once (num_envs ×
-/// max_steps): ~230 MB of step history at ~115 bytes a step.
-pub const MAX_VECTOR_ENV_STEPS: usize = 2_000_000;
+/// max_steps): ~90 MB of step history at ~110 bytes a step.
+pub const MAX_VECTOR_ENV_STEPS: usize = 800_000;
 /// Most trajectory samples of one `qpdw.simulate` run, counted for the longest walk its
 /// step cap allows (every step ends by the simulator's stall time, 3 s): 200 bytes
 /// each in Rust and again in the NumPy arrays returned, so at most ~200 MB (the same
