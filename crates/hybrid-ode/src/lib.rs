@@ -228,6 +228,17 @@ pub trait StageSampled<const N: usize>: HybridOde<N> {
     fn sampled_guards(&self, t: f64, y: &[f64; N], out: &mut [f64]) {
         self.guards(t, y, out);
     }
+
+    /// The right-hand side and every guard at `(t, y)`: `dy` must equal what
+    /// [`HybridOde::rhs`] gives and `out[..num_guards()]` what [`HybridOde::guards`]
+    /// gives. An accepted step calls this at its end (the FSAL evaluation), whose guards
+    /// the event loop needs too, so a system whose guards and right-hand side share a
+    /// costly piece (a dynamics solve) computes it once. Default: [`HybridOde::rhs`],
+    /// then [`HybridOde::guards`].
+    fn rhs_and_guards(&self, t: f64, y: &[f64; N], dy: &mut [f64; N], out: &mut [f64]) {
+        self.rhs(t, y, dy);
+        self.guards(t, y, out);
+    }
 }
 
 /// Where a step's path runs, for [`HybridOde::guard_rate_bounds`]: the path stays in the

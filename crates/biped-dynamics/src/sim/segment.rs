@@ -214,6 +214,7 @@ pub(super) fn knee_rate(qd: &[f64; 4], leg: Leg) -> f64 {
 impl<A: Actuation> Segment<'_, A> {
     /// The value of a guard that depends on the configuration, the rates and time only
     /// (no dynamics solve); `None` for the force guards.
+    #[inline]
     pub(super) fn kinematic_guard(
         &self,
         kind: GuardKind,
@@ -351,8 +352,6 @@ impl<A: Actuation> Segment<'_, A> {
         mask: u64,
     ) {
         let (q, qd) = split(y);
-        let kinds = &self.kinds[..self.n_guards];
-        let asked = |i: usize| (mask >> i) & 1 == 1;
         let n = self.needs;
         let geometric = mask & n.geometry != 0;
         let force = forces && mask & n.force != 0;
@@ -369,35 +368,72 @@ impl<A: Actuation> Segment<'_, A> {
             }
             _ => None,
         };
-        let (clearance, hip_height) = match &trig {
+        let pieces = Pieces { trig, u, acc };
+        self.fill_guards(t, (&q, &qd), &pieces, mask, out);
+    }
+
+    /// The guards of `mask` into `out` from the shared pieces (each present if an
+    /// asked guard needs it; see [`Segment::evaluate_masked`]).
+    #[inline]
+    fn fill_guards(
+        &self,
+        t: f64,
+        (q, qd): (&[f64; 4], &[f64; 4]),
+        pieces: &Pieces,
+        mask: u64,
+        out: &mut [f64],
+    ) {
+        let Pieces { trig, u, acc } = pieces;
+        let (trig, u, acc) = (trig.as_ref(), u.as_ref(), *acc);
+        let n = self.needs;
+        let geometric = mask & n.geometry != 0;
+        let powered = mask & n.power != 0;
+        let (clearance, hip_height) = match trig {
             Some(trig) if geometric => {
                 let (clearance, _, hip_height) = self.model.guard_geometry(trig);
                 (clearance, hip_height)
             }
             _ => (0.0, 0.0),
         };
-        let switches = if mask & n.switch != 0 {
-            self.switch_values(t, &q, &qd)
+        // The switch functions only when asked for (no zeroed buffer otherwise).
+        let switch_buf;
+        let switches: &[f64] = if mask & n.switch != 0 {
+            switch_buf = self.switch_values(t, q, qd);
+            &switch_buf
         } else {
-            [0.0; MAX_GUARDS]
+            &[]
         };
-        let powers = match &u {
-            Some(u) if powered => Self::powers(u, &qd),
+        let powers = match u {
+            Some(u) if powered => Self::powers(u, qd),
             _ => [[0.0; 3]; 2],
         };
-        for (i, kind) in kinds.iter().enumerate() {
-            if !asked(i) {
-                continue;
-            }
+        let all = if self.n_guards >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << self.n_guards) - 1
+        };
+        let mut rest = mask & all;
+        while rest != 0 {
+            let i = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            let kind = self.kinds[i];
             let geometry = (clearance, hip_height);
-            if let Some(v) = self.kinematic_guard(*kind, &q, geometry, &switches, &powers) {
+            if let Some(v) = self.kinematic_guard(kind, q, geometry, switches, &powers) {
                 out[i] = v;
                 continue;
             }
             let Some(acc) = acc else { continue };
-            out[i] = force_guard(*kind, acc);
+            out[i] = force_guard(kind, acc);
         }
     }
+}
+
+/// The pieces the guards share (see [`Segment::evaluate_masked`]): the sines and
+/// cosines, the torques, the dynamics solve (`Some(None)`: it failed).
+struct Pieces {
+    trig: Option<crate::dynamics::Trig>,
+    u: Option<ActuatorTorques>,
+    acc: Option<Option<crate::dynamics::Accelerations>>,
 }
 
 /// The value of a force guard from the dynamics solve (NaN if it failed).
@@ -576,6 +612,32 @@ impl<A: Actuation> StageSampled<STATE_DIM> for Segment<'_, A> {
             .enumerate()
             .filter(|(_, k)| k.is_force())
             .fold(0, |m, (i, _)| m | (1 << i))
+    }
+
+    fn rhs_and_guards(
+        &self,
+        t: f64,
+        y: &[f64; STATE_DIM],
+        dy: &mut [f64; STATE_DIM],
+        out: &mut [f64],
+    ) {
+        // One dynamics solve for the right-hand side and the force guards (q̈ the same
+        // as `rhs`'s, bit for bit, as in `rhs_sampled`); the guards from the same pieces
+        // as `guards`.
+        let (q, qd) = split(y);
+        let u = self.act.torques(&self.observation(t, &q, &qd));
+        let total = u.total();
+        let trig = crate::dynamics::Trig::new(&q);
+        let acc = self
+            .model
+            .accelerations_trig(&trig, &qd, &total, self.locks);
+        self.write_rates(&qd, acc.map(|a| a.qdd), &u, &total, dy);
+        let pieces = Pieces {
+            trig: Some(trig),
+            u: Some(u),
+            acc: Some(acc),
+        };
+        self.fill_guards(t, (&q, &qd), &pieces, u64::MAX, out);
     }
 
     fn rhs_sampled(

@@ -171,6 +171,9 @@ pub(super) struct Pass<'a, S, const N: usize> {
     pub(super) mode: EventState,
     pub(super) stats: &'a mut Stats,
     pub(super) w: &'a mut Scratch<N>,
+    /// The time at which the last accepted attempt's FSAL evaluation wrote the guards
+    /// into `g_b` (taken by [`Pass::guards_at_end`]).
+    pub(super) end_guards_at: Option<f64>,
 }
 
 impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
@@ -201,6 +204,7 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
             mode,
             stats,
             w,
+            end_guards_at: None,
         }
     }
 
@@ -237,8 +241,16 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         let mut finite = err.is_finite();
         let accept = finite && err <= 1.0;
         if accept {
-            // FSAL evaluation at the new point.
-            sys.rhs(t + h, &y_new, &mut w.k[12]);
+            // FSAL evaluation at the new point, with the guards there: the step's end
+            // guards when it ends at t + h (`guards_at_end`), the same bits as
+            // evaluating them again.
+            let t_b = t + h;
+            if self.ng > 0 {
+                sys.rhs_and_guards(t_b, &y_new, &mut w.k[12], &mut w.g_b[..self.ng]);
+                self.end_guards_at = Some(t_b);
+            } else {
+                sys.rhs(t_b, &y_new, &mut w.k[12]);
+            }
             self.stats.rhs_evals += 1;
             finite = all_finite(&w.k[12]);
         }
@@ -268,7 +280,11 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         y_new: &[f64; N],
     ) -> Result<(), IntegrateError> {
         if self.ng > 0 {
-            self.sys.guards(t_new, y_new, &mut self.w.g_b[..self.ng]);
+            // The attempt's FSAL evaluation already gave them when the step ends where
+            // it evaluated (not a last step clipped onto another time).
+            if self.end_guards_at.take().map(f64::to_bits) != Some(t_new.to_bits()) {
+                self.sys.guards(t_new, y_new, &mut self.w.g_b[..self.ng]);
+            }
             self.stats.guard_evals += 1;
             check_guards(self.ng, t_new, &self.w.g_b)?;
         }
