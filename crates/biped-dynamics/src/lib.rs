@@ -35,6 +35,7 @@ mod force_rates;
 pub mod impact;
 mod interval;
 pub mod kinematics;
+mod locked_force_rates;
 pub mod model;
 pub mod params;
 pub mod sim;

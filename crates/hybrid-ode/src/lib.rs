@@ -161,7 +161,8 @@ pub trait HybridOde<const N: usize> {
     /// screen's proofs: `out[i]` (for every guard `i < num_guards()`) must bound
     /// `|d/dt g_i(t, y(t))|` for every differentiable path `y` on `[region.t_a,
     /// region.t_b]` that stays in the box `region.y_lo ≤ y ≤ region.y_hi` with `|y_k'| ≤
-    /// region.rate[k]`, or be `f64::INFINITY` (no bound). A grazing guard whose values at
+    /// region.rate[k]` and moves the components of [`StepRegion::tied`] as one, or be
+    /// `f64::INFINITY` (no bound). A grazing guard whose values at
     /// the step's ends and bound prove it stays strictly on one side (`L·h < |g_a| +
     /// |g_b|`, both on the near side, or the far-side mirror) is not sampled inside the
     /// step (a stage-sampled one is neither screened on its stage samples nor sampled in
@@ -255,6 +256,20 @@ pub struct StepRegion<const N: usize> {
     pub y_hi: [f64; N],
     /// Bounds on the components' rates of change along the path.
     pub rate: [f64; N],
+    /// Components that move as one: `tied[k]` is the first of a run of neighbouring
+    /// components whose paths are component `k`'s own (`k` itself if component `k − 1`'s
+    /// differs), so the paths to cover have `y_k(t) = y_{tied[k]}(t)` throughout. On the
+    /// step's Hermite interpolant these are neighbours with bitwise equal start values
+    /// and interpolation coefficients (a locked knee's thigh and shank, which the
+    /// walker's reduced solve keeps equal).
+    pub tied: [usize; N],
+}
+
+impl<const N: usize> StepRegion<N> {
+    /// Whether component `k` moves as component `j` (see [`StepRegion::tied`]).
+    pub fn moves_as(&self, k: usize, j: usize) -> bool {
+        self.tied[k] == self.tied[j]
+    }
 }
 
 /// Which zero crossings of a guard fire.

@@ -297,8 +297,25 @@ impl<A: Actuation> Segment<'_, A> {
             stance: kinds.contains(&GuardKind::Unlock(Leg::Stance)),
             swing: kinds.contains(&GuardKind::Unlock(Leg::Swing)),
         };
+        // Both knees locked with each leg's thigh and shank moving as one (and no stop
+        // torque asked for): the compass walker's cheaper bound over those paths.
+        let compass = self.locks == Locks::BOTH
+            && stops == Locks::NONE
+            && [(1, 0), (3, 2), (5, 4), (7, 6)]
+                .iter()
+                .all(|&(k, j)| r.moves_as(k, j));
         let forces = torques.filter(|_| self.graze_forces && long).map(|u| {
             let (lo, hi, rate) = (eight(&r.y_lo), eight(&r.y_hi), eight(&r.rate));
+            if compass {
+                let normal_force = self
+                    .model
+                    .locked_normal_force_rate(&lo, &hi, &rate, &u.total());
+                return crate::force_rates::ForceRates {
+                    normal_force,
+                    stance_stop_torque: f64::INFINITY,
+                    swing_stop_torque: f64::INFINITY,
+                };
+            }
             self.model
                 .force_rate_bounds(&lo, &hi, &rate, &u.total(), (self.locks, stops))
         });
@@ -758,6 +775,7 @@ mod rate_bound_tests {
                 y_lo: [0.0; STATE_DIM],
                 y_hi: [0.0; STATE_DIM],
                 rate: [0.0; STATE_DIM],
+                tied: std::array::from_fn(|k| k),
             };
             for k in 0..8 {
                 region.y_lo[k] = ya[k].min(yb[k]);

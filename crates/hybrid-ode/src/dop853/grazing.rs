@@ -93,7 +93,19 @@ impl<const N: usize> Hermite<N> {
             y_lo: [0.0; N],
             y_hi: [0.0; N],
             rate: [0.0; N],
+            tied: [0; N],
         };
+        // Equal start values and coefficients: the same polynomial, the same path (runs
+        // of neighbours only, which is where a system keeps equal components).
+        for k in 0..N {
+            let j = k.wrapping_sub(1);
+            let same = k > 0
+                && self.y_a[j].to_bits() == self.y_a[k].to_bits()
+                && self.f[0][j].to_bits() == self.f[0][k].to_bits()
+                && self.f[1][j].to_bits() == self.f[1][k].to_bits()
+                && self.f[2][j].to_bits() == self.f[2][k].to_bits();
+            r.tied[k] = if same { r.tied[j] } else { k };
+        }
         for (k, &yb) in y_b.iter().enumerate() {
             let (c1, c2, c3) = (
                 self.f[0][k] + self.f[1][k],
@@ -511,6 +523,20 @@ mod tests {
                     prev = y;
                 }
             }
+        }
+
+        /// Neighbours with the same start, end and end rates move as one; a
+        /// neighbour that differs in any of them, or a distant equal one, does not.
+        #[test]
+        fn equal_neighbours_are_tied() {
+            let (ya, yb) = ([0.3, 0.3, 0.3, 0.1, 0.1], [0.4, 0.4, 0.4, 0.2, 0.2]);
+            let (fa, fb) = ([1.0, 1.0, 1.0, 2.0, 2.0], [0.5, 0.5, 0.6, 2.0, 2.0]);
+            let herm = Hermite::<5>::new(0.0, &ya, &yb, 0.01, &fa, &fb);
+            assert_eq!(herm.region(&yb).tied, [0, 0, 2, 3, 3]);
+            let (ya, yb) = ([0.3, 0.1, 0.3], [0.4, 0.2, 0.4]);
+            let f = [1.0, 1.0, 1.0];
+            let herm = Hermite::<3>::new(0.0, &ya, &yb, 0.01, &f, &f);
+            assert_eq!(herm.region(&yb).tied, [0, 1, 2]);
         }
 
         #[test]
