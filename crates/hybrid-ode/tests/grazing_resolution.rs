@@ -186,7 +186,10 @@ fn a_rate_bound_skips_free_steps_and_still_finds_every_excursion() {
 /// The same for a stage-sampled guard (a force: its stage samples and the samples that
 /// fill stage gaps wider than the resolution cost a dynamics solve each): a step its
 /// rate bound proves one-sided is neither stage-screened nor gap-sampled, and every
-/// 1 ms excursion is still found at the same times.
+/// 1 ms excursion is still found at the same times. After a proven step the next
+/// attempt leaves its stage samples out and takes them afterwards only if its screen
+/// needs them (the step that holds the excursion), so the equal end times also hold
+/// those late samples to the stages' own (the unproven run takes every one inline).
 #[test]
 fn a_rate_bound_skips_the_gap_samples_of_a_stage_sampled_guard_and_still_finds_every_excursion() {
     let sampled = found_with(true, 1e-3, Bound::None);

@@ -132,6 +132,14 @@ pub(super) struct Scratch<const N: usize> {
     pub(super) sense: [f64; MAX_GUARDS],
     /// Stage samples of the stage-sampled grazing guards, of the current attempt.
     pub(super) stage: StageSamples,
+    /// Whether the next attempt leaves the stage samples out (plain right-hand sides),
+    /// to be taken afterwards only if its screen needs them: the last accepted step's
+    /// did not (its stage-sampled guards were proven or crossed at the ends).
+    pub(super) defer_stages: bool,
+    /// Whether the current attempt took its stage samples.
+    pub(super) stages_taken: bool,
+    /// Whether the current step's screen needed stage samples.
+    pub(super) stages_needed: bool,
 }
 
 impl<const N: usize> Scratch<N> {
@@ -152,6 +160,9 @@ impl<const N: usize> Scratch<N> {
             }; MAX_GUARDS],
             sense: [0.0; MAX_GUARDS],
             stage: [[0.0; MAX_GUARDS]; 13],
+            defer_stages: false,
+            stages_taken: false,
+            stages_needed: false,
         })
     }
 }
@@ -233,7 +244,12 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         h: f64,
     ) -> Result<Attempt<N>, IntegrateError> {
         let (sys, w) = (self.sys, &mut *self.w);
-        let (y_new, err) = if self.stage_mask != 0 {
+        // The stage samples are a by-product of the stages; when the last step's screen
+        // did not need them they are taken afterwards, if at all (`fill_stage_samples`:
+        // the same values).
+        w.stages_taken = self.stage_mask != 0 && !w.defer_stages;
+        w.stages_needed = false;
+        let (y_new, err) = if w.stages_taken {
             rk_step_sampled(sys, t, y, h, &mut w.k, &self.tol, self.stats, &mut w.stage)
         } else {
             rk_step(sys, t, y, h, &mut w.k, &self.tol, self.stats)
@@ -308,6 +324,7 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
     ) -> Result<(u64, Option<DenseStep<N>>), IntegrateError> {
         let mut cand = self.endpoint_crossings(step);
         let flagged = self.screen_grazing(step, cand);
+        self.w.defer_stages = !self.w.stages_needed;
         let dense = if cand != 0 || flagged != 0 || observed {
             let w = &mut *self.w;
             let Some(mut d) = DenseStep::build(

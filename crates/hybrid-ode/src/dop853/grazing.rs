@@ -315,7 +315,7 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         let costly =
             |screen: u64, stage_screen: u64| screen != 0 || (stage_screen != 0 && any_full);
         if !costly(screen, stage_screen) {
-            return flagged | self.screen_stages(stage_screen);
+            return flagged | self.screen_stages(step, stage_screen);
         }
         let w = &mut *self.w;
         let herm = Hermite::new(t, step.y, step.y_new, h, &w.k[0], &w.k[12]);
@@ -332,7 +332,7 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
                 stage_screen &= !(1 << i);
             }
         }
-        flagged |= self.screen_stages(stage_screen);
+        flagged |= self.screen_stages(step, stage_screen);
         if !costly(screen, stage_screen) {
             return flagged;
         }
@@ -405,7 +405,13 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
 
     /// The stage-sampled grazing guards of `screen` whose stage samples, in node order
     /// between the step's exact end values, may dip across.
-    pub(super) fn screen_stages(&mut self, screen: u64) -> u64 {
+    pub(super) fn screen_stages(&mut self, step: &AcceptedStep<'_, N>, screen: u64) -> u64 {
+        if screen != 0 {
+            self.w.stages_needed = true;
+            if !self.w.stages_taken {
+                self.fill_stage_samples(step);
+            }
+        }
         let w = &mut *self.w;
         let mut flagged = 0u64;
         for i in bits(screen) {
@@ -419,6 +425,32 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
             }
         }
         flagged
+    }
+
+    /// The stage samples of an attempt that left them out ([`Scratch::defer_stages`]):
+    /// the stage states rebuilt from the step's stages (`k[1..11]` still hold them), and
+    /// the stage-sampled guards there by [`StageSampled::sampled_guards`], which gives
+    /// them the bits [`StageSampled::rhs_sampled`] would have.
+    fn fill_stage_samples(&mut self, step: &AcceptedStep<'_, N>) {
+        let (sys, w) = (self.sys, &mut *self.w);
+        let (t, y, h) = (step.t, step.y, step.h);
+        let k = &w.k;
+        for i in 1..=10 {
+            let ys = match i {
+                1 => stage_state(y, h, k, &A1),
+                2 => stage_state(y, h, k, &A2),
+                3 => stage_state(y, h, k, &A3),
+                4 => stage_state(y, h, k, &A4),
+                5 => stage_state(y, h, k, &A5),
+                6 => stage_state(y, h, k, &A6),
+                7 => stage_state(y, h, k, &A7),
+                8 => stage_state(y, h, k, &A8),
+                9 => stage_state(y, h, k, &A9),
+                _ => stage_state(y, h, k, &A10),
+            };
+            sys.sampled_guards(t + C[i] * h, &ys, &mut w.stage[i][..self.ng]);
+        }
+        w.stages_taken = true;
     }
 
     /// Phase C: the flagged grazing guards on the dense output. On a fine grid
