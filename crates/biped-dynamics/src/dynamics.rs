@@ -364,6 +364,7 @@ fn solve_mapped<const D: usize>(
 /// Lower-triangular Cholesky factor of the leading D×D block and the reciprocals of its
 /// diagonal (fully unrolled for the small fixed D); `None` if a pivot is not positive
 /// relative to the largest diagonal entry.
+#[inline(always)]
 fn cholesky<const D: usize>(a: &[[f64; 4]; 4]) -> Option<([[f64; D]; D], [f64; D])> {
     let mut l = [[0.0; D]; D];
     let mut inv_diag = [0.0; D];
@@ -395,6 +396,7 @@ fn cholesky<const D: usize>(a: &[[f64; 4]; 4]) -> Option<([[f64; D]; D], [f64; D
 }
 
 /// Solves the leading D×D block of an SPD system by Cholesky.
+#[inline(always)]
 fn solve_spd<const D: usize>(a: &[[f64; 4]; 4], b: &[f64; 4]) -> Option<[f64; 4]> {
     let (l, inv_diag) = cholesky::<D>(a)?;
     let mut y = [0.0; D];

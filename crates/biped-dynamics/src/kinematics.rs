@@ -123,8 +123,17 @@ impl Model {
     /// each is Σᵢ cᵢ·(sin or cos φᵢ)·φ̇ᵢ, bounded by Σᵢ |cᵢ|·max|sin or cos|·`rate[i]`.
     pub fn geometry_rate_bounds(&self, lo: &[f64; 4], hi: &[f64; 4], rate: &[f64; 4]) -> [f64; 3] {
         let mut b = [0.0; 3];
+        let mut prev = (f64::NAN, f64::NAN, (0.0, 0.0));
         for i in 0..4 {
-            let (s, c) = max_abs_sin_cos(lo[i], hi[i]);
+            // A locked knee's thigh and shank share their range (bit for bit): the same
+            // bounds, computed once.
+            let (s, c) =
+                if prev.0.to_bits() == lo[i].to_bits() && prev.1.to_bits() == hi[i].to_bits() {
+                    prev.2
+                } else {
+                    max_abs_sin_cos(lo[i], hi[i])
+                };
+            prev = (lo[i], hi[i], (s, c));
             b[0] += self.swing_centre[i].abs() * s * rate[i];
             b[1] += self.swing_centre[i].abs() * c * rate[i];
             b[2] += self.hip[i].abs() * s * rate[i];
