@@ -61,6 +61,24 @@ pub(super) fn all_finite<const N: usize>(v: &[f64; N]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+/// Whether every entry of the stages `k[1..12]` and of `y` is finite, without a branch
+/// per entry: `x·0` is 0 for a finite `x` and NaN for an infinite or NaN one, so the
+/// sum is NaN exactly when some entry is not finite.
+#[inline]
+pub(super) fn stages_finite<const N: usize>(y: &[f64; N], k: &[[f64; N]; 16]) -> bool {
+    let mut acc = [0.0f64; N];
+    for row in &k[1..12] {
+        for (a, x) in acc.iter_mut().zip(row) {
+            *a += x * 0.0;
+        }
+    }
+    let mut sum = 0.0;
+    for (a, x) in acc.iter().zip(y) {
+        sum += a + x * 0.0;
+    }
+    !sum.is_nan()
+}
+
 /// One DOP853 step of size `h` from `(t, y)`; `k[0]` must hold `f(t, y)`. Fills stages
 /// `k[1..12]` and returns the 8th-order solution and the DOP853 error norm (NaN if any
 /// stage or the solution is not finite).
@@ -166,7 +184,7 @@ where
         err3 += e3 * e3;
         err5 += e5 * e5;
     }
-    let finite = all_finite(&y_new) && k[1..12].iter().all(all_finite);
+    let finite = stages_finite(&y_new, k);
     if !finite {
         return (y_new, f64::NAN);
     }
@@ -302,4 +320,32 @@ pub(super) enum Attempt<const N: usize> {
     Accepted { y_new: [f64; N], err: f64 },
     /// Try again with this step size.
     Rejected { h_retry: f64 },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::stages_finite;
+
+    /// Finite values, however large, pass; one infinite or NaN entry in any stage
+    /// `1..12` or in `y` fails; the other stages are not read.
+    #[test]
+    fn stages_finite_finds_any_non_finite_entry() {
+        let y = [1.0, -1e308, 0.0];
+        let mut k = [[f64::MAX, -0.0, 1e-300]; 16];
+        k[0] = [f64::NAN; 3];
+        k[12] = [f64::INFINITY; 3];
+        assert!(stages_finite(&y, &k));
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            for row in 1..12 {
+                for i in 0..3 {
+                    let mut kk = k;
+                    kk[row][i] = bad;
+                    assert!(!stages_finite(&y, &kk), "{bad} at stage {row}, entry {i}");
+                }
+            }
+            let mut yy = y;
+            yy[2] = bad;
+            assert!(!stages_finite(&yy, &k));
+        }
+    }
 }
