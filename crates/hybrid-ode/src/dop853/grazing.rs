@@ -435,7 +435,7 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         let (sys, w) = (self.sys, &mut *self.w);
         let (t, y, h) = (step.t, step.y, step.h);
         let k = &w.k;
-        for i in 1..=10 {
+        for (i, c) in C.iter().enumerate().take(11).skip(1) {
             let ys = match i {
                 1 => stage_state(y, h, k, &A1),
                 2 => stage_state(y, h, k, &A2),
@@ -448,7 +448,7 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
                 9 => stage_state(y, h, k, &A9),
                 _ => stage_state(y, h, k, &A10),
             };
-            sys.sampled_guards(t + C[i] * h, &ys, &mut w.stage[i][..self.ng]);
+            sys.sampled_guards(t + c * h, &ys, &mut w.stage[i][..self.ng]);
         }
         w.stages_taken = true;
     }
