@@ -241,6 +241,29 @@ impl Model {
         u: &JointTorques,
         locks: Locks,
     ) -> Option<Accelerations> {
+        if self.compass_path(locks) && crate::compass::is_compass_state(t, qd) {
+            return self.compass_accelerations(t, qd, u, true);
+        }
+        self.reduced_accelerations(t, qd, u, locks)
+    }
+
+    /// Whether the compass walker's closed form serves these locks: the knee-locked
+    /// variant only (the knee-free walker, whose walks the learning studies sample, keeps
+    /// the bits of the reduced solve also where both its knees are locked).
+    #[inline]
+    fn compass_path(&self, locks: Locks) -> bool {
+        locks == Locks::BOTH && self.variant() == crate::params::Variant::KneeLocked
+    }
+
+    /// [`Model::accelerations_trig`] by the 4×4 matrices and the reduced solve, whatever
+    /// the state (the compass walker's closed form is checked against it).
+    pub(crate) fn reduced_accelerations(
+        &self,
+        t: &Trig,
+        qd: &[f64; 4],
+        u: &JointTorques,
+        locks: Locks,
+    ) -> Option<Accelerations> {
         let (m, f) = self.mass_and_forces(t, qd, u);
         let qdd = solve_reduced(&m, &f, locks)?;
         // Residual of the full equations = Aᵀλ = (−λ_st, λ_st, λ_sw, −λ_sw).
@@ -272,7 +295,11 @@ impl Model {
         u: &JointTorques,
         locks: Locks,
     ) -> Option<[f64; 4]> {
-        let (m, f) = self.mass_and_forces(&Trig::new(q), qd, u);
+        let t = Trig::new(q);
+        if self.compass_path(locks) && crate::compass::is_compass_state(&t, qd) {
+            return self.compass_accelerations(&t, qd, u, false).map(|a| a.qdd);
+        }
+        let (m, f) = self.mass_and_forces(&t, qd, u);
         solve_reduced(&m, &f, locks)
     }
 

@@ -29,6 +29,7 @@
 
 pub mod actuation;
 mod build;
+mod compass;
 pub mod dynamics;
 pub mod error;
 mod force_rates;

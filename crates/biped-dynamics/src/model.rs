@@ -60,6 +60,8 @@ pub struct Model {
     pub(crate) swing_centre: [f64; 4],
     /// Coefficients of the hip H.
     pub(crate) hip: [f64; 4],
+    /// The constants of the chain with both knees locked (the compass walker).
+    pub(crate) compass: crate::compass::CompassConstants,
 }
 
 impl Model {
@@ -95,7 +97,10 @@ impl Model {
             params.thigh.inertia,
             params.shank.inertia,
         ];
+        let compass =
+            crate::compass::CompassConstants::of(&a, &inertia, &b, params.total_mass(), r);
         Model {
+            compass,
             params,
             variant,
             radius: r,
