@@ -241,6 +241,29 @@ impl Model {
         u: &JointTorques,
         locks: Locks,
     ) -> Option<Accelerations> {
+        if self.compass_path(locks) && crate::compass::is_compass_state(t, qd) {
+            return self.compass_accelerations(t, qd, u, true);
+        }
+        self.reduced_accelerations(t, qd, u, locks)
+    }
+
+    /// Whether the compass walker's closed form serves these locks: the knee-locked
+    /// variant only (the knee-free walker, whose walks the learning studies sample, keeps
+    /// the bits of the reduced solve also where both its knees are locked).
+    #[inline]
+    fn compass_path(&self, locks: Locks) -> bool {
+        locks == Locks::BOTH && self.variant() == crate::params::Variant::KneeLocked
+    }
+
+    /// [`Model::accelerations_trig`] by the 4×4 matrices and the reduced solve, whatever
+    /// the state (the compass walker's closed form is checked against it).
+    pub(crate) fn reduced_accelerations(
+        &self,
+        t: &Trig,
+        qd: &[f64; 4],
+        u: &JointTorques,
+        locks: Locks,
+    ) -> Option<Accelerations> {
         let (m, f) = self.mass_and_forces(t, qd, u);
         let qdd = solve_reduced(&m, &f, locks)?;
         // Residual of the full equations = Aᵀλ = (−λ_st, λ_st, λ_sw, −λ_sw).
@@ -272,7 +295,11 @@ impl Model {
         u: &JointTorques,
         locks: Locks,
     ) -> Option<[f64; 4]> {
-        let (m, f) = self.mass_and_forces(&Trig::new(q), qd, u);
+        let t = Trig::new(q);
+        if self.compass_path(locks) && crate::compass::is_compass_state(&t, qd) {
+            return self.compass_accelerations(&t, qd, u, false).map(|a| a.qdd);
+        }
+        let (m, f) = self.mass_and_forces(&t, qd, u);
         solve_reduced(&m, &f, locks)
     }
 
@@ -364,6 +391,7 @@ fn solve_mapped<const D: usize>(
 /// Lower-triangular Cholesky factor of the leading D×D block and the reciprocals of its
 /// diagonal (fully unrolled for the small fixed D); `None` if a pivot is not positive
 /// relative to the largest diagonal entry.
+#[inline(always)]
 fn cholesky<const D: usize>(a: &[[f64; 4]; 4]) -> Option<([[f64; D]; D], [f64; D])> {
     let mut l = [[0.0; D]; D];
     let mut inv_diag = [0.0; D];
@@ -395,6 +423,7 @@ fn cholesky<const D: usize>(a: &[[f64; 4]; 4]) -> Option<([[f64; D]; D], [f64; D
 }
 
 /// Solves the leading D×D block of an SPD system by Cholesky.
+#[inline(always)]
 fn solve_spd<const D: usize>(a: &[[f64; 4]; 4], b: &[f64; 4]) -> Option<[f64; 4]> {
     let (l, inv_diag) = cholesky::<D>(a)?;
     let mut y = [0.0; D];

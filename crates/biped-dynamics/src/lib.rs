@@ -29,12 +29,14 @@
 
 pub mod actuation;
 mod build;
+mod compass;
 pub mod dynamics;
 pub mod error;
 mod force_rates;
 pub mod impact;
 mod interval;
 pub mod kinematics;
+mod locked_force_rates;
 pub mod model;
 pub mod params;
 pub mod sim;

@@ -132,6 +132,14 @@ pub(super) struct Scratch<const N: usize> {
     pub(super) sense: [f64; MAX_GUARDS],
     /// Stage samples of the stage-sampled grazing guards, of the current attempt.
     pub(super) stage: StageSamples,
+    /// Whether the next attempt leaves the stage samples out (plain right-hand sides),
+    /// to be taken afterwards only if its screen needs them: the last accepted step's
+    /// did not (its stage-sampled guards were proven or crossed at the ends).
+    pub(super) defer_stages: bool,
+    /// Whether the current attempt took its stage samples.
+    pub(super) stages_taken: bool,
+    /// Whether the current step's screen needed stage samples.
+    pub(super) stages_needed: bool,
 }
 
 impl<const N: usize> Scratch<N> {
@@ -152,6 +160,9 @@ impl<const N: usize> Scratch<N> {
             }; MAX_GUARDS],
             sense: [0.0; MAX_GUARDS],
             stage: [[0.0; MAX_GUARDS]; 13],
+            defer_stages: false,
+            stages_taken: false,
+            stages_needed: false,
         })
     }
 }
@@ -171,6 +182,9 @@ pub(super) struct Pass<'a, S, const N: usize> {
     pub(super) mode: EventState,
     pub(super) stats: &'a mut Stats,
     pub(super) w: &'a mut Scratch<N>,
+    /// The time at which the last accepted attempt's FSAL evaluation wrote the guards
+    /// into `g_b` (taken by [`Pass::guards_at_end`]).
+    pub(super) end_guards_at: Option<f64>,
 }
 
 impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
@@ -201,6 +215,7 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
             mode,
             stats,
             w,
+            end_guards_at: None,
         }
     }
 
@@ -229,7 +244,12 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         h: f64,
     ) -> Result<Attempt<N>, IntegrateError> {
         let (sys, w) = (self.sys, &mut *self.w);
-        let (y_new, err) = if self.stage_mask != 0 {
+        // The stage samples are a by-product of the stages; when the last step's screen
+        // did not need them they are taken afterwards, if at all (`fill_stage_samples`:
+        // the same values).
+        w.stages_taken = self.stage_mask != 0 && !w.defer_stages;
+        w.stages_needed = false;
+        let (y_new, err) = if w.stages_taken {
             rk_step_sampled(sys, t, y, h, &mut w.k, &self.tol, self.stats, &mut w.stage)
         } else {
             rk_step(sys, t, y, h, &mut w.k, &self.tol, self.stats)
@@ -237,8 +257,16 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         let mut finite = err.is_finite();
         let accept = finite && err <= 1.0;
         if accept {
-            // FSAL evaluation at the new point.
-            sys.rhs(t + h, &y_new, &mut w.k[12]);
+            // FSAL evaluation at the new point, with the guards there: the step's end
+            // guards when it ends at t + h (`guards_at_end`), the same bits as
+            // evaluating them again.
+            let t_b = t + h;
+            if self.ng > 0 {
+                sys.rhs_and_guards(t_b, &y_new, &mut w.k[12], &mut w.g_b[..self.ng]);
+                self.end_guards_at = Some(t_b);
+            } else {
+                sys.rhs(t_b, &y_new, &mut w.k[12]);
+            }
             self.stats.rhs_evals += 1;
             finite = all_finite(&w.k[12]);
         }
@@ -268,7 +296,11 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
         y_new: &[f64; N],
     ) -> Result<(), IntegrateError> {
         if self.ng > 0 {
-            self.sys.guards(t_new, y_new, &mut self.w.g_b[..self.ng]);
+            // The attempt's FSAL evaluation already gave them when the step ends where
+            // it evaluated (not a last step clipped onto another time).
+            if self.end_guards_at.take().map(f64::to_bits) != Some(t_new.to_bits()) {
+                self.sys.guards(t_new, y_new, &mut self.w.g_b[..self.ng]);
+            }
             self.stats.guard_evals += 1;
             check_guards(self.ng, t_new, &self.w.g_b)?;
         }
@@ -292,6 +324,7 @@ impl<'a, S: StageSampled<N>, const N: usize> Pass<'a, S, N> {
     ) -> Result<(u64, Option<DenseStep<N>>), IntegrateError> {
         let mut cand = self.endpoint_crossings(step);
         let flagged = self.screen_grazing(step, cand);
+        self.w.defer_stages = !self.w.stages_needed;
         let dense = if cand != 0 || flagged != 0 || observed {
             let w = &mut *self.w;
             let Some(mut d) = DenseStep::build(
