@@ -876,6 +876,8 @@ mod rate_bound_tests {
                 y_lo: [f64::INFINITY; STATE_DIM],
                 y_hi: [f64::NEG_INFINITY; STATE_DIM],
                 rate: [0.0; STATE_DIM],
+                // Independent random paths: no component moves as another.
+                tied: std::array::from_fn(|k| k),
             };
             let path: Vec<[f64; STATE_DIM]> =
                 (0..=n).map(|k| y_at(h * f64::from(k) / f64::from(n))).collect();
