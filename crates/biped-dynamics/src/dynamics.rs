@@ -11,6 +11,10 @@
 
 use crate::model::Model;
 
+/// The closed form of the compass walker (both knees locked), which the solves below
+/// dispatch to.
+mod compass;
+
 /// Which knees are held rigid at a stop during a dynamics evaluation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub struct Locks {
@@ -241,7 +245,7 @@ impl Model {
         u: &JointTorques,
         locks: Locks,
     ) -> Option<Accelerations> {
-        if self.compass_path(locks) && crate::compass::is_compass_state(t, qd) {
+        if self.compass_path(locks) && compass::is_compass_state(t, qd) {
             return self.compass_accelerations(t, qd, u, true);
         }
         self.reduced_accelerations(t, qd, u, locks)
@@ -296,7 +300,7 @@ impl Model {
         locks: Locks,
     ) -> Option<[f64; 4]> {
         let t = Trig::new(q);
-        if self.compass_path(locks) && crate::compass::is_compass_state(&t, qd) {
+        if self.compass_path(locks) && compass::is_compass_state(&t, qd) {
             return self.compass_accelerations(&t, qd, u, false).map(|a| a.qdd);
         }
         let (m, f) = self.mass_and_forces(&t, qd, u);

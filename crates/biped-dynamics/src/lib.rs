@@ -29,7 +29,6 @@
 
 pub mod actuation;
 mod build;
-mod compass;
 pub mod dynamics;
 pub mod error;
 mod force_rates;

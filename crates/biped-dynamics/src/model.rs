@@ -61,7 +61,7 @@ pub struct Model {
     /// Coefficients of the hip H.
     pub(crate) hip: [f64; 4],
     /// The constants of the chain with both knees locked (the compass walker).
-    pub(crate) compass: crate::compass::CompassConstants,
+    pub(crate) compass: CompassConstants,
 }
 
 impl Model {
@@ -97,8 +97,7 @@ impl Model {
             params.thigh.inertia,
             params.shank.inertia,
         ];
-        let compass =
-            crate::compass::CompassConstants::of(&a, &inertia, &b, params.total_mass(), r);
+        let compass = CompassConstants::of(&a, &inertia, &b, params.total_mass(), r);
         Model {
             compass,
             params,
@@ -140,5 +139,41 @@ impl Model {
     /// Straight leg length L \[m\].
     pub fn leg_length(&self) -> f64 {
         self.params.leg_length()
+    }
+}
+
+/// The constants of the chain with both knees locked, the compass walker of
+/// `dynamics::compass` (see that module's documentation for the reduction). They live with
+/// the model's other constants so that the model does not depend on the dynamics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct CompassConstants {
+    pub(crate) k0: f64,
+    pub(crate) k1: f64,
+    /// `A` of the mass matrix.
+    pub(crate) a_m: f64,
+    /// `A'` and `A''` of the bias rows 0–1 and 2–3.
+    pub(crate) a_h0: f64,
+    pub(crate) a_h1: f64,
+    pub(crate) b0: f64,
+    pub(crate) b1: f64,
+}
+
+impl CompassConstants {
+    pub(crate) fn of(
+        a: &[[f64; 4]; 4],
+        inertia: &[f64; 4],
+        b: &[f64; 4],
+        total_mass: f64,
+        r: f64,
+    ) -> CompassConstants {
+        CompassConstants {
+            k0: a[0][0] + inertia[0] + a[1][1] + inertia[1] + 2.0 * a[0][1] + total_mass * r * r,
+            k1: a[2][2] + inertia[2] + a[3][3] + inertia[3] + 2.0 * a[2][3],
+            a_m: a[0][2] + a[0][3] + a[1][2] + a[1][3],
+            a_h0: a[0][2] + a[0][3] + a[1][2] + a[1][3],
+            a_h1: a[2][0] + a[2][1] + a[3][0] + a[3][1],
+            b0: b[0] + b[1],
+            b1: b[2] + b[3],
+        }
     }
 }

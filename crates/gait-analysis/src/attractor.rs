@@ -468,7 +468,9 @@ mod tests {
     #[test]
     fn a_converging_walk_is_unsettled_and_a_wandering_one_aperiodic() {
         let s = AttractorSettings::default();
-        let converging: Vec<[f64; 1]> = (0..60).map(|n| [0.6 + 1e-3 * 0.8f64.powi(n)]).collect();
+        // 60 strikes test every period; the residual (about 5e-5) is still above 1e-6 and
+        // shrinks by 0.9 a step.
+        let converging: Vec<[f64; 1]> = (0..60).map(|n| [0.6 + 0.1 * 0.9f64.powi(n)]).collect();
         assert_eq!(
             classify(&converging, &s).unwrap().kind,
             AttractorKind::Unsettled

@@ -83,6 +83,21 @@ pub fn fixed_point_from_starts(
     guess: &GuessSettings,
     newton: &NewtonSettings,
 ) -> Result<FixedPoint, AnalysisError> {
+    from_first_start(map, guess, |theta, omega, x| {
+        Ok(find_fixed_point(map, &x, 1, newton)
+            .map_err(|e| format!("from (θ, ω) = ({theta}, {omega}): {e}")))
+    })
+}
+
+/// Tries `attempt` from the settled guess ([`settled_guess`]) of each of `guess.starts`
+/// in order: the first success wins. A start that does not walk the warm-up, or whose
+/// attempt fails with a reason, is passed over; [`AnalysisError::NoGait`] with every
+/// start's reason when none succeeds. An error of `attempt` itself stops the search.
+fn from_first_start<T>(
+    map: &StrideMap,
+    guess: &GuessSettings,
+    mut attempt: impl FnMut(f64, f64, section::SectionState) -> Result<Result<T, String>, AnalysisError>,
+) -> Result<T, AnalysisError> {
     let mut reasons = Vec::new();
     for &(theta, omega) in &guess.starts {
         let x = match settled_guess(map, theta, omega, guess.warmup) {
@@ -96,9 +111,9 @@ pub fn fixed_point_from_starts(
                 continue;
             }
         };
-        match find_fixed_point(map, &x, 1, newton) {
-            Ok(fp) => return Ok(fp),
-            Err(e) => reasons.push(format!("from (θ, ω) = ({theta}, {omega}): {e}")),
+        match attempt(theta, omega, x)? {
+            Ok(found) => return Ok(found),
+            Err(reason) => reasons.push(reason),
         }
     }
     Err(AnalysisError::NoGait {
@@ -170,20 +185,10 @@ pub fn attractor_gait(
     steps: usize,
 ) -> Result<AttractorGait, AnalysisError> {
     settings.validate()?;
-    let mut reasons = Vec::new();
-    for &(theta, omega) in &guess.starts {
-        let x = match settled_guess(map, theta, omega, guess.warmup) {
-            Ok(x) => x,
-            Err(AnalysisError::NoGait { reason }) => {
-                reasons.push(reason);
-                continue;
-            }
-            Err(e) => return Err(e),
-        };
+    from_first_start(map, guess, |theta, omega, x| {
         let (orbit, err) = map.orbit(&x, steps);
         if let Some(e) = err {
-            reasons.push(format!("from (θ, ω) = ({theta}, {omega}): {e}"));
-            continue;
+            return Ok(Err(format!("from (θ, ω) = ({theta}, {omega}): {e}")));
         }
         let attractor = attractor::classify_orbit(map, &orbit, settings)?;
         let last = *orbit.last().expect("an orbit starts with its start");
@@ -192,18 +197,11 @@ pub fn attractor_gait(
             Some(_) => None,
             None => find_gait(map, guess, newton).ok(),
         };
-        return Ok(AttractorGait {
+        Ok(Ok(AttractorGait {
             attractor,
             gait,
             unstable_orbit,
-        });
-    }
-    Err(AnalysisError::NoGait {
-        reason: if reasons.is_empty() {
-            "no starts given".into()
-        } else {
-            reasons.join("; ")
-        },
+        }))
     })
 }
 

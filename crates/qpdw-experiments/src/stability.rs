@@ -105,15 +105,7 @@ pub fn judge(
         attractor,
         gait,
     } = walked_gait(&model, env, tau, None)?;
-    let dist = walks::disturbance_of(
-        params,
-        env.theta0,
-        env.omega0,
-        tau,
-        &PUSH_STEPS,
-        EVALUATION_CAP,
-        walk.clone(),
-    )?;
+    let dist = card_pushes(params, env, tau, walk.clone())?;
     let basin = match (&gait, basin) {
         (Some(fp), Some(grid)) => {
             let map = StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(tau));
@@ -147,6 +139,25 @@ pub fn judge(
         restarts: run.map_or(0, |r| r.restarts),
         evaluation_share: run.map_or(0.0, |r| r.simulated_steps.evaluation_share()),
     })
+}
+
+/// The card's pushes ([`PUSH_STEPS`]) against `steady`, the undisturbed 50-step walk
+/// of `tau` from `env`'s start (walked once, shared with the gait's judgement).
+fn card_pushes(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    tau: ControlVector,
+    steady: qpdw_control::WalkSummary,
+) -> Result<walks::DisturbanceRun, ExperimentError> {
+    walks::disturbance_of(
+        params,
+        env.theta0,
+        env.omega0,
+        tau,
+        &PUSH_STEPS,
+        EVALUATION_CAP,
+        steady,
+    )
 }
 
 /// Trains one seed (no checkpoints) and judges the controller it returns: the shared
@@ -461,17 +472,7 @@ pub fn train_report(
             let walked = walked_gait(&model, &config.env, tau, None)?;
             let steps = walked.summary.steps_walked;
             let recovery = if steps >= EVALUATION_CAP && walked.attractor.is_periodic() {
-                let env = &config.env;
-                walks::disturbance_of(
-                    params,
-                    env.theta0,
-                    env.omega0,
-                    tau,
-                    &PUSH_STEPS,
-                    EVALUATION_CAP,
-                    walked.summary.clone(),
-                )?
-                .recovery_of_all()
+                card_pushes(params, &config.env, tau, walked.summary.clone())?.recovery_of_all()
             } else {
                 None
             };

@@ -21,42 +21,8 @@
 //! Every value is the 4-coordinate one up to rounding: the model is the same, only the
 //! order of the arithmetic differs (the tests below hold the two to 1e-12 relative).
 
-use crate::dynamics::{Accelerations, JointTorques, Trig};
+use super::{Accelerations, JointTorques, Trig};
 use crate::model::Model;
-
-/// The compass walker's constants (see the module documentation).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct CompassConstants {
-    pub(crate) k0: f64,
-    pub(crate) k1: f64,
-    /// `A` of the mass matrix.
-    pub(crate) a_m: f64,
-    /// `A'` and `A''` of the bias rows 0–1 and 2–3.
-    pub(crate) a_h0: f64,
-    pub(crate) a_h1: f64,
-    pub(crate) b0: f64,
-    pub(crate) b1: f64,
-}
-
-impl CompassConstants {
-    pub(crate) fn of(
-        a: &[[f64; 4]; 4],
-        inertia: &[f64; 4],
-        b: &[f64; 4],
-        total_mass: f64,
-        r: f64,
-    ) -> CompassConstants {
-        CompassConstants {
-            k0: a[0][0] + inertia[0] + a[1][1] + inertia[1] + 2.0 * a[0][1] + total_mass * r * r,
-            k1: a[2][2] + inertia[2] + a[3][3] + inertia[3] + 2.0 * a[2][3],
-            a_m: a[0][2] + a[0][3] + a[1][2] + a[1][3],
-            a_h0: a[0][2] + a[0][3] + a[1][2] + a[1][3],
-            a_h1: a[2][0] + a[2][1] + a[3][0] + a[3][1],
-            b0: b[0] + b[1],
-            b1: b[2] + b[3],
-        }
-    }
-}
 
 /// Whether a state is the compass walker's: each leg's thigh and shank with one sine,
 /// one cosine and one rate, bit for bit (what the reduced solve keeps once they are;
