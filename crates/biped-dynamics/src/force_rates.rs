@@ -621,6 +621,50 @@ mod tests {
         }
     }
 
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        /// The projector's enclosure over wide boxes (up to ±0.6 rad, where the
+        /// second-order tail E²(I − E)⁻¹C of the inverse matters): the reduced inverse
+        /// at every corner of the box and at random points of it lies in the enclosure
+        /// (within the float inverse's own rounding), every lock pattern. Boxes too
+        /// wide for an enclosure (‖E‖∞ ≥ 1/2) are skipped, as the bound skips them.
+        #[test]
+        fn the_projector_encloses_every_inverse_of_wide_boxes(
+            q in four(-0.8..0.8), r in four(0.0..0.6),
+            stance in any::<bool>(), swing in any::<bool>(),
+            picks in proptest::collection::vec(four(0.0..1.0), 16),
+        ) {
+            let model = ModelParams::default().check(Variant::KneeFree).unwrap();
+            let iv: [Iv; 4] = std::array::from_fn(|i| Iv::hull(q[i] - r[i], q[i] + r[i]));
+            let m = model.box_mass_matrix(&super::BoxTrig::new(&iv));
+            let (map, d) = Locks { stance, swing }.reduction();
+            let Some(p) = super::projector(&m, &map, d) else {
+                return Ok(());
+            };
+            let corners = (0..16).map(|c: usize| std::array::from_fn(|i| f64::from(u8::from((c >> i) & 1 == 1))));
+            for f in corners.chain(picks) {
+                let at: [f64; 4] = std::array::from_fn(|i| q[i] - r[i] + 2.0 * r[i] * f[i]);
+                let mp = model.mass_matrix(&at);
+                let mut mr = [[0.0; 4]; 4];
+                for i in 0..4 {
+                    for k in 0..4 {
+                        mr[map[i]][map[k]] += mp[i][k];
+                    }
+                }
+                let inv = super::invert(&mr, d).unwrap();
+                for i in 0..4 {
+                    for k in 0..4 {
+                        let (x, e) = (inv[map[i]][map[k]], p[i][k]);
+                        prop_assert!(
+                            (x - e.mid()).abs() <= e.rad() + 1e-12 * x.abs().max(1.0),
+                            "P[{i}][{k}] = {x} at {at:?} outside {e:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
     /// The bound is not vacuous: on a stance-like state and a 10 ms box it is finite
     /// and within a modest factor of the largest difference quotient.
     #[test]

@@ -207,6 +207,25 @@ mod tests {
         assert!(sum.rad() > 1.0, "{sum:?}");
         let diff = Iv { m: 0.0, r: 1.0 }.sub(Iv { m: 0.0, r: 1e-16 });
         assert!(diff.rad() > 1.0, "{diff:?}");
+        let big = 2f64.powi(40);
+        let h = Iv::hull(big, big + 2f64.powi(-12));
+        assert!((big + 2f64.powi(-12) - h.mid()).abs() <= h.rad(), "{h:?}");
+        assert!(Iv { m: 1.0, r: 1e-16 }.mag() > 1.0);
+        // A midpoint that rounds: 1 + 1e-16 is 1, the margin must hold the 1e-16.
+        assert!(Iv::point(1.0).add(Iv::point(1e-16)).rad() >= 1e-16);
+        assert!(Iv::point(1.0).sub(Iv::point(-1e-16)).rad() >= 1e-16);
+        let e = f64::EPSILON;
+        for p in [
+            Iv::point(1.0 + e).mul(Iv::point(1.0 + e)),
+            Iv::point(1.0 + e).scale(1.0 + e),
+        ] {
+            assert!(p.rad() >= e * e, "(1 + ε)² rounds: {p:?}");
+        }
+        // Products that underflow to 0 are not 0.
+        assert!(Iv::point(1e-200).mul(Iv::point(1e-200)).rad() > 0.0);
+        assert!(Iv::point(1e-200).scale(1e-200).rad() > 0.0);
+        // [−1, 1]² needs the r_x·r_y term.
+        assert!(Iv { m: 0.0, r: 1.0 }.mul(Iv { m: 0.0, r: 1.0 }).rad() >= 1.0);
         let w = Iv::point(1.0).widen(0.5);
         assert!(contains(w, 0.5) && contains(w, 1.5), "{w:?}");
         assert!(
@@ -215,6 +234,27 @@ mod tests {
         );
         let w = Iv::hull(1.0, 2.0).widen(0.25);
         assert!(contains(w, 0.75) && contains(w, 2.25) && w.rad() <= 0.75 * (1.0 + 1e-14));
+    }
+
+    proptest! {
+        /// `taylor_sin_cos` is the enclosure its documentation states, to rounding:
+        /// centre s·(1 − r²/4), radius |c|·r + |s|·r²/4 + r³/6 + err·(1 + r + r²/2) for
+        /// the sine (s and c swapped for the cosine). A point (r = 0) is its value
+        /// within err.
+        #[test]
+        fn taylor_sin_cos_is_the_documented_enclosure(
+            x in -20.0f64..20.0, r in 0.0f64..1.0, err in 0.0f64..1e-15,
+        ) {
+            let (s, c) = (x.sin(), x.cos());
+            let (si, ci) = super::taylor_sin_cos(s, c, r, err);
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-14 * b.abs().max(1e-300) + 1e-300;
+            prop_assert!(close(si.mid(), s * (1.0 - r * r / 4.0)), "{si:?}");
+            prop_assert!(close(ci.mid(), c * (1.0 - r * r / 4.0)), "{ci:?}");
+            let tail = r * r * r / 6.0 + err * (1.0 + r + r * r / 2.0);
+            let (rs, rc) = (c.abs() * r + s.abs() * r * r / 4.0 + tail, s.abs() * r + c.abs() * r * r / 4.0 + tail);
+            prop_assert!(si.rad() >= rs && si.rad() <= rs * (1.0 + 1e-14) + 3.0 * f64::EPSILON, "{si:?} against {rs}");
+            prop_assert!(ci.rad() >= rc && ci.rad() <= rc * (1.0 + 1e-14) + 3.0 * f64::EPSILON, "{ci:?} against {rc}");
+        }
     }
 
     #[test]
