@@ -14,12 +14,19 @@
 //!
 //! Loading verifies, in order: the size (bounded by the run's episode count), the JSON,
 //! the format, the checksums, the identity against the run being resumed (a mismatch
-//! names the first differing field, e.g. `params.hip_mass`), and the history's shape;
-//! a repeated key anywhere is refused, and then [`consistency`] holds a checkpoint that
-//! passed all that to what a run can write (generator state, counters). A checkpoint
-//! path that is a symbolic link, dangling or not, is refused.
-//! FNV-1a detects accidents and careless edits; it is not a signature against a
-//! deliberate forger (who could recompute it), and is not meant to be.
+//! names the first differing field, e.g. `params.hip_mass`), the learner state's and
+//! the selector's own configuration against the run's spec ([`CheckpointError::Learner`],
+//! the spec first held to a fresh run's bounds, [`LearnerSpec::validate`]), and the
+//! history's shape; a repeated key anywhere is refused, and then [`consistency`] holds a
+//! checkpoint that passed all that to what a run can write (generator state, counters,
+//! σ and the settled state). A checkpoint path that is a symbolic link, dangling or
+//! not, is refused.
+//!
+//! FNV-1a detects accidents and careless edits; it is no defence against a deliberate
+//! forger, who can recompute it. What keeps a re-signed checkpoint from changing what a
+//! run computes is the checks against the run being resumed (identity, learner and
+//! selector configuration, reachable σ, counters); a forged history of plausible
+//! numbers within those bounds is not detected (docs/reliability.md §5).
 
 use std::path::{Path, PathBuf};
 
