@@ -160,14 +160,7 @@ fn projector(m: &M4, map: &[usize; 4], d: usize) -> Option<M4> {
         e = e.max(row_e);
         norm_c = norm_c.max(row_c);
     }
-    // The sums above add magnitudes; a relative 1e-12 covers their rounding.
-    let e = e * (1.0 + 1e-12);
-    // Written negated on purpose: a NaN must also give no enclosure.
-    #[allow(clippy::neg_cmp_op_on_partial_ord)]
-    if !(e < 0.5) || !norm_c.is_finite() {
-        return None;
-    }
-    let rest = norm_c * e * e / (1.0 - e) * (1.0 + 1e-12);
+    let rest = series_tail(e, norm_c)?;
     let mut inv = [[ZERO; 4]; 4];
     for i in 0..d {
         for j in 0..d {
@@ -185,6 +178,20 @@ fn projector(m: &M4, map: &[usize; 4], d: usize) -> Option<M4> {
         }
     }
     Some(p)
+}
+
+/// The bound `‖C‖∞·e²/(1 − e)` on the tail `E²(I − E)⁻¹C` of the inverse's series, for
+/// `e_sum` = ‖E‖∞ and `norm_c` = ‖C‖∞ as summed (a relative 1e-12 on `e` covers the
+/// sums' rounding, another on the tail its own); `None` for e ≥ 1/2 or a NaN (the box is
+/// too wide for the enclosure) or a ‖C‖∞ that is not finite.
+fn series_tail(e_sum: f64, norm_c: f64) -> Option<f64> {
+    let e = e_sum * (1.0 + 1e-12);
+    // Written negated on purpose: a NaN must also give no enclosure.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    if !(e < 0.5) || !norm_c.is_finite() {
+        return None;
+    }
+    Some(norm_c * e * e / (1.0 - e) * (1.0 + 1e-12))
 }
 
 /// Gauss–Jordan inverse (partial pivoting) of the leading `d`×`d` block; any
@@ -662,6 +669,33 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The series' tail bound is the documented one, margins included: ‖C‖∞·e²/(1 − e)
+    /// with e = ‖E‖∞·(1 + 1e-12), times 1 + 1e-12; no bound from e ≥ 1/2, a NaN or an
+    /// infinite ‖C‖∞.
+    #[test]
+    fn the_series_tail_is_its_documented_bound() {
+        for (e_sum, norm_c) in [(0.25, 2.0), (0.1, 37.5), (0.49, 1.0), (1e-9, 3.0)] {
+            let e = e_sum * (1.0 + 1e-12);
+            let want = norm_c * e * e / (1.0 - e) * (1.0 + 1e-12);
+            let got = super::series_tail(e_sum, norm_c).unwrap();
+            assert!(
+                (got - want).abs() <= 1e-15 * want,
+                "{e_sum}, {norm_c}: {got} against {want}"
+            );
+            // Above the exact tail by the two margins, no more.
+            let exact = norm_c * e_sum * e_sum / (1.0 - e_sum);
+            assert!(got > exact * (1.0 + 2e-12) && got < exact * (1.0 + 1e-11));
+        }
+        for (e_sum, norm_c) in [
+            (0.5, 1.0),
+            (0.7, 1.0),
+            (f64::NAN, 1.0),
+            (0.1, f64::INFINITY),
+        ] {
+            assert_eq!(super::series_tail(e_sum, norm_c), None, "{e_sum}, {norm_c}");
         }
     }
 

@@ -221,6 +221,9 @@ mod tests {
         ] {
             assert!(p.rad() >= e * e, "(1 + ε)² rounds: {p:?}");
         }
+        // |c|·r that rounds down: (1 + ε)² is 1 + 2ε in floats.
+        let scaled = Iv { m: 0.0, r: 1.0 + e }.scale(1.0 + e);
+        assert!(scaled.rad() > 1.0 + 2.0 * e, "{scaled:?}");
         // Products that underflow to 0 are not 0.
         assert!(Iv::point(1e-200).mul(Iv::point(1e-200)).rad() > 0.0);
         assert!(Iv::point(1e-200).scale(1e-200).rad() > 0.0);
