@@ -160,14 +160,7 @@ fn projector(m: &M4, map: &[usize; 4], d: usize) -> Option<M4> {
         e = e.max(row_e);
         norm_c = norm_c.max(row_c);
     }
-    // The sums above add magnitudes; a relative 1e-12 covers their rounding.
-    let e = e * (1.0 + 1e-12);
-    // Written negated on purpose: a NaN must also give no enclosure.
-    #[allow(clippy::neg_cmp_op_on_partial_ord)]
-    if !(e < 0.5) || !norm_c.is_finite() {
-        return None;
-    }
-    let rest = norm_c * e * e / (1.0 - e) * (1.0 + 1e-12);
+    let rest = series_tail(e, norm_c)?;
     let mut inv = [[ZERO; 4]; 4];
     for i in 0..d {
         for j in 0..d {
@@ -185,6 +178,20 @@ fn projector(m: &M4, map: &[usize; 4], d: usize) -> Option<M4> {
         }
     }
     Some(p)
+}
+
+/// The bound `‖C‖∞·e²/(1 − e)` on the tail `E²(I − E)⁻¹C` of the inverse's series, for
+/// `e_sum` = ‖E‖∞ and `norm_c` = ‖C‖∞ as summed (a relative 1e-12 on `e` covers the
+/// sums' rounding, another on the tail its own); `None` for e ≥ 1/2 or a NaN (the box is
+/// too wide for the enclosure) or a ‖C‖∞ that is not finite.
+fn series_tail(e_sum: f64, norm_c: f64) -> Option<f64> {
+    let e = e_sum * (1.0 + 1e-12);
+    // Written negated on purpose: a NaN must also give no enclosure.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    if !(e < 0.5) || !norm_c.is_finite() {
+        return None;
+    }
+    Some(norm_c * e * e / (1.0 - e) * (1.0 + 1e-12))
 }
 
 /// Gauss–Jordan inverse (partial pivoting) of the leading `d`×`d` block; any
@@ -618,6 +625,77 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        /// The projector's enclosure over wide boxes (up to ±0.6 rad, where the
+        /// second-order tail E²(I − E)⁻¹C of the inverse matters): the reduced inverse
+        /// at every corner of the box and at random points of it lies in the enclosure
+        /// (within the float inverse's own rounding), every lock pattern. Boxes too
+        /// wide for an enclosure (‖E‖∞ ≥ 1/2) are skipped, as the bound skips them.
+        #[test]
+        fn the_projector_encloses_every_inverse_of_wide_boxes(
+            q in four(-0.8..0.8), r in four(0.0..0.6),
+            stance in any::<bool>(), swing in any::<bool>(),
+            picks in proptest::collection::vec(four(0.0..1.0), 16),
+        ) {
+            let model = ModelParams::default().check(Variant::KneeFree).unwrap();
+            let iv: [Iv; 4] = std::array::from_fn(|i| Iv::hull(q[i] - r[i], q[i] + r[i]));
+            let m = model.box_mass_matrix(&super::BoxTrig::new(&iv));
+            let (map, d) = Locks { stance, swing }.reduction();
+            let Some(p) = super::projector(&m, &map, d) else {
+                return Ok(());
+            };
+            let corners = (0..16).map(|c: usize| std::array::from_fn(|i| f64::from(u8::from((c >> i) & 1 == 1))));
+            for f in corners.chain(picks) {
+                let at: [f64; 4] = std::array::from_fn(|i| q[i] - r[i] + 2.0 * r[i] * f[i]);
+                let mp = model.mass_matrix(&at);
+                let mut mr = [[0.0; 4]; 4];
+                for i in 0..4 {
+                    for k in 0..4 {
+                        mr[map[i]][map[k]] += mp[i][k];
+                    }
+                }
+                let inv = super::invert(&mr, d).unwrap();
+                for i in 0..4 {
+                    for k in 0..4 {
+                        let (x, e) = (inv[map[i]][map[k]], p[i][k]);
+                        prop_assert!(
+                            (x - e.mid()).abs() <= e.rad() + 1e-12 * x.abs().max(1.0),
+                            "P[{i}][{k}] = {x} at {at:?} outside {e:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// The series' tail bound is the documented one, margins included: ‖C‖∞·e²/(1 − e)
+    /// with e = ‖E‖∞·(1 + 1e-12), times 1 + 1e-12; no bound from e ≥ 1/2, a NaN or an
+    /// infinite ‖C‖∞.
+    #[test]
+    fn the_series_tail_is_its_documented_bound() {
+        for (e_sum, norm_c) in [(0.25, 2.0), (0.1, 37.5), (0.49, 1.0), (1e-9, 3.0)] {
+            let e = e_sum * (1.0 + 1e-12);
+            let want = norm_c * e * e / (1.0 - e) * (1.0 + 1e-12);
+            let got = super::series_tail(e_sum, norm_c).unwrap();
+            assert!(
+                (got - want).abs() <= 1e-15 * want,
+                "{e_sum}, {norm_c}: {got} against {want}"
+            );
+            // Above the exact tail by the two margins, no more.
+            let exact = norm_c * e_sum * e_sum / (1.0 - e_sum);
+            assert!(got > exact * (1.0 + 2e-12) && got < exact * (1.0 + 1e-11));
+        }
+        for (e_sum, norm_c) in [
+            (0.5, 1.0),
+            (0.7, 1.0),
+            (f64::NAN, 1.0),
+            (0.1, f64::INFINITY),
+        ] {
+            assert_eq!(super::series_tail(e_sum, norm_c), None, "{e_sum}, {norm_c}");
         }
     }
 
