@@ -61,14 +61,14 @@ pub(crate) mod opt_arr {
         D: Deserializer<'de>,
         T: Deserialize<'de>,
     {
-        Ok(Option::<Vec<T>>::deserialize(d)?
+        Option::<Vec<T>>::deserialize(d)?
             .map(|v| {
                 let len = v.len();
                 v.try_into().map_err(|_| {
                     serde::de::Error::invalid_length(len, &"an array of the learner's length")
                 })
             })
-            .transpose()?)
+            .transpose()
     }
 }
 
