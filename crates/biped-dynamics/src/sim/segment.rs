@@ -603,6 +603,29 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
     }
 }
 
+impl<A: Actuation> Segment<'_, A> {
+    /// A stage's torques, dynamics solve and rates `dy` (what `rhs` computes, bit for
+    /// bit), with the pieces the force guards read.
+    #[inline]
+    fn stage_rates(
+        &self,
+        t: f64,
+        (q, qd): (&[f64; 4], &[f64; 4]),
+        dy: &mut [f64; STATE_DIM],
+    ) -> (
+        crate::dynamics::Trig,
+        ActuatorTorques,
+        Option<crate::dynamics::Accelerations>,
+    ) {
+        let u = self.act.torques(&self.observation(t, q, qd));
+        let total = u.total();
+        let trig = crate::dynamics::Trig::new(q);
+        let acc = self.model.accelerations_trig(&trig, qd, &total, self.locks);
+        self.write_rates(qd, acc.map(|a| a.qdd), &u, &total, dy);
+        (trig, u, acc)
+    }
+}
+
 impl<A: Actuation> StageSampled<STATE_DIM> for Segment<'_, A> {
     fn sampled_guards(&self, t: f64, y: &[f64; STATE_DIM], out: &mut [f64]) {
         // The force guards alone (a stage-gap sample when no kinematic guard is
@@ -642,13 +665,7 @@ impl<A: Actuation> StageSampled<STATE_DIM> for Segment<'_, A> {
         // as `rhs`'s, bit for bit, as in `rhs_sampled`); the guards from the same pieces
         // as `guards`.
         let (q, qd) = split(y);
-        let u = self.act.torques(&self.observation(t, &q, &qd));
-        let total = u.total();
-        let trig = crate::dynamics::Trig::new(&q);
-        let acc = self
-            .model
-            .accelerations_trig(&trig, &qd, &total, self.locks);
-        self.write_rates(&qd, acc.map(|a| a.qdd), &u, &total, dy);
+        let (trig, u, acc) = self.stage_rates(t, (&q, &qd), dy);
         let pieces = Pieces {
             trig: Some(trig),
             u: Some(u),
@@ -668,13 +685,7 @@ impl<A: Actuation> StageSampled<STATE_DIM> for Segment<'_, A> {
         // torques and the ground force (model §4: every guard grazing, the force guards
         // included); q̈ is the same as `rhs`'s, bit for bit.
         let (q, qd) = split(y);
-        let u = self.act.torques(&self.observation(t, &q, &qd));
-        let total = u.total();
-        let trig = crate::dynamics::Trig::new(&q);
-        let acc = self
-            .model
-            .accelerations_trig(&trig, &qd, &total, self.locks);
-        self.write_rates(&qd, acc.map(|a| a.qdd), &u, &total, dy);
+        let (_, _, acc) = self.stage_rates(t, (&q, &qd), dy);
         for (i, kind) in self.kinds[..self.n_guards].iter().enumerate() {
             if kind.is_force() {
                 out[i] = force_guard(*kind, acc);
