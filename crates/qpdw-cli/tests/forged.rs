@@ -24,6 +24,23 @@ fn checkpoint_path(dir: &Path) -> PathBuf {
     dir.join("out/checkpoints/checkpoint_stable_seed0.json")
 }
 
+/// Saves at `path` the checkpoint `original` (its bytes) with its learner and its run
+/// and selector edited by `forge`, the checksums recomputed.
+fn resign(original: &[u8], path: &Path, forge: impl FnOnce(&mut Value, &mut Value)) {
+    let cp: Checkpoint = serde_json::from_slice(original).unwrap();
+    let mut learner: Value = serde_json::to_value(&cp.learner).unwrap();
+    let mut rest = json!({"run": cp.run, "selector": cp.selector});
+    forge(&mut learner, &mut rest);
+    let again = Checkpoint::new(
+        cp.identity.clone(),
+        serde_json::from_value(learner).unwrap(),
+        serde_json::from_value(rest["run"].take()).unwrap(),
+        serde_json::from_value(rest["selector"].take()).unwrap(),
+    )
+    .unwrap();
+    again.save(path).unwrap();
+}
+
 /// A finished run's checkpoint, edited by `forge` and saved with its checksums
 /// recomputed (as a deliberate forger would).
 fn forged(name: &str, forge: impl FnOnce(&mut Value, &mut Value)) -> PathBuf {
@@ -35,18 +52,7 @@ fn forged(name: &str, forge: impl FnOnce(&mut Value, &mut Value)) -> PathBuf {
         String::from_utf8_lossy(&first.stderr)
     );
     let path = checkpoint_path(&dir);
-    let cp: Checkpoint = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
-    let mut learner: Value = serde_json::to_value(&cp.learner).unwrap();
-    let mut rest = json!({"run": cp.run, "selector": cp.selector});
-    forge(&mut learner, &mut rest);
-    let again = Checkpoint::new(
-        cp.identity.clone(),
-        serde_json::from_value(learner).unwrap(),
-        serde_json::from_value(rest["run"].take()).unwrap(),
-        serde_json::from_value(rest["selector"].take()).unwrap(),
-    )
-    .unwrap();
-    again.save(&path).unwrap();
+    resign(&std::fs::read(&path).unwrap(), &path, forge);
     dir
 }
 
@@ -198,18 +204,7 @@ fn a_learner_or_selector_other_than_the_run_spec_is_refused() {
     let path = checkpoint_path(&dir);
     let original = std::fs::read(&path).unwrap();
     for (forge, names) in cases {
-        let cp: Checkpoint = serde_json::from_slice(&original).unwrap();
-        let mut learner: Value = serde_json::to_value(&cp.learner).unwrap();
-        let mut rest = json!({"run": cp.run, "selector": cp.selector});
-        forge(&mut learner, &mut rest);
-        let again = Checkpoint::new(
-            cp.identity.clone(),
-            serde_json::from_value(learner).unwrap(),
-            serde_json::from_value(rest["run"].take()).unwrap(),
-            serde_json::from_value(rest["selector"].take()).unwrap(),
-        )
-        .unwrap();
-        again.save(&path).unwrap();
+        resign(&original, &path, forge);
         let before = files_under(&dir.join("out"));
         let out = train(&dir, "--resume");
         let stderr = String::from_utf8_lossy(&out.stderr);
