@@ -127,9 +127,10 @@ fn from_first_start<T>(
 
 /// The gait of `map`: its period-1 fixed point (from `guess`'s starts, Newton with
 /// `newton`), or, past a flip (a multiplier below −1), the period-2 gait born there (when
-/// one is found next to it; otherwise the flip-unstable period-1 point). Every basin,
-/// limit-cycle and stability figure asks this one function (directly or through
-/// [`closed_loop_gait`]), so a period-2 gait gets one period, ρ and basin everywhere.
+/// one is found next to it; otherwise the flip-unstable period-1 point). The gait a walk
+/// *settles on*, of any period, is [`attractor_gait`]'s (behind every basin and
+/// limit-cycle figure); this finder gives the orbit it lists as unstable next to a walk
+/// that is not periodic.
 ///
 /// # Errors
 /// [`AnalysisError::NoGait`] (with every start's reason) when no start walks the warm-up
@@ -285,8 +286,8 @@ pub fn passive_limit_cycle(model: &Model) -> Result<FixedPoint, AnalysisError> {
 /// The closed-loop period-1 fixed point of the model's intermittent controller with the
 /// same deterministic τ on every step (e.g. the learned τ̄ before and after learning),
 /// for `model` in its own variant, with the default guess starts and Newton settings.
-/// Past a flip this is the unstable point, not the gait; the gait (period 1 or 2) is
-/// [`closed_loop_gait`]'s.
+/// Past a flip this is the unstable point, not the gait; the gait the walk settles on
+/// (any period up to 16, or none) is [`attractor_gait`]'s.
 ///
 /// Fails with [`AnalysisError::NoGait`] if no start walks the warm-up (the passive
 /// knee-free walker, τ = 0, falls: it has no gait to analyse).

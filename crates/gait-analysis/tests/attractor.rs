@@ -88,7 +88,7 @@ fn the_passive_cascade_gives_periods_2_4_8_then_chaos() {
     assert!(fp.is_none() && a.period.is_none());
 }
 
-fn closed_loop_gait(tau: [f64; 4]) -> gait_analysis::AttractorGait {
+fn settled_walk(tau: [f64; 4]) -> gait_analysis::AttractorGait {
     attractor_gait(
         &closed_loop(tau),
         &GuessSettings::default(),
@@ -110,7 +110,7 @@ fn the_issue_controllers_walk_chaotically() {
         [1.2388, 0.2366, 0.3271, 0.9324],
         [3.6083, 0.1082, 1.0912, 0.6156],
     ] {
-        let g = closed_loop_gait(tau);
+        let g = settled_walk(tau);
         assert_eq!(g.attractor.kind, AttractorKind::Aperiodic, "{tau:?}");
         assert_eq!(
             g.attractor.aperiodicity,
@@ -139,7 +139,7 @@ fn the_issue_controllers_walk_chaotically() {
 /// period 2 (its multiplier −0.65 alternates the approach).
 #[test]
 fn learned_gaits_of_period_two_and_one() {
-    let g = closed_loop_gait([1.02, 0.227, 0.92, 0.48]);
+    let g = settled_walk([1.02, 0.227, 0.92, 0.48]);
     assert_eq!(
         (g.attractor.kind, g.attractor.period),
         (AttractorKind::Periodic, Some(2))
@@ -148,7 +148,7 @@ fn learned_gaits_of_period_two_and_one() {
     assert_eq!(fp.period, 2);
     assert!((fp.theta[0] - fp.theta[1]).abs() > 1e-3, "{:?}", fp.theta);
     assert!(fp.spectral_radius < 0.5);
-    let g = closed_loop_gait([1.0, 0.2, 0.9, 0.5]);
+    let g = settled_walk([1.0, 0.2, 0.9, 0.5]);
     assert_eq!(g.attractor.period, Some(1));
     assert_eq!(g.gait.unwrap().period, 1);
 }

@@ -435,17 +435,6 @@ pub fn walking_rate_end(run: &SeedRun, cap: usize) -> f64 {
     tail.iter().filter(|e| e.steps >= cap).count() as f64 / tail.len() as f64
 }
 
-/// Mean recovery steps over the card's four pushes, `None` unless the walk is periodic
-/// and every push recovers.
-pub fn recovery_over_pushes(
-    params: &ModelParams,
-    env: &WalkerEnvConfig,
-    tau: ControlVector,
-) -> Result<Option<f64>, ExperimentError> {
-    let d = walks::disturbance(params, env.theta0, env.omega0, tau, &PUSH_STEPS, 50)?;
-    Ok(d.recovery_of_all())
-}
-
 /// What `qpdw train --json` prints: one object per run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrainReport {
