@@ -10,6 +10,7 @@ use qpdw_experiments::walks::{RECOVERY_TOLERANCE, recovery_steps};
 
 mod animate;
 mod layers;
+mod own_learner;
 
 fn env() -> WalkerEnvConfig {
     WalkerEnvConfig {

@@ -44,17 +44,22 @@
 //!   controller, and exploration restarts ([`ActorCritic::restart`]) on stagnation;
 //!   [`TrustRegion`], which steers the policy towards the best controller;
 //! * [`training`]: one training loop for every learner. The
-//!   [`Learner`](training::Learner) trait (begin an episode, act, learn from a transition,
-//!   end the episode, mean action, σ) and [`Steerable`](training::Steerable) (set the
-//!   mean, restart, settle) for learners the evaluation may steer; the
-//!   [`Trainer`](training::Trainer) with its hooks: the evaluation
-//!   ([`Steering`](training::Steering) around a caller's [`Scorer`](training::Scorer):
-//!   selection, trust region, restarts), a [`Checkpointer`](training::Checkpointer)
-//!   (given a [`Snapshot`](training::Snapshot); resume is building the loop from the saved
-//!   parts) and an [`EpisodeObserver`](training::EpisodeObserver) (per step and per
-//!   episode); hook errors come back unchanged in [`TrainError::Hook`](training::TrainError).
-//!   The actor-critic and the black-box searches [`RandomSearch`](training::RandomSearch)
-//!   and [`SepCmaEs`](training::SepCmaEs) (ask/tell over episodes) are `Learner`s;
+//!   [`Learner`](training::Learner) trait (act, learn from a transition, the mean action
+//!   and the generator required; episode hooks and σ defaulted),
+//!   [`Steerable`](training::Steerable) (set the mean, restart, settle) for learners the
+//!   evaluation may steer and [`Checkpointable`](training::Checkpointable) for learners a
+//!   checkpoint can hold; the [`Trainer`](training::Trainer) with its optional hooks: the
+//!   evaluation ([`Steering`](training::Steering) around a caller's
+//!   [`Scorer`](training::Scorer): selection, trust region, restarts), a
+//!   [`Checkpointer`](training::Checkpointer) (given a [`Snapshot`](training::Snapshot)
+//!   to save; it restores a saved run before the first episode, so resume is one call)
+//!   and an [`EpisodeObserver`](training::EpisodeObserver) (per step and per episode, as
+//!   often as its [`ObserverMode`](training::ObserverMode) says); each hook's own error
+//!   comes back in its own variant of [`TrainError`](training::TrainError). The
+//!   actor-critic is a learner; the black-box searches
+//!   [`RandomSearch`](training::RandomSearch) and [`SepCmaEs`](training::SepCmaEs) are
+//!   [`AskTell`](training::AskTell) searches, learners through the one adapter
+//!   [`AskTellLearner`](training::AskTellLearner);
 //! * [`normal`]: tail-accurate erf/erfc/erfcx and normal-distribution helpers;
 //! * [`toy`]: problems with known answers.
 //!

@@ -6,8 +6,8 @@ use std::convert::Infallible;
 
 use pg_rl::toy::{DelayedChain, QuadraticBandit};
 use pg_rl::training::{
-    Checkpointer, EpisodeObserver, EpisodeOutcome, Learner, RandomSearch, SepCmaEs, Snapshot,
-    Steering, StepRecord, TrainError, Trainer,
+    AskTellLearner, Checkpointer, EpisodeObserver, EpisodeOutcome, Learner, ObserverMode,
+    RandomSearch, Restore, SepCmaEs, Snapshot, Steering, StepRecord, TrainError, Trainer,
 };
 use pg_rl::{
     ActorCritic, Bounds, ConfigError, EpisodeRecord, LearnerConfig, RestartPoint, SelectionConfig,
@@ -34,12 +34,13 @@ struct Log<R> {
     actions: Vec<[f64; 1]>,
 }
 
-impl<L, E, R: Clone, H> EpisodeObserver<L, E, R, H, 1> for Log<R> {
-    fn on_step(&mut self, step: &StepRecord<1>) -> Result<(), H> {
+impl<L, E, R: Clone> EpisodeObserver<L, E, R, 1> for Log<R> {
+    type Error = Infallible;
+    fn on_step(&mut self, step: &StepRecord<1>) -> Result<(), Infallible> {
         self.actions.push(step.action);
         Ok(())
     }
-    fn on_episode(&mut self, o: &EpisodeOutcome<1, R>, _: &L, _: &E) -> Result<(), H> {
+    fn on_episode(&mut self, o: &EpisodeOutcome<1, R>, _: &L, _: &E) -> Result<(), Infallible> {
         self.records.push(o.record.clone());
         self.reports.push(o.evaluation.clone());
         self.restarts += usize::from(o.restarted);
@@ -106,39 +107,57 @@ type Scorer = fn([f64; 1], Option<f64>, u64) -> Result<(f64, f64), Infallible>;
 /// The score of τ̄ on the bandit, reporting τ̄ itself.
 const SCORE: Scorer = |m, _, _| Ok((-(m[0] - 1.5) * (m[0] - 1.5), m[0]));
 
-/// Saves (learner, selector, log) as JSON after episode `at`.
+/// Saves (episodes, learner, selector, log) as JSON after episode `at`; restores the
+/// `load`ed JSON before the first episode.
 struct Saver {
     at: u64,
     saved: Option<String>,
+    load: Option<String>,
 }
 
-impl<E> Checkpointer<ActorCritic<1>, Log<f64>, E, 1> for Saver {
+type Saved = (u64, ActorCritic<1>, Option<Selector<1>>, Log<f64>);
+
+impl Checkpointer<ActorCritic<1>, Log<f64>, 1> for Saver {
+    type Error = Infallible;
     fn due(&self, episodes: u64, _: u64) -> bool {
         episodes == self.at
     }
-    fn save(&mut self, s: &Snapshot<'_, ActorCritic<1>, Log<f64>, 1>) -> Result<(), E> {
-        self.saved = Some(serde_json::to_string(&(s.learner, s.selector, s.observer)).unwrap());
+    fn save(&mut self, s: &Snapshot<'_, ActorCritic<1>, Log<f64>, 1>) -> Result<(), Infallible> {
+        let saved = (s.episodes, s.learner, s.selector, s.observer);
+        self.saved = Some(serde_json::to_string(&saved).unwrap());
         Ok(())
+    }
+    fn restore(
+        &mut self,
+        into: Restore<'_, ActorCritic<1>, Log<f64>, 1>,
+    ) -> Result<Option<u64>, Infallible> {
+        let Some(json) = self.load.take() else {
+            return Ok(None);
+        };
+        let (episodes, learner, selector, log): Saved = serde_json::from_str(&json).unwrap();
+        *into.learner = learner;
+        *into.selector.unwrap() = selector.unwrap();
+        *into.observer = log;
+        Ok(Some(episodes))
     }
 }
 
 type Parts = (ActorCritic<1>, Option<Selector<1>>, Log<f64>);
 
-fn steered(
-    learner: ActorCritic<1>,
-    sel: Selector<1>,
-    log: Log<f64>,
-    done: u64,
-    at: u64,
-) -> (Parts, Option<String>) {
-    let t = Trainer::new(learner, QuadraticBandit::new([1.5]))
+/// 90 episodes of the steered bandit from a fresh learner of `seed` (or from the
+/// checkpoint `load`), saving after episode `at`.
+fn steered(seed: u64, load: Option<String>, at: u64) -> (Parts, Option<String>) {
+    let t = Trainer::new(bandit_learner(seed), QuadraticBandit::new([1.5]))
         .episodes(90)
-        .completed(done)
         .max_steps(Some(1))
-        .evaluation(Steering::new(sel, Some(region()), SCORE))
-        .checkpointer(Saver { at, saved: None })
-        .observer(log)
-        .run::<Infallible>()
+        .evaluation(Steering::new(selector(), Some(region()), SCORE))
+        .checkpointer(Saver {
+            at,
+            saved: None,
+            load,
+        })
+        .observer(Log::default())
+        .run()
         .unwrap();
     let sel = t.evaluation.into_selector();
     ((t.learner, Some(sel), t.observer), t.checkpointer.saved)
@@ -146,8 +165,7 @@ fn steered(
 
 #[test]
 fn a_steered_run_resumes_bit_for_bit_from_its_snapshot() {
-    let ((learner, sel, log), saved) =
-        steered(bandit_learner(5), selector(), Log::default(), 0, 37);
+    let ((learner, sel, log), saved) = steered(5, None, 37);
     assert_eq!(log.records.len(), 90);
     assert!(
         log.reports.iter().flatten().count() >= 10,
@@ -158,10 +176,11 @@ fn a_steered_run_resumes_bit_for_bit_from_its_snapshot() {
         learner.settled().is_some(),
         "the trust region acted on this run (so resuming it is a real test)"
     );
-    let (l, s, mut resumed_log): Parts = serde_json::from_str(&saved.unwrap()).unwrap();
-    assert_eq!(resumed_log.records.len(), 37);
-    resumed_log.actions.clear();
-    let ((l2, s2, log2), _) = steered(l, s.unwrap(), resumed_log, 37, 0);
+    let saved = saved.unwrap();
+    let (episodes, _, _, saved_log): Saved = serde_json::from_str(&saved).unwrap();
+    assert_eq!((episodes, saved_log.records.len()), (37, 37));
+    // Another seed's fresh learner: everything the run continues from is restored.
+    let ((l2, s2, log2), _) = steered(6, Some(saved), 0);
     assert_eq!(l2, learner);
     assert_eq!(s2, sel);
     assert_eq!(log2.records, log.records);
@@ -170,7 +189,7 @@ fn a_steered_run_resumes_bit_for_bit_from_its_snapshot() {
 
 #[test]
 fn evaluations_follow_the_schedule() {
-    let ((_, _, log), _) = steered(bandit_learner(8), selector(), Log::default(), 0, 0);
+    let ((_, _, log), _) = steered(8, None, 0);
     let at: Vec<u64> = (1..=90u64)
         .filter(|&done| log.reports[done as usize - 1].is_some())
         .collect();
@@ -197,7 +216,7 @@ fn a_hook_error_stops_the_run_and_is_passed_on() {
         .run()
         .err()
         .unwrap();
-    assert!(matches!(err, TrainError::Hook("stop")), "{err:?}");
+    assert!(matches!(err, TrainError::Observer("stop")), "{err:?}");
     assert_eq!(n, 3, "no episode after the failing hook");
 }
 
@@ -208,7 +227,8 @@ fn unit_box() -> [Bounds; 2] {
 /// Candidates of a search through a per-step observer.
 fn candidates<L: Learner<2>>(learner: L, episodes: u64) -> (L, Vec<[f64; 2]>, Vec<f64>) {
     struct Seen(Vec<[f64; 2]>, Vec<f64>);
-    impl<L, E> EpisodeObserver<L, E, (), Infallible, 2> for Seen {
+    impl<L, E> EpisodeObserver<L, E, (), 2> for Seen {
+        type Error = Infallible;
         fn on_step(&mut self, s: &StepRecord<2>) -> Result<(), Infallible> {
             self.0.push(s.action);
             Ok(())
@@ -239,14 +259,14 @@ proptest! {
     /// the best is the first candidate of the largest return.
     #[test]
     fn random_search_stays_in_its_box_and_keeps_the_best(seed in any::<u64>()) {
-        let (l, c, r) = candidates(RandomSearch::new(unit_box(), seed).unwrap(), 25);
+        let (l, c, r) = candidates(AskTellLearner::new(RandomSearch::new(unit_box(), seed).unwrap()), 25);
         prop_assert_eq!(c.len(), 25);
         for x in &c {
             for (v, b) in x.iter().zip(unit_box()) {
                 prop_assert!(b.contains(*v), "{:?}", x);
             }
         }
-        let (_, c2, _) = candidates(RandomSearch::new(unit_box(), seed).unwrap(), 25);
+        let (_, c2, _) = candidates(AskTellLearner::new(RandomSearch::new(unit_box(), seed).unwrap()), 25);
         prop_assert_eq!(&c, &c2);
         let top = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let first = r.iter().position(|&x| x == top).unwrap();
@@ -259,7 +279,7 @@ proptest! {
     /// budget, then the mean for the rest (20 = 2 × 8 + 4).
     #[test]
     fn sep_cma_es_spends_the_last_partial_generation_on_the_mean(seed in any::<u64>()) {
-        let (l, c, _) = candidates(SepCmaEs::new(unit_box(), [0.5, 0.5], 8, 4, 20, seed).unwrap(), 20);
+        let (l, c, _) = candidates(AskTellLearner::new(SepCmaEs::new(unit_box(), [0.5, 0.5], 8, 4, 20, seed).unwrap()), 20);
         for x in &c {
             for (v, b) in x.iter().zip(unit_box()) {
                 prop_assert!(b.contains(*v), "{:?}", x);
@@ -283,7 +303,7 @@ proptest! {
 #[test]
 fn sep_cma_es_finds_the_bandits_peak() {
     let (l, _, r) = candidates(
-        SepCmaEs::new(unit_box(), [0.0, 0.0], 8, 4, 400, 3).unwrap(),
+        AskTellLearner::new(SepCmaEs::new(unit_box(), [0.0, 0.0], 8, 4, 400, 3).unwrap()),
         400,
     );
     let best = l.best().unwrap();
@@ -313,4 +333,107 @@ fn black_box_settings_are_checked_naming_the_field() {
         RandomSearch::new(bad_box, 0),
         Err(ConfigError::Unordered { .. })
     ));
+}
+
+/// The episodes (0-based) an observer in `mode` sees, with whether they improved, over
+/// 12 evaluated bandit episodes.
+fn observed(mode: ObserverMode) -> Vec<(u64, bool)> {
+    let mut seen = Vec::new();
+    let t = Trainer::new(bandit_learner(2), QuadraticBandit::new([1.5]))
+        .episodes(12)
+        .max_steps(Some(1))
+        .evaluation(Steering::new(selector(), None, SCORE))
+        .observer_mode(mode)
+        .observer(
+            |o: &EpisodeOutcome<1, f64>, _: &ActorCritic<1>, _: &QuadraticBandit<1>| {
+                seen.push((o.record.episode, o.improved));
+                Ok::<(), Infallible>(())
+            },
+        )
+        .run()
+        .unwrap();
+    assert_eq!(
+        t.episodes, 12,
+        "the mode changes what is seen, not what runs"
+    );
+    drop(t);
+    seen
+}
+
+#[test]
+fn the_observer_mode_sets_which_episodes_are_seen() {
+    let all = observed(ObserverMode::Always);
+    assert_eq!(
+        all.iter().map(|e| e.0).collect::<Vec<_>>(),
+        (0..12).collect::<Vec<_>>()
+    );
+    let every: Vec<u64> = observed(ObserverMode::Every(5))
+        .iter()
+        .map(|e| e.0)
+        .collect();
+    assert_eq!(
+        every,
+        vec![4, 9],
+        "after the 5th and the 10th completed episode"
+    );
+    let best = observed(ObserverMode::NewBest);
+    let improved: Vec<(u64, bool)> = all.into_iter().filter(|e| e.1).collect();
+    assert!(!improved.is_empty(), "the first evaluation always improves");
+    assert_eq!(best, improved);
+    assert!(observed(ObserverMode::Never).is_empty());
+}
+
+/// A search that only asks and tells (the adapter does the rest): it proposes 0, 1, 2, …
+/// and keeps what it was told.
+struct Counting {
+    next: f64,
+    told: Vec<([f64; 1], f64)>,
+    rng: rand::rngs::Xoshiro256PlusPlus,
+}
+
+impl pg_rl::training::AskTell<1> for Counting {
+    fn ask(&mut self) -> Result<[f64; 1], pg_rl::LearnError> {
+        self.next += 1.0;
+        Ok([self.next - 1.0])
+    }
+    fn tell(&mut self, candidate: [f64; 1], r: f64) -> Result<(), pg_rl::LearnError> {
+        self.told.push((candidate, r));
+        Ok(())
+    }
+    fn mean_action(&self, best: Option<&pg_rl::training::BestReturn<1>>) -> [f64; 1] {
+        best.map_or([0.0], |b| b.action)
+    }
+    fn rng_mut(&mut self) -> &mut dyn rand::Rng {
+        &mut self.rng
+    }
+}
+
+#[test]
+fn the_ask_tell_adapter_tells_each_candidate_its_return_and_keeps_the_best() {
+    use rand::SeedableRng;
+    let search = Counting {
+        next: 0.0,
+        told: Vec::new(),
+        rng: rand::rngs::Xoshiro256PlusPlus::seed_from_u64(0),
+    };
+    // The bandit's episodes are one step of r = −(τ − 1.5)².
+    let t = Trainer::new(AskTellLearner::new(search), QuadraticBandit::new([1.5]))
+        .episodes(4)
+        .run()
+        .unwrap();
+    let told = &t.learner.search().told;
+    let expected: Vec<([f64; 1], f64)> = (0..4)
+        .map(|k| {
+            let x = f64::from(k);
+            ([x], -(x - 1.5) * (x - 1.5))
+        })
+        .collect();
+    assert_eq!(told, &expected);
+    let best = t.learner.best().unwrap();
+    assert_eq!(
+        (best.action, best.total_reward),
+        ([1.0], -0.25),
+        "a tie keeps the earlier"
+    );
+    assert_eq!(t.learner.mean_action(), [1.0]);
 }

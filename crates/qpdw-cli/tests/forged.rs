@@ -28,10 +28,10 @@ fn checkpoint_path(dir: &Path) -> PathBuf {
 /// and selector edited by `forge`, the checksums recomputed.
 fn resign(original: &[u8], path: &Path, forge: impl FnOnce(&mut Value, &mut Value)) {
     let cp: Checkpoint = serde_json::from_slice(original).unwrap();
-    let mut learner: Value = serde_json::to_value(&cp.learner).unwrap();
+    let mut learner: Value = serde_json::to_value(&cp.learner.state).unwrap();
     let mut rest = json!({"run": cp.run, "selector": cp.selector});
     forge(&mut learner, &mut rest);
-    let again = Checkpoint::new(
+    let again: Checkpoint = Checkpoint::new(
         cp.identity.clone(),
         serde_json::from_value(learner).unwrap(),
         serde_json::from_value(rest["run"].take()).unwrap(),
@@ -157,7 +157,7 @@ fn a_learner_or_selector_other_than_the_run_spec_is_refused() {
     let cases: Vec<(Forge, Vec<&str>)> = vec![
         (
             Box::new(|l, _| l["config"]["alpha_p"] = json!(0.2)),
-            vec!["learner.config.alpha_p", "0.2", "0.3"],
+            vec!["learner.state.config.alpha_p", "0.2", "0.3"],
         ),
         (
             Box::new(|l, _| {
@@ -168,11 +168,15 @@ fn a_learner_or_selector_other_than_the_run_spec_is_refused() {
                 l["mean"][0] = json!(1.0);
             }),
             // The first field that differs, in key order.
-            vec!["learner.config.policy.initial_mean[0]", "1.0"],
+            vec!["learner.state.config.policy.initial_mean[0]", "1.0"],
         ),
         (
             Box::new(|l, _| l["config"]["policy"]["max_redraws"] = json!(u32::MAX)),
-            vec!["learner.config.policy.max_redraws", "4294967295", "10000"],
+            vec![
+                "learner.state.config.policy.max_redraws",
+                "4294967295",
+                "10000",
+            ],
         ),
         (
             Box::new(|_, r| r["selector"]["config"]["every"] = json!(0)),

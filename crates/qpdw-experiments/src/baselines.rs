@@ -17,8 +17,8 @@
 use biped_dynamics::{Accuracy, Model, ModelParams, Variant};
 use pg_rl::Bounds;
 use pg_rl::training::{
-    BestReturn, EpisodeObserver, EpisodeOutcome, Learner, RandomSearch, SepCmaEs, StepRecord,
-    Trainer,
+    AskTell, AskTellLearner, BestReturn, EpisodeObserver, EpisodeOutcome, RandomSearch, SepCmaEs,
+    StepRecord, Trainer,
 };
 use qpdw_control::{ControlVector, WalkerEnv, WalkerEnvConfig};
 use rayon::prelude::*;
@@ -93,7 +93,9 @@ struct Tracker<'a> {
     first_stable: Option<FirstStable>,
 }
 
-impl<L> EpisodeObserver<L, WalkerEnv, (), ExperimentError, 4> for Tracker<'_> {
+impl<L> EpisodeObserver<L, WalkerEnv, (), 4> for Tracker<'_> {
+    type Error = ExperimentError;
+
     fn on_step(&mut self, step: &StepRecord<4>) -> Result<(), ExperimentError> {
         self.candidate = Some(step.action);
         Ok(())
@@ -173,10 +175,9 @@ pub fn run_black_box(
             walker,
             tracker,
             budget,
-            RandomSearch::best,
         )?,
-        BlackBox::CmaEs => search(cma([0.5; 4])?, walker, tracker, budget, SepCmaEs::best)?,
-        BlackBox::CmaEsFromZero => search(cma([0.0; 4])?, walker, tracker, budget, SepCmaEs::best)?,
+        BlackBox::CmaEs => search(cma([0.5; 4])?, walker, tracker, budget)?,
+        BlackBox::CmaEsFromZero => search(cma([0.0; 4])?, walker, tracker, budget)?,
     };
     let (best_return, tau) = best.map_or((0.0, [0.0; 4]), |b| (b.total_reward, b.action));
     Ok(BlackBoxRun {
@@ -189,22 +190,21 @@ pub fn run_black_box(
     })
 }
 
-/// `budget` episodes of `learner` on the walker through the training loop; its best
-/// candidate and the tracker.
-fn search<'a, L: Learner<4>>(
-    learner: L,
+/// `budget` episodes of the black-box `search` on the walker through the training loop
+/// (as a learner by pg-rl's ask/tell adapter); its best candidate and the tracker.
+fn search<'a, S: AskTell<4>>(
+    search: S,
     walker: WalkerEnv,
     tracker: Tracker<'a>,
     budget: usize,
-    best: fn(&L) -> Option<BestReturn<4>>,
 ) -> Result<(Option<BestReturn<4>>, Tracker<'a>), ExperimentError> {
     let max_steps = walker.config().max_steps;
-    let trained = Trainer::new(learner, walker)
+    let trained = Trainer::new(AskTellLearner::new(search), walker)
         .episodes(budget as u64)
         .max_steps(Some(max_steps))
         .observer(tracker)
         .run()?;
-    Ok((best(&trained.learner), trained.observer))
+    Ok((trained.learner.best(), trained.observer))
 }
 
 /// A black-box learner over many seeds, aggregated like [`stability::PresetStudy`].

@@ -141,15 +141,30 @@ pub enum LearnerError {
 }
 
 /// pg-rl's training loop on the walker: the loop's own errors become [`LearnerError`]s,
-/// a hook's error (the walker's scoring, a checkpoint, the history) is passed on as it is.
-impl From<pg_rl::training::TrainError<ControlError, ExperimentError>> for ExperimentError {
-    fn from(e: pg_rl::training::TrainError<ControlError, ExperimentError>) -> Self {
+/// a hook's error (the walker's scoring, a checkpoint, the history) is passed on as it is
+/// (a hook that cannot fail has `Infallible`).
+impl<V, C, O> From<pg_rl::training::TrainError<ControlError, V, C, O>> for ExperimentError
+where
+    V: Into<ExperimentError>,
+    C: Into<ExperimentError>,
+    O: Into<ExperimentError>,
+{
+    fn from(e: pg_rl::training::TrainError<ControlError, V, C, O>) -> Self {
         use pg_rl::training::TrainError;
         match e {
             TrainError::Episode(e) => ExperimentError::Learner(LearnerError::Episode(e)),
             TrainError::Steering(e) => ExperimentError::Learner(LearnerError::Config(e)),
-            TrainError::Hook(e) => e,
+            TrainError::Evaluation(e) => e.into(),
+            TrainError::Checkpoint(e) => e.into(),
+            TrainError::Observer(e) => e.into(),
         }
+    }
+}
+
+/// A hook that cannot fail (pg-rl's `()` hooks) has no error to convert.
+impl From<std::convert::Infallible> for ExperimentError {
+    fn from(never: std::convert::Infallible) -> Self {
+        match never {}
     }
 }
 

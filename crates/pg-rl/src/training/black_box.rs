@@ -1,25 +1,15 @@
-//! Black-box searches as [`Learner`]s: one candidate action per episode, told the
-//! episode's return (ask/tell). Both search a box and keep the best candidate.
+//! The black-box searches: uniform random search and sep-CMA-ES, each an [`AskTell`]
+//! search of a box (a [`Learner`](super::Learner) through
+//! [`AskTellLearner`](super::AskTellLearner)).
 
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{Rng, RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 
 use crate::bounds::Bounds;
-use crate::env::StateVector;
-use crate::error::{ConfigError, LearnError, PolicyError};
-use crate::learner::Transition;
+use crate::error::{ConfigError, LearnError};
 
-use super::Learner;
-
-/// The best candidate of a search so far.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BestReturn<const N: usize> {
-    /// Its episode's return.
-    pub total_reward: f64,
-    /// The candidate action.
-    pub action: [f64; N],
-}
+use super::ask_tell::{AskTell, BestReturn};
 
 /// The box, checked: every bound finite with lower < upper.
 fn check_box<const N: usize>(bounds: &[Bounds; N]) -> Result<(), ConfigError> {
@@ -43,43 +33,6 @@ fn clamp_box<const N: usize>(bounds: &[Bounds; N], mut t: [f64; N]) -> [f64; N] 
     t
 }
 
-/// The episode's return so far and the best candidate: the bookkeeping both searches
-/// share (a tie keeps the earlier candidate).
-#[derive(Debug, Clone, PartialEq)]
-struct Returns<const N: usize> {
-    episode_return: f64,
-    best: Option<BestReturn<N>>,
-}
-
-impl<const N: usize> Returns<N> {
-    fn new() -> Self {
-        Returns {
-            episode_return: 0.0,
-            best: None,
-        }
-    }
-
-    fn add(&mut self, reward: f64) -> Result<(), LearnError> {
-        if !reward.is_finite() {
-            return Err(LearnError::NonFiniteReward(reward));
-        }
-        self.episode_return += reward;
-        Ok(())
-    }
-
-    /// Ends the episode of `candidate`: its return, after updating the best.
-    fn finish(&mut self, candidate: [f64; N]) -> f64 {
-        let r = std::mem::replace(&mut self.episode_return, 0.0);
-        if self.best.is_none_or(|b| r > b.total_reward) {
-            self.best = Some(BestReturn {
-                total_reward: r,
-                action: candidate,
-            });
-        }
-        r
-    }
-}
-
 /// Uniform random search in a box: each episode's candidate is drawn uniformly (one
 /// uniform per component, in component order, from one `Xoshiro256PlusPlus` seeded with
 /// `seed_from_u64`).
@@ -87,8 +40,6 @@ impl<const N: usize> Returns<N> {
 pub struct RandomSearch<const N: usize> {
     bounds: [Bounds; N],
     rng: Xoshiro256PlusPlus,
-    candidate: [f64; N],
-    returns: Returns<N>,
 }
 
 impl<const N: usize> RandomSearch<N> {
@@ -101,43 +52,23 @@ impl<const N: usize> RandomSearch<N> {
         Ok(RandomSearch {
             bounds,
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
-            candidate: bounds.map(|b| b.lower),
-            returns: Returns::new(),
         })
-    }
-
-    /// The best candidate so far.
-    pub fn best(&self) -> Option<BestReturn<N>> {
-        self.returns.best
     }
 }
 
-impl<const N: usize> Learner<N> for RandomSearch<N> {
-    fn begin_episode(&mut self) -> Result<(), LearnError> {
+impl<const N: usize> AskTell<N> for RandomSearch<N> {
+    fn ask(&mut self) -> Result<[f64; N], LearnError> {
         let rng = &mut self.rng;
-        self.candidate = self
+        Ok(self
             .bounds
-            .map(|b| b.lower + (b.upper - b.lower) * rng.random::<f64>());
-        Ok(())
+            .map(|b| b.lower + (b.upper - b.lower) * rng.random::<f64>()))
     }
-    fn act(&mut self) -> Result<[f64; N], PolicyError> {
-        Ok(self.candidate)
-    }
-    fn learn<S: StateVector + ?Sized>(
-        &mut self,
-        t: &Transition<'_, S, N>,
-    ) -> Result<(), LearnError> {
-        self.returns.add(t.reward)
-    }
-    fn end_episode(&mut self) -> Result<(), LearnError> {
-        self.returns.finish(self.candidate);
+    fn tell(&mut self, _: [f64; N], _: f64) -> Result<(), LearnError> {
         Ok(())
     }
     /// The best candidate so far (the box's lower corner before any episode).
-    fn mean_action(&self) -> [f64; N] {
-        self.returns
-            .best
-            .map_or(self.bounds.map(|b| b.lower), |b| b.action)
+    fn mean_action(&self, best: Option<&BestReturn<N>>) -> [f64; N] {
+        best.map_or(self.bounds.map(|b| b.lower), |b| b.action)
     }
     /// The standard deviation of the uniform draw, (upper − lower)/√12.
     fn sigma(&self) -> [f64; N] {
@@ -162,9 +93,7 @@ struct Sample<const N: usize> {
 /// box-normalised coordinates (each axis scaled to [0, 1]) from the mean `start`, σ₀ = ¼,
 /// candidates clamped into the box. A generation of λ candidates is begun only while λ
 /// episodes of the budget remain; the rest of the budget (and any episode past it) is
-/// spent on the mean. The best candidate is kept ([`best`](Self::best)); ties keep the
-/// earlier one. The λ
-/// normal vectors of a generation are drawn candidate by candidate, N standard normals
+/// spent on the mean. The λ normal vectors of a generation are drawn candidate by candidate, N standard normals
 /// each, from one `Xoshiro256PlusPlus` seeded with `seed_from_u64`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SepCmaEs<const N: usize> {
@@ -184,12 +113,10 @@ pub struct SepCmaEs<const N: usize> {
     population: Vec<Sample<N>>,
     /// The episode's candidate: a sample (z, y), or `None` for the mean.
     current: Option<([f64; N], [f64; N])>,
-    candidate: [f64; N],
     /// Episodes completed.
     episodes: u64,
     /// The budget no longer holds a generation: the mean is evaluated from now on.
     on_mean: bool,
-    returns: Returns<N>,
 }
 
 impl<const N: usize> SepCmaEs<N> {
@@ -251,16 +178,9 @@ impl<const N: usize> SepCmaEs<N> {
             generation: 0,
             population: Vec::with_capacity(lambda),
             current: None,
-            candidate: bounds.map(|b| b.lower),
             episodes: 0,
             on_mean: false,
-            returns: Returns::new(),
         })
-    }
-
-    /// The best candidate so far.
-    pub fn best(&self) -> Option<BestReturn<N>> {
-        self.returns.best
     }
 
     /// Box-normalised x to the action.
@@ -272,9 +192,9 @@ impl<const N: usize> SepCmaEs<N> {
         )
     }
 
-    /// Ask: the next sample, or `None` (the mean) once a whole generation no longer fits
+    /// The next sample, or `None` (the mean) once a whole generation no longer fits
     /// into the budget (from then on, always the mean).
-    fn ask(&mut self) -> Option<([f64; N], [f64; N])> {
+    fn sample(&mut self) -> Option<([f64; N], [f64; N])> {
         if self.population.is_empty()
             && !self.on_mean
             && self.episodes + self.lambda as u64 > self.budget
@@ -334,30 +254,19 @@ impl<const N: usize> SepCmaEs<N> {
     }
 }
 
-impl<const N: usize> Learner<N> for SepCmaEs<N> {
-    fn begin_episode(&mut self) -> Result<(), LearnError> {
-        self.current = self.ask();
+impl<const N: usize> AskTell<N> for SepCmaEs<N> {
+    fn ask(&mut self) -> Result<[f64; N], LearnError> {
+        self.current = self.sample();
         let x = match self.current {
             Some((_, y)) => {
                 std::array::from_fn(|i| (self.mean[i] + self.sigma * y[i]).clamp(0.0, 1.0))
             }
             None => self.mean,
         };
-        self.candidate = self.action_of(x);
-        Ok(())
+        Ok(self.action_of(x))
     }
-    fn act(&mut self) -> Result<[f64; N], PolicyError> {
-        Ok(self.candidate)
-    }
-    fn learn<S: StateVector + ?Sized>(
-        &mut self,
-        t: &Transition<'_, S, N>,
-    ) -> Result<(), LearnError> {
-        self.returns.add(t.reward)
-    }
-    fn end_episode(&mut self) -> Result<(), LearnError> {
+    fn tell(&mut self, _: [f64; N], f: f64) -> Result<(), LearnError> {
         self.episodes += 1;
-        let f = self.returns.finish(self.candidate);
         if let Some((z, y)) = self.current.take() {
             self.population.push(Sample { z, y, f });
             if self.population.len() == self.lambda {
@@ -367,7 +276,7 @@ impl<const N: usize> Learner<N> for SepCmaEs<N> {
         Ok(())
     }
     /// The distribution's mean, as an action.
-    fn mean_action(&self) -> [f64; N] {
+    fn mean_action(&self, _: Option<&BestReturn<N>>) -> [f64; N] {
         self.action_of(self.mean)
     }
     /// The distribution's standard deviation per component, σ √Cᵢᵢ, as an action scale.

@@ -9,46 +9,54 @@
 //!
 //! The [`Trainer`] runs the episodes, in the manner of argmin's `Executor`, with hooks:
 //!
-//! * an evaluation ([`Steering`]): every so often a [`Scorer`] scores the deterministic
-//!   controller (the learner's [`mean_action`](Learner::mean_action)); the loop offers
-//!   the score to a [`Selector`](crate::Selector), applies a
+//! * an evaluation ([`Evaluation`]; [`Steering`]): every so often a [`Scorer`] scores the
+//!   deterministic controller (the learner's [`mean_action`](Learner::mean_action)); the
+//!   loop offers the score to a [`Selector`](crate::Selector), applies a
 //!   [`TrustRegion`](crate::TrustRegion) and restarts exploration when the selector says
 //!   so. Steering needs a [`Steerable`] learner; without it ([`NoEvaluation`]) any
 //!   learner runs;
-//! * a [`Checkpointer`]: asked after every episode whether a checkpoint is due, and given
-//!   a [`Snapshot`] of the loop (learner, selection, observer) to save; resuming is
-//!   building the loop again from the saved parts ([`Trainer::completed`]);
-//! * an [`EpisodeObserver`]: per step and per episode, for progress, logging and
-//!   whatever the caller keeps (e.g. a walker's episode statistics).
+//! * a [`Checkpointer`]: asked after every episode whether a checkpoint is due and given
+//!   a [`Snapshot`] of the loop (learner, selection, observer) to save; before the first
+//!   episode it may [`restore`](Checkpointer::restore) a saved run into the loop's parts
+//!   (the loop then goes on from the episodes it had done: resume is one call, and the
+//!   episode count lives in the checkpoint only). A [`Checkpointable`] learner is one
+//!   whose state a checkpoint can hold, tagged by its kind;
+//! * an [`EpisodeObserver`]: per step and per episode, as often as its [`ObserverMode`]
+//!   says, for progress, logging and whatever the caller keeps (e.g. a walker's episode
+//!   statistics).
 //!
-//! Hooks fail with the caller's own error type `H`, which [`TrainError::Hook`] carries
-//! unchanged, beside the loop's own errors.
+//! Every hook is optional (`()` and [`NoEvaluation`] do nothing) and has its own error
+//! type, which [`TrainError`] carries in its own variant
+//! ([`Evaluation`](TrainError::Evaluation), [`Checkpoint`](TrainError::Checkpoint),
+//! [`Observer`](TrainError::Observer)), so every type of a run is inferred.
+//!
+//! Black-box searches implement [`AskTell`] (ask for an episode's candidate, tell it its
+//! return) and run as learners through the one adapter [`AskTellLearner`];
+//! [`RandomSearch`] and [`SepCmaEs`] are two.
 //!
 //! ## Worked example: plug in a learner
 //! A learner that always proposes the same action (and so learns nothing) is enough to
-//! see the seam: implement [`Learner`], hand it to a [`Trainer`].
+//! see the seam: implement the four required methods of [`Learner`], hand it to a
+//! [`Trainer`].
 //!
 //! ```
 //! use pg_rl::training::{Learner, Trainer};
 //! use pg_rl::toy::QuadraticBandit;
 //! use pg_rl::{LearnError, PolicyError, StateVector, Transition};
 //!
-//! /// Proposes `action` for ever; keeps the last episode's return.
-//! struct Fixed { action: [f64; 1], rng: rand::rngs::Xoshiro256PlusPlus, ret: f64 }
+//! /// Proposes `action` for ever; sums the rewards it sees.
+//! struct Fixed { action: [f64; 1], rng: rand::rngs::Xoshiro256PlusPlus, sum: f64 }
 //!
 //! impl Learner<1> for Fixed {
-//!     fn begin_episode(&mut self) -> Result<(), LearnError> { self.ret = 0.0; Ok(()) }
 //!     fn act(&mut self) -> Result<[f64; 1], PolicyError> { Ok(self.action) }
 //!     fn learn<S: StateVector + ?Sized>(
 //!         &mut self,
 //!         t: &Transition<'_, S, 1>,
 //!     ) -> Result<(), LearnError> {
-//!         self.ret += t.reward;
+//!         self.sum += t.reward;
 //!         Ok(())
 //!     }
-//!     fn end_episode(&mut self) -> Result<(), LearnError> { Ok(()) }
 //!     fn mean_action(&self) -> [f64; 1] { self.action }
-//!     fn sigma(&self) -> [f64; 1] { [0.0] }
 //!     fn rng_mut(&mut self) -> &mut dyn rand::Rng { &mut self.rng }
 //! }
 //!
@@ -56,29 +64,34 @@
 //! let learner = Fixed {
 //!     action: [1.0],
 //!     rng: rand::rngs::Xoshiro256PlusPlus::seed_from_u64(0),
-//!     ret: 0.0,
+//!     sum: 0.0,
 //! };
 //! let trained = Trainer::new(learner, QuadraticBandit::new([1.5]))
 //!     .episodes(3)
 //!     .max_steps(Some(1))
-//!     .run::<std::convert::Infallible>()?;
+//!     .run()?;
 //! assert_eq!(trained.episodes, 3);
-//! assert_eq!(trained.learner.ret, -0.25); // r = −(1 − 1.5)²
+//! assert_eq!(trained.learner.sum, -0.75); // r = −(1 − 1.5)², three times
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod actor_critic;
+mod ask_tell;
 mod black_box;
+mod checkpointer;
 pub(crate) mod episode;
 mod error;
-mod hooks;
+mod evaluation;
+mod observer;
 mod trainer;
 
-pub use black_box::{BestReturn, RandomSearch, SepCmaEs};
+pub use ask_tell::{AskTell, AskTellLearner, BestReturn};
+pub use black_box::{RandomSearch, SepCmaEs};
+pub use checkpointer::{Checkpointable, Checkpointer, Restore, Snapshot};
 pub use episode::StepRecord;
 pub use error::TrainError;
-pub use hooks::{
-    Checkpointer, EpisodeObserver, EpisodeOutcome, NoEvaluation, Scorer, Snapshot, Steering,
-};
+pub use evaluation::{Evaluated, Evaluation, EvaluationError, NoEvaluation, Scorer, Steering};
+pub use observer::{EpisodeObserver, EpisodeOutcome, ObserverMode};
 pub use trainer::{Trained, Trainer};
 
 use crate::env::StateVector;
@@ -86,13 +99,17 @@ use crate::error::{ConfigError, LearnError, PolicyError};
 use crate::learner::{Settled, Transition};
 
 /// A learner of an N-dimensional action, trained episode by episode (see the
-/// [module docs](self)).
+/// [module docs](self)). Four methods are required (act, learn, the mean action and the
+/// generator); the episode hooks and σ have defaults that do nothing.
 pub trait Learner<const N: usize> {
-    /// Starts an episode (the actor-critic: D ← 0; a black box: takes its next candidate).
+    /// Starts an episode (the actor-critic: D ← 0; a black box: takes its next
+    /// candidate). By default nothing.
     ///
     /// # Errors
     /// When the learner cannot start an episode.
-    fn begin_episode(&mut self) -> Result<(), LearnError>;
+    fn begin_episode(&mut self) -> Result<(), LearnError> {
+        Ok(())
+    }
 
     /// The action of the next step (the actor-critic: τ ~ π(· | τ̄); a black box: the
     /// episode's candidate).
@@ -111,17 +128,22 @@ pub trait Learner<const N: usize> {
     ) -> Result<(), LearnError>;
 
     /// Ends an episode (the actor-critic: the σ schedule's step; a black box: told the
-    /// episode's return).
+    /// episode's return). By default nothing.
     ///
     /// # Errors
     /// When the learner cannot take the episode's result.
-    fn end_episode(&mut self) -> Result<(), LearnError>;
+    fn end_episode(&mut self) -> Result<(), LearnError> {
+        Ok(())
+    }
 
     /// The deterministic controller the learner stands for now.
     fn mean_action(&self) -> [f64; N];
 
-    /// The exploration scale reported per episode (the actor-critic: its current σ).
-    fn sigma(&self) -> [f64; N];
+    /// The exploration scale reported per episode (the actor-critic: its current σ). By
+    /// default zero (a learner that does not explore by a scale).
+    fn sigma(&self) -> [f64; N] {
+        [0.0; N]
+    }
 
     /// The generator an environment's [`reset`](crate::Environment::reset) draws from
     /// (the learner's own, so that one seed fixes a whole run).
@@ -140,7 +162,8 @@ pub trait Steerable<const N: usize>: Learner<N> {
     /// Restarts exploration from the configured initial state.
     fn restart(&mut self);
 
-    /// Fixes exploration at `sigma` and multiplies the learning rate by `rate`.
+    /// Fixes exploration at `sigma` and multiplies the learning rate by `rate` (the trust
+    /// region's *settling*: exploration narrowed around the best controller).
     ///
     /// # Errors
     /// For an invalid σ or rate; nothing changes then.
@@ -148,48 +171,4 @@ pub trait Steerable<const N: usize>: Learner<N> {
 
     /// The settled exploration, if any.
     fn settled(&self) -> Option<&Settled<N>>;
-}
-
-impl<const N: usize> Learner<N> for crate::ActorCritic<N> {
-    fn begin_episode(&mut self) -> Result<(), LearnError> {
-        crate::ActorCritic::begin_episode(self);
-        Ok(())
-    }
-    fn act(&mut self) -> Result<[f64; N], PolicyError> {
-        crate::ActorCritic::act(self)
-    }
-    fn learn<S: StateVector + ?Sized>(
-        &mut self,
-        t: &Transition<'_, S, N>,
-    ) -> Result<(), LearnError> {
-        crate::ActorCritic::learn(self, t).map(|_| ())
-    }
-    fn end_episode(&mut self) -> Result<(), LearnError> {
-        crate::ActorCritic::end_episode(self);
-        Ok(())
-    }
-    fn mean_action(&self) -> [f64; N] {
-        crate::ActorCritic::mean_action(self)
-    }
-    fn sigma(&self) -> [f64; N] {
-        crate::ActorCritic::sigma(self)
-    }
-    fn rng_mut(&mut self) -> &mut dyn rand::Rng {
-        crate::ActorCritic::rng_mut(self)
-    }
-}
-
-impl<const N: usize> Steerable<N> for crate::ActorCritic<N> {
-    fn set_mean(&mut self, mean: [f64; N]) -> Result<(), ConfigError> {
-        crate::ActorCritic::set_mean(self, mean)
-    }
-    fn restart(&mut self) {
-        crate::ActorCritic::restart(self);
-    }
-    fn settle(&mut self, sigma: [f64; N], rate: f64) -> Result<(), ConfigError> {
-        crate::ActorCritic::settle(self, sigma, rate)
-    }
-    fn settled(&self) -> Option<&Settled<N>> {
-        crate::ActorCritic::settled(self)
-    }
 }

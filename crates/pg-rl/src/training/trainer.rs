@@ -6,11 +6,11 @@ use crate::error::LearnError;
 use crate::learner::Transition;
 
 use super::Learner;
+use super::checkpointer::{Checkpointer, Restore, Snapshot};
 use super::episode::{DriveError, StepHooks, StepRecord, drive};
 use super::error::TrainError;
-use super::hooks::{
-    Checkpointer, EpisodeObserver, EpisodeOutcome, Evaluation, NoEvaluation, Snapshot,
-};
+use super::evaluation::{Evaluation, EvaluationError, NoEvaluation};
+use super::observer::{EpisodeObserver, EpisodeOutcome, ObserverMode};
 
 /// A finished run: the parts the loop was built from, as the run left them.
 #[derive(Debug)]
@@ -38,8 +38,8 @@ pub struct Trainer<const N: usize, L, E, V = NoEvaluation, C = (), O = ()> {
     evaluation: V,
     checkpointer: C,
     observer: O,
+    mode: ObserverMode,
     total: u64,
-    completed: u64,
     max_steps: Option<usize>,
 }
 
@@ -53,25 +53,19 @@ impl<const N: usize, L: Learner<N>, E: Environment<N>> Trainer<N, L, E> {
             evaluation: NoEvaluation,
             checkpointer: (),
             observer: (),
+            mode: ObserverMode::Always,
             total: 0,
-            completed: 0,
             max_steps: None,
         }
     }
 }
 
 impl<const N: usize, L, E, V, C, O> Trainer<N, L, E, V, C, O> {
-    /// Run until `total` episodes are completed.
+    /// Run until `total` episodes are completed (counting those a restored checkpoint
+    /// had completed).
     #[must_use]
     pub fn episodes(mut self, total: u64) -> Self {
         self.total = total;
-        self
-    }
-
-    /// `completed` episodes are already done (a loop resumed from a checkpoint).
-    #[must_use]
-    pub fn completed(mut self, completed: u64) -> Self {
-        self.completed = completed;
         self
     }
 
@@ -83,6 +77,13 @@ impl<const N: usize, L, E, V, C, O> Trainer<N, L, E, V, C, O> {
         self
     }
 
+    /// How often the observer sees an episode (default [`ObserverMode::Always`]).
+    #[must_use]
+    pub fn observer_mode(mut self, mode: ObserverMode) -> Self {
+        self.mode = mode;
+        self
+    }
+
     /// With this evaluation (e.g. [`Steering`](super::Steering)).
     pub fn evaluation<W>(self, evaluation: W) -> Trainer<N, L, E, W, C, O> {
         Trainer {
@@ -91,13 +92,14 @@ impl<const N: usize, L, E, V, C, O> Trainer<N, L, E, V, C, O> {
             evaluation,
             checkpointer: self.checkpointer,
             observer: self.observer,
+            mode: self.mode,
             total: self.total,
-            completed: self.completed,
             max_steps: self.max_steps,
         }
     }
 
-    /// With this checkpointer.
+    /// With this checkpointer (which may also restore a saved run before the first
+    /// episode: [`Checkpointer::restore`]).
     pub fn checkpointer<D>(self, checkpointer: D) -> Trainer<N, L, E, V, D, O> {
         Trainer {
             learner: self.learner,
@@ -105,8 +107,8 @@ impl<const N: usize, L, E, V, C, O> Trainer<N, L, E, V, C, O> {
             evaluation: self.evaluation,
             checkpointer,
             observer: self.observer,
+            mode: self.mode,
             total: self.total,
-            completed: self.completed,
             max_steps: self.max_steps,
         }
     }
@@ -119,60 +121,80 @@ impl<const N: usize, L, E, V, C, O> Trainer<N, L, E, V, C, O> {
             evaluation: self.evaluation,
             checkpointer: self.checkpointer,
             observer,
+            mode: self.mode,
             total: self.total,
-            completed: self.completed,
             max_steps: self.max_steps,
         }
     }
 }
 
 impl<const N: usize, L: Learner<N>, E: Environment<N>, V, C, O> Trainer<N, L, E, V, C, O> {
-    /// Runs episodes until the total is completed: per episode the episode itself (the
+    /// Runs episodes until the total is completed: first the checkpointer may restore a
+    /// saved run ([`Checkpointer::restore`]: the learner, the selection state, the
+    /// observer and the episodes done), then per episode the episode itself (the
     /// observer sees every step), the evaluation if due, the observer, a checkpoint if
-    /// due.
+    /// due. Every error type is inferred from the parts.
     ///
     /// # Errors
     /// [`TrainError`]: an episode that failed, a steering that was refused, or a hook's
     /// own error. The parts are dropped then (a checkpoint holds what was saved).
-    // The type names the five parts the run hands back and both error types.
+    // The type names the five parts the run hands back and all four error types.
     #[allow(clippy::type_complexity)]
-    pub fn run<H>(mut self) -> Result<Trained<L, E, V, C, O>, TrainError<E::Error, H>>
+    pub fn run(
+        mut self,
+    ) -> Result<Trained<L, E, V, C, O>, TrainError<E::Error, V::Error, C::Error, O::Error>>
     where
-        V: Evaluation<L, H, N>,
-        C: Checkpointer<L, O, H, N>,
-        O: EpisodeObserver<L, E, V::Report, H, N>,
+        V: Evaluation<L, N>,
+        C: Checkpointer<L, O, N>,
+        O: EpisodeObserver<L, E, V::Report, N>,
     {
-        while self.completed < self.total {
+        let mut completed = self
+            .checkpointer
+            .restore(Restore {
+                learner: &mut self.learner,
+                selector: self.evaluation.selector_mut(),
+                observer: &mut self.observer,
+            })
+            .map_err(TrainError::Checkpoint)?
+            .unwrap_or(0);
+        while completed < self.total {
             let mut record = drive(
                 &mut self.learner,
                 &mut self.env,
-                self.completed,
+                completed,
                 self.max_steps,
                 &mut LoopSteps {
                     observer: &mut self.observer,
+                    observe: self.mode.steps_due(),
                     _report: std::marker::PhantomData,
                 },
             )
             .map_err(|e| match e {
                 DriveError::Episode(e) => TrainError::Episode(e),
-                DriveError::Hook(e) => TrainError::Hook(e),
+                DriveError::Hook(e) => TrainError::Observer(e),
             })?;
-            self.completed += 1;
-            let evaluated =
-                self.evaluation
-                    .after_episode(&mut self.learner, &mut record, self.completed)?;
+            completed += 1;
+            let evaluated = self
+                .evaluation
+                .after_episode(&mut self.learner, &mut record, completed)
+                .map_err(|e| match e {
+                    EvaluationError::Scorer(e) => TrainError::Evaluation(e),
+                    EvaluationError::Steering(e) => TrainError::Steering(e),
+                })?;
             let outcome = EpisodeOutcome {
                 record,
                 evaluation: evaluated.report,
                 improved: evaluated.improved,
                 restarted: evaluated.restarted,
             };
-            self.observer
-                .on_episode(&outcome, &self.learner, &self.env)
-                .map_err(TrainError::Hook)?;
-            if self.checkpointer.due(self.completed, self.total) {
+            if self.mode.episode_due(completed, &outcome) {
+                self.observer
+                    .on_episode(&outcome, &self.learner, &self.env)
+                    .map_err(TrainError::Observer)?;
+            }
+            if self.checkpointer.due(completed, self.total) {
                 let snapshot = Snapshot {
-                    episodes: self.completed,
+                    episodes: completed,
                     total: self.total,
                     learner: &self.learner,
                     selector: self.evaluation.selector(),
@@ -180,7 +202,7 @@ impl<const N: usize, L: Learner<N>, E: Environment<N>, V, C, O> Trainer<N, L, E,
                 };
                 self.checkpointer
                     .save(&snapshot)
-                    .map_err(TrainError::Hook)?;
+                    .map_err(TrainError::Checkpoint)?;
             }
         }
         Ok(Trained {
@@ -189,21 +211,23 @@ impl<const N: usize, L: Learner<N>, E: Environment<N>, V, C, O> Trainer<N, L, E,
             evaluation: self.evaluation,
             checkpointer: self.checkpointer,
             observer: self.observer,
-            episodes: self.completed,
+            episodes: completed,
         })
     }
 }
 
-/// The loop's per-step hooks: the trait's `learn`, then the observer's `on_step`.
+/// The loop's per-step hooks: the trait's `learn`, then the observer's `on_step` (unless
+/// the observer mode is `Never`).
 struct LoopSteps<'a, O, R> {
     observer: &'a mut O,
+    observe: bool,
     _report: std::marker::PhantomData<R>,
 }
 
-impl<const N: usize, L, E, R, H, O> StepHooks<L, E, H, N> for LoopSteps<'_, O, R>
+impl<const N: usize, L, E, R, O> StepHooks<L, E, O::Error, N> for LoopSteps<'_, O, R>
 where
     L: Learner<N>,
-    O: EpisodeObserver<L, E, R, H, N>,
+    O: EpisodeObserver<L, E, R, N>,
 {
     type Update = ();
     fn learn<S: StateVector + ?Sized>(
@@ -213,7 +237,11 @@ where
     ) -> Result<(), LearnError> {
         learner.learn(t)
     }
-    fn step(&mut self, _: &L, step: &StepRecord<N>, _: &()) -> Result<(), H> {
-        self.observer.on_step(step)
+    fn step(&mut self, _: &L, step: &StepRecord<N>, _: &()) -> Result<(), O::Error> {
+        if self.observe {
+            self.observer.on_step(step)
+        } else {
+            Ok(())
+        }
     }
 }

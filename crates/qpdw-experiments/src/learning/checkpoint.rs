@@ -1,4 +1,6 @@
-//! Training checkpoints that cannot mix or drop data (format 5; format 4 is read too).
+//! Training checkpoints that cannot mix or drop data (format 6; formats 4 and 5 are read
+//! too), of any [`Checkpointable`] learner: its state is held as a serde value tagged by
+//! the learner's kind ([`TaggedLearner`]), so a state is never read as another learner's.
 //!
 //! A checkpoint records everything that defines its run, the [`RunIdentity`]: the
 //! physical parameters and model variant, the whole [`TrainConfig`] (preset, episodes,
@@ -15,11 +17,12 @@
 //! Loading verifies, in order: the size (bounded by the run's episode count), the JSON,
 //! the format, the checksums, the identity against the run being resumed (a mismatch
 //! names the first differing field, e.g. `params.hip_mass`), the learner state's and
-//! the selector's own configuration against the run's spec ([`CheckpointError::Learner`],
-//! the spec first held to a fresh run's bounds, [`LearnerSpec::validate`]), and the
+//! the selector's own configuration against the run's spec ([`CheckpointError::Learner`];
+//! the learner's kind first), and the
 //! history's shape; a repeated key anywhere is refused, and then [`consistency`] holds a
-//! checkpoint that passed all that to what a run can write (generator state, counters,
-//! σ and the settled state). A checkpoint path that is a symbolic link, dangling or
+//! checkpoint that passed all that to what a run can write (the counters, and the
+//! learner's own [`Checkpointable::check_resumed`]: for the actor-critic its generator
+//! state, σ and the settled state). A checkpoint path that is a symbolic link, dangling or
 //! not, is refused.
 //!
 //! FNV-1a detects accidents and careless edits; it is no defence against a deliberate
@@ -31,7 +34,8 @@
 use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Model, ModelParams, Variant};
-use pg_rl::{ActorCritic, Selector};
+use pg_rl::training::Checkpointable;
+use pg_rl::{ActorCritic, LearnerConfig, Selector};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -51,12 +55,20 @@ pub mod consistency;
 /// 1e-12), refused for the same reason. Format 5 is format 4 with the learner state as
 /// a JSON object (pg-rl's `ActorCritic` as a serde value) instead of JSON inside a JSON
 /// string; the numerics are format 4's, so a format-4 checkpoint is read
-/// ([`PREVIOUS_FORMAT`]) and continues bit for bit.
-pub const FORMAT: u32 = 5;
+/// and continues bit for bit. Format 6 is format 5 with the learner state tagged by its
+/// kind (`{"kind": "actor-critic", "state": {…}}`, [`TaggedLearner`]), so that any
+/// [`Checkpointable`] learner can be checkpointed; formats 4 and 5 hold the actor-critic
+/// and are read ([`PREVIOUS_FORMATS`]).
+pub const FORMAT: u32 = 6;
 
-/// The format read besides [`FORMAT`]: format 4, whose learner state is a string holding
-/// JSON. Its checksum is verified as written; it is then read as format 5.
-pub const PREVIOUS_FORMAT: u32 = 4;
+/// The formats read besides [`FORMAT`]: format 4, whose learner state is a string holding
+/// JSON, and format 5, whose learner state is the actor-critic's object untagged. Their
+/// checksum is verified as written; they are then read as format 6.
+pub const PREVIOUS_FORMATS: [u32; 2] = [4, 5];
+
+/// The kind the learner state of a format-4 or format-5 checkpoint has (those formats
+/// held the actor-critic only).
+const UNTAGGED_KIND: &str = <ActorCritic<4> as Checkpointable<4>>::KIND;
 
 /// Largest checkpoint read for a run of `episodes` episodes: 1 MiB plus 1 KiB per
 /// episode (a compact episode record is about 300 bytes), so `/dev/zero` or a runaway
@@ -65,10 +77,10 @@ pub fn read_limit(episodes: usize) -> u64 {
     (1u64 << 20).saturating_add(1024u64.saturating_mul(episodes as u64))
 }
 
-/// Everything that defines a training run of one seed.
+/// Everything that defines a training run of one seed (`C`: the learner's configuration).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct RunIdentity {
+pub struct RunIdentity<C = LearnerConfig<4>> {
     /// The physical parameters of the model trained on.
     pub params: ModelParams,
     /// The model variant.
@@ -78,19 +90,31 @@ pub struct RunIdentity {
     /// The preset's whole learner specification: actor-critic configuration, reward
     /// regularity and selection settings (so a preset whose meaning changed between
     /// versions is caught too).
-    pub learner: LearnerSpec,
+    pub learner: LearnerSpec<C>,
     /// The seed.
     pub seed: u64,
 }
 
 impl RunIdentity {
-    /// The identity of training `seed` on `model` with `config`.
+    /// The identity of training `seed` on `model` with `config` (its preset's spec).
     pub fn new(model: &Model, config: &TrainConfig, seed: u64) -> RunIdentity {
+        RunIdentity::with_spec(model, config, config.preset.spec(), seed)
+    }
+}
+
+impl<C: Serialize> RunIdentity<C> {
+    /// The identity of training `seed` of the learner `spec` on `model` with `config`.
+    pub fn with_spec(
+        model: &Model,
+        config: &TrainConfig,
+        spec: LearnerSpec<C>,
+        seed: u64,
+    ) -> RunIdentity<C> {
         RunIdentity {
             params: *model.params(),
             variant: model.variant(),
             train: config.clone(),
-            learner: config.preset.spec(),
+            learner: spec,
             seed,
         }
     }
@@ -101,20 +125,32 @@ impl RunIdentity {
     }
 }
 
-/// A checkpoint: the identity, the learner's state and the history so far.
+/// A learner's state as a checkpoint holds it: its kind ([`Checkpointable::KIND`]) and
+/// its serde value.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Checkpoint {
+pub struct TaggedLearner<L> {
+    /// The learner's kind (`"actor-critic"`).
+    pub kind: String,
+    /// The learner's whole state.
+    pub state: L,
+}
+
+/// A checkpoint: the identity, the learner's state and the history so far (`L`: the
+/// learner, the actor-critic by default).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, bound = "")]
+pub struct Checkpoint<L: Checkpointable<4> = ActorCritic<4>> {
     /// Always [`FORMAT`].
     pub format: u32,
     /// What run this is.
-    pub identity: RunIdentity,
+    pub identity: RunIdentity<L::Config>,
     /// Checksum of `identity`.
     pub identity_checksum: String,
     /// Episodes in `run` (a cut history no longer matches).
     pub history_len: usize,
-    /// The learner's whole state (pg-rl's versioned learner JSON, as an object).
-    pub learner: ActorCritic<4>,
+    /// The learner's whole state, tagged by its kind.
+    pub learner: TaggedLearner<L>,
     /// History so far.
     pub run: SeedRun,
     /// The selection state: the evaluations so far and the best controller (presets
@@ -142,7 +178,7 @@ pub enum CheckpointError {
     },
     /// Written by another version.
     #[error(
-        "checkpoint {path} has format {found}, this version reads formats {PREVIOUS_FORMAT} and {FORMAT} only: start afresh with --force"
+        "checkpoint {path} has format {found}, this version reads formats 4 to {FORMAT} only: start afresh with --force"
     )]
     Format {
         /// The file.
@@ -180,8 +216,8 @@ pub enum CheckpointError {
     Learner {
         /// The file.
         path: PathBuf,
-        /// The first differing field, as a JSON path in the file
-        /// (`learner.config.alpha_p`, `selector.config.every`, `selector`).
+        /// The first differing field, as a JSON path in the file (`learner.kind`,
+        /// `learner.state.config.alpha_p`, `selector.config.every`, `selector`).
         field: String,
         /// Its value in the checkpoint.
         checkpoint: String,
@@ -292,20 +328,23 @@ pub fn prepare(
     }
 }
 
-impl Checkpoint {
+impl<L: Checkpointable<4>> Checkpoint<L> {
     /// A checkpoint of `run` for `identity` with the learner state `learner`.
     pub fn new(
-        identity: RunIdentity,
-        learner: ActorCritic<4>,
+        identity: RunIdentity<L::Config>,
+        learner: L,
         run: SeedRun,
         selector: Option<Selector<4>>,
-    ) -> Result<Checkpoint, CheckpointError> {
+    ) -> Result<Checkpoint<L>, CheckpointError> {
         let mut cp = Checkpoint {
             format: FORMAT,
             identity_checksum: identity.checksum()?,
             identity,
             history_len: run.episodes.len(),
-            learner,
+            learner: TaggedLearner {
+                kind: L::KIND.to_owned(),
+                state: learner,
+            },
             run,
             selector,
             checksum: String::new(),
@@ -322,7 +361,10 @@ impl Checkpoint {
 
     /// Reads and verifies the checkpoint at `path` for the run `expected` (see the
     /// module docs for what is checked).
-    pub fn load(path: &Path, expected: &RunIdentity) -> Result<Checkpoint, CheckpointError> {
+    pub fn load(
+        path: &Path,
+        expected: &RunIdentity<L::Config>,
+    ) -> Result<Checkpoint<L>, CheckpointError> {
         if is_symlink(path) {
             return Err(CheckpointError::Symlink {
                 path: path.to_path_buf(),
@@ -341,7 +383,7 @@ impl Checkpoint {
             .map_err(corrupt)?;
         let mut value: Value = serde_json::from_slice(&bytes).map_err(corrupt)?;
         let found = value.get("format").and_then(Value::as_u64).unwrap_or(1);
-        let previous = found == u64::from(PREVIOUS_FORMAT);
+        let previous = PREVIOUS_FORMATS.iter().any(|&f| u64::from(f) == found);
         if found != u64::from(FORMAT) && !previous {
             return Err(CheckpointError::Format {
                 path: path.to_path_buf(),
@@ -349,11 +391,12 @@ impl Checkpoint {
             });
         }
         if previous {
-            upgrade(&mut value, path)?;
+            upgrade(&mut value, found, path)?;
         }
-        let mut cp: Checkpoint = serde_json::from_value(value).map_err(corrupt)?;
+        check_kind::<L>(&value, path)?;
+        let mut cp: Checkpoint<L> = serde_json::from_value(value).map_err(corrupt)?;
         if previous {
-            // The format-4 checksum was verified over the file as written.
+            // The older format's checksum was verified over the file as written.
             cp.checksum = String::new();
             cp.checksum = checksum_of(&cp)?;
         }
@@ -361,7 +404,11 @@ impl Checkpoint {
         Ok(cp)
     }
 
-    fn verify(&self, path: &Path, expected: &RunIdentity) -> Result<(), CheckpointError> {
+    fn verify(
+        &self,
+        path: &Path,
+        expected: &RunIdentity<L::Config>,
+    ) -> Result<(), CheckpointError> {
         let bad_sum = |what| CheckpointError::Checksum {
             path: path.to_path_buf(),
             what,
@@ -389,22 +436,30 @@ impl Checkpoint {
         consistency::validate(self, path)
     }
 
-    /// The learner's configuration and the selector's are the run's spec (checked
-    /// against the same bounds as a fresh run first): a checkpoint carries its own
-    /// copies, which the checksums do not protect against a deliberate edit.
-    fn verify_learner(&self, path: &Path, spec: &LearnerSpec) -> Result<(), CheckpointError> {
-        spec.validate().map_err(|e| CheckpointError::Inconsistent {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
+    /// The learner's configuration and the selector's are the run's spec (whose
+    /// steering options are checked against a fresh run's bounds first; the training
+    /// runs check the learner's own options before they load a checkpoint): a checkpoint
+    /// carries its own copies, which the checksums do not protect against a deliberate
+    /// edit.
+    fn verify_learner(
+        &self,
+        path: &Path,
+        spec: &LearnerSpec<L::Config>,
+    ) -> Result<(), CheckpointError> {
+        spec.validate_steering()
+            .map_err(|e| CheckpointError::Inconsistent {
+                path: path.to_path_buf(),
+                reason: e.to_string(),
+            })?;
         let differs = |(field, checkpoint, run)| CheckpointError::Learner {
             path: path.to_path_buf(),
             field,
             checkpoint,
             run,
         };
-        let ours = to_value(self.learner.config().get())?;
-        if let Some(d) = first_difference(&ours, &to_value(&spec.learner)?, "learner.config") {
+        let ours = to_value(&self.learner.state.config())?;
+        let theirs = to_value(&spec.learner)?;
+        if let Some(d) = first_difference(&ours, &theirs, "learner.state.config") {
             return Err(differs(d));
         }
         let selection = self.selector.as_ref().map(|s| *s.config());
@@ -466,9 +521,10 @@ impl Checkpoint {
     }
 }
 
-/// A format-4 checkpoint as format 5: its whole checksum verified over the file as
-/// written, then the learner string parsed into the object it holds.
-fn upgrade(value: &mut Value, path: &Path) -> Result<(), CheckpointError> {
+/// A format-4 or format-5 checkpoint as format 6: its whole checksum verified over the
+/// file as written, then (format 4) the learner string parsed into the object it holds,
+/// and the actor-critic's state tagged with its kind.
+fn upgrade(value: &mut Value, found: u64, path: &Path) -> Result<(), CheckpointError> {
     let mut blank = value.clone();
     let written = match blank.get_mut("checksum") {
         Some(c) => std::mem::replace(c, Value::String(String::new())),
@@ -480,25 +536,46 @@ fn upgrade(value: &mut Value, path: &Path) -> Result<(), CheckpointError> {
             what: "checksum",
         });
     }
-    let learner = match value.get("learner") {
-        Some(Value::String(text)) => {
+    let corrupt = |why: &str| CheckpointError::Corrupt {
+        path: path.to_path_buf(),
+        source: serde::de::Error::custom(why),
+    };
+    let state = match (found, value.get("learner")) {
+        (4, Some(Value::String(text))) => {
             serde_json::from_str(text).map_err(|source| CheckpointError::Corrupt {
                 path: path.to_path_buf(),
                 source,
             })?
         }
+        (4, _) => {
+            return Err(corrupt(
+                "a format-4 checkpoint holds its learner as a string",
+            ));
+        }
+        (_, Some(object @ Value::Object(_))) => object.clone(),
         _ => {
-            return Err(CheckpointError::Corrupt {
-                path: path.to_path_buf(),
-                source: serde::de::Error::custom(
-                    "a format-4 checkpoint holds its learner as a string",
-                ),
-            });
+            return Err(corrupt(
+                "a format-5 checkpoint holds its learner as an object",
+            ));
         }
     };
-    value["learner"] = learner;
+    value["learner"] = serde_json::json!({"kind": UNTAGGED_KIND, "state": state});
     value["format"] = Value::from(FORMAT);
     Ok(())
+}
+
+/// The checkpoint's learner is of the kind `L` (before its state is read as `L`'s).
+fn check_kind<L: Checkpointable<4>>(value: &Value, path: &Path) -> Result<(), CheckpointError> {
+    let found = value.get("learner").and_then(|l| l.get("kind"));
+    if found.and_then(Value::as_str) == Some(L::KIND) {
+        return Ok(());
+    }
+    Err(CheckpointError::Learner {
+        path: path.to_path_buf(),
+        field: "learner.kind".to_owned(),
+        checkpoint: show(found),
+        run: Value::String(L::KIND.to_owned()).to_string(),
+    })
 }
 
 /// Whether something is at `path`, a dangling symbolic link included (which
@@ -617,9 +694,10 @@ mod tests {
     use serde_json::json;
 
     /// A run of 6 episodes killed during episode 5 (its last checkpoint: episode 4), the
-    /// checkpoint rewritten as format 4 wrote it (the learner as a JSON string, the
-    /// checksums of that file), and the same run uninterrupted.
-    fn format_4_checkpoint(name: &str) -> (PathBuf, PathBuf, crate::learning::SeedRun) {
+    /// checkpoint rewritten as format `format` (4 or 5) wrote it (format 4: the learner
+    /// as a JSON string; format 5: the learner's object untagged; the checksums of that
+    /// file), and the same run uninterrupted.
+    fn old_checkpoint(format: u32, name: &str) -> (PathBuf, PathBuf, crate::learning::SeedRun) {
         use crate::learning::{self, TrainConfig};
         let dir = std::env::temp_dir().join(format!("qpdw-format4-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
@@ -644,12 +722,18 @@ mod tests {
         let file = path(&dir, config.preset, 3);
         let mut v: Value = serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
         assert_eq!(v["format"], json!(FORMAT));
-        assert!(
-            v["learner"].is_object(),
-            "format 5 holds the learner as an object"
+        assert_eq!(
+            v["learner"]["kind"],
+            json!("actor-critic"),
+            "format 6 tags the learner"
         );
-        v["format"] = json!(PREVIOUS_FORMAT);
-        v["learner"] = Value::String(v["learner"].to_string());
+        let state = v["learner"]["state"].clone();
+        assert!(state.is_object());
+        v["format"] = json!(format);
+        v["learner"] = match format {
+            4 => Value::String(state.to_string()),
+            _ => state,
+        };
         v["checksum"] = json!("");
         v["checksum"] = Value::String(checksum_of(&v).unwrap());
         std::fs::write(&file, serde_json::to_vec(&v).unwrap()).unwrap();
@@ -657,9 +741,15 @@ mod tests {
     }
 
     #[test]
-    fn a_format_4_checkpoint_resumes_bit_for_bit() {
+    fn format_4_and_5_checkpoints_resume_bit_for_bit() {
+        for format in PREVIOUS_FORMATS {
+            resumes_bit_for_bit(format);
+        }
+    }
+
+    fn resumes_bit_for_bit(format: u32) {
         use crate::learning::{self, TrainConfig};
-        let (dir, _, fresh) = format_4_checkpoint("resume");
+        let (dir, _, fresh) = old_checkpoint(format, "resume");
         let model = learning::knee_free(&ModelParams::default()).unwrap();
         let config = TrainConfig {
             preset: Preset::Recommended,
@@ -668,13 +758,13 @@ mod tests {
             ..TrainConfig::default()
         };
         let resumed = learning::train_seed(&model, &config, 3, Some(&dir), &|| {}).unwrap();
-        assert_eq!(resumed, fresh);
+        assert_eq!(resumed, fresh, "format {format}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
     fn a_format_4_checkpoint_is_held_to_its_own_checksum() {
-        let (dir, file, _) = format_4_checkpoint("edited");
+        let (dir, file, _) = old_checkpoint(4, "edited");
         let mut v: Value = serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
         let text = v["learner"]
             .as_str()
@@ -694,7 +784,8 @@ mod tests {
             checkpoint_every: 2,
             ..Default::default()
         };
-        let err = Checkpoint::load(&file, &RunIdentity::new(&model, &config, 3)).unwrap_err();
+        let err = Checkpoint::<ActorCritic<4>>::load(&file, &RunIdentity::new(&model, &config, 3))
+            .unwrap_err();
         assert!(
             matches!(
                 err,

@@ -5,15 +5,19 @@
 //! A seed runs through pg-rl's training loop ([`pg_rl::training::Trainer`]); this module
 //! supplies the walker's parts: the environment, the score of a τ̄
 //! ([`score_controller_with`]) for the loop's evaluation, the observer that keeps the
-//! [`SeedRun`] history, and the checkpointer that writes a [`Checkpoint`] (resume is the
-//! loop built again from a loaded checkpoint).
+//! [`SeedRun`] history, and the checkpointer that writes a [`Checkpoint`] and restores
+//! it when a run resumes (the loop asks it before the first episode).
 //!
-//! Presets ([`Preset`], [`presets`]) name the learner variants compared in
-//! docs/results.md: the paper-faithful learner and the options that make it learn on the
-//! card's walker. [`crate::evaluation`] scores a deterministic τ̄ (the evaluations that
-//! select and steer).
+//! Any learner runs so: [`train_learner`] trains a [`WalkerLearner`] (pg-rl's
+//! [`Steerable`] and [`Checkpointable`]) with the walker's evaluation, steering,
+//! checkpoints and resume, without this module knowing it (docs/architecture.md, "Add
+//! a learner"). The presets ([`Preset`], [`presets`]) name the actor-critic variants
+//! compared in docs/results.md: the paper-faithful learner and the options that make it
+//! learn on the card's walker. [`crate::evaluation`] scores a deterministic τ̄ (the
+//! evaluations that select and steer).
 
 pub mod checkpoint;
+mod hooks;
 pub mod presets;
 pub mod run;
 pub mod spec_limits;
@@ -24,15 +28,24 @@ pub use spec_limits::SpecError;
 use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Model, ModelParams, Variant};
-use pg_rl::training::{Checkpointer, EpisodeObserver, EpisodeOutcome, Snapshot, Steering, Trainer};
+use pg_rl::training::{Checkpointable, Learner, Steerable, Steering, Trainer};
 use pg_rl::{ActorCritic, Selector};
 use qpdw_control::{ControlVector, WalkerEnv, WalkerEnvConfig};
 use rayon::prelude::*;
 
 use crate::ExperimentError;
-use crate::evaluation::{ControllerScore, EvaluationConfig, score_controller_with};
+use crate::evaluation::{EvaluationConfig, score_controller_with};
 
 pub use checkpoint::Checkpoint;
+use hooks::{CheckpointFile, Hooks, SeedRecorder};
+
+/// A learner the walker's training runs can steer (selection, trust region, restarts),
+/// record, checkpoint and resume: pg-rl's [`Steerable`] and [`Checkpointable`] on the
+/// walker's four-component τ. Implemented for every such learner (the actor-critic is
+/// one).
+pub trait WalkerLearner: Steerable<4> + Checkpointable<4> {}
+
+impl<L: Steerable<4> + Checkpointable<4>> WalkerLearner for L {}
 
 /// Where a seed's checkpoint lives (see [`checkpoint`]).
 pub fn checkpoint_path(dir: &Path, preset: Preset, seed: u64) -> PathBuf {
@@ -65,48 +78,42 @@ fn train_checked_seed(
     checkpoint_dir: Option<&Path>,
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<SeedRun, ExperimentError> {
-    let path = checkpoint_dir.map(|d| checkpoint_path(d, config.preset, seed));
     let spec = config.preset.spec();
-    let identity = checkpoint::RunIdentity::new(model, config, seed);
-    let resumed = match path.as_deref().filter(|p| checkpoint::present(p)) {
-        Some(p) => {
-            let cp = Checkpoint::load(p, &identity)?;
-            Some((cp.learner, cp.run, cp.selector))
-        }
-        None => None,
+    spec.validate()?;
+    let hooks = Hooks {
+        on_episode,
+        stop: &never,
     };
-    let checkpointer = path.map(|path| CheckpointFile {
-        path,
-        identity,
-        every: config.checkpoint_every,
-    });
-    train(
-        model,
-        &spec,
-        config,
-        seed,
-        resumed,
-        checkpointer,
-        Hooks {
-            on_episode,
-            stop: &never,
-        },
-    )
+    train::<ActorCritic<4>>(model, &spec, config, seed, checkpoint_dir, hooks)
+}
+
+/// Trains one seed of any [`WalkerLearner`] `L` of the configuration `spec.learner`,
+/// with the spec's evaluation, steering and reward; with `checkpoint_dir`, checkpoints
+/// every `config.checkpoint_every` episodes and resumes from a checkpoint of this run
+/// there (the file is named by `config.preset`, the run's label; a checkpoint of
+/// another learner kind is refused). The learner checks its own configuration
+/// ([`Checkpointable::from_config`]); the spec's other options are checked as a
+/// preset's are ([`LearnerSpec::validate_steering`]). `on_episode` is called after each
+/// episode (progress bars).
+pub fn train_learner<L: WalkerLearner>(
+    model: &Model,
+    spec: &LearnerSpec<L::Config>,
+    config: &TrainConfig,
+    seed: u64,
+    checkpoint_dir: Option<&Path>,
+    on_episode: &(dyn Fn() + Sync),
+) -> Result<SeedRun, ExperimentError> {
+    crate::limits::train(1, config.episodes, config.checkpoint_every, 1)?;
+    let hooks = Hooks {
+        on_episode,
+        stop: &never,
+    };
+    train::<L>(model, spec, config, seed, checkpoint_dir, hooks)
 }
 
 /// The stop request of a run that is never interrupted.
 fn never() -> bool {
     false
-}
-
-/// What the caller sees of a seed's run between episodes: `on_episode` after each one
-/// (progress bars), then `stop`, which ends the run with
-/// [`ExperimentError::Interrupted`] when it returns true (the episode is recorded, its
-/// checkpoint not written: the last one written stays the run's).
-#[derive(Clone, Copy)]
-struct Hooks<'a> {
-    on_episode: &'a (dyn Fn() + Sync),
-    stop: &'a (dyn Fn() -> bool + Sync),
 }
 
 /// Trains one seed with an explicit [`LearnerSpec`] (no checkpoints); `config.preset`
@@ -123,42 +130,34 @@ pub fn train_spec(
         on_episode: &|| {},
         stop: &never,
     };
-    train(model, spec, config, seed, None, None, hooks)
+    spec.validate()?;
+    train::<ActorCritic<4>>(model, spec, config, seed, None, hooks)
 }
 
-/// A learner, its history and its selection state, as a checkpoint restores them.
-type Resumed = (ActorCritic<4>, SeedRun, Option<Selector<4>>);
-
-/// One seed through pg-rl's training loop: the actor-critic on the walker, steered by the
+/// One seed through pg-rl's training loop: the learner on the walker, steered by the
 /// walker's evaluation ([`score_controller_with`]) if the spec selects, the history kept
-/// by a [`SeedRecorder`], checkpoints written by a [`CheckpointFile`]; then the returned
-/// controller ([`finish`]).
-fn train(
+/// by a [`SeedRecorder`], checkpoints written (and a saved run restored) by a
+/// [`CheckpointFile`]; then the returned controller ([`finish`]).
+fn train<L: WalkerLearner>(
     model: &Model,
-    spec: &LearnerSpec,
+    spec: &LearnerSpec<L::Config>,
     config: &TrainConfig,
     seed: u64,
-    resumed: Option<Resumed>,
-    checkpointer: Option<CheckpointFile>,
+    checkpoint_dir: Option<&Path>,
     hooks: Hooks<'_>,
 ) -> Result<SeedRun, ExperimentError> {
     let env_config = WalkerEnvConfig {
         regularity: spec.regularity,
         ..config.env
     };
-    spec.validate()?;
+    spec.validate_steering()?;
     let env = WalkerEnv::new(model.clone(), env_config)?;
-    let (learner, run, selector) = match resumed {
-        Some(r) => r,
-        None => (
-            ActorCritic::from_config(spec.learner.clone(), seed).map_err(learner_err)?,
-            SeedRun::fresh(seed, config.preset, config.episodes),
-            spec.selection
-                .map(Selector::new)
-                .transpose()
-                .map_err(learner_err)?,
-        ),
-    };
+    let learner = L::from_config(&spec.learner, seed).map_err(learner_err)?;
+    let selector = spec
+        .selection
+        .map(Selector::new)
+        .transpose()
+        .map_err(learner_err)?;
     let evaluation = spec.evaluation;
     let scorer = |mean, best, done: u64| -> Result<_, ExperimentError> {
         let tau = ControlVector::from_array(mean)?;
@@ -167,15 +166,14 @@ fn train(
         Ok((score.score, score))
     };
     let steering = selector.map(|sel| Steering::new(sel, spec.trust_region, scorer));
-    let recorder = SeedRecorder {
-        // A resumed run counts its numerical failures on from the checkpoint's.
-        failures_before: run.numerical_failures,
-        run,
-        hooks,
-    };
+    let checkpointer = checkpoint_dir.map(|dir| CheckpointFile {
+        path: checkpoint_path(dir, config.preset, seed),
+        identity: checkpoint::RunIdentity::with_spec(model, config, spec.clone(), seed),
+        every: config.checkpoint_every,
+    });
+    let recorder = SeedRecorder::new(SeedRun::fresh(seed, config.preset, config.episodes), hooks);
     let trained = Trainer::new(learner, env)
         .episodes(config.episodes as u64)
-        .completed(recorder.run.episodes.len() as u64)
         .max_steps(Some(env_config.max_steps))
         .evaluation(steering)
         .checkpointer(checkpointer)
@@ -210,89 +208,6 @@ impl SeedRun {
     }
 }
 
-/// The training loop's observer: a seed's history ([`SeedRun`]) from the walker's
-/// episodes (steps, distance, stumbles, simulated steps, numerical failures) and the
-/// evaluations, then the caller's progress callback.
-struct SeedRecorder<'a> {
-    run: SeedRun,
-    failures_before: usize,
-    hooks: Hooks<'a>,
-}
-
-impl EpisodeObserver<ActorCritic<4>, WalkerEnv, ControllerScore, ExperimentError, 4>
-    for SeedRecorder<'_>
-{
-    fn on_episode(
-        &mut self,
-        outcome: &EpisodeOutcome<4, ControllerScore>,
-        _: &ActorCritic<4>,
-        env: &WalkerEnv,
-    ) -> Result<(), ExperimentError> {
-        let summary = env
-            .episode()
-            .map(|e| e.summary())
-            .ok_or_else(|| learner_err(crate::LearnerError::NoEpisode))?;
-        let record = &outcome.record;
-        let stat = EpisodeStat {
-            episode: self.run.episodes.len(),
-            steps: summary.steps_walked,
-            total_reward: record.total_reward,
-            distance: summary.distance,
-            stumbles: summary.stumbles,
-            failed: matches!(record.end, pg_rl::EpisodeEnd::Terminated),
-            // The mean after the whole end-of-episode update (steering included).
-            mean: record.mean,
-            sigma: record.sigma,
-        };
-        let run = &mut self.run;
-        run.simulated_steps.learning += stat.steps as u64 + u64::from(stat.failed);
-        run.episodes.push(stat);
-        run.numerical_failures = self.failures_before + env.numerical_failures();
-        if let Some(score) = &outcome.evaluation {
-            run.simulated_steps.evaluation += score.simulated_steps;
-            run.evaluations.push(*score);
-        }
-        if outcome.restarted {
-            run.restarts += 1;
-        }
-        (self.hooks.on_episode)();
-        if (self.hooks.stop)() {
-            return Err(ExperimentError::Interrupted {
-                episodes: run.episodes.len(),
-            });
-        }
-        Ok(())
-    }
-}
-
-/// The training loop's checkpointer: a [`Checkpoint`] file every `every` episodes and
-/// after the last one.
-struct CheckpointFile {
-    path: PathBuf,
-    identity: checkpoint::RunIdentity,
-    every: usize,
-}
-
-impl<'a> Checkpointer<ActorCritic<4>, SeedRecorder<'a>, ExperimentError, 4> for CheckpointFile {
-    fn due(&self, episodes: u64, total: u64) -> bool {
-        self.every > 0 && (episodes.is_multiple_of(self.every as u64) || episodes == total)
-    }
-
-    fn save(
-        &mut self,
-        s: &Snapshot<'_, ActorCritic<4>, SeedRecorder<'a>, 4>,
-    ) -> Result<(), ExperimentError> {
-        Checkpoint::new(
-            self.identity.clone(),
-            s.learner.clone(),
-            s.observer.run.clone(),
-            s.selector.cloned(),
-        )?
-        .save(&self.path)?;
-        Ok(())
-    }
-}
-
 /// The returned controller: the best evaluated τ̄ (polished if the spec says so), else
 /// the final τ̄.
 fn finish(
@@ -301,7 +216,7 @@ fn finish(
     evaluation: &EvaluationConfig,
     mut run: SeedRun,
     selector: Option<&Selector<4>>,
-    learner: &ActorCritic<4>,
+    learner: &impl Learner<4>,
 ) -> Result<SeedRun, ExperimentError> {
     match selector.and_then(|s| s.best()) {
         Some(best) => {
@@ -368,9 +283,10 @@ pub fn train_spec_many_until(
         on_episode: &|| {},
         stop,
     };
+    spec.validate()?;
     seeds
         .par_iter()
-        .map(|&s| train(model, spec, config, s, None, None, hooks))
+        .map(|&s| train::<ActorCritic<4>>(model, spec, config, s, None, hooks))
         .collect()
 }
 

@@ -250,12 +250,15 @@ fn stable() -> LearnerSpec {
 /// steps with ρ ≈ 0.5.
 pub const STABLE_SETTLE_SCORE: f64 = 50.7;
 
-/// A learner variant in full: what [`train_spec`](super::train_spec) trains (a [`Preset`] names one).
+/// A learner variant in full: what [`train_spec`](super::train_spec) trains (a [`Preset`]
+/// names one). `C` is the learner's configuration: the actor-critic's by default, any
+/// [`Checkpointable`](pg_rl::training::Checkpointable) learner's for
+/// [`train_learner`](super::train_learner).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct LearnerSpec {
-    /// The actor-critic.
-    pub learner: LearnerConfig<4>,
+pub struct LearnerSpec<C = LearnerConfig<4>> {
+    /// The learner's configuration (the presets': the actor-critic's).
+    pub learner: C,
     /// Regularity weight κ of the reward ([`WalkerEnvConfig::regularity`](qpdw_control::WalkerEnvConfig::regularity)).
     pub regularity: f64,
     /// Periodic evaluation, best-controller selection and restarts (`None`: the learner

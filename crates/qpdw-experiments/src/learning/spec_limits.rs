@@ -103,6 +103,19 @@ impl LearnerSpec {
         self.validate_rates()?;
         self.validate_policy()?;
         self.validate_critic()?;
+        self.validate_steering()
+    }
+}
+
+impl<C> LearnerSpec<C> {
+    /// Checks what every learner's spec holds beside its learner's configuration: κ,
+    /// the selection, the trust region (its σ within the `--tau` range) and the
+    /// evaluation (a learner's own configuration is checked by the learner, or for the
+    /// actor-critic by [`validate`](LearnerSpec::validate)).
+    ///
+    /// # Errors
+    /// [`SpecError`] naming the option, its value and the allowed range.
+    pub fn validate_steering(&self) -> Result<(), SpecError> {
         if !(self.regularity.is_finite() && self.regularity >= 0.0) {
             return Err(bad(
                 "regularity",
@@ -134,7 +147,9 @@ impl LearnerSpec {
         }
         Ok(())
     }
+}
 
+impl LearnerSpec {
     fn validate_rates(&self) -> Result<(), SpecError> {
         let ap = self.learner.alpha_p;
         if ap > MAX_ALPHA_P {

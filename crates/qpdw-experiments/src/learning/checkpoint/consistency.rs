@@ -2,43 +2,42 @@
 //! §5): the checksums only show that nobody edited the file carelessly, so a forged
 //! checkpoint with recomputed checksums is held to what a real run can write.
 //!
-//! * The learner's generator state is valid: xoshiro256++ with an all-zero state
-//!   outputs zeros for ever, and the normal sampler waiting for a non-zero draw would
-//!   make `--resume` spin.
+//! * The learner's state is one a run can reach ([`Checkpointable::check_resumed`],
+//!   the learner's own check; the actor-critic's: a generator that is not all zero, σ
+//!   within its schedule's range or the trust region's σ once settled).
 //! * The counters lie within the run: the learner has completed exactly the episodes of
 //!   the history, every evaluation happened after an episode of the history (in order),
 //!   and the best evaluated controller, the last progress of the selection, the
 //!   restarts and the returned controller's episode are no later than the episodes
 //!   done.
-//! * The exploration is one the run can reach: σ is the configured σ under a constant
-//!   schedule, between the schedule's floor and the configured σ otherwise, and the
-//!   trust region's σ once settled; a learner settles only under a trust region, at
-//!   its σ, with an α_p multiplier no larger than the region's (it anneals down).
 //!
-//! The learner's generator and the selector are read through their JSON (pg-rl keeps
-//! their fields private), by the names pg-rl writes; everything else about the learner
-//! was validated by pg-rl when the checkpoint was read.
+//! The selector is read through its JSON (pg-rl keeps its fields private), by the names
+//! pg-rl writes.
 
 use std::path::Path;
 
 use serde_json::Value;
 
+use pg_rl::training::Checkpointable;
+
 use super::{Checkpoint, CheckpointError};
 
 /// Every check of the module docs; the first failure names the field and its value.
-pub(super) fn validate(cp: &Checkpoint, path: &Path) -> Result<(), CheckpointError> {
+pub(super) fn validate<L: Checkpointable<4>>(
+    cp: &Checkpoint<L>,
+    path: &Path,
+) -> Result<(), CheckpointError> {
     validate_counters(cp).map_err(|reason| CheckpointError::Inconsistent {
         path: path.to_path_buf(),
         reason,
     })
 }
 
-fn validate_counters(cp: &Checkpoint) -> Result<(), String> {
+fn validate_counters<L: Checkpointable<4>>(cp: &Checkpoint<L>) -> Result<(), String> {
     let done = cp.run.episodes.len() as u64;
-    let learner = serde_json::to_value(&cp.learner).map_err(|e| e.to_string())?;
-    validate_generator(&learner)?;
-    validate_exploration(cp)?;
-    let n = cp.learner.episodes();
+    let learner = &cp.learner.state;
+    learner.check_resumed(cp.identity.learner.trust_region.as_ref())?;
+    let n = learner.episodes();
     if n != done {
         return Err(format!(
             "the learner has completed {n} episodes, the history holds {done}"
@@ -68,67 +67,6 @@ fn validate_counters(cp: &Checkpoint) -> Result<(), String> {
     Ok(())
 }
 
-/// σ and the settled state against the configuration (see the module docs).
-fn validate_exploration(cp: &Checkpoint) -> Result<(), String> {
-    use pg_rl::SigmaSchedule;
-    let config = cp.learner.config();
-    let sigma0 = config.policy.sigma;
-    let (lo, hi) = match (cp.learner.settled(), &cp.identity.learner.trust_region) {
-        (Some(s), Some(tr)) => {
-            if s.sigma != tr.sigma {
-                return Err(format!(
-                    "the settled σ `learner.settled.sigma` = {:?} is not the trust region's {:?}",
-                    s.sigma, tr.sigma
-                ));
-            }
-            if s.rate > tr.rate {
-                return Err(format!(
-                    "the settled α_p multiplier `learner.settled.rate` = {:?} exceeds the trust region's {:?}",
-                    s.rate, tr.rate
-                ));
-            }
-            (s.sigma, s.sigma)
-        }
-        (Some(_), None) => {
-            return Err("`learner.settled` is set, but the run's spec has no trust region".into());
-        }
-        (None, _) => match &config.sigma_schedule {
-            SigmaSchedule::Constant => (sigma0, sigma0),
-            SigmaSchedule::Geometric { floor, .. } | SigmaSchedule::Adaptive { floor, .. } => {
-                (*floor, sigma0)
-            }
-        },
-    };
-    let sigma = cp.learner.sigma();
-    for i in 0..4 {
-        if !(lo[i] <= sigma[i] && sigma[i] <= hi[i]) {
-            return Err(format!(
-                "`learner.sigma[{i}]` = {:?} is outside [{:?}, {:?}], the σ this run's schedule gives",
-                sigma[i], lo[i], hi[i]
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// The xoshiro256 state `rng.s` (four 64-bit words) must not be all zero.
-fn validate_generator(learner: &Value) -> Result<(), String> {
-    let Some(words) = learner
-        .get("rng")
-        .and_then(|r| r.get("s"))
-        .and_then(Value::as_array)
-    else {
-        return Ok(());
-    };
-    if words.iter().all(|w| w.as_u64() == Some(0)) {
-        return Err(
-            "the learner's generator state `rng.s` is all zero (xoshiro256++ would draw zeros for ever)"
-                .into(),
-        );
-    }
-    Ok(())
-}
-
 fn within(field: &str, value: Option<usize>, done: u64) -> Result<(), String> {
     within_u64(field, value.map(|v| v as u64), done)
 }
@@ -145,17 +83,6 @@ fn within_u64(field: &str, value: Option<u64>, done: u64) -> Result<(), String> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use serde_json::json;
-
-    #[test]
-    fn an_all_zero_generator_is_refused() {
-        assert!(validate_generator(&json!({"rng": {"s": [0, 0, 0, 0]}})).is_err());
-        assert!(validate_generator(&json!({"rng": {"s": [0, 0, 1, 0]}})).is_ok());
-        assert!(
-            validate_generator(&json!({"mean": [0.0]})).is_ok(),
-            "left to pg-rl"
-        );
-    }
 
     #[test]
     fn counters_beyond_the_history_are_named() {

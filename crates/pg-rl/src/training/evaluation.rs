@@ -1,0 +1,243 @@
+//! The loop's evaluation: [`Evaluation`] ([`NoEvaluation`] for any learner, [`Steering`]
+//! around a caller's [`Scorer`] for a [`Steerable`] one).
+
+use std::convert::Infallible;
+
+use crate::selection::{Candidate, Selector, TrustRegion};
+
+use crate::error::ConfigError;
+
+use super::Steerable;
+use super::episode::EpisodeRecord;
+
+/// Why an evaluation stopped the run: its scorer's own error, or a steering that was
+/// refused (the loop reports them as
+/// [`TrainError::Evaluation`](super::TrainError::Evaluation) and
+/// [`TrainError::Steering`](super::TrainError::Steering)).
+#[derive(Debug)]
+pub enum EvaluationError<E> {
+    /// The scorer failed.
+    Scorer(E),
+    /// The steering (trust region, restart) was refused.
+    Steering(ConfigError),
+}
+
+/// Scores a deterministic controller (higher is better), with a report of the caller's
+/// type. Implemented for closures `FnMut(mean, best_so_far, episodes) -> Result<(score,
+/// report), H>`.
+pub trait Scorer<const N: usize> {
+    /// What an evaluation reports besides its score.
+    type Report;
+    /// The scorer's own error
+    /// ([`TrainError::Evaluation`](super::TrainError::Evaluation)).
+    type Error;
+
+    /// Scores `mean` after `episodes` completed episodes; `best` is the best score so far
+    /// (a scorer may stop early once a controller cannot beat it).
+    ///
+    /// # Errors
+    /// The scorer's own; the run stops with it.
+    fn score(
+        &mut self,
+        mean: [f64; N],
+        best: Option<f64>,
+        episodes: u64,
+    ) -> Result<(f64, Self::Report), Self::Error>;
+}
+
+impl<H, R, const N: usize, F> Scorer<N> for F
+where
+    F: FnMut([f64; N], Option<f64>, u64) -> Result<(f64, R), H>,
+{
+    type Report = R;
+    type Error = H;
+    fn score(&mut self, mean: [f64; N], best: Option<f64>, episodes: u64) -> Result<(f64, R), H> {
+        self(mean, best, episodes)
+    }
+}
+
+/// What the evaluation did after an episode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluated<R> {
+    /// The report, if an evaluation was due.
+    pub report: Option<R>,
+    /// Whether it improved on the best controller.
+    pub improved: bool,
+    /// Whether exploration restarted.
+    pub restarted: bool,
+}
+
+impl<R> Evaluated<R> {
+    fn nothing() -> Self {
+        Evaluated {
+            report: None,
+            improved: false,
+            restarted: false,
+        }
+    }
+}
+
+/// The evaluation stage of the loop: [`NoEvaluation`] for any learner, [`Steering`] for a
+/// [`Steerable`] one, and `Option` of either (`None`: nothing).
+pub trait Evaluation<L, const N: usize> {
+    /// What an evaluation reports.
+    type Report;
+    /// The evaluation's own error (the scorer's).
+    type Error;
+
+    /// After `episodes` completed episodes: evaluates if due and steers `learner`; sets
+    /// `record.mean` to the mean after the steering.
+    ///
+    /// # Errors
+    /// [`EvaluationError`]: the scorer's, or a refused steering.
+    fn after_episode(
+        &mut self,
+        learner: &mut L,
+        record: &mut EpisodeRecord<N>,
+        episodes: u64,
+    ) -> Result<Evaluated<Self::Report>, EvaluationError<Self::Error>>;
+
+    /// The selection state (`None` without evaluation).
+    fn selector(&self) -> Option<&Selector<N>>;
+
+    /// The selection state, for a checkpoint to restore it (`None` without evaluation).
+    fn selector_mut(&mut self) -> Option<&mut Selector<N>>;
+}
+
+/// No evaluation: the loop only runs episodes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct NoEvaluation;
+
+impl<L, const N: usize> Evaluation<L, N> for NoEvaluation {
+    type Report = ();
+    type Error = Infallible;
+    fn after_episode(
+        &mut self,
+        _: &mut L,
+        _: &mut EpisodeRecord<N>,
+        _: u64,
+    ) -> Result<Evaluated<()>, EvaluationError<Infallible>> {
+        Ok(Evaluated::nothing())
+    }
+    fn selector(&self) -> Option<&Selector<N>> {
+        None
+    }
+    fn selector_mut(&mut self) -> Option<&mut Selector<N>> {
+        None
+    }
+}
+
+/// An optional evaluation: `None` evaluates nothing.
+impl<L, V: Evaluation<L, N>, const N: usize> Evaluation<L, N> for Option<V> {
+    type Report = V::Report;
+    type Error = V::Error;
+    fn after_episode(
+        &mut self,
+        learner: &mut L,
+        record: &mut EpisodeRecord<N>,
+        episodes: u64,
+    ) -> Result<Evaluated<V::Report>, EvaluationError<V::Error>> {
+        match self {
+            Some(v) => v.after_episode(learner, record, episodes),
+            None => Ok(Evaluated::nothing()),
+        }
+    }
+    fn selector(&self) -> Option<&Selector<N>> {
+        self.as_ref().and_then(Evaluation::selector)
+    }
+    fn selector_mut(&mut self) -> Option<&mut Selector<N>> {
+        self.as_mut().and_then(Evaluation::selector_mut)
+    }
+}
+
+/// Periodic evaluation that selects and steers (paper-external; see
+/// [`selection`](crate::selection)): when due (the selector's schedule, or the trust
+/// region's once the learner has settled), the scorer scores the mean action, the
+/// selector is offered it, the trust region (if any) is applied, and exploration restarts
+/// if the selector says so.
+#[derive(Debug, Clone)]
+pub struct Steering<S, const N: usize> {
+    selector: Selector<N>,
+    trust_region: Option<TrustRegion<N>>,
+    scorer: S,
+}
+
+impl<S, const N: usize> Steering<S, N> {
+    /// Steering with `selector` (fresh, or restored from a checkpoint), an optional trust
+    /// region and the scorer.
+    pub fn new(selector: Selector<N>, trust_region: Option<TrustRegion<N>>, scorer: S) -> Self {
+        Steering {
+            selector,
+            trust_region,
+            scorer,
+        }
+    }
+
+    /// The selection state.
+    pub fn selector(&self) -> &Selector<N> {
+        &self.selector
+    }
+
+    /// The selection state, taken out.
+    pub fn into_selector(self) -> Selector<N> {
+        self.selector
+    }
+}
+
+impl<L: Steerable<N>, S: Scorer<N>, const N: usize> Evaluation<L, N> for Steering<S, N> {
+    type Report = S::Report;
+    type Error = S::Error;
+
+    fn after_episode(
+        &mut self,
+        learner: &mut L,
+        record: &mut EpisodeRecord<N>,
+        done: u64,
+    ) -> Result<Evaluated<S::Report>, EvaluationError<S::Error>> {
+        let due = match &self.trust_region {
+            Some(region) => region.due(&self.selector, learner, done),
+            None => self.selector.due(done),
+        };
+        if !due {
+            return Ok(Evaluated::nothing());
+        }
+        let mean = learner.mean_action();
+        let best = self.selector.best().map(|b| b.score);
+        let (score, report) = self
+            .scorer
+            .score(mean, best, done)
+            .map_err(EvaluationError::Scorer)?;
+        let improved = self.selector.offer(Candidate {
+            episode: done,
+            mean,
+            score,
+        });
+        if let Some(region) = &self.trust_region {
+            region
+                .apply(learner, self.selector.best(), improved, done)
+                .map_err(EvaluationError::Steering)?;
+            record.mean = learner.mean_action();
+        }
+        let mut restarted = false;
+        if let Some(from) = self.selector.should_restart(done) {
+            learner.restart();
+            if let Some(mean) = from {
+                learner.set_mean(mean).map_err(EvaluationError::Steering)?;
+            }
+            self.selector.restarted(done);
+            restarted = true;
+        }
+        Ok(Evaluated {
+            report: Some(report),
+            improved,
+            restarted,
+        })
+    }
+
+    fn selector(&self) -> Option<&Selector<N>> {
+        Some(&self.selector)
+    }
+    fn selector_mut(&mut self) -> Option<&mut Selector<N>> {
+        Some(&mut self.selector)
+    }
+}
