@@ -25,10 +25,10 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use pg_rl::{ActorCritic, LearnerConfig, Score, Status, Transition};
+use pg_rl::{ActorCritic, ActorCriticConfig, Score, Status, Transition};
 
 fn learner(mean: [f64; 4], score: Score) -> ActorCritic<4> {
-    let mut config = LearnerConfig::default();
+    let mut config = ActorCriticConfig::default();
     config.policy.score = score;
     let mut l = ActorCritic::from_config(config, 2007).expect("valid config");
     l.set_mean(mean).expect("finite mean");

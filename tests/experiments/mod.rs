@@ -314,9 +314,19 @@ fn the_selection_score_ranks_walking_first_then_stability() {
 /// Counts the transitions an episode runner simulates (one per walker step).
 struct StepCount(u64);
 
-impl pg_rl::Observer<4> for StepCount {
-    fn on_step(&mut self, _: &pg_rl::LearningStep<4>) {
+impl<E> pg_rl::training::EpisodeObserver<pg_rl::ActorCritic<4>, E, (), 4> for StepCount {
+    type Error = std::convert::Infallible;
+    fn on_step(&mut self, _: &pg_rl::training::LearningStep<4>) -> Result<(), Self::Error> {
         self.0 += 1;
+        Ok(())
+    }
+    fn on_episode(
+        &mut self,
+        _: &pg_rl::training::EpisodeOutcome<4, ()>,
+        _: &pg_rl::ActorCritic<4>,
+        _: &E,
+    ) -> Result<(), Self::Error> {
+        Ok(())
     }
 }
 

@@ -1,5 +1,5 @@
-//! The learner's configuration: an unchecked, serde-loadable [`LearnerConfig`] and the
-//! [`ValidConfig`] that [`LearnerConfig::check`] returns, the only one a learner accepts.
+//! The learner's configuration: an unchecked, serde-loadable [`ActorCriticConfig`] and the
+//! [`ValidConfig`] that [`ActorCriticConfig::check`] returns, the only one a learner accepts.
 
 use serde::{Deserialize, Serialize};
 
@@ -55,7 +55,7 @@ pub enum SigmaSchedule<const N: usize> {
 /// The critic's configuration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CriticConfig {
-    /// State discretization. Default for `LearnerConfig<4>`: the card's 10-cell θ grid
+    /// State discretization. Default for `ActorCriticConfig<4>`: the card's 10-cell θ grid
     /// around θˢ = π/6.
     pub discretizer: Discretizer,
     /// Initial value of every cell. **Card**: 0.
@@ -68,7 +68,7 @@ pub struct CriticConfig {
 /// `Default` (for N = 4) holds the paper's values: α = 0.5, α_p = 0.01, β = γ = 0.95,
 /// σ = (0.3, 0.05, 0.3, 0.3), τ̄₀ = 0, bounds `[0, ∞)`, the card's θ grid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LearnerConfig<const N: usize> {
+pub struct ActorCriticConfig<const N: usize> {
     /// Critic learning rate α of eq. (2), in (0, 1]. **Paper**: 0.5.
     pub alpha: f64,
     /// Policy learning rate α_p of eq. (5), positive and finite. **Paper**: 0.01.
@@ -92,7 +92,7 @@ pub struct LearnerConfig<const N: usize> {
     pub critic: CriticConfig,
 }
 
-impl<const N: usize> LearnerConfig<N> {
+impl<const N: usize> ActorCriticConfig<N> {
     /// The paper's learning rates, trace decay and discount (α = 0.5, α_p = 0.01,
     /// β = γ = 0.95) with the given σ and critic grid; τ̄₀ = 0, bounds `[0, ∞)`, untruncated
     /// score, all other options off.
@@ -195,7 +195,7 @@ impl<const N: usize> LearnerConfig<N> {
     }
 }
 
-impl<const N: usize> LearnerConfig<N> {
+impl<const N: usize> ActorCriticConfig<N> {
     /// A σ schedule's floor: valid σ values, each at most the configured σ.
     fn validate_floor(&self, floor: &[f64; N]) -> Result<(), ConfigError> {
         validate_sigma(floor, "sigma_schedule.floor")?;
@@ -212,7 +212,7 @@ impl<const N: usize> LearnerConfig<N> {
     }
 }
 
-impl Default for LearnerConfig<4> {
+impl Default for ActorCriticConfig<4> {
     fn default() -> Self {
         Self::new(
             PAPER_SIGMA,
@@ -221,28 +221,28 @@ impl Default for LearnerConfig<4> {
     }
 }
 
-/// A [`LearnerConfig`] that passed [`LearnerConfig::check`]. Serializes as the plain config
+/// A [`ActorCriticConfig`] that passed [`ActorCriticConfig::check`]. Serializes as the plain config
 /// and is checked again when deserialized.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "LearnerConfig<N>", into = "LearnerConfig<N>")]
-pub struct ValidConfig<const N: usize>(LearnerConfig<N>);
+#[serde(try_from = "ActorCriticConfig<N>", into = "ActorCriticConfig<N>")]
+pub struct ValidConfig<const N: usize>(ActorCriticConfig<N>);
 
-impl<const N: usize> TryFrom<LearnerConfig<N>> for ValidConfig<N> {
+impl<const N: usize> TryFrom<ActorCriticConfig<N>> for ValidConfig<N> {
     type Error = ConfigError;
-    fn try_from(c: LearnerConfig<N>) -> Result<Self, ConfigError> {
+    fn try_from(c: ActorCriticConfig<N>) -> Result<Self, ConfigError> {
         c.check()
     }
 }
 
-impl<const N: usize> From<ValidConfig<N>> for LearnerConfig<N> {
+impl<const N: usize> From<ValidConfig<N>> for ActorCriticConfig<N> {
     fn from(v: ValidConfig<N>) -> Self {
         v.0
     }
 }
 
 impl<const N: usize> std::ops::Deref for ValidConfig<N> {
-    type Target = LearnerConfig<N>;
-    fn deref(&self) -> &LearnerConfig<N> {
+    type Target = ActorCriticConfig<N>;
+    fn deref(&self) -> &ActorCriticConfig<N> {
         &self.0
     }
 }
@@ -250,13 +250,13 @@ impl<const N: usize> std::ops::Deref for ValidConfig<N> {
 impl<const N: usize> ValidConfig<N> {
     /// The checked configuration.
     #[must_use]
-    pub fn get(&self) -> &LearnerConfig<N> {
+    pub fn get(&self) -> &ActorCriticConfig<N> {
         &self.0
     }
 
     /// Back to the unchecked configuration (to edit it and check it again).
     #[must_use]
-    pub fn into_inner(self) -> LearnerConfig<N> {
+    pub fn into_inner(self) -> ActorCriticConfig<N> {
         self.0
     }
 }

@@ -1,28 +1,5 @@
-//! The tabular critic: a discretizer mapping states to cells, and a table V of one value per
-//! cell trained by TD(0), V(s) ← V(s) + αδ (eq. 2).
-//!
-//! # Discretizer
-//! An [`Axis`] is a uniform grid on one state component: `intervals` equal intervals on
-//! `[lower, upper]`, plus an underflow cell (values `< lower`) and an overflow cell
-//! (values `> upper`), `intervals + 2` cells in all:
-//!
-//! | cell | values |
-//! |---|---|
-//! | 0 | x < lower (and −∞) |
-//! | k, 1 ≤ k < n | b_{k−1} ≤ x < b_k |
-//! | n | b_{n−1} ≤ x ≤ upper (closed on the right) |
-//! | n + 1 | x > upper (and +∞) |
-//!
-//! with boundaries b_k = lower + (upper − lower)·k/n (computed in that order; b_n = upper).
-//! A value exactly on an interior boundary b_k goes to the cell above it (cell k + 1); `lower`
-//! itself goes to cell 1 and `upper` to cell n. NaN is an error.
-//!
-//! [`Axis::shibata_theta`] is the model card's §8 grid: component 0 (θ), `[0, 2θˢ]`, 8
-//! intervals, so cell 0 is θ < 0, cells 1..=8 split [0, 2θˢ], cell 9 is θ > 2θˢ. θˢ itself
-//! is exactly b₄ (2θˢ·4/8 is exact in binary), so it goes to cell 5.
-//!
-//! A [`Discretizer`] is the product of one or more axes (row-major: the first axis varies
-//! slowest), so a (θ, ω) grid is two axes.
+//! The tabular critic and the discretizer of its states (the discretization and the
+//! update are documented on [`Discretizer`] and [`TabularCritic`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -193,7 +170,7 @@ impl Axis {
         self.edges.get(k).copied()
     }
 
-    /// The cell (0..n+2) of a value; see the [module docs](self) for boundaries.
+    /// The cell (0..n+2) of a value; see the [`Discretizer`] docs for boundaries.
     ///
     /// # Errors
     /// [`StateError::NotANumber`] for NaN.
@@ -227,6 +204,32 @@ impl Axis {
 }
 
 /// Maps a state to a critic cell: the product of one or more [`Axis`] grids, row-major.
+///
+/// The tabular critic: a discretizer mapping states to cells, and a table V of one value per
+/// cell trained by TD(0), V(s) ← V(s) + αδ (eq. 2).
+///
+/// # Discretizer
+/// An [`Axis`] is a uniform grid on one state component: `intervals` equal intervals on
+/// `[lower, upper]`, plus an underflow cell (values `< lower`) and an overflow cell
+/// (values `> upper`), `intervals + 2` cells in all:
+///
+/// | cell | values |
+/// |---|---|
+/// | 0 | x < lower (and −∞) |
+/// | k, 1 ≤ k < n | b_{k−1} ≤ x < b_k |
+/// | n | b_{n−1} ≤ x ≤ upper (closed on the right) |
+/// | n + 1 | x > upper (and +∞) |
+///
+/// with boundaries b_k = lower + (upper − lower)·k/n (computed in that order; b_n = upper).
+/// A value exactly on an interior boundary b_k goes to the cell above it (cell k + 1); `lower`
+/// itself goes to cell 1 and `upper` to cell n. NaN is an error.
+///
+/// [`Axis::shibata_theta`] is the model card's §8 grid: component 0 (θ), `[0, 2θˢ]`, 8
+/// intervals, so cell 0 is θ < 0, cells 1..=8 split [0, 2θˢ], cell 9 is θ > 2θˢ. θˢ itself
+/// is exactly b₄ (2θˢ·4/8 is exact in binary), so it goes to cell 5.
+///
+/// A [`Discretizer`] is the product of one or more axes (row-major: the first axis varies
+/// slowest), so a (θ, ω) grid is two axes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "DiscretizerSpec", into = "DiscretizerSpec")]
 pub struct Discretizer {

@@ -1,12 +1,4 @@
-//! The environment interface: an episodic, step-wise problem with a continuous action
-//! `[f64; N]`.
-//!
-//! The learner calls [`Environment::reset`] once per episode and then
-//! [`Environment::step`] until the returned [`Status`] is not [`Status::Continue`] (or a
-//! step cap is reached). As in Gymnasium, ending an episode comes in two kinds, because the
-//! TD target differs: after a [`Status::Terminated`] step the next state's value is taken
-//! as 0 (the failure is absorbing), after a [`Status::Truncated`] step (a time limit) the
-//! learner bootstraps from V(s′) exactly as if the episode went on.
+//! The environment interface (documented on [`Environment`]).
 
 use rand::Rng;
 
@@ -89,6 +81,16 @@ pub struct Step<S> {
 /// [`reset`](Self::reset) (the learner passes its own generator, so one seed fixes
 /// everything); an environment that needs noise during steps can draw a seed for its own
 /// generator there.
+///
+/// The environment interface: an episodic, step-wise problem with a continuous action
+/// `[f64; N]`.
+///
+/// The learner calls [`Environment::reset`] once per episode and then
+/// [`Environment::step`] until the returned [`Status`] is not [`Status::Continue`] (or a
+/// step cap is reached). As in Gymnasium, ending an episode comes in two kinds, because the
+/// TD target differs: after a [`Status::Terminated`] step the next state's value is taken
+/// as 0 (the failure is absorbing), after a [`Status::Truncated`] step (a time limit) the
+/// learner bootstraps from V(s′) exactly as if the episode went on.
 pub trait Environment<const N: usize> {
     /// The state type.
     type State: StateVector;

@@ -5,7 +5,7 @@
 use crate::bounds::Bounds;
 
 /// A configuration value is out of its valid range. `field` names it as a path into
-/// [`LearnerConfig`](crate::LearnerConfig), e.g. `"alpha"`, `"policy.sigma[1]"`,
+/// [`ActorCriticConfig`](crate::ActorCriticConfig), e.g. `"alpha"`, `"policy.sigma[1]"`,
 /// `"critic.discretizer.axes[0].intervals"`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -114,7 +114,8 @@ pub enum StateError {
     },
 }
 
-/// One learning update could not be applied. The learner is left unchanged.
+/// A learner could not learn or take an episode ([`Learner`](crate::training::Learner)'s
+/// error; the actor-critic's update errors leave it unchanged).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum LearnError {
@@ -137,6 +138,11 @@ pub enum LearnError {
         /// Its value.
         value: f64,
     },
+    /// A learner's own failure, in its words: the open variant through which a learner
+    /// other than the actor-critic reports why it cannot go on (the loop stops with it
+    /// as an episode error).
+    #[error("learner: {0}")]
+    Other(String),
     /// The update overflowed: `quantity` (`"td_error"`, `"value"`, `"trace"`, `"mean"`) became
     /// non-finite.
     #[error("the update made `{quantity}` non-finite ({value})")]

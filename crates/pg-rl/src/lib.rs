@@ -24,23 +24,29 @@
 //! | (5) | τ̄ ← τ̄ + α_p δ D, then clamped into its bounds (τ̄ ≥ 0) |
 //!
 //! with the paper's α = 0.5, α_p = 0.01, β = γ = 0.95, σ = (0.3, 0.05, 0.3, 0.3), τ̄₀ = 0
-//! ([`LearnerConfig::default`]). Named options beside this faithful default:
+//! ([`ActorCriticConfig::default`]). Named options beside this faithful default:
 //! the exact score of the redrawn (truncated) Gaussian ([`Score::Truncated`]), the natural
-//! gradient (update × Σ, [`LearnerConfig::natural_gradient`]), per-component learning-rate
-//! multipliers ([`LearnerConfig::lr_scale`]) and a σ schedule ([`SigmaSchedule`]).
+//! gradient (update × Σ, [`ActorCriticConfig::natural_gradient`]), per-component learning-rate
+//! multipliers ([`ActorCriticConfig::lr_scale`]) and a σ schedule ([`SigmaSchedule`]).
 //!
 //! ## Pieces
-//! * [`env`](mod@env): the [`Environment`] trait (reset → state; step → state, reward, [`Status`]
-//!   `Continue | Terminated | Truncated`) and [`StateVector`] for reading state components;
-//! * [`policy`]: [`GaussianPolicy`], [`Bounds`], [`Score`] (with the truncated score's
+//! Every item has one path: the actor-critic's pieces at the root, the training loop
+//! under [`training`], the normal-distribution helpers under [`normal`], the test
+//! problems under [`toy`].
+//!
+//! * environments: the [`Environment`] trait (reset → state; step → state, reward,
+//!   [`Status`] `Continue | Terminated | Truncated`) and [`StateVector`] for reading state
+//!   components;
+//! * the policy: [`GaussianPolicy`], [`Bounds`], [`Score`] (with the truncated score's
 //!   derivation);
-//! * [`critic`]: [`Axis`], [`Discretizer`] (product grids with under/overflow cells; the
+//! * the critic: [`Axis`], [`Discretizer`] (product grids with under/overflow cells; the
 //!   model card's 10-cell θ grid is [`Discretizer::shibata_theta`]), [`TabularCritic`];
-//! * [`config`]: [`LearnerConfig`] → [`LearnerConfig::check`] → [`ValidConfig`];
-//! * [`learner`]: [`ActorCritic`] with [`act`](ActorCritic::act) /
+//! * configuration: [`ActorCriticConfig`] → [`ActorCriticConfig::check`] →
+//!   [`ValidConfig`];
+//! * the learner: [`ActorCritic`] with [`act`](ActorCritic::act) /
 //!   [`learn`](ActorCritic::learn) for driving the loop yourself, and JSON persistence;
-//! * [`episode`]: [`ActorCritic::run_episode`], [`EpisodeRecord`], [`Observer`];
-//! * [`selection`]: [`Selector`], periodic deterministic evaluation that keeps the best
+//!   its own episodes: [`ActorCritic::run_episode`], [`EpisodeRecord`];
+//! * selection: [`Selector`], periodic deterministic evaluation that keeps the best
 //!   controller, and exploration restarts ([`ActorCritic::restart`]) on stagnation;
 //!   [`TrustRegion`], which steers the policy towards the best controller;
 //! * [`training`]: one training loop for every learner. The
@@ -76,10 +82,10 @@
 //!
 //! ```
 //! use pg_rl::toy::QuadraticBandit;
-//! use pg_rl::{ActorCritic, LearnerConfig};
+//! use pg_rl::{ActorCritic, ActorCriticConfig};
 //!
 //! let mut env = QuadraticBandit::new([1.5]);
-//! let config = LearnerConfig::new([0.3], QuadraticBandit::<1>::discretizer()?);
+//! let config = ActorCriticConfig::new([0.3], QuadraticBandit::<1>::discretizer()?);
 //! let mut learner = ActorCritic::new(config.check()?, 7);
 //! for _ in 0..2000 {
 //!     learner.run_episode(&mut env, Some(1))?;
@@ -98,28 +104,28 @@
 #![warn(missing_docs)]
 #![doc(test(attr(deny(warnings))))]
 
-pub mod bounds;
-pub mod config;
-pub mod critic;
-pub mod env;
-pub mod episode;
-pub mod error;
-pub mod learner;
+mod actor_critic;
+mod bounds;
+mod config;
+mod critic;
+mod env;
+mod episode;
+mod error;
 pub mod normal;
-pub mod policy;
-pub mod selection;
+mod policy;
+mod selection;
 mod serde_util;
 pub mod toy;
 pub mod training;
 
+pub use actor_critic::{ActorCritic, FORMAT_VERSION, Settled, Transition, Update};
 pub use bounds::Bounds;
 pub use config::{
-    CriticConfig, LearnerConfig, PAPER_SIGMA, PAPER_THETA_S, SigmaSchedule, ValidConfig,
+    ActorCriticConfig, CriticConfig, PAPER_SIGMA, PAPER_THETA_S, SigmaSchedule, ValidConfig,
 };
-pub use critic::{Axis, Discretizer, TabularCritic};
+pub use critic::{Axis, Discretizer, MAX_CELLS, TabularCritic};
 pub use env::{Environment, StateVector, Status, Step};
-pub use episode::{EpisodeEnd, EpisodeOptions, EpisodeRecord, LearningStep, Observer};
+pub use episode::{EpisodeEnd, EpisodeOptions, EpisodeRecord};
 pub use error::{ConfigError, EpisodeError, LearnError, PersistError, PolicyError, StateError};
-pub use learner::{ActorCritic, FORMAT_VERSION, Settled, Transition, Update};
 pub use policy::{GaussianPolicy, PolicyConfig, Score};
 pub use selection::{Candidate, RestartPoint, SelectionConfig, Selector, TrustRegion};

@@ -1,46 +1,4 @@
-//! The Gaussian policy π(τ | τ̄) with a fixed diagonal covariance Σ = diag(σ²), whole-vector
-//! redraw outside the action bounds, and its score (the eligibility e of eq. 3).
-//!
-//! # Sampling
-//! τ = τ̄ + σ ⊙ z with z ~ N(0, I). If any component of τ is outside its action bounds
-//! `[lowerᵢ, upperᵢ]` the whole vector is discarded and drawn again (the paper redraws
-//! vectors with a negative component: bounds `[0, ∞)`). Drawing stops at the first
-//! out-of-bounds component of a try, which saves normal draws but changes nothing in
-//! distribution: the components are independent, so a try is rejected whatever the later
-//! ones are. After [`PolicyConfig::max_redraws`] rejected tries, [`sample`](GaussianPolicy::sample)
-//! returns [`PolicyError::RedrawLimit`] instead of looping on.
-//!
-//! # The density of the redrawn vector
-//! Whole-vector redraw means the accepted τ has the Gaussian density conditioned on the box
-//! B = Π [aᵢ, bᵢ]. Because Σ is diagonal and B is a product of intervals, that density
-//! factorises:
-//!
-//! p(τ | τ̄) = Π_i φ(uᵢ) / (σᵢ Zᵢ) on B (0 outside), uᵢ = (τᵢ − τ̄ᵢ)/σᵢ,
-//! Zᵢ = Φ(βᵢ) − Φ(αᵢ), αᵢ = (aᵢ − τ̄ᵢ)/σᵢ, βᵢ = (bᵢ − τ̄ᵢ)/σᵢ.
-//!
-//! (The acceptance probability of one try is Π Zᵢ.)
-//!
-//! # Scores
-//! * [`Score::Untruncated`] (the paper's, after Kimura & Kobayashi): the score of the
-//!   untruncated Gaussian, e = Σ⁻¹(τ − τ̄), i.e. eᵢ = (τᵢ − τ̄ᵢ)/σᵢ².
-//! * [`Score::Truncated`]: the exact score ∂/∂τ̄ ln p(τ | τ̄) of the density above. With
-//!   ∂Zᵢ/∂τ̄ᵢ = (φ(αᵢ) − φ(βᵢ))/σᵢ,
-//!
-//!   eᵢ = (τᵢ − τ̄ᵢ)/σᵢ² − mᵢ/σᵢ,  mᵢ = (φ(αᵢ) − φ(βᵢ)) / (Φ(βᵢ) − Φ(αᵢ)),
-//!
-//!   where mᵢ is the mean of a standard normal truncated to [αᵢ, βᵢ]
-//!   ([`crate::normal::truncated_mean`]), so eᵢ = (τᵢ − E\[τᵢ\])/σᵢ²:
-//!   the untruncated formula with τ̄ replaced by the mean of the redrawn distribution, and
-//!   E\[e\] = 0 under the sampling distribution. For the paper's bounds (aᵢ = 0, bᵢ = ∞),
-//!   αᵢ = −τ̄ᵢ/σᵢ, βᵢ = ∞, φ(βᵢ) = 0, Φ(βᵢ) − Φ(αᵢ) = Φ(τ̄ᵢ/σᵢ), giving the model card's
-//!   eᵢ = (τᵢ − τ̄ᵢ)/σᵢ² − φ(τ̄ᵢ/σᵢ)/(σᵢ Φ(τ̄ᵢ/σᵢ)).
-//!
-//! The untruncated score is biased under redraw (its expectation is mᵢ/σᵢ, not 0), upward
-//! for a mean near a lower bound; it is the paper's choice and the default. With a critic
-//! that tracks the expected reward (δ of mean ≈ 0) the bias mostly cancels, and both scores
-//! climb the expected reward *of the redrawn distribution*, whose maximiser can lie below
-//! the reward's peak for a component within about 2σ of a bound (moving τ̄ towards the bound
-//! shrinks the redrawn distribution's spread).
+//! The Gaussian policy and its score (the derivation is documented on [`Score`]).
 
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
@@ -84,13 +42,57 @@ impl Bounds {
 }
 
 /// Which score ∂ ln π/∂τ̄ serves as the eligibility e (eq. 3).
+///
+/// The Gaussian policy π(τ | τ̄) with a fixed diagonal covariance Σ = diag(σ²), whole-vector
+/// redraw outside the action bounds, and its score (the eligibility e of eq. 3).
+///
+/// # Sampling
+/// τ = τ̄ + σ ⊙ z with z ~ N(0, I). If any component of τ is outside its action bounds
+/// `[lowerᵢ, upperᵢ]` the whole vector is discarded and drawn again (the paper redraws
+/// vectors with a negative component: bounds `[0, ∞)`). Drawing stops at the first
+/// out-of-bounds component of a try, which saves normal draws but changes nothing in
+/// distribution: the components are independent, so a try is rejected whatever the later
+/// ones are. After [`PolicyConfig::max_redraws`] rejected tries, [`sample`](GaussianPolicy::sample)
+/// returns [`PolicyError::RedrawLimit`] instead of looping on.
+///
+/// # The density of the redrawn vector
+/// Whole-vector redraw means the accepted τ has the Gaussian density conditioned on the box
+/// B = Π [aᵢ, bᵢ]. Because Σ is diagonal and B is a product of intervals, that density
+/// factorises:
+///
+/// p(τ | τ̄) = Π_i φ(uᵢ) / (σᵢ Zᵢ) on B (0 outside), uᵢ = (τᵢ − τ̄ᵢ)/σᵢ,
+/// Zᵢ = Φ(βᵢ) − Φ(αᵢ), αᵢ = (aᵢ − τ̄ᵢ)/σᵢ, βᵢ = (bᵢ − τ̄ᵢ)/σᵢ.
+///
+/// (The acceptance probability of one try is Π Zᵢ.)
+///
+/// # Scores
+/// * [`Score::Untruncated`] (the paper's, after Kimura & Kobayashi): the score of the
+///   untruncated Gaussian, e = Σ⁻¹(τ − τ̄), i.e. eᵢ = (τᵢ − τ̄ᵢ)/σᵢ².
+/// * [`Score::Truncated`]: the exact score ∂/∂τ̄ ln p(τ | τ̄) of the density above. With
+///   ∂Zᵢ/∂τ̄ᵢ = (φ(αᵢ) − φ(βᵢ))/σᵢ,
+///
+///   eᵢ = (τᵢ − τ̄ᵢ)/σᵢ² − mᵢ/σᵢ,  mᵢ = (φ(αᵢ) − φ(βᵢ)) / (Φ(βᵢ) − Φ(αᵢ)),
+///
+///   where mᵢ is the mean of a standard normal truncated to [αᵢ, βᵢ]
+///   ([`crate::normal::truncated_mean`]), so eᵢ = (τᵢ − E\[τᵢ\])/σᵢ²:
+///   the untruncated formula with τ̄ replaced by the mean of the redrawn distribution, and
+///   E\[e\] = 0 under the sampling distribution. For the paper's bounds (aᵢ = 0, bᵢ = ∞),
+///   αᵢ = −τ̄ᵢ/σᵢ, βᵢ = ∞, φ(βᵢ) = 0, Φ(βᵢ) − Φ(αᵢ) = Φ(τ̄ᵢ/σᵢ), giving the model card's
+///   eᵢ = (τᵢ − τ̄ᵢ)/σᵢ² − φ(τ̄ᵢ/σᵢ)/(σᵢ Φ(τ̄ᵢ/σᵢ)).
+///
+/// The untruncated score is biased under redraw (its expectation is mᵢ/σᵢ, not 0), upward
+/// for a mean near a lower bound; it is the paper's choice and the default. With a critic
+/// that tracks the expected reward (δ of mean ≈ 0) the bias mostly cancels, and both scores
+/// climb the expected reward *of the redrawn distribution*, whose maximiser can lie below
+/// the reward's peak for a component within about 2σ of a bound (moving τ̄ towards the bound
+/// shrinks the redrawn distribution's spread).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Score {
     /// e = Σ⁻¹(τ − τ̄), the untruncated Gaussian's score (the paper's; default).
     #[default]
     Untruncated,
-    /// The exact score of the redrawn (box-truncated) Gaussian; see the [module docs](self).
+    /// The exact score of the redrawn (box-truncated) Gaussian; see the [`Score`] docs.
     Truncated,
 }
 
@@ -151,7 +153,7 @@ pub(crate) fn validate_sigma<const N: usize>(
 }
 
 /// The Gaussian policy: mean τ̄ (the learned parameter), diagonal σ, action bounds with
-/// whole-vector redraw, bounds on τ̄. See the [module docs](self) for the mathematics.
+/// whole-vector redraw, bounds on τ̄. See the [`Score`] docs for the mathematics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GaussianPolicy<const N: usize> {
     pub(crate) mean: [f64; N],

@@ -1,18 +1,5 @@
-//! Choosing the controller a training run returns: periodic deterministic evaluation of
-//! the mean action τ̄, keeping the best evaluated one (as RL libraries' evaluation
-//! callbacks keep the best model), and exploration restarts when the evaluations stagnate.
-//!
-//! The learner's last τ̄ is not necessarily its best: an online learner can pass through
-//! a good controller and leave it again, or settle in a local optimum. A [`Selector`] is
-//! offered a score for τ̄ every [`SelectionConfig::every`] episodes (higher is better; what
-//! the score measures is the caller's business, e.g. steps walked and then a stability
-//! measure) and remembers the best candidate; [`Selector::should_restart`] says when no
-//! evaluation has improved on the best for [`SelectionConfig::patience`] episodes while the
-//! best is still below [`SelectionConfig::target`], so the caller can restart exploration
-//! ([`ActorCritic::restart`](crate::ActorCritic::restart)).
-//!
-//! Everything here is deterministic: ties keep the earlier candidate, and the whole state
-//! serializes (for checkpoints) and continues bit for bit.
+//! Selection of the returned controller and the trust region that steers the policy
+//! (documented on [`Selector`] and [`TrustRegion`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -95,7 +82,23 @@ pub struct Candidate<const N: usize> {
     pub score: f64,
 }
 
-/// Keeps the best evaluated controller and decides restarts (see the module docs).
+/// Keeps the best evaluated controller and decides restarts.
+///
+/// Choosing the controller a training run returns: periodic deterministic evaluation of
+/// the mean action τ̄, keeping the best evaluated one (as RL libraries' evaluation
+/// callbacks keep the best model), and exploration restarts when the evaluations stagnate.
+///
+/// The learner's last τ̄ is not necessarily its best: an online learner can pass through
+/// a good controller and leave it again, or settle in a local optimum. A [`Selector`] is
+/// offered a score for τ̄ every [`SelectionConfig::every`] episodes (higher is better; what
+/// the score measures is the caller's business, e.g. steps walked and then a stability
+/// measure) and remembers the best candidate; [`Selector::should_restart`] says when no
+/// evaluation has improved on the best for [`SelectionConfig::patience`] episodes while the
+/// best is still below [`SelectionConfig::target`], so the caller can restart exploration
+/// ([`ActorCritic::restart`](crate::ActorCritic::restart)).
+///
+/// Everything here is deterministic: ties keep the earlier candidate, and the whole state
+/// serializes (for checkpoints) and continues bit for bit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Selector<const N: usize> {
     config: SelectionConfig,

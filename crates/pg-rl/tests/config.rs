@@ -1,10 +1,10 @@
 //! The configuration: the paper's defaults, validation naming the field, JSON round trip.
 
-use pg_rl::{Bounds, LearnerConfig, SigmaSchedule};
+use pg_rl::{ActorCriticConfig, Bounds, SigmaSchedule};
 
 #[test]
 fn defaults_are_the_papers() {
-    let c = LearnerConfig::default();
+    let c = ActorCriticConfig::default();
     assert_eq!(
         (c.alpha, c.alpha_p, c.beta, c.gamma),
         (0.5, 0.01, 0.95, 0.95)
@@ -25,7 +25,7 @@ fn defaults_are_the_papers() {
 /// Each invalid value is reported with its field path and value.
 #[test]
 fn bad_values_name_the_field() {
-    type Edit = fn(&mut LearnerConfig<4>);
+    type Edit = fn(&mut ActorCriticConfig<4>);
     let cases: [(Edit, &str); 17] = [
         (|c| c.alpha = 0.0, "alpha"),
         (|c| c.alpha = 1.5, "alpha"),
@@ -74,15 +74,15 @@ fn bad_values_name_the_field() {
         ),
     ];
     for (edit, field) in cases {
-        let mut c = LearnerConfig::default();
+        let mut c = ActorCriticConfig::default();
         edit(&mut c);
         let err = c.check().unwrap_err();
         assert_eq!(err.field(), field, "{err}");
         assert!(err.to_string().contains(field), "{err}");
     }
-    let err = LearnerConfig {
+    let err = ActorCriticConfig {
         alpha: 2.0,
-        ..LearnerConfig::default()
+        ..ActorCriticConfig::default()
     }
     .check()
     .unwrap_err();
@@ -94,12 +94,12 @@ fn bad_values_name_the_field() {
 
 #[test]
 fn boundary_values_are_accepted() {
-    let mut c = LearnerConfig {
+    let mut c = ActorCriticConfig {
         alpha: 1.0,
         beta: 0.0,
         gamma: 1.0,
         lr_scale: [0.0, 1.0, 2.0, 0.5],
-        ..LearnerConfig::default()
+        ..ActorCriticConfig::default()
     };
     c.policy.mean_bounds[1] = Bounds::new(0.17, 0.17);
     c.policy.initial_mean[1] = 0.17;
@@ -113,7 +113,7 @@ fn boundary_values_are_accepted() {
 /// JSON round trip, infinite bounds included (JSON has no ∞: written as "inf").
 #[test]
 fn config_json_round_trip() {
-    let mut c = LearnerConfig::default();
+    let mut c = ActorCriticConfig::default();
     c.policy.action_bounds[0] = Bounds::UNBOUNDED;
     c.sigma_schedule = SigmaSchedule::Geometric {
         factor: 0.995,
@@ -124,7 +124,7 @@ fn config_json_round_trip() {
         json.contains("\"inf\"") && json.contains("\"-inf\""),
         "{json}"
     );
-    let back: LearnerConfig<4> = serde_json::from_str(&json).unwrap();
+    let back: ActorCriticConfig<4> = serde_json::from_str(&json).unwrap();
     assert_eq!(back, c);
     // A checked config is checked again on load.
     let valid = c.clone().check().unwrap();
@@ -137,5 +137,5 @@ fn config_json_round_trip() {
     let short = serde_json::to_string(&c)
         .unwrap()
         .replace("[0.3,0.05,0.3,0.3]", "[0.3,0.05]");
-    assert!(serde_json::from_str::<LearnerConfig<4>>(&short).is_err());
+    assert!(serde_json::from_str::<ActorCriticConfig<4>>(&short).is_err());
 }

@@ -3,58 +3,61 @@
 use std::convert::Infallible;
 
 use pg_rl::toy::{DelayedChain, QuadraticBandit};
+use pg_rl::training::{EpisodeObserver, EpisodeOutcome, LearningStep};
 use pg_rl::{
-    ActorCritic, Bounds, Environment, EpisodeEnd, EpisodeError, EpisodeOptions, EpisodeRecord,
-    LearnerConfig, LearningStep, Observer, SigmaSchedule, Status, Step,
+    ActorCritic, ActorCriticConfig, Bounds, Environment, EpisodeEnd, EpisodeError, EpisodeOptions,
+    EpisodeRecord, SigmaSchedule, Status, Step,
 };
 use rand::{Rng, RngExt};
 
 fn chain_learner(length: usize) -> (DelayedChain<1>, ActorCritic<1>) {
     let chain = DelayedChain::new([1.0], length);
-    let c = LearnerConfig::new([0.3], chain.discretizer(-2.0, 10).unwrap());
+    let c = ActorCriticConfig::new([0.3], chain.discretizer(-2.0, 10).unwrap());
     (chain, ActorCritic::from_config(c, 9).unwrap())
 }
 
 #[derive(Default)]
 struct Count {
-    starts: Vec<u64>,
     steps: Vec<LearningStep<1>>,
     ends: Vec<EpisodeRecord<1>>,
 }
 
-impl Observer<1> for Count {
-    fn on_episode_start(&mut self, episode: u64) {
-        self.starts.push(episode);
+impl<E> EpisodeObserver<ActorCritic<1>, E, (), 1> for Count {
+    type Error = Infallible;
+    fn on_step(&mut self, r: &LearningStep<1>) -> Result<(), Infallible> {
+        self.steps.push(*r);
+        Ok(())
     }
-    fn on_step(&mut self, r: &LearningStep<1>) {
-        self.steps.push(r.clone());
-    }
-    fn on_episode_end(&mut self, r: &EpisodeRecord<1>) {
-        self.ends.push(r.clone());
+    fn on_episode(
+        &mut self,
+        o: &EpisodeOutcome<1, ()>,
+        _: &ActorCritic<1>,
+        _: &E,
+    ) -> Result<(), Infallible> {
+        self.ends.push(o.record.clone());
+        Ok(())
     }
 }
 
 #[test]
 fn records_and_observer() {
     let (mut env, mut l) = chain_learner(3);
-    let mut obs = Count::default();
-    let mut other = Count::default();
+    let mut pair = (Count::default(), Count::default());
     let opts = EpisodeOptions {
         max_steps: None,
         record_td_errors: true,
     };
     for _ in 0..2 {
-        let rec = l
-            .run_episode_with(&mut env, &opts, &mut (&mut obs, &mut other))
-            .unwrap();
+        let rec = l.run_episode_with(&mut env, &opts, &mut pair).unwrap();
         assert_eq!(rec.steps, 3);
         assert_eq!(rec.end, EpisodeEnd::Terminated);
         assert_eq!(rec.td_errors.len(), 3);
         assert_eq!(rec.mean, l.mean_action());
         assert_eq!(rec.sigma, [0.3]);
     }
-    assert_eq!(obs.starts, [0, 1]);
-    assert_eq!(obs.steps.len(), 6);
+    let (obs, other) = pair;
+    let episodes: Vec<u64> = obs.steps.iter().map(|s| s.episode).collect();
+    assert_eq!(episodes, [0, 0, 0, 1, 1, 1]);
     assert_eq!(obs.ends.len(), 2);
     assert_eq!(other.steps, obs.steps, "both halves of the pair observe");
     let last = &obs.ends[1];
@@ -62,7 +65,7 @@ fn records_and_observer() {
     assert_eq!(steps.iter().map(|s| s.step).collect::<Vec<_>>(), [0, 1, 2]);
     assert_eq!(
         steps.iter().map(|s| s.td_error).collect::<Vec<_>>(),
-        last.td_errors
+        last.td_errors.iter().map(|&d| Some(d)).collect::<Vec<_>>()
     );
     assert_eq!(
         steps.iter().map(|s| s.reward).sum::<f64>(),
@@ -89,7 +92,7 @@ fn step_cap_and_truncation() {
     let mut bandit = QuadraticBandit::new([1.0]);
     bandit.end = Status::Truncated;
     let mut l = ActorCritic::from_config(
-        LearnerConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap()),
+        ActorCriticConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap()),
         0,
     )
     .unwrap();
@@ -136,7 +139,7 @@ impl Environment<1> for Flaky {
 
 #[test]
 fn errors_propagate_with_the_step() {
-    let c = LearnerConfig::new([0.3], pg_rl::Discretizer::uniform(0, 0.0, 1.0, 4).unwrap());
+    let c = ActorCriticConfig::new([0.3], pg_rl::Discretizer::uniform(0, 0.0, 1.0, 4).unwrap());
     let mut l = ActorCritic::from_config(c.clone(), 0).unwrap();
     let err = l
         .run_episode(&mut Flaky { fail_at: 2, k: 0 }, Some(10))
@@ -182,7 +185,7 @@ fn errors_propagate_with_the_step() {
         }
     }
     let mut l = ActorCritic::from_config(
-        LearnerConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap()),
+        ActorCriticConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap()),
         0,
     )
     .unwrap();
@@ -195,7 +198,7 @@ fn errors_propagate_with_the_step() {
 #[test]
 fn sigma_schedule() {
     let (mut env, _) = chain_learner(3);
-    let mut c = LearnerConfig::new([0.3], env.discretizer(-2.0, 10).unwrap());
+    let mut c = ActorCriticConfig::new([0.3], env.discretizer(-2.0, 10).unwrap());
     c.sigma_schedule = SigmaSchedule::Geometric {
         factor: 0.9,
         floor: [0.2],
@@ -217,7 +220,7 @@ fn sigma_schedule() {
 fn trace_is_reset_every_episode() {
     let mut env = QuadraticBandit::new([1.0]);
     let mut l = ActorCritic::from_config(
-        LearnerConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap()),
+        ActorCriticConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap()),
         4,
     )
     .unwrap();

@@ -6,14 +6,14 @@
 //! must pass.
 
 use pg_rl::toy::{DelayedChain, QuadraticBandit};
-use pg_rl::{ActorCritic, LearnerConfig, Status};
+use pg_rl::{ActorCritic, ActorCriticConfig, Status};
 
 const SEEDS: u64 = 20;
 const NEED: usize = 18;
 
 /// Final τ̄ for each of the 20 seeds.
 fn train<const N: usize, E: pg_rl::Environment<N>>(
-    config: &LearnerConfig<N>,
+    config: &ActorCriticConfig<N>,
     mut make_env: impl FnMut() -> E,
     episodes: usize,
     max_steps: usize,
@@ -66,7 +66,7 @@ fn successes<const N: usize>(
 /// sd ≈ 0.05. Tolerance 0.2 ≈ 4 sd. 1000 episodes ≫ (1/a)·ln(1.5/0.05) = 170.
 #[test]
 fn bandit_1d_terminated() {
-    let config = LearnerConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap());
+    let config = ActorCriticConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap());
     let finals = train(&config, || QuadraticBandit::new([1.5]), 1000, 1);
     assert!(successes("bandit 1-D terminated", &finals, [1.5], [0.2]) >= NEED);
 }
@@ -76,7 +76,7 @@ fn bandit_1d_terminated() {
 /// same tolerance holds a fortiori.
 #[test]
 fn bandit_1d_truncated() {
-    let config = LearnerConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap());
+    let config = ActorCriticConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap());
     let mut env = QuadraticBandit::new([1.5]);
     env.end = Status::Truncated;
     let finals = train(&config, || env.clone(), 1000, 1);
@@ -90,10 +90,10 @@ fn bandit_1d_truncated() {
 /// 3, τ* = 1.7σ, then settles ≈ 0.17 below τ*, with either score.) At the optimum,
 /// Var r = 2N = 8, and E[δ²zᵢ²] ≈ 3·2 + 10 + 8/3 ≈ 18.7 (the other components' reward
 /// noise, the own component's, the baseline's).
-fn bandit_4d() -> (QuadraticBandit<4>, LearnerConfig<4>) {
+fn bandit_4d() -> (QuadraticBandit<4>, ActorCriticConfig<4>) {
     let mut env = QuadraticBandit::new([0.70, 0.17, 0.93, 0.51]);
     env.weights = pg_rl::PAPER_SIGMA.map(|s| 1.0 / (s * s));
-    let mut config = LearnerConfig::default();
+    let mut config = ActorCriticConfig::default();
     config.policy.action_bounds = [pg_rl::Bounds::UNBOUNDED; 4];
     (env, config)
 }
@@ -137,7 +137,7 @@ fn bandit_4d_natural_gradient() {
 #[test]
 fn chain_needs_bootstrapping() {
     let chain = DelayedChain::new([1.0], 3);
-    let mut config = LearnerConfig::new([0.3], chain.discretizer(-2.0, 20).unwrap());
+    let mut config = ActorCriticConfig::new([0.3], chain.discretizer(-2.0, 20).unwrap());
     config.beta = 0.0;
     let finals = train(&config, || chain.clone(), 3000, 10);
     assert!(successes("chain, beta = 0", &finals, [1.0], [0.2]) >= NEED);
@@ -160,7 +160,7 @@ fn chain_needs_bootstrapping() {
 #[test]
 fn chain_paper_parameters() {
     let chain = DelayedChain::new([1.0], 3);
-    let config = LearnerConfig::new([0.3], chain.discretizer(-2.0, 20).unwrap());
+    let config = ActorCriticConfig::new([0.3], chain.discretizer(-2.0, 20).unwrap());
     let finals = train(&config, || chain.clone(), 3000, 10);
     assert!(successes("chain, paper beta/gamma", &finals, [1.0], [0.2]) >= NEED);
 }

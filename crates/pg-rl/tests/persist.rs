@@ -2,15 +2,17 @@
 //! uninterrupted run, bit for bit.
 
 use pg_rl::toy::DelayedChain;
-use pg_rl::{ActorCritic, EpisodeOptions, LearnerConfig, Score, SigmaSchedule, Status, Transition};
+use pg_rl::{
+    ActorCritic, ActorCriticConfig, EpisodeOptions, Score, SigmaSchedule, Status, Transition,
+};
 use proptest::prelude::*;
 
 fn chain() -> DelayedChain<2> {
     DelayedChain::new([0.8, 0.3], 3)
 }
 
-fn config(variant: u8) -> LearnerConfig<2> {
-    let mut c = LearnerConfig::new([0.3, 0.05], chain().discretizer(-2.0, 8).unwrap());
+fn config(variant: u8) -> ActorCriticConfig<2> {
+    let mut c = ActorCriticConfig::new([0.3, 0.05], chain().discretizer(-2.0, 8).unwrap());
     c.policy.score = if variant & 1 == 1 {
         Score::Truncated
     } else {

@@ -2,8 +2,8 @@
 //! the floor as the moving-average episode length passes `onset` towards `horizon`.
 
 use pg_rl::{
-    ActorCritic, Axis, ConfigError, Discretizer, Environment, LearnerConfig, SigmaSchedule, Status,
-    Step,
+    ActorCritic, ActorCriticConfig, Axis, ConfigError, Discretizer, Environment, SigmaSchedule,
+    Status, Step,
 };
 use rand::Rng;
 
@@ -35,9 +35,9 @@ impl Environment<2> for FixedLength {
     }
 }
 
-fn config(onset: f64, horizon: f64) -> LearnerConfig<2> {
+fn config(onset: f64, horizon: f64) -> ActorCriticConfig<2> {
     let axis = Axis::new(0, -1.0, 1.0, 2).unwrap();
-    let mut c = LearnerConfig::new([0.4, 0.2], Discretizer::from(axis));
+    let mut c = ActorCriticConfig::new([0.4, 0.2], Discretizer::from(axis));
     c.policy.initial_mean = [1.0, 1.0];
     c.sigma_schedule = SigmaSchedule::Adaptive {
         horizon,

@@ -3,7 +3,7 @@
 
 use pg_rl::toy::QuadraticBandit;
 use pg_rl::{
-    ActorCritic, Candidate, ConfigError, LearnerConfig, RestartPoint, SelectionConfig, Selector,
+    ActorCritic, ActorCriticConfig, Candidate, ConfigError, RestartPoint, SelectionConfig, Selector,
 };
 use proptest::prelude::*;
 
@@ -109,7 +109,7 @@ fn invalid_selection_settings_are_named() {
 #[test]
 fn restart_resets_mean_sigma_and_critic_but_continues_the_generator() {
     let mut env = QuadraticBandit::new([1.5]);
-    let config = LearnerConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap());
+    let config = ActorCriticConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap());
     let mut learner = ActorCritic::new(config.clone().check().unwrap(), 3);
     for _ in 0..50 {
         learner.run_episode(&mut env, Some(1)).unwrap();

@@ -3,10 +3,13 @@
 //! thresholds, the field-naming checks, and persistence of the settled state.
 
 use pg_rl::toy::QuadraticBandit;
-use pg_rl::{ActorCritic, Candidate, ConfigError, LearnerConfig, Status, Transition, TrustRegion};
+use pg_rl::{
+    ActorCritic, ActorCriticConfig, Candidate, ConfigError, Status, Transition, TrustRegion,
+};
 
 fn learner(mean: [f64; 2]) -> ActorCritic<2> {
-    let mut c = LearnerConfig::<2>::new([0.3, 0.05], QuadraticBandit::<2>::discretizer().unwrap());
+    let mut c =
+        ActorCriticConfig::<2>::new([0.3, 0.05], QuadraticBandit::<2>::discretizer().unwrap());
     c.policy.initial_mean = mean;
     ActorCritic::from_config(c, 7).unwrap()
 }

@@ -6,12 +6,12 @@ use std::convert::Infallible;
 
 use pg_rl::toy::{DelayedChain, QuadraticBandit};
 use pg_rl::training::{
-    AskTellLearner, Checkpointer, EpisodeObserver, EpisodeOutcome, Learner, ObserverMode,
-    RandomSearch, Restore, SepCmaEs, Snapshot, Steering, StepRecord, TrainError, Trainer,
+    AskTellLearner, Checkpointer, EpisodeObserver, EpisodeOutcome, Learner, LearningStep,
+    ObserverMode, RandomSearch, Restore, SepCmaEs, Snapshot, Steering, TrainError, Trainer,
 };
 use pg_rl::{
-    ActorCritic, Bounds, ConfigError, EpisodeRecord, LearnerConfig, RestartPoint, SelectionConfig,
-    Selector, TrustRegion,
+    ActorCritic, ActorCriticConfig, Bounds, ConfigError, EpisodeRecord, RestartPoint,
+    SelectionConfig, Selector, TrustRegion,
 };
 use proptest::prelude::*;
 
@@ -20,7 +20,7 @@ fn chain() -> DelayedChain<2> {
 }
 
 fn chain_learner(seed: u64) -> ActorCritic<2> {
-    let c = LearnerConfig::new([0.3, 0.05], chain().discretizer(-2.0, 8).unwrap());
+    let c = ActorCriticConfig::new([0.3, 0.05], chain().discretizer(-2.0, 8).unwrap());
     ActorCritic::from_config(c, seed).unwrap()
 }
 
@@ -36,7 +36,7 @@ struct Log<R> {
 
 impl<L, E, R: Clone> EpisodeObserver<L, E, R, 1> for Log<R> {
     type Error = Infallible;
-    fn on_step(&mut self, step: &StepRecord<1>) -> Result<(), Infallible> {
+    fn on_step(&mut self, step: &LearningStep<1>) -> Result<(), Infallible> {
         self.actions.push(step.action);
         Ok(())
     }
@@ -73,7 +73,7 @@ fn the_loop_runs_the_actor_critic_as_its_own_episode_runner_does() {
 }
 
 fn bandit_learner(seed: u64) -> ActorCritic<1> {
-    let c = LearnerConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap());
+    let c = ActorCriticConfig::new([0.3], QuadraticBandit::<1>::discretizer().unwrap());
     ActorCritic::from_config(c, seed).unwrap()
 }
 
@@ -229,7 +229,7 @@ fn candidates<L: Learner<2>>(learner: L, episodes: u64) -> (L, Vec<[f64; 2]>, Ve
     struct Seen(Vec<[f64; 2]>, Vec<f64>);
     impl<L, E> EpisodeObserver<L, E, (), 2> for Seen {
         type Error = Infallible;
-        fn on_step(&mut self, s: &StepRecord<2>) -> Result<(), Infallible> {
+        fn on_step(&mut self, s: &LearningStep<2>) -> Result<(), Infallible> {
             self.0.push(s.action);
             Ok(())
         }

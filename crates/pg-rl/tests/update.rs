@@ -1,10 +1,10 @@
 //! One learner update computed by hand equals the library's, bit for bit.
 
-use pg_rl::{ActorCritic, Bounds, Discretizer, LearnerConfig, Score, Status, Transition};
+use pg_rl::{ActorCritic, ActorCriticConfig, Bounds, Discretizer, Score, Status, Transition};
 
 /// Two components, cells of a 4-interval grid on [0, 4] (state 0.5 → cell 1, 2.5 → cell 3).
-fn config() -> LearnerConfig<2> {
-    let mut c = LearnerConfig::new([0.5, 0.25], Discretizer::uniform(0, 0.0, 4.0, 4).unwrap());
+fn config() -> ActorCriticConfig<2> {
+    let mut c = ActorCriticConfig::new([0.5, 0.25], Discretizer::uniform(0, 0.0, 4.0, 4).unwrap());
     c.alpha = 0.5;
     c.alpha_p = 0.25;
     c.beta = 0.5;
@@ -73,7 +73,7 @@ fn two_updates_by_hand_exact() {
 #[test]
 fn one_update_by_hand_bitwise() {
     let sigma = [0.3, 0.05];
-    let mut c = LearnerConfig::new(sigma, Discretizer::uniform(0, 0.0, 1.0, 5).unwrap());
+    let mut c = ActorCriticConfig::new(sigma, Discretizer::uniform(0, 0.0, 1.0, 5).unwrap());
     c.natural_gradient = true;
     c.lr_scale = [0.7, 3.0];
     c.policy.mean_bounds = [Bounds::NON_NEGATIVE, Bounds::new(0.0, 0.171)];
@@ -122,7 +122,7 @@ fn one_update_by_hand_bitwise() {
 /// standard normal mean of the action box.
 #[test]
 fn truncated_score_update_by_hand() {
-    let mut c = LearnerConfig::new([0.3], Discretizer::uniform(0, -1.0, 1.0, 1).unwrap());
+    let mut c = ActorCriticConfig::new([0.3], Discretizer::uniform(0, -1.0, 1.0, 1).unwrap());
     c.policy.score = Score::Truncated;
     let mut l = ActorCritic::from_config(c, 0).unwrap();
     l.set_mean([0.2]).unwrap();

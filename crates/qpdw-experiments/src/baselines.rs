@@ -17,8 +17,8 @@
 use biped_dynamics::{Accuracy, Model, ModelParams, Variant};
 use pg_rl::Bounds;
 use pg_rl::training::{
-    AskTell, AskTellLearner, BestReturn, EpisodeObserver, EpisodeOutcome, RandomSearch, SepCmaEs,
-    StepRecord, Trainer,
+    AskTell, AskTellLearner, BestReturn, EpisodeObserver, EpisodeOutcome, LearningStep,
+    RandomSearch, SepCmaEs, Trainer,
 };
 use qpdw_control::{ControlVector, WalkerEnv, WalkerEnvConfig};
 use rayon::prelude::*;
@@ -96,7 +96,7 @@ struct Tracker<'a> {
 impl<L> EpisodeObserver<L, WalkerEnv, (), 4> for Tracker<'_> {
     type Error = ExperimentError;
 
-    fn on_step(&mut self, step: &StepRecord<4>) -> Result<(), ExperimentError> {
+    fn on_step(&mut self, step: &LearningStep<4>) -> Result<(), ExperimentError> {
         self.candidate = Some(step.action);
         Ok(())
     }

@@ -5,10 +5,10 @@
 use serde_json::Value;
 
 use crate::ActorCritic;
-use crate::config::{LearnerConfig, SigmaSchedule};
+use crate::actor_critic::{Settled, Transition};
+use crate::config::{ActorCriticConfig, SigmaSchedule};
 use crate::env::StateVector;
 use crate::error::{ConfigError, LearnError, PolicyError};
-use crate::learner::{Settled, Transition};
 use crate::selection::TrustRegion;
 
 use super::checkpointer::Checkpointable;
@@ -60,13 +60,13 @@ impl<const N: usize> Steerable<N> for ActorCritic<N> {
 
 impl<const N: usize> Checkpointable<N> for ActorCritic<N> {
     const KIND: &'static str = "actor-critic";
-    type Config = LearnerConfig<N>;
+    type Config = ActorCriticConfig<N>;
 
-    fn from_config(config: &LearnerConfig<N>, seed: u64) -> Result<Self, ConfigError> {
+    fn from_config(config: &ActorCriticConfig<N>, seed: u64) -> Result<Self, ConfigError> {
         ActorCritic::from_config(config.clone(), seed)
     }
 
-    fn config(&self) -> LearnerConfig<N> {
+    fn config(&self) -> ActorCriticConfig<N> {
         ActorCritic::config(self).get().clone()
     }
 

@@ -6,9 +6,9 @@
 
 use rand::Rng;
 
+use crate::actor_critic::Transition;
 use crate::env::StateVector;
 use crate::error::{LearnError, PolicyError};
-use crate::learner::Transition;
 
 use super::Learner;
 

@@ -3,26 +3,39 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::actor_critic::Transition;
 use crate::env::{Environment, StateVector, Status};
 use crate::error::{EpisodeError, LearnError};
-use crate::learner::Transition;
 use crate::serde_util::arr;
 
 use super::Learner;
 
-/// One step as the loop saw it, as passed to [`EpisodeObserver::on_step`](super::EpisodeObserver::on_step).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepRecord<const N: usize> {
-    /// Index of the episode (0-based).
+/// One learning step as the learner saw it, as passed to
+/// [`EpisodeObserver::on_step`](super::EpisodeObserver::on_step): the action, the
+/// reward, the status, τ̄ after the step's update, and (from the actor-critic's own
+/// episode runner, [`ActorCritic::run_episode_with`](crate::ActorCritic::run_episode_with))
+/// its TD error and critic cell.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LearningStep<const N: usize> {
+    /// Index of the episode (0-based: the number of episodes completed before it).
     pub episode: u64,
     /// Index of the step within the episode (0-based).
     pub step: usize,
     /// The action taken.
+    #[serde(with = "arr")]
     pub action: [f64; N],
     /// The reward received.
     pub reward: f64,
     /// How the step left the episode.
     pub status: Status,
+    /// The mean action after this step's update.
+    #[serde(with = "arr")]
+    pub mean: [f64; N],
+    /// The TD error δ of the update (the actor-critic's own runner; `None` in the loop,
+    /// whose learners need not have one).
+    pub td_error: Option<f64>,
+    /// The critic cell of the state the action was taken in (as `td_error`).
+    pub cell: Option<usize>,
 }
 
 /// Why an episode ended.
@@ -75,12 +88,9 @@ pub(crate) trait StepHooks<L, E, H, const N: usize> {
         learner: &mut L,
         t: &Transition<'_, S, N>,
     ) -> Result<Self::Update, LearnError>;
-    /// After `reset`, before the first step.
-    fn started(&mut self, episode: u64) {
-        let _ = episode;
-    }
     /// After each step's update.
-    fn step(&mut self, learner: &L, step: &StepRecord<N>, update: &Self::Update) -> Result<(), H>;
+    fn step(&mut self, learner: &L, step: &LearningStep<N>, update: &Self::Update)
+    -> Result<(), H>;
 }
 
 /// One episode: the σ of the episode read, `begin_episode`, `env.reset` (with the
@@ -107,7 +117,6 @@ where
     let mut state = env
         .reset(learner.rng_mut())
         .map_err(|source| failed(EpisodeError::Env { step: 0, source }))?;
-    hooks.started(episode);
     let mut steps = 0;
     let mut total_reward = 0.0;
     let end = loop {
@@ -140,12 +149,15 @@ where
             })
         })?;
         total_reward += next.reward;
-        let record = StepRecord {
+        let record = LearningStep {
             episode,
             step: steps,
             action,
             reward: next.reward,
             status: next.status,
+            mean: learner.mean_action(),
+            td_error: None,
+            cell: None,
         };
         hooks
             .step(learner, &record, &update)

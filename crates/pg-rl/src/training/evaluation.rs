@@ -151,7 +151,7 @@ impl<L, V: Evaluation<L, N>, const N: usize> Evaluation<L, N> for Option<V> {
 }
 
 /// Periodic evaluation that selects and steers (paper-external; see
-/// [`selection`](crate::selection)): when due (the selector's schedule, or the trust
+/// [`Selector`](crate::Selector)): when due (the selector's schedule, or the trust
 /// region's once the learner has settled), the scorer scores the mean action, the
 /// selector is offered it, the trust region (if any) is applied, and exploration restarts
 /// if the selector says so.

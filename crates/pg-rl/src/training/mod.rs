@@ -88,15 +88,15 @@ mod trainer;
 pub use ask_tell::{AskTell, AskTellLearner, BestReturn};
 pub use black_box::{RandomSearch, SepCmaEs};
 pub use checkpointer::{Checkpointable, Checkpointer, Restore, Snapshot};
-pub use episode::StepRecord;
+pub use episode::LearningStep;
 pub use error::TrainError;
 pub use evaluation::{Evaluated, Evaluation, EvaluationError, NoEvaluation, Scorer, Steering};
 pub use observer::{EpisodeObserver, EpisodeOutcome, ObserverMode};
 pub use trainer::{Trained, Trainer};
 
+use crate::actor_critic::{Settled, Transition};
 use crate::env::StateVector;
 use crate::error::{ConfigError, LearnError, PolicyError};
-use crate::learner::{Settled, Transition};
 
 /// A learner of an N-dimensional action, trained episode by episode (see the
 /// [module docs](self)). Four methods are required (act, learn, the mean action and the

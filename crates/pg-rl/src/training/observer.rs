@@ -3,7 +3,7 @@
 
 use std::convert::Infallible;
 
-use super::episode::{EpisodeRecord, StepRecord};
+use super::episode::{EpisodeRecord, LearningStep};
 
 /// What the loop passes to [`EpisodeObserver::on_episode`] after an episode.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,10 +20,11 @@ pub struct EpisodeOutcome<const N: usize, R> {
     pub restarted: bool,
 }
 
-/// Receives every step and every episode of a training run (progress, logging, the
-/// caller's own statistics). Implemented for `()` (nothing), for closures
-/// `FnMut(&EpisodeOutcome, &L, &E) -> Result<(), H>` (per episode) and for pairs `(A, B)`
-/// of observers with one error type (both, in order).
+/// Receives every step and every episode of a training run, or of the actor-critic's
+/// own episodes ([`ActorCritic::run_episode_with`](crate::ActorCritic::run_episode_with)):
+/// progress, logging, the caller's own statistics. Implemented for `()` (nothing), for
+/// closures `FnMut(&EpisodeOutcome, &L, &E) -> Result<(), H>` (per episode)
+/// and for pairs `(A, B)` of observers with one error type (both, in order).
 pub trait EpisodeObserver<L, E, R, const N: usize> {
     /// The observer's own error ([`TrainError::Observer`](super::TrainError::Observer)).
     type Error;
@@ -33,7 +34,7 @@ pub trait EpisodeObserver<L, E, R, const N: usize> {
     ///
     /// # Errors
     /// The observer's own; the run stops with it.
-    fn on_step(&mut self, step: &StepRecord<N>) -> Result<(), Self::Error> {
+    fn on_step(&mut self, step: &LearningStep<N>) -> Result<(), Self::Error> {
         let _ = step;
         Ok(())
     }
@@ -79,7 +80,7 @@ where
     B: EpisodeObserver<L, E, R, N, Error = A::Error>,
 {
     type Error = A::Error;
-    fn on_step(&mut self, step: &StepRecord<N>) -> Result<(), A::Error> {
+    fn on_step(&mut self, step: &LearningStep<N>) -> Result<(), A::Error> {
         self.0.on_step(step)?;
         self.1.on_step(step)
     }

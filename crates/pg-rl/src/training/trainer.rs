@@ -1,13 +1,13 @@
 //! The training loop: [`Trainer`] and its result [`Trained`] (its error is
 //! [`TrainError`]).
 
+use crate::actor_critic::Transition;
 use crate::env::{Environment, StateVector};
 use crate::error::LearnError;
-use crate::learner::Transition;
 
 use super::Learner;
 use super::checkpointer::{Checkpointer, Restore, Snapshot};
-use super::episode::{DriveError, StepHooks, StepRecord, drive};
+use super::episode::{DriveError, LearningStep, StepHooks, drive};
 use super::error::TrainError;
 use super::evaluation::{Evaluation, EvaluationError, NoEvaluation};
 use super::observer::{EpisodeObserver, EpisodeOutcome, ObserverMode};
@@ -237,7 +237,7 @@ where
     ) -> Result<(), LearnError> {
         learner.learn(t)
     }
-    fn step(&mut self, _: &L, step: &StepRecord<N>, _: &()) -> Result<(), O::Error> {
+    fn step(&mut self, _: &L, step: &LearningStep<N>, _: &()) -> Result<(), O::Error> {
         if self.observe {
             self.observer.on_step(step)
         } else {

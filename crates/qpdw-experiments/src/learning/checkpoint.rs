@@ -35,7 +35,7 @@ use std::path::{Path, PathBuf};
 
 use biped_dynamics::{Model, ModelParams, Variant};
 use pg_rl::training::Checkpointable;
-use pg_rl::{ActorCritic, LearnerConfig, Selector};
+use pg_rl::{ActorCritic, ActorCriticConfig, Selector};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -80,7 +80,7 @@ pub fn read_limit(episodes: usize) -> u64 {
 /// Everything that defines a training run of one seed (`C`: the learner's configuration).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct RunIdentity<C = LearnerConfig<4>> {
+pub struct RunIdentity<C = ActorCriticConfig<4>> {
     /// The physical parameters of the model trained on.
     pub params: ModelParams,
     /// The model variant.

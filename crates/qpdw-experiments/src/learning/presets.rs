@@ -5,7 +5,7 @@
 //! list of changes.
 
 use pg_rl::{
-    Bounds, LearnerConfig, RestartPoint, Score, SelectionConfig, SigmaSchedule, TrustRegion,
+    ActorCriticConfig, Bounds, RestartPoint, Score, SelectionConfig, SigmaSchedule, TrustRegion,
 };
 use serde::{Deserialize, Serialize};
 
@@ -134,7 +134,7 @@ impl Preset {
     }
 
     /// The learner configuration (the spec's actor-critic).
-    pub fn config(self) -> LearnerConfig<4> {
+    pub fn config(self) -> ActorCriticConfig<4> {
         self.spec().learner
     }
 
@@ -149,7 +149,7 @@ impl Preset {
 /// no evaluations.
 fn paper() -> LearnerSpec {
     LearnerSpec {
-        learner: LearnerConfig::<4>::default(),
+        learner: ActorCriticConfig::<4>::default(),
         regularity: 1.0,
         selection: None,
         evaluation: EvaluationConfig::default(),
@@ -256,7 +256,7 @@ pub const STABLE_SETTLE_SCORE: f64 = 50.7;
 /// [`train_learner`](super::train_learner).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct LearnerSpec<C = LearnerConfig<4>> {
+pub struct LearnerSpec<C = ActorCriticConfig<4>> {
     /// The learner's configuration (the presets': the actor-critic's).
     pub learner: C,
     /// Regularity weight κ of the reward ([`WalkerEnvConfig::regularity`](qpdw_control::WalkerEnvConfig::regularity)).

@@ -5,7 +5,7 @@ use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{LearnerConfig, SigmaSchedule, ValidConfig};
+use crate::config::{ActorCriticConfig, SigmaSchedule, ValidConfig};
 use crate::critic::TabularCritic;
 use crate::env::{StateVector, Status};
 use crate::error::{ConfigError, LearnError, PersistError, PolicyError};
@@ -107,8 +107,8 @@ impl<const N: usize> ActorCritic<N> {
     /// Checks `config` and builds a fresh learner.
     ///
     /// # Errors
-    /// As [`LearnerConfig::check`].
-    pub fn from_config(config: LearnerConfig<N>, seed: u64) -> Result<Self, ConfigError> {
+    /// As [`ActorCriticConfig::check`].
+    pub fn from_config(config: ActorCriticConfig<N>, seed: u64) -> Result<Self, ConfigError> {
         Ok(Self::new(config.check()?, seed))
     }
 
@@ -375,7 +375,7 @@ impl<const N: usize> ActorCritic<N> {
     ///
     /// # Errors
     /// [`PersistError::Json`] for malformed JSON, an unknown format version, or an invalid
-    /// state (a config failing [`LearnerConfig::check`], a V table of the wrong size, a
+    /// state (a config failing [`ActorCriticConfig::check`], a V table of the wrong size, a
     /// non-finite value, τ̄ outside its bounds, …); the message names the field.
     pub fn from_json(json: &str) -> Result<Self, PersistError> {
         let state: LearnerState<N> = serde_json::from_str(json)?;
