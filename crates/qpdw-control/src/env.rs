@@ -11,8 +11,10 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::control_vector::ControlVector;
+use crate::disturbance::DisturbanceSchedule;
 use crate::episode::{ControlledStep, StepResult, WalkingEpisode};
 use crate::error::ControlError;
+use crate::randomization::{InitNoise, Randomization};
 
 /// The paper's reward, eq. (8): r_n = θ_{n+1}·exp(−(θ_{n+1} − θ_n)²).
 pub fn reward(theta_n: f64, theta_next: f64) -> f64 {
@@ -30,6 +32,10 @@ pub fn regular_reward(theta_n: f64, theta_next: f64, kappa: f64) -> f64 {
 
 fn default_regularity() -> f64 {
     1.0
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// Settings of the learning environment (model §8).
@@ -54,6 +60,17 @@ pub struct WalkerEnvConfig {
     /// [`Accuracy::Training`] is faster and not held to the model's event accuracy).
     /// Used by [`WalkerEnv::new`]; [`WalkerEnv::with_options`] takes explicit options.
     pub accuracy: Accuracy,
+    /// Uniform noise on every episode's start (θˢ, ωˢ), drawn from the generator
+    /// [`WalkerEnv`]'s reset receives ([`InitNoise::draw`]). Off by default (and then
+    /// not written out).
+    #[serde(skip_serializing_if = "InitNoise::is_off")]
+    pub init_noise: InitNoise,
+    /// Probability that a step of an episode receives the paper's hip push, each step
+    /// independently, drawn at the reset after the start's noise
+    /// ([`Randomization::draw_pushes`]). In \[0, 1\]; 0 by default (and then not
+    /// written out).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub push_probability: f64,
 }
 
 impl Default for WalkerEnvConfig {
@@ -65,6 +82,8 @@ impl Default for WalkerEnvConfig {
             numerical_failure_is_terminal: true,
             regularity: 1.0,
             accuracy: Accuracy::Default,
+            init_noise: InitNoise::NONE,
+            push_probability: 0.0,
         }
     }
 }
@@ -76,6 +95,14 @@ impl WalkerEnvConfig {
             max_steps: self.max_steps,
             regularity: self.regularity,
             numerical_failure_is_terminal: self.numerical_failure_is_terminal,
+        }
+    }
+
+    /// What a reset draws: the start's noise and the random pushes.
+    pub fn randomization(&self) -> Randomization {
+        Randomization {
+            init_noise: self.init_noise,
+            push_probability: self.push_probability,
         }
     }
 }
@@ -203,6 +230,7 @@ impl WalkerEnv {
         config: WalkerEnvConfig,
     ) -> Result<Self, ControlError> {
         config.rules().validate()?;
+        config.randomization().validate()?;
         // Validates θ, ω and the options once, up front.
         WalkingEpisode::with_options(model.clone(), options, config.theta0, config.omega0)?;
         Ok(WalkerEnv {
@@ -234,13 +262,24 @@ impl Environment<4> for WalkerEnv {
     type State = [f64; 2];
     type Error = ControlError;
 
-    fn reset<R: Rng + ?Sized>(&mut self, _rng: &mut R) -> Result<[f64; 2], ControlError> {
-        let ep = WalkingEpisode::with_options(
+    /// A new episode from (θˢ, ωˢ) plus the configured noise, pushed on the configured
+    /// random steps, both drawn from `rng` ([`Randomization::draw`]); with neither (the
+    /// default) nothing is drawn.
+    fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<[f64; 2], ControlError> {
+        let c = &self.config;
+        let start = c.randomization().draw(rng, c.theta0, c.omega0, c.max_steps);
+        let mut ep = WalkingEpisode::with_options(
             self.model.clone(),
             self.options,
-            self.config.theta0,
-            self.config.omega0,
+            start.theta,
+            start.omega,
         )?;
+        if !start.pushes.is_empty() {
+            ep = ep.with_disturbances(DisturbanceSchedule {
+                steps: start.pushes,
+                ..DisturbanceSchedule::none()
+            })?;
+        }
         let p = ep.current();
         self.episode = Some(ep);
         Ok([p.theta, p.omega])

@@ -10,7 +10,7 @@
 //! - [`WalkingEpisode`]: step-by-step walking with the model's §6 observables, optional
 //!   dense trajectory recording, and the summary (distance, W_act, W_grav, c_mt);
 //! - [`WalkerEnv`]: the episode as a [`pg_rl::Environment`] (state (θ_n, ω_n), reward
-//!   of eq. 8).
+//!   of eq. 8), with optional noisy starts and random pushes ([`Randomization`]).
 //!
 //! ```
 //! use biped_dynamics::{ModelParams, Variant};
@@ -28,6 +28,7 @@ pub mod env;
 pub mod episode;
 pub mod error;
 pub mod intermittent;
+pub mod randomization;
 
 pub use control_vector::{COMPONENT_NAMES, ControlVector};
 pub use disturbance::{DisturbanceSchedule, HipPush};
@@ -39,3 +40,4 @@ pub use episode::{
 };
 pub use error::ControlError;
 pub use intermittent::{HipPhase, IntermittentController, PushPhase, SwingPhase, SwitchTimes};
+pub use randomization::{InitNoise, RandomStart, Randomization, unit_uniform};

@@ -4,7 +4,10 @@
 
 use approx::assert_relative_eq;
 use pg_rl::{Environment, Status};
-use qpdw_control::{ControlError, ControlVector, WalkerEnv, WalkerEnvConfig, reward};
+use qpdw_control::{
+    ControlError, ControlVector, DisturbanceSchedule, InitNoise, StepResult, WalkerEnv,
+    WalkerEnvConfig, WalkingEpisode, reward,
+};
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 
@@ -207,5 +210,143 @@ fn the_regularity_weight_scales_the_stride_change_penalty() {
                 ..
             })
         ));
+    }
+}
+
+/// The default configuration draws nothing at a reset: the generator is left as it was,
+/// so a learner's stream of draws does not depend on the environment.
+#[test]
+fn a_default_reset_draws_nothing() {
+    let mut env = WalkerEnv::new(knee_free(), config(20)).unwrap();
+    let mut r = rng();
+    env.reset(&mut r).unwrap();
+    assert_eq!(r, rng());
+    let json = serde_json::to_value(WalkerEnvConfig::default()).unwrap();
+    let keys: Vec<&String> = json.as_object().unwrap().keys().collect();
+    assert!(
+        !keys
+            .iter()
+            .any(|k| *k == "init_noise" || *k == "push_probability"),
+        "the options are off and not written out: {keys:?}"
+    );
+}
+
+fn noisy(max_steps: usize, p: f64) -> WalkerEnvConfig {
+    WalkerEnvConfig {
+        init_noise: InitNoise {
+            theta: 0.02,
+            omega: 0.05,
+        },
+        push_probability: p,
+        ..config(max_steps)
+    }
+}
+
+/// A noisy start is the nominal one plus the noise drawn from the reset's generator:
+/// within the half-widths, the same for the same seed, another for another seed.
+#[test]
+fn noisy_starts_come_from_the_resets_generator() {
+    let mut env = WalkerEnv::new(knee_free(), noisy(5, 0.0)).unwrap();
+    let seeded = |env: &mut WalkerEnv, seed| {
+        env.reset(&mut Xoshiro256PlusPlus::seed_from_u64(seed))
+            .unwrap()
+    };
+    let a = seeded(&mut env, 1);
+    assert_eq!(a, seeded(&mut env, 1));
+    assert_ne!(a, seeded(&mut env, 2));
+    assert!((a[0] - THETA0).abs() <= 0.02 && (a[1] - OMEGA0).abs() <= 0.05);
+    let expected =
+        noisy(5, 0.0)
+            .init_noise
+            .draw(&mut Xoshiro256PlusPlus::seed_from_u64(1), THETA0, OMEGA0);
+    // The observation is the episode's start, read back from the walker's state.
+    let p = WalkingEpisode::new(knee_free(), expected.0, expected.1)
+        .unwrap()
+        .current();
+    assert_eq!(a, [p.theta, p.omega]);
+}
+
+/// Random pushes: with probability 1 every step is pushed, and the episode walks as one
+/// with those steps pushed explicitly; with 0.5 the pushes follow the seed.
+#[test]
+fn random_pushes_walk_as_the_same_explicit_pushes() {
+    let action = walking_tau().to_array();
+    let cfg = WalkerEnvConfig {
+        push_probability: 1.0,
+        ..config(4)
+    };
+    let mut env = WalkerEnv::new(knee_free(), cfg).unwrap();
+    env.reset(&mut rng()).unwrap();
+    let mut explicit = WalkingEpisode::new(knee_free(), THETA0, OMEGA0)
+        .unwrap()
+        .with_disturbances(DisturbanceSchedule::on_steps(0..4))
+        .unwrap();
+    let mut plain = WalkingEpisode::new(knee_free(), THETA0, OMEGA0).unwrap();
+    for n in 0..4 {
+        let s = env.step(&action).unwrap();
+        let (Ok(StepResult::Walked(e)), Ok(StepResult::Walked(p))) =
+            (explicit.step(walking_tau()), plain.step(walking_tau()))
+        else {
+            panic!("step {n} does not walk");
+        };
+        assert_eq!(s.state, [e.record.theta, e.record.omega], "step {n}");
+        assert_ne!(
+            s.state,
+            [p.record.theta, p.record.omega],
+            "step {n} is pushed"
+        );
+    }
+    // With 0.5 (and noise), the episode is the one the reset's draws describe.
+    let cfg = noisy(6, 0.5);
+    let walk = |seed| {
+        let mut env = WalkerEnv::new(knee_free(), cfg).unwrap();
+        env.reset(&mut Xoshiro256PlusPlus::seed_from_u64(seed))
+            .unwrap();
+        (0..6)
+            .map(|_| env.step(&action).unwrap().state)
+            .collect::<Vec<_>>()
+    };
+    for seed in 0..4 {
+        let d = cfg.randomization().draw(
+            &mut Xoshiro256PlusPlus::seed_from_u64(seed),
+            THETA0,
+            OMEGA0,
+            6,
+        );
+        let mut ep = WalkingEpisode::new(knee_free(), d.theta, d.omega)
+            .unwrap()
+            .with_disturbances(DisturbanceSchedule::on_steps(d.pushes))
+            .unwrap();
+        let expected: Vec<_> = (0..6)
+            .map(|_| match ep.step(walking_tau()).unwrap() {
+                StepResult::Walked(s) => [s.record.theta, s.record.omega],
+                StepResult::Failed(_) => [f64::NAN, f64::NAN],
+            })
+            .collect();
+        let got = walk(seed);
+        assert_eq!(format!("{got:?}"), format!("{expected:?}"), "seed {seed}");
+    }
+}
+
+#[test]
+fn bad_noise_and_probabilities_are_refused_naming_the_field() {
+    for (cfg, field) in [
+        (noisy(5, 1.5), "push_probability"),
+        (noisy(5, f64::NAN), "push_probability"),
+        (
+            WalkerEnvConfig {
+                init_noise: InitNoise {
+                    theta: -0.1,
+                    omega: 0.0,
+                },
+                ..config(5)
+            },
+            "init_noise.theta",
+        ),
+    ] {
+        match WalkerEnv::new(knee_free(), cfg) {
+            Err(ControlError::InvalidConfig { field: f, .. }) => assert_eq!(f, field),
+            other => panic!("{field}: {other:?}"),
+        }
     }
 }
