@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numbers
-from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -12,81 +10,69 @@ from gymnasium import spaces
 
 from . import _qpdw, render
 
-#: Keys accepted in ``reset(options=...)``.
-RESET_OPTIONS = frozenset({"theta", "omega", "slope", "params", "disturb_steps"})
+#: Keys accepted in ``reset(options=...)`` (the vector environment also takes
+#: ``reset_mask``); the options are read and checked in Rust.
+RESET_OPTIONS = frozenset(_qpdw.RESET_OPTIONS)
 
 
-def observation_space(full_obs: bool) -> spaces.Box:
-    """(θ_n, ω_n), or with ``full_obs`` also the post-impact segment angles q and rates q̇."""
+def env_config(
+    *,
+    params: dict | None = None,
+    variant: str = "free",
+    max_steps: int = _qpdw.MAX_STEPS,
+    theta: float = _qpdw.THETA0,
+    omega: float = _qpdw.OMEGA0,
+    tau_high=None,
+    full_obs: bool = False,
+    init_noise=(0.0, 0.0),
+    regularity: float = 1.0,
+    out_of_bounds: str = "clip",
+    push_probability: float = 0.0,
+) -> _qpdw.EnvConfig:
+    """The settings of :class:`KneeWalkerEnv` and :class:`~qpdw.KneeWalkerVectorEnv`,
+    the keyword arguments both take: read and checked in Rust, each error naming the
+    argument (``ValueError`` out of range, ``TypeError`` of the wrong type).
+
+    - ``params``: a card-§10 dict laid over :func:`qpdw.default_params`;
+    - ``variant``: ``"free"`` or ``"locked"``;
+    - ``max_steps``: the step cap (1 … :data:`qpdw.MAX_SIM_STEPS`);
+    - ``theta``, ``omega``: the start (finite, |θ| < π, |ω| ≤ :data:`qpdw.MAX_ABS_OMEGA`);
+    - ``tau_high``: the action box's upper bounds (default :data:`qpdw.TAU_HIGH`);
+    - ``full_obs``: also observe the segment angles and rates;
+    - ``init_noise``: half-widths (dθ, dω) of the uniform noise on every start (dθ < π,
+      dω ≤ :data:`qpdw.MAX_ABS_OMEGA`; off by default);
+    - ``regularity``: κ of the reward (finite, ≥ 0);
+    - ``out_of_bounds``: ``"clip"`` or ``"raise"`` for actions outside the box;
+    - ``push_probability``: the probability in [0, 1] that a step is pushed.
+
+    The noise and the random pushes are the Rust ``WalkerEnv``'s own
+    (``qpdw_control::Randomization``), drawn from the environment's ``np_random``.
+    """
+    return _qpdw.EnvConfig(
+        params=params,
+        variant=variant,
+        max_steps=max_steps,
+        theta=theta,
+        omega=omega,
+        tau_high=tau_high,
+        full_obs=full_obs,
+        init_noise=init_noise,
+        regularity=regularity,
+        out_of_bounds=out_of_bounds,
+        push_probability=push_probability,
+    )
+
+
+def observation_space(dim: int) -> spaces.Box:
+    """(θ_n, ω_n) (``dim`` 2), or with ``full_obs`` also the post-impact segment angles
+    q and rates q̇ (``dim`` :data:`_qpdw.FULL_OBS_DIM`)."""
     # Unbounded: after a fall the legs may have swung round to any angle.
-    dim = _qpdw.FULL_OBS_DIM if full_obs else 2
     return spaces.Box(low=-np.inf, high=np.inf, shape=(dim,), dtype=np.float64)
 
 
 def action_space(tau_high) -> spaces.Box:
     """The four τ components, each in [0, tau_high]."""
     return spaces.Box(low=0.0, high=np.asarray(tau_high, dtype=np.float64), dtype=np.float64)
-
-
-def check_noise(init_noise) -> tuple[float, float]:
-    """The half-widths (θ [rad], ω [rad/s]) of the uniform initial-state noise: two
-    finite numbers >= 0, θ's below π and ω's at most :data:`qpdw.MAX_ABS_OMEGA`."""
-    return _qpdw.check_init_noise(init_noise)
-
-
-def check_options(options: dict[str, Any] | None) -> dict[str, Any]:
-    """The reset options, rejecting unknown keys."""
-    if options is not None and not isinstance(options, Mapping):
-        raise TypeError(f"invalid `options` = {options!r:.200}: expected a dict")
-    opts = dict(options or {})
-    unknown = set(opts) - RESET_OPTIONS - {"reset_mask"}
-    if unknown:
-        raise ValueError(
-            f"unknown reset option(s) {sorted(map(repr, unknown))!s:.300}; expected {sorted(RESET_OPTIONS)}"
-        )
-    return opts
-
-
-def check_start(opts: dict[str, Any], theta0: float, omega0: float) -> tuple[float, float]:
-    """The episode's (θ, ω) before the noise: the options' or the environment's, within
-    the command line's range (finite, |θ| < π, |ω| <= :data:`qpdw.MAX_ABS_OMEGA`)."""
-    return _qpdw.check_start(opts.get("theta", theta0), opts.get("omega", omega0))
-
-
-def check_push_probability(p) -> float:
-    """The per-step push probability, in [0, 1]."""
-    if isinstance(p, (bool, np.bool_)) or not isinstance(p, numbers.Real):
-        raise TypeError(f"invalid `push_probability` = {p!r:.200}: expected a number in [0, 1]")
-    x = float(p)
-    if not 0.0 <= x <= 1.0:
-        raise ValueError(f"invalid `push_probability` = {x}: must be in [0, 1]")
-    return x
-
-
-def check_disturb_steps(steps, max_steps: int) -> list[int]:
-    """The explicitly pushed steps of ``reset(options={"disturb_steps": ...})``: at most
-    :data:`qpdw.MAX_PUSHES` step indices 0 ≤ n ≤ ``max_steps`` (step n starts at heel
-    strike n; 0 is the first), as ``qpdw simulate --disturb-steps``."""
-    return _qpdw.check_disturb_steps(steps, max_steps)
-
-
-def draw_pushes(rng: np.random.Generator, probability: float, max_steps: int, steps) -> list[int]:
-    """The pushed steps of one episode: ``steps`` and, with ``probability`` > 0, each of
-    the steps 0 … max_steps − 1 with that probability (``max_steps`` uniforms drawn from
-    ``rng`` at the reset, after the start's noise; nothing drawn when it is 0)."""
-    pushed = set(check_disturb_steps(steps, max_steps))
-    if probability > 0.0:
-        pushed.update(int(n) for n in np.flatnonzero(rng.random(max_steps) < probability))
-    return sorted(pushed)
-
-
-def draw_start(rng: np.random.Generator, theta: float, omega: float, noise) -> tuple[float, float]:
-    """(θ, ω) plus uniform noise of half-widths ``noise``; draws nothing when it is off."""
-    if noise[0] > 0.0 or noise[1] > 0.0:
-        u = rng.uniform(-1.0, 1.0, size=2)
-        theta = theta + noise[0] * u[0]
-        omega = omega + noise[1] * u[1]
-    return float(theta), float(omega)
 
 
 class KneeWalkerEnv(gym.Env):
@@ -129,41 +115,25 @@ class KneeWalkerEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
 
-    def __init__(
-        self,
-        *,
-        params: dict | None = None,
-        variant: str = "free",
-        max_steps: int = _qpdw.MAX_STEPS,
-        theta: float = _qpdw.THETA0,
-        omega: float = _qpdw.OMEGA0,
-        tau_high=None,
-        full_obs: bool = False,
-        init_noise=(0.0, 0.0),
-        regularity: float = 1.0,
-        out_of_bounds: str = "clip",
-        push_probability: float = 0.0,
-        render_mode: str | None = None,
-    ) -> None:
+    def __init__(self, *, render_mode: str | None = None, **config) -> None:
+        """``config``: the keyword arguments of :func:`env_config`."""
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"invalid `render_mode` = {render_mode!r}: expected None or 'rgb_array'")
         self.render_mode = render_mode
-        self._core = _qpdw.WalkerCore(params, variant, max_steps, tau_high, full_obs, regularity, out_of_bounds)
+        cfg = env_config(**config)
+        self._core = _qpdw.WalkerCore(cfg)
         self.action_space = action_space(self._core.tau_high)
-        self.observation_space = observation_space(full_obs)
-        self.theta0, self.omega0 = _qpdw.check_start(theta, omega)
-        self.init_noise = check_noise(init_noise)
-        self.push_probability = check_push_probability(push_probability)
+        self.observation_space = observation_space(self._core.obs_dim)
+        self.theta0, self.omega0 = cfg.start
+        self.init_noise = cfg.init_noise
+        self.push_probability = cfg.push_probability
         self.max_steps = self._core.max_steps
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Starts an episode at (θ, ω) (the constructor's, or ``options``), plus the noise,
-        with its pushed steps."""
+        with its pushed steps (all read, checked and drawn in Rust)."""
         super().reset(seed=seed)
-        opts = check_options(options)
-        theta, omega = draw_start(self.np_random, *check_start(opts, self.theta0, self.omega0), self.init_noise)
-        pushes = draw_pushes(self.np_random, self.push_probability, self.max_steps, opts.get("disturb_steps"))
-        return self._core.reset(theta, omega, opts.get("params"), opts.get("slope"), pushes)
+        return self._core.reset(self.np_random, options)
 
     def step(self, action):
         """One walking step under τ = ``action``."""

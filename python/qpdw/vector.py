@@ -11,16 +11,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _qpdw
-from .env import (
-    action_space,
-    check_noise,
-    check_options,
-    check_push_probability,
-    check_start,
-    draw_pushes,
-    draw_start,
-    observation_space,
-)
+from .env import action_space, env_config, observation_space
 
 
 def _object_array(values) -> np.ndarray:
@@ -51,37 +42,28 @@ class KneeWalkerVectorEnv(VectorEnv):
         self,
         num_envs: int,
         *,
-        params: dict | None = None,
-        variant: str = "free",
-        max_steps: int = _qpdw.MAX_STEPS,
-        theta: float = _qpdw.THETA0,
-        omega: float = _qpdw.OMEGA0,
-        tau_high=None,
-        full_obs: bool = False,
-        init_noise=(0.0, 0.0),
-        regularity: float = 1.0,
-        out_of_bounds: str = "clip",
-        push_probability: float = 0.0,
         num_threads: int | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
+        **config,
     ) -> None:
+        """``config``: the keyword arguments of :func:`qpdw.env.env_config`, as
+        :class:`~qpdw.KneeWalkerEnv` takes them."""
         if render_mode is not None:
             raise ValueError(f"invalid `render_mode` = {render_mode!r}: this environment does not render")
         self.render_mode = None
-        self._core = _qpdw.VectorCore(
-            num_envs, params, variant, max_steps, tau_high, full_obs, num_threads, regularity, out_of_bounds
-        )
+        cfg = env_config(**config)
+        self._core = _qpdw.VectorCore(num_envs, cfg, num_threads)
         self.num_envs = self._core.num_envs
         self.autoreset_mode = AutoresetMode(autoreset_mode)
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.single_action_space = action_space(self._core.tau_high)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self.single_observation_space = observation_space(full_obs)
+        self.single_observation_space = observation_space(self._core.obs_dim)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.theta0, self.omega0 = _qpdw.check_start(theta, omega)
-        self.init_noise = check_noise(init_noise)
-        self.push_probability = check_push_probability(push_probability)
+        self.theta0, self.omega0 = cfg.start
+        self.init_noise = cfg.init_noise
+        self.push_probability = cfg.push_probability
         self.max_steps = self._core.max_steps
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._autoreset = np.zeros(self.num_envs, dtype=np.bool_)
@@ -103,21 +85,10 @@ class KneeWalkerVectorEnv(VectorEnv):
             self._rngs[i], _ = seeding.np_random()
         return self._rngs[i]
 
-    def _starts(self, mask: np.ndarray, theta: float, omega: float) -> np.ndarray:
-        """Initial conditions; noise is drawn (in index order) only where ``mask`` is set."""
-        starts = np.empty((self.num_envs, 2))
-        starts[:] = (theta, omega)
-        for i in np.flatnonzero(mask):
-            starts[i] = draw_start(self._rng(i), theta, omega, self.init_noise)
-        return starts
-
-    def _pushes(self, mask: np.ndarray, steps=None) -> list[list[int]]:
-        """The pushed steps of the episodes starting where ``mask`` is set (drawn after
-        their noise, from each one's generator)."""
-        return [
-            draw_pushes(self._rng(i), self.push_probability, self.max_steps, steps) if mask[i] else []
-            for i in range(self.num_envs)
-        ]
+    def _generators(self, mask: np.ndarray) -> list[np.random.Generator | None]:
+        """The generators of the environments where ``mask`` is set (``None`` elsewhere):
+        Rust draws each one's noise and random pushes from its own."""
+        return [self._rng(i) if m else None for i, m in enumerate(mask)]
 
     def _infos(self, info: dict[str, Any], mask: np.ndarray | None = None) -> dict[str, Any]:
         """The Rust info columns as Gymnasium's vector info (values and ``_key`` masks)."""
@@ -146,22 +117,15 @@ class KneeWalkerVectorEnv(VectorEnv):
             seeds = list(itertools.islice(seed, self.num_envs + 1))
             if len(seeds) != self.num_envs:
                 raise ValueError(f"invalid `seed`: expected {self.num_envs} seeds, got {len(seeds)}")
-        opts = check_options(options)
-        mask = opts.pop("reset_mask", None)
-        if mask is not None:
-            mask = np.asarray(mask)
-            if mask.shape != (self.num_envs,) or mask.dtype != np.bool_ or not mask.any():
-                raise ValueError("invalid `reset_mask`: expected a bool array of shape (num_envs,) with a True value")
+        request = self._core.reset_options(options)
+        select = request.mask
         for i, s in enumerate(seeds):
-            if s is not None and (mask is None or mask[i]):
+            if s is not None and select[i]:
                 self._rngs[i], _ = seeding.np_random(s)
-        select = np.ones(self.num_envs, dtype=np.bool_) if mask is None else mask
-        starts = self._starts(select, *check_start(opts, self.theta0, self.omega0))
-        pushes = self._pushes(select, opts.get("disturb_steps"))
-        obs, _, _, _, info = self._core.reset(starts, select, opts.get("params"), opts.get("slope"), pushes)
+        obs, _, _, _, info = self._core.reset(self._generators(select), request)
         self._started = True
         self._autoreset[select] = False
-        if mask is None:
+        if not request.masked:
             self._obs = obs
             return obs.copy(), self._infos(info)
         self._obs[select] = obs
@@ -176,9 +140,7 @@ class KneeWalkerVectorEnv(VectorEnv):
             mask = self._autoreset
         else:
             mask = np.zeros(self.num_envs, dtype=np.bool_)
-        starts = self._starts(mask, self.theta0, self.omega0)
-        pushes = self._pushes(mask)
-        obs, reward, terminated, truncated, info = self._core.step(actions, mask, starts, pushes)
+        obs, reward, terminated, truncated, info = self._core.step(actions, mask, self._generators(mask))
         infos = self._infos(info)
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
@@ -214,8 +176,8 @@ class KneeWalkerVectorEnv(VectorEnv):
             kept = np.full(self.num_envs, None, dtype=object) if values.dtype == object else np.zeros(self.num_envs, dtype=values.dtype)
             kept[done] = values[done]
             final_info[key], final_info[f"_{key}"] = kept, done.copy()
-        starts = self._starts(done, self.theta0, self.omega0)
-        r_obs, _, _, _, r_info = self._core.reset(starts, done, None, None, self._pushes(done))
+        request = self._core.reset_options({"reset_mask": done})
+        r_obs, _, _, _, r_info = self._core.reset(self._generators(done), request)
         obs[done] = r_obs
         for key, values in self._infos(r_info, done).items():
             if not key.startswith("_"):

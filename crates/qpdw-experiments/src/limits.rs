@@ -6,6 +6,10 @@
 //! hundred MB of memory on a two-core machine (about 4000 simulated steps/s per core,
 //! 2–4 ms per learning episode, about 100 bytes of history per episode). A value out of
 //! range is a [`LimitError`] naming the setting, the value and the allowed range.
+//!
+//! The Python binding uses these bounds as the command line does, and keeps its own
+//! (vector environments, trajectory samples, action boxes, initial-state noise) in
+//! `qpdw-py`'s `bounds` module.
 
 use std::fmt::Display;
 
@@ -69,12 +73,14 @@ pub enum LimitError {
     },
 }
 
-/// A float as typed, short (`1e300`, not 301 digits).
-fn real(x: f64) -> String {
+/// A float as typed, short (`1e300`, not 301 digits): the value of a [`LimitError`].
+pub fn real(x: f64) -> String {
     format!("{x:?}")
 }
 
-fn out_of_range(field: &'static str, value: impl Display, allowed: impl Display) -> LimitError {
+/// A [`LimitError::OutOfRange`] for `field` = `value`, allowed `allowed` (also for the
+/// Python binding's own bounds, which use this crate's error).
+pub fn out_of_range(field: &'static str, value: impl Display, allowed: impl Display) -> LimitError {
     LimitError::OutOfRange {
         field,
         value: value.to_string(),
@@ -387,119 +393,12 @@ pub fn available_cores() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-// The bounds below are those of the Python binding (`qpdw-py`, docs/reliability.md,
-// "The Python binding"); it also uses the ones above, as the command line does.
-
-/// Most environments of one `qpdw.KneeWalkerVectorEnv`. Measured (python/,
-/// `ru_maxrss`, docs/reliability.md "The Python binding"): about 2 kB each once built
-/// and 80 kB each after the first reset whatever `max_steps` is (the walker's
-/// integrator keeps a 76 kB event-loop scratch: guard samples on the grazing grid,
-/// stage samples), plus ~110 bytes per step an episode holds; a vector step of 10 000
-/// took 8 s on the shared two-core machine. So 4000 environments hold ~320 MB after a
-/// reset, and at most ~90 MB of step history ([`MAX_VECTOR_ENV_STEPS`]).
-pub const MAX_VECTOR_ENVS: usize = 4_000;
-/// Most steps the episodes of one vector environment can hold at once (num_envs ×
-/// max_steps): ~90 MB of step history at ~110 bytes a step.
-pub const MAX_VECTOR_ENV_STEPS: usize = 800_000;
-/// Most trajectory samples of one `qpdw.simulate` run, counted for the longest walk its
-/// step cap allows (every step ends by the simulator's stall time, 3 s): 200 bytes
-/// each in Rust and again in the NumPy arrays returned, so at most ~200 MB (the same
-/// budget as an animation's frames, [`MAX_ANIMATION_FRAMES`]).
-pub const MAX_TRAJECTORY_SAMPLES: usize = 500_000;
 /// Most Nelder–Mead iterations of a learner option `evaluation.polish_iterations`
 /// (each one walks the closed loop; the presets use 0).
 pub const MAX_POLISH_ITERATIONS: usize = 10_000;
 /// Most redraws of a learner option `learner.policy.max_redraws` (10 times the
 /// presets' 10 000; each redraw is one Gaussian sample, drawn per episode).
 pub const MAX_POLICY_REDRAWS: u64 = 100_000;
-
-/// A vector environment of `num_envs` environments with episodes of at most
-/// `max_steps` steps: 1 ≤ num_envs ≤ [`MAX_VECTOR_ENVS`], 1 ≤ max_steps ≤
-/// [`MAX_SIM_STEPS`], num_envs × max_steps ≤ [`MAX_VECTOR_ENV_STEPS`].
-pub fn vector_env(num_envs: usize, max_steps: usize) -> Result<(), LimitError> {
-    count("num_envs", num_envs, 1, MAX_VECTOR_ENVS)?;
-    count("max_steps", max_steps, 1, MAX_SIM_STEPS)?;
-    if num_envs * max_steps > MAX_VECTOR_ENV_STEPS {
-        return Err(out_of_range(
-            "num_envs",
-            num_envs,
-            format!(
-                "num_envs × max_steps ≤ {MAX_VECTOR_ENV_STEPS} (here max_steps = {max_steps}: num_envs ≤ {})",
-                MAX_VECTOR_ENV_STEPS / max_steps
-            ),
-        ));
-    }
-    Ok(())
-}
-
-/// The trajectory sampling interval `interval` \[s\] of a walk of at most `max_steps`
-/// steps: finite, > 0, and at most [`MAX_TRAJECTORY_SAMPLES`] samples over the longest
-/// walk that cap allows (`max_steps` × [`MAX_STEP_DURATION`]).
-pub fn trajectory_interval(interval: f64, max_steps: usize) -> Result<(), LimitError> {
-    let longest = max_steps.max(1) as f64 * MAX_STEP_DURATION;
-    let min = longest / MAX_TRAJECTORY_SAMPLES as f64;
-    if !(interval.is_finite() && interval >= min) {
-        return Err(out_of_range(
-            "trajectory",
-            real(interval),
-            format!(
-                "a sampling interval ≥ {} s for max_steps = {max_steps} (at most {MAX_TRAJECTORY_SAMPLES} samples over {} s, the longest walk of {max_steps} steps)",
-                real(min),
-                real(longest)
-            ),
-        ));
-    }
-    Ok(())
-}
-
-/// The upper bounds of an action space (`tau_high` of the Python environments): four
-/// finite numbers > 0, torques ≤ [`MAX_TORQUE`], the pulse ≤ [`MAX_PULSE_DURATION`].
-pub fn tau_high(v: &[f64]) -> Result<[f64; 4], LimitError> {
-    let a: [f64; 4] = v.try_into().map_err(|_| {
-        out_of_range(
-            "tau_high",
-            format!("{} numbers", v.len()),
-            "4 numbers (hip_amplitude, hip_duration, knee_flex, knee_extend)",
-        )
-    })?;
-    const FIELDS: [(&str, f64, &str); 4] = [
-        ("tau_high.hip_amplitude", MAX_TORQUE, "N·m"),
-        ("tau_high.hip_duration", MAX_PULSE_DURATION, "s"),
-        ("tau_high.knee_flex", MAX_TORQUE, "N·m"),
-        ("tau_high.knee_extend", MAX_TORQUE, "N·m"),
-    ];
-    for (&x, (field, max, unit)) in a.iter().zip(FIELDS) {
-        if !(x.is_finite() && x > 0.0 && x <= max) {
-            return Err(out_of_range(
-                field,
-                real(x),
-                format!("0 < {field} ≤ {max} {unit}"),
-            ));
-        }
-    }
-    Ok(a)
-}
-
-/// The half-widths (θ \[rad\], ω \[rad/s\]) of the Python environments' uniform
-/// initial-state noise `init_noise`: finite, ≥ 0, θ's below π, ω's ≤ [`MAX_ABS_OMEGA`].
-/// (Each noisy start is checked again by [`initial_condition`].)
-pub fn init_noise(theta: f64, omega: f64) -> Result<(), LimitError> {
-    if !(theta.is_finite() && (0.0..std::f64::consts::PI).contains(&theta)) {
-        return Err(out_of_range(
-            "init_noise.theta",
-            real(theta),
-            "0 ≤ init_noise.theta < π rad",
-        ));
-    }
-    if !(omega.is_finite() && (0.0..=MAX_ABS_OMEGA).contains(&omega)) {
-        return Err(out_of_range(
-            "init_noise.omega",
-            real(omega),
-            format!("0 ≤ init_noise.omega ≤ {MAX_ABS_OMEGA} rad/s"),
-        ));
-    }
-    Ok(())
-}
 
 #[cfg(test)]
 mod tests {

@@ -1,10 +1,12 @@
 //! One controlled walk with a fixed control vector, as `qpdw simulate` runs it: the
 //! settings ([`SimulateSpec`]), the run ([`simulate`]) and the record it returns
 //! ([`SimulationRecord`], the object `qpdw simulate --json` prints), so library users get
-//! the same record the command line prints.
+//! the same record the command line prints. [`walk`] is the same run with everything the
+//! episode observed (the whole summary, and the sampled trajectory when asked): the
+//! Python binding's `qpdw.simulate` returns it.
 
-use biped_dynamics::{Accuracy, FullState, ModelParams, SimOptions, Variant};
-use qpdw_control::{ControlVector, DisturbanceSchedule, StepPoint, WalkingEpisode};
+use biped_dynamics::{Accuracy, FullState, ModelParams, SimOptions, TrajectorySample, Variant};
+use qpdw_control::{ControlVector, DisturbanceSchedule, StepPoint, WalkSummary, WalkingEpisode};
 use serde::{Deserialize, Serialize};
 
 use crate::ExperimentError;
@@ -99,12 +101,45 @@ pub struct SimulationRecord {
     pub steps_walked: usize,
 }
 
+/// One walk as [`simulate`] runs it, with all the episode observed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Walk {
+    /// `max_steps`, a failure's name or a numerical breakdown's (as the record's).
+    pub outcome: String,
+    /// The model-§6 summary with every step.
+    pub summary: WalkSummary,
+    /// The trajectory sampled every `trajectory` seconds (empty without).
+    pub trajectory: Vec<TrajectorySample>,
+}
+
 /// Walks `spec` on the walker of `params`: steps until the cap or the first failure; a
 /// numerical breakdown ends the walk too, named in the outcome, as a failure would.
 pub fn simulate(
     params: &ModelParams,
     spec: &SimulateSpec,
 ) -> Result<SimulationRecord, ExperimentError> {
+    let w = walk(params, spec, None)?;
+    let s = w.summary;
+    Ok(SimulationRecord {
+        c_mt: s.c_mt,
+        distance: s.distance,
+        outcome: w.outcome,
+        steps: s.steps.iter().map(SimulatedStep::from).collect(),
+        stumbles: s.stumbles,
+        w_act: s.w_act,
+        w_dist: s.w_dist,
+        w_grav: s.w_grav,
+        steps_walked: s.steps_walked,
+    })
+}
+
+/// The walk of [`simulate`], its trajectory sampled every `trajectory` seconds when
+/// given (finite, > 0; the caller bounds the number of samples).
+pub fn walk(
+    params: &ModelParams,
+    spec: &SimulateSpec,
+    trajectory: Option<f64>,
+) -> Result<Walk, ExperimentError> {
     let mut p = *params;
     if let Some(s) = spec.slope {
         p.slope = s;
@@ -119,18 +154,14 @@ pub fn simulate(
     };
     let pushes = DisturbanceSchedule::on_steps(spec.disturb_steps.iter().copied());
     let mut ep = episode?.with_disturbances(pushes)?;
+    if let Some(dt) = trajectory {
+        ep = ep.with_trajectory(dt)?;
+    }
     let outcome = ep.walk_to_end(spec.tau, spec.max_steps)?;
-    let s = ep.summary();
-    Ok(SimulationRecord {
-        c_mt: s.c_mt,
-        distance: s.distance,
+    Ok(Walk {
         outcome,
-        steps: s.steps.iter().map(SimulatedStep::from).collect(),
-        stumbles: s.stumbles,
-        w_act: s.w_act,
-        w_dist: s.w_dist,
-        w_grav: s.w_grav,
-        steps_walked: s.steps_walked,
+        summary: ep.summary(),
+        trajectory: ep.trajectory().to_vec(),
     })
 }
 
@@ -170,6 +201,43 @@ mod tests {
         }
         assert_eq!(r.steps_walked, summary.steps_walked);
         assert_eq!(r.distance.to_bits(), summary.distance.to_bits());
+    }
+
+    #[test]
+    fn the_walk_samples_its_trajectory_and_names_bad_inputs() {
+        let params = ModelParams::default();
+        let s = spec([0.724, 0.160, 0.565, 0.068], 5);
+        let w = walk(&params, &s, Some(0.05)).unwrap();
+        let plain = walk(&params, &s, None).unwrap();
+        assert!(plain.trajectory.is_empty());
+        assert_eq!(w.summary, plain.summary, "recording changes nothing");
+        assert_eq!(w.outcome, simulate(&params, &s).unwrap().outcome);
+        let end = w.summary.end_time;
+        let last = w.trajectory.last().expect("samples").t;
+        assert!(
+            last <= end + 1e-12 && end - last < 0.05 + 1e-12,
+            "{last} {end}"
+        );
+        for (k, sample) in w.trajectory.iter().enumerate() {
+            approx::assert_relative_eq!(sample.t, k as f64 * 0.05, epsilon = 1e-12);
+        }
+        let e = walk(&params, &s, Some(0.0)).unwrap_err().to_string();
+        assert!(e.contains("interval"), "{e}");
+        let bad_slope = SimulateSpec {
+            slope: Some(2.0),
+            ..s.clone()
+        };
+        let e = walk(&params, &bad_slope, None).unwrap_err().to_string();
+        assert!(e.contains("slope"), "{e}");
+        let bad_start = SimulateSpec {
+            start: Start::ThetaOmega {
+                theta: f64::NAN,
+                omega: 1.0,
+            },
+            ..s
+        };
+        let e = walk(&params, &bad_start, None).unwrap_err().to_string();
+        assert!(e.contains("theta"), "{e}");
     }
 
     #[test]

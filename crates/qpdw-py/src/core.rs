@@ -11,11 +11,15 @@
 use biped_dynamics::{Model, ModelParams, Pose, Variant, WalkerState};
 use pg_rl::Status;
 use qpdw_control::{
-    COMPONENT_NAMES, ControlError, ControlVector, DisturbanceSchedule, StepEnd, TransitionRules,
-    WalkingEpisode,
+    COMPONENT_NAMES, ControlError, ControlVector, DisturbanceSchedule, Randomization, StepEnd,
+    TransitionRules, WalkerEnvConfig, WalkingEpisode,
 };
+use qpdw_experiments::ExperimentError;
 use qpdw_experiments::limits::{self, LimitError};
+use rand::Rng;
 use rayon::prelude::*;
+
+use crate::bounds;
 
 /// Default upper bounds of the action space, (τ_HipAmp \[N·m\], τ_HipDur \[s\],
 /// τ_KneFlx \[N·m\], τ_KneExt \[N·m\]). They are several times the paper's learned
@@ -165,6 +169,24 @@ impl From<LimitError> for BindError {
     }
 }
 
+/// An error of a walk the experiments crate ran for the binding (`qpdw.simulate`): the
+/// parameters', the controller's and the simulator's errors keep their own variants
+/// (so a numerical breakdown stays a `RuntimeError`); any other is its message.
+impl From<ExperimentError> for BindError {
+    fn from(e: ExperimentError) -> Self {
+        match e {
+            ExperimentError::Params(p) => BindError::Params(p),
+            ExperimentError::Control(c) => BindError::Control(c),
+            ExperimentError::Sim(s) => BindError::Control(ControlError::Sim(s)),
+            ExperimentError::Limit(l) => BindError::from(l),
+            other => BindError::Train {
+                input: crate::train::is_input_error(&other),
+                message: other.to_string(),
+            },
+        }
+    }
+}
+
 /// The model variant named `name` (`free`/`knee_free` or `locked`/`knee_locked`).
 pub fn variant_of(name: &str) -> Result<Variant, BindError> {
     match name {
@@ -271,6 +293,12 @@ pub struct EnvSettings {
     pub obs: ObsMode,
     /// Clip or reject actions outside the box.
     pub out_of_bounds: OutOfBounds,
+    /// The default start (θ, ω) of an episode (the Rust environment's (θˢ, ωˢ) unless
+    /// set), before its noise.
+    pub start: (f64, f64),
+    /// What a reset draws: noise on the start and random pushes (off unless set), as
+    /// the Rust environment draws them ([`qpdw_control::WalkerEnv`]).
+    pub randomization: Randomization,
 }
 
 impl EnvSettings {
@@ -284,14 +312,58 @@ impl EnvSettings {
     ) -> Result<Self, BindError> {
         limits::count("max_steps", rules.max_steps, 1, limits::MAX_SIM_STEPS)?;
         rules.validate()?;
-        limits::tau_high(&tau_high)?;
+        bounds::tau_high(&tau_high)?;
+        let c = WalkerEnvConfig::default();
         Ok(EnvSettings {
             model: params.check(variant)?,
             rules,
             tau_high,
             obs,
             out_of_bounds: OutOfBounds::Clip,
+            start: (c.theta0, c.omega0),
+            randomization: c.randomization(),
         })
+    }
+
+    /// The same settings with another default start, checked as `qpdw simulate`'s
+    /// (`limits::initial_condition`).
+    pub fn with_start(self, theta: f64, omega: f64) -> Result<Self, BindError> {
+        limits::initial_condition(theta, omega)?;
+        Ok(EnvSettings {
+            start: (theta, omega),
+            ..self
+        })
+    }
+
+    /// The same settings drawing `randomization` at every reset: the noise within the
+    /// binding's bounds ([`bounds::init_noise`]), the whole checked by the Rust
+    /// environment's own rules ([`Randomization::validate`]).
+    pub fn with_randomization(self, randomization: Randomization) -> Result<Self, BindError> {
+        let noise = randomization.init_noise;
+        bounds::init_noise(noise.theta, noise.omega)?;
+        randomization.validate()?;
+        Ok(EnvSettings {
+            randomization,
+            ..self
+        })
+    }
+
+    /// An episode's start and pushed steps: (θ, ω) plus the noise, and the steps
+    /// `explicit` with the random pushes, drawn from `rng` in the Rust environment's
+    /// order ([`Randomization::draw`]; nothing is drawn when both are off). The start
+    /// is checked when the episode is reset ([`EnvCore::reset`]).
+    pub fn draw_start<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+        (theta, omega): (f64, f64),
+        explicit: &[usize],
+    ) -> (f64, f64, Vec<usize>) {
+        let d = self
+            .randomization
+            .draw(rng, theta, omega, self.rules.max_steps);
+        let mut pushes = d.pushes;
+        pushes.extend(explicit.iter().copied());
+        (d.theta, d.omega, pushes.into_iter().collect())
     }
 
     /// The same settings with another treatment of out-of-box actions.
@@ -528,7 +600,8 @@ pub fn step_batch(
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
-    use qpdw_control::{StepResult, WalkerEnvConfig};
+    use qpdw_control::StepResult;
+    use rand::SeedableRng;
 
     fn settings(max_steps: usize) -> EnvSettings {
         EnvSettings::new(
@@ -704,23 +777,94 @@ mod tests {
         let mut env = EnvCore::new();
         env.reset(s.model.clone(), c.theta0, c.omega0, &[1, 3])
             .unwrap();
-        let args = crate::run::SimulateArgs {
-            params: ModelParams::default(),
+        let spec = qpdw_experiments::simulate::SimulateSpec {
             variant: Variant::KneeFree,
-            theta: c.theta0,
-            omega: c.omega0,
+            accuracy: biped_dynamics::Accuracy::Default,
+            start: qpdw_experiments::simulate::Start::ThetaOmega {
+                theta: c.theta0,
+                omega: c.omega0,
+            },
             slope: None,
-            tau: walk,
+            tau: ControlVector::from_array(walk).unwrap(),
             max_steps: 5,
             disturb_steps: vec![1, 3],
-            interval: None,
         };
-        let reference = crate::run::simulate(&args).unwrap().summary;
+        let reference = qpdw_experiments::simulate::walk(&ModelParams::default(), &spec, None)
+            .unwrap()
+            .summary;
         for n in 0..5 {
             let out = env.step(s.action(walk).unwrap(), &s.rules).unwrap();
             assert_eq!(out.pushed, n == 1 || n == 3, "step {n}");
             assert_eq!(out.obs[0], reference.steps[n + 1].theta, "step {n}");
         }
+    }
+
+    /// A fixed-word generator that counts its draws.
+    struct Counting(u64);
+    impl rand::TryRng for Counting {
+        type Error = std::convert::Infallible;
+        fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+            self.0 += 1;
+            Ok(0)
+        }
+        fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+            self.0 += 1;
+            Ok(0)
+        }
+        fn try_fill_bytes(&mut self, _: &mut [u8]) -> Result<(), Self::Error> {
+            self.0 += 1;
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn starts_are_drawn_as_the_rust_environment_draws_them() {
+        let s = settings(6);
+        let mut none = Counting(0);
+        let start = s.draw_start(&mut none, s.start, &[4, 2]);
+        assert_eq!(start, (s.start.0, s.start.1, vec![2, 4]));
+        assert_eq!(none.0, 0, "nothing is drawn by default");
+        let r = Randomization {
+            init_noise: qpdw_control::InitNoise {
+                theta: 0.1,
+                omega: 0.2,
+            },
+            push_probability: 1.0,
+        };
+        let s = s.with_randomization(r).unwrap();
+        let mut words = Counting(0);
+        let (theta, omega, pushes) = s.draw_start(&mut words, (0.5, 1.0), &[6]);
+        // Word 0 is the uniform 0: u = −1 for both, then every step is pushed.
+        assert_eq!((theta, omega), (0.5 - 0.1, 1.0 - 0.2));
+        assert_eq!(pushes, vec![0, 1, 2, 3, 4, 5, 6]);
+        assert_eq!(words.0, 2 + 6, "two uniforms for the start, one per step");
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(5);
+        let mut again = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(5);
+        let d = r.draw(&mut again, 0.5, 1.0, 6);
+        let mine = s.draw_start(&mut rng, (0.5, 1.0), &[]);
+        assert_eq!(mine, (d.theta, d.omega, d.pushes.into_iter().collect()));
+    }
+
+    #[test]
+    fn bad_randomizations_and_starts_name_the_argument() {
+        let bad = |theta, omega, p| {
+            settings(6)
+                .with_randomization(Randomization {
+                    init_noise: qpdw_control::InitNoise { theta, omega },
+                    push_probability: p,
+                })
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(bad(-0.1, 0.0, 0.0).contains("init_noise.theta"));
+        assert!(bad(0.0, 1e300, 0.0).contains("`init_noise.omega` = 1e300"));
+        let e = bad(0.0, 0.0, 1.5);
+        assert!(e.contains("`push_probability` = 1.5"), "{e}");
+        let e = settings(6)
+            .with_start(0.5, f64::NAN)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`omega` = NaN"), "{e}");
     }
 
     #[test]
@@ -743,67 +887,6 @@ mod tests {
         let e = BindError::input(long.clone(), long, "unknown").to_string();
         assert!(e.len() < 2 * MAX_SHOWN_CHARS + 200, "{}", e.len());
         assert!(e.contains("999920 characters left out"), "{e}");
-    }
-
-    #[test]
-    fn vector_envs_are_bounded_in_size_and_held_steps() {
-        assert!(limits::vector_env(1, 1).is_ok());
-        assert!(limits::vector_env(limits::MAX_VECTOR_ENVS, 200).is_ok());
-        for (n, steps) in [
-            (0, 20),
-            (limits::MAX_VECTOR_ENVS + 1, 1),
-            (1, limits::MAX_SIM_STEPS + 1),
-            (limits::MAX_VECTOR_ENVS, 201),
-            (usize::MAX, usize::MAX),
-        ] {
-            let e = limits::vector_env(n, steps).unwrap_err().to_string();
-            assert!(e.contains("num_envs") || e.contains("max_steps"), "{e}");
-        }
-        let e = limits::vector_env(4_000, 201).unwrap_err().to_string();
-        assert!(e.contains("num_envs ≤ 3980"), "{e}");
-    }
-
-    #[test]
-    fn trajectories_are_bounded_in_samples() {
-        let stall = biped_dynamics::SimOptions::default().stall_time;
-        for max_steps in [1, 50, limits::MAX_SIM_STEPS] {
-            let least = max_steps as f64 * stall / limits::MAX_TRAJECTORY_SAMPLES as f64;
-            assert!(limits::trajectory_interval(least, max_steps).is_ok());
-            assert!(limits::trajectory_interval(least * 0.999, max_steps).is_err());
-        }
-        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e-300] {
-            let e = limits::trajectory_interval(bad, 50)
-                .unwrap_err()
-                .to_string();
-            assert!(
-                e.contains("`trajectory`") && e.contains("max_steps = 50"),
-                "{e}"
-            );
-        }
-        // The walk of the trajectory test in run.rs (5 steps, every 0.05 s) is allowed.
-        assert!(limits::trajectory_interval(0.05, 5).is_ok());
-    }
-
-    #[test]
-    fn tau_high_and_noise_are_bounded() {
-        assert_eq!(limits::tau_high(&TAU_HIGH).unwrap(), TAU_HIGH);
-        assert!(limits::tau_high(&[100.0, 10.0, 100.0, 100.0]).is_ok());
-        for (v, name) in [
-            ([0.0, 1.0, 1.0, 1.0], "tau_high.hip_amplitude"),
-            ([1.0, 10.5, 1.0, 1.0], "tau_high.hip_duration"),
-            ([1.0, 1.0, 1e300, 1.0], "tau_high.knee_flex"),
-            ([1.0, 1.0, 1.0, f64::NAN], "tau_high.knee_extend"),
-        ] {
-            let e = limits::tau_high(&v).unwrap_err().to_string();
-            assert!(e.contains(name), "{e}");
-        }
-        assert!(limits::tau_high(&[1.0; 3]).is_err());
-        assert!(limits::init_noise(0.0, 0.0).is_ok());
-        assert!(limits::init_noise(3.0, 100.0).is_ok());
-        assert!(limits::init_noise(std::f64::consts::PI, 0.0).is_err());
-        assert!(limits::init_noise(0.0, 100.5).is_err());
-        assert!(limits::init_noise(-0.1, 0.0).is_err());
-        assert!(limits::init_noise(0.0, f64::NAN).is_err());
     }
 
     #[test]

@@ -7,7 +7,8 @@
 //! - `WalkerCore`: one environment ([`core::EnvCore`]): reset to (θ, ω), step under τ;
 //! - `VectorCore`: `num_envs` of them, stepped on a rayon pool with the GIL released
 //!   ([`core::step_batch`]);
-//! - `simulate`: the `qpdw simulate` run ([`run::simulate`]);
+//! - `simulate`: the `qpdw simulate` run, the experiments crate's own
+//!   ([`qpdw_experiments::simulate::walk`]);
 //! - `train`: the `qpdw train --json` run with learner options ([`train::train_json`]),
 //!   the Rust side of `qpdw.train` and `qpdw.sweep`.
 //!
@@ -17,10 +18,11 @@
 //!
 //! The Python glue is behind the feature `python` (which `python/pyproject.toml` asks
 //! maturin for), so that the workspace builds and tests without a Python installation;
-//! [`core`], [`run`] and [`train`] are the Python-free logic that `cargo test` covers.
+//! [`core`], [`bounds`] and [`train`] are the Python-free logic that `cargo test`
+//! covers.
 
+pub mod bounds;
 pub mod core;
-pub mod run;
 pub mod train;
 
 #[cfg(feature = "python")]

@@ -6,18 +6,20 @@ use biped_dynamics::{ModelParams, Variant};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyMapping};
 use qpdw_control::{
-    COMPONENT_NAMES, ControlError, ControlVector, TransitionRules, WalkerEnvConfig, WalkingEpisode,
+    COMPONENT_NAMES, ControlError, ControlVector, InitNoise, Randomization, TransitionRules,
+    WalkerEnvConfig, WalkingEpisode,
 };
+use qpdw_experiments::simulate::{self as sim, SimulateSpec, Start};
 
 use crate::args;
+use crate::bounds;
 use crate::core::{
     BindError, EnvCore, EnvSettings, ObsMode, OutOfBounds, Slot, StepOut, TAU_HIGH, step_batch,
     variant_of,
 };
 use crate::py_params::{params_from_py, value_to_py};
-use crate::run;
 use qpdw_experiments::limits;
 
 impl From<BindError> for PyErr {
@@ -44,15 +46,22 @@ impl From<BindError> for PyErr {
     }
 }
 
-/// The base parameters and settings shared by both classes' constructors.
+/// The settings of both environments ([`EnvConfig`]), each checked in the order of the
+/// arguments: the model and transition, the action box, then the start, its noise and
+/// the push probability.
+#[allow(clippy::too_many_arguments)]
 fn settings_of(
     params: Option<&Bound<'_, PyAny>>,
     variant: &str,
     max_steps: Option<&Bound<'_, PyAny>>,
-    regularity: Option<&Bound<'_, PyAny>>,
+    theta: &Bound<'_, PyAny>,
+    omega: &Bound<'_, PyAny>,
     tau_high: Option<&Bound<'_, PyAny>>,
     full_obs: bool,
+    init_noise: &Bound<'_, PyAny>,
+    regularity: Option<&Bound<'_, PyAny>>,
     out_of_bounds: &str,
+    push_probability: &Bound<'_, PyAny>,
 ) -> Result<(ModelParams, EnvSettings), BindError> {
     let max_steps = args::opt_count(max_steps, "max_steps", 1, limits::MAX_SIM_STEPS)?
         .unwrap_or(WalkerEnvConfig::default().max_steps);
@@ -76,6 +85,9 @@ fn settings_of(
         regularity,
         numerical_failure_is_terminal: true,
     };
+    let (theta, omega) = start_of(theta, omega)?;
+    let init_noise = init_noise_of(init_noise)?;
+    let push_probability = args::real(push_probability, "push_probability")?;
     let settings = EnvSettings::new(
         base,
         variant_of(variant)?,
@@ -83,8 +95,291 @@ fn settings_of(
         tau_high.unwrap_or(TAU_HIGH),
         obs,
     )?
-    .with_out_of_bounds(out_of_bounds);
+    .with_out_of_bounds(out_of_bounds)
+    .with_start(theta, omega)?
+    .with_randomization(Randomization {
+        init_noise,
+        push_probability,
+    })?;
     Ok((base, settings))
+}
+
+/// The half-widths `init_noise` = (dθ, dω): two real numbers (their range is checked
+/// with the settings, [`EnvSettings::with_randomization`]).
+fn init_noise_of(init_noise: &Bound<'_, PyAny>) -> Result<InitNoise, BindError> {
+    let v = args::items(init_noise, "init_noise", "numbers", 2)?;
+    let [a, b] = v.as_slice() else {
+        return Err(BindError::input(
+            "init_noise",
+            args::repr(init_noise),
+            "expected two numbers (dθ [rad], dω [rad/s])",
+        ));
+    };
+    Ok(InitNoise {
+        theta: args::real(a, "init_noise.theta")?,
+        omega: args::real(b, "init_noise.omega")?,
+    })
+}
+
+/// The settings shared by `qpdw.KneeWalkerEnv` and `qpdw.KneeWalkerVectorEnv`, read and
+/// checked once, in Rust; `qpdw.env.env_config` holds their keyword arguments and
+/// defaults.
+#[pyclass(module = "qpdw._qpdw", frozen)]
+#[derive(Clone, Debug)]
+pub struct EnvConfig {
+    base: ModelParams,
+    settings: EnvSettings,
+}
+
+#[pymethods]
+impl EnvConfig {
+    /// Reads and checks every setting, naming a bad one (`ValueError` out of range,
+    /// `TypeError` of the wrong type).
+    #[new]
+    #[pyo3(signature = (*, params, variant, max_steps, theta, omega, tau_high, full_obs, init_noise, regularity, out_of_bounds, push_probability))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        params: Option<&Bound<'_, PyAny>>,
+        variant: &str,
+        max_steps: Option<&Bound<'_, PyAny>>,
+        theta: &Bound<'_, PyAny>,
+        omega: &Bound<'_, PyAny>,
+        tau_high: Option<&Bound<'_, PyAny>>,
+        full_obs: bool,
+        init_noise: &Bound<'_, PyAny>,
+        regularity: Option<&Bound<'_, PyAny>>,
+        out_of_bounds: &str,
+        push_probability: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let (base, settings) = settings_of(
+            params,
+            variant,
+            max_steps,
+            theta,
+            omega,
+            tau_high,
+            full_obs,
+            init_noise,
+            regularity,
+            out_of_bounds,
+            push_probability,
+        )?;
+        Ok(EnvConfig { base, settings })
+    }
+
+    /// The default start (θ, ω) of an episode, before its noise.
+    #[getter]
+    fn start(&self) -> (f64, f64) {
+        self.settings.start
+    }
+
+    /// The half-widths (dθ, dω) of the noise on every start.
+    #[getter]
+    fn init_noise(&self) -> (f64, f64) {
+        let n = self.settings.randomization.init_noise;
+        (n.theta, n.omega)
+    }
+
+    /// The probability that a step is pushed.
+    #[getter]
+    fn push_probability(&self) -> f64 {
+        self.settings.randomization.push_probability
+    }
+}
+
+/// A NumPy `Generator`'s bit generator as a Rust generator: each 64-bit word is one
+/// `bit_generator.random_raw()` output, so [`qpdw_control::unit_uniform`] draws the
+/// doubles `Generator.random()` would have drawn (with NumPy's 64-bit bit generators,
+/// PCG64 the default and Gymnasium's). A Python error while drawing is kept (the words
+/// are 0 from then on) and raised by [`NumpyBits::finish`].
+struct NumpyBits<'py> {
+    bits: Bound<'py, PyAny>,
+    error: Option<PyErr>,
+}
+
+impl<'py> NumpyBits<'py> {
+    /// The bit generator of `generator` (a `numpy.random.Generator`).
+    fn of(generator: &Bound<'py, PyAny>) -> Result<Self, BindError> {
+        let bits = generator.getattr("bit_generator").map_err(|e| {
+            args::passthrough(e, |_| {
+                BindError::wrong_type(
+                    "np_random",
+                    args::repr(generator),
+                    "a numpy.random.Generator",
+                )
+            })
+        })?;
+        Ok(NumpyBits { bits, error: None })
+    }
+
+    /// The error kept while drawing, if any.
+    fn finish(self) -> PyResult<()> {
+        self.error.map_or(Ok(()), Err)
+    }
+}
+
+impl rand::TryRng for NumpyBits<'_> {
+    type Error = std::convert::Infallible;
+
+    fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+        if self.error.is_none() {
+            match self
+                .bits
+                .call_method0("random_raw")
+                .and_then(|w| w.extract::<u64>())
+            {
+                Ok(w) => return Ok(w),
+                Err(e) => self.error = Some(e),
+            }
+        }
+        Ok(0)
+    }
+
+    fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+        Ok((self.try_next_u64()? >> 32) as u32)
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Self::Error> {
+        for chunk in dst.chunks_mut(8) {
+            let w = self.try_next_u64()?.to_le_bytes();
+            chunk.copy_from_slice(&w[..chunk.len()]);
+        }
+        Ok(())
+    }
+}
+
+/// The keys `reset(options=...)` accepts (the vector environment also `reset_mask`,
+/// which the single one ignores).
+const RESET_OPTIONS: [&str; 5] = ["theta", "omega", "slope", "params", "disturb_steps"];
+
+/// One `reset(options=...)`, read and checked against the environment's settings.
+#[pyclass(module = "qpdw._qpdw", frozen)]
+#[derive(Clone, Debug)]
+pub struct ResetRequest {
+    /// (θ, ω) before the noise: the options' or the environment's.
+    start: (f64, f64),
+    /// The model of these episodes when `params` or `slope` is given.
+    model: Option<biped_dynamics::Model>,
+    /// The explicitly pushed steps (`disturb_steps`).
+    pushes: Vec<usize>,
+    /// Which environments reset (all without `reset_mask`; one for a single one).
+    mask: Vec<bool>,
+    /// Whether `reset_mask` was given (so that only some environments reset).
+    masked: bool,
+}
+
+#[pymethods]
+impl ResetRequest {
+    /// Which environments reset, as a bool array.
+    #[getter]
+    fn mask<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_slice(py, &self.mask)
+    }
+
+    /// Whether the options gave a `reset_mask`.
+    #[getter]
+    fn masked(&self) -> bool {
+        self.masked
+    }
+}
+
+/// The options of a reset of `num_envs` environments (1 for the single environment,
+/// which ignores `reset_mask`): a mapping of the [`RESET_OPTIONS`] keys, each value
+/// checked as the constructors check it (the start as `qpdw simulate`'s, the pushed
+/// steps as `--disturb-steps`), `reset_mask` a bool array of shape (num_envs,) with a
+/// True value.
+fn reset_request(
+    options: Option<&Bound<'_, PyAny>>,
+    base: &ModelParams,
+    settings: &EnvSettings,
+    num_envs: Option<usize>,
+) -> Result<ResetRequest, BindError> {
+    let n = num_envs.unwrap_or(1);
+    let mut request = ResetRequest {
+        start: settings.start,
+        model: None,
+        pushes: Vec::new(),
+        mask: vec![true; n],
+        masked: false,
+    };
+    let Some(options) = options.filter(|o| !o.is_none()) else {
+        return Ok(request);
+    };
+    let not_a_dict = || BindError::wrong_type("options", args::repr(options), "a dict");
+    let map = options.cast::<PyMapping>().map_err(|_| not_a_dict())?;
+    let items = map
+        .items()
+        .map_err(|e| args::passthrough(e, |_| not_a_dict()))?;
+    let mut values: [Option<Bound<'_, PyAny>>; 5] = Default::default();
+    let mut mask = None;
+    for item in items.iter() {
+        let (key, value): (Bound<'_, PyAny>, Bound<'_, PyAny>) =
+            item.extract().map_err(|_| not_a_dict())?;
+        let name = key.extract::<String>().ok();
+        match name.as_deref() {
+            Some("reset_mask") => mask = Some(value),
+            Some(k) if RESET_OPTIONS.contains(&k) => {
+                let i = RESET_OPTIONS.iter().position(|&o| o == k).expect("a key");
+                values[i] = Some(value);
+            }
+            _ => {
+                return Err(BindError::input(
+                    "options",
+                    args::repr(&key),
+                    format!(
+                        "unknown reset option; expected one of {}",
+                        RESET_OPTIONS.join(", ")
+                    ),
+                ));
+            }
+        }
+    }
+    let [theta, omega, slope, params, disturb_steps] = values;
+    if let (Some(m), Some(n)) = (mask.filter(|m| !m.is_none()), num_envs) {
+        request.mask = mask_of(&m, n)?;
+        request.masked = true;
+    }
+    let real_or = |v: Option<Bound<'_, PyAny>>, field, default| match v {
+        Some(v) => args::real(&v, field),
+        None => Ok(default),
+    };
+    let theta = real_or(theta, "theta", settings.start.0)?;
+    let omega = real_or(omega, "omega", settings.start.1)?;
+    limits::initial_condition(theta, omega)?;
+    request.start = (theta, omega);
+    request.pushes = args::pushes(disturb_steps.as_ref(), settings.rules.max_steps)?;
+    request.model = episode_model(
+        base,
+        settings.model.variant(),
+        params.as_ref(),
+        slope.as_ref(),
+    )?;
+    Ok(request)
+}
+
+/// `reset_mask`: anything `numpy.asarray` makes a bool array of shape (n,), with a
+/// True value.
+fn mask_of(obj: &Bound<'_, PyAny>, n: usize) -> Result<Vec<bool>, BindError> {
+    let bad = || {
+        BindError::input(
+            "reset_mask",
+            args::repr(obj),
+            format!("expected a bool array of shape ({n},) with a True value"),
+        )
+    };
+    let array = obj
+        .py()
+        .import("numpy")
+        .and_then(|np| np.call_method1("asarray", (obj,)))
+        .map_err(|e| args::passthrough(e, |_| bad()))?;
+    let array = array
+        .extract::<PyReadonlyArray1<'_, bool>>()
+        .map_err(|_| bad())?;
+    let mask = array.as_array().to_vec();
+    if mask.len() != n || !mask.contains(&true) {
+        return Err(bad());
+    }
+    Ok(mask)
 }
 
 /// The model of an episode whose reset options give `params` and/or `slope`: laid over
@@ -157,52 +452,34 @@ pub struct WalkerCore {
 
 #[pymethods]
 impl WalkerCore {
-    /// A new environment; `params` is a card-§10 dict over the defaults.
+    /// A new environment with the settings `config`.
     #[new]
-    #[pyo3(signature = (params=None, variant="free", max_steps=None, tau_high=None, full_obs=false, regularity=None, out_of_bounds="clip"))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        params: Option<&Bound<'_, PyAny>>,
-        variant: &str,
-        max_steps: Option<&Bound<'_, PyAny>>,
-        tau_high: Option<&Bound<'_, PyAny>>,
-        full_obs: bool,
-        regularity: Option<&Bound<'_, PyAny>>,
-        out_of_bounds: &str,
-    ) -> PyResult<Self> {
-        let (base, settings) = settings_of(
-            params,
-            variant,
-            max_steps,
-            regularity,
-            tau_high,
-            full_obs,
-            out_of_bounds,
-        )?;
-        Ok(WalkerCore {
-            base,
-            settings,
+    fn new(config: &EnvConfig) -> Self {
+        WalkerCore {
+            base: config.base,
+            settings: config.settings.clone(),
             env: EnvCore::new(),
-        })
+        }
     }
 
-    /// Starts an episode at (θ, ω), pushed on the steps `pushes`; `params`/`slope`
-    /// override the model for it only.
-    #[pyo3(signature = (theta, omega, params=None, slope=None, pushes=None))]
+    /// Starts an episode as `options` (a dict of [`RESET_OPTIONS`], checked here) and
+    /// the settings say: at the options' (θ, ω) or the environment's, plus the noise,
+    /// pushed on the steps `disturb_steps` and the random ones, the noise and the random
+    /// pushes drawn from the NumPy generator `np_random` ([`EnvSettings::draw_start`]).
+    #[pyo3(signature = (np_random, options=None))]
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        theta: &Bound<'py, PyAny>,
-        omega: &Bound<'py, PyAny>,
-        params: Option<&Bound<'py, PyAny>>,
-        slope: Option<&Bound<'py, PyAny>>,
-        pushes: Option<&Bound<'py, PyAny>>,
+        np_random: &Bound<'py, PyAny>,
+        options: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>)> {
-        let (theta, omega) = start_of(theta, omega)?;
-        let max_steps = self.settings.rules.max_steps;
-        let pushes = args::steps(pushes, "disturb_steps", max_steps, max_steps + 1)?;
-        let model = episode_model(&self.base, self.settings.model.variant(), params, slope)?
-            .unwrap_or_else(|| self.settings.model.clone());
+        let request = reset_request(options, &self.base, &self.settings, None)?;
+        let mut bits = NumpyBits::of(np_random)?;
+        let (theta, omega, pushes) =
+            self.settings
+                .draw_start(&mut bits, request.start, &request.pushes);
+        bits.finish()?;
+        let model = request.model.unwrap_or_else(|| self.settings.model.clone());
         let out = self.env.reset(model, theta, omega, &pushes)?;
         Ok((
             obs_py(py, &out, self.settings.obs.dim()),
@@ -319,138 +596,140 @@ fn batch_py<'py>(py: Python<'py>, outs: &[StepOut], dim: usize) -> PyResult<Batc
     ))
 }
 
-/// One list of pushed steps per environment (none without `pushes`).
-fn pushes_of(pushes: Option<Vec<Vec<usize>>>, n: usize) -> Result<Vec<Vec<usize>>, BindError> {
-    match pushes {
-        None => Ok(vec![Vec::new(); n]),
-        Some(p) if p.len() == n => Ok(p),
-        Some(p) => Err(BindError::input(
-            "disturb_steps",
-            format!("{} lists", p.len()),
-            format!("expected one per environment ({n})"),
-        )),
-    }
-}
+/// An episode's (θ, ω) and pushed steps, as [`EnvSettings::draw_start`] draws them.
+type DrawnStart = (f64, f64, Vec<usize>);
 
-/// Reads an (N, 2) array of initial conditions.
-fn starts_of(starts: &PyReadonlyArray2<'_, f64>, n: usize) -> Result<Vec<(f64, f64)>, BindError> {
-    let a = starts.as_array();
-    if a.shape() != [n, 2] {
+/// The starts and pushed steps of the environments where `mask` is set, each drawn
+/// from its own NumPy generator (`rngs[i]`) in index order, as
+/// [`EnvSettings::draw_start`] draws them.
+fn draw_starts(
+    settings: &EnvSettings,
+    rngs: &[Option<Bound<'_, PyAny>>],
+    mask: &[bool],
+    start: (f64, f64),
+    explicit: &[usize],
+) -> PyResult<Vec<Option<DrawnStart>>> {
+    if rngs.len() != mask.len() {
         return Err(BindError::input(
-            "starts",
-            format!("shape {:?}", a.shape()),
-            format!("expected ({n}, 2)"),
-        ));
+            "rngs",
+            format!("{} generators", rngs.len()),
+            format!("expected one per environment ({})", mask.len()),
+        )
+        .into());
     }
-    Ok(a.outer_iter().map(|r| (r[0], r[1])).collect())
+    let mut out = Vec::with_capacity(mask.len());
+    for (rng, &m) in rngs.iter().zip(mask) {
+        if !m {
+            out.push(None);
+            continue;
+        }
+        let Some(rng) = rng else {
+            return Err(BindError::input(
+                "rngs",
+                "None",
+                "expected a generator for every environment that resets",
+            )
+            .into());
+        };
+        let mut bits = NumpyBits::of(rng)?;
+        let drawn = settings.draw_start(&mut bits, start, explicit);
+        bits.finish()?;
+        out.push(Some(drawn));
+    }
+    Ok(out)
 }
 
 #[pymethods]
 impl VectorCore {
-    /// `num_envs` environments with the settings of `WalkerCore`, stepped on a pool of
+    /// `num_envs` environments with the settings `config`, stepped on a pool of
     /// `num_threads` threads (default: one per core).
     #[new]
-    #[pyo3(signature = (num_envs, params=None, variant="free", max_steps=None, tau_high=None, full_obs=false, num_threads=None, regularity=None, out_of_bounds="clip"))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (num_envs, config, num_threads=None))]
     fn new(
         py: Python<'_>,
         num_envs: &Bound<'_, PyAny>,
-        params: Option<&Bound<'_, PyAny>>,
-        variant: &str,
-        max_steps: Option<&Bound<'_, PyAny>>,
-        tau_high: Option<&Bound<'_, PyAny>>,
-        full_obs: bool,
+        config: &EnvConfig,
         num_threads: Option<&Bound<'_, PyAny>>,
-        regularity: Option<&Bound<'_, PyAny>>,
-        out_of_bounds: &str,
     ) -> PyResult<Self> {
-        let n = args::count(num_envs, "num_envs", 1, limits::MAX_VECTOR_ENVS)?;
-        let steps = args::opt_count(max_steps, "max_steps", 1, limits::MAX_SIM_STEPS)?
-            .unwrap_or(WalkerEnvConfig::default().max_steps);
-        limits::vector_env(n, steps).map_err(BindError::from)?;
+        let n = args::count(num_envs, "num_envs", 1, bounds::MAX_VECTOR_ENVS)?;
+        bounds::vector_env(n, config.settings.rules.max_steps).map_err(BindError::from)?;
         let threads = threads_of(py, num_threads, "num_threads")?.unwrap_or(0);
-        let (base, settings) = settings_of(
-            params,
-            variant,
-            max_steps,
-            regularity,
-            tau_high,
-            full_obs,
-            out_of_bounds,
-        )?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .map_err(|e| PyRuntimeError::new_err(format!("cannot build the thread pool: {e}")))?;
         Ok(VectorCore {
-            base,
-            settings,
+            base: config.base,
+            settings: config.settings.clone(),
             envs: vec![EnvCore::new(); n],
             pool,
         })
     }
 
-    /// Resets the environments where `mask` is true (all without a mask) to the rows of
-    /// `starts` (N, 2), environment i pushed on the steps `pushes[i]`; `params`/`slope`
-    /// override the model for these episodes. Returns the batch of the reset
-    /// environments only, in index order.
-    #[pyo3(signature = (starts, mask=None, params=None, slope=None, pushes=None))]
-    #[allow(clippy::too_many_arguments)]
+    /// The options of a reset (a dict of [`RESET_OPTIONS`] and `reset_mask`), checked:
+    /// what [`VectorCore::reset`] then does.
+    #[pyo3(signature = (options=None))]
+    fn reset_options(&self, options: Option<&Bound<'_, PyAny>>) -> PyResult<ResetRequest> {
+        Ok(reset_request(
+            options,
+            &self.base,
+            &self.settings,
+            Some(self.envs.len()),
+        )?)
+    }
+
+    /// Resets the environments of `request`'s mask, environment i drawing its noise
+    /// and random pushes from the NumPy generator `rngs[i]`. Every start is checked
+    /// before any environment resets. Returns the batch of the reset environments
+    /// only, in index order.
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        starts: PyReadonlyArray2<'py, f64>,
-        mask: Option<PyReadonlyArray1<'py, bool>>,
-        params: Option<&Bound<'py, PyAny>>,
-        slope: Option<&Bound<'py, PyAny>>,
-        pushes: Option<Vec<Vec<usize>>>,
+        rngs: Vec<Option<Bound<'py, PyAny>>>,
+        request: &ResetRequest,
     ) -> PyResult<BatchTuple<'py>> {
-        let n = self.envs.len();
-        let starts = starts_of(&starts, n)?;
-        let pushes = pushes_of(pushes, n)?;
-        let mask: Vec<bool> = match &mask {
-            Some(m) if m.as_array().len() == n => m.as_array().to_vec(),
-            Some(m) => {
-                return Err(BindError::input(
-                    "reset_mask",
-                    m.as_array().len(),
-                    format!("expected length {n}"),
-                )
-                .into());
-            }
-            None => vec![true; n],
-        };
-        for (&(theta, omega), _) in starts.iter().zip(&mask).filter(|(_, m)| **m) {
+        if request.mask.len() != self.envs.len() {
+            return Err(BindError::input(
+                "reset_mask",
+                request.mask.len(),
+                format!("expected length {}", self.envs.len()),
+            )
+            .into());
+        }
+        let starts = draw_starts(
+            &self.settings,
+            &rngs,
+            &request.mask,
+            request.start,
+            &request.pushes,
+        )?;
+        for &(theta, omega, _) in starts.iter().flatten() {
             limits::initial_condition(theta, omega).map_err(BindError::from)?;
         }
-        let model = episode_model(&self.base, self.settings.model.variant(), params, slope)?
+        let model = request
+            .model
+            .clone()
             .unwrap_or_else(|| self.settings.model.clone());
         let mut outs = Vec::new();
-        for (((env, &(theta, omega)), pushes), _) in self
-            .envs
-            .iter_mut()
-            .zip(&starts)
-            .zip(&pushes)
-            .zip(&mask)
-            .filter(|(_, m)| **m)
-        {
-            outs.push(env.reset(model.clone(), theta, omega, pushes)?);
+        for (env, start) in self.envs.iter_mut().zip(&starts) {
+            if let Some((theta, omega, pushes)) = start {
+                outs.push(env.reset(model.clone(), *theta, *omega, pushes)?);
+            }
         }
         batch_py(py, &outs, self.settings.obs.dim())
     }
 
     /// Steps every environment under its row of `actions` (N, 4), except those where
-    /// `reset_mask` is true, which restart at their row of `starts` (N, 2), pushed on
-    /// the steps `pushes[i]`, instead; the walkers move in Rust on the pool with the GIL
-    /// released.
-    #[pyo3(signature = (actions, reset_mask, starts, pushes=None))]
+    /// `reset_mask` is true, which restart at the environment's start instead, drawing
+    /// their noise and random pushes from their NumPy generators `rngs[i]` (in index
+    /// order, before any walker moves); the walkers move in Rust on the pool with the
+    /// GIL released.
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         actions: PyReadonlyArray2<'py, f64>,
         reset_mask: PyReadonlyArray1<'py, bool>,
-        starts: PyReadonlyArray2<'py, f64>,
-        pushes: Option<Vec<Vec<usize>>>,
+        rngs: Vec<Option<Bound<'py, PyAny>>>,
     ) -> PyResult<BatchTuple<'py>> {
         let n = self.envs.len();
         let a = actions.as_array();
@@ -462,21 +741,20 @@ impl VectorCore {
             )
             .into());
         }
-        let starts = starts_of(&starts, n)?;
-        let mut pushes = pushes_of(pushes, n)?;
         let mask = reset_mask.as_array();
         if mask.len() != n {
             return Err(
                 BindError::input("reset_mask", mask.len(), format!("expected length {n}")).into(),
             );
         }
-        let slots: Vec<Slot> = (0..n)
-            .map(|i| {
-                if mask[i] {
-                    Slot::Reset(starts[i].0, starts[i].1, std::mem::take(&mut pushes[i]))
-                } else {
-                    Slot::Step([a[[i, 0]], a[[i, 1]], a[[i, 2]], a[[i, 3]]])
-                }
+        let mask = mask.to_vec();
+        let starts = draw_starts(&self.settings, &rngs, &mask, self.settings.start, &[])?;
+        let slots: Vec<Slot> = starts
+            .into_iter()
+            .enumerate()
+            .map(|(i, start)| match start {
+                Some((theta, omega, pushes)) => Slot::Reset(theta, omega, pushes),
+                None => Slot::Step([a[[i, 0]], a[[i, 1]], a[[i, 2]], a[[i, 3]]]),
             })
             .collect();
         let (pool, settings, envs) = (&self.pool, &self.settings, &mut self.envs);
@@ -565,7 +843,10 @@ fn simulate<'py>(
         params,
         trajectory,
     )?;
-    let out = py.detach(|| run::simulate(&args))?;
+    let (params, spec, interval) = args;
+    let out = py
+        .detach(|| sim::walk(&params, &spec, interval))
+        .map_err(BindError::from)?;
     simulate_py(py, &out)
 }
 
@@ -583,7 +864,7 @@ fn simulate_args(
     disturb_steps: Option<&Bound<'_, PyAny>>,
     params: Option<&Bound<'_, PyAny>>,
     trajectory: Option<&Bound<'_, PyAny>>,
-) -> Result<run::SimulateArgs, BindError> {
+) -> Result<(ModelParams, SimulateSpec, Option<f64>), BindError> {
     let (theta, omega) = start_of(theta, omega)?;
     // `qpdw simulate --max-steps` defaults to 50 as well.
     let max_steps =
@@ -598,22 +879,22 @@ fn simulate_args(
     slope.map(limits::slope).transpose()?;
     let interval = args::opt_real(trajectory, "trajectory")?;
     if let Some(dt) = interval {
-        limits::trajectory_interval(dt, max_steps)?;
+        bounds::trajectory_interval(dt, max_steps)?;
     }
-    Ok(run::SimulateArgs {
-        params: match params {
-            Some(p) if !p.is_none() => params_from_py(&ModelParams::default(), p)?,
-            _ => ModelParams::default(),
-        },
+    let params = match params {
+        Some(p) if !p.is_none() => params_from_py(&ModelParams::default(), p)?,
+        _ => ModelParams::default(),
+    };
+    let spec = SimulateSpec {
         variant: variant_of(variant)?,
-        theta,
-        omega,
+        accuracy: biped_dynamics::Accuracy::Default,
+        start: Start::ThetaOmega { theta, omega },
         slope,
-        tau,
+        tau: ControlVector::from_array(tau)?,
         max_steps,
         disturb_steps,
-        interval,
-    })
+    };
+    Ok((params, spec, interval))
 }
 
 /// An initial condition (θ, ω): two real numbers within `limits::initial_condition`.
@@ -645,7 +926,7 @@ fn threads_of(
     Ok(Some(t.count))
 }
 
-fn simulate_py<'py>(py: Python<'py>, out: &run::SimulateOut) -> PyResult<Bound<'py, PyDict>> {
+fn simulate_py<'py>(py: Python<'py>, out: &sim::Walk) -> PyResult<Bound<'py, PyDict>> {
     let s = &out.summary;
     let d = PyDict::new(py);
     d.set_item("outcome", &out.outcome)?;
@@ -939,42 +1220,6 @@ fn preset_names() -> Vec<&'static str> {
         .collect()
 }
 
-/// An initial condition (θ, ω) as `qpdw simulate --theta --omega` accepts it
-/// (`limits::initial_condition`); returns it as floats.
-#[pyfunction]
-fn check_start(theta: &Bound<'_, PyAny>, omega: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
-    Ok(start_of(theta, omega)?)
-}
-
-/// The pushed steps given as `disturb_steps` for episodes of at most `max_steps` steps
-/// (`limits::pushes_within`); returns them as a list of ints.
-#[pyfunction]
-#[pyo3(signature = (steps, max_steps))]
-fn check_disturb_steps(steps: Option<&Bound<'_, PyAny>>, max_steps: usize) -> PyResult<Vec<usize>> {
-    Ok(args::pushes(steps, max_steps)?)
-}
-
-/// The half-widths `init_noise` = (dθ, dω) of the initial-state noise
-/// (`limits::init_noise`); returns them as floats.
-#[pyfunction]
-fn check_init_noise(init_noise: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
-    let v = args::items(init_noise, "init_noise", "numbers", 2)?;
-    let [a, b] = v.as_slice() else {
-        return Err(BindError::input(
-            "init_noise",
-            args::repr(init_noise),
-            "expected two numbers (dθ [rad], dω [rad/s])",
-        )
-        .into());
-    };
-    let (a, b) = (
-        args::real(a, "init_noise.theta")?,
-        args::real(b, "init_noise.omega")?,
-    );
-    limits::init_noise(a, b).map_err(BindError::from)?;
-    Ok((a, b))
-}
-
 /// The extension module.
 #[pymodule]
 fn _qpdw(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -990,16 +1235,16 @@ fn _qpdw(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_ABS_OMEGA", limits::MAX_ABS_OMEGA)?;
     m.add("MAX_TORQUE", limits::MAX_TORQUE)?;
     m.add("MAX_PULSE_DURATION", limits::MAX_PULSE_DURATION)?;
-    m.add("MAX_VECTOR_ENVS", limits::MAX_VECTOR_ENVS)?;
-    m.add("MAX_VECTOR_ENV_STEPS", limits::MAX_VECTOR_ENV_STEPS)?;
-    m.add("MAX_TRAJECTORY_SAMPLES", limits::MAX_TRAJECTORY_SAMPLES)?;
+    m.add("MAX_VECTOR_ENVS", bounds::MAX_VECTOR_ENVS)?;
+    m.add("MAX_VECTOR_ENV_STEPS", bounds::MAX_VECTOR_ENV_STEPS)?;
+    m.add("MAX_TRAJECTORY_SAMPLES", bounds::MAX_TRAJECTORY_SAMPLES)?;
+    m.add("RESET_OPTIONS", RESET_OPTIONS)?;
     m.add("MAX_SEEDS", limits::MAX_SEEDS)?;
     m.add("MAX_EPISODES", limits::MAX_EPISODES)?;
     m.add("MAX_TOTAL_EPISODES", limits::MAX_TOTAL_EPISODES)?;
     m.add_function(wrap_pyfunction!(check_run, m)?)?;
-    m.add_function(wrap_pyfunction!(check_start, m)?)?;
-    m.add_function(wrap_pyfunction!(check_disturb_steps, m)?)?;
-    m.add_function(wrap_pyfunction!(check_init_noise, m)?)?;
+    m.add_class::<EnvConfig>()?;
+    m.add_class::<ResetRequest>()?;
     m.add_class::<WalkerCore>()?;
     m.add_class::<VectorCore>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
