@@ -16,8 +16,9 @@ one environment step is one walking step under one control vector
   with learner options by keyword (:func:`learner_spec` shows them);
 - :func:`sweep` — presets × seeds, one row each, as Ray tasks when Ray is initialised.
 
-Every argument is checked before any work against the bounds of the command line
-(``qpdw_experiments::limits``; the ``MAX_*`` constants here): a value out of range raises
+Every argument is checked in Rust before any work against the bounds of the command
+line (``qpdw_experiments::limits``) and the binding's own (``qpdw-py``'s ``bounds``;
+the ``MAX_*`` constants here): a value out of range raises
 ``ValueError``, a value of the wrong type ``TypeError``, each naming the argument, the
 value and the allowed range (docs/reliability.md, "The Python binding").
 """

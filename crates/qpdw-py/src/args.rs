@@ -3,7 +3,8 @@
 //! (`ValueError`), never an `OverflowError` or a silent conversion (a complex number
 //! losing its imaginary part, `True` read as 1).
 //!
-//! The ranges themselves are those of `qpdw_experiments::limits`, the command line's.
+//! The ranges themselves are those of `qpdw_experiments::limits`, the command line's, and
+//! the binding's own `bounds`.
 
 use numpy::{PyArrayDescrMethods, PyReadonlyArray1, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;

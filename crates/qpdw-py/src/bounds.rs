@@ -28,7 +28,7 @@ pub const MAX_TRAJECTORY_SAMPLES: usize = 500_000;
 
 /// A vector environment of `num_envs` environments with episodes of at most
 /// `max_steps` steps: 1 ≤ num_envs ≤ [`MAX_VECTOR_ENVS`], 1 ≤ max_steps ≤
-/// [`qpdw_experiments::limits::MAX_SIM_STEPS`], num_envs × max_steps ≤ [`MAX_VECTOR_ENV_STEPS`].
+/// [`MAX_SIM_STEPS`], num_envs × max_steps ≤ [`MAX_VECTOR_ENV_STEPS`].
 pub fn vector_env(num_envs: usize, max_steps: usize) -> Result<(), LimitError> {
     count("num_envs", num_envs, 1, MAX_VECTOR_ENVS)?;
     count("max_steps", max_steps, 1, MAX_SIM_STEPS)?;
@@ -47,7 +47,7 @@ pub fn vector_env(num_envs: usize, max_steps: usize) -> Result<(), LimitError> {
 
 /// The trajectory sampling interval `interval` \[s\] of a walk of at most `max_steps`
 /// steps: finite, > 0, and at most [`MAX_TRAJECTORY_SAMPLES`] samples over the longest
-/// walk that cap allows (`max_steps` × [`qpdw_experiments::limits::MAX_STEP_DURATION`]).
+/// walk that cap allows (`max_steps` × [`MAX_STEP_DURATION`]).
 pub fn trajectory_interval(interval: f64, max_steps: usize) -> Result<(), LimitError> {
     let longest = max_steps.max(1) as f64 * MAX_STEP_DURATION;
     let min = longest / MAX_TRAJECTORY_SAMPLES as f64;
@@ -66,7 +66,7 @@ pub fn trajectory_interval(interval: f64, max_steps: usize) -> Result<(), LimitE
 }
 
 /// The upper bounds of an action space (`tau_high` of the Python environments): four
-/// finite numbers > 0, torques ≤ [`qpdw_experiments::limits::MAX_TORQUE`], the pulse ≤ [`qpdw_experiments::limits::MAX_PULSE_DURATION`].
+/// finite numbers > 0, torques ≤ [`MAX_TORQUE`], the pulse ≤ [`MAX_PULSE_DURATION`].
 pub fn tau_high(v: &[f64]) -> Result<[f64; 4], LimitError> {
     let a: [f64; 4] = v.try_into().map_err(|_| {
         out_of_range(
@@ -94,7 +94,7 @@ pub fn tau_high(v: &[f64]) -> Result<[f64; 4], LimitError> {
 }
 
 /// The half-widths (θ \[rad\], ω \[rad/s\]) of the Python environments' uniform
-/// initial-state noise `init_noise`: finite, ≥ 0, θ's below π, ω's ≤ [`qpdw_experiments::limits::MAX_ABS_OMEGA`].
+/// initial-state noise `init_noise`: finite, ≥ 0, θ's below π, ω's ≤ [`MAX_ABS_OMEGA`].
 /// (Each noisy start is checked again by [`qpdw_experiments::limits::initial_condition`].)
 pub fn init_noise(theta: f64, omega: f64) -> Result<(), LimitError> {
     if !(theta.is_finite() && (0.0..std::f64::consts::PI).contains(&theta)) {
