@@ -14,7 +14,6 @@ use qpdw_control::{
     COMPONENT_NAMES, ControlError, ControlVector, DisturbanceSchedule, Randomization, StepEnd,
     TransitionRules, WalkerEnvConfig, WalkingEpisode,
 };
-use qpdw_experiments::ExperimentError;
 use qpdw_experiments::limits::{self, LimitError};
 use rand::Rng;
 use rayon::prelude::*;
@@ -165,24 +164,6 @@ impl From<LimitError> for BindError {
                 }
             }
             other => BindError::input("argument", "", other.to_string()),
-        }
-    }
-}
-
-/// An error of a walk the experiments crate ran for the binding (`qpdw.simulate`): the
-/// parameters', the controller's and the simulator's errors keep their own variants
-/// (so a numerical breakdown stays a `RuntimeError`); any other is its message.
-impl From<ExperimentError> for BindError {
-    fn from(e: ExperimentError) -> Self {
-        match e {
-            ExperimentError::Params(p) => BindError::Params(p),
-            ExperimentError::Control(c) => BindError::Control(c),
-            ExperimentError::Sim(s) => BindError::Control(ControlError::Sim(s)),
-            ExperimentError::Limit(l) => BindError::from(l),
-            other => BindError::Train {
-                input: crate::train::is_input_error(&other),
-                message: other.to_string(),
-            },
         }
     }
 }

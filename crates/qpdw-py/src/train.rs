@@ -16,6 +16,7 @@ use qpdw_experiments::learning::{LearnerSpec, Preset};
 use serde_json::{Map, Value};
 
 use crate::core::BindError;
+use qpdw_control::ControlError;
 
 /// What `qpdw.train` was asked.
 #[derive(Clone, Debug, PartialEq)]
@@ -163,10 +164,27 @@ pub fn spec_with_options(
     Ok(spec)
 }
 
+/// An error of a walk the experiments crate ran for the binding (`qpdw.simulate`): the
+/// parameters', the controller's and the simulator's errors keep their own variants
+/// (so a numerical breakdown stays a `RuntimeError`); any other is its message.
+impl From<ExperimentError> for BindError {
+    fn from(e: ExperimentError) -> Self {
+        match e {
+            ExperimentError::Params(p) => BindError::Params(p),
+            ExperimentError::Control(c) => BindError::Control(c),
+            ExperimentError::Sim(s) => BindError::Control(ControlError::Sim(s)),
+            ExperimentError::Limit(l) => BindError::from(l),
+            other => BindError::Train {
+                input: is_input_error(&other),
+                message: other.to_string(),
+            },
+        }
+    }
+}
+
 /// Whether an experiment error is the caller's (invalid input) rather than a failure
 /// of the run.
 pub fn is_input_error(e: &ExperimentError) -> bool {
-    use qpdw_control::ControlError;
     match e {
         ExperimentError::Params(_) | ExperimentError::Config { .. } => true,
         ExperimentError::Limit(_) | ExperimentError::Spec(_) => true,
