@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
 import gymnasium as gym
@@ -63,6 +64,19 @@ def env_config(
     )
 
 
+def with_config_signature(init):
+    """``init`` (an ``__init__(self, ..., **config)``) shown with :func:`env_config`'s
+    keyword arguments in place of ``**config``, before its own keyword-only ones, so
+    that ``help()`` and ``inspect.signature`` list every argument."""
+    own = inspect.signature(init)
+    rest = [p for p in own.parameters.values() if p.kind is not p.VAR_KEYWORD]
+    positional = [p for p in rest if p.kind is not p.KEYWORD_ONLY]
+    keyword = [p for p in rest if p.kind is p.KEYWORD_ONLY]
+    config = list(inspect.signature(env_config).parameters.values())
+    init.__signature__ = own.replace(parameters=positional + config + keyword)
+    return init
+
+
 def observation_space(dim: int) -> spaces.Box:
     """(θ_n, ω_n) (``dim`` 2), or with ``full_obs`` also the post-impact segment angles
     q and rates q̇ (``dim`` :data:`_qpdw.FULL_OBS_DIM`)."""
@@ -115,6 +129,7 @@ class KneeWalkerEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
 
+    @with_config_signature
     def __init__(self, *, render_mode: str | None = None, **config) -> None:
         """``config``: the keyword arguments of :func:`env_config`."""
         if render_mode not in (None, *self.metadata["render_modes"]):

@@ -11,7 +11,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _qpdw
-from .env import action_space, env_config, observation_space
+from .env import action_space, env_config, observation_space, with_config_signature
 
 
 def _object_array(values) -> np.ndarray:
@@ -38,6 +38,7 @@ class KneeWalkerVectorEnv(VectorEnv):
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
+    @with_config_signature
     def __init__(
         self,
         num_envs: int,

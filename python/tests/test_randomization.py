@@ -67,3 +67,13 @@ def test_the_vector_environment_draws_each_start_from_its_own_generator():
         single = qpdw.KneeWalkerEnv(**kw)
         np.testing.assert_array_equal(obs[i], single.reset(seed=10 + i)[0])
         assert envs.sub_np_random[i].bit_generator.state == single.np_random.bit_generator.state
+
+
+def test_both_environments_list_the_shared_keyword_arguments():
+    import inspect
+
+    config = list(inspect.signature(qpdw.env.env_config).parameters)
+    single = list(inspect.signature(qpdw.KneeWalkerEnv).parameters)
+    vector = list(inspect.signature(qpdw.KneeWalkerVectorEnv).parameters)
+    assert single == [*config, "render_mode"]
+    assert vector == ["num_envs", *config, "num_threads", "autoreset_mode", "render_mode"]
