@@ -350,3 +350,28 @@ fn bad_noise_and_probabilities_are_refused_naming_the_field() {
         }
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config::with_cases(64))]
+
+    /// Whatever the seed and the half-widths, a noisy reset starts within them of
+    /// (θˢ, ωˢ) (up to the rounding of reading ω back from the walker's state), and the
+    /// same seed gives the same start.
+    #[test]
+    fn a_noisy_reset_stays_within_its_half_widths(
+        seed in proptest::prelude::any::<u64>(),
+        d_theta in 0.0f64..0.1,
+        d_omega in 0.0f64..0.3,
+    ) {
+        let cfg = WalkerEnvConfig {
+            init_noise: InitNoise { theta: d_theta, omega: d_omega },
+            ..config(5)
+        };
+        let mut env = WalkerEnv::new(knee_free(), cfg).unwrap();
+        let a = env.reset(&mut Xoshiro256PlusPlus::seed_from_u64(seed)).unwrap();
+        let b = env.reset(&mut Xoshiro256PlusPlus::seed_from_u64(seed)).unwrap();
+        proptest::prop_assert_eq!(a, b);
+        proptest::prop_assert!((a[0] - THETA0).abs() <= d_theta + 1e-15, "θ = {}", a[0]);
+        proptest::prop_assert!((a[1] - OMEGA0).abs() <= d_omega + 1e-12, "ω = {}", a[1]);
+    }
+}
