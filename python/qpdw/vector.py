@@ -78,7 +78,7 @@ class KneeWalkerVectorEnv(VectorEnv):
 
     @property
     def sub_np_random(self) -> tuple[np.random.Generator, ...]:
-        """The random generators of the sub-environments (initial-state noise)."""
+        """The random generators of the sub-environments (their noise and random pushes)."""
         return tuple(self._rng(i) for i in range(self.num_envs))
 
     def _rng(self, i: int) -> np.random.Generator:
