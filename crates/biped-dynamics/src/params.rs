@@ -184,24 +184,20 @@ impl ModelParams {
     /// At most [`MAX_PARAMS_FILE_BYTES`] are read: a larger file (or an endless one such
     /// as `/dev/zero`) is refused with [`ParamsError::TooLarge`] without reading it all.
     pub fn from_json_file(path: impl AsRef<Path>) -> Result<Self, ParamsError> {
-        use std::io::Read;
+        use bounded_read::LimitedReadError;
         let path = path.as_ref();
-        let io_err = |e: std::io::Error| ParamsError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        };
-        refuse_pipe(path).map_err(io_err)?;
-        let file = std::fs::File::open(path).map_err(io_err)?;
-        let mut bytes = Vec::new();
-        file.take(MAX_PARAMS_FILE_BYTES + 1)
-            .read_to_end(&mut bytes)
-            .map_err(io_err)?;
-        if bytes.len() as u64 > MAX_PARAMS_FILE_BYTES {
-            return Err(ParamsError::TooLarge {
-                path: path.display().to_string(),
-                limit: MAX_PARAMS_FILE_BYTES,
-            });
-        }
+        // Pipes are refused and the size bounded by the workspace's one bounded reader.
+        let bytes =
+            bounded_read::read_limited(path, MAX_PARAMS_FILE_BYTES).map_err(|e| match e {
+                LimitedReadError::TooLarge { limit } => ParamsError::TooLarge {
+                    path: path.display().to_string(),
+                    limit,
+                },
+                LimitedReadError::Io(e) => ParamsError::Io {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                },
+            })?;
         let text = String::from_utf8(bytes).map_err(|e| ParamsError::Parse {
             message: format!("{}: not UTF-8 text ({e})", path.display()),
         })?;
@@ -404,26 +400,6 @@ fn validate_segment(name: &'static str, s: &Segment) -> Result<(), ParamsError> 
             expected: "between 0 and the segment length",
         });
     }
-    Ok(())
-}
-
-/// Refuses a named pipe or socket before it is opened: opening a FIFO blocks until a
-/// writer appears, which could be never (a regular file, `/dev/zero` or `/dev/stdin`
-/// redirected from a file are read, up to the size limit).
-pub fn refuse_pipe(path: &Path) -> std::io::Result<()> {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        let kind = std::fs::metadata(path)?.file_type();
-        if kind.is_fifo() || kind.is_socket() {
-            return Err(std::io::Error::new(
-                std::io::ErrorKind::InvalidInput,
-                "is a named pipe or socket, not a file (reading it could block forever)",
-            ));
-        }
-    }
-    #[cfg(not(unix))]
-    let _ = path;
     Ok(())
 }
 
