@@ -229,6 +229,15 @@ fn the_experiments_compute_modules_do_not_reach_up() {
         g.contains_key(&vec!["evaluation".to_owned()]),
         "the graph reads the crate"
     );
+    // Inside `animate`, the recording (compute) names no renderer and no file writer.
+    let recording = vec!["animate".to_owned(), "recording".to_owned()];
+    for d in &g[&recording] {
+        assert!(
+            d[0] != "animate" && !upper.contains(&d[0].as_str()),
+            "animate::recording depends on {}",
+            d.join("::")
+        );
+    }
 }
 
 /// The detector itself: a planted circle is found, a chain is not.

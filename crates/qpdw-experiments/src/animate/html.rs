@@ -10,8 +10,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::options::RenderOptions;
+use super::recording::{Animation, Geometry, PushWindow, StepMark};
 use super::svg::escape;
-use super::{Animation, Geometry, PushWindow, RenderOptions, StepMark};
 use crate::ExperimentError;
 
 /// The viewer's script (inline in every file).

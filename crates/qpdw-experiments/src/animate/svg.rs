@@ -13,7 +13,8 @@
 
 use std::fmt::Write as _;
 
-use super::{Animation, Frame, RenderOptions, num};
+use super::options::RenderOptions;
+use super::recording::{Animation, Frame};
 use crate::ExperimentError;
 
 /// Millimetres per metre.
@@ -347,4 +348,43 @@ pub fn to_svg(anim: &Animation, options: &RenderOptions) -> Result<String, Exper
     }
     s.push_str("</svg>\n");
     Ok(s)
+}
+
+/// `x` with at most `decimals` decimals, without trailing zeros (`-0` written `0`).
+fn num(x: f64, decimals: usize) -> String {
+    let s = format!("{x:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" { "0".into() } else { s }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_short_and_rounded() {
+        assert_eq!(num(1.2300, 4), "1.23");
+        assert_eq!(num(-0.00001, 3), "0");
+        assert_eq!(num(12.0, 3), "12");
+        assert_eq!(num(-1.23456789, 5), "-1.23457");
+    }
+
+    #[test]
+    fn captions_cannot_break_the_xml() {
+        let e = escape("a<b>&\"c\u{1b}[31m\u{0}\u{7f}\u{fffe}\td");
+        assert_eq!(
+            e,
+            "a&lt;b&gt;&amp;&quot;c\u{fffd}[31m\u{fffd}\u{7f}\u{fffd}\td"
+        );
+        // XML 1.0 Char: #x9 | #xA | #xD | [#x20-#xD7FF] | [#xE000-#xFFFD] | ...
+        let allowed = |c: char| {
+            matches!(c, '\t' | '\n' | '\r') || (' '..='\u{fffd}').contains(&c) || c > '\u{ffff}'
+        };
+        let all: String = (0u32..0x11_0000).filter_map(char::from_u32).collect();
+        assert!(escape(&all).chars().all(allowed));
+    }
 }
