@@ -103,11 +103,6 @@ pub fn joint_rates(qd: &[f64; 4]) -> [f64; 3] {
     [qd[2] - qd[1], qd[1] - qd[0], qd[2] - qd[3]]
 }
 
-/// Joint angles (h, κ_stance, κ_swing) from segment angles.
-pub fn joint_angles(q: &[f64; 4]) -> [f64; 3] {
-    joint_rates(q)
-}
-
 /// Result of one dynamics evaluation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Accelerations {

@@ -51,11 +51,6 @@ impl TrajectoryRecorder {
     pub fn samples(&self) -> &[TrajectorySample] {
         &self.samples
     }
-
-    /// Takes the samples out.
-    pub fn into_samples(self) -> Vec<TrajectorySample> {
-        self.samples
-    }
 }
 
 impl SimObserver for TrajectoryRecorder {

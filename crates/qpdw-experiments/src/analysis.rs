@@ -22,12 +22,6 @@ use crate::ExperimentError;
 /// stably at θ_n ≈ 0.66.
 pub const REFERENCE_TAU: [f64; 4] = [1.0, 0.2, 0.9, 0.5];
 
-/// An analysis error as the experiments' error: the same as `ExperimentError::from`
-/// (what `?` does), for `map_err` in closures.
-pub fn analysis_error(e: AnalysisError) -> ExperimentError {
-    ExperimentError::from(e)
-}
-
 /// Which gait to analyse: a model variant and a torque law.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

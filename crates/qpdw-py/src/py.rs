@@ -730,7 +730,7 @@ fn trajectory_py<'py>(
 /// Times the bare Rust walking step ([`WalkingEpisode::step`], default simulation
 /// options) from the environment's default start under `tau`: `episodes` episodes of at
 /// most `max_steps` steps. Returns (seconds, steps taken). For the speed comparison in
-/// `python/bench.py`.
+/// `python/benchmarks/bench.py`.
 #[pyfunction]
 fn rust_step_timing(
     py: Python<'_>,
