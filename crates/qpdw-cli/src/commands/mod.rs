@@ -1,0 +1,10 @@
+//! One module per command group: each runs its subcommands through the library
+//! (`qpdw_experiments::commands`, `simulate`, `report`) and appends what they print.
+
+pub(crate) mod analysis;
+pub(crate) mod animate;
+pub(crate) mod paper;
+pub(crate) mod report;
+pub(crate) mod simulate;
+pub(crate) mod train;
+pub(crate) mod walks;
