@@ -7,8 +7,23 @@ use biped_dynamics::ModelParams;
 use qpdw_control::ControlVector;
 use serde::{Deserialize, Serialize};
 
+use crate::evaluation::EVALUATION_CAP;
 use crate::learning::{Preset, SeedRun, TrainConfig};
 use crate::{ExperimentError, stats};
+
+/// The episode count at which the walking rates and τ̄ are read besides the end of
+/// training: the paper's steps are nearly 20 after about 500 episodes (§4.2).
+pub const MILESTONE: usize = 500;
+
+/// Half-width of the episode window of the stochastic walking rate and of Fig. 8's
+/// moving average: episodes e − 20 … e + 20.
+pub const WINDOW: usize = 20;
+
+/// Steps a deterministic τ̄ must walk to count as walking (the episodes' cap).
+pub const DETERMINISTIC_WALK: usize = 20;
+
+/// The last episodes whose mean steps is the final episode length.
+pub const TAIL: usize = 50;
 
 /// Learning results of one preset over many seeds.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -54,8 +69,8 @@ pub fn summarize_learning(
     let model = crate::learning::knee_free(params)?;
     let cap = config.env.max_steps;
     let walking_around = |run: &SeedRun, centre: usize| -> bool {
-        let lo = centre.saturating_sub(20);
-        let hi = (centre + 21).min(run.episodes.len());
+        let lo = centre.saturating_sub(WINDOW);
+        let hi = (centre + WINDOW + 1).min(run.episodes.len());
         let window = &run.episodes[lo.min(hi)..hi];
         let ok = window.iter().filter(|e| e.steps >= cap).count();
         !window.is_empty() && 2 * ok >= window.len()
@@ -66,27 +81,31 @@ pub fn summarize_learning(
     let mut mean_500 = Vec::new();
     let mut det_steps_500 = Vec::new();
     for run in runs {
-        let m500 = run.mean_after(at(500, run)).unwrap_or([0.0; 4]);
-        let s500 =
-            crate::evaluation::evaluate(&model, &config.env, ControlVector::from_array(m500)?, 50)?
-                .steps_walked;
+        let m500 = run.mean_after(at(MILESTONE, run)).unwrap_or([0.0; 4]);
+        let s500 = crate::evaluation::evaluate(
+            &model,
+            &config.env,
+            ControlVector::from_array(m500)?,
+            EVALUATION_CAP,
+        )?
+        .steps_walked;
         let m_end = run.mean_after(run.episodes.len()).unwrap_or([0.0; 4]);
         let s_end = crate::evaluation::evaluate(
             &model,
             &config.env,
             ControlVector::from_array(m_end)?,
-            50,
+            EVALUATION_CAP,
         )?
         .steps_walked;
-        det500 += usize::from(s500 >= 20);
-        det_end += usize::from(s_end >= 20);
+        det500 += usize::from(s500 >= DETERMINISTIC_WALK);
+        det_end += usize::from(s_end >= DETERMINISTIC_WALK);
         mean_500.push(m500);
         det_steps_500.push(s500);
     }
     let final_steps: Vec<f64> = runs
         .iter()
         .map(|r| {
-            let tail = &r.episodes[r.episodes.len().saturating_sub(50)..];
+            let tail = &r.episodes[r.episodes.len().saturating_sub(TAIL)..];
             stats::mean(&tail.iter().map(|e| e.steps as f64).collect::<Vec<_>>()).unwrap_or(0.0)
         })
         .collect();
@@ -100,12 +119,12 @@ pub fn summarize_learning(
             .collect(),
         walking_rate_500: runs
             .iter()
-            .filter(|r| walking_around(r, at(500, r).saturating_sub(1)))
+            .filter(|r| walking_around(r, at(MILESTONE, r).saturating_sub(1)))
             .count() as f64
             / n,
         walking_rate_end: runs
             .iter()
-            .filter(|r| walking_around(r, r.episodes.len().saturating_sub(21)))
+            .filter(|r| walking_around(r, r.episodes.len().saturating_sub(WINDOW + 1)))
             .count() as f64
             / n,
         deterministic_rate_500: det500 as f64 / n,
@@ -127,7 +146,7 @@ pub fn moving_band(
         .iter()
         .map(|r| {
             let xs: Vec<f64> = r.episodes.iter().map(&f).collect();
-            stats::moving_average(&xs, 20)
+            stats::moving_average(&xs, WINDOW)
         })
         .collect();
     stats::aggregate(&series).map_err(|e| ExperimentError::Config {

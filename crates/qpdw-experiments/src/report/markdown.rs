@@ -9,9 +9,18 @@ use qpdw_control::{ControlVector, WalkerEnvConfig};
 use super::{
     BlackBoxReport, CycleRow, ReportConfig, ReportResults, ReturnedStudy, Table3Row, Timings,
 };
+use crate::evaluation::EVALUATION_CAP;
 use crate::learning::Preset;
-use crate::learning_summary::LearningSummary;
+use crate::learning_summary::{DETERMINISTIC_WALK, LearningSummary, MILESTONE, TAIL, WINDOW};
 use crate::{stats, walks};
+
+/// The targets of issues 10, 20 and 28, quoted (not computed): a stable gait, a walking
+/// policy and a stable final τ̄ in at least this many of this many seeds.
+const TARGET_SEEDS: (usize, usize) = (15, 16);
+/// The issues' target for the median spectral radius.
+const TARGET_RADIUS: f64 = 0.5;
+/// The issues' target for the median basin fraction.
+const TARGET_BASIN: f64 = 0.10;
 
 /// docs/results.md of these results: the header, the animations, then sections 1–8 in
 /// the paper's order, and the timings.
@@ -25,9 +34,9 @@ pub fn markdown(
     let c = &r.choice;
     section_stage1(&mut md, &r.stage1);
     section_passive(&mut md, &r.passive, &r.env);
-    section_learning(&mut md, &r.summaries, config);
-    section_returned(&mut md, &r.studies, config);
-    section_black_box(&mut md, &r.black_box, &r.studies);
+    section_learning(&mut md, &r.summaries, config, &r.env);
+    section_returned(&mut md, &r.studies, config, &r.env);
+    section_black_box(&mut md, &r.black_box, &r.studies, config, &r.env);
     section_gait(
         &mut md,
         c.preset,
@@ -35,9 +44,10 @@ pub fn markdown(
         &c.tau,
         &r.gait,
         (c.walking_returned, c.seeds),
+        config.study_episodes,
     );
     section_energy(&mut md, params, &r.gait);
-    section_slopes(&mut md, &r.slopes.main, &r.slopes.sweep);
+    section_slopes(&mut md, params, &r.slopes.main, &r.slopes.sweep);
     section_disturbance(&mut md, &r.disturbance, &r.table3, c.preset, c.seed);
     section_cycles(&mut md, &r.cycles);
     section_bifurcation(&mut md, &r.continuation, &r.basin);
@@ -101,15 +111,17 @@ fn section_stage1(md: &mut String, s1: &crate::stage1::Stage1Result) {
         .iter()
         .filter(|r| r.outcome == "max_steps")
         .collect();
+    let theta = angle_label(s1.config.theta);
+    let cap = s1.config.max_steps;
     let _ = writeln!(
         md,
         "## 1. Stage 1: the knee-locked walker (paper §2.1)\n\n\
          Command: `qpdw stage1`. Figure: `figures/stage1_scan.svg`.\n\n\
          | quantity | this model | paper |\n|---|---|---|\n\
          | chosen ωˢ | {:.0}·π/180 = {:.4} rad/s | 58·π/180 |\n\
-         | steps from (π/6, ωˢ) (cap 50) | {} | 7 |\n\
-         | distance from (π/6, ωˢ) | {:.2} m | – |\n\
-         | ω values that reach the 50-step cap | {} of {} |  – |\n\n\
+         | steps from ({theta}, ωˢ) (cap {cap}) | {} | 7 |\n\
+         | distance from ({theta}, ωˢ) | {:.2} m | – |\n\
+         | ω values that reach the {cap}-step cap | {} of {} |  – |\n\n\
          {}\n",
         s1.best.omega.to_degrees(),
         s1.best.omega,
@@ -143,13 +155,14 @@ fn section_passive(md: &mut String, w: &walks::RecordedWalk, env: &WalkerEnvConf
     let _ = writeln!(
         md,
         "## 2. The passive knee walker (paper §4.1)\n\n\
-         Command: `qpdw passive`. Knee-free, τ = 0 (stance knee held by −1 N·m, as §2.2),\n\
+         Command: `qpdw passive`. Knee-free, τ = 0 (stance knee held by {} N·m, as §2.2),\n\
          from (θˢ, ωˢ) = ({:.4}, {:.4}).\n\n\
          | quantity | this model | paper |\n|---|---|---|\n\
          | outcome | {} after {} steps ({} stumbles) | falls |\n\
          | distance | {:.2} m | about 0.8 m |\n\n\
          **Shape {}**: the knee walker is not able to walk passively.\n\n\
          ![Fig. 6](figures/fig6_passive_stick.svg)\n\n![Fig. 7](figures/fig7_passive_hip.svg)\n",
+        signed(-qpdw_control::intermittent::STANCE_HOLD_TORQUE),
         env.theta0,
         env.omega0,
         s.outcome.name(),
@@ -164,12 +177,18 @@ fn section_passive(md: &mut String, w: &walks::RecordedWalk, env: &WalkerEnvConf
     );
 }
 
-fn section_learning(md: &mut String, sums: &[LearningSummary], c: &ReportConfig) {
+fn section_learning(
+    md: &mut String,
+    sums: &[LearningSummary],
+    c: &ReportConfig,
+    env: &WalkerEnvConfig,
+) {
+    let cap = env.max_steps;
     let _ = writeln!(
         md,
         "## 3. Learning (paper §4.2)\n\n\
          Command: `qpdw train --preset NAME --seeds {} --episodes {}`. Episodes start from\n\
-         (θˢ, ωˢ), end at 20 steps or a failure; τ̄ starts at 0. Presets:\n",
+         (θˢ, ωˢ), end at {cap} steps or a failure; τ̄ starts at 0. Presets:\n",
         c.seeds, c.episodes
     );
     for s in sums {
@@ -177,9 +196,9 @@ fn section_learning(md: &mut String, sums: &[LearningSummary], c: &ReportConfig)
     }
     let _ = writeln!(
         md,
-        "\n| preset | seeds with a 20-step episode | median first 20-step episode | \
-         stochastic walking at 500 | at {} | deterministic τ̄ walks ≥ 20 at 500 | at {} | \
-         mean steps, last 50 episodes |\n|---|---|---|---|---|---|---|---|",
+        "\n| preset | seeds with a {cap}-step episode | median first {cap}-step episode | \
+         stochastic walking at {MILESTONE} | at {} | deterministic τ̄ walks ≥ {DETERMINISTIC_WALK} at {MILESTONE} | at {} | \
+         mean steps, last {TAIL} episodes |\n|---|---|---|---|---|---|---|---|",
         c.episodes, c.episodes
     );
     for s in sums {
@@ -205,20 +224,20 @@ fn section_learning(md: &mut String, sums: &[LearningSummary], c: &ReportConfig)
     }
     let _ = writeln!(
         md,
-        "\n*Stochastic walking* at episode e: at least half of the episodes e − 20 … e + 20\n\
-         reach the 20-step cap. *Deterministic*: τ̄ at that episode, applied without noise,\n\
-         walks ≥ 20 steps (50-step cap). Paper: steps rise after about 400 episodes and\n\
+        "\n*Stochastic walking* at episode e: at least half of the episodes e − {WINDOW} … e + {WINDOW}\n\
+         reach the {cap}-step cap. *Deterministic*: τ̄ at that episode, applied without noise,\n\
+         walks ≥ {DETERMINISTIC_WALK} steps ({EVALUATION_CAP}-step cap). Paper: steps rise after about 400 episodes and\n\
          are nearly 20 after about 500.\n"
     );
     learning_tau_table(md, sums);
     learning_verdict(md, sums);
 }
 
-/// The median τ̄ of each preset after 500 episodes, against the paper's.
+/// The median τ̄ of each preset after [`MILESTONE`] episodes, against the paper's.
 fn learning_tau_table(md: &mut String, sums: &[LearningSummary]) {
     let _ = writeln!(
         md,
-        "Median τ̄ over seeds after 500 episodes (paper: (0.70, 0.17, 0.93, 0.51)):\n"
+        "Median τ̄ over seeds after {MILESTONE} episodes (paper: (0.70, 0.17, 0.93, 0.51)):\n"
     );
     let _ = writeln!(
         md,
@@ -244,6 +263,11 @@ fn learning_tau_table(md: &mut String, sums: &[LearningSummary]) {
 /// Whether the paper-faithful learner struggles as predicted, and what makes the
 /// others learn.
 fn learning_verdict(md: &mut String, sums: &[LearningSummary]) {
+    // The paper-faithful learner's exploration: the score ∝ 1/σ², so the duration's
+    // update is (σ_HipAmp/σ_HipDur)² times the amplitude's.
+    let sigma = Preset::Paper.spec().learner.policy.sigma;
+    let (amp, dur) = (sigma[0], sigma[1]);
+    let imbalance = format!("{:.0}×", (amp / dur).powi(2));
     let paper = sums.iter().find(|s| s.preset == Preset::Paper);
     if let Some(p) = paper {
         let verdict = if p.final_steps < 10.0 {
@@ -254,8 +278,8 @@ fn learning_verdict(md: &mut String, sums: &[LearningSummary]) {
         let _ = writeln!(
             md,
             "\n{verdict}: its mean steps over the\n\
-             last 50 episodes is {:.1}; the duration's update is 36× the amplitude's (score ∝\n\
-             1/σ², σ_HipDur = 0.05 vs 0.3), so τ̄_HipDur drifts beyond the step time, where it\n\
+             last {TAIL} episodes is {:.1}; the duration's update is {imbalance} the amplitude's (score ∝\n\
+             1/σ², σ_HipDur = {dur} vs {amp}), so τ̄_HipDur drifts beyond the step time, where it\n\
              has no effect, and the noise (σ) is wider than the walking region of τ. The\n\
              walking region is a narrow ridge of hip impulse τ_HipAmp·τ_HipDur.\n",
             p.final_steps
@@ -263,7 +287,7 @@ fn learning_verdict(md: &mut String, sums: &[LearningSummary]) {
     }
     let _ = writeln!(
         md,
-        "**What makes it learn** (compare the rows): the natural gradient removes the 36×\n\
+        "**What makes it learn** (compare the rows): the natural gradient removes the {imbalance}\n\
          imbalance; the truncated score removes the bias of redrawn samples near τ̄ = 0;\n\
          bounding τ̄_HipDur keeps the pulse inside the step; and exploration that shrinks as\n\
          the episodes get longer (`SigmaSchedule::Adaptive`) lets the stochastic policy stay\n\
@@ -274,28 +298,42 @@ fn learning_verdict(md: &mut String, sums: &[LearningSummary]) {
     );
 }
 
-fn section_returned(md: &mut String, studies: &[ReturnedStudy], c: &ReportConfig) {
+fn section_returned(
+    md: &mut String,
+    studies: &[ReturnedStudy],
+    c: &ReportConfig,
+    env: &WalkerEnvConfig,
+) {
+    let grid = crate::stability::basin_grid(c.study_basin);
+    let (th, om) = (grid.theta, grid.omega);
+    let pushes = list(&crate::stability::PUSH_STEPS);
+    let recovery = crate::stability::STABLE_RECOVERY;
     let _ = writeln!(
         md,
         "### The returned controller (issue 10)\n\n\
-         Command: `qpdw train --preset NAME --seeds 16 --episodes {} --json` (add `--seed {}` for\n\
+         Command: `qpdw train --preset NAME --seeds {} --episodes {} --json` (add `--seed {}` for\n\
          the held-out set). What each preset *returns* after {} episodes — its final τ̄, or\n\
          with selection the best τ̄ of its periodic deterministic evaluations — judged from\n\
-         (θˢ, ωˢ): walks the 50-step cap; on a *periodic* gait (model §6.2: a chaotic walk\n\
+         (θˢ, ωˢ): walks the {EVALUATION_CAP}-step cap; on a *periodic* gait (model §6.2: a chaotic walk\n\
          that never falls is not a gait); a *stable gait* (periodic, every one of the card's\n\
-         pushes on steps 10, 20, 30, 40 recovered, in ≤ 2.5 steps on average); spectral\n\
+         pushes on steps {pushes} recovered, in ≤ {recovery} steps on average); spectral\n\
          radius of the periodic gait's step-to-step map (median over the seeds, a seed\n\
          without a periodic gait counting as unstable); mean recovery (mean over the\n\
          periodic seeds of the mean over recovered pushes); median basin fraction over a\n\
-         {}×{} grid of starts (θ ∈ [0.1, 1], ω ∈ [0, 3], presets with selection only).\n\
+         {}×{} grid of starts (θ ∈ [{}, {}], ω ∈ [{}, {}], presets with selection only).\n\
          Tuning seeds {}..{}, held-out seeds {}..{}; each cell tuning / held out.\n\n\
          | preset | walks 50 | periodic | stable gait | median ρ | mean recovery | median basin |\n\
          |---|---|---|---|---|---|---|",
+        c.seeds,
         c.study_episodes,
         c.held_out_base,
         c.study_episodes,
         c.study_basin,
         c.study_basin,
+        th.min,
+        th.max,
+        om.min,
+        om.max,
         c.base_seed,
         c.base_seed + c.seeds as u64 - 1,
         c.held_out_base,
@@ -324,26 +362,35 @@ fn section_returned(md: &mut String, studies: &[ReturnedStudy], c: &ReportConfig
     }
     let _ = writeln!(
         md,
-        "\nTargets (issues 10 and 28): a stable gait in ≥ 15 of 16 seeds, median ρ ≤ 0.5, basin\n\
-         ≥ 10 %. Per-seed rows (τ, episode selected, first walking evaluation, attractor,\n\
-         period, ρ, recovery, basin, c_mt) are in `data/returned_controllers.json`.\n"
+        "\nTargets (issues 10 and 28): a stable gait in ≥ {} of {} seeds, median ρ ≤ {TARGET_RADIUS}, basin\n\
+         ≥ {:.0} %. Per-seed rows (τ, episode selected, first walking evaluation, attractor,\n\
+         period, ρ, recovery, basin, c_mt) are in `data/returned_controllers.json`.\n",
+        TARGET_SEEDS.0,
+        TARGET_SEEDS.1,
+        100.0 * TARGET_BASIN
     );
-    section_final_policy(md, studies, c);
+    section_final_policy(md, studies, c, env);
 }
 
 /// The learner's own policy after the study's episodes (issue 20): the final τ̄, judged
 /// like the returned controller, and the stochastic policy's walking at the end.
-fn section_final_policy(md: &mut String, studies: &[ReturnedStudy], c: &ReportConfig) {
+fn section_final_policy(
+    md: &mut String,
+    studies: &[ReturnedStudy],
+    c: &ReportConfig,
+    env: &WalkerEnvConfig,
+) {
+    let (window, cap) = (crate::stability::WALKING_RATE_WINDOW, env.max_steps);
     let _ = writeln!(
         md,
         "### The learner's own policy (issue 20)\n\n\
          The same runs, judged on what the learner itself holds after {} episodes, with no\n\
          selection: its **final τ̄** (the policy mean; the `final_tau` of `train --json`),\n\
          judged as above (basin only for a steered learner), and its **stochastic policy**:\n\
-         seeds where at least half of the last 40 training episodes reach the 20-step cap\n\
+         seeds where at least half of the last {window} training episodes reach the {cap}-step cap\n\
          (`walking_rate_end` ≥ 0.5) and the mean steps of those episodes. *Final = returned*:\n\
          seeds whose final τ̄ is the returned controller. Tuning / held-out seeds.\n\n\
-         | preset | final τ̄ walks 50 | periodic | stable gait | median ρ | mean recovery | median basin | policy walks | mean steps, last 40 | final = returned |\n\
+         | preset | final τ̄ walks 50 | periodic | stable gait | median ρ | mean recovery | median basin | policy walks | mean steps, last {window} | final = returned |\n\
          |---|---|---|---|---|---|---|---|---|---|",
         c.study_episodes
     );
@@ -380,24 +427,45 @@ fn section_final_policy(md: &mut String, studies: &[ReturnedStudy], c: &ReportCo
     let _ = writeln!(
         md,
         "\nTargets for the default learner (issues 20 and 28), on both seed sets: the policy\n\
-         walks in ≥ 15 of 16 seeds; the final τ̄ is a stable gait (walks the cap on a\n\
-         periodic gait, recovers in ≤ 2.5 steps) in ≥ 15 of 16, median ρ ≤ 0.5, median basin\n\
-         ≥ 10 %. Per-seed rows: `data/returned_controllers.json`\n\
-         (`final_policy`).\n"
+         walks in ≥ {n} of {of} seeds; the final τ̄ is a stable gait (walks the cap on a\n\
+         periodic gait, recovers in ≤ {} steps) in ≥ {n} of {of}, median ρ ≤ {TARGET_RADIUS}, median basin\n\
+         ≥ {:.0} %. Per-seed rows: `data/returned_controllers.json`\n\
+         (`final_policy`).\n",
+        crate::stability::STABLE_RECOVERY,
+        100.0 * TARGET_BASIN,
+        n = TARGET_SEEDS.0,
+        of = TARGET_SEEDS.1,
     );
 }
 
-fn section_black_box(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStudy]) {
+fn section_black_box(
+    md: &mut String,
+    b: &BlackBoxReport,
+    studies: &[ReturnedStudy],
+    c: &ReportConfig,
+    env: &WalkerEnvConfig,
+) {
+    let budget = b.learners.first().map_or(c.study_episodes, |l| l.budget);
+    let cap = env.max_steps;
+    let box_ = crate::evaluation::polish::SEARCH_BOX;
+    let [b0, b1, b2, b3] = box_.map(|[lo, hi]| format!("[{lo}, {hi}]"));
+    // The evaluation interval of the actor-critic presets that select.
+    let mut every: Vec<u64> = studies
+        .iter()
+        .filter_map(|(p, _, _)| p.spec().selection.map(|s| s.every))
+        .collect();
+    every.dedup();
+    let every = list(&every);
     let _ = writeln!(
         md,
         "### Beyond the paper: black-box learners and the most stable gait\n\n\
-         The same budget — 500 episodes of ≤ 20 steps from (θˢ, ωˢ), one τ per episode,\n\
-         return = Σ r (eq. 8) — given to random search (τ uniform in [0, 3] × [0, 0.3] ×\n\
-         [0, 1.5] × [0, 1.5]) and to sep-CMA-ES (diagonal covariance, λ = 8, from the box\n\
+         The same budget — {budget} episodes of ≤ {cap} steps from (θˢ, ωˢ), one τ per episode,\n\
+         return = Σ r (eq. 8) — given to random search (τ uniform in {b0} × {b1} ×\n\
+         {b2} × {b3}) and to sep-CMA-ES (diagonal covariance, λ = 8, from the box\n\
          centre), each returning its best-return τ; tuning seeds. *First walk*: the first\n\
-         episode whose τ walks the 50-step cap deterministically (for the actor-critic: the\n\
-         first evaluation of τ̄ that does, every 10 episodes).\n\n\
-         | learner | returned τ walks 50 | median first walk [episodes] | median ρ | mean recovery |\n|---|---|---|---|---|"
+         episode whose τ walks the {EVALUATION_CAP}-step cap deterministically (for the actor-critic: the\n\
+         first evaluation of τ̄ that does, every {every} episodes).\n\n\
+         | learner | returned τ walks {EVALUATION_CAP} | median first walk [episodes] | median ρ | mean recovery |\n|---|---|---|---|---|"
     );
     for (p, a, _) in studies {
         if p.spec().selection.is_none() {
@@ -435,7 +503,7 @@ fn section_black_box(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStu
     let _ = writeln!(
         md,
         "\n**Model-based reference**: Nelder–Mead on the spectral radius of the gait (gait\n\
-         analysis; τ that does not walk the 50-step cap is penalised), from the card's\n\
+         analysis; τ that does not walk the {EVALUATION_CAP}-step cap is penalised), from the card's\n\
          reference τ and two others, {} evaluations: τ = {} walks {} steps, period {}, ρ = {},\n\
          mean recovery {} steps, c_mt = {}: the most stable intermittent gait found for the\n\
          card's walker. The black-box searches sample the whole box from the first episode,\n\
@@ -451,27 +519,29 @@ fn section_black_box(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStu
         opt3(m.judged.mean_recovery),
         opt3(m.judged.c_mt)
     );
-    section_cost(md, b, studies);
+    section_cost(md, b, studies, c);
 }
 
 /// Learners compared by the simulation they spend (issue 20): walker steps to the first
 /// stable walker (50 steps, ρ ≤ 0.5), their evaluations included.
-fn section_cost(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStudy]) {
+fn section_cost(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStudy], c: &ReportConfig) {
     let _ = writeln!(
         md,
         "#### What each learner spends to find a stable walker\n\n\
          Walker steps simulated (one per heel strike, plus the step that fails) until the\n\
-         learner first holds a τ that walks the 50-step cap with ρ ≤ {} (`qpdw_experiments::cost`):\n\
+         learner first holds a τ that walks the {EVALUATION_CAP}-step cap with ρ ≤ {} (`qpdw_experiments::cost`):\n\
          every step of its learning episodes *and of its own evaluations* (pushed walks,\n\
          fixed-point searches, finite-difference Jacobians) counts; the check itself is the\n\
          experimenter's. For the actor-critic the τ it holds is τ̄ after every {}th episode;\n\
          for the black-box learners every candidate; for the model-based search every\n\
-         objective evaluation. Medians over all 16 seeds (a seed that never finds one counts\n\
+         objective evaluation. Medians over all {} seeds (a seed that never finds one counts\n\
          as +∞: – when that is the median). *Evaluation share*: the evaluations' part of all\n\
-         the steps a run simulates (500 episodes), mean over the seeds. Tuning / held-out.\n\n\
+         the steps a run simulates ({} episodes), mean over the seeds. Tuning / held-out.\n\n\
          | learner | found | median steps | median episodes | evaluation share |\n|---|---|---|---|---|",
         crate::evaluation::gait::STABLE_RADIUS,
-        crate::cost::CHECK_EVERY
+        crate::cost::CHECK_EVERY,
+        c.seeds,
+        c.study_episodes
     );
     let steps = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{v:.0}"));
     for (p, a, h) in studies {
@@ -531,16 +601,18 @@ fn section_gait(
     tau: &ControlVector,
     w: &walks::RecordedWalk,
     (reached, total): (usize, usize),
+    episodes: usize,
 ) {
+    let cap = walks::FIGURE_STEPS;
     let _ = writeln!(
         md,
         "## 4. The learned gait (paper §4.2)\n\n\
-         Command: `qpdw gait --tau {:.4},{:.4},{:.4},{:.4}`. τ̄ after 500 episodes of preset\n\
-         `{}`, seed {} (the first seed, in seed order, whose τ̄ walks the 50-step cap;\n\
+         Command: `qpdw gait --tau {:.4},{:.4},{:.4},{:.4}`. τ̄ after {episodes} episodes of preset\n\
+         `{}`, seed {} (the first seed, in seed order, whose τ̄ walks the {EVALUATION_CAP}-step cap;\n\
          {} of {} seeds do).\n\n\
          | quantity | this model | paper |\n|---|---|---|\n\
          | τ̄ | {} | (0.70, 0.17, 0.93, 0.51) |\n\
-         | steps (cap 50) | {} ({}) | > 20 (50 shown) |\n\
+         | steps (cap {cap}) | {} ({}) | > 20 (50 shown) |\n\
          | ⟨θ_n⟩, steps ≥ {} | {} rad | ≈ 0.60 |\n\
          | steady-state θ_n spread (max − min; > 0 for a period-2 gait) | {} rad | – |\n\
          | stumbles; knee-stop impacts whose ground impulse would pull (model §4) | {}; {} | – |\n\n\
@@ -585,12 +657,19 @@ fn section_energy(md: &mut String, params: &ModelParams, w: &walks::RecordedWalk
     );
 }
 
-fn section_slopes(md: &mut String, main: &[walks::SlopeRun], sweep: &[walks::SlopeRun]) {
+fn section_slopes(
+    md: &mut String,
+    params: &ModelParams,
+    main: &[walks::SlopeRun],
+    sweep: &[walks::SlopeRun],
+) {
+    let cap = walks::FIGURE_STEPS;
     let _ = writeln!(
         md,
         "## 6. Slopes (paper §4.4, Fig. 11)\n\n\
-         Command: `qpdw slopes`. The learned τ̄ (trained at ε = 0.03) on other slopes.\n\n\
-         | ε [rad] | steps (cap 50) | outcome | ⟨θ_n⟩ | paper |\n|---|---|---|---|---|"
+         Command: `qpdw slopes`. The learned τ̄ (trained at ε = {}) on other slopes.\n\n\
+         | ε [rad] | steps (cap {cap}) | outcome | ⟨θ_n⟩ | paper |\n|---|---|---|---|---|",
+        params.slope
     );
     for r in main {
         let paper = if r.slope < 0.045 {
@@ -610,13 +689,18 @@ fn section_slopes(md: &mut String, main: &[walks::SlopeRun], sweep: &[walks::Slo
     }
     let walking: Vec<String> = sweep
         .iter()
-        .filter(|r| r.summary.steps_walked >= 50)
+        .filter(|r| r.summary.steps_walked >= cap)
         .map(|r| format!("{:.3}", r.slope))
         .collect();
+    let slope = |i: usize| sweep.get(i).map_or(0.0, |r| r.slope);
+    let (first, last) = (slope(0), sweep.last().map_or(0.0, |r| r.slope));
+    // The grid's spacing, rounded off the subtraction's last bits.
+    let step = ((slope(1) - first) * 1e6).round() / 1e6;
     let _ = writeln!(
         md,
-        "\nFiner sweep (ε = 0 … 0.08 in steps of 0.005): the 50-step cap is reached at ε ∈ {{{}}}.\n\n\
+        "\nFiner sweep (ε = {first} … {last} in steps of {}): the {cap}-step cap is reached at ε ∈ {{{}}}.\n\n\
          ![Fig. 11](figures/fig11_slopes.svg)\n\n![slope sweep](figures/slope_sweep.svg)\n",
+        step,
         walking.join(", ")
     );
 }
@@ -628,11 +712,13 @@ fn section_disturbance(
     preset: Preset,
     seed: u64,
 ) {
+    // The pushes of `walks::disturbance` (the paper's pulse).
+    let push = qpdw_control::HipPush::default();
     let _ = writeln!(
         md,
         "## 7. Disturbance (paper §4.4, Fig. 12, Fig. 15, Table 3)\n\n\
-         Command: `qpdw disturbance`. A −1 N·m hip torque (pulling the swing leg back) for\n\
-         0.1 s from 0.4 s after the step start, on steps {:?}. **Recovered** (used\n\
+         Command: `qpdw disturbance`. A {} N·m hip torque (pulling the swing leg back) for\n\
+         {} s from {} s after the step start, on steps {:?}. **Recovered** (used\n\
          everywhere) is only defined for an undisturbed walk that settles on a *periodic*\n\
          orbit (its heel strikes repeat with a period p ≤ {} to {:e}; an aperiodic or\n\
          unsettled walk has no recovery and is not a stable gait): after a push in step k\n\
@@ -641,6 +727,9 @@ fn section_disturbance(
          (not recovered if the walk fails or is pushed again first).\n\n\
          Learned gait: {}; {} of {} pushes recovered, mean recovery {} steps; the pushed\n\
          walk {} ({} steps).\n",
+        signed(push.amplitude),
+        push.duration,
+        push.delay,
         d.push_steps,
         gait_analysis::attractor::MAX_PERIOD,
         gait_analysis::attractor::REPEAT_TOLERANCE,
@@ -806,15 +895,16 @@ fn section_bifurcation(
         .map(|p| format!("{} → {} at ε = {:.4}", p.period, 2 * p.period, p.parameter))
         .collect();
     let c = &basin.basin.counts;
+    let g = &basin.basin.settings;
     let total = basin.basin.cells.len().max(1);
     let _ = writeln!(
         md,
         "### Continuation in the slope and basin of attraction\n\n\
          Commands: `qpdw continuation`, `qpdw basin --tau …`. The passive knee-locked\n\
-         walker's gait, followed in ε from 0.03 upward and downward: period doublings {}.\n\
+         walker's gait, followed in ε from {} upward and downward: period doublings {}.\n\
          Basin of the learned closed-loop gait over a {}×{} grid of (θ, ω) starts (model §5),\n\
-         θ ∈ [0.1, 1] rad, ω ∈ [0, 3] rad/s, 20-step cap,\n\
-         converged = every section coordinate within 1e-3 of the fixed point: {} of {}\n\
+         θ ∈ [{}, {}] rad, ω ∈ [{}, {}] rad/s, {}-step cap,\n\
+         converged = every section coordinate within {:e} of the fixed point: {} of {}\n\
          starts reach the gait ({:.0} %), {} fall, {} end in another failure\n\
          (NoLiftOff, StanceLiftOff or Stalled; per cell in `data/basin.json`).\n\n\
          ![bifurcation](figures/bifurcation.svg)\n\n![basin](figures/basin.svg)\n\n\
@@ -822,6 +912,7 @@ fn section_bifurcation(
          Hsu Chen 2007, McGeer 1990) is in `tests/gait/references.rs` and the\n\
          `gait_analysis::references` module, with each value's source, tolerance and, where\n\
          a published value is not met, the cause.\n",
+        cont.settings.continuation.start,
         if pds.is_empty() {
             "none".to_string()
         } else {
@@ -829,6 +920,12 @@ fn section_bifurcation(
         },
         basin.basin.thetas.len(),
         basin.basin.omegas.len(),
+        g.theta.min,
+        g.theta.max,
+        g.omega.min,
+        g.omega.max,
+        g.max_steps,
+        g.tolerance,
         c.converged,
         total,
         100.0 * c.converged as f64 / total as f64,
@@ -875,6 +972,25 @@ fn name_tau_in_commands(md: &mut String, tau: &ControlVector) {
             &format!("`qpdw {cmd}`"),
             &format!("`qpdw {name} {tau_arg}`"),
         );
+    }
+}
+
+/// A signed number as prose writes it: `−1` with the minus sign, not a hyphen.
+fn signed(x: f64) -> String {
+    format!("{x}").replace('-', "−")
+}
+
+/// Numbers joined for prose: `10, 20, 30, 40`.
+fn list<T: std::fmt::Display>(xs: &[T]) -> String {
+    xs.iter().map(T::to_string).collect::<Vec<_>>().join(", ")
+}
+
+/// An angle as the paper names it when it is π/6, else in radians (4 decimals).
+fn angle_label(theta: f64) -> String {
+    if theta == std::f64::consts::FRAC_PI_6 {
+        "π/6".to_string()
+    } else {
+        format!("{theta:.4}")
     }
 }
 
