@@ -33,7 +33,7 @@ pub enum IoError {
         /// The limit \[bytes\].
         limit: u64,
     },
-    /// Another run holds the lock of an output location ([`OutLock`]).
+    /// Another run holds the lock of an output location ([`OutLock`](super::OutLock)).
     #[error(
         "another qpdw run is writing to {target} (it holds {lock}): wait for it to finish or choose another output location"
     )]
