@@ -1013,3 +1013,17 @@ fn opt0(x: Option<f64>) -> String {
 fn tau_str(t: &[f64; 4]) -> String {
     format!("({:.2}, {:.3}, {:.2}, {:.2})", t[0], t[1], t[2], t[3])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prose_numbers_are_written_as_the_report_writes_them() {
+        assert_eq!(signed(-1.0), "−1");
+        assert_eq!(signed(0.4), "0.4");
+        assert_eq!(list(&crate::stability::PUSH_STEPS), "10, 20, 30, 40");
+        assert_eq!(angle_label(std::f64::consts::FRAC_PI_6), "π/6");
+        assert_eq!(angle_label(0.5), "0.5000");
+    }
+}
