@@ -42,9 +42,9 @@ pub struct Observation<'a> {
     pub t: f64,
     /// Time at which the current step started \[s\].
     pub step_start: f64,
-    /// Segment angles.
+    /// Link angles.
     pub q: &'a [f64; 4],
-    /// Segment rates.
+    /// Link rates.
     pub qd: &'a [f64; 4],
 }
 

@@ -106,7 +106,7 @@ pub fn joint_rates(qd: &[f64; 4]) -> [f64; 3] {
 /// Result of one dynamics evaluation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Accelerations {
-    /// Segment angular accelerations q̈ [rad/s²].
+    /// Link angular accelerations q̈ [rad/s²].
     pub qdd: [f64; 4],
     /// Torque the stance knee's stop supplies \[N·m\] (positive pushes towards flexion);
     /// 0 when that knee is free.
@@ -285,7 +285,7 @@ impl Model {
         })
     }
 
-    /// Segment accelerations only (the integrator's right-hand side): no stop torques
+    /// Link accelerations only (the integrator's right-hand side): no stop torques
     /// or ground force. `None` if the reduced mass matrix is singular.
     pub fn segment_accelerations(
         &self,

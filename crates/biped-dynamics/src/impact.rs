@@ -20,7 +20,7 @@ use crate::model::Model;
 pub struct FreeVelocity {
     /// Velocity of the stance foot's arc centre C \[m/s\].
     pub centre: Point,
-    /// Segment angular velocities \[rad/s\].
+    /// Link angular velocities \[rad/s\].
     pub qd: [f64; 4],
 }
 

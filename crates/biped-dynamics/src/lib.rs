@@ -52,7 +52,7 @@ pub use error::{ParamsError, SimError};
 pub use impact::{FreeVelocity, HeelStrikeImpact, KneeStopImpact};
 pub use kinematics::{Point, Pose};
 pub use model::Model;
-pub use params::{Foot, KneeLimits, ModelParams, PointFootCompass, Segment, Variant};
+pub use params::{Foot, KneeLimits, Link, ModelParams, PointFootCompass, Variant};
 pub use sim::{
     Accuracy, Failure, FailureRecord, Leg, STATE_DIM, SimEvent, SimObserver, SimOptions,
     StanceLock, StepOutcome, StepRecord, StepStats, WalkProgress, Walker, Work,

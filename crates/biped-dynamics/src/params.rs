@@ -28,10 +28,10 @@ pub const MAX_INERTIA: f64 = 1e6;
 /// Largest |knee stop| \[rad\] (a knee angle beyond ±π is not a knee).
 pub const MAX_ABS_KNEE: f64 = std::f64::consts::PI;
 
-/// A rigid rod-like segment (thigh or shank).
+/// A rigid rod-like link of the leg (thigh or shank).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct Segment {
+pub struct Link {
     /// Length from the proximal to the distal joint \[m\] (**paper**: 0.33).
     pub length: f64,
     /// Mass \[kg\] (**paper**: 0.50).
@@ -43,10 +43,10 @@ pub struct Segment {
     pub inertia: f64,
 }
 
-impl Default for Segment {
+impl Default for Link {
     fn default() -> Self {
         let (length, mass) = (0.33, 0.5);
-        Segment {
+        Link {
             length,
             mass,
             com: length / 2.0,
@@ -113,9 +113,9 @@ pub struct ModelParams {
     /// Point mass at the hip \[kg\] (**paper**: 4.0).
     pub hip_mass: f64,
     /// Both thighs.
-    pub thigh: Segment,
+    pub thigh: Link,
     /// Both shanks.
-    pub shank: Segment,
+    pub shank: Link,
     /// Both feet.
     pub foot: Foot,
     /// Knee stops.
@@ -128,8 +128,8 @@ impl Default for ModelParams {
             gravity: 9.81,
             slope: 0.03,
             hip_mass: 4.0,
-            thigh: Segment::default(),
-            shank: Segment::default(),
+            thigh: Link::default(),
+            shank: Link::default(),
             foot: Foot::default(),
             knee: KneeLimits::default(),
         }
@@ -237,13 +237,13 @@ impl ModelParams {
             gravity: compass.gravity,
             slope: compass.slope,
             hip_mass: compass.hip_mass,
-            thigh: Segment {
+            thigh: Link {
                 length: compass.leg_length - shank_length,
                 mass: compass.leg_mass,
                 com: compass.com_from_hip,
                 inertia: compass.leg_inertia,
             },
-            shank: Segment {
+            shank: Link {
                 length: shank_length,
                 mass: 0.0,
                 com: 0.5 * shank_length,
@@ -281,8 +281,8 @@ impl ModelParams {
             });
         }
         mass("hip_mass", self.hip_mass)?;
-        validate_segment("thigh", &self.thigh)?;
-        validate_segment("shank", &self.shank)?;
+        validate_link("thigh", &self.thigh)?;
+        validate_link("shank", &self.shank)?;
         non_negative("foot.radius", self.foot.radius)?;
         mass("foot.mass", self.foot.mass)?;
         if self.foot.radius >= self.shank.length {
@@ -377,7 +377,7 @@ fn positive(field: &'static str, value: f64) -> Result<(), ParamsError> {
     }
 }
 
-fn validate_segment(name: &'static str, s: &Segment) -> Result<(), ParamsError> {
+fn validate_link(name: &'static str, s: &Link) -> Result<(), ParamsError> {
     let (length, mass_field, com, inertia) = match name {
         "thigh" => ("thigh.length", "thigh.mass", "thigh.com", "thigh.inertia"),
         _ => ("shank.length", "shank.mass", "shank.com", "shank.inertia"),

@@ -175,9 +175,9 @@ fn knee_start(
 pub struct WalkerState {
     /// Time \[s\].
     pub t: f64,
-    /// Segment angles (stance shank, stance thigh, swing thigh, swing shank) \[rad\].
+    /// Link angles (stance shank, stance thigh, swing thigh, swing shank) \[rad\].
     pub q: [f64; 4],
-    /// Segment angular velocities \[rad/s\].
+    /// Link angular velocities \[rad/s\].
     pub qd: [f64; 4],
     /// Rolling origin: the stance foot's arc centre is at x = `roll_origin` − R q₀.
     pub roll_origin: f64,

@@ -14,9 +14,9 @@ use crate::sim::{STATE_DIM, SimObserver};
 pub struct TrajectorySample {
     /// Time \[s\].
     pub t: f64,
-    /// Segment angles (stance leg first, in the step's labelling).
+    /// Link angles (stance leg first, in the step's labelling).
     pub q: [f64; 4],
-    /// Segment rates.
+    /// Link rates.
     pub qd: [f64; 4],
     /// Every named point.
     pub pose: Pose,

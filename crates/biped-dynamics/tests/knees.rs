@@ -1,4 +1,4 @@
-//! The knee modes at one instant (`settle`) and the knee locks (`apply_knee_change`):
+//! The knee modes at one instant (`resolve_knees`) and the knee locks (`apply_knee_change`):
 //! a free knee resting on a stop locks only if the stop must push, the bilateral latch
 //! holds the stance knee only, a locking knee is put exactly on its stop with the stance
 //! foot kept in place, and the step's knee-impact counts. Written to kill mutants of

@@ -400,11 +400,11 @@ fn forced_step_balances_work_and_impact_losses() {
     assert_abs_diff_eq!(rec.x_hip, old.hip[0], epsilon = 1e-10);
 }
 
-/// Regression for the knee-mode settle cycling at a stop torque's zero crossing (fixed:
+/// Regression for the knee-mode resolution cycling at a stop torque's zero crossing (fixed:
 /// the lock decision now uses one formula for the sign). The swing knee at its flexion stop
 /// unlocks when the stop torque crosses zero; at that state the torque is +1.1e-16
 /// (≥ 0: unlock) while the free knee's acceleration is +2.7e-15 (into the stop: lock),
-/// a rounding-level disagreement of two formulas for the same sign, and `settle`
+/// a rounding-level disagreement of two formulas for the same sign, and `resolve_knees`
 /// toggles Free ↔ AtFlexionStop until it returns `SimError::Chattering { count: 8,
 /// window: 0 }` at t = 0.13924 s.
 #[test]

@@ -55,14 +55,6 @@ pub enum Status {
     Truncated,
 }
 
-impl Status {
-    /// Whether the episode ends after this step.
-    #[must_use]
-    pub fn is_done(self) -> bool {
-        !matches!(self, Self::Continue)
-    }
-}
-
 /// What one environment step returns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Step<S> {

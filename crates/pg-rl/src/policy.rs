@@ -227,12 +227,6 @@ impl<const N: usize> GaussianPolicy<N> {
         &self.mean_bounds
     }
 
-    /// Which score the eligibility uses.
-    #[must_use]
-    pub fn score_kind(&self) -> Score {
-        self.score
-    }
-
     /// Sets τ̄, clamped into the mean bounds.
     ///
     /// # Errors

@@ -16,7 +16,7 @@ mod run;
 mod validate;
 
 use crate::args::Cli;
-use crate::output::{Failure, say, stdout_open, usage_line};
+use crate::output::{RunFailure, say, stdout_open, usage_line};
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -51,14 +51,14 @@ fn main() -> ExitCode {
     }
     match run::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(Failure::Run(e)) => {
+        Err(RunFailure::Run(e)) => {
             say(&format!(
                 "error: {}",
                 qpdw_experiments::error_chain(e.as_ref())
             ));
             ExitCode::from(2)
         }
-        Err(Failure::Stdout(e)) => {
+        Err(RunFailure::Stdout(e)) => {
             say(&format!("error: cannot write the output to stdout: {e}"));
             ExitCode::from(1)
         }

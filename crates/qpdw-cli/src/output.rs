@@ -9,16 +9,16 @@ use qpdw_experiments::commands::{self, ChosenTau};
 use qpdw_experiments::{io, message};
 
 /// Why a run failed: its own error (exit status 2) or the standard output (status 1).
-pub(crate) enum Failure {
+pub(crate) enum RunFailure {
     /// A refusal or an error of the command.
     Run(anyhow::Error),
     /// Writing the command's output to stdout failed (a closed pipe, a full disk).
     Stdout(std::io::Error),
 }
 
-impl<E: Into<anyhow::Error>> From<E> for Failure {
-    fn from(e: E) -> Failure {
-        Failure::Run(e.into())
+impl<E: Into<anyhow::Error>> From<E> for RunFailure {
+    fn from(e: E) -> RunFailure {
+        RunFailure::Run(e.into())
     }
 }
 
@@ -90,13 +90,13 @@ pub(crate) fn stdout_open() -> std::io::Result<()> {
 }
 
 /// Writes the command's whole output to stdout and flushes it.
-pub(crate) fn write_stdout(text: &str) -> Result<(), Failure> {
+pub(crate) fn write_stdout(text: &str) -> Result<(), RunFailure> {
     use std::io::Write;
-    stdout_open().map_err(Failure::Stdout)?;
+    stdout_open().map_err(RunFailure::Stdout)?;
     let mut out = std::io::stdout().lock();
     out.write_all(text.as_bytes())
         .and_then(|()| out.flush())
-        .map_err(Failure::Stdout)
+        .map_err(RunFailure::Stdout)
 }
 
 /// Says on stderr which controller was learned (the walk's τ was not given).

@@ -9,7 +9,7 @@ use qpdw_experiments::{commands, io, limits};
 
 use crate::args::{Cli, Command};
 use crate::commands::{analysis, animate, paper, report, simulate, train, walks};
-use crate::output::{Failure, say, write_stdout};
+use crate::output::{RunFailure, say, write_stdout};
 use crate::validate::{load_params, validate_limits};
 
 /// Checks, runs and prints the command. Whatever writes into `--out` holds its lock
@@ -17,7 +17,7 @@ use crate::validate::{load_params, validate_limits};
 /// checked against the target before anything is printed (a blocked target prints
 /// nothing), and the output is written to stdout before the files are moved in, so a
 /// failed stdout leaves `--out` untouched.
-pub(crate) fn run(cli: Cli) -> Result<(), Failure> {
+pub(crate) fn run(cli: Cli) -> Result<(), RunFailure> {
     validate_limits(&cli)?;
     if let Some(n) = cli.threads {
         let threads = limits::threads(n, limits::available_cores())?;

@@ -140,9 +140,10 @@ pub enum StepEnd {
     Breakdown(SimError),
 }
 
-/// One environment transition: the step's end, its reward and the episode's status.
+/// One walking step of the environment: how it ended, its reward and the episode's
+/// status (pg-rl's [`Transition`](pg_rl::Transition) is the learner's tuple built from it).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Transition {
+pub struct WalkerStep {
     /// How the walking step ended.
     pub end: StepEnd,
     /// r_n of [`regular_reward`] on a heel strike; 0 on a failure or breakdown.
@@ -181,15 +182,15 @@ impl TransitionRules {
         &self,
         episode: &mut WalkingEpisode,
         tau: ControlVector,
-    ) -> Result<Transition, ControlError> {
+    ) -> Result<WalkerStep, ControlError> {
         let before = episode.current();
-        let failed = |end| Transition {
+        let failed = |end| WalkerStep {
             end,
             reward: 0.0,
             status: Status::Terminated,
         };
         match episode.step(tau) {
-            Ok(StepResult::Walked(s)) => Ok(Transition {
+            Ok(StepResult::Walked(s)) => Ok(WalkerStep {
                 reward: regular_reward(before.theta, s.record.theta, self.regularity),
                 status: if s.record.index >= self.max_steps {
                     Status::Truncated

@@ -33,7 +33,7 @@ pub mod randomization;
 pub use control_vector::{COMPONENT_NAMES, ControlVector};
 pub use disturbance::{DisturbanceSchedule, HipPush};
 pub use env::{
-    StepEnd, Transition, TransitionRules, WalkerEnv, WalkerEnvConfig, regular_reward, reward,
+    StepEnd, TransitionRules, WalkerEnv, WalkerEnvConfig, WalkerStep, regular_reward, reward,
 };
 pub use episode::{
     ControlledStep, Failure, StepPoint, StepResult, WalkOutcome, WalkSummary, WalkingEpisode, walk,

@@ -1064,7 +1064,7 @@ fn train_json(
 ) -> PyResult<String> {
     let (seeds, episodes, threads) = check_run(py, seeds, episodes, threads, 1)?;
     let options = options_of(options_json)?;
-    let args = crate::train::TrainArgs {
+    let args = crate::train::TrainRequest {
         params: match params {
             Some(p) if !p.is_none() => params_from_py(&ModelParams::default(), p)?,
             _ => ModelParams::default(),
@@ -1094,7 +1094,7 @@ const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
 fn train_until_interrupted(
     py: Python<'_>,
     pool: &rayon::ThreadPool,
-    args: &crate::train::TrainArgs,
+    args: &crate::train::TrainRequest,
 ) -> PyResult<String> {
     use std::sync::atomic::{AtomicBool, Ordering};
     let stop = AtomicBool::new(false);

@@ -20,7 +20,7 @@ use qpdw_control::ControlError;
 
 /// What `qpdw.train` was asked.
 #[derive(Clone, Debug, PartialEq)]
-pub struct TrainArgs {
+pub struct TrainRequest {
     /// Physical parameters.
     pub params: ModelParams,
     /// Preset name (as on the command line: `stable`, `paper`, …).
@@ -198,7 +198,7 @@ pub fn is_input_error(e: &ExperimentError) -> bool {
 
 /// Runs `qpdw.train`: the JSON text `qpdw train --json` prints for these seeds (with
 /// the preset's own spec and no options, byte for byte).
-pub fn train_json(args: &TrainArgs) -> Result<String, BindError> {
+pub fn train_json(args: &TrainRequest) -> Result<String, BindError> {
     train_json_until(args, &|| false)
 }
 
@@ -224,7 +224,7 @@ pub fn check_train(
 /// [`train_json`] that stops between episodes once `stop` returns true (`qpdw.train`
 /// sets it on Ctrl-C): then `BindError::Train` with the interruption, no result.
 pub fn train_json_until(
-    args: &TrainArgs,
+    args: &TrainRequest,
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<String, BindError> {
     let preset = preset_of(&args.preset)?;
@@ -371,7 +371,7 @@ mod tests {
 
     #[test]
     fn a_stop_request_ends_the_run_between_episodes() {
-        let args = TrainArgs {
+        let args = TrainRequest {
             params: ModelParams::default(),
             preset: "paper".into(),
             seeds: vec![1, 2],
@@ -387,7 +387,7 @@ mod tests {
         let n = asked.load(std::sync::atomic::Ordering::SeqCst);
         assert!((4..=6).contains(&n), "asked {n} times");
         // Never asked to stop, it is the uninterrupted run.
-        let short = TrainArgs {
+        let short = TrainRequest {
             episodes: 5,
             ..args
         };
@@ -416,7 +416,7 @@ mod tests {
 
     #[test]
     fn train_json_is_the_in_memory_report() {
-        let args = TrainArgs {
+        let args = TrainRequest {
             params: ModelParams::default(),
             preset: "paper".into(),
             seeds: vec![3, 1],
@@ -437,7 +437,7 @@ mod tests {
         assert_eq!(text, serde_json::to_string(&report).unwrap());
         let seeds: Vec<u64> = report.seeds.iter().map(|s| s.seed).collect();
         assert_eq!(seeds, [3, 1]);
-        let e = train_json(&TrainArgs {
+        let e = train_json(&TrainRequest {
             episodes: 0,
             ..args
         })

@@ -26,8 +26,8 @@
 //! falling through c₀ − δ is [`Failure::Scuff`]. Every guard is grazing (model §4, event
 //! accuracy), so a dip through its level inside one integrator step is found.
 //!
-//! # Settling
-//! After every discrete change the simulator *settles* the knees at that same instant: a locked
+//! # Resolving the knees
+//! After every discrete change the simulator *resolves* the knees (`resolve_knees`) at that same instant: a locked
 //! knee whose stop would have to pull unlocks, a free knee at a stop that moves or
 //! accelerates into it locks (with an impact if it moves). This is how the model's
 //! "unlocks the instant that torque crosses zero, including at a torque switch" is

@@ -37,7 +37,9 @@ impl GuardKind {
     }
 }
 
-pub(super) const MAX_GUARDS: usize = 48;
+/// The most guards one mode of the walker declares (the hybrid ODE's own bound,
+/// `hybrid_ode::MAX_GUARDS`, is larger).
+pub(super) const MAX_MODE_GUARDS: usize = 48;
 
 /// Shortest integrator step \[s\] whose force guards get a rate bound. The bound costs
 /// about nine stage-gap samples (11 k instructions against 1.2 k a sample, measured on
@@ -62,7 +64,7 @@ pub(super) struct Segment<'a, A: Actuation> {
     pub(super) scuff_level: f64,
     /// Whether the force guards (lift-off, unlock) take part in grazing detection.
     pub(super) graze_forces: bool,
-    pub(super) kinds: [GuardKind; MAX_GUARDS],
+    pub(super) kinds: [GuardKind; MAX_MODE_GUARDS],
     pub(super) n_guards: usize,
     pub(super) n_switch: usize,
     /// The guards (bit i for guard i) that need the geometry (sines and cosines), a
@@ -106,10 +108,10 @@ impl<'a, A: Actuation> Segment<'a, A> {
         touchdown: Touchdown,
         step_start: f64,
     ) -> Self {
-        let mut kinds = [GuardKind::Fall; MAX_GUARDS];
+        let mut kinds = [GuardKind::Fall; MAX_MODE_GUARDS];
         let mut n = 0;
         let mut push = |k: GuardKind| {
-            if n < MAX_GUARDS {
+            if n < MAX_MODE_GUARDS {
                 kinds[n] = k;
                 n += 1;
             }
@@ -243,8 +245,13 @@ impl<A: Actuation> Segment<'_, A> {
         })
     }
 
-    pub(super) fn switch_values(&self, t: f64, q: &[f64; 4], qd: &[f64; 4]) -> [f64; MAX_GUARDS] {
-        let mut switches = [0.0; MAX_GUARDS];
+    pub(super) fn switch_values(
+        &self,
+        t: f64,
+        q: &[f64; 4],
+        qd: &[f64; 4],
+    ) -> [f64; MAX_MODE_GUARDS] {
+        let mut switches = [0.0; MAX_MODE_GUARDS];
         if self.n_switch > 0 {
             self.act
                 .switch_functions(&self.observation(t, q, qd), &mut switches[..self.n_switch]);
@@ -580,7 +587,7 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
             };
             let switches = match kind {
                 GuardKind::Switch(_) => self.switch_values(t, &q, &qd),
-                _ => [0.0; MAX_GUARDS],
+                _ => [0.0; MAX_MODE_GUARDS],
             };
             let powers = match kind {
                 GuardKind::Power { .. } => {
@@ -593,7 +600,7 @@ impl<A: Actuation> HybridOde<STATE_DIM> for Segment<'_, A> {
             }
         }
         // The force guards need the dynamics solve: evaluate them all.
-        let mut out = [0.0; MAX_GUARDS];
+        let mut out = [0.0; MAX_MODE_GUARDS];
         self.evaluate(t, y, &mut out[..self.n_guards], true);
         out[i]
     }
@@ -741,7 +748,7 @@ mod rate_bound_tests {
             y[..4].copy_from_slice(&q);
             y[4..8].copy_from_slice(&qd);
             let ng = seg.num_guards();
-            let (mut whole, mut masked) = ([0.0; MAX_GUARDS], [f64::NAN; MAX_GUARDS]);
+            let (mut whole, mut masked) = ([0.0; MAX_MODE_GUARDS], [f64::NAN; MAX_MODE_GUARDS]);
             seg.evaluate(0.1, &y, &mut whole[..ng], forces);
             seg.evaluate_masked(0.1, &y, &mut masked[..ng], forces, mask);
             for i in (0..ng).filter(|i| (mask >> i) & 1 == 1) {
@@ -794,15 +801,15 @@ mod rate_bound_tests {
                 region.rate[k] = if k < 4 { v[k].abs() } else { a[k - 4].abs() };
             }
             let ng = seg.num_guards();
-            let mut bound = [0.0; MAX_GUARDS];
+            let mut bound = [0.0; MAX_MODE_GUARDS];
             seg.rate_bounds(&region, &mut bound[..ng]);
             let n = 400;
             let ds = h / f64::from(n);
-            let mut prev = [0.0; MAX_GUARDS];
+            let mut prev = [0.0; MAX_MODE_GUARDS];
             seg.guards(0.0, &ya, &mut prev[..ng]);
             for k in 1..=n {
                 let s = h * f64::from(k) / f64::from(n);
-                let mut g = [0.0; MAX_GUARDS];
+                let mut g = [0.0; MAX_MODE_GUARDS];
                 seg.guards(s, &y_at(s), &mut g[..ng]);
                 for i in 0..ng {
                     if bound[i].is_finite() {
@@ -913,17 +920,17 @@ mod rate_bound_tests {
                 }
             }
             let ng = seg.num_guards();
-            let mut bound = [f64::NAN; MAX_GUARDS];
+            let mut bound = [f64::NAN; MAX_MODE_GUARDS];
             HybridOde::guard_rate_bounds(&seg, &region, &mut bound[..ng]);
             for i in 0..ng {
                 prop_assert!(bound[i] >= 0.0, "guard {:?}: bound {}", seg.kinds[i], bound[i]);
             }
             let ds = h / f64::from(n);
-            let mut prev = [0.0; MAX_GUARDS];
+            let mut prev = [0.0; MAX_MODE_GUARDS];
             seg.guards(region.t_a, &path[0], &mut prev[..ng]);
             for (k, y) in path.iter().enumerate().skip(1) {
                 let t = region.t_a + h * k as f64 / f64::from(n);
-                let mut g = [0.0; MAX_GUARDS];
+                let mut g = [0.0; MAX_MODE_GUARDS];
                 seg.guards(t, y, &mut g[..ng]);
                 for i in 0..ng {
                     let slope = (g[i] - prev[i]).abs() / ds;

@@ -100,7 +100,7 @@ impl Walker {
             n_recent: 0,
         };
         self.integrator.reset_step_size();
-        self.settle(&mut run.state, act, &mut cx, observer)?;
+        self.resolve_knees(&mut run.state, act, &mut cx, observer)?;
         cx.touchdown = self.touchdown_rule(&run.state);
         loop {
             if let Some(failure) = self.instant_failure(&run.state, act) {
@@ -131,7 +131,7 @@ impl Walker {
                     return Ok(outcome);
                 }
             }
-            self.settle(&mut run.state, act, &mut cx, observer)?;
+            self.resolve_knees(&mut run.state, act, &mut cx, observer)?;
         }
     }
 
@@ -143,7 +143,7 @@ impl Walker {
         act: &A,
         cx: &StepContext,
         observer: &mut O,
-    ) -> Result<(SegmentEnd<STATE_DIM>, [GuardKind; MAX_GUARDS], usize), SimError> {
+    ) -> Result<(SegmentEnd<STATE_DIM>, [GuardKind; MAX_MODE_GUARDS], usize), SimError> {
         let y0 = pack(state);
         let t_stall = cx.start + self.options.stall_time;
         let seg = Segment::new(
@@ -286,7 +286,7 @@ impl Walker {
                 observer.on_event(&SimEvent::Armed { t, clearance });
                 Ok(Handled::Continue)
             }
-            // Stop arrivals and unlocks are resolved by `settle`, which sees the
+            // Stop arrivals and unlocks are resolved by `resolve_knees`, which sees the
             // velocities and stop torques at this instant.
             GuardKind::KneeExtensionStop(_)
             | GuardKind::KneeFlexionStop(_)
@@ -377,7 +377,7 @@ impl Walker {
 
     /// Resolves the knees at one instant: unlock stops that would pull, lock free knees
     /// that reach or press into a stop (with an inelastic impact when they move).
-    pub(super) fn settle<A: Actuation, O: SimObserver>(
+    pub(super) fn resolve_knees<A: Actuation, O: SimObserver>(
         &self,
         s: &mut WalkerState,
         act: &A,
