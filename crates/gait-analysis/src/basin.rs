@@ -16,9 +16,17 @@
 //! | 3 | [`BasinOutcome::OtherFailure`]: `StanceLiftOff`, `NoLiftOff` or `Stalled` |
 //! | 4 | [`BasinOutcome::Error`]: a numerical breakdown ([`biped_dynamics::SimError`]) |
 //!
+//! A study that needs only the fraction of cells that reach the gait can estimate it
+//! from a stratified sample of the cells, with its standard error
+//! ([`sampled::sampled_fraction`]).
+//!
 //! The grid runs in parallel with rayon; cells are collected in grid order (row-major,
 //! ω rows, θ columns, as [`Basin::cells`] documents), so the result is identical for any
 //! thread count.
+
+pub mod sampled;
+
+pub use sampled::{BasinEstimate, BasinSampling, sampled_fraction};
 
 use biped_dynamics::{Failure, StepOutcome, WalkProgress};
 use rayon::prelude::*;
