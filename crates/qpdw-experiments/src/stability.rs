@@ -7,8 +7,10 @@
 //! [`learn_tau`] is the one entry point the binary, the example and the report share:
 //! train a seed and evaluate what it returns.
 
+pub mod prefix;
+
 use biped_dynamics::{ModelParams, Variant};
-use gait_analysis::basin::GridAxis;
+use gait_analysis::basin::{BasinSampling, GridAxis};
 use gait_analysis::{BasinSettings, StrideMap};
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 use rayon::prelude::*;
@@ -55,8 +57,13 @@ pub struct ReturnedController {
     pub recovery_all: Option<f64>,
     /// Pushes recovered.
     pub recovered: usize,
-    /// Fraction of the basin grid's starts that reach the gait (if scanned).
+    /// Fraction of the basin grid's starts that reach the gait (if scanned; an estimate
+    /// when the grid was sampled, [`BasinPlan::Sampled`]).
     pub basin: Option<f64>,
+    /// Standard error of `basin` when it was estimated from a sample of the grid
+    /// (`None`: every cell walked, exact on the grid, or no basin).
+    #[serde(default)]
+    pub basin_standard_error: Option<f64>,
     /// c_mt of the undisturbed walk.
     pub c_mt: Option<f64>,
     /// Exploration restarts during training.
@@ -90,14 +97,67 @@ pub fn basin_grid(count: usize) -> BasinSettings {
     g
 }
 
+/// How a study measures a controller's basin fraction over a grid of starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BasinPlan {
+    /// Every cell of the grid ([`gait_analysis::basin()`]): exact on the grid.
+    Grid(BasinSettings),
+    /// A stratified random sample of the grid's cells, with the estimate's standard error
+    /// ([`gait_analysis::basin::sampled`]).
+    Sampled(BasinSettings, BasinSampling),
+}
+
+impl BasinPlan {
+    /// The studies' plan: the `count × count` grid of [`basin_grid`] sampled with
+    /// [`BasinSampling::DEFAULT`] (3 × 3 blocks, 3 cells each: a third of the cells;
+    /// the same cells for every controller, so that controllers compare on one sample).
+    pub fn sampled(count: usize) -> BasinPlan {
+        BasinPlan::Sampled(basin_grid(count), BasinSampling::DEFAULT)
+    }
+
+    /// The basin fraction of `fp` under `map` and its standard error (`None` for the
+    /// full grid).
+    fn fraction(
+        &self,
+        map: &StrideMap,
+        fp: &gait_analysis::FixedPoint,
+    ) -> Result<(f64, Option<f64>), ExperimentError> {
+        Ok(match self {
+            BasinPlan::Grid(grid) => {
+                let b = gait_analysis::basin(map, fp, grid)?;
+                (
+                    b.counts.converged as f64 / b.cells.len().max(1) as f64,
+                    None,
+                )
+            }
+            BasinPlan::Sampled(grid, sampling) => {
+                let e = gait_analysis::basin::sampled_fraction(map, fp, grid, sampling)?;
+                (e.fraction, Some(e.standard_error))
+            }
+        })
+    }
+}
+
 /// Judges a controller τ (learned by `run`, if given): walk, gait, pushes and, with
-/// `basin`, the basin fraction over that grid.
+/// `basin`, the basin fraction over every cell of that grid.
 pub fn judge(
     params: &ModelParams,
     env: &WalkerEnvConfig,
     tau: ControlVector,
     run: Option<&SeedRun>,
     basin: Option<&BasinSettings>,
+) -> Result<ReturnedController, ExperimentError> {
+    let plan = basin.map(|g| BasinPlan::Grid(*g));
+    judge_with(params, env, tau, run, plan.as_ref())
+}
+
+/// [`judge`] with the basin measured as `basin` plans it (the whole grid or a sample).
+pub fn judge_with(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    tau: ControlVector,
+    run: Option<&SeedRun>,
+    basin: Option<&BasinPlan>,
 ) -> Result<ReturnedController, ExperimentError> {
     let model = params.check(Variant::KneeFree)?;
     let WalkedGait {
@@ -106,13 +166,13 @@ pub fn judge(
         gait,
     } = walked_gait(&model, env, tau, None)?;
     let dist = card_pushes(params, env, tau, walk.clone())?;
-    let basin = match (&gait, basin) {
-        (Some(fp), Some(grid)) => {
+    let (basin, basin_standard_error) = match (&gait, basin) {
+        (Some(fp), Some(plan)) => {
             let map = StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(tau));
-            let b = gait_analysis::basin(&map, fp, grid)?;
-            Some(b.counts.converged as f64 / b.cells.len().max(1) as f64)
+            let (fraction, se) = plan.fraction(&map, fp)?;
+            (Some(fraction), se)
         }
-        _ => None,
+        _ => (None, None),
     };
     let cap = env.max_steps;
     Ok(ReturnedController {
@@ -135,6 +195,7 @@ pub fn judge(
         recovery_all: dist.recovery_of_all(),
         recovered: dist.recovered(),
         basin,
+        basin_standard_error,
         c_mt: walk.c_mt,
         restarts: run.map_or(0, |r| r.restarts),
         evaluation_share: run.map_or(0.0, |r| r.simulated_steps.evaluation_share()),
@@ -207,6 +268,12 @@ pub struct PresetStudy {
     pub mean_recovery: Option<f64>,
     /// Median basin fraction over the seeds (no gait counts as 0).
     pub median_basin: Option<f64>,
+    /// Largest standard error of a seed's sampled basin fraction (`None`: no basin, or
+    /// every grid walked in full). The median of the estimates is within the largest
+    /// estimation error of the median of the grid fractions (the median moves by no
+    /// more than its largest argument does).
+    #[serde(default)]
+    pub max_basin_standard_error: Option<f64>,
     /// Simulated steps to the first stable walker τ̄ held by the learner
     /// ([`crate::cost::first_stable_of_run`]).
     pub cost: crate::cost::CostStudy,
@@ -236,6 +303,10 @@ pub struct FinalPolicy {
     pub mean_recovery: Option<f64>,
     /// Median basin fraction (if scanned).
     pub median_basin: Option<f64>,
+    /// Largest standard error of a seed's sampled basin fraction (as in
+    /// [`PresetStudy::max_basin_standard_error`]).
+    #[serde(default)]
+    pub max_basin_standard_error: Option<f64>,
     /// Seeds whose final τ̄ is the returned controller (so its row is that row).
     pub same_as_returned: usize,
     /// Per seed: share of the last [`WALKING_RATE_WINDOW`] episodes that reached the cap.
@@ -253,7 +324,7 @@ fn final_policy(
     config: &TrainConfig,
     runs: &[SeedRun],
     returned: &[ReturnedController],
-    basin: Option<&BasinSettings>,
+    basin: Option<&BasinPlan>,
 ) -> Result<FinalPolicy, ExperimentError> {
     let rows: Vec<ReturnedController> = runs
         .par_iter()
@@ -263,7 +334,7 @@ fn final_policy(
             if tau == ret.tau {
                 Ok(ret.clone())
             } else {
-                judge(
+                judge_with(
                     params,
                     &config.env,
                     ControlVector::from_array(tau)?,
@@ -295,6 +366,7 @@ fn final_policy(
         median_spectral_radius: agg.median_spectral_radius,
         mean_recovery: agg.mean_recovery,
         median_basin: agg.median_basin,
+        max_basin_standard_error: agg.max_basin_standard_error,
         same_as_returned: same,
         policy_walks: rates.iter().filter(|&&x| x >= 0.5).count(),
         walking_rate_end: rates,
@@ -308,12 +380,12 @@ pub fn study_runs(
     params: &ModelParams,
     config: &TrainConfig,
     runs: &[SeedRun],
-    basin: Option<&BasinSettings>,
+    basin: Option<&BasinPlan>,
 ) -> Result<PresetStudy, ExperimentError> {
     let rows: Vec<ReturnedController> = runs
         .par_iter()
         .map(|r| {
-            judge(
+            judge_with(
                 params,
                 &config.env,
                 ControlVector::from_array(r.returned)?,
@@ -366,6 +438,10 @@ pub fn aggregate(
         } else {
             None
         },
+        max_basin_standard_error: rows
+            .iter()
+            .filter_map(|r| r.basin_standard_error)
+            .reduce(f64::max),
         cost: crate::cost::CostStudy::new(preset.name(), Vec::new()),
         final_policy: None,
         rows,
@@ -377,7 +453,7 @@ pub fn study(
     params: &ModelParams,
     config: &TrainConfig,
     seeds: &[u64],
-    basin: Option<&BasinSettings>,
+    basin: Option<&BasinPlan>,
 ) -> Result<PresetStudy, ExperimentError> {
     let model = params.check(Variant::KneeFree)?;
     let runs = learning::train_many(&model, config, seeds, None, &|| {})?;

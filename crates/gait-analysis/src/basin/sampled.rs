@@ -43,10 +43,14 @@ pub struct BasinSampling {
 }
 
 impl BasinSampling {
-    /// 4 × 4 blocks, 2 cells each: an eighth of the grid.
+    /// 3 × 3 blocks, 3 cells each: a third of the grid. On the report's returned
+    /// controllers (60 × 60 grid, basins of 15–18 %) its standard error is about 0.004
+    /// and the errors' spread matches it (docs/performance.md); 4 × 4 blocks of 2 or 4
+    /// cells understated their errors there (a stratum of few basin cells often draws
+    /// none of them, and then shows no variance).
     pub const DEFAULT: BasinSampling = BasinSampling {
-        block: 4,
-        per_block: 2,
+        block: 3,
+        per_block: 3,
         seed: 0,
     };
 
@@ -343,7 +347,7 @@ mod walker_tests {
     use qpdw_control::ControlVector;
 
     /// On the walker: a 24 × 24 grid around a closed-loop gait's basin boundary. Each
-    /// seed's sampled fraction (an eighth of the cells) is within 3 of its standard
+    /// seed's sampled fraction (a third of the cells) is within 3 of its standard
     /// errors of the full grid's fraction, the errors are not all zero (the boundary is
     /// crossed), and one thread gives the same estimate bit for bit.
     #[test]
@@ -377,7 +381,7 @@ mod walker_tests {
                 ..BasinSampling::DEFAULT
             };
             let e = sampled_fraction(&map, &gait, &s, &sampling).unwrap();
-            assert_eq!((e.sampled, e.cells), (72, 576));
+            assert_eq!((e.sampled, e.cells), (192, 576));
             assert!(
                 (e.fraction - exact).abs() <= 3.0 * e.standard_error + 1e-12,
                 "seed {seed}: {} ± {} vs {exact}",

@@ -387,7 +387,7 @@ fn returned_studies(
             checkpoint_every: 0,
         };
         let grid = (config.study_basin > 0 && preset.spec().selection.is_some())
-            .then(|| crate::stability::basin_grid(config.study_basin));
+            .then(|| crate::stability::BasinPlan::sampled(config.study_basin));
         let tuning = crate::stability::study(params, &tc, seeds, grid.as_ref())?;
         let held_out = crate::stability::study(params, &tc, &held, grid.as_ref())?;
         out.push((preset, tuning, held_out));
