@@ -241,6 +241,17 @@ pub fn study_black_box(
         .par_iter()
         .map(|&s| run_black_box(params, env, learner, s, budget))
         .collect::<Result<_, _>>()?;
+    Ok(aggregate_black_box(learner, budget, runs))
+}
+
+/// The study of `learner`'s runs (one per seed, in seed order, each of `budget`
+/// episodes): what [`study_black_box`] returns, from runs already made (the report runs
+/// every learner's seeds in one parallel loop with its other jobs).
+pub fn aggregate_black_box(
+    learner: BlackBox,
+    budget: usize,
+    runs: Vec<BlackBoxRun>,
+) -> BlackBoxStudy {
     let firsts: Vec<f64> = runs
         .iter()
         .filter_map(|r| r.first_walk.map(|f| f as f64))
@@ -253,7 +264,7 @@ pub fn study_black_box(
         .iter()
         .filter_map(|r| r.returned.mean_recovery)
         .collect();
-    Ok(BlackBoxStudy {
+    BlackBoxStudy {
         learner,
         budget,
         walking: runs
@@ -268,7 +279,7 @@ pub fn study_black_box(
             runs.iter().map(|r| r.first_stable).collect(),
         ),
         runs,
-    })
+    }
 }
 
 /// The model-based reference: the most stable walking gait found.

@@ -6,16 +6,14 @@ use std::time::Instant;
 use biped_dynamics::ModelParams;
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 
-use super::{
-    BlackBoxReport, CycleRow, GaitChoice, ReportConfig, ReportResults, ReturnedStudy, Table3Row,
-    Timings,
-};
+use super::{CycleRow, GaitChoice, ReportConfig, ReportResults, ReturnedStudy, Table3Row, Timings};
 use crate::analysis::{BasinReport, ContinuationReport};
 use crate::animate::{self, Animation, AnimationSpec};
 use crate::learning::{self, Preset, SeedRun, TrainConfig};
-use crate::learning_summary::{self, LearningSummary};
 use crate::reward_landscape::{Axis, RewardGrid};
 use crate::{ExperimentError, walks};
+
+mod phases;
 
 /// Wall-clock laps of the report's parts.
 struct Laps {
@@ -59,21 +57,24 @@ pub fn compute(
     let reward = fig3_grid();
     let model = learning::knee_free(params)?;
     let seeds: Vec<u64> = (config.base_seed..config.base_seed + config.seeds as u64).collect();
-    let train_config = |preset: Preset| TrainConfig {
-        preset,
-        episodes: config.episodes,
-        env,
-        checkpoint_every: 0,
-    };
-    let (learning, summaries) = learn_all(params, &model, &seeds, config, &train_config, |n| {
-        laps.lap(n)
-    })?;
-    laps.lap("learning summaries (deterministic evaluations)");
-    // The returned controllers (issue 10): every preset, 500 episodes, both seed sets.
-    let studies = returned_studies(params, &env, &seeds, config)?;
-    laps.lap("returned controllers (both seed sets)");
-    let black_box = black_boxes(params, &env, &seeds, config)?;
-    laps.lap("black-box learners and the most stable gait");
+    // Phase 1: every independent run at once (issue 33: the two cores were idle in the
+    // tails of the parts run one after another); phase 2: what the runs feed.
+    let mut first = phases::run_phase_one(
+        params,
+        &model,
+        &env,
+        &seeds,
+        config,
+        phases::MOST_STABLE_ITERATIONS,
+    )?;
+    laps.lap("learning, held-out training, black boxes and the most stable gait (concurrently)");
+    for (name, secs) in first.job_seconds() {
+        laps.timings.parts.push((name, secs));
+    }
+    let judged = phases::judge_phase_two(params, &model, &env, &mut first, config)?;
+    laps.lap("learning summaries and returned controllers judged (concurrently)");
+    let (learning, summaries, studies) = judged;
+    let black_box = first.black_box_report(config)?;
     let choice = choose_gait(&learning, &studies, seeds.len())?;
     let run = &learning[learning.len() - 1].1[choice.index];
     let gait = walks::learned_gait(params, &env, choice.tau)?;
@@ -214,52 +215,6 @@ fn single_seed_seconds(
     Ok(single.elapsed().as_secs_f64())
 }
 
-/// Every preset's runs, in report order.
-type PresetRuns = Vec<(Preset, Vec<SeedRun>)>;
-
-/// Trains every preset on every seed (one flat parallel loop over (preset, seed) pairs
-/// balances the cores better than preset after preset; results are collected in order)
-/// and returns the runs and their summaries.
-fn learn_all(
-    params: &ModelParams,
-    model: &biped_dynamics::Model,
-    seeds: &[u64],
-    config: &ReportConfig,
-    train_config: &(dyn Fn(Preset) -> TrainConfig + Sync),
-    mut lap: impl FnMut(&str),
-) -> Result<(PresetRuns, Vec<LearningSummary>), ExperimentError> {
-    // Every (preset, seed) pair is one independent job: one flat parallel loop balances
-    // the two cores better than preset after preset. Results are collected in order.
-    let jobs: Vec<(Preset, u64)> = config
-        .presets
-        .iter()
-        .flat_map(|&p| seeds.iter().map(move |&s| (p, s)))
-        .collect();
-    let bar = crate::progress::bar(
-        (jobs.len() * config.episodes) as u64,
-        "training all presets",
-        config.progress,
-    );
-    let runs: Vec<SeedRun> = {
-        use rayon::prelude::*;
-        jobs.par_iter()
-            .map(|&(p, s)| learning::train_seed(model, &train_config(p), s, None, &|| bar.inc(1)))
-            .collect::<Result<_, _>>()?
-    };
-    bar.finish_and_clear();
-    lap("learning (all presets)");
-    let mut all: Vec<(Preset, Vec<SeedRun>)> = Vec::new();
-    let mut summaries: Vec<LearningSummary> = Vec::new();
-    for (i, &preset) in config.presets.iter().enumerate() {
-        let preset_runs = runs[i * seeds.len()..(i + 1) * seeds.len()].to_vec();
-        let tc = train_config(preset);
-        let summary = learning_summary::summarize_learning(params, &tc, &preset_runs)?;
-        summaries.push(summary);
-        all.push((preset, preset_runs));
-    }
-    Ok((all, summaries))
-}
-
 /// Table 3: τ̄ of `run` after each of the configured episode counts, walked with the
 /// pushes.
 fn table3_rows(
@@ -364,62 +319,4 @@ fn limit_cycles(
             Ok(row)
         })
         .collect()
-}
-
-/// Every preset of the report, `study_episodes` episodes, on the tuning seeds and the
-/// held-out seeds; basins only for presets with selection (the costly part).
-fn returned_studies(
-    params: &ModelParams,
-    env: &WalkerEnvConfig,
-    seeds: &[u64],
-    config: &ReportConfig,
-) -> Result<Vec<ReturnedStudy>, ExperimentError> {
-    let held: Vec<u64> = seeds
-        .iter()
-        .map(|s| s - config.base_seed + config.held_out_base)
-        .collect();
-    let mut out = Vec::new();
-    for &preset in &config.presets {
-        let tc = TrainConfig {
-            preset,
-            episodes: config.study_episodes,
-            env: *env,
-            checkpoint_every: 0,
-        };
-        let grid = (config.study_basin > 0 && preset.spec().selection.is_some())
-            .then(|| crate::stability::BasinPlan::sampled(config.study_basin));
-        let tuning = crate::stability::study(params, &tc, seeds, grid.as_ref())?;
-        let held_out = crate::stability::study(params, &tc, &held, grid.as_ref())?;
-        out.push((preset, tuning, held_out));
-    }
-    Ok(out)
-}
-
-fn black_boxes(
-    params: &ModelParams,
-    env: &WalkerEnvConfig,
-    seeds: &[u64],
-    config: &ReportConfig,
-) -> Result<BlackBoxReport, ExperimentError> {
-    use crate::baselines::{BlackBox, most_stable, study_black_box};
-    let held: Vec<u64> = seeds
-        .iter()
-        .map(|s| s - config.base_seed + config.held_out_base)
-        .collect();
-    let study = |set: &[u64]| {
-        BlackBox::ALL
-            .iter()
-            .map(|&l| study_black_box(params, env, l, set, config.study_episodes))
-            .collect::<Result<Vec<_>, _>>()
-    };
-    let starts = [
-        crate::analysis::REFERENCE_TAU,
-        [0.9, 0.2, 0.9, 0.5],
-        [2.0, 0.1, 0.9, 0.1],
-    ];
-    Ok(BlackBoxReport {
-        learners: study(seeds)?,
-        held_out: study(&held)?,
-        most_stable: most_stable(params, env, &starts, 60)?,
-    })
 }

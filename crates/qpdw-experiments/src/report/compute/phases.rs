@@ -1,0 +1,398 @@
+//! The report's long runs in two phases (issue 33).
+//!
+//! **Phase 1** ([`run_phase_one`]) runs every independent job of the learning, returned-
+//! controller and black-box sections in one parallel loop: each preset's learning run on
+//! every tuning seed, each preset's study run on every held-out seed, each black-box
+//! learner on every seed of both sets, and the Nelder–Mead search for the most stable
+//! gait. Run section after section, the cores idled in each section's tail (the last
+//! long seeds, the single-threaded search); in one loop, sorted longest first, they
+//! stay busy.
+//!
+//! **Phase 2** ([`judge_phase_two`]) judges what phase 1 ran, every preset at once: the
+//! learning summaries, and the returned controllers of both seed sets. The study's runs
+//! on the tuning seeds are not trained again: the first `study_episodes` episodes of
+//! the learning run are the study's run ([`crate::stability::prefix`]); a run whose
+//! history does not determine its prefix (restarts, numerical failures) is trained.
+//!
+//! Every job is deterministic and the results are collected in job order, so the report
+//! is the same for any thread count.
+
+use std::time::Instant;
+
+use biped_dynamics::{Model, ModelParams};
+use qpdw_control::WalkerEnvConfig;
+use rayon::prelude::*;
+
+use super::super::{BlackBoxReport, ReportConfig, ReturnedStudy};
+use crate::ExperimentError;
+use crate::baselines::{self, BlackBox, BlackBoxRun, MostStable};
+use crate::learning::{self, Preset, SeedRun, TrainConfig};
+use crate::learning_summary::{self, LearningSummary};
+use crate::stability::{self, BasinPlan};
+
+/// The Nelder–Mead starts of the most stable gait.
+const MOST_STABLE_STARTS: [[f64; 4]; 3] = [
+    crate::analysis::REFERENCE_TAU,
+    [0.9, 0.2, 0.9, 0.5],
+    [2.0, 0.1, 0.9, 0.1],
+];
+
+/// Nelder–Mead iterations per start of the most stable gait.
+pub(super) const MOST_STABLE_ITERATIONS: usize = 60;
+
+/// One independent job of phase 1.
+#[derive(Clone, Copy, Debug)]
+enum Job {
+    /// A preset's learning run (`episodes`) on the i-th tuning seed: (preset index,
+    /// seed index, seed).
+    Learn(usize, usize, u64),
+    /// A preset's study run (`study_episodes`) on the i-th held-out seed.
+    HeldOut(usize, usize, u64),
+    /// A black-box learner (its index in [`BlackBox::ALL`]) on the i-th seed of the
+    /// tuning seeds followed by the held-out seeds (`study_episodes`).
+    BlackBox(usize, usize, u64),
+    /// The most stable gait.
+    MostStable,
+}
+
+impl Job {
+    /// The timing row the job's seconds are summed into.
+    fn kind(self) -> &'static str {
+        match self {
+            Job::Learn(..) => "learning (all presets)",
+            Job::HeldOut(..) => "returned-controller training, held-out seeds",
+            Job::BlackBox(..) => "black-box learners",
+            Job::MostStable => "the most stable gait (Nelder–Mead)",
+        }
+    }
+
+    /// A rough cost rank (larger first) so that the long jobs do not end the loop: the
+    /// steered presets evaluate often and learn longest, the search is one long job.
+    fn rank(self, presets: &[Preset]) -> usize {
+        let preset = |i: usize| match presets[i] {
+            Preset::Stable => 6,
+            Preset::Selecting => 5,
+            _ => 1,
+        };
+        match self {
+            Job::MostStable => 10,
+            Job::Learn(p, ..) => 2 * preset(p),
+            Job::HeldOut(p, ..) => preset(p),
+            Job::BlackBox(..) => 3,
+        }
+    }
+}
+
+/// What a job returns.
+enum Done {
+    Run(SeedRun),
+    BlackBox(Box<BlackBoxRun>),
+    MostStable(Box<MostStable>),
+}
+
+/// Phase 1's results, by job, in the report's order.
+pub(super) struct PhaseOne {
+    presets: Vec<Preset>,
+    /// Per preset, its learning runs on the tuning seeds.
+    learning: Vec<Vec<SeedRun>>,
+    /// Per preset, its study runs on the held-out seeds.
+    held_out: Vec<Vec<SeedRun>>,
+    /// Per black-box learner, its runs on the tuning then the held-out seeds.
+    black_box: Vec<(Vec<BlackBoxRun>, Vec<BlackBoxRun>)>,
+    most_stable: Option<MostStable>,
+    /// Seconds of the jobs, summed per kind (job order: not thread-dependent).
+    seconds: Vec<(&'static str, f64)>,
+}
+
+impl PhaseOne {
+    /// The summed seconds of the jobs of each kind (rows of the timing table).
+    pub(super) fn job_seconds(&self) -> Vec<(String, f64)> {
+        self.seconds
+            .iter()
+            .map(|(k, s)| (format!("  {k}: job-seconds, summed over the threads"), *s))
+            .collect()
+    }
+
+    /// The black-box section's results.
+    pub(super) fn black_box_report(
+        &mut self,
+        config: &ReportConfig,
+    ) -> Result<BlackBoxReport, ExperimentError> {
+        let budget = config.study_episodes;
+        let runs = std::mem::take(&mut self.black_box);
+        let (learners, held_out) = BlackBox::ALL
+            .iter()
+            .zip(runs)
+            .map(|(&l, (tuning, held))| {
+                (
+                    baselines::aggregate_black_box(l, budget, tuning),
+                    baselines::aggregate_black_box(l, budget, held),
+                )
+            })
+            .unzip();
+        Ok(BlackBoxReport {
+            learners,
+            held_out,
+            most_stable: self.most_stable.take().ok_or(ExperimentError::Config {
+                field: "most_stable",
+                reason: "the search did not run".into(),
+            })?,
+        })
+    }
+}
+
+/// The held-out seeds: the tuning seeds shifted to `held_out_base`.
+fn held_out_seeds(seeds: &[u64], config: &ReportConfig) -> Vec<u64> {
+    seeds
+        .iter()
+        .map(|s| s - config.base_seed + config.held_out_base)
+        .collect()
+}
+
+fn train_config(preset: Preset, episodes: usize, env: &WalkerEnvConfig) -> TrainConfig {
+    TrainConfig {
+        preset,
+        episodes,
+        env: *env,
+        checkpoint_every: 0,
+    }
+}
+
+/// Phase 1 (module docs): every independent run, in one parallel loop; the most stable
+/// gait with `iterations` Nelder–Mead iterations per start.
+pub(super) fn run_phase_one(
+    params: &ModelParams,
+    model: &Model,
+    env: &WalkerEnvConfig,
+    seeds: &[u64],
+    config: &ReportConfig,
+    iterations: usize,
+) -> Result<PhaseOne, ExperimentError> {
+    crate::limits::train(seeds.len(), config.study_episodes, 0, config.presets.len())?;
+    let held = held_out_seeds(seeds, config);
+    let mut jobs: Vec<Job> = vec![Job::MostStable];
+    for p in 0..config.presets.len() {
+        jobs.extend(seeds.iter().enumerate().map(|(i, &s)| Job::Learn(p, i, s)));
+        jobs.extend(held.iter().enumerate().map(|(i, &s)| Job::HeldOut(p, i, s)));
+    }
+    for l in 0..BlackBox::ALL.len() {
+        let both = seeds.iter().chain(&held).enumerate();
+        jobs.extend(both.map(|(i, &s)| Job::BlackBox(l, i, s)));
+    }
+    // Longest first (a stable sort: ties keep the report's order).
+    jobs.sort_by_key(|j| std::cmp::Reverse(j.rank(&config.presets)));
+    let episodes = seeds.len() * config.presets.len() * (config.episodes + config.study_episodes);
+    let bar = crate::progress::bar(episodes as u64, "training", config.progress);
+    let done: Vec<(Done, f64)> = jobs
+        .par_iter()
+        .with_max_len(1)
+        .map(|&job| {
+            let clock = Instant::now();
+            let tick = || bar.inc(1);
+            let done = match job {
+                Job::Learn(p, _, s) => Done::Run(learning::train_seed(
+                    model,
+                    &train_config(config.presets[p], config.episodes, env),
+                    s,
+                    None,
+                    &tick,
+                )?),
+                Job::HeldOut(p, _, s) => Done::Run(learning::train_seed(
+                    model,
+                    &train_config(config.presets[p], config.study_episodes, env),
+                    s,
+                    None,
+                    &tick,
+                )?),
+                Job::BlackBox(l, _, s) => Done::BlackBox(Box::new(baselines::run_black_box(
+                    params,
+                    env,
+                    BlackBox::ALL[l],
+                    s,
+                    config.study_episodes,
+                )?)),
+                Job::MostStable => Done::MostStable(Box::new(baselines::most_stable(
+                    params,
+                    env,
+                    &MOST_STABLE_STARTS,
+                    iterations,
+                )?)),
+            };
+            Ok((done, clock.elapsed().as_secs_f64()))
+        })
+        .collect::<Result<_, ExperimentError>>()?;
+    bar.finish_and_clear();
+    Ok(sort_out(&jobs, done, config, seeds.len()))
+}
+
+/// Phase 1's results put back by job (jobs ran in cost order).
+fn sort_out(jobs: &[Job], done: Vec<(Done, f64)>, config: &ReportConfig, n: usize) -> PhaseOne {
+    let presets = config.presets.clone();
+    let np = presets.len();
+    let slot = |v: Vec<Option<SeedRun>>| v.into_iter().flatten().collect::<Vec<_>>();
+    let mut learn: Vec<Vec<Option<SeedRun>>> = vec![vec![None; n]; np];
+    let mut held: Vec<Vec<Option<SeedRun>>> = vec![vec![None; n]; np];
+    let mut black: Vec<Vec<Option<BlackBoxRun>>> = vec![vec![None; 2 * n]; BlackBox::ALL.len()];
+    let mut most_stable = None;
+    let mut seconds: Vec<(&'static str, f64)> = Vec::new();
+    for (&job, (result, secs)) in jobs.iter().zip(done) {
+        match seconds.iter_mut().find(|(k, _)| *k == job.kind()) {
+            Some((_, t)) => *t += secs,
+            None => seconds.push((job.kind(), secs)),
+        }
+        match (job, result) {
+            (Job::Learn(p, i, _), Done::Run(r)) => learn[p][i] = Some(r),
+            (Job::HeldOut(p, i, _), Done::Run(r)) => held[p][i] = Some(r),
+            (Job::BlackBox(l, i, _), Done::BlackBox(r)) => black[l][i] = Some(*r),
+            (Job::MostStable, Done::MostStable(m)) => most_stable = Some(*m),
+            _ => unreachable!("every job returns its own kind of result"),
+        }
+    }
+    let black_box = black
+        .into_iter()
+        .map(|runs| {
+            let mut runs: Vec<BlackBoxRun> = runs.into_iter().flatten().collect();
+            let held = runs.split_off(n.min(runs.len()));
+            (runs, held)
+        })
+        .collect();
+    PhaseOne {
+        presets,
+        learning: learn.into_iter().map(slot).collect(),
+        held_out: held.into_iter().map(slot).collect(),
+        black_box,
+        most_stable,
+        seconds,
+    }
+}
+
+/// Phase 2's results: every preset's runs, its learning summary, its study.
+type Judged = (
+    Vec<(Preset, Vec<SeedRun>)>,
+    Vec<LearningSummary>,
+    Vec<ReturnedStudy>,
+);
+
+/// Phase 2 (module docs): the learning summaries and both studies of every preset.
+pub(super) fn judge_phase_two(
+    params: &ModelParams,
+    model: &Model,
+    env: &WalkerEnvConfig,
+    first: &mut PhaseOne,
+    config: &ReportConfig,
+) -> Result<Judged, ExperimentError> {
+    let learning = std::mem::take(&mut first.learning);
+    let held_out = std::mem::take(&mut first.held_out);
+    let per_preset: Vec<(LearningSummary, ReturnedStudy)> = first
+        .presets
+        .par_iter()
+        .zip(&learning)
+        .zip(&held_out)
+        .map(|((&preset, runs), held)| {
+            let summary = learning_summary::summarize_learning(
+                params,
+                &train_config(preset, config.episodes, env),
+                runs,
+            )?;
+            let tc = train_config(preset, config.study_episodes, env);
+            let plan = (config.study_basin > 0 && preset.spec().selection.is_some())
+                .then(|| BasinPlan::sampled(config.study_basin));
+            let tuning = study_runs_of(model, &tc, runs)?;
+            let (a, b) = rayon::join(
+                || stability::study_runs(params, &tc, &tuning, plan.as_ref()),
+                || stability::study_runs(params, &tc, held, plan.as_ref()),
+            );
+            Ok((summary, (preset, a?, b?)))
+        })
+        .collect::<Result<_, ExperimentError>>()?;
+    let (summaries, studies) = per_preset.into_iter().unzip();
+    let learning = first.presets.iter().copied().zip(learning).collect();
+    Ok((learning, summaries, studies))
+}
+
+/// The study's runs on the tuning seeds: the learning runs' first `tc.episodes`
+/// episodes, or (where the history does not determine them) trained.
+fn study_runs_of(
+    model: &Model,
+    tc: &TrainConfig,
+    learning: &[SeedRun],
+) -> Result<Vec<SeedRun>, ExperimentError> {
+    learning
+        .par_iter()
+        .map(
+            |run| match stability::prefix::first_episodes(model, tc, run, tc.episodes)? {
+                Some(short) => Ok(short),
+                None => learning::train_seed(model, tc, run.seed, None, &|| {}),
+            },
+        )
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small() -> ReportConfig {
+        ReportConfig {
+            seeds: 2,
+            episodes: 40,
+            presets: vec![Preset::Recommended, Preset::Stable],
+            progress: false,
+            study_episodes: 30,
+            study_basin: 6,
+            ..ReportConfig::default()
+        }
+    }
+
+    /// Both phases on `threads` threads, as JSON.
+    fn phases_json(threads: usize) -> (String, PhaseOne) {
+        let params = ModelParams::default();
+        let model = learning::knee_free(&params).unwrap();
+        let env = crate::stage1::learning_env(&params).unwrap();
+        let config = small();
+        let seeds = [0, 1];
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut first = run_phase_one(&params, &model, &env, &seeds, &config, 2).unwrap();
+            let judged = judge_phase_two(&params, &model, &env, &mut first, &config).unwrap();
+            let bb = first.black_box_report(&config).unwrap();
+            (serde_json::to_string(&(judged, bb)).unwrap(), first)
+        })
+    }
+
+    /// The two phases give the same results on one thread and on three, and what they
+    /// give is what the sections run one after another gave: the tuning seeds' study
+    /// (read off the learning runs) is the study of runs trained for it, and the black
+    /// boxes are `study_black_box`'s.
+    #[test]
+    fn phases_are_the_sections_for_any_thread_count() {
+        let (one, _) = phases_json(1);
+        let (three, _) = phases_json(3);
+        assert_eq!(one, three);
+        let params = ModelParams::default();
+        let env = crate::stage1::learning_env(&params).unwrap();
+        let config = small();
+        let ((learning, _, studies), bb): (Judged, BlackBoxReport) =
+            serde_json::from_str(&one).unwrap();
+        assert_eq!(learning.len(), 2);
+        for (preset, tuning, held) in &studies {
+            let tc = train_config(*preset, config.study_episodes, &env);
+            let plan =
+                (preset.spec().selection.is_some()).then(|| BasinPlan::sampled(config.study_basin));
+            let trained = stability::study(&params, &tc, &[0, 1], plan.as_ref()).unwrap();
+            assert_eq!(tuning, &trained, "{preset:?}");
+            let trained_held = stability::study(&params, &tc, &[100, 101], plan.as_ref()).unwrap();
+            assert_eq!(held, &trained_held, "{preset:?}");
+        }
+        for (l, study) in BlackBox::ALL.iter().zip(&bb.learners) {
+            let direct =
+                baselines::study_black_box(&params, &env, *l, &[0, 1], config.study_episodes)
+                    .unwrap();
+            assert_eq!(study, &direct);
+        }
+        assert_eq!(bb.held_out[0].runs[0].seed, 100);
+    }
+}
