@@ -328,6 +328,19 @@ fn section_returned(md: &mut String, studies: &[ReturnedStudy], c: &ReportConfig
          ≥ 10 %. Per-seed rows (τ, episode selected, first walking evaluation, attractor,\n\
          period, ρ, recovery, basin, c_mt) are in `data/returned_controllers.json`.\n"
     );
+    let se = studies
+        .iter()
+        .flat_map(|(_, a, b)| [a.max_basin_standard_error, b.max_basin_standard_error])
+        .flatten()
+        .reduce(f64::max);
+    if let Some(se) = se {
+        let _ = writeln!(
+            md,
+            "Each basin fraction is estimated from a stratified third of the grid (3 × 3 blocks, 3 \
+             cells each; docs/performance.md); largest standard error {:.1} percentage points.\n",
+            100.0 * se
+        );
+    }
     section_final_policy(md, studies, c);
 }
 
