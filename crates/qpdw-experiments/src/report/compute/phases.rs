@@ -189,40 +189,53 @@ pub(super) fn run_phase_one(
         .map(|&job| {
             let clock = Instant::now();
             let tick = || bar.inc(1);
-            let done = match job {
-                Job::Learn(p, _, s) => Done::Run(learning::train_seed(
-                    model,
-                    &train_config(config.presets[p], config.episodes, env),
-                    s,
-                    None,
-                    &tick,
-                )?),
-                Job::HeldOut(p, _, s) => Done::Run(learning::train_seed(
-                    model,
-                    &train_config(config.presets[p], config.study_episodes, env),
-                    s,
-                    None,
-                    &tick,
-                )?),
-                Job::BlackBox(l, _, s) => Done::BlackBox(Box::new(baselines::run_black_box(
-                    params,
-                    env,
-                    BlackBox::ALL[l],
-                    s,
-                    config.study_episodes,
-                )?)),
-                Job::MostStable => Done::MostStable(Box::new(baselines::most_stable(
-                    params,
-                    env,
-                    &MOST_STABLE_STARTS,
-                    iterations,
-                )?)),
-            };
+            let done = run_job(job, params, model, env, config, iterations, &tick)?;
             Ok((done, clock.elapsed().as_secs_f64()))
         })
         .collect::<Result<_, ExperimentError>>()?;
     bar.finish_and_clear();
     Ok(sort_out(&jobs, done, config, seeds.len()))
+}
+
+/// Runs one job of phase 1 (`tick` after every training episode).
+fn run_job(
+    job: Job,
+    params: &ModelParams,
+    model: &Model,
+    env: &WalkerEnvConfig,
+    config: &ReportConfig,
+    iterations: usize,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Done, ExperimentError> {
+    Ok(match job {
+        Job::Learn(p, _, s) => Done::Run(learning::train_seed(
+            model,
+            &train_config(config.presets[p], config.episodes, env),
+            s,
+            None,
+            tick,
+        )?),
+        Job::HeldOut(p, _, s) => Done::Run(learning::train_seed(
+            model,
+            &train_config(config.presets[p], config.study_episodes, env),
+            s,
+            None,
+            tick,
+        )?),
+        Job::BlackBox(l, _, s) => Done::BlackBox(Box::new(baselines::run_black_box(
+            params,
+            env,
+            BlackBox::ALL[l],
+            s,
+            config.study_episodes,
+        )?)),
+        Job::MostStable => Done::MostStable(Box::new(baselines::most_stable(
+            params,
+            env,
+            &MOST_STABLE_STARTS,
+            iterations,
+        )?)),
+    })
 }
 
 /// Phase 1's results put back by job (jobs ran in cost order).
