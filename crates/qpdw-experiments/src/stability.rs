@@ -375,8 +375,20 @@ fn final_policy(
     })
 }
 
-/// Judges every seed's returned controller and aggregates.
+/// Judges every seed's returned controller and aggregates; with `basin`, every cell of
+/// that grid is walked.
 pub fn study_runs(
+    params: &ModelParams,
+    config: &TrainConfig,
+    runs: &[SeedRun],
+    basin: Option<&BasinSettings>,
+) -> Result<PresetStudy, ExperimentError> {
+    let plan = basin.map(|g| BasinPlan::Grid(*g));
+    study_runs_with(params, config, runs, plan.as_ref())
+}
+
+/// [`study_runs`] with the basins measured as `basin` plans them.
+pub fn study_runs_with(
     params: &ModelParams,
     config: &TrainConfig,
     runs: &[SeedRun],
@@ -448,7 +460,8 @@ pub fn aggregate(
     }
 }
 
-/// Trains `preset` on every seed (in parallel, seed order kept) and studies the result.
+/// Trains `preset` on every seed (in parallel, seed order kept) and studies the result
+/// ([`study_runs_with`]).
 pub fn study(
     params: &ModelParams,
     config: &TrainConfig,
@@ -457,7 +470,7 @@ pub fn study(
 ) -> Result<PresetStudy, ExperimentError> {
     let model = params.check(Variant::KneeFree)?;
     let runs = learning::train_many(&model, config, seeds, None, &|| {})?;
-    study_runs(params, config, &runs, basin)
+    study_runs_with(params, config, &runs, basin)
 }
 
 /// One seed of [`TrainReport`].

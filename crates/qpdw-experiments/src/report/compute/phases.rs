@@ -312,8 +312,8 @@ pub(super) fn judge_phase_two(
                 .then(|| BasinPlan::sampled(config.study_basin));
             let tuning = study_runs_of(model, &tc, runs)?;
             let (a, b) = rayon::join(
-                || stability::study_runs(params, &tc, &tuning, plan.as_ref()),
-                || stability::study_runs(params, &tc, held, plan.as_ref()),
+                || stability::study_runs_with(params, &tc, &tuning, plan.as_ref()),
+                || stability::study_runs_with(params, &tc, held, plan.as_ref()),
             );
             Ok((summary, (preset, a?, b?)))
         })
