@@ -369,6 +369,22 @@ fn section_returned(
         TARGET_SEEDS.1,
         100.0 * TARGET_BASIN
     );
+    let se = studies
+        .iter()
+        .flat_map(|(_, a, b)| [a.max_basin_standard_error, b.max_basin_standard_error])
+        .flatten()
+        .reduce(f64::max);
+    if let Some(se) = se {
+        let _ = writeln!(
+            md,
+            "Each basin fraction is estimated from a stratified sample of the grid ({b} × {b} \
+             blocks, {k} cells each; docs/performance.md); largest standard error {:.1} \
+             percentage points.\n",
+            100.0 * se,
+            b = gait_analysis::basin::BasinSampling::DEFAULT.block,
+            k = gait_analysis::basin::BasinSampling::DEFAULT.per_block,
+        );
+    }
     section_final_policy(md, studies, c, env);
 }
 
