@@ -197,44 +197,51 @@ fn no_crate_has_a_module_circle() {
 }
 
 #[test]
-fn the_experiments_compute_modules_do_not_reach_up() {
+fn the_experiments_layers_point_down() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/qpdw-experiments/src");
     let g = graph(&src);
-    let upper = ["figures", "commands", "report"];
-    let compute = [
-        "stage1",
-        "walks",
-        "evaluation",
-        "learning",
-        "stability",
-        "cost",
-        "baselines",
-        "analysis",
-        "simulate",
-        "reward_landscape",
-    ];
+    // The layers are folders: infra < compute < render < {commands, report}; a module
+    // names only its own layer, the layers below and the crate root (ExperimentError).
+    let rank = |top: &str| match top {
+        "infra" => Some(0),
+        "compute" => Some(1),
+        "render" => Some(2),
+        "commands" | "report" => Some(3),
+        _ => None,
+    };
+    let mut checked = 0;
     for (m, deps) in &g {
-        if m.first().is_some_and(|top| compute.contains(&top.as_str())) {
-            for d in deps {
-                assert!(
-                    !upper.contains(&d[0].as_str()),
-                    "compute module {} depends on {}",
-                    m.join("::"),
-                    d.join("::")
-                );
-            }
+        let Some(here) = m.first().and_then(|t| rank(t)) else {
+            continue;
+        };
+        for d in deps {
+            let Some(there) = d.first().and_then(|t| rank(t)) else {
+                continue;
+            };
+            let same_top = d.first() == m.first();
+            assert!(
+                same_top || there < here || (here == 3 && there == 3),
+                "{} (layer {here}) depends on {} (layer {there})",
+                m.join("::"),
+                d.join("::")
+            );
+            checked += 1;
         }
     }
     assert!(
-        g.contains_key(&vec!["evaluation".to_owned()]),
-        "the graph reads the crate"
+        checked > 50 && g.contains_key(&vec!["compute".to_owned(), "evaluation".to_owned()]),
+        "the graph reads the crate's layers ({checked} edges checked)"
     );
-    // Inside `animate`, the recording (compute) names no renderer and no file writer.
-    let recording = vec!["animate".to_owned(), "recording".to_owned()];
+    // Inside `render::animate`, the recording (compute) names no renderer and no file
+    // writer: nothing of `render` but itself, nothing above.
+    let recording: Module = ["render", "animate", "recording"]
+        .map(String::from)
+        .to_vec();
     for d in &g[&recording] {
+        let there = d.first().and_then(|t| rank(t));
         assert!(
-            d[0] != "animate" && !upper.contains(&d[0].as_str()),
-            "animate::recording depends on {}",
+            there.is_some_and(|r| r < 2) || d.is_empty(),
+            "render::animate::recording depends on {}",
             d.join("::")
         );
     }

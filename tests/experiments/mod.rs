@@ -386,7 +386,7 @@ fn an_evaluation_counts_its_walks_and_its_gait_search() {
     let map =
         gait_analysis::StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(control))
             .counting(counter.clone());
-    let guess = gait_analysis::section::encode(&model, &steady.run().state).unwrap();
+    let guess = gait_analysis::encode(&model, &steady.run().state).unwrap();
     let gait = gait_analysis::gait_from_guess(&map, &guess)
         .unwrap()
         .unwrap();

@@ -1,10 +1,4 @@
-//! The torque-law interface a controller implements to drive the walker, and the
-//! passive law (no torques at all).
-//!
-//! A torque law must be smooth in (t, state) between its own switches: every
-//! discontinuity (a pulse ending, a phase change) must be a switching function that the
-//! simulator locates exactly and reports through [`Actuation::on_switch`]. Time
-//! thresholds are switching functions of the form t − t_switch (rising).
+//! Actuation (documented in the crate docs, section "Actuation").
 
 use crate::dynamics::JointTorques;
 use crate::integrate::GuardSpec;

@@ -1,13 +1,4 @@
-//! Hand-written Lagrangian dynamics of the rolling-foot chain: mass matrix M(q),
-//! Coriolis/centrifugal terms h(q, q̇), gravity G(q), generalized joint forces, the
-//! knee-stop constraints, the stance foot's ground force, and the energies.
-//!
-//! Equations of motion (docs/model.md §3): M q̈ + h + G = Q(u) + Aᵀλ, A q̈ = 0, where the
-//! rows of A are the knee angles' gradients of the knees that are locked at a stop and λ
-//! are the torques the stops supply. They are solved in reduced coordinates: a locked
-//! knee makes its thigh and shank move as one, so q̇ = S q̇ᵣ with a 0/1 matrix S, and
-//! (SᵀMS) q̈ᵣ = Sᵀ(Q − h − G). The stop torques follow from the residual of the full
-//! equations.
+//! Equations of motion (documented in the crate docs, section "Equations of motion").
 
 use crate::model::Model;
 

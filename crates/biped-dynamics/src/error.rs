@@ -1,7 +1,4 @@
-//! Errors: invalid parameters or states, and numerical breakdown of a simulation.
-//!
-//! A walker that falls is *not* an error: see [`crate::Failure`]. These errors are for
-//! inputs that cannot be simulated and for simulations that cannot continue.
+//! Errors (documented in the crate docs, section "Errors").
 
 use crate::integrate::IntegrateError;
 

@@ -1,13 +1,4 @@
-//! Impact maps: heel strike and knee-stop impacts (model §4), both perfectly inelastic.
-//!
-//! Both are solved the same way, in *free* coordinates u = (ẋ_C, ẏ_C, φ̇₁…φ̇₄) where the
-//! stance foot's arc centre C is released from the ground: the extended mass matrix Mₑ
-//! and the impulse balance Mₑ(u⁺ − u⁻) = CᵀΛ with the velocity constraints C u⁺ = 0
-//! of the contacts and knees that are rigid through the impact. This is the
-//! Mₑ-orthogonal projection of u⁻ onto the constraint set, so kinetic energy never
-//! increases (docs/model.md §5). The linear system is the KKT matrix
-//! [[Mₑ, −Cᵀ], [C, 0]], solved by LU, which also works when Mₑ alone is singular (the
-//! massless shanks of the point-foot compass gait, whose knees are rigid).
+//! Impact maps (documented in the crate docs, section "Impact maps").
 
 use nalgebra::{SMatrix, SVector};
 

@@ -1,10 +1,4 @@
-//! Kinematics: positions and velocities of the named points (hip H, knees K, ankles A,
-//! foot arc centres C, stance contact P) and the observables of model §6 that depend on
-//! the configuration alone (θ, ω, hip height, foot clearance and lead).
-//!
-//! Every point is p = C_stance + Σᵢ cᵢ e(φᵢ), with C_stance = (x_C, R) and
-//! e(φ) = (sin φ, −cos φ); its velocity is (−R φ̇₁, 0) + Σᵢ cᵢ e′(φᵢ) φ̇ᵢ with
-//! e′(φ) = (cos φ, sin φ).
+//! Kinematics (documented in the crate docs, section "Kinematics").
 
 use serde::{Deserialize, Serialize};
 

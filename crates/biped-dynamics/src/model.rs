@@ -1,21 +1,4 @@
-//! The validated model: the rigid-body chain of the rolling-foot walker written as point
-//! masses and link inertias, with the constants of its Lagrangian precomputed.
-//!
-//! Generalized coordinates (absolute segment angles, model §3 convention, e(φ) =
-//! (sin φ, −cos φ) from proximal to distal end):
-//!
-//! | index | angle |
-//! |---|---|
-//! | 0 | stance shank φ₁ |
-//! | 1 | stance thigh φ₂ |
-//! | 2 | swing thigh φ₃ |
-//! | 3 | swing shank φ₄ |
-//!
-//! The stance foot's arc centre C sits at height R and rolls without slipping, so its
-//! position is x_C = x₀ − R φ₁ (x₀ a constant per step). Every material point j of the
-//! walker is then p_j = C + Σᵢ c_{ji} e(φᵢ) with constant coefficients c_{ji}: the whole
-//! Lagrangian is built from the constants A_{ik} = Σ_j m_j c_{ji} c_{jk} and
-//! b_i = Σ_j m_j c_{ji} (docs/model.md derives it).
+//! The model (documented in the crate docs, section "The model").
 
 use crate::params::{ModelParams, Variant};
 

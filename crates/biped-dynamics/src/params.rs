@@ -1,9 +1,4 @@
-//! Physical parameters (model specification §2 and §10): the unchecked, serde-loadable
-//! [`ModelParams`], and [`ModelParams::check`], which turns them into a validated
-//! [`Model`](crate::model::Model) that can simulate.
-//!
-//! Defaults are the model's Table 1. A JSON file in the model's §10 shape overrides any
-//! subset of fields; missing fields keep their defaults.
+//! Physical parameters (documented in the crate docs, section "Physical parameters").
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;

@@ -1,5 +1,4 @@
-//! The hybrid state of the walker: continuous configuration and rates, the stance foot's
-//! rolling origin, and the discrete state of each knee.
+//! States (documented in the crate docs, section "States").
 
 use serde::{Deserialize, Serialize};
 

@@ -1,6 +1,4 @@
-//! Dense trajectory recording: every link's position at a fixed sampling interval
-//! (e.g. 50 ms for stick diagrams, 1 ms for plots). A [`SimObserver`]; when no
-//! recorder is attached the simulator builds no interpolant at all.
+//! Trajectories (documented in the crate docs, section "Trajectories").
 
 use serde::{Deserialize, Serialize};
 

@@ -1,43 +1,4 @@
-//! What a walk settles on: a **periodic** orbit of period p ≤ [`MAX_PERIOD`], an
-//! **aperiodic** attractor (chaotic or quasi-periodic), or nothing yet: **unsettled**
-//! within the steps simulated. The one classifier behind every judgement of a gait
-//! (the learner's evaluations, the returned-controller tables, Table 3, `qpdw
-//! disturbance`, `qpdw basin`, `qpdw limit-cycle`): a recovery count or a spectral
-//! radius only means something against a periodic attractor.
-//!
-//! # The rule
-//!
-//! The input is the sequence x_0, …, x_{N−1} of a walk's post-heel-strike points (any
-//! fixed set of coordinates: the section state (θ, φ̇_st, φ̇_sw), or (θ_n, ω_n) of an
-//! episode). For a candidate period p the *repeat residual* over a window of m pairs is
-//!
-//! r_p = max over the last m(p) = max(2p, [`MIN_PAIRS`]) strikes n of ‖x_n − x_{n−p}‖∞.
-//!
-//! - **periodic, period p**: the smallest p ≤ [`AttractorSettings::max_period`] with
-//!   r_p ≤ [`AttractorSettings::tolerance`] (1e-6, rad and rad/s alike). The last m(p) + p
-//!   strikes repeat with period p and with no smaller period, so the p orbit points are
-//!   distinct: a period-1 walk is never reported as period 2. A period is only tested
-//!   when the walk has m(p) + p strikes; p = 16 needs 48.
-//! - **unsettled**: not periodic, and either too short to test every period up to the
-//!   maximum, or still contracting onto a period-p orbit: for some p, r_p is at most
-//!   [`AttractorSettings::settle_tolerance`] and at most [`AttractorSettings::contraction`]
-//!   times the residual of the m(p) pairs before (a slow transient, a gait of spectral
-//!   radius near 1).
-//! - **aperiodic**: otherwise. From the points alone a chaotic and a quasi-periodic
-//!   attractor cannot be told apart; with the step map, [`classify_orbit`] estimates the
-//!   largest Lyapunov exponent λ of the map on the attractor ([`lyapunov_exponent`]:
-//!   the growth of the separation of a nearby walk, renormalised every step) and calls it
-//!   **chaotic** when λ > [`AttractorSettings::chaos_threshold`] (per step) and
-//!   **quasi-periodic** when |λ| is below it (nearby walks neither separate nor approach
-//!   exponentially: an invariant circle); λ below −threshold with no period found makes
-//!   the walk unsettled.
-//!
-//! Why these numbers: a stable gait of spectral radius ρ reaches the 1e-6 repeat
-//! tolerance from a 0.1-rad transient in ln(1e-5)/ln ρ steps, 17 at ρ = 0.5 and 33 at
-//! ρ = 0.7, within the 50-step walks the judgements use; the simulator's own noise
-//! (tolerances 1e-10 and below, model §5) is four orders below it. Eight pairs at least
-//! make a period-1 match of one near-return by chance negligible, and two full periods
-//! make a period-p match cover every orbit point twice.
+//! Attractors (documented in the crate docs, section "Attractors").
 
 use serde::{Deserialize, Serialize};
 
@@ -233,7 +194,7 @@ impl AttractorSummary {
 }
 
 /// Pairs m(p) compared for period p.
-pub fn window(p: usize) -> usize {
+pub fn repeat_window(p: usize) -> usize {
     (2 * p).max(MIN_PAIRS)
 }
 
@@ -283,7 +244,7 @@ pub fn classify<P: AsRef<[f64]>>(
     let mut all_tested = true;
     let mut converging = false;
     for p in 1..=settings.max_period {
-        let m = window(p);
+        let m = repeat_window(p);
         if m + p > n {
             all_tested = false;
             break;

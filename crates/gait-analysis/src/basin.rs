@@ -1,28 +1,4 @@
-//! Basin of attraction of a gait over a grid of model-§5 initial conditions (θ, ω).
-//!
-//! Every cell starts a run from `WalkProgress::from_initial(model, θ, ω)` and walks up to
-//! [`BasinSettings::max_steps`] steps. It has **reached** the gait at the first heel strike
-//! n (n = 0 is the initial condition itself, which is also a section state: both feet on
-//! the ground, knees straight) whose section state x_n = (θ_n, φ̇_st, φ̇_sw) is within
-//! [`BasinSettings::tolerance`] of a point of the target orbit in every coordinate
-//! (max-norm, rad and rad/s; [`crate::fixed_point::FixedPoint::distance`]). The run stops
-//! there. Each cell gets one [`BasinOutcome`]:
-//!
-//! | category | outcome |
-//! |---|---|
-//! | 0 | [`BasinOutcome::Converged`]: reached the gait within `max_steps` |
-//! | 1 | [`BasinOutcome::Walked`]: walked `max_steps` steps without reaching it |
-//! | 2 | [`BasinOutcome::Fell`]: the model's `Fall` |
-//! | 3 | [`BasinOutcome::OtherFailure`]: `StanceLiftOff`, `NoLiftOff` or `Stalled` |
-//! | 4 | [`BasinOutcome::Error`]: a numerical breakdown ([`biped_dynamics::SimError`]) |
-//!
-//! A study that needs only the fraction of cells that reach the gait can estimate it
-//! from a stratified sample of the cells, with its standard error
-//! ([`sampled::sampled_fraction`]).
-//!
-//! The grid runs in parallel with rayon; cells are collected in grid order (row-major,
-//! ω rows, θ columns, as [`Basin::cells`] documents), so the result is identical for any
-//! thread count.
+//! Basins of attraction (documented in the crate docs, section "Basins of attraction").
 
 pub mod sampled;
 

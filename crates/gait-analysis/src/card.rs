@@ -1,13 +1,4 @@
-//! The model walker's gaits: the passive knee-locked limit cycle of stage 1 and the
-//! closed-loop knee-free fixed point of a deterministic control vector τ (the quantitative
-//! version of the paper's return-map argument, Fig. 15 and Table 3). [`find_gait`] is the
-//! one gait finder (period 1, or the period-2 gait past a flip) behind every basin,
-//! limit-cycle and stability figure.
-//!
-//! Both start Newton from a *settled* state: the walker is run from model-§5 starts
-//! (θ, ω) for [`GuessSettings::warmup`] steps, and the last post-impact state is the
-//! guess. The first start that walks the warm-up and converges wins; the starts are tried
-//! in the given order, so the result is deterministic.
+//! The model walker's gaits (documented in the crate docs, section "The model walker's gaits").
 
 use biped_dynamics::{Model, StepOutcome, Variant, WalkProgress};
 use qpdw_control::ControlVector;

@@ -1,42 +1,4 @@
-//! Natural-parameter continuation of fixed points, period-doubling detection and branch
-//! switching, and the brute-force bifurcation diagram that cross-checks it.
-//!
-//! # Continuation
-//!
-//! The parameter μ (the slope first, [`Parameter`]) is stepped from
-//! [`ContinuationSettings::start`] towards [`ContinuationSettings::end`]; at every value
-//! Newton's method ([`crate::fixed_point::find_fixed_point`]) starts from a secant
-//! predictor through the two previous fixed points (the previous one alone at the second
-//! point). Where Newton fails, or a period-2k solution collapses onto the period-k orbit
-//! (which is also a fixed point of P^{2k}), the step is halved, down to
-//! [`ContinuationSettings::min_step_fraction`] of the nominal step, and grows back after
-//! every success. A branch ends at the parameter range's end, at
-//! [`ContinuationSettings::max_points`], or where Newton fails at the smallest step
-//! (typically a fold, where a multiplier reaches +1, or a gait that starts to fall).
-//!
-//! # Period doubling
-//!
-//! Between two consecutive points of a period-k branch, a real multiplier crossing −1
-//! (the most negative real multiplier going from > −1 to < −1, or back) is a period
-//! doubling. Its parameter is located by the Illinois variant of regula falsi on
-//! μ ↦ λ_min(μ) + 1 to [`ContinuationSettings::locate_tolerance`]. Beyond it (at the first
-//! continuation point past it) the period-2k orbit is sought by Newton on P^{2k} from
-//! x* ± a v, with v the real eigenvector of DP^k for that multiplier and a from
-//! [`ContinuationSettings::switch_amplitudes`]; a solution counts as period 2k when
-//! ‖P^k(x) − x‖∞ exceeds 100 × the Newton tolerance. The new branch is then continued in
-//! turn, up to [`ContinuationSettings::max_period`].
-//!
-//! # Brute force
-//!
-//! [`brute_force`] simulates, at each parameter value, a run of
-//! [`BruteForceSettings::transient`] + [`BruteForceSettings::keep`] steps and keeps the
-//! last θ_n: the classic "last 50 of 200 steps" diagram, which shows the attractor whatever
-//! its period (and chaos), and must agree with the stable parts of the continued branches.
-//! By default the values are swept in order, each run starting where the previous one
-//! ended ([`BruteForceSettings::sweep`]), so the diagram follows the attractor; a fixed
-//! start far from it (e.g. the gait of a much smaller slope) can fall instead.
-//! Period doublings only: a complex pair leaving the unit circle (Neimark–Sacker) or a
-//! multiplier reaching +1 (fold) is not located; the latter ends the branch.
+//! Continuation and bifurcations (documented in the crate docs, section "Continuation and bifurcations").
 
 use biped_dynamics::{ModelParams, SimOptions, StepOutcome, Variant, WalkProgress};
 use rayon::prelude::*;

@@ -1,9 +1,4 @@
-//! Errors of the analysis: invalid inputs, simulations that cannot go on, and solvers that
-//! do not converge.
-//!
-//! A walker that falls while the map is evaluated is reported as
-//! [`AnalysisError::StepFailed`]: for a *map* this is an error (the map is undefined there),
-//! whereas for a basin scan it is a normal outcome ([`crate::basin::BasinOutcome`]).
+//! Errors (documented in the crate docs, section "Errors").
 
 use biped_dynamics::{Failure, ParamsError, SimError};
 use qpdw_control::ControlError;

@@ -1,37 +1,4 @@
-//! Fixed points of period k of the step-to-step map, their Jacobians, Floquet multipliers
-//! and stability.
-//!
-//! # Method
-//!
-//! * **Jacobian** of P^k by central differences, column j =
-//!   (P^k(x + h e_j) − P^k(x − h e_j)) / 2h, with one absolute step h for all three
-//!   coordinates (they are all O(0.1…1) in rad and rad/s). The error has two parts: the
-//!   truncation h²/6·P‴ and the noise ε_P/h of the map itself (the integrator's adaptive
-//!   step sequence changes with x, so P is smooth only to about its rounding). Measured on
-//!   the model walker's two gaits and on Goswami's compass gait (against a Richardson
-//!   reference at h = 2e-4; crate tests): the truncation error is 2–3e-6 at h = 1e-4 and
-//!   falls as h² to ~1e-9 at h = 3e-6, where the noise takes over (ε_P ≈ 1e-15…2e-13 with
-//!   [`crate::map::analysis_tolerances`]). Newton uses h = 1e-4 (2e-6 is ample for the
-//!   iteration). The multipliers at the solution use [`JacobianSettings::richardson`]: the
-//!   Jacobian is also computed with h/2 and the two are combined as (4 D(h/2) − D(h))/3,
-//!   which cancels the h² term; at h = 1e-4 this agrees with the reference to 1e-10.
-//!   |D(h) − D(h/2)|/3, the error of the plain D(h/2), is reported as a conservative
-//!   estimate ([`FixedPoint::jacobian_error`], ~5e-7 on these gaits). Strongly curved maps
-//!   need a smaller h: the simplest walker with β = 1e-6 uses h = 1e-5
-//!   ([`crate::references::garcia1998`]). The six (or twelve) evaluations run in parallel
-//!   with rayon; each is a pure function, so the result does not depend on the thread
-//!   count.
-//! * **Newton** on F(x) = P^k(x) − x with the Jacobian DP^k − I, damped by backtracking:
-//!   the full step is halved until ‖F‖∞ decreases by the Armijo factor (1 − 10⁻⁴ α) and
-//!   the map is defined there, down to [`NewtonSettings::min_damping`]; otherwise, or
-//!   after [`NewtonSettings::max_iterations`], [`AnalysisError::NoConvergence`]. A line
-//!   search that fails with a Newton correction ‖Δx‖∞ ≤ 10·tolerance is accepted as
-//!   converged: the residual is then at the map's own noise floor (this happens for
-//!   near-singular models such as the simplest walker with a foot mass of 1e-7).
-//! * **Multipliers**: the eigenvalues of DP^k at the converged x* (nalgebra's Schur
-//!   decomposition), sorted by decreasing modulus; the fixed point is [`Stability::Stable`]
-//!   when the spectral radius is below 1 − [`NewtonSettings::marginal_band`],
-//!   [`Stability::Unstable`] above 1 + band, otherwise [`Stability::Marginal`].
+//! Fixed points and Floquet multipliers (documented in the crate docs, section "Fixed points and Floquet multipliers").
 
 use nalgebra::{Complex, Matrix3, Vector3};
 use rayon::prelude::*;
@@ -460,20 +427,6 @@ fn assemble(
         stability: Stability::classify(rho, settings.marginal_band),
         residual,
         iterations,
-    }
-}
-
-/// Iterates the map `warmup` times from `x` (a gait that settles gives a good Newton
-/// guess), returning the last state reached.
-pub fn settle(
-    map: &StrideMap,
-    x: &SectionState,
-    warmup: usize,
-) -> Result<SectionState, AnalysisError> {
-    let (orbit, err) = map.orbit(x, warmup);
-    match err {
-        None => Ok(*orbit.last().expect("orbit starts with x")),
-        Some(e) => Err(e),
     }
 }
 

@@ -1,15 +1,4 @@
-//! The step-to-step (Poincaré) map P: x_n ↦ x_{n+1} between successive heel strikes, for
-//! the passive walker or the closed loop with a fixed deterministic control vector τ.
-//!
-//! Every evaluation decodes x into a full state ([`crate::section::decode`]), runs one
-//! step of a freshly built [`Walker`] (so the integrator's warm start and counters carry
-//! nothing over: P is a pure function of x, bit for bit), and encodes the post-impact
-//! state. A step that fails (fall, lift-off, stall) leaves P undefined there:
-//! [`AnalysisError::StepFailed`].
-//!
-//! Compared with a simulated walk, P differs by the δ offset of model §5 (about 1e-8 in
-//! the knee-free variant: the decode starts the swing sole at c = 0, a simulated step at
-//! c = −δ; see [`crate::section`]).
+//! The step-to-step map (documented in the crate docs, section "The step-to-step map").
 
 use biped_dynamics::integrate::Tolerances;
 use biped_dynamics::{
@@ -44,7 +33,7 @@ impl Control {
 /// Integrator tolerances used for the analysis: ten times tighter than the simulator's
 /// defaults (rtol 1e-11, atol 1e-13). The map is then accurate to about 1e-11 and smooth
 /// (reproducible under small changes of x) to 1e-15…1e-13, so central differences reach
-/// 1e-9 (see [`crate::fixed_point`]).
+/// 1e-9 (see [`find_fixed_point`](crate::find_fixed_point)).
 pub fn analysis_tolerances() -> Tolerances {
     Tolerances {
         rtol: 1e-11,

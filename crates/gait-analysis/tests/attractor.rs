@@ -3,10 +3,12 @@
 //! learned controllers give period-2 gaits and chaotic walks.
 
 use biped_dynamics::{ModelParams, Variant};
-use gait_analysis::attractor::{self, REPEAT_TOLERANCE};
-use gait_analysis::card::{ATTRACTOR_STEPS, GuessSettings, attractor_gait};
-use gait_analysis::map::{Control, StrideMap};
+use gait_analysis::{ATTRACTOR_STEPS, GuessSettings, attractor_gait};
 use gait_analysis::{Aperiodicity, AttractorKind, AttractorSettings, NewtonSettings};
+use gait_analysis::{Control, StrideMap};
+use gait_analysis::{
+    REPEAT_TOLERANCE, classify_orbit, least_period, periodic_orbit, repeat_window,
+};
 
 fn passive(slope: f64) -> StrideMap {
     let params = ModelParams {
@@ -25,7 +27,7 @@ fn closed_loop(tau: [f64; 4]) -> StrideMap {
 /// walked 60 steps at each slope up to `slope` in steps of 0.001 rad (the brute-force
 /// diagram's sweep).
 fn swept_start(slope: f64) -> gait_analysis::SectionState {
-    let mut x = gait_analysis::card::passive_limit_cycle(passive(0.03).model())
+    let mut x = gait_analysis::passive_limit_cycle(passive(0.03).model())
         .unwrap()
         .x();
     let mut s = 0.03;
@@ -42,9 +44,8 @@ fn passive_attractor(slope: f64) -> (gait_analysis::Attractor, Option<gait_analy
     let map = passive(slope);
     let (orbit, err) = map.orbit(&swept_start(slope), 400);
     assert!(err.is_none(), "{err:?}");
-    let a = attractor::classify_orbit(&map, &orbit, &AttractorSettings::default()).unwrap();
-    let fp = attractor::periodic_orbit(&map, &a, orbit.last().unwrap(), &NewtonSettings::default())
-        .unwrap();
+    let a = classify_orbit(&map, &orbit, &AttractorSettings::default()).unwrap();
+    let fp = periodic_orbit(&map, &a, orbit.last().unwrap(), &NewtonSettings::default()).unwrap();
     (a, fp)
 }
 
@@ -63,7 +64,7 @@ fn the_passive_cascade_gives_periods_2_4_8_then_chaos() {
         );
         let fp = fp.expect("Newton on P^p from the walk's last strike converges");
         assert_eq!(fp.period, period);
-        assert_eq!(attractor::least_period(&fp.orbit, REPEAT_TOLERANCE), period);
+        assert_eq!(least_period(&fp.orbit, REPEAT_TOLERANCE), period);
         assert!(
             fp.spectral_radius < 1.0,
             "ε = {slope}: ρ = {}",
@@ -126,7 +127,7 @@ fn the_issue_controllers_walk_chaotically() {
         let unstable = g.unstable_orbit.expect("the finder's orbit nearby");
         assert!(unstable.spectral_radius > 1.0);
         assert_eq!(
-            attractor::least_period(&unstable.orbit, REPEAT_TOLERANCE),
+            least_period(&unstable.orbit, REPEAT_TOLERANCE),
             unstable.period,
             "{tau:?}: a period-{} orbit with repeated points",
             unstable.period
@@ -164,7 +165,7 @@ proptest::proptest! {
     ) {
         let map = closed_loop([amp, dur, flex, ext]);
         let start = GuessSettings::default().starts[0];
-        let Ok(x) = gait_analysis::card::settled_guess(&map, start.0, start.1, 5) else {
+        let Ok(x) = gait_analysis::settled_guess(&map, start.0, start.1, 5) else {
             return Ok(());
         };
         let (orbit, err) = map.orbit(&x, 80);
@@ -172,10 +173,10 @@ proptest::proptest! {
             return Ok(());
         }
         let settings = AttractorSettings::default();
-        let a = attractor::classify_orbit(&map, &orbit, &settings).unwrap();
+        let a = classify_orbit(&map, &orbit, &settings).unwrap();
         let repeats = |p: usize| {
             let n = orbit.len();
-            (n - attractor::window(p)..n)
+            (n - repeat_window(p)..n)
                 .all(|i| (orbit[i] - orbit[i - p]).abs().max() <= settings.tolerance)
         };
         match a.period {

@@ -1,9 +1,9 @@
 //! Basins of attraction: classification and thread-count independence.
 
 use biped_dynamics::{ModelParams, SimOptions, Variant};
-use gait_analysis::basin::{BasinOutcome, GridAxis, classify_start};
-use gait_analysis::map::{Control, StrideMap};
+use gait_analysis::{BasinOutcome, GridAxis, classify_start};
 use gait_analysis::{BasinSettings, basin, passive_limit_cycle};
+use gait_analysis::{Control, StrideMap};
 
 fn settings(n: usize) -> BasinSettings {
     BasinSettings {
@@ -64,8 +64,8 @@ fn basin_of_the_stage_one_gait() {
 /// meet x*_1 before x*_0.
 #[test]
 fn a_period_two_gait_is_reached_at_either_point_of_its_orbit() {
-    use gait_analysis::card::{GuessSettings, find_gait};
     use gait_analysis::{FixedPoint, NewtonSettings};
+    use gait_analysis::{GuessSettings, find_gait};
     let model = ModelParams::default().check(Variant::KneeFree).unwrap();
     let control = Control::intermittent([1.02, 0.227, 0.92, 0.48]).unwrap();
     let gait = find_gait(

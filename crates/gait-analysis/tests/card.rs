@@ -1,10 +1,10 @@
 //! The model walker's gaits (issue 5, item 5).
 
 use biped_dynamics::{ModelParams, Variant};
-use gait_analysis::card::{closed_loop_fixed_point, passive_limit_cycle};
-use gait_analysis::fixed_point::{JacobianSettings, jacobian, multipliers};
-use gait_analysis::map::{Control, StrideMap};
 use gait_analysis::{AnalysisError, Stability};
+use gait_analysis::{Control, StrideMap};
+use gait_analysis::{JacobianSettings, jacobian, multipliers};
+use gait_analysis::{closed_loop_fixed_point, passive_limit_cycle};
 use qpdw_control::ControlVector;
 
 /// Regression values of this model (not published numbers): θ*, ω* to 1e-5 (the Newton

@@ -2,12 +2,12 @@
 //! cross-check, on Goswami's compass gait.
 
 use biped_dynamics::{SimOptions, Variant};
-use gait_analysis::continuation::{BranchEnd, BruteForceSettings, Parameter, brute_force};
-use gait_analysis::map::{Control, StrideMap, analysis_options};
 use gait_analysis::references::goswami1998;
+use gait_analysis::{BranchEnd, BruteForceSettings, Parameter, brute_force};
 use gait_analysis::{
     ContinuationSettings, NewtonSettings, Stability, continuation, find_fixed_point,
 };
+use gait_analysis::{Control, StrideMap, analysis_options};
 use nalgebra::Vector3;
 
 #[test]

@@ -1,8 +1,8 @@
 //! The section is complete and the map is a pure function.
 
 use biped_dynamics::{ModelParams, StepOutcome, Variant, WalkProgress};
-use gait_analysis::map::{Control, StrideMap};
-use gait_analysis::section;
+use gait_analysis::{Control, StrideMap};
+
 use gait_analysis::{AnalysisError, NewtonSettings, find_fixed_point};
 use nalgebra::Vector3;
 
@@ -37,7 +37,7 @@ fn minimal_section_state_is_complete_for_both_variants() {
         let mut run = WalkProgress::from_initial(&model, std::f64::consts::FRAC_PI_6, 1.1).unwrap();
         let mut walker = map.walker();
         let mut act = map.actuation();
-        let mut prev = section::encode(&model, &run.state).unwrap();
+        let mut prev = gait_analysis::encode(&model, &run.state).unwrap();
         for n in 0..12 {
             let StepOutcome::HeelStrike(r) =
                 map.step_run(&mut walker, &mut run, act.as_mut()).unwrap()
@@ -49,7 +49,7 @@ fn minimal_section_state_is_complete_for_both_variants() {
             assert!(r.state.knees.stance.is_locked() && r.state.knees.swing.is_locked());
             assert!((r.state.qd[0] - r.state.qd[1]).abs() < 1e-12);
             assert!((r.state.qd[3] - r.state.qd[2]).abs() < 1e-12);
-            let x = section::encode(&model, &r.state).unwrap();
+            let x = gait_analysis::encode(&model, &r.state).unwrap();
             let mapped = map.apply(&prev).unwrap().x;
             let err = (mapped - x).abs().max();
             let tol = match model.variant() {
@@ -122,8 +122,8 @@ fn failures_and_non_convergence_are_typed_errors() {
 /// combination at h = 1e-4 agrees with it to better than 1e-8.
 #[test]
 fn jacobian_accuracy_matches_the_documented_plateau() {
-    use gait_analysis::fixed_point::{JacobianSettings, jacobian};
     use gait_analysis::references::goswami1998;
+    use gait_analysis::{JacobianSettings, jacobian};
     let fp = goswami1998::fixed_point(goswami1998::SLOPE).unwrap();
     let map = StrideMap::new(
         goswami1998::params(goswami1998::SLOPE)

@@ -4,9 +4,9 @@
 //! tolerance, and one that is not met must fail it, with the documented cause checked.
 
 use biped_dynamics::Variant;
-use gait_analysis::map::{Control, analysis_options};
 use gait_analysis::references::{garcia1998, goswami1998, hsu_chen2007, mcgeer1990};
 use gait_analysis::{ContinuationSettings, Stability, continuation};
+use gait_analysis::{Control, analysis_options};
 
 fn verdict(cs: &[gait_analysis::references::Comparison], quantity: &str) -> bool {
     cs.iter()

@@ -13,7 +13,7 @@ use crate::args::{Cli, Command, tau_of};
 pub(crate) fn load_params(cli: &Cli) -> Result<ModelParams> {
     let p = match &cli.params {
         Some(path) => {
-            let text = io::read_json_text(path, biped_dynamics::params::MAX_PARAMS_FILE_BYTES)?;
+            let text = io::read_json_text(path, biped_dynamics::MAX_PARAMS_FILE_BYTES)?;
             ModelParams::from_json_str(&text)
                 .with_context(|| format!("parameter file {}", path.display()))?
         }

@@ -9,7 +9,7 @@ use biped_dynamics::{
 };
 use serde::{Deserialize, Serialize};
 
-pub use biped_dynamics::Failure;
+use biped_dynamics::Failure;
 
 use crate::control_vector::ControlVector;
 use crate::disturbance::DisturbanceSchedule;

@@ -286,7 +286,7 @@ impl Actuation for IntermittentController {
             switch::HIP_END if self.hip == HipPhase::Pulse => 1.0,
             switch::FOOT_PASS if knees && self.swing == SwingPhase::Flex => region.swing_lead_rate,
             switch::SWING_DOWN if knees && self.swing == SwingPhase::Coast => {
-                region.qd_rate[biped_dynamics::model::SWING_THIGH]
+                region.qd_rate[biped_dynamics::SWING_THIGH]
             }
             switch::PUSH_START if self.push == PushPhase::Waiting => 1.0,
             switch::PUSH_END if self.push == PushPhase::Active => 1.0,

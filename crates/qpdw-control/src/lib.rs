@@ -20,15 +20,18 @@
 //!                    DisturbanceSchedule::none()).unwrap();
 //! assert!(summary.steps_walked <= 5);
 //! ```
+//!
+//! Every item has one path, at the root (the modules are private; the controller's
+//! switch indices are the module [`switch`]).
 #![warn(missing_docs)]
 
-pub mod control_vector;
-pub mod disturbance;
-pub mod env;
-pub mod episode;
-pub mod error;
-pub mod intermittent;
-pub mod randomization;
+mod control_vector;
+mod disturbance;
+mod env;
+mod episode;
+mod error;
+mod intermittent;
+mod randomization;
 
 pub use control_vector::{COMPONENT_NAMES, ControlVector};
 pub use disturbance::{DisturbanceSchedule, HipPush};
@@ -36,8 +39,11 @@ pub use env::{
     StepEnd, TransitionRules, WalkerEnv, WalkerEnvConfig, WalkerStep, regular_reward, reward,
 };
 pub use episode::{
-    ControlledStep, Failure, StepPoint, StepResult, WalkOutcome, WalkSummary, WalkingEpisode, walk,
+    ControlledStep, StepPoint, StepResult, WalkOutcome, WalkSummary, WalkingEpisode, walk,
 };
 pub use error::ControlError;
-pub use intermittent::{HipPhase, IntermittentController, PushPhase, SwingPhase, SwitchTimes};
+pub use intermittent::{
+    HipPhase, IntermittentController, PushPhase, STANCE_HOLD_TORQUE, SwingPhase, SwitchTimes,
+    switch,
+};
 pub use randomization::{InitNoise, RandomStart, Randomization, unit_uniform};

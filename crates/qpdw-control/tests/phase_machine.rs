@@ -8,9 +8,7 @@ use std::collections::BTreeSet;
 
 use biped_dynamics::integrate::{Direction, GuardSpec};
 use biped_dynamics::{Actuation, Model, Observation, StepStart, Variant};
-use qpdw_control::intermittent::switch::{
-    COUNT, FOOT_PASS, HIP_END, PUSH_END, PUSH_START, SWING_DOWN,
-};
+use qpdw_control::switch::{COUNT, FOOT_PASS, HIP_END, PUSH_END, PUSH_START, SWING_DOWN};
 use qpdw_control::{
     DisturbanceSchedule, HipPhase, HipPush, IntermittentController, PushPhase, SwingPhase,
 };

@@ -10,7 +10,7 @@ use biped_dynamics::{
     Actuation, Model, Observation, SimEvent, StepOutcome, StepStart, Variant, WalkProgress, Walker,
     WalkerState,
 };
-use qpdw_control::intermittent::switch::{FOOT_PASS, HIP_END, PUSH_END, PUSH_START, SWING_DOWN};
+use qpdw_control::switch::{FOOT_PASS, HIP_END, PUSH_END, PUSH_START, SWING_DOWN};
 use qpdw_control::{
     ControlVector, DisturbanceSchedule, HipPhase, HipPush, IntermittentController, PushPhase,
     SwingPhase, SwitchTimes,

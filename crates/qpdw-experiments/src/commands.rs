@@ -1,8 +1,8 @@
 //! One function per `qpdw` subcommand: it runs the experiment (the compute layer, a
 //! function from settings to a serializable result), writes the result's files (the
-//! render layer, [`crate::figures`]) and returns the result for the binary to print.
+//! render layer, [`crate::render::figures`]) and returns the result for the binary to print.
 //! The binary (`qpdw-cli`) parses arguments into the requests below and calls one of
-//! these; `qpdw simulate` and `qpdw report` call [`crate::simulate::simulate`] and
+//! these; `qpdw simulate` and `qpdw report` call [`crate::compute::simulate::simulate`] and
 //! [`crate::report::run`].
 
 use std::path::{Path, PathBuf};
@@ -11,17 +11,18 @@ use biped_dynamics::{Accuracy, ModelParams, Variant};
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::{self, BasinReport, BasinRunSettings, ContinuationReport};
-use crate::animate::{self, Animation, AnimationSpec, RenderOptions};
-use crate::figures::reward::{self, Fig3Files};
-use crate::figures::{self, Outputs};
-use crate::learning::checkpoint;
-use crate::learning::{self, LearnerSpec, Preset, TrainConfig};
-use crate::reward_landscape::RewardGrid;
-use crate::stability::TrainReport;
-use crate::stage1::{self, Stage1Config, Stage1Result};
-use crate::walks::{self, DisturbanceRun, Energy, RecordedWalk, SlopeStudy};
-use crate::{ExperimentError, io, limits};
+use crate::ExperimentError;
+use crate::compute::analysis::{self, BasinReport, BasinRunSettings, ContinuationReport};
+use crate::compute::learning::checkpoint;
+use crate::compute::learning::{self, LearnerSpec, Preset, TrainConfig};
+use crate::compute::reward_landscape::RewardGrid;
+use crate::compute::stability::TrainReport;
+use crate::compute::stage1::{self, Stage1Config, Stage1Result};
+use crate::compute::walks::{self, DisturbanceRun, Energy, RecordedWalk, SlopeStudy};
+use crate::infra::{io, limits};
+use crate::render::animate::{self, Animation, AnimationSpec, RenderOptions};
+use crate::render::figures::reward::{self, Fig3Files};
+use crate::render::figures::{self, Outputs};
 
 /// Where the control vector of a walk comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -175,13 +176,13 @@ pub struct LimitCycleRun {
     pub tau: Option<ChosenTau>,
     /// What the walk settled on, the periodic orbit solved exactly (periodic walks) or
     /// the unstable orbit nearby ([`analysis::GaitSpec::gait`]).
-    pub gait: gait_analysis::card::AttractorGait,
+    pub gait: gait_analysis::AttractorGait,
 }
 
 /// `qpdw limit-cycle`: the attractor and gait ([`analysis::GaitSpec::gait`], the gait
 /// finder of `qpdw basin`) of the passive knee-locked walker (`Variant::KneeLocked`, τ
 /// ignored) or of the knee-free closed loop under τ; `limit_cycle.json` (the
-/// [`AttractorGait`](gait_analysis::card::AttractorGait): `attractor` beside the periodic
+/// [`AttractorGait`](gait_analysis::AttractorGait): `attractor` beside the periodic
 /// orbit's fields, or `unstable_orbit`).
 pub fn limit_cycle(
     params: &ModelParams,
@@ -279,17 +280,17 @@ pub fn train(
     let model = learning::knee_free(params)?;
     // No `ensure_dir(checkpoints)`: the first checkpoint written creates the directory,
     // so a run refused or failed before it leaves no empty `checkpoints/` behind.
-    let bar = crate::progress::bar(
+    let bar = crate::infra::progress::bar(
         (request.seeds * request.episodes) as u64,
         preset.name(),
         request.progress,
     );
     let runs = learning::train_many(&model, &tc, &seed_list, Some(checkpoints), &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let summary = crate::learning_summary::summarize_learning(params, &tc, &runs)?;
+    let summary = crate::compute::learning_summary::summarize_learning(params, &tc, &runs)?;
     figures::write_learning(preset, &runs, &summary, out, true)?;
     figures::write_fig8(&[(preset, runs.clone())], out)?;
-    crate::stability::train_report(params, &tc, &runs)
+    crate::compute::stability::train_report(params, &tc, &runs)
 }
 
 /// The settings of `qpdw train`'s runs: the learning episodes start at stage 1's
@@ -346,7 +347,7 @@ pub fn train_in_memory_until(
     let tc = train_config(params, preset, episodes, accuracy, 0)?;
     let model = learning::knee_free(params)?;
     let runs = learning::train_spec_many_until(&model, spec, &tc, seeds, stop)?;
-    crate::stability::train_report(params, &tc, &runs)
+    crate::compute::stability::train_report(params, &tc, &runs)
 }
 
 /// What `qpdw animate` was asked.

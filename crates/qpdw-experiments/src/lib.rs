@@ -22,28 +22,22 @@
 //! identical for any thread count), `csv` (series for other tools).
 #![warn(missing_docs)]
 
-pub mod analysis;
-pub mod animate;
-pub mod baselines;
 pub mod commands;
-pub mod cost;
-pub mod evaluation;
-pub mod figures;
-pub mod io;
-pub mod learning;
-pub mod learning_summary;
-pub mod limits;
-pub mod message;
 /// The plotting primitives (crate [`qpdw_plot`]: drawing only, no files, no experiments).
 pub use qpdw_plot as plot;
-pub mod progress;
+
+mod compute;
+mod infra;
+mod render;
+// The layers are folders (docs/architecture.md); their modules keep one public path each,
+// at the root.
+pub use compute::{
+    analysis, baselines, cost, evaluation, learning, learning_summary, reward_landscape, simulate,
+    stability, stage1, walks,
+};
+pub use infra::{io, limits, message, progress, stats};
+pub use render::{animate, figures};
 pub mod report;
-pub mod reward_landscape;
-pub mod simulate;
-pub mod stability;
-pub mod stage1;
-pub mod stats;
-pub mod walks;
 
 use biped_dynamics::{ParamsError, SimError};
 use qpdw_control::ControlError;

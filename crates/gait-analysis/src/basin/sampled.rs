@@ -1,25 +1,5 @@
-//! The basin fraction of a grid estimated from a stratified random sample of its cells,
-//! with its standard error: a study that only needs the fraction (not the map of
-//! outcomes) walks a few cells per block instead of every cell.
-//!
-//! **Design.** The grid of [`BasinSettings`] (N = n_θ × n_ω cells) is cut into strata of
-//! `block × block` neighbouring cells (the last row and column of blocks may be
-//! smaller). From each stratum h of N_h cells, n_h = min([`BasinSampling::per_block`],
-//! N_h) distinct cells are drawn uniformly without replacement (a partial Fisher–Yates
-//! shuffle driven by SplitMix64 from the sampling seed and the stratum index: fixed
-//! before any walk, so the sample and the result are the same for any thread count).
-//! Each drawn cell is classified as [`super::basin`] classifies it ([`classify_start`]),
-//! y = 1 if it reaches the gait.
-//!
-//! **Estimator** (stratified sampling, e.g. Cochran, *Sampling Techniques*, §5.3–5.4):
-//! p̂ = Σ_h W_h ȳ_h with W_h = N_h / N, unbiased for the grid's fraction p (the number
-//! [`super::basin`] would give); its variance is estimated without bias by
-//! V̂ = Σ_h W_h² (1 − n_h/N_h) s_h² / n_h, s_h² the sample variance of the stratum's
-//! y (n_h ≥ 2, hence [`BasinSampling::per_block`] ≥ 2). The standard error is √V̂. A
-//! stratum that lies wholly inside or outside the basin contributes no variance; only
-//! the blocks the basin's boundary crosses do, so the error is small for a compact
-//! basin. When every stratum is enumerated (per_block ≥ block²) the estimate is the
-//! grid's fraction exactly, with standard error 0.
+//! The basin fraction from a stratified sample of the grid (documented on
+//! [`sampled_fraction`]).
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -29,7 +9,7 @@ use crate::error::AnalysisError;
 use crate::fixed_point::FixedPoint;
 use crate::map::StrideMap;
 
-/// How the grid's cells are sampled ([module docs](self)).
+/// How the grid's cells are sampled ([`sampled_fraction`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BasinSampling {
@@ -171,9 +151,32 @@ pub fn estimate(strata: &[Stratum], hit: &[bool]) -> (f64, f64) {
 }
 
 /// The basin fraction of `target` under `map` over the grid of `settings`, estimated
-/// from the stratified sample of `sampling` ([module docs](self)). The drawn cells are
+/// from the stratified sample of `sampling` ([`sampled_fraction`]). The drawn cells are
 /// walked in parallel and collected in order: the result is the same for any thread
 /// count.
+///
+/// The basin fraction of a grid estimated from a stratified random sample of its cells,
+/// with its standard error: a study that only needs the fraction (not the map of
+/// outcomes) walks a few cells per block instead of every cell.
+///
+/// **Design.** The grid of [`BasinSettings`] (N = n_θ × n_ω cells) is cut into strata of
+/// `block × block` neighbouring cells (the last row and column of blocks may be
+/// smaller). From each stratum h of N_h cells, n_h = min([`BasinSampling::per_block`],
+/// N_h) distinct cells are drawn uniformly without replacement (a partial Fisher–Yates
+/// shuffle driven by SplitMix64 from the sampling seed and the stratum index: fixed
+/// before any walk, so the sample and the result are the same for any thread count).
+/// Each drawn cell is classified as [`super::basin`] classifies it ([`classify_start`]),
+/// y = 1 if it reaches the gait.
+///
+/// **Estimator** (stratified sampling, e.g. Cochran, *Sampling Techniques*, §5.3–5.4):
+/// p̂ = Σ_h W_h ȳ_h with W_h = N_h / N, unbiased for the grid's fraction p (the number
+/// [`super::basin`] would give); its variance is estimated without bias by
+/// V̂ = Σ_h W_h² (1 − n_h/N_h) s_h² / n_h, s_h² the sample variance of the stratum's
+/// y (n_h ≥ 2, hence [`BasinSampling::per_block`] ≥ 2). The standard error is √V̂. A
+/// stratum that lies wholly inside or outside the basin contributes no variance; only
+/// the blocks the basin's boundary crosses do, so the error is small for a compact
+/// basin. When every stratum is enumerated (per_block ≥ block²) the estimate is the
+/// grid's fraction exactly, with standard error 0.
 pub fn sampled_fraction(
     map: &StrideMap,
     target: &FixedPoint,

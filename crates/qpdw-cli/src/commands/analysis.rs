@@ -13,10 +13,7 @@ use crate::output::{final_path, note_learned};
 
 /// `qpdw limit-cycle`'s summary: the attractor, then the periodic orbit or the unstable
 /// orbit nearby.
-pub(crate) fn write_limit_cycle(
-    g: &gait_analysis::card::AttractorGait,
-    o: &mut String,
-) -> Result<()> {
+pub(crate) fn write_limit_cycle(g: &gait_analysis::AttractorGait, o: &mut String) -> Result<()> {
     let a = &g.attractor;
     let orbit_line = |fp: &gait_analysis::FixedPoint| {
         format!(
@@ -44,8 +41,8 @@ pub(crate) fn write_limit_cycle(
                 o,
                 "{} attractor{character}: no periodic gait (no period up to {} repeats to {:e})",
                 a.kind.name(),
-                gait_analysis::attractor::MAX_PERIOD,
-                gait_analysis::attractor::REPEAT_TOLERANCE
+                gait_analysis::MAX_PERIOD,
+                gait_analysis::REPEAT_TOLERANCE
             )?;
             if let Some(fp) = unstable {
                 writeln!(o, "unstable orbit nearby, {}", orbit_line(fp))?;

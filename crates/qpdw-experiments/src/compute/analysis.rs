@@ -2,18 +2,18 @@
 //! Floquet multipliers, continuation in a parameter with the bifurcation diagram, and
 //! basins of attraction. Each `run_*` function takes a settings struct (serde, with the
 //! model walker's defaults) and returns its report (a serializable value); the files and
-//! figures of a report are written by [`crate::figures::analysis`].
+//! figures of a report are written by [`crate::render::figures::analysis`].
 
 use biped_dynamics::{ModelParams, SimOptions, Variant};
-use gait_analysis::card::fixed_point_from_starts;
-use gait_analysis::card::{ATTRACTOR_STEPS, AttractorGait, GuessSettings, attractor_gait};
-use gait_analysis::continuation::{BruteForceColumn, BruteForceSettings};
-use gait_analysis::map::analysis_options;
+use gait_analysis::analysis_options;
+use gait_analysis::fixed_point_from_starts;
+use gait_analysis::{ATTRACTOR_STEPS, AttractorGait, GuessSettings, attractor_gait};
 use gait_analysis::{
     AnalysisError, Attractor, AttractorSettings, Basin, BasinSettings, ContinuationResult,
     ContinuationSettings, Control, FixedPoint, NewtonSettings, StrideMap, brute_force,
     continuation,
 };
+use gait_analysis::{BruteForceColumn, BruteForceSettings};
 use serde::{Deserialize, Serialize};
 
 use crate::ExperimentError;
@@ -408,10 +408,10 @@ pub fn run_basin(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::figures::Outputs;
-    use crate::figures::analysis::{write_basin, write_continuation, write_limit_cycle};
-    use crate::io;
-    use gait_analysis::basin::GridAxis;
+    use crate::infra::io;
+    use crate::render::figures::Outputs;
+    use crate::render::figures::analysis::{write_basin, write_continuation, write_limit_cycle};
+    use gait_analysis::GridAxis;
 
     fn scratch(name: &str) -> Outputs {
         let dir = std::env::temp_dir().join(format!("qpdw-analysis-{}-{name}", std::process::id()));

@@ -24,12 +24,15 @@ use qpdw_control::{ControlVector, WalkerEnv, WalkerEnvConfig};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::cost::CostStudy;
-use crate::evaluation::gait::{FirstStable, walked_gait};
-use crate::evaluation::polish::{SEARCH_BOX, SearchCost, clamp_box, nelder_mead, radius_objective};
-use crate::evaluation::{EVALUATION_CAP, steps_simulated};
-use crate::stability::{self, ReturnedController};
-use crate::{ExperimentError, stats};
+use crate::ExperimentError;
+use crate::compute::cost::CostStudy;
+use crate::compute::evaluation::gait::{FirstStable, walked_gait};
+use crate::compute::evaluation::polish::{
+    SEARCH_BOX, SearchCost, clamp_box, nelder_mead, radius_objective,
+};
+use crate::compute::evaluation::{EVALUATION_CAP, steps_simulated};
+use crate::compute::stability::{self, ReturnedController};
+use crate::infra::stats;
 
 /// A black-box learner of τ.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -75,7 +78,7 @@ pub struct BlackBoxRun {
     /// Walker steps simulated by the search's episodes.
     #[serde(default)]
     pub simulated_steps: u64,
-    /// The first candidate that was a stable walker ([`crate::cost`]).
+    /// The first candidate that was a stable walker ([`crate::compute::cost`]).
     #[serde(default)]
     pub first_stable: Option<FirstStable>,
 }
@@ -148,7 +151,7 @@ pub fn run_black_box(
     seed: u64,
     budget: usize,
 ) -> Result<BlackBoxRun, ExperimentError> {
-    crate::limits::train(1, budget, 0, 1)?;
+    crate::infra::limits::train(1, budget, 0, 1)?;
     let model = params.check(Variant::KneeFree)?;
     let walker_config = WalkerEnvConfig {
         regularity: 1.0,
@@ -236,7 +239,7 @@ pub fn study_black_box(
     seeds: &[u64],
     budget: usize,
 ) -> Result<BlackBoxStudy, ExperimentError> {
-    crate::limits::train(seeds.len(), budget, 0, 1)?;
+    crate::infra::limits::train(seeds.len(), budget, 0, 1)?;
     let runs: Vec<BlackBoxRun> = seeds
         .par_iter()
         .map(|&s| run_black_box(params, env, learner, s, budget))
@@ -294,7 +297,7 @@ pub struct MostStable {
     /// Walker steps the search simulated (walks and gait searches).
     #[serde(default)]
     pub simulated_steps: u64,
-    /// Its first stable walker ([`crate::cost`]; `episodes` counts objective evaluations).
+    /// Its first stable walker ([`crate::compute::cost`]; `episodes` counts objective evaluations).
     #[serde(default)]
     pub first_stable: Option<FirstStable>,
 }
@@ -307,13 +310,13 @@ pub fn most_stable(
     starts: &[[f64; 4]],
     iterations: usize,
 ) -> Result<MostStable, ExperimentError> {
-    crate::limits::count(
+    crate::infra::limits::count(
         "iterations",
         iterations,
         0,
-        crate::limits::MAX_POLISH_ITERATIONS,
+        crate::infra::limits::MAX_POLISH_ITERATIONS,
     )?;
-    crate::limits::count("starts", starts.len(), 0, crate::limits::MAX_SEEDS)?;
+    crate::infra::limits::count("starts", starts.len(), 0, crate::infra::limits::MAX_SEEDS)?;
     let model = params.check(Variant::KneeFree)?;
     let mut cost = SearchCost::default();
     let mut best: Option<(f64, [f64; 4])> = None;

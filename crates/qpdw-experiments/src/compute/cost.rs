@@ -1,7 +1,7 @@
 //! What a learner spends to find a stable walker: the walker steps it simulated (its
-//! learning episodes and its own evaluations, [`crate::learning::SimulatedSteps`]) until
+//! learning episodes and its own evaluations, [`crate::compute::learning::SimulatedSteps`]) until
 //! the first controller it holds walks the 50-step cap deterministically with a gait of
-//! spectral radius ρ ≤ [`STABLE_RADIUS`](crate::evaluation::gait::STABLE_RADIUS). Learners are compared on this (simulation is
+//! spectral radius ρ ≤ [`STABLE_RADIUS`](crate::compute::evaluation::gait::STABLE_RADIUS). Learners are compared on this (simulation is
 //! what every learner pays for) and not only on episodes: a learner that scores its
 //! candidates with model-based evaluations pays for them here.
 //!
@@ -15,8 +15,8 @@ use qpdw_control::{ControlVector, WalkerEnvConfig};
 use serde::{Deserialize, Serialize};
 
 use crate::ExperimentError;
-use crate::evaluation::gait::{FirstStable, is_stable_walker};
-use crate::learning::SeedRun;
+use crate::compute::evaluation::gait::{FirstStable, is_stable_walker};
+use crate::compute::learning::SeedRun;
 
 /// The actor-critic's τ̄ is checked after every this many episodes.
 pub const CHECK_EVERY: usize = 10;
@@ -76,7 +76,7 @@ impl CostStudy {
                 .iter()
                 .map(|p| p.as_ref().map_or(f64::INFINITY, f))
                 .collect();
-            crate::stats::median_with_infinity(&xs)
+            crate::infra::stats::median_with_infinity(&xs)
         };
         CostStudy {
             learner: learner.into(),

@@ -1,15 +1,16 @@
 //! Statistics of one preset's learning runs over many seeds (paper §4.2, Fig. 8): first
 //! successes, stochastic and deterministic walking rates at 500 episodes and at the
 //! end, τ̄ after 500 episodes, the final episode length. Computed here, drawn and
-//! written by [`crate::figures`], tabled by [`crate::report`].
+//! written by [`crate::render::figures`], tabled by [`crate::report`].
 
 use biped_dynamics::ModelParams;
 use qpdw_control::ControlVector;
 use serde::{Deserialize, Serialize};
 
-use crate::evaluation::EVALUATION_CAP;
-use crate::learning::{Preset, SeedRun, TrainConfig};
-use crate::{ExperimentError, stats};
+use crate::ExperimentError;
+use crate::compute::evaluation::EVALUATION_CAP;
+use crate::compute::learning::{Preset, SeedRun, TrainConfig};
+use crate::infra::stats;
 
 /// The episode count at which the walking rates and τ̄ are read besides the end of
 /// training: the paper's steps are nearly 20 after about 500 episodes (§4.2).
@@ -66,7 +67,7 @@ pub fn summarize_learning(
     config: &TrainConfig,
     runs: &[SeedRun],
 ) -> Result<LearningSummary, ExperimentError> {
-    let model = crate::learning::knee_free(params)?;
+    let model = crate::compute::learning::knee_free(params)?;
     let cap = config.env.max_steps;
     let walking_around = |run: &SeedRun, centre: usize| -> bool {
         let lo = centre.saturating_sub(WINDOW);
@@ -82,7 +83,7 @@ pub fn summarize_learning(
     let mut det_steps_500 = Vec::new();
     for run in runs {
         let m500 = run.mean_after(at(MILESTONE, run)).unwrap_or([0.0; 4]);
-        let s500 = crate::evaluation::evaluate(
+        let s500 = crate::compute::evaluation::evaluate(
             &model,
             &config.env,
             ControlVector::from_array(m500)?,
@@ -90,7 +91,7 @@ pub fn summarize_learning(
         )?
         .steps_walked;
         let m_end = run.mean_after(run.episodes.len()).unwrap_or([0.0; 4]);
-        let s_end = crate::evaluation::evaluate(
+        let s_end = crate::compute::evaluation::evaluate(
             &model,
             &config.env,
             ControlVector::from_array(m_end)?,
@@ -140,7 +141,7 @@ pub fn summarize_learning(
 /// across seeds (mean, 25–75 % band): the curves of Fig. 8.
 pub fn moving_band(
     runs: &[SeedRun],
-    f: impl Fn(&crate::learning::EpisodeStat) -> f64,
+    f: impl Fn(&crate::compute::learning::EpisodeStat) -> f64,
 ) -> Result<stats::SeriesBand, ExperimentError> {
     let series: Vec<Vec<f64>> = runs
         .iter()

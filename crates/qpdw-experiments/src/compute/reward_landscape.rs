@@ -13,7 +13,7 @@
 //! lies *above* the identity θ_{n+1} = θ_n (by (√(θ_n² + 2) − θ_n)/2 > 0), so the reward
 //! alone always asks for a slightly longer next step.
 //!
-//! The figure is drawn in the render layer, [`crate::figures::reward`].
+//! The figure is drawn in the render layer, [`crate::render::figures::reward`].
 
 use serde::{Deserialize, Serialize};
 

@@ -10,16 +10,18 @@
 pub mod prefix;
 
 use biped_dynamics::{ModelParams, Variant};
-use gait_analysis::basin::{BasinSampling, GridAxis};
+use gait_analysis::{BasinSampling, GridAxis};
 use gait_analysis::{BasinSettings, StrideMap};
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::evaluation::EVALUATION_CAP;
-use crate::evaluation::gait::{WalkedGait, walked_gait};
-use crate::learning::{self, Preset, SeedRun, SimulatedSteps, TrainConfig};
-use crate::{ExperimentError, stats, walks};
+use crate::ExperimentError;
+use crate::compute::evaluation::EVALUATION_CAP;
+use crate::compute::evaluation::gait::{WalkedGait, walked_gait};
+use crate::compute::learning::{self, Preset, SeedRun, SimulatedSteps, TrainConfig};
+use crate::compute::walks;
+use crate::infra::stats;
 use gait_analysis::AttractorSummary;
 
 /// The card's pushed steps (§7; Table 3).
@@ -103,7 +105,7 @@ pub enum BasinPlan {
     /// Every cell of the grid ([`gait_analysis::basin()`]): exact on the grid.
     Grid(BasinSettings),
     /// A stratified random sample of the grid's cells, with the estimate's standard error
-    /// ([`gait_analysis::basin::sampled`]).
+    /// ([`gait_analysis::sampled_fraction`]).
     Sampled(BasinSettings, BasinSampling),
 }
 
@@ -131,7 +133,7 @@ impl BasinPlan {
                 )
             }
             BasinPlan::Sampled(grid, sampling) => {
-                let e = gait_analysis::basin::sampled_fraction(map, fp, grid, sampling)?;
+                let e = gait_analysis::sampled_fraction(map, fp, grid, sampling)?;
                 (e.fraction, Some(e.standard_error))
             }
         })
@@ -275,8 +277,8 @@ pub struct PresetStudy {
     #[serde(default)]
     pub max_basin_standard_error: Option<f64>,
     /// Simulated steps to the first stable walker τ̄ held by the learner
-    /// ([`crate::cost::first_stable_of_run`]).
-    pub cost: crate::cost::CostStudy,
+    /// ([`crate::compute::cost::first_stable_of_run`]).
+    pub cost: crate::compute::cost::CostStudy,
     /// The learner's own policy at the end: its final τ̄ judged like the returned
     /// controller, and how its stochastic episodes walk (empty without the runs).
     pub final_policy: Option<FinalPolicy>,
@@ -409,14 +411,14 @@ pub fn study_runs_with(
     let model = params.check(Variant::KneeFree)?;
     let firsts = runs
         .par_iter()
-        .map(|r| crate::cost::first_stable_of_run(&model, &config.env, r))
+        .map(|r| crate::compute::cost::first_stable_of_run(&model, &config.env, r))
         .collect::<Result<Vec<_>, _>>()?;
     // The final τ̄'s basin only where the learner's own policy is the point (a steered
     // learner); elsewhere the returned controller's basin is the costly part already.
     let final_basin = basin.filter(|_| config.preset.spec().trust_region.is_some());
     let policy = final_policy(params, config, runs, &rows, final_basin)?;
     let mut study = aggregate(config.preset, config.episodes, rows, basin.is_some());
-    study.cost = crate::cost::CostStudy::new(config.preset.name(), firsts);
+    study.cost = crate::compute::cost::CostStudy::new(config.preset.name(), firsts);
     study.final_policy = Some(policy);
     Ok(study)
 }
@@ -454,7 +456,7 @@ pub fn aggregate(
             .iter()
             .filter_map(|r| r.basin_standard_error)
             .reduce(f64::max),
-        cost: crate::cost::CostStudy::new(preset.name(), Vec::new()),
+        cost: crate::compute::cost::CostStudy::new(preset.name(), Vec::new()),
         final_policy: None,
         rows,
     }
@@ -510,7 +512,7 @@ pub struct TrainSeed {
 pub const WALKING_RATE_WINDOW: usize = 40;
 
 /// The last [`WALKING_RATE_WINDOW`] episodes of `run` (all of them in a shorter run).
-fn tail_of(run: &SeedRun) -> &[crate::learning::EpisodeStat] {
+fn tail_of(run: &SeedRun) -> &[crate::compute::learning::EpisodeStat] {
     &run.episodes[run.episodes.len().saturating_sub(WALKING_RATE_WINDOW)..]
 }
 

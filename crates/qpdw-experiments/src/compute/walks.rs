@@ -3,7 +3,7 @@
 //!
 //! **Recovery** (Table 3, used everywhere) is only defined against a *periodic*
 //! attractor: the undisturbed walk's heel strikes (θ_n, ω_n) are classified by
-//! [`gait_analysis::attractor`] ([`attractor_of`]); an aperiodic or unsettled walk has no
+//! [`gait_analysis::classify`] ([`attractor_of`]); an aperiodic or unsettled walk has no
 //! recovery count (`None`, null in JSON) and is not a stable gait. For a periodic walk of
 //! period p with orbit θ*_0 … θ*_{p−1} (in walk order), a push acts during step k
 //! (between heel strikes k and k + 1), and the walker has *recovered* after m steps when
@@ -110,7 +110,7 @@ pub fn steady_theta(steps: &[StepPoint]) -> Option<f64> {
         .filter(|p| p.n >= STEADY_FROM)
         .map(|p| p.theta)
         .collect();
-    crate::stats::mean(&tail)
+    crate::infra::stats::mean(&tail)
 }
 
 /// Energy (model §6, paper Table 2).
@@ -319,7 +319,7 @@ pub fn disturbance_of(
         pushed,
         push_steps: push_steps.to_vec(),
         recovery,
-        mean_recovery: crate::stats::mean(&rec),
+        mean_recovery: crate::infra::stats::mean(&rec),
     })
 }
 
@@ -398,5 +398,5 @@ pub fn steady_spread(steps: &[StepPoint]) -> Option<f64> {
         .filter(|p| p.n >= STEADY_FROM)
         .map(|p| p.theta)
         .collect();
-    Some(crate::stats::max(&tail)? - crate::stats::min(&tail)?)
+    Some(crate::infra::stats::max(&tail)? - crate::infra::stats::min(&tail)?)
 }

@@ -252,7 +252,7 @@ pub fn tau(v: &[f64]) -> Result<[f64; 4], LimitError> {
 /// A `slope` given on the command line (the parameter check gives the same range; this
 /// names the flag).
 pub fn slope(value: f64) -> Result<(), LimitError> {
-    let max = biped_dynamics::params::MAX_ABS_SLOPE;
+    let max = biped_dynamics::MAX_ABS_SLOPE;
     if !(value.is_finite() && value.abs() < max) {
         return Err(out_of_range("slope", real(value), "|slope| < π/4 rad"));
     }

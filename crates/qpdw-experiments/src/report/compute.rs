@@ -7,11 +7,12 @@ use biped_dynamics::ModelParams;
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 
 use super::{CycleRow, GaitChoice, ReportConfig, ReportResults, ReturnedStudy, Table3Row, Timings};
-use crate::analysis::{BasinReport, ContinuationReport};
-use crate::animate::{self, Animation, AnimationSpec};
-use crate::learning::{self, Preset, SeedRun, TrainConfig};
-use crate::reward_landscape::{Axis, RewardGrid};
-use crate::{ExperimentError, walks};
+use crate::ExperimentError;
+use crate::compute::analysis::{BasinReport, ContinuationReport};
+use crate::compute::learning::{self, Preset, SeedRun, TrainConfig};
+use crate::compute::reward_landscape::{Axis, RewardGrid};
+use crate::compute::walks;
+use crate::render::animate::{self, Animation, AnimationSpec};
 
 mod phases;
 
@@ -49,7 +50,8 @@ pub fn compute(
     config: &ReportConfig,
 ) -> Result<(ReportResults, Timings), ExperimentError> {
     let mut laps = Laps::start();
-    let stage1 = crate::stage1::run(params, &crate::stage1::Stage1Config::default())?;
+    let stage1 =
+        crate::compute::stage1::run(params, &crate::compute::stage1::Stage1Config::default())?;
     laps.lap("stage 1 scan");
     let env = stage1.learning_env();
     let passive = walks::passive_walk(params, &env)?;
@@ -250,20 +252,23 @@ fn continuation_and_basin(
     params: &ModelParams,
     tau: &ControlVector,
 ) -> Result<(ContinuationReport, BasinReport), ExperimentError> {
-    let cont = crate::analysis::run_continuation(
+    let cont = crate::compute::analysis::run_continuation(
         params,
-        &crate::analysis::ContinuationRunSettings {
+        &crate::compute::analysis::ContinuationRunSettings {
             brute_force_count: 80,
-            ..crate::analysis::ContinuationRunSettings::default()
+            ..crate::compute::analysis::ContinuationRunSettings::default()
         },
     )?;
-    let mut basin_settings = crate::analysis::BasinRunSettings {
-        gait: crate::analysis::GaitSpec::card_closed_loop("closed loop, learned τ̄", tau.to_array()),
-        ..crate::analysis::BasinRunSettings::default()
+    let mut basin_settings = crate::compute::analysis::BasinRunSettings {
+        gait: crate::compute::analysis::GaitSpec::card_closed_loop(
+            "closed loop, learned τ̄",
+            tau.to_array(),
+        ),
+        ..crate::compute::analysis::BasinRunSettings::default()
     };
     basin_settings.grid.theta.count = 60;
     basin_settings.grid.omega.count = 60;
-    let basin = crate::analysis::run_basin(params, &basin_settings)?;
+    let basin = crate::compute::analysis::run_basin(params, &basin_settings)?;
     Ok((cont, basin))
 }
 
@@ -273,22 +278,22 @@ fn limit_cycles(
     returned: [f64; 4],
 ) -> Result<Vec<CycleRow>, ExperimentError> {
     use rayon::prelude::*;
-    let mut jobs = vec![crate::analysis::GaitSpec::card_passive()];
-    jobs.push(crate::analysis::GaitSpec::card_closed_loop(
+    let mut jobs = vec![crate::compute::analysis::GaitSpec::card_passive()];
+    jobs.push(crate::compute::analysis::GaitSpec::card_closed_loop(
         "knee-free, τ = 0 (before learning)",
         [0.0; 4],
     ));
-    jobs.push(crate::analysis::GaitSpec::card_closed_loop(
+    jobs.push(crate::compute::analysis::GaitSpec::card_closed_loop(
         "knee-free, returned controller (section 4)",
         returned,
     ));
     for r in table3 {
-        jobs.push(crate::analysis::GaitSpec::card_closed_loop(
+        jobs.push(crate::compute::analysis::GaitSpec::card_closed_loop(
             format!("knee-free, τ̄ after {} episodes", r.episodes),
             r.tau,
         ));
     }
-    let guess = gait_analysis::card::GuessSettings::default();
+    let guess = gait_analysis::GuessSettings::default();
     let newton = gait_analysis::NewtonSettings::default();
     jobs.par_iter()
         .map(|spec| {

@@ -9,10 +9,13 @@ use qpdw_control::{ControlVector, WalkerEnvConfig};
 use super::{
     BlackBoxReport, CycleRow, ReportConfig, ReportResults, ReturnedStudy, Table3Row, Timings,
 };
-use crate::evaluation::EVALUATION_CAP;
-use crate::learning::Preset;
-use crate::learning_summary::{DETERMINISTIC_WALK, LearningSummary, MILESTONE, TAIL, WINDOW};
-use crate::{stats, walks};
+use crate::compute::evaluation::EVALUATION_CAP;
+use crate::compute::learning::Preset;
+use crate::compute::learning_summary::{
+    DETERMINISTIC_WALK, LearningSummary, MILESTONE, TAIL, WINDOW,
+};
+use crate::compute::walks;
+use crate::infra::stats;
 
 /// The targets of issues 10, 20 and 28, quoted (not computed): a stable gait, a walking
 /// policy and a stable final τ̄ in at least this many of this many seeds.
@@ -105,8 +108,8 @@ fn section_animations(r: &ReportResults) -> String {
     )
 }
 
-fn section_stage1(md: &mut String, s1: &crate::stage1::Stage1Result) {
-    let walking: Vec<&crate::stage1::Stage1Row> = s1
+fn section_stage1(md: &mut String, s1: &crate::compute::stage1::Stage1Result) {
+    let walking: Vec<&crate::compute::stage1::Stage1Row> = s1
         .rows
         .iter()
         .filter(|r| r.outcome == "max_steps")
@@ -134,7 +137,7 @@ fn section_stage1(md: &mut String, s1: &crate::stage1::Stage1Result) {
     let _ = writeln!(md, "![stage 1](figures/stage1_scan.svg)\n");
 }
 
-fn stage1_verdict(s1: &crate::stage1::Stage1Result) -> &'static str {
+fn stage1_verdict(s1: &crate::compute::stage1::Stage1Result) -> &'static str {
     if s1.best.steps < 2 {
         "**Shape does not reproduce**: no ω gives a multi-step knee-locked gait."
     } else if s1.best.steps >= s1.config.max_steps {
@@ -162,7 +165,7 @@ fn section_passive(md: &mut String, w: &walks::RecordedWalk, env: &WalkerEnvConf
          | distance | {:.2} m | about 0.8 m |\n\n\
          **Shape {}**: the knee walker is not able to walk passively.\n\n\
          ![Fig. 6](figures/fig6_passive_stick.svg)\n\n![Fig. 7](figures/fig7_passive_hip.svg)\n",
-        signed(-qpdw_control::intermittent::STANCE_HOLD_TORQUE),
+        signed(-qpdw_control::STANCE_HOLD_TORQUE),
         env.theta0,
         env.omega0,
         s.outcome.name(),
@@ -304,10 +307,10 @@ fn section_returned(
     c: &ReportConfig,
     env: &WalkerEnvConfig,
 ) {
-    let grid = crate::stability::basin_grid(c.study_basin);
+    let grid = crate::compute::stability::basin_grid(c.study_basin);
     let (th, om) = (grid.theta, grid.omega);
-    let pushes = list(&crate::stability::PUSH_STEPS);
-    let recovery = crate::stability::STABLE_RECOVERY;
+    let pushes = list(&crate::compute::stability::PUSH_STEPS);
+    let recovery = crate::compute::stability::STABLE_RECOVERY;
     let _ = writeln!(
         md,
         "### The returned controller (issue 10)\n\n\
@@ -381,8 +384,8 @@ fn section_returned(
              blocks, {k} cells each; docs/performance.md); largest standard error {:.1} \
              percentage points.\n",
             100.0 * se,
-            b = gait_analysis::basin::BasinSampling::DEFAULT.block,
-            k = gait_analysis::basin::BasinSampling::DEFAULT.per_block,
+            b = gait_analysis::BasinSampling::DEFAULT.block,
+            k = gait_analysis::BasinSampling::DEFAULT.per_block,
         );
     }
     section_final_policy(md, studies, c, env);
@@ -396,7 +399,10 @@ fn section_final_policy(
     c: &ReportConfig,
     env: &WalkerEnvConfig,
 ) {
-    let (window, cap) = (crate::stability::WALKING_RATE_WINDOW, env.max_steps);
+    let (window, cap) = (
+        crate::compute::stability::WALKING_RATE_WINDOW,
+        env.max_steps,
+    );
     let _ = writeln!(
         md,
         "### The learner's own policy (issue 20)\n\n\
@@ -447,7 +453,7 @@ fn section_final_policy(
          periodic gait, recovers in ≤ {} steps) in ≥ {n} of {of}, median ρ ≤ {TARGET_RADIUS}, median basin\n\
          ≥ {:.0} %. Per-seed rows: `data/returned_controllers.json`\n\
          (`final_policy`).\n",
-        crate::stability::STABLE_RECOVERY,
+        crate::compute::stability::STABLE_RECOVERY,
         100.0 * TARGET_BASIN,
         n = TARGET_SEEDS.0,
         of = TARGET_SEEDS.1,
@@ -463,7 +469,7 @@ fn section_black_box(
 ) {
     let budget = b.learners.first().map_or(c.study_episodes, |l| l.budget);
     let cap = env.max_steps;
-    let box_ = crate::evaluation::polish::SEARCH_BOX;
+    let box_ = crate::compute::evaluation::polish::SEARCH_BOX;
     let [b0, b1, b2, b3] = box_.map(|[lo, hi]| format!("[{lo}, {hi}]"));
     // The evaluation interval of the actor-critic presets that select.
     let mut every: Vec<u64> = studies
@@ -554,14 +560,14 @@ fn section_cost(md: &mut String, b: &BlackBoxReport, studies: &[ReturnedStudy], 
          as +∞: – when that is the median). *Evaluation share*: the evaluations' part of all\n\
          the steps a run simulates ({} episodes), mean over the seeds. Tuning / held-out.\n\n\
          | learner | found | median steps | median episodes | evaluation share |\n|---|---|---|---|---|",
-        crate::evaluation::gait::STABLE_RADIUS,
-        crate::cost::CHECK_EVERY,
+        crate::compute::evaluation::gait::STABLE_RADIUS,
+        crate::compute::cost::CHECK_EVERY,
         c.seeds,
         c.study_episodes
     );
     let steps = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{v:.0}"));
     for (p, a, h) in studies {
-        let share = |s: &crate::stability::PresetStudy| {
+        let share = |s: &crate::compute::stability::PresetStudy| {
             let v: Vec<f64> = s.rows.iter().map(|r| r.evaluation_share).collect();
             stats::mean(&v).map_or("–".into(), |m| format!("{:.0} %", 100.0 * m))
         };
@@ -747,8 +753,8 @@ fn section_disturbance(
         push.duration,
         push.delay,
         d.push_steps,
-        gait_analysis::attractor::MAX_PERIOD,
-        gait_analysis::attractor::REPEAT_TOLERANCE,
+        gait_analysis::MAX_PERIOD,
+        gait_analysis::REPEAT_TOLERANCE,
         walks::RECOVERY_TOLERANCE,
         gait_analysis::AttractorSummary::from(&d.attractor).label(),
         d.recovered(),
@@ -861,10 +867,10 @@ fn section_cycles(md: &mut String, rows: &[CycleRow]) {
          (eigenvalue of DP^p) lies inside the unit circle. A walk that is not periodic has\n\
          no gait; the period-1/2 orbit next to it is listed as unstable.\n\n\
          | gait | attractor | period | θ* | multipliers (modulus) | spectral radius | verdict |\n|---|---|---|---|---|---|---|",
-        gait_analysis::card::ATTRACTOR_STEPS,
-        gait_analysis::card::GuessSettings::default().warmup,
-        gait_analysis::attractor::MAX_PERIOD,
-        gait_analysis::attractor::REPEAT_TOLERANCE,
+        gait_analysis::ATTRACTOR_STEPS,
+        gait_analysis::GuessSettings::default().warmup,
+        gait_analysis::MAX_PERIOD,
+        gait_analysis::REPEAT_TOLERANCE,
     );
     for r in rows {
         let kind = r
@@ -901,8 +907,8 @@ fn section_cycles(md: &mut String, rows: &[CycleRow]) {
 
 fn section_bifurcation(
     md: &mut String,
-    cont: &crate::analysis::ContinuationReport,
-    basin: &crate::analysis::BasinReport,
+    cont: &crate::compute::analysis::ContinuationReport,
+    basin: &crate::compute::analysis::BasinReport,
 ) {
     let pds: Vec<String> = cont
         .up
@@ -1038,7 +1044,10 @@ mod tests {
     fn prose_numbers_are_written_as_the_report_writes_them() {
         assert_eq!(signed(-1.0), "−1");
         assert_eq!(signed(0.4), "0.4");
-        assert_eq!(list(&crate::stability::PUSH_STEPS), "10, 20, 30, 40");
+        assert_eq!(
+            list(&crate::compute::stability::PUSH_STEPS),
+            "10, 20, 30, 40"
+        );
         assert_eq!(angle_label(std::f64::consts::FRAC_PI_6), "π/6");
         assert_eq!(angle_label(0.5), "0.5000");
     }

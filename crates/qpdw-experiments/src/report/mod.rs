@@ -4,7 +4,7 @@
 //!
 //! Three steps, one per layer: [`compute`] runs every experiment in one pass and returns
 //! the [`ReportResults`] (with the wall-clock [`Timings`]); [`write_files`] draws the
-//! figures and writes the data files from those results ([`crate::figures`]);
+//! figures and writes the data files from those results ([`crate::render::figures`]);
 //! [`markdown`] is a pure function of the results and timings that gives results.md.
 
 mod compute;
@@ -16,15 +16,16 @@ use biped_dynamics::ModelParams;
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::{BasinReport, ContinuationReport};
-use crate::animate::{self, Animation, Format, RenderOptions};
-use crate::figures::{self, Outputs};
-use crate::learning::{Preset, SeedRun};
-use crate::learning_summary::LearningSummary;
-use crate::reward_landscape::RewardGrid;
-use crate::stage1::Stage1Result;
-use crate::walks::{DisturbanceRun, RecordedWalk, SlopeStudy};
-use crate::{ExperimentError, io};
+use crate::ExperimentError;
+use crate::compute::analysis::{BasinReport, ContinuationReport};
+use crate::compute::learning::{Preset, SeedRun};
+use crate::compute::learning_summary::LearningSummary;
+use crate::compute::reward_landscape::RewardGrid;
+use crate::compute::stage1::Stage1Result;
+use crate::compute::walks::{DisturbanceRun, RecordedWalk, SlopeStudy};
+use crate::infra::io;
+use crate::render::animate::{self, Animation, Format, RenderOptions};
+use crate::render::figures::{self, Outputs};
 
 pub use compute::compute;
 pub use markdown::markdown;
@@ -127,8 +128,8 @@ pub struct CycleRow {
 /// One preset's returned-controller study on the tuning and the held-out seeds.
 pub type ReturnedStudy = (
     Preset,
-    crate::stability::PresetStudy,
-    crate::stability::PresetStudy,
+    crate::compute::stability::PresetStudy,
+    crate::compute::stability::PresetStudy,
 );
 
 /// The black-box learners and the model-based reference.
@@ -136,11 +137,11 @@ pub type ReturnedStudy = (
 pub struct BlackBoxReport {
     /// Random search and sep-CMA-ES (from the box centre and from τ = 0) over the tuning
     /// seeds.
-    pub learners: Vec<crate::baselines::BlackBoxStudy>,
+    pub learners: Vec<crate::compute::baselines::BlackBoxStudy>,
     /// The same learners over the held-out seeds.
-    pub held_out: Vec<crate::baselines::BlackBoxStudy>,
+    pub held_out: Vec<crate::compute::baselines::BlackBoxStudy>,
     /// The most stable walking gait found by Nelder–Mead on the spectral radius.
-    pub most_stable: crate::baselines::MostStable,
+    pub most_stable: crate::compute::baselines::MostStable,
 }
 
 /// The learned gait of sections 4–8: which preset and seed it comes from, and its τ̄.
@@ -204,15 +205,15 @@ pub struct ReportResults {
 
 /// Runs everything and writes the report. Returns the path of `results.md`.
 ///
-/// The configuration is checked against [`crate::limits`] before anything runs; every
+/// The configuration is checked against [`crate::infra::limits`] before anything runs; every
 /// result is computed before anything is written, and the report is written to a
 /// staging directory beside `config.dir` and moved into place only when every part
 /// succeeded ([`io::StagedDir`]), so a failed report leaves the old one intact and no
 /// partial files.
 pub fn run(params: &ModelParams, config: &ReportConfig) -> Result<PathBuf, ExperimentError> {
-    crate::limits::seed_range(config.base_seed, config.seeds)?;
-    crate::limits::train(config.seeds, config.episodes, 0, config.presets.len())?;
-    crate::limits::pushes_within(&config.push_steps, 50)?;
+    crate::infra::limits::seed_range(config.base_seed, config.seeds)?;
+    crate::infra::limits::train(config.seeds, config.episodes, 0, config.presets.len())?;
+    crate::infra::limits::pushes_within(&config.push_steps, 50)?;
     let staged = io::StagedDir::new(&config.dir)?;
     let (results, timings) = compute(params, config)?;
     let out = Outputs::under(staged.path());
@@ -235,7 +236,7 @@ pub fn write_files(
     io::ensure_dir(&out.figures)?;
     figures::write_stage1(&r.stage1, out)?;
     figures::write_passive(&r.passive, params, out)?;
-    crate::figures::reward::write_fig3_with(&out.figures, &r.reward)?;
+    crate::render::figures::reward::write_fig3_with(&out.figures, &r.reward)?;
     for ((preset, runs), summary) in r.learning.iter().zip(&r.summaries) {
         figures::write_learning(*preset, runs, summary, out, false)?;
     }

@@ -3,7 +3,7 @@
 //!
 //! A gait is judged from a walk: τ walks [`EVALUATION_CAP`] steps from the
 //! environment's (θˢ, ωˢ), the walk's heel strikes are classified
-//! ([`crate::walks::attractor_of`]: periodic of period p ≤ 16, aperiodic or unsettled),
+//! ([`crate::compute::walks::attractor_of`]: periodic of period p ≤ 16, aperiodic or unsettled),
 //! and only a periodic walk has a gait: its orbit solved exactly by Newton on P^p from
 //! the walk's last heel strike, with its spectral radius ρ. A *stable walker* walks the
 //! cap on a periodic gait of ρ ≤ [`STABLE_RADIUS`]; a chaotic walk that never falls is
@@ -15,7 +15,8 @@ use qpdw_control::{ControlVector, WalkSummary, WalkerEnvConfig, WalkingEpisode};
 use serde::{Deserialize, Serialize};
 
 use super::EVALUATION_CAP;
-use crate::{ExperimentError, walks};
+use crate::ExperimentError;
+use crate::compute::walks;
 
 /// A walk of τ with what it settled on ([`walked_gait`]).
 #[derive(Clone, Debug, PartialEq)]
@@ -90,7 +91,7 @@ pub fn periodic_gait(
     if let Some(c) = counter {
         map = map.counting(c.clone());
     }
-    let guess = gait_analysis::section::encode(model, last)?;
+    let guess = gait_analysis::encode(model, last)?;
     Ok(gait_analysis::periodic_orbit(
         &map,
         attractor,

@@ -17,7 +17,7 @@ use qpdw_control::{ControlVector, DisturbanceSchedule, WalkerEnvConfig, WalkingE
 use serde::{Deserialize, Serialize};
 
 use crate::ExperimentError;
-use crate::walks;
+use crate::compute::walks;
 
 /// Step cap of the deterministic evaluations (the "walks 50 steps").
 pub const EVALUATION_CAP: usize = 50;
@@ -347,7 +347,7 @@ mod tests {
     fn cv(tau: [f64; 4]) -> ControlVector {
         ControlVector::from_array(tau).unwrap()
     }
-    use crate::learning::knee_free;
+    use crate::compute::learning::knee_free;
     use biped_dynamics::ModelParams;
 
     /// Invalid weights are typed errors naming the field; the presets' weights pass.

@@ -1,6 +1,6 @@
 //! The model-based polish of a learned controller: Nelder–Mead on the spectral radius
 //! among τ that walk the 50-step cap, inside the search box of τ; the objective counts
-//! every walker step it simulates. [`crate::baselines::most_stable`] runs the same
+//! every walker step it simulates. [`crate::compute::baselines::most_stable`] runs the same
 //! search from several starts.
 
 use biped_dynamics::Model;
@@ -63,7 +63,7 @@ pub(crate) fn radius_objective(
 pub const POLISH_STEP: f64 = 0.03;
 
 /// The model-based polish of a learned controller: Nelder–Mead on the spectral radius
-/// among τ that walk the 50-step cap (the objective of [`most_stable`](crate::baselines::most_stable)), from `tau` with an initial
+/// among τ that walk the 50-step cap (the objective of [`most_stable`](crate::compute::baselines::most_stable)), from `tau` with an initial
 /// simplex of [`POLISH_STEP`] × the box width, `iterations` iterations. Returns `tau`
 /// itself unless a walking τ of smaller radius was found (a `tau` that does not walk the
 /// cap is returned unchanged: the polish does not do the learning).

@@ -41,7 +41,7 @@ use serde_json::Value;
 
 use super::presets::{LearnerSpec, Preset};
 use super::run::{SeedRun, TrainConfig};
-use crate::io::{self, IoError};
+use crate::infra::io::{self, IoError};
 
 pub mod consistency;
 
@@ -697,8 +697,11 @@ mod tests {
     /// checkpoint rewritten as format `format` (4 or 5) wrote it (format 4: the learner
     /// as a JSON string; format 5: the learner's object untagged; the checksums of that
     /// file), and the same run uninterrupted.
-    fn old_checkpoint(format: u32, name: &str) -> (PathBuf, PathBuf, crate::learning::SeedRun) {
-        use crate::learning::{self, TrainConfig};
+    fn old_checkpoint(
+        format: u32,
+        name: &str,
+    ) -> (PathBuf, PathBuf, crate::compute::learning::SeedRun) {
+        use crate::compute::learning::{self, TrainConfig};
         let dir = std::env::temp_dir().join(format!("qpdw-format4-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
@@ -748,7 +751,7 @@ mod tests {
     }
 
     fn resumes_bit_for_bit(format: u32) {
-        use crate::learning::{self, TrainConfig};
+        use crate::compute::learning::{self, TrainConfig};
         let (dir, _, fresh) = old_checkpoint(format, "resume");
         let model = learning::knee_free(&ModelParams::default()).unwrap();
         let config = TrainConfig {
@@ -777,8 +780,8 @@ mod tests {
         );
         v["learner"] = Value::String(text);
         std::fs::write(&file, serde_json::to_vec(&v).unwrap()).unwrap();
-        let model = crate::learning::knee_free(&ModelParams::default()).unwrap();
-        let config = crate::learning::TrainConfig {
+        let model = crate::compute::learning::knee_free(&ModelParams::default()).unwrap();
+        let config = crate::compute::learning::TrainConfig {
             preset: Preset::Recommended,
             episodes: 6,
             checkpoint_every: 2,

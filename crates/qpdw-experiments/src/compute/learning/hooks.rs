@@ -12,7 +12,7 @@ use qpdw_control::WalkerEnv;
 use super::checkpoint::{self, Checkpoint, RunIdentity};
 use super::run::{EpisodeStat, SeedRun};
 use crate::ExperimentError;
-use crate::evaluation::ControllerScore;
+use crate::compute::evaluation::ControllerScore;
 
 /// What the caller sees of a seed's run between episodes: `on_episode` after each one
 /// (progress bars), then `stop`, which ends the run with

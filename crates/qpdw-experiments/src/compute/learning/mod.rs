@@ -13,7 +13,7 @@
 //! checkpoints and resume, without this module knowing it (docs/architecture.md, "Add
 //! a learner"). The presets ([`Preset`], [`presets`]) name the actor-critic variants
 //! compared in docs/results.md: the paper-faithful learner and the options that make it
-//! learn on the card's walker. [`crate::evaluation`] scores a deterministic τ̄ (the
+//! learn on the card's walker. [`crate::compute::evaluation`] scores a deterministic τ̄ (the
 //! evaluations that select and steer).
 
 pub mod checkpoint;
@@ -34,7 +34,7 @@ use qpdw_control::{ControlVector, WalkerEnv, WalkerEnvConfig};
 use rayon::prelude::*;
 
 use crate::ExperimentError;
-use crate::evaluation::{EvaluationConfig, score_controller_with};
+use crate::compute::evaluation::{EvaluationConfig, score_controller_with};
 
 pub use checkpoint::Checkpoint;
 use hooks::{CheckpointFile, Hooks, SeedRecorder};
@@ -65,7 +65,7 @@ pub fn train_seed(
     checkpoint_dir: Option<&Path>,
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<SeedRun, ExperimentError> {
-    crate::limits::train(1, config.episodes, config.checkpoint_every, 1)?;
+    crate::infra::limits::train(1, config.episodes, config.checkpoint_every, 1)?;
     train_checked_seed(model, config, seed, checkpoint_dir, on_episode)
 }
 
@@ -103,7 +103,7 @@ pub fn train_learner<L: WalkerLearner>(
     checkpoint_dir: Option<&Path>,
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<SeedRun, ExperimentError> {
-    crate::limits::train(1, config.episodes, config.checkpoint_every, 1)?;
+    crate::infra::limits::train(1, config.episodes, config.checkpoint_every, 1)?;
     let hooks = Hooks {
         on_episode,
         stop: &never,
@@ -125,7 +125,7 @@ pub fn train_spec(
     config: &TrainConfig,
     seed: u64,
 ) -> Result<SeedRun, ExperimentError> {
-    crate::limits::train(1, config.episodes, 0, 1)?;
+    crate::infra::limits::train(1, config.episodes, 0, 1)?;
     let hooks = Hooks {
         on_episode: &|| {},
         stop: &never,
@@ -225,7 +225,7 @@ fn finish(
             let iterations = evaluation.polish_iterations;
             if iterations > 0 {
                 let polished =
-                    crate::evaluation::polish::polish(model, env, best.mean, iterations)?;
+                    crate::compute::evaluation::polish::polish(model, env, best.mean, iterations)?;
                 if polished != best.mean {
                     run.unpolished = Some(best.mean);
                     run.returned = polished;
@@ -249,7 +249,7 @@ pub fn train_many(
     checkpoint_dir: Option<&Path>,
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<Vec<SeedRun>, ExperimentError> {
-    crate::limits::train(seeds.len(), config.episodes, config.checkpoint_every, 1)?;
+    crate::infra::limits::train(seeds.len(), config.episodes, config.checkpoint_every, 1)?;
     seeds
         .par_iter()
         .map(|&s| train_checked_seed(model, config, s, checkpoint_dir, on_episode))
@@ -278,7 +278,7 @@ pub fn train_spec_many_until(
     seeds: &[u64],
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<Vec<SeedRun>, ExperimentError> {
-    crate::limits::train(seeds.len(), config.episodes, 0, 1)?;
+    crate::infra::limits::train(seeds.len(), config.episodes, 0, 1)?;
     let hooks = Hooks {
         on_episode: &|| {},
         stop,

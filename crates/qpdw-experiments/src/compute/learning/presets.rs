@@ -9,7 +9,7 @@ use pg_rl::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::evaluation::{EVALUATION_CAP, EvaluationConfig};
+use crate::compute::evaluation::{EVALUATION_CAP, EvaluationConfig};
 
 /// The learner variants compared by the learning experiment (keys of [`PRESETS`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -264,7 +264,7 @@ pub struct LearnerSpec<C = ActorCriticConfig<4>> {
     /// Periodic evaluation, best-controller selection and restarts (`None`: the learner
     /// returns its final τ̄).
     pub selection: Option<SelectionConfig>,
-    /// How the selection scores a candidate τ̄ ([`score_controller`](crate::evaluation::score_controller)) and whether the
+    /// How the selection scores a candidate τ̄ ([`score_controller`](crate::compute::evaluation::score_controller)) and whether the
     /// selected τ̄ is polished after training (only used with `selection`).
     #[serde(default)]
     pub evaluation: EvaluationConfig,

@@ -7,7 +7,7 @@ use qpdw_control::WalkerEnvConfig;
 use serde::{Deserialize, Serialize};
 
 use super::presets::Preset;
-use crate::evaluation::ControllerScore;
+use crate::compute::evaluation::ControllerScore;
 
 /// Settings of a training run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -81,7 +81,7 @@ pub struct SeedRun {
     #[serde(default)]
     pub restarts: usize,
     /// The learner's own selected τ̄ when a model-based polish changed it
-    /// ([`EvaluationConfig::polish_iterations`](crate::evaluation::EvaluationConfig::polish_iterations); `returned` is then the polished one).
+    /// ([`EvaluationConfig::polish_iterations`](crate::compute::evaluation::EvaluationConfig::polish_iterations); `returned` is then the polished one).
     #[serde(default)]
     pub unpolished: Option<[f64; 4]>,
     /// Every walker step simulated for this seed, by purpose.

@@ -22,7 +22,7 @@
 
 use super::presets::LearnerSpec;
 use crate::ExperimentError;
-use crate::limits;
+use crate::infra::limits;
 
 /// Largest policy learning rate α_p of a learner option (the presets use 0.01 … 0.3).
 pub const MAX_ALPHA_P: f64 = 10.0;
@@ -254,7 +254,7 @@ fn within_tau(field: &str, v: &[f64; 4]) -> Result<(), SpecError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learning::Preset;
+    use crate::compute::learning::Preset;
     use pg_rl::{Axis, Bounds, Discretizer};
 
     fn refused(edit: impl Fn(&mut LearnerSpec)) -> SpecError {

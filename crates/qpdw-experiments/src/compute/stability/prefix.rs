@@ -23,7 +23,7 @@
 use biped_dynamics::Model;
 
 use crate::ExperimentError;
-use crate::learning::{SeedRun, SimulatedSteps, TrainConfig};
+use crate::compute::learning::{SeedRun, SimulatedSteps, TrainConfig};
 
 /// The run of `n` episodes that `run`'s first `n` episodes are (`config` is `run`'s
 /// training settings; only its environment is read, for the polish). `None`: `run` is
@@ -81,8 +81,12 @@ pub fn first_episodes(
             short.returned_episode = Some(episode);
             let iterations = spec.evaluation.polish_iterations;
             if iterations > 0 {
-                let polished =
-                    crate::evaluation::polish::polish(model, &config.env, mean, iterations)?;
+                let polished = crate::compute::evaluation::polish::polish(
+                    model,
+                    &config.env,
+                    mean,
+                    iterations,
+                )?;
                 if polished != mean {
                     short.unpolished = Some(mean);
                     short.returned = polished;
@@ -97,7 +101,7 @@ pub fn first_episodes(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learning::{self, Preset};
+    use crate::compute::learning::{self, Preset};
     use biped_dynamics::ModelParams;
 
     fn trained(preset: Preset, seed: u64, episodes: usize) -> (Model, TrainConfig, SeedRun) {
@@ -106,7 +110,7 @@ mod tests {
         let config = TrainConfig {
             preset,
             episodes,
-            env: crate::stage1::learning_env(&params).unwrap(),
+            env: crate::compute::stage1::learning_env(&params).unwrap(),
             checkpoint_every: 0,
         };
         let run = learning::train_seed(&model, &config, seed, None, &|| {}).unwrap();

@@ -119,8 +119,8 @@ pub fn write_json_atomic<T: Serialize + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::read_json;
-    use crate::io::test_dirs::{no_tmp_files, scratch};
+    use crate::infra::io::read_json;
+    use crate::infra::io::test_dirs::{no_tmp_files, scratch};
 
     #[test]
     fn json_round_trips_f64_bit_exactly_and_leaves_no_tmp() {

@@ -128,8 +128,8 @@ mod tests {
     use serde::Deserialize;
     use std::fs;
 
-    use crate::io::read_text;
-    use crate::io::test_dirs::{no_tmp_files, scratch};
+    use crate::infra::io::read_text;
+    use crate::infra::io::test_dirs::{no_tmp_files, scratch};
 
     #[derive(Debug, PartialEq, Serialize, Deserialize)]
     struct Rec {

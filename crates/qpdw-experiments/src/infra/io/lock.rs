@@ -111,7 +111,7 @@ fn still_names(path: &Path, file: &File) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::test_dirs::scratch;
+    use crate::infra::io::test_dirs::scratch;
 
     #[test]
     fn a_locked_target_refuses_a_second_run_and_is_released_whole() {

@@ -1,7 +1,7 @@
 //! Crash-safe result files: JSON, CSV and plain text written atomically, staged result
 //! directories, the output lock, and the readers of user files.
 //!
-//! One concept per file; everything is used through this module (`crate::io::…`):
+//! One concept per file; everything is used through this module (`crate::infra::io::…`):
 //!
 //! - `error`: [`IoError`], which always names the file or directory concerned;
 //! - `atomic`: atomic writes ([`write_text_atomic`], [`write_json_atomic`], …): the whole

@@ -41,8 +41,8 @@ pub fn read_text(path: impl AsRef<Path>) -> Result<String, IoError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::test_dirs::scratch;
-    use crate::io::write_bytes_atomic;
+    use crate::infra::io::test_dirs::scratch;
+    use crate::infra::io::write_bytes_atomic;
 
     #[test]
     fn bounded_reads_stop_at_the_limit() {

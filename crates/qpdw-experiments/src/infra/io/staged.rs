@@ -263,8 +263,8 @@ impl Moves {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::test_dirs::scratch;
-    use crate::io::{read_text, write_text_atomic};
+    use crate::infra::io::test_dirs::scratch;
+    use crate::infra::io::{read_text, write_text_atomic};
 
     #[test]
     fn staged_results_appear_only_on_commit() {

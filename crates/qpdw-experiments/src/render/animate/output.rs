@@ -7,7 +7,8 @@ use biped_dynamics::ModelParams;
 use super::format::{Format, render};
 use super::options::RenderOptions;
 use super::recording::{Animation, AnimationSpec, record};
-use crate::{ExperimentError, io};
+use crate::ExperimentError;
+use crate::infra::io;
 
 /// Records `spec`, renders it in the format of `path`'s extension and writes it
 /// atomically. Returns the animation and the file's size in bytes.

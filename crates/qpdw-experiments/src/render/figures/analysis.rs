@@ -1,4 +1,4 @@
-//! Figures and files of the gait-analysis results ([`crate::analysis`]): the Floquet
+//! Figures and files of the gait-analysis results ([`crate::compute::analysis`]): the Floquet
 //! multipliers, the bifurcation diagram and the basin of attraction.
 //!
 //! | result | writer | data | figures |
@@ -7,15 +7,16 @@
 //! | [`ContinuationReport`] | [`write_continuation`] | `continuation.json`, `bifurcation_brute_force.csv` | `bifurcation.svg` |
 //! | [`BasinReport`] | [`write_basin`] | `basin.json` | `basin.svg`, `basin_steps.svg` |
 
-use gait_analysis::basin::BasinOutcome;
+use gait_analysis::BasinOutcome;
 use gait_analysis::{FixedPoint, Stability};
 
 use super::{Outputs, SaveSvg};
-use crate::analysis::{BasinReport, ContinuationReport, LimitCycleReport};
+use crate::ExperimentError;
+use crate::compute::analysis::{BasinReport, ContinuationReport, LimitCycleReport};
+use crate::infra::io;
 use crate::plot::{
     Heatmap, LegendPosition, LinePlot, Marker, PALETTE, Rgb, ScatterPlot, Series, palette,
 };
-use crate::{ExperimentError, io};
 
 /// A limit-cycle report's files: `limit_cycle.json`, `limit_cycle_multipliers.csv` (gait
 /// index, re, im, modulus) and `multipliers.svg` (the multipliers in the complex plane

@@ -2,10 +2,10 @@
 //! Nothing here runs an experiment: each `*_figure` function takes a result and returns
 //! the plot (whose `to_svg` gives the text), each `write_*` function writes a result's
 //! files into [`Outputs`]. The experiments that produce the results live in their own
-//! modules ([`crate::stage1`], [`crate::walks`], [`crate::learning`],
-//! [`crate::analysis`]); [`crate::commands`] composes experiment and render for each
+//! modules ([`crate::compute::stage1`], [`crate::compute::walks`], [`crate::compute::learning`],
+//! [`crate::compute::analysis`]); [`crate::commands`] composes experiment and render for each
 //! `qpdw` subcommand, and [`crate::report`] for docs/results.md. (Statistics over
-//! learning runs are computed in [`crate::learning_summary`].)
+//! learning runs are computed in [`crate::compute::learning_summary`].)
 //!
 //! | result | writer | data | figures |
 //! |---|---|---|---|
@@ -15,7 +15,7 @@
 //! | learned [`RecordedWalk`] | [`write_gait`] | `gait.json` | `fig9_learned_theta_omega.svg`, `fig10_learned_stick.svg` |
 //! | [`SlopeStudy`] | [`write_slopes`] | `slopes.json` | `fig11_slopes.svg`, `slope_sweep.svg` |
 //! | [`DisturbanceRun`] | [`write_disturbance`] | `disturbance.json` | `fig12_disturbance.svg`, `fig15_return_maps.svg` |
-//! | [`crate::reward_landscape::RewardGrid`] | [`reward::write_fig3_with`] | `fig3_reward_landscape.csv` (beside the figure) | `fig3_reward_landscape.svg` |
+//! | [`crate::compute::reward_landscape::RewardGrid`] | [`reward::write_fig3_with`] | `fig3_reward_landscape.csv` (beside the figure) | `fig3_reward_landscape.svg` |
 //! | gait analysis | [`analysis`] | `limit_cycle.json`, `continuation.json`, `basin.json`, ... | `multipliers.svg`, `bifurcation.svg`, `basin.svg`, ... |
 
 pub mod analysis;
@@ -25,15 +25,16 @@ use std::path::{Path, PathBuf};
 
 use biped_dynamics::ModelParams;
 
-use crate::learning::{Preset, SeedRun};
-use crate::learning_summary::{self, LearningSummary};
+use crate::ExperimentError;
+use crate::compute::learning::{Preset, SeedRun};
+use crate::compute::learning_summary::{self, LearningSummary};
+use crate::compute::stage1::Stage1Result;
+use crate::compute::walks::{self, DisturbanceRun, RecordedWalk, SlopeStudy};
+use crate::infra::io;
 use crate::plot::{
     Figure, LinePlot, Marker, Panels, ScatterPlot, Series, StickDiagram, StickFrame, arc_points,
     palette,
 };
-use crate::stage1::Stage1Result;
-use crate::walks::{self, DisturbanceRun, RecordedWalk, SlopeStudy};
-use crate::{ExperimentError, io};
 
 /// Saving a figure: its SVG text written atomically ([`io::write_text_atomic`]; parent
 /// directories are created). The drawing crate ([`crate::plot`]) only renders.
@@ -237,7 +238,7 @@ pub fn fig8_figure(all: &[(Preset, Vec<SeedRun>)]) -> Result<Panels, ExperimentE
             .y_label("distance [m]")
             .x_label("episode"),
     ];
-    type Quantity = fn(&crate::learning::EpisodeStat) -> f64;
+    type Quantity = fn(&crate::compute::learning::EpisodeStat) -> f64;
     let quantities: [Quantity; 3] = [|e| e.steps as f64, |e| e.total_reward, |e| e.distance];
     for (k, (preset, runs)) in all.iter().enumerate() {
         for (panel, q) in panels.iter_mut().zip(quantities) {

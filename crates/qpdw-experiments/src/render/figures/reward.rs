@@ -1,13 +1,13 @@
-//! Fig. 3, the reward landscape of the paper's eq. (8) ([`crate::reward_landscape`]
+//! Fig. 3, the reward landscape of the paper's eq. (8) ([`crate::compute::reward_landscape`]
 //! computes the grid): the heat map with the identity and the ridge, and the grid as CSV.
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::io::{self, IoError};
+use crate::compute::reward_landscape::{RewardGrid, best_next_theta};
+use crate::infra::io::{self, IoError};
 use crate::plot::{Heatmap, LegendPosition, PlotError, Series};
-use crate::reward_landscape::{RewardGrid, best_next_theta};
 
 /// Errors while writing Fig. 3.
 #[derive(Debug, thiserror::Error)]
@@ -102,7 +102,7 @@ pub fn write_fig3_with(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reward_landscape::Axis;
+    use crate::compute::reward_landscape::Axis;
 
     #[test]
     fn fig3_files_are_written() {

@@ -11,7 +11,7 @@
 //! **Phase 2** ([`judge_phase_two`]) judges what phase 1 ran, every preset at once: the
 //! learning summaries, and the returned controllers of both seed sets. The study's runs
 //! on the tuning seeds are not trained again: the first `study_episodes` episodes of
-//! the learning run are the study's run ([`crate::stability::prefix`]); a run whose
+//! the learning run are the study's run ([`crate::compute::stability::prefix`]); a run whose
 //! history does not determine its prefix (restarts, numerical failures) is trained.
 //!
 //! Every job is deterministic and the results are collected in job order, so the report
@@ -25,14 +25,14 @@ use rayon::prelude::*;
 
 use super::super::{BlackBoxReport, ReportConfig, ReturnedStudy};
 use crate::ExperimentError;
-use crate::baselines::{self, BlackBox, BlackBoxRun, MostStable};
-use crate::learning::{self, Preset, SeedRun, TrainConfig};
-use crate::learning_summary::{self, LearningSummary};
-use crate::stability::{self, BasinPlan};
+use crate::compute::baselines::{self, BlackBox, BlackBoxRun, MostStable};
+use crate::compute::learning::{self, Preset, SeedRun, TrainConfig};
+use crate::compute::learning_summary::{self, LearningSummary};
+use crate::compute::stability::{self, BasinPlan};
 
 /// The Nelder–Mead starts of the most stable gait.
 const MOST_STABLE_STARTS: [[f64; 4]; 3] = [
-    crate::analysis::REFERENCE_TAU,
+    crate::compute::analysis::REFERENCE_TAU,
     [0.9, 0.2, 0.9, 0.5],
     [2.0, 0.1, 0.9, 0.1],
 ];
@@ -168,7 +168,7 @@ pub(super) fn run_phase_one(
     config: &ReportConfig,
     iterations: usize,
 ) -> Result<PhaseOne, ExperimentError> {
-    crate::limits::train(seeds.len(), config.study_episodes, 0, config.presets.len())?;
+    crate::infra::limits::train(seeds.len(), config.study_episodes, 0, config.presets.len())?;
     let held = held_out_seeds(seeds, config);
     let mut jobs: Vec<Job> = vec![Job::MostStable];
     for p in 0..config.presets.len() {
@@ -182,7 +182,7 @@ pub(super) fn run_phase_one(
     // Longest first (a stable sort: ties keep the report's order).
     jobs.sort_by_key(|j| std::cmp::Reverse(j.rank(&config.presets)));
     let episodes = seeds.len() * config.presets.len() * (config.episodes + config.study_episodes);
-    let bar = crate::progress::bar(episodes as u64, "training", config.progress);
+    let bar = crate::infra::progress::bar(episodes as u64, "training", config.progress);
     let done: Vec<(Done, f64)> = jobs
         .par_iter()
         .with_max_len(1)
@@ -361,7 +361,7 @@ mod tests {
     fn phases_json(threads: usize) -> (String, PhaseOne) {
         let params = ModelParams::default();
         let model = learning::knee_free(&params).unwrap();
-        let env = crate::stage1::learning_env(&params).unwrap();
+        let env = crate::compute::stage1::learning_env(&params).unwrap();
         let config = small();
         let seeds = [0, 1];
         let pool = rayon::ThreadPoolBuilder::new()
@@ -386,7 +386,7 @@ mod tests {
         let (three, _) = phases_json(3);
         assert_eq!(one, three);
         let params = ModelParams::default();
-        let env = crate::stage1::learning_env(&params).unwrap();
+        let env = crate::compute::stage1::learning_env(&params).unwrap();
         let config = small();
         let ((learning, _, studies), bb): (Judged, BlackBoxReport) =
             serde_json::from_str(&one).unwrap();
