@@ -1,7 +1,8 @@
 //! # biped-dynamics
 //!
 //! Exact hybrid dynamics of the planar 5-link kneed walker with rolling round feet of
-//! the model specification (docs/model.md, revision 4, with the derivation):
+//! the model specification (docs/model.md, revision [`MODEL_REVISION`], with the
+//! derivation):
 //!
 //! - [`ModelParams`] (model Table 1 / §10 JSON) → [`ModelParams::check`] → [`Model`];
 //! - hand-written Lagrangian terms ([`Model::mass_matrix`], [`Model::bias`],
@@ -174,6 +175,11 @@ pub use error::{ParamsError, SimError};
 /// The event-locating integrator, re-exported from the `hybrid-ode` crate (it knows
 /// nothing of bipeds; the simulator builds its hybrid system on it).
 pub use hybrid_ode as integrate;
+
+/// The revision of the model specification (docs/model.md) this simulator implements
+/// (revision 5: joint-power kinks located as events, exact actuator work, the 1 ms
+/// grazing resolution).
+pub const MODEL_REVISION: u32 = 5;
 pub use impact::{FreeVelocity, HeelStrikeImpact, KneeStopImpact, swap_legs};
 pub use kinematics::{Point, Pose};
 pub use model::{Model, STANCE_SHANK, STANCE_THIGH, SWING_SHANK, SWING_THIGH};

@@ -81,7 +81,7 @@ pub enum ExperimentError {
     Checkpoint(#[from] learning::checkpoint::CheckpointError),
     /// A learner option is out of its range ([`learning::LearnerSpec::validate`]).
     #[error(transparent)]
-    Spec(#[from] learning::SpecError),
+    Spec(#[from] learning::spec_limits::SpecError),
     /// A training run was asked to stop between episodes (Ctrl-C in Python,
     /// [`learning::train_spec_many_until`]); no result is returned.
     #[error("training interrupted after episode {episodes} of a seed: nothing returned")]
@@ -116,7 +116,8 @@ impl From<gait_analysis::AnalysisError> for ExperimentError {
     }
 }
 
-/// Why the actor-critic failed, with pg-rl's typed errors kept as sources.
+/// Why a learner's training failed (pg-rl's loop, any learner), with pg-rl's typed
+/// errors kept as sources.
 #[non_exhaustive]
 #[derive(Debug, thiserror::Error)]
 pub enum LearnerError {

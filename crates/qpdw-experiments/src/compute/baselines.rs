@@ -34,6 +34,11 @@ use crate::compute::evaluation::{EVALUATION_CAP, steps_simulated};
 use crate::compute::stability::{self, ReturnedController};
 use crate::infra::stats;
 
+/// sep-CMA-ES's population λ (candidates per generation).
+pub const SEP_CMA_LAMBDA: usize = 8;
+/// sep-CMA-ES's parents μ (the best of a generation recombined).
+pub const SEP_CMA_MU: usize = 4;
+
 /// A black-box learner of τ.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -142,7 +147,7 @@ impl<L> EpisodeObserver<L, WalkerEnv, (), 4> for Tracker<'_> {
 /// The episodes run through pg-rl's training loop on a [`WalkerEnv`] from (θˢ, ωˢ) with
 /// reward regularity κ = 1 (eq. 8), at the model's accuracy, and a numerical breakdown
 /// of the simulator stops the run with an error (the black boxes' episodes were measured
-/// so); the learners are pg-rl's [`RandomSearch`] and [`SepCmaEs`] (λ = 8, μ = 4) over
+/// so); the learners are pg-rl's [`RandomSearch`] and [`SepCmaEs`] (λ = [`SEP_CMA_LAMBDA`], μ = [`SEP_CMA_MU`]) over
 /// [`SEARCH_BOX`].
 pub fn run_black_box(
     params: &ModelParams,
@@ -171,7 +176,17 @@ pub fn run_black_box(
     };
     let bounds = SEARCH_BOX.map(|b| Bounds::new(b[0], b[1]));
     let learner_err = |e: pg_rl::ConfigError| ExperimentError::Learner(e.into());
-    let cma = |start| SepCmaEs::new(bounds, start, 8, 4, budget as u64, seed).map_err(learner_err);
+    let cma = |start| {
+        SepCmaEs::new(
+            bounds,
+            start,
+            SEP_CMA_LAMBDA,
+            SEP_CMA_MU,
+            budget as u64,
+            seed,
+        )
+        .map_err(learner_err)
+    };
     let (best, t) = match learner {
         BlackBox::RandomSearch => search(
             RandomSearch::new(bounds, seed).map_err(learner_err)?,

@@ -101,7 +101,9 @@ pub fn compute(
     let (continuation, basin) = continuation_and_basin(params, &choice.tau)?;
     laps.lap("continuation and basin");
     laps.timings.single_seed = single_seed_seconds(&model, &env, &choice)?;
-    laps.lap("one seed, 500 episodes (single thread)");
+    laps.lap(&format!(
+        "one seed, {SINGLE_SEED_EPISODES} episodes (single thread)"
+    ));
     let results = ReportResults {
         stage1,
         env,
@@ -198,7 +200,10 @@ fn animations(
     ))
 }
 
-/// The single-seed training speed: 500 episodes of the learned gait's preset on its
+/// Episodes of the single-seed training-speed measurement (the timings' last line).
+pub const SINGLE_SEED_EPISODES: usize = 500;
+
+/// The single-seed training speed: [`SINGLE_SEED_EPISODES`] episodes of the learned gait's preset on its
 /// seed (one that learns: a seed that falls early runs short episodes and would flatter
 /// the timing) \[s\].
 fn single_seed_seconds(
@@ -209,7 +214,7 @@ fn single_seed_seconds(
     let single = Instant::now();
     let tc = TrainConfig {
         preset: choice.preset,
-        episodes: 500,
+        episodes: SINGLE_SEED_EPISODES,
         env: *env,
         checkpoint_every: 0,
     };

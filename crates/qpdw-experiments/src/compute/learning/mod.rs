@@ -5,25 +5,24 @@
 //! A seed runs through pg-rl's training loop ([`pg_rl::training::Trainer`]); this module
 //! supplies the walker's parts: the environment, the score of a τ̄
 //! ([`score_controller_with`]) for the loop's evaluation, the observer that keeps the
-//! [`SeedRun`] history, and the checkpointer that writes a [`Checkpoint`] and restores
+//! [`SeedRun`] history, and the checkpointer that writes a [`checkpoint::Checkpoint`] and restores
 //! it when a run resumes (the loop asks it before the first episode).
 //!
 //! Any learner runs so: [`train_learner`] trains a [`WalkerLearner`] (pg-rl's
 //! [`Steerable`] and [`Checkpointable`]) with the walker's evaluation, steering,
 //! checkpoints and resume, without this module knowing it (docs/architecture.md, "Add
-//! a learner"). The presets ([`Preset`], [`presets`]) name the actor-critic variants
+//! a learner"). The presets ([`Preset`], [`PRESETS`]) name the actor-critic variants
 //! compared in docs/results.md: the paper-faithful learner and the options that make it
 //! learn on the card's walker. [`crate::compute::evaluation`] scores a deterministic τ̄ (the
 //! evaluations that select and steer).
 
 pub mod checkpoint;
 mod hooks;
-pub mod presets;
-pub mod run;
+mod presets;
+mod run;
 pub mod spec_limits;
 pub use presets::{LearnerSpec, PRESETS, Preset, PresetEntry, STABLE_SETTLE_SCORE};
 pub use run::{EpisodeStat, SeedRun, SimulatedSteps, TrainConfig};
-pub use spec_limits::SpecError;
 
 use std::path::{Path, PathBuf};
 
@@ -36,7 +35,6 @@ use rayon::prelude::*;
 use crate::ExperimentError;
 use crate::compute::evaluation::{EvaluationConfig, score_controller_with};
 
-pub use checkpoint::Checkpoint;
 use hooks::{CheckpointFile, Hooks, SeedRecorder};
 
 /// A learner the walker's training runs can steer (selection, trust region, restarts),
