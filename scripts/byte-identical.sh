@@ -17,7 +17,7 @@ run() {
   "$q" --quiet --threads 2 train --out "$out/t" --seeds 2 --episodes 60 --json --checkpoint-every 20 >"$out/train.json"
   # Killed after 0.15 s (wherever it is then), resumed: the result is the uninterrupted one.
   timeout -s KILL 0.15 "$q" --quiet --threads 1 train --out "$out/r" --seeds 2 --episodes 60 --checkpoint-every 10 >/dev/null 2>&1 || true
-  sleep 1  # a killed process's flock can outlive its exit by a moment (see the notes)
+  # (OutLock waits up to 1 s for a lock a just-killed run still holds.)
   "$q" --quiet --threads 1 train --out "$out/r" --seeds 2 --episodes 60 --json --checkpoint-every 10 --resume >"$out/resume.json"
   # The black-box learners (pg-rl's random search and the example's hill climber).
   cargo run --release -q --example custom_learner -- 40 3 >"$out/cma.json"

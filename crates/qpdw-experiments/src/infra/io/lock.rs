@@ -6,10 +6,20 @@ use std::path::{Path, PathBuf};
 use super::atomic::ensure_dir;
 use super::error::{IoError, io_err};
 
+/// How long [`OutLock::acquire`] waits for a lock held by a run that is ending before it
+/// refuses: a run started right after another ended (or was killed) is not refused for
+/// the moment the kernel takes to release the lock; a run that really overlaps is
+/// refused within this time, before any work.
+pub const RELEASE_GRACE: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// How often [`OutLock::acquire`] tries again within [`RELEASE_GRACE`].
+const RELEASE_POLL: std::time::Duration = std::time::Duration::from_millis(50);
+
 /// An exclusive advisory lock on an output location (a results directory or one
 /// file), held by a run for as long as it may write there, so that two runs into one
 /// `--out` cannot interleave their checkpoints or mix their result files: the second is
-/// refused at once with [`IoError::Locked`] (before any work) instead of waiting.
+/// refused with [`IoError::Locked`] (before any work, within [`RELEASE_GRACE`]) instead of
+/// waiting for the first to finish.
 ///
 /// The lock is `flock(2)` on a lock file beside the target (`out` → `.out.qpdw-lock`,
 /// like the staging directory, so a refused run creates nothing inside `--out`), taken
@@ -35,9 +45,14 @@ impl OutLock {
         if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
             ensure_dir(parent)?;
         }
-        // A few tries: each failed one means another run released the lock file between
-        // our open and our lock (it removed the path), which cannot repeat for long.
-        for _ in 0..16 {
+        // Two waits, both short. A lock held by a run that is ending (or was just killed:
+        // measured here, a run started at once after `kill -9` saw the lock still held in
+        // about one try in six) is retried for up to `RELEASE_GRACE`; and a try that
+        // locked a file another run had already removed (it released the lock between
+        // our open and our lock) opens the path again, which cannot repeat for long.
+        let start = std::time::Instant::now();
+        let mut reopened = 0;
+        loop {
             let file = fs::OpenOptions::new()
                 .create(true)
                 .truncate(false)
@@ -46,6 +61,10 @@ impl OutLock {
                 .map_err(|e| io_err(&path, e))?;
             match file.try_lock() {
                 Ok(()) => {}
+                Err(fs::TryLockError::WouldBlock) if start.elapsed() < RELEASE_GRACE => {
+                    std::thread::sleep(RELEASE_POLL);
+                    continue;
+                }
                 Err(fs::TryLockError::WouldBlock) => {
                     return Err(IoError::Locked {
                         target: target.to_path_buf(),
@@ -60,11 +79,14 @@ impl OutLock {
                     path,
                 });
             }
+            reopened += 1;
+            if reopened >= 16 {
+                return Err(IoError::Locked {
+                    target: target.to_path_buf(),
+                    lock: path,
+                });
+            }
         }
-        Err(IoError::Locked {
-            target: target.to_path_buf(),
-            lock: path,
-        })
     }
 
     /// The lock file.
@@ -138,6 +160,26 @@ mod tests {
         let again = OutLock::acquire(&target).unwrap();
         drop(again);
         assert_eq!(lock_path("."), PathBuf::from("./.qpdw-lock"));
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_lock_released_within_the_grace_is_taken_and_a_held_one_refused_after_it() {
+        let dir = scratch("lock-grace");
+        let target = dir.join("out");
+        let held = OutLock::acquire(&target).unwrap();
+        let start = std::time::Instant::now();
+        assert!(OutLock::acquire(&target).is_err(), "a held lock is refused");
+        assert!(start.elapsed() >= RELEASE_GRACE, "only after the grace");
+        // Released a moment after the second run asks (a run ending, or just killed).
+        let releaser = std::thread::spawn(move || {
+            std::thread::sleep(RELEASE_GRACE / 5);
+            drop(held);
+        });
+        let taken = OutLock::acquire(&target);
+        releaser.join().unwrap();
+        assert!(taken.is_ok(), "{:?}", taken.err());
+        drop(taken);
         fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -40,7 +40,7 @@ pub use self::atomic::{
 };
 pub use self::csv::{read_csv_records, write_csv, write_csv_columns, write_csv_records};
 pub use self::error::IoError;
-pub use self::lock::{OutLock, lock_path};
+pub use self::lock::{OutLock, RELEASE_GRACE, lock_path};
 pub use self::read::{read_bytes_limited, read_json, read_text};
 pub use self::staged::StagedDir;
 pub use self::unique_keys::{read_json_text, validate_unique_keys};
