@@ -22,7 +22,11 @@ def _interrupted(call: str):
     returns the process's status and stderr."""
     script = textwrap.dedent(
         f"""
-        import sys, qpdw
+        import signal, sys, qpdw
+        # Python's own Ctrl-C handler, whatever the parent left: a shell that runs the
+        # tests as a background job starts them with SIGINT ignored, which the child
+        # would inherit (and then rightly not stop).
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         print("started", flush=True)
         try:
             {call}
