@@ -24,6 +24,16 @@ pub(super) struct Hooks<'a> {
     pub(super) stop: &'a (dyn Fn() -> bool + Sync),
 }
 
+impl<'a> Hooks<'a> {
+    /// The hooks of a run that is never interrupted (progress callback only).
+    pub(super) fn uninterrupted(on_episode: &'a (dyn Fn() + Sync)) -> Hooks<'a> {
+        Hooks {
+            on_episode,
+            stop: &|| false,
+        }
+    }
+}
+
 /// The training loop's observer: a seed's history ([`SeedRun`]) from the walker's
 /// episodes (steps, distance, stumbles, simulated steps, numerical failures) and the
 /// evaluations, then the caller's progress callback.

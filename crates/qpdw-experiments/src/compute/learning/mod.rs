@@ -78,10 +78,7 @@ fn train_checked_seed(
 ) -> Result<SeedRun, ExperimentError> {
     let spec = config.preset.spec();
     spec.validate()?;
-    let hooks = Hooks {
-        on_episode,
-        stop: &never,
-    };
+    let hooks = Hooks::uninterrupted(on_episode);
     train::<ActorCritic<4>>(model, &spec, config, seed, checkpoint_dir, hooks)
 }
 
@@ -102,16 +99,8 @@ pub fn train_learner<L: WalkerLearner>(
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<SeedRun, ExperimentError> {
     crate::infra::limits::train(1, config.episodes, config.checkpoint_every, 1)?;
-    let hooks = Hooks {
-        on_episode,
-        stop: &never,
-    };
+    let hooks = Hooks::uninterrupted(on_episode);
     train::<L>(model, spec, config, seed, checkpoint_dir, hooks)
-}
-
-/// The stop request of a run that is never interrupted.
-fn never() -> bool {
-    false
 }
 
 /// Trains one seed with an explicit [`LearnerSpec`] (no checkpoints); `config.preset`
@@ -124,10 +113,7 @@ pub fn train_spec(
     seed: u64,
 ) -> Result<SeedRun, ExperimentError> {
     crate::infra::limits::train(1, config.episodes, 0, 1)?;
-    let hooks = Hooks {
-        on_episode: &|| {},
-        stop: &never,
-    };
+    let hooks = Hooks::uninterrupted(&|| {});
     spec.validate()?;
     train::<ActorCritic<4>>(model, spec, config, seed, None, hooks)
 }
@@ -262,7 +248,7 @@ pub fn train_spec_many(
     config: &TrainConfig,
     seeds: &[u64],
 ) -> Result<Vec<SeedRun>, ExperimentError> {
-    train_spec_many_until(model, spec, config, seeds, &never)
+    train_spec_many_until(model, spec, config, seeds, &|| false)
 }
 
 /// [`train_spec_many`] that stops between episodes once `stop` returns true (it is
