@@ -8,7 +8,7 @@
 //!
 //! ```sh
 //! cargo run --release --example tune_policy -- [--preset stable] [--episodes 500] \
-//!     [--seeds 0..16] [--basin 0] [--detail] [--set key=value ...]
+//!     [--seeds 0..16] [--slope 0.03] [--basin 0] [--detail] [--set key=value ...]
 //! ```
 //!
 //! `--set` takes any field of the preset's `LearnerSpec` as a dotted JSON path
@@ -31,6 +31,7 @@ struct Args {
     seeds: Vec<u64>,
     basin: usize,
     detail: bool,
+    slope: Option<f64>,
     sets: Vec<(String, Value)>,
 }
 
@@ -41,6 +42,7 @@ fn parse_args() -> AnyResult<Args> {
         seeds: (0..16).collect(),
         basin: 0,
         detail: false,
+        slope: None,
         sets: Vec::new(),
     };
     let mut args = std::env::args().skip(1);
@@ -54,6 +56,7 @@ fn parse_args() -> AnyResult<Args> {
             "--episodes" => a.episodes = value()?.parse()?,
             "--basin" => a.basin = value()?.parse()?,
             "--detail" => a.detail = true,
+            "--slope" => a.slope = Some(value()?.parse()?),
             "--seeds" => {
                 let v = value()?;
                 let (lo, hi) = v.split_once("..").ok_or("--seeds takes a..b")?;
@@ -122,7 +125,10 @@ fn cell(x: Option<f64>, digits: usize) -> String {
 
 fn main() -> AnyResult<()> {
     let args = parse_args()?;
-    let params = ModelParams::default();
+    let params = ModelParams {
+        slope: args.slope.unwrap_or(ModelParams::default().slope),
+        ..ModelParams::default()
+    };
     let model = learning::knee_free(&params)?;
     let env = stage1::learning_env(&params)?;
     let spec = spec_of(args.preset, &args.sets)?;
@@ -150,8 +156,8 @@ fn main() -> AnyResult<()> {
             .zip(study.rows.iter().zip(&policy.walking_rate_end))
         {
             println!(
-                "seed {:>3}: final τ̄ {:.3?} steps {:>2} {} ρ {} rec {} ({}/4) | walking rate {rate:.2} \
-                 | eval share {:.2} | returned {:.3?} at {:?} walks {} ρ {}",
+                "seed {:>3}: final τ̄ {:.3?} steps {:>2} {} ρ {} rec {} ({}/4) c_mt {} v {} | walking \
+                 rate {rate:.2} | eval share {:.2} | returned {:.3?} at {:?} walks {} ρ {}",
                 r.seed,
                 j.tau,
                 j.steps,
@@ -159,6 +165,8 @@ fn main() -> AnyResult<()> {
                 cell(j.spectral_radius, 3),
                 cell(j.mean_recovery, 2),
                 j.recovered,
+                cell(j.c_mt, 3),
+                cell(j.speed, 2),
                 r.simulated_steps.evaluation_share(),
                 ret.tau,
                 ret.selected_at,
@@ -173,7 +181,7 @@ fn main() -> AnyResult<()> {
         .fold(0.0, f64::max);
     println!(
         "{} {} seeds × {} ep: final τ̄ walks {}/{} (periodic {}, stable gaits {}), median ρ {}, \
-         mean rec {}, basin {} | policy walks {}/{}, mean tail steps {:.1} | eval share max \
+         mean rec {}, basin {}, c_mt {} at {} m/s | policy walks {}/{}, mean tail steps {:.1} | eval share max \
          {:.2} | returned walks {}/{} (stable gaits {}) ρ {} rec {} | {:.1} s",
         args.preset.name(),
         args.seeds.len(),
@@ -185,6 +193,8 @@ fn main() -> AnyResult<()> {
         cell(policy.median_spectral_radius, 3),
         cell(policy.mean_recovery, 2),
         cell(policy.median_basin.map(|b| 100.0 * b), 1),
+        cell(policy.median_c_mt, 3),
+        cell(policy.median_speed, 2),
         policy.policy_walks,
         runs.len(),
         policy.mean_tail_steps,

@@ -80,6 +80,7 @@ impl<const N: usize> ActorCritic<N> {
             evaluation: None,
             improved: false,
             restarted: false,
+            refined: None,
         };
         let Ok(()) = observer.on_episode(&outcome, self, env);
         Ok(outcome.record)

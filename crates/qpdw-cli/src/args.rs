@@ -114,6 +114,31 @@ pub(crate) struct AnimateArgs {
     pub(crate) title: Option<String>,
 }
 
+/// `qpdw energy-front`: slopes, energy weights, seeds, episodes.
+#[derive(clap::Args, Debug, Clone)]
+pub(crate) struct EnergyFrontArgs {
+    /// Slopes ε \[rad\] (default 0.03,0; level ground takes the start rule of
+    /// docs/model.md §8).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub(crate) slopes: Option<Vec<f64>>,
+    /// Energy weights of the evaluation (0: the stable preset; default 0 and the
+    /// efficient preset's).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub(crate) weights: Option<Vec<f64>>,
+    /// Number of seeds (seeds are --seed, --seed + 1, ...).
+    #[arg(long, default_value_t = 16)]
+    pub(crate) seeds: usize,
+    /// Episodes per seed.
+    #[arg(long, default_value_t = 500)]
+    pub(crate) episodes: usize,
+    /// Nelder–Mead iterations per start of the constrained optimum.
+    #[arg(long, default_value_t = 60)]
+    pub(crate) optimum_iterations: usize,
+    /// Print the result as one JSON object.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
 /// `qpdw train`: which learner, how many seeds and episodes, checkpoints, output.
 #[derive(clap::Args, Debug, Clone)]
 pub(crate) struct TrainArgs {
@@ -172,6 +197,10 @@ pub(crate) enum Command {
     },
     /// Fig. 3: the reward landscape of eq. (8).
     Reward,
+    /// Energy-efficient walking (the paper's future work): the `efficient` learner
+    /// (and `stable`, weight 0) on each slope, c_mt against speed of the final τ̄, and
+    /// the model-based constrained optimum; energy_front.svg.
+    EnergyFront(EnergyFrontArgs),
     /// What the walk settles on (periodic of period p ≤ 16, aperiodic: chaotic or
     /// quasi-periodic, or unsettled) and, for a periodic walk, the period-p fixed point
     /// of the step-to-step map with its Floquet multipliers: the passive knee-locked

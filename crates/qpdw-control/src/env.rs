@@ -30,6 +30,32 @@ pub fn regular_reward(theta_n: f64, theta_next: f64, kappa: f64) -> f64 {
     theta_next * (-kappa * d * d).exp()
 }
 
+/// Eq. (8) less an energy cost: r_n − λ·c_n with c_n = W_act,n/(m g Δx_n), the step's
+/// actuator cost of transport (W_act,n the controller's work during the step, Δx_n the
+/// hip's advance along the slope), clamped to [0, [`STEP_COST_CAP`]] (a step that does
+/// not advance costs the cap). λ = 0 is eq. (8).
+pub fn energy_reward(
+    regular: f64,
+    step_work: f64,
+    weight_force: f64,
+    advance: f64,
+    lambda: f64,
+) -> f64 {
+    if lambda == 0.0 {
+        return regular;
+    }
+    let cost = if advance > 0.0 && weight_force > 0.0 {
+        (step_work / (weight_force * advance)).clamp(0.0, STEP_COST_CAP)
+    } else {
+        STEP_COST_CAP
+    };
+    regular - lambda * cost
+}
+
+/// The largest step cost of transport [`energy_reward`] charges (a step that hardly
+/// advances would otherwise cost without bound).
+pub const STEP_COST_CAP: f64 = 1.0;
+
 fn default_regularity() -> f64 {
     1.0
 }
@@ -56,6 +82,11 @@ pub struct WalkerEnvConfig {
     /// Regularity weight κ of the reward ([`regular_reward`]; **paper**: 1). Finite, ≥ 0.
     #[serde(default = "default_regularity")]
     pub regularity: f64,
+    /// Energy weight λ of the reward ([`energy_reward`]: eq. (8) less λ times the step's
+    /// actuator cost of transport). Finite, ≥ 0; 0 (the paper's reward) by default, and
+    /// then not written out.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub energy_cost: f64,
     /// Simulator accuracy of the learning episodes (default: the model's;
     /// [`Accuracy::Training`] is faster and not held to the model's event accuracy).
     /// Used by [`WalkerEnv::new`]; [`WalkerEnv::with_options`] takes explicit options.
@@ -81,6 +112,7 @@ impl Default for WalkerEnvConfig {
             max_steps: 20,
             numerical_failure_is_terminal: true,
             regularity: 1.0,
+            energy_cost: 0.0,
             accuracy: Accuracy::Default,
             init_noise: InitNoise::NONE,
             push_probability: 0.0,
@@ -94,6 +126,7 @@ impl WalkerEnvConfig {
         TransitionRules {
             max_steps: self.max_steps,
             regularity: self.regularity,
+            energy_cost: self.energy_cost,
             numerical_failure_is_terminal: self.numerical_failure_is_terminal,
         }
     }
@@ -115,6 +148,8 @@ pub struct TransitionRules {
     pub max_steps: usize,
     /// Regularity weight κ of the reward ([`regular_reward`]). Finite, ≥ 0.
     pub regularity: f64,
+    /// Energy weight λ of the reward ([`energy_reward`]). Finite, ≥ 0.
+    pub energy_cost: f64,
     /// A numerical breakdown ([`SimError::is_numerical`]) ends the episode as a
     /// failure ([`StepEnd::Breakdown`]) instead of being returned as an error.
     pub numerical_failure_is_terminal: bool,
@@ -146,7 +181,8 @@ pub enum StepEnd {
 pub struct WalkerStep {
     /// How the walking step ended.
     pub end: StepEnd,
-    /// r_n of [`regular_reward`] on a heel strike; 0 on a failure or breakdown.
+    /// r_n of [`regular_reward`] (less the energy cost, [`energy_reward`]) on a heel
+    /// strike; 0 on a failure or breakdown.
     pub reward: f64,
     /// [`Status::Continue`], [`Status::Truncated`] at the step cap, or
     /// [`Status::Terminated`] on a failure or breakdown.
@@ -167,6 +203,13 @@ impl TransitionRules {
             return Err(ControlError::InvalidConfig {
                 field: "regularity",
                 value: self.regularity,
+                reason: "must be finite and ≥ 0",
+            });
+        }
+        if !(self.energy_cost.is_finite() && self.energy_cost >= 0.0) {
+            return Err(ControlError::InvalidConfig {
+                field: "energy_cost",
+                value: self.energy_cost,
                 reason: "must be finite and ≥ 0",
             });
         }
@@ -191,7 +234,13 @@ impl TransitionRules {
         };
         match episode.step(tau) {
             Ok(StepResult::Walked(s)) => Ok(WalkerStep {
-                reward: regular_reward(before.theta, s.record.theta, self.regularity),
+                reward: energy_reward(
+                    regular_reward(before.theta, s.record.theta, self.regularity),
+                    s.record.work.actuator,
+                    episode.model().total_mass() * episode.model().params().gravity,
+                    s.record.x_hip - before.x_hip,
+                    self.energy_cost,
+                ),
                 status: if s.record.index >= self.max_steps {
                     Status::Truncated
                 } else {

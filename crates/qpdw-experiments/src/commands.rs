@@ -85,6 +85,18 @@ pub fn choose_tau(
     })
 }
 
+/// `qpdw energy-front`: the energy front ([`crate::compute::energy_front::run`]) and
+/// its files ([`figures::energy::write_energy_front`]).
+pub fn energy_front(
+    params: &ModelParams,
+    config: &crate::compute::energy_front::FrontConfig,
+    out: &Outputs,
+) -> Result<crate::compute::energy_front::EnergyFront, ExperimentError> {
+    let front = crate::compute::energy_front::run(params, config)?;
+    figures::energy::write_energy_front(&front, out)?;
+    Ok(front)
+}
+
 /// `qpdw stage1`: the scan, [`figures::write_stage1`].
 pub fn stage1(params: &ModelParams, out: &Outputs) -> Result<Stage1Result, ExperimentError> {
     let r = stage1::run(params, &Stage1Config::default())?;

@@ -32,8 +32,8 @@ mod render;
 // The layers are folders (docs/architecture.md); their modules keep one public path each,
 // at the root.
 pub use compute::{
-    analysis, baselines, cost, evaluation, learning, learning_summary, reward_landscape, simulate,
-    stability, stage1, walks,
+    analysis, baselines, cost, energy_front, evaluation, learning, learning_summary,
+    reward_landscape, simulate, stability, stage1, walks,
 };
 pub use infra::{io, limits, message, progress, stats};
 pub use render::{animate, figures};

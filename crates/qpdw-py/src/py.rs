@@ -83,6 +83,7 @@ fn settings_of(
     let rules = TransitionRules {
         max_steps,
         regularity,
+        energy_cost: 0.0,
         numerical_failure_is_terminal: true,
     };
     let (theta, omega) = start_of(theta, omega)?;

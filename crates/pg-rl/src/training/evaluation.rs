@@ -43,6 +43,23 @@ pub trait Scorer<const N: usize> {
         best: Option<f64>,
         episodes: u64,
     ) -> Result<(f64, Self::Report), Self::Error>;
+
+    /// Asked after an evaluation that improved on the best controller: a better one
+    /// near `best` found by the caller's own search (e.g. a model-based descent), as a
+    /// candidate with its score, and the search's report. [`Steering`] offers it to the
+    /// selector and, if it is the new best, moves the learner's mean there. The
+    /// default (and every closure): no search.
+    ///
+    /// # Errors
+    /// The scorer's own; the run stops with it.
+    fn refine(
+        &mut self,
+        best: &Candidate<N>,
+        episodes: u64,
+    ) -> Result<Option<(Candidate<N>, Self::Report)>, Self::Error> {
+        let _ = (best, episodes);
+        Ok(None)
+    }
 }
 
 impl<H, R, const N: usize, F> Scorer<N> for F
@@ -65,6 +82,9 @@ pub struct Evaluated<R> {
     pub improved: bool,
     /// Whether exploration restarted.
     pub restarted: bool,
+    /// The report of the scorer's own search after an improvement
+    /// ([`Scorer::refine`]), if it searched.
+    pub refined: Option<R>,
 }
 
 impl<R> Evaluated<R> {
@@ -73,6 +93,7 @@ impl<R> Evaluated<R> {
             report: None,
             improved: false,
             restarted: false,
+            refined: None,
         }
     }
 }
@@ -182,6 +203,34 @@ impl<S, const N: usize> Steering<S, N> {
     pub fn into_selector(self) -> Selector<N> {
         self.selector
     }
+
+    /// The scorer's search from the new best ([`Scorer::refine`]): a candidate it finds
+    /// that the selector takes as the new best becomes the learner's mean.
+    fn refine<L: Steerable<N>>(
+        &mut self,
+        learner: &mut L,
+        done: u64,
+    ) -> Result<Option<S::Report>, EvaluationError<S::Error>>
+    where
+        S: Scorer<N>,
+    {
+        let Some(best) = self.selector.best().copied() else {
+            return Ok(None);
+        };
+        let Some((candidate, report)) = self
+            .scorer
+            .refine(&best, done)
+            .map_err(EvaluationError::Scorer)?
+        else {
+            return Ok(None);
+        };
+        if self.selector.offer(candidate) {
+            learner
+                .set_mean(candidate.mean)
+                .map_err(EvaluationError::Steering)?;
+        }
+        Ok(Some(report))
+    }
 }
 
 impl<L: Steerable<N>, S: Scorer<N>, const N: usize> Evaluation<L, N> for Steering<S, N> {
@@ -212,10 +261,18 @@ impl<L: Steerable<N>, S: Scorer<N>, const N: usize> Evaluation<L, N> for Steerin
             mean,
             score,
         });
+        let refined = if improved {
+            self.refine(learner, done)?
+        } else {
+            None
+        };
         if let Some(region) = &self.trust_region {
             region
                 .apply(learner, self.selector.best(), improved, done)
                 .map_err(EvaluationError::Steering)?;
+            record.mean = learner.mean_action();
+        }
+        if refined.is_some() {
             record.mean = learner.mean_action();
         }
         let mut restarted = false;
@@ -231,6 +288,7 @@ impl<L: Steerable<N>, S: Scorer<N>, const N: usize> Evaluation<L, N> for Steerin
             report: Some(report),
             improved,
             restarted,
+            refined,
         })
     }
 

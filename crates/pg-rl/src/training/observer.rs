@@ -18,6 +18,9 @@ pub struct EpisodeOutcome<const N: usize, R> {
     pub improved: bool,
     /// Whether exploration restarted after this episode.
     pub restarted: bool,
+    /// The report of the scorer's own search after an improvement, if it searched
+    /// ([`Scorer::refine`](super::Scorer::refine)).
+    pub refined: Option<R>,
 }
 
 /// Receives every step and every episode of a training run, or of the actor-critic's

@@ -186,6 +186,7 @@ impl<const N: usize, L: Learner<N>, E: Environment<N>, V, C, O> Trainer<N, L, E,
                 evaluation: evaluated.report,
                 improved: evaluated.improved,
                 restarted: evaluated.restarted,
+                refined: evaluated.refined,
             };
             if self.mode.episode_due(completed, &outcome) {
                 self.observer

@@ -3,6 +3,7 @@
 
 pub(crate) mod analysis;
 pub(crate) mod animate;
+pub(crate) mod energy;
 pub(crate) mod paper;
 pub(crate) mod report;
 pub(crate) mod simulate;

@@ -5,6 +5,7 @@
 pub mod analysis;
 pub mod baselines;
 pub mod cost;
+pub mod energy_front;
 pub mod evaluation;
 pub mod learning;
 pub mod learning_summary;

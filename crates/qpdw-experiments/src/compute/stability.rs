@@ -68,6 +68,12 @@ pub struct ReturnedController {
     pub basin_standard_error: Option<f64>,
     /// c_mt of the undisturbed walk.
     pub c_mt: Option<f64>,
+    /// Its actuator part W_act/(m g d) (c_mt − sin ε).
+    #[serde(default)]
+    pub c_act: Option<f64>,
+    /// Speed of the undisturbed walk: distance / time \[m/s\].
+    #[serde(default)]
+    pub speed: Option<f64>,
     /// Exploration restarts during training.
     pub restarts: usize,
     /// The evaluations' share of the steps the training run simulated (0 without a run).
@@ -168,6 +174,7 @@ pub fn judge_with(
         gait,
     } = walked_gait(&model, env, tau, None)?;
     let dist = card_pushes(params, env, tau, walk.clone())?;
+    let energy = crate::compute::evaluation::energy::measure(params, &walk);
     let (basin, basin_standard_error) = match (&gait, basin) {
         (Some(fp), Some(plan)) => {
             let map = StrideMap::new(model.clone(), gait_analysis::Control::Intermittent(tau));
@@ -199,6 +206,8 @@ pub fn judge_with(
         basin,
         basin_standard_error,
         c_mt: walk.c_mt,
+        c_act: energy.map(|e| e.c_act),
+        speed: energy.map(|e| e.speed),
         restarts: run.map_or(0, |r| r.restarts),
         evaluation_share: run.map_or(0.0, |r| r.simulated_steps.evaluation_share()),
     })
@@ -276,6 +285,12 @@ pub struct PresetStudy {
     /// more than its largest argument does).
     #[serde(default)]
     pub max_basin_standard_error: Option<f64>,
+    /// Median c_mt over the seeds' undisturbed walks (those that went somewhere).
+    #[serde(default)]
+    pub median_c_mt: Option<f64>,
+    /// Median speed over the seeds' undisturbed walks \[m/s\].
+    #[serde(default)]
+    pub median_speed: Option<f64>,
     /// Simulated steps to the first stable walker τ̄ held by the learner
     /// ([`crate::compute::cost::first_stable_of_run`]).
     pub cost: crate::compute::cost::CostStudy,
@@ -309,6 +324,12 @@ pub struct FinalPolicy {
     /// [`PresetStudy::max_basin_standard_error`]).
     #[serde(default)]
     pub max_basin_standard_error: Option<f64>,
+    /// Median c_mt of the final τ̄'s undisturbed walks.
+    #[serde(default)]
+    pub median_c_mt: Option<f64>,
+    /// Median speed of the final τ̄'s undisturbed walks \[m/s\].
+    #[serde(default)]
+    pub median_speed: Option<f64>,
     /// Seeds whose final τ̄ is the returned controller (so its row is that row).
     pub same_as_returned: usize,
     /// Per seed: share of the last [`WALKING_RATE_WINDOW`] episodes that reached the cap.
@@ -369,6 +390,8 @@ fn final_policy(
         mean_recovery: agg.mean_recovery,
         median_basin: agg.median_basin,
         max_basin_standard_error: agg.max_basin_standard_error,
+        median_c_mt: agg.median_c_mt,
+        median_speed: agg.median_speed,
         same_as_returned: same,
         policy_walks: rates.iter().filter(|&&x| x >= 0.5).count(),
         walking_rate_end: rates,
@@ -436,6 +459,8 @@ pub fn aggregate(
         .collect();
     let rec: Vec<f64> = rows.iter().filter_map(|r| r.mean_recovery).collect();
     let basin: Vec<f64> = rows.iter().map(|r| r.basin.unwrap_or(0.0)).collect();
+    let c_mt: Vec<f64> = rows.iter().filter_map(|r| r.c_mt).collect();
+    let speed: Vec<f64> = rows.iter().filter_map(|r| r.speed).collect();
     PresetStudy {
         preset,
         episodes,
@@ -456,6 +481,8 @@ pub fn aggregate(
             .iter()
             .filter_map(|r| r.basin_standard_error)
             .reduce(f64::max),
+        median_c_mt: stats::median(&c_mt),
+        median_speed: stats::median(&speed),
         cost: crate::compute::cost::CostStudy::new(preset.name(), Vec::new()),
         final_policy: None,
         rows,

@@ -126,8 +126,30 @@ impl Stage1Result {
     }
 }
 
-/// Stage 1 on `params` with the default scan, turned into the learning episodes'
-/// environment ([`Stage1Result::learning_env`]).
+/// The slope stage 1 scans on when the walker's own slope has no passive gait
+/// ([`start_params`]): the card's ε = 0.03 rad.
+pub const PASSIVE_REFERENCE_SLOPE: f64 = 0.03;
+
+/// The walker stage 1 scans to find the learning start (docs/model.md §8, "Level
+/// ground"): `params` itself on a downhill slope; on level ground or uphill (ε ≤ 0),
+/// where the knee-locked walker has no passive gait (every heel strike loses energy and
+/// nothing restores it: on ε = 0 stage 1's "furthest" walk shuffles 50 shrinking steps,
+/// θ_n from 0.52 to 0.10 rad, 5.4 m in 38 s), the same walker on
+/// [`PASSIVE_REFERENCE_SLOPE`]. The learner then starts from the state in which that
+/// walker would come off a gentle slope.
+pub fn start_params(params: &ModelParams) -> ModelParams {
+    if params.slope > 0.0 {
+        *params
+    } else {
+        ModelParams {
+            slope: PASSIVE_REFERENCE_SLOPE,
+            ..*params
+        }
+    }
+}
+
+/// Stage 1 on [`start_params`]`(params)` with the default scan, turned into the learning
+/// episodes' environment ([`Stage1Result::learning_env`]).
 pub fn learning_env(params: &ModelParams) -> Result<WalkerEnvConfig, ExperimentError> {
-    Ok(run(params, &Stage1Config::default())?.learning_env())
+    Ok(run(&start_params(params), &Stage1Config::default())?.learning_env())
 }

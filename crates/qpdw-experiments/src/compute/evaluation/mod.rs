@@ -8,8 +8,12 @@
 //! of them. [`gait`] finds a fixed τ's gait and says whether it is a stable walker;
 //! [`polish`] is the model-based local search on the spectral radius.
 
+pub mod descent;
+pub mod energy;
 pub mod gait;
 pub mod polish;
+
+pub use energy::{EnergyMeasure, EnergyTerm};
 
 use biped_dynamics::Model;
 use gait_analysis::StepCounter;
@@ -55,6 +59,11 @@ pub struct EvaluationConfig {
     /// Score weight of a small deviation after the pushes
     /// ([`walks::recovery_deviation`], a continuous measure of recovery; 0: not scored).
     pub deviation_weight: f64,
+    /// The energy term ([`EnergyTerm`]: less actuator work per metre scores higher,
+    /// for a stable gait at the speed floor); `None`: energy is not scored (and not
+    /// written out).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub energy: Option<EnergyTerm>,
 }
 
 impl Default for EvaluationConfig {
@@ -68,6 +77,7 @@ impl Default for EvaluationConfig {
             polish_iterations: 0,
             push_count: EVALUATION_PUSHES.len(),
             deviation_weight: 0.0,
+            energy: None,
         }
     }
 }
@@ -85,7 +95,30 @@ impl EvaluationConfig {
             polish_iterations: 0,
             push_count: 4,
             deviation_weight: 0.0,
+            energy: None,
         }
+    }
+
+    /// The efficient preset's evaluation: the stable one's tests with smaller weights
+    /// (push survival 0.05, recovery 0.3, radius 0.15) beside the energy term
+    /// ([`EnergyTerm::default`], weight 0.45), so that among stable gaits the cheaper
+    /// one wins.
+    pub fn efficient() -> Self {
+        EvaluationConfig {
+            pushed_weight: 0.05,
+            recovery_weight: 0.3,
+            radius_weight: 0.15,
+            energy: Some(EnergyTerm {
+                descent_iterations: 25,
+                ..EnergyTerm::default()
+            }),
+            ..EvaluationConfig::stable()
+        }
+    }
+
+    /// The largest credit the energy term can give (0 without one).
+    fn energy_weight(&self) -> f64 {
+        self.energy.map_or(0.0, |e| e.weight)
     }
 
     /// Validates the weights: each finite and ≥ 0, summing to less than 1 (so one more
@@ -96,6 +129,7 @@ impl EvaluationConfig {
             ("evaluation.recovery_weight", self.recovery_weight),
             ("evaluation.radius_weight", self.radius_weight),
             ("evaluation.deviation_weight", self.deviation_weight),
+            ("evaluation.energy.weight", self.energy_weight()),
         ];
         for (field, w) in weights {
             if !(w.is_finite() && w >= 0.0) {
@@ -109,8 +143,11 @@ impl EvaluationConfig {
         if sum >= 1.0 {
             return Err(ExperimentError::Config {
                 field: "evaluation.radius_weight",
-                reason: format!("the three weights sum to {sum}, not below 1"),
+                reason: format!("the weights sum to {sum}, not below 1"),
             });
+        }
+        if let Some(e) = &self.energy {
+            e.validate()?;
         }
         if !(1..=4).contains(&self.push_count) {
             return Err(ExperimentError::Config {
@@ -164,6 +201,10 @@ pub struct ControllerScore {
     /// What the undisturbed walk settled on (only when it walked the cap).
     #[serde(default)]
     pub attractor: Option<gait_analysis::AttractorSummary>,
+    /// c_act and speed of the undisturbed walk (only when the score has an energy term
+    /// and the walk reached the cap; not written out otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy: Option<EnergyMeasure>,
 }
 
 /// Recovery deviation of a push the pushed walk does not survive \[rad\].
@@ -236,6 +277,7 @@ pub fn score_controller_with(
         simulated_steps: steps_simulated(&steady),
         recovery_deviation: None,
         attractor: None,
+        energy: None,
     };
     if steps < EVALUATION_CAP {
         return Ok(score);
@@ -268,6 +310,16 @@ pub fn score_controller_with(
     }
     score.score += weights.pushed_weight * pushed.steps_walked as f64 / pushed_cap as f64
         + weights.recovery_weight * (RECOVERY_CAP - cost) / (RECOVERY_CAP - 1.0);
+    if let Some(term) = &weights.energy {
+        let all_recovered = costs.iter().all(|&c| c < RECOVERY_CAP);
+        score.energy = energy::measure(model.params(), &steady).map(|m| EnergyMeasure {
+            admitted: term.admits(m, all_recovered, cost),
+            ..m
+        });
+        score.score += score
+            .energy
+            .map_or(0.0, |m| term.credit(m, all_recovered, cost));
+    }
     // The spectral radius (a Newton solve: the expensive part) only when it can count:
     // a periodic walk, and a candidate that could still beat the best.
     if weights.radius_weight == 0.0

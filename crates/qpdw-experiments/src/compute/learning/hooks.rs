@@ -91,7 +91,9 @@ impl<L> EpisodeObserver<L, WalkerEnv, ControllerScore, 4> for SeedRecorder<'_> {
         run.simulated_steps.learning += stat.steps as u64 + u64::from(stat.failed);
         run.episodes.push(stat);
         run.numerical_failures = self.failures_before + env.numerical_failures();
-        if let Some(score) = &outcome.evaluation {
+        // An evaluation, then the scorer's own search from a new best (if it searched):
+        // both are evaluations, and every step they simulated is counted.
+        for score in outcome.evaluation.iter().chain(&outcome.refined) {
             run.simulated_steps.evaluation += score.simulated_steps;
             run.evaluations.push(*score);
         }

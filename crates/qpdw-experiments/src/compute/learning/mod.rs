@@ -20,6 +20,7 @@ pub mod checkpoint;
 mod hooks;
 mod presets;
 mod run;
+mod scorer;
 pub mod spec_limits;
 pub use presets::{LearnerSpec, PRESETS, Preset, PresetEntry, STABLE_SETTLE_SCORE};
 pub use run::{EpisodeStat, SeedRun, SimulatedSteps, TrainConfig};
@@ -29,13 +30,14 @@ use std::path::{Path, PathBuf};
 use biped_dynamics::{Model, ModelParams, Variant};
 use pg_rl::training::{Checkpointable, Learner, Steerable, Steering, Trainer};
 use pg_rl::{ActorCritic, Selector};
-use qpdw_control::{ControlVector, WalkerEnv, WalkerEnvConfig};
+use qpdw_control::{WalkerEnv, WalkerEnvConfig};
 use rayon::prelude::*;
 
 use crate::ExperimentError;
-use crate::compute::evaluation::{EvaluationConfig, score_controller_with};
+use crate::compute::evaluation::EvaluationConfig;
 
 use hooks::{CheckpointFile, Hooks, SeedRecorder};
+use scorer::WalkerScorer;
 
 /// A learner the walker's training runs can steer (selection, trust region, restarts),
 /// record, checkpoint and resume: pg-rl's [`Steerable`] and [`Checkpointable`] on the
@@ -132,6 +134,7 @@ fn train<L: WalkerLearner>(
 ) -> Result<SeedRun, ExperimentError> {
     let env_config = WalkerEnvConfig {
         regularity: spec.regularity,
+        energy_cost: spec.energy_cost,
         ..config.env
     };
     spec.validate_steering()?;
@@ -143,12 +146,7 @@ fn train<L: WalkerLearner>(
         .transpose()
         .map_err(learner_err)?;
     let evaluation = spec.evaluation;
-    let scorer = |mean, best, done: u64| -> Result<_, ExperimentError> {
-        let tau = ControlVector::from_array(mean)?;
-        let mut score = score_controller_with(model, &config.env, &evaluation, tau, best)?;
-        score.episode = done as usize;
-        Ok((score.score, score))
-    };
+    let scorer = WalkerScorer::new(model, &config.env, evaluation);
     let steering = selector.map(|sel| Steering::new(sel, spec.trust_region, scorer));
     let checkpointer = checkpoint_dir.map(|dir| CheckpointFile {
         path: checkpoint_path(dir, config.preset, seed),

@@ -31,6 +31,9 @@ pub enum Preset {
     /// The default (issue 20): evaluations steer the policy, which settles on a stable
     /// gait.
     Stable,
+    /// Issue 30: stable whose evaluations also score the actuator work per metre, so
+    /// that it settles on a cheap stable gait (the paper's future work).
+    Efficient,
 }
 
 /// One named learner variant: the row of [`PRESETS`] for a [`Preset`].
@@ -47,7 +50,7 @@ pub struct PresetEntry {
 }
 
 /// Every preset, in report order.
-pub const PRESETS: [PresetEntry; 7] = [
+pub const PRESETS: [PresetEntry; 8] = [
     PresetEntry {
         preset: Preset::Paper,
         name: "paper",
@@ -96,11 +99,19 @@ pub const PRESETS: [PresetEntry; 7] = [
                       fall from every 10 to every 25 episodes (the default)",
         spec: stable,
     },
+    PresetEntry {
+        preset: Preset::Efficient,
+        name: "efficient",
+        description: "stable whose evaluations also credit a stable gait (every push recovered, \
+                      mean recovery ≤ 2.5 steps) at ≥ 0.35 m/s for a small actuator cost of \
+                      transport (weight 0.45, linear in c_act from 0.1 down to 0)",
+        spec: efficient,
+    },
 ];
 
 impl Preset {
     /// Every preset, in report order.
-    pub const ALL: [Preset; 7] = [
+    pub const ALL: [Preset; 8] = [
         Preset::Paper,
         Preset::Truncated,
         Preset::Natural,
@@ -108,6 +119,7 @@ impl Preset {
         Preset::Recommended,
         Preset::Selecting,
         Preset::Stable,
+        Preset::Efficient,
     ];
 
     /// The preset's row of [`PRESETS`].
@@ -151,6 +163,7 @@ fn paper() -> LearnerSpec {
     LearnerSpec {
         learner: ActorCriticConfig::<4>::default(),
         regularity: 1.0,
+        energy_cost: 0.0,
         selection: None,
         evaluation: EvaluationConfig::default(),
         trust_region: None,
@@ -245,6 +258,29 @@ fn stable() -> LearnerSpec {
     s
 }
 
+/// Issue 30: the stable preset whose evaluations also score energy
+/// ([`EvaluationConfig::efficient`]): the trust region keeps a candidate that is cheaper
+/// at the same stability, so the search near the best walks downhill in c_act.
+fn efficient() -> LearnerSpec {
+    let mut s = stable();
+    s.evaluation = EvaluationConfig::efficient();
+    s.learner.lr_scale = [3.0, 3.0, 0.1, 0.1];
+    s.learner.policy.mean_bounds[0] = Bounds::new(0.0, 3.0);
+    if let Some(t) = &mut s.trust_region {
+        t.anneal_from = Some(EFFICIENT_SETTLE_SCORE);
+    }
+    s
+}
+
+/// The evaluation score from which the efficient preset anneals: 50 (walks the cap) +
+/// the pushed-walk and recovery terms of a stable gait (mean recovery ≤ 2.5 steps) + an
+/// energy credit of a gait with c_act of about 0.03.
+pub const EFFICIENT_SETTLE_SCORE: f64 = 50.6;
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
 /// The evaluation score from which the stable preset anneals: 50 (walks the cap) + the
 /// pushed-walk, recovery and radius terms of a periodic gait that recovers in about 2.5
 /// steps with ρ ≈ 0.5.
@@ -261,6 +297,10 @@ pub struct LearnerSpec<C = ActorCriticConfig<4>> {
     pub learner: C,
     /// Regularity weight κ of the reward ([`WalkerEnvConfig::regularity`](qpdw_control::WalkerEnvConfig::regularity)).
     pub regularity: f64,
+    /// Energy weight λ of the reward ([`WalkerEnvConfig::energy_cost`](qpdw_control::WalkerEnvConfig::energy_cost);
+    /// 0: eq. (8), and then not written out).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub energy_cost: f64,
     /// Periodic evaluation, best-controller selection and restarts (`None`: the learner
     /// returns its final τ̄).
     pub selection: Option<SelectionConfig>,

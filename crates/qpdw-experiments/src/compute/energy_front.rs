@@ -1,0 +1,298 @@
+//! Energy-efficient walking (issue 30, the paper's two named future directions): the
+//! trade-off between the cost of transport and speed, learned on the card's slope and on
+//! level ground, against the model-based constrained optimum.
+//!
+//! For every slope and every energy weight of the [`FrontConfig`], the `efficient`
+//! learner (weight 0: the `stable` preset, which never looks at energy) trains every
+//! seed; its final τ̄ (the learner's own policy) is judged as the stability study judges
+//! it ([`stability::study_runs_with`]), so every point carries its c_mt, speed and
+//! recovery. The reference is the model-based constrained optimum
+//! ([`constrained_optimum`]): Nelder–Mead on c_act among τ whose gait is a stable gait
+//! (periodic, every card push recovered, mean recovery ≤ 2.5 steps) at the speed floor,
+//! started from the cheapest learned stable gaits.
+
+use biped_dynamics::{ModelParams, Variant};
+use qpdw_control::{ControlVector, WalkerEnvConfig};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::ExperimentError;
+use crate::compute::evaluation::EnergyTerm;
+use crate::compute::evaluation::polish::{SEARCH_BOX, clamp_box, nelder_mead};
+use crate::compute::learning::{self, LearnerSpec, Preset, TrainConfig};
+use crate::compute::stability::{self, PresetStudy, ReturnedController};
+use crate::compute::stage1;
+
+/// Settings of the energy front.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FrontConfig {
+    /// Slopes ε \[rad\] (the card's 0.03 and level ground).
+    pub slopes: Vec<f64>,
+    /// Energy weights of the evaluation ([`EnergyTerm::weight`]); 0 is the `stable`
+    /// preset.
+    pub weights: Vec<f64>,
+    /// Seeds per (slope, weight).
+    pub seeds: Vec<u64>,
+    /// Episodes per seed.
+    pub episodes: usize,
+    /// Starts of the constrained optimum: the cheapest this many learned stable gaits
+    /// of the slope.
+    pub optimum_starts: usize,
+    /// Nelder–Mead iterations per start.
+    pub optimum_iterations: usize,
+}
+
+impl Default for FrontConfig {
+    /// ε ∈ {0.03, 0}, weights {0, the efficient preset's}, seeds 0..16, 500 episodes,
+    /// the optimum from the 4 cheapest learned gaits with 60 iterations each.
+    fn default() -> Self {
+        FrontConfig {
+            slopes: vec![0.03, 0.0],
+            weights: vec![0.0, EnergyTerm::default().weight],
+            seeds: (0..16).collect(),
+            episodes: 500,
+            optimum_starts: 4,
+            optimum_iterations: 60,
+        }
+    }
+}
+
+/// At most this many slopes, and this many weights, in one front.
+pub const MAX_FRONT_LIST: usize = 16;
+/// At most this many starts of the constrained optimum.
+pub const MAX_OPTIMUM_STARTS: usize = 64;
+
+impl FrontConfig {
+    /// Checks every setting before any work: 1 to [`MAX_FRONT_LIST`] slopes (each
+    /// |ε| < π/4) and weights (each a valid efficient spec), the seeds and episodes as a
+    /// training run's, at most [`MAX_OPTIMUM_STARTS`] starts and
+    /// [`MAX_POLISH_ITERATIONS`](crate::infra::limits::MAX_POLISH_ITERATIONS) iterations.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
+        use crate::infra::limits;
+        limits::count("slopes", self.slopes.len(), 1, MAX_FRONT_LIST)?;
+        limits::count("weights", self.weights.len(), 1, MAX_FRONT_LIST)?;
+        for &s in &self.slopes {
+            limits::slope(s)?;
+        }
+        for &w in &self.weights {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(ExperimentError::Config {
+                    field: "weights",
+                    reason: format!("{w} is not a finite weight ≥ 0"),
+                });
+            }
+            spec_of_weight(w).validate()?;
+        }
+        limits::train(
+            self.seeds.len(),
+            self.episodes,
+            0,
+            self.slopes.len() * self.weights.len(),
+        )?;
+        limits::count("optimum_starts", self.optimum_starts, 0, MAX_OPTIMUM_STARTS)?;
+        limits::count(
+            "optimum_iterations",
+            self.optimum_iterations,
+            0,
+            limits::MAX_POLISH_ITERATIONS,
+        )?;
+        Ok(())
+    }
+}
+
+/// One (slope, weight) of the front: the study of its runs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrontRun {
+    /// Slope ε \[rad\].
+    pub slope: f64,
+    /// Energy weight (0: the stable preset).
+    pub weight: f64,
+    /// The start (θˢ, ωˢ) the learning episodes used ([`stage1::learning_env`]).
+    pub start: [f64; 2],
+    /// The runs judged (the final τ̄ in `final_policy`).
+    pub study: PresetStudy,
+}
+
+/// The model-based constrained optimum of one slope.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConstrainedOptimum {
+    /// Slope ε \[rad\].
+    pub slope: f64,
+    /// Speed floor \[m/s\].
+    pub speed_floor: f64,
+    /// The τ found.
+    pub tau: [f64; 4],
+    /// Its judgement (walk, gait, pushes, c_mt, speed).
+    pub judged: ReturnedController,
+    /// Objective evaluations.
+    pub evaluations: usize,
+}
+
+/// The whole experiment.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnergyFront {
+    /// The settings.
+    pub config: FrontConfig,
+    /// One entry per (slope, weight), slopes outer.
+    pub runs: Vec<FrontRun>,
+    /// One optimum per slope (`None` where no learned stable gait could start it).
+    pub optima: Vec<Option<ConstrainedOptimum>>,
+}
+
+/// The spec of weight `w`: the stable preset for 0, else the efficient preset with that
+/// energy weight.
+pub fn spec_of_weight(w: f64) -> LearnerSpec {
+    if w == 0.0 {
+        return Preset::Stable.spec();
+    }
+    let mut spec = Preset::Efficient.spec();
+    if let Some(term) = &mut spec.evaluation.energy {
+        term.weight = w;
+    }
+    spec
+}
+
+/// Runs the front (each (slope, weight) trains its seeds in parallel; identical for any
+/// thread count).
+pub fn run(params: &ModelParams, config: &FrontConfig) -> Result<EnergyFront, ExperimentError> {
+    config.validate()?;
+    let mut runs = Vec::new();
+    let mut optima = Vec::new();
+    for &slope in &config.slopes {
+        let p = ModelParams { slope, ..*params };
+        let env = stage1::learning_env(&p)?;
+        for &weight in &config.weights {
+            runs.push(front_run(&p, &env, weight, config)?);
+        }
+        let starts = cheapest_stable(
+            runs.iter().filter(|r| r.slope == slope),
+            config.optimum_starts,
+        );
+        let floor = EnergyTerm::default().speed_floor;
+        optima.push(if starts.is_empty() {
+            None
+        } else {
+            Some(constrained_optimum(
+                &p,
+                &env,
+                &starts,
+                config.optimum_iterations,
+                floor,
+            )?)
+        });
+    }
+    Ok(EnergyFront {
+        config: config.clone(),
+        runs,
+        optima,
+    })
+}
+
+fn front_run(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    weight: f64,
+    config: &FrontConfig,
+) -> Result<FrontRun, ExperimentError> {
+    let spec = spec_of_weight(weight);
+    let tc = TrainConfig {
+        preset: if weight == 0.0 {
+            Preset::Stable
+        } else {
+            Preset::Efficient
+        },
+        episodes: config.episodes,
+        env: *env,
+        checkpoint_every: 0,
+    };
+    let model = params.check(Variant::KneeFree)?;
+    let seeds = learning::train_spec_many(&model, &spec, &tc, &config.seeds)?;
+    Ok(FrontRun {
+        slope: params.slope,
+        weight,
+        start: [env.theta0, env.omega0],
+        study: stability::study_runs_with(params, &tc, &seeds, None)?,
+    })
+}
+
+/// The final τ̄ of the cheapest `n` stable gaits among `runs` (by c_act).
+fn cheapest_stable<'a>(runs: impl Iterator<Item = &'a FrontRun>, n: usize) -> Vec<[f64; 4]> {
+    let mut gaits: Vec<(f64, [f64; 4])> = runs
+        .filter_map(|r| r.study.final_policy.as_ref())
+        .flat_map(|p| p.rows.iter())
+        .filter(|r| r.is_stable_gait())
+        .filter_map(|r| r.c_act.map(|c| (c, r.tau)))
+        .collect();
+    gaits.sort_by(|a, b| a.0.total_cmp(&b.0));
+    gaits.dedup_by(|a, b| a.1 == b.1);
+    gaits.into_iter().take(n).map(|g| g.1).collect()
+}
+
+/// Objective of [`constrained_optimum`] (lower is better): c_act of a stable gait at the
+/// speed floor; otherwise a penalty above every such value, graded so that the search
+/// climbs back: 10 + steps missing for a walk short of the cap, 2 + recovery/10 for a
+/// walk that is not a stable gait, 1 + the speed shortfall for a slow one.
+pub fn constrained_cost(judged: &ReturnedController, speed_floor: f64) -> f64 {
+    let cap = crate::compute::evaluation::EVALUATION_CAP;
+    if judged.steps < cap {
+        return 10.0 + (cap - judged.steps) as f64;
+    }
+    if !judged.is_stable_gait() {
+        return 2.0 + judged.recovery_all.unwrap_or(10.0).min(10.0) / 10.0;
+    }
+    let speed = judged.speed.unwrap_or(0.0);
+    if speed < speed_floor {
+        return 1.0 + (speed_floor - speed);
+    }
+    judged.c_act.unwrap_or(1.0)
+}
+
+/// The model-based constrained optimum: Nelder–Mead (initial simplex 5 % of the
+/// [`SEARCH_BOX`] width) on [`constrained_cost`] from each start, in parallel; the best
+/// over the starts (ties to the earlier start).
+pub fn constrained_optimum(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    starts: &[[f64; 4]],
+    iterations: usize,
+    speed_floor: f64,
+) -> Result<ConstrainedOptimum, ExperimentError> {
+    crate::infra::limits::count(
+        "optimum_iterations",
+        iterations,
+        0,
+        crate::infra::limits::MAX_POLISH_ITERATIONS,
+    )?;
+    let step: [f64; 4] = std::array::from_fn(|i| 0.05 * (SEARCH_BOX[i][1] - SEARCH_BOX[i][0]));
+    let results = starts
+        .par_iter()
+        .map(|&start| {
+            let mut evaluations = 0usize;
+            let mut f = |x: [f64; 4]| -> Result<f64, ExperimentError> {
+                evaluations += 1;
+                let tau = ControlVector::from_array(clamp_box(x))?;
+                let judged = stability::judge(params, env, tau, None, None)?;
+                Ok(constrained_cost(&judged, speed_floor))
+            };
+            let (x, v) = nelder_mead(&mut f, clamp_box(start), step, iterations)?;
+            Ok((v, clamp_box(x), evaluations))
+        })
+        .collect::<Result<Vec<_>, ExperimentError>>()?;
+    let evaluations = results.iter().map(|r| r.2).sum();
+    let (_, tau, _) = results
+        .into_iter()
+        .reduce(|a, b| if b.0 < a.0 { b } else { a })
+        .ok_or(ExperimentError::Config {
+            field: "starts",
+            reason: "at least one start is needed".into(),
+        })?;
+    let judged = stability::judge(params, env, ControlVector::from_array(tau)?, None, None)?;
+    Ok(ConstrainedOptimum {
+        slope: params.slope,
+        speed_floor,
+        tau,
+        judged,
+        evaluations,
+    })
+}

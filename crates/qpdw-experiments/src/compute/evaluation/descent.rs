@@ -1,0 +1,86 @@
+//! The model-based energy descent of the `efficient` learner (issue 30): from a new best
+//! τ̄ that walks the cap, Nelder–Mead on [`descent_cost`] (the actuator cost of
+//! transport among stable gaits at the speed floor) for
+//! [`EnergyTerm::descent_iterations`] iterations. Its result is offered to the selection
+//! as a candidate; if it is the new best, the policy mean moves there and the
+//! actor-critic goes on learning around it. Every walker step of the descent is counted
+//! as an evaluation step.
+//!
+//! Why a model-based step inside the learner. The evaluations that steer the `stable`
+//! learner accept or refuse the points the actor-critic's updates reach; with energy in
+//! the score the learner finds cheap gaits (c_mt about 0.057 on the card's slope with
+//! slow knee rates) but, in 500 or 1000 episodes, rarely one that is also a stable gait
+//! (6 of 16 seeds; docs/results-notes.md): the cheap gaits that recover in ≤ 2.5 steps
+//! are a thin set the stochastic search does not hit. A short descent from the walking
+//! best finds one nearby far more often.
+
+use biped_dynamics::Model;
+use qpdw_control::{ControlVector, WalkerEnvConfig};
+
+use super::energy::EnergyTerm;
+use super::polish::{SEARCH_BOX, clamp_box, nelder_mead};
+use super::{ControllerScore, EVALUATION_CAP, EvaluationConfig, score_controller_with};
+use crate::ExperimentError;
+
+/// Relative initial simplex size of the descent (of the [`SEARCH_BOX`] width per
+/// component).
+pub const DESCENT_STEP: f64 = 0.05;
+
+/// Objective of the descent (lower is better): c_act of a gait the energy term admits
+/// ([`EnergyTerm::admits`]: stable, at the speed floor); otherwise a penalty above every
+/// such value, graded so that the search climbs back: 10 + steps missing for a walk
+/// short of the cap, 2 + recovery cost/10 for a walk that is not a stable gait, 1 + the
+/// speed shortfall for a slow one.
+pub fn descent_cost(score: &ControllerScore, term: &EnergyTerm) -> f64 {
+    if score.steps < EVALUATION_CAP {
+        return 10.0 + (EVALUATION_CAP - score.steps) as f64;
+    }
+    match score.energy {
+        Some(m) if m.admitted => m.c_act,
+        Some(m)
+            if m.speed < term.speed_floor
+                && score.recovery_cost.is_some_and(|c| c <= term.recovery_gate) =>
+        {
+            1.0 + (term.speed_floor - m.speed)
+        }
+        _ => 2.0 + score.recovery_cost.unwrap_or(10.0) / 10.0,
+    }
+}
+
+/// The descent from `start` (a τ̄ inside the [`SEARCH_BOX`]; `None` for one outside
+/// it, or for weights without an energy term or descent): the τ it ends on with that
+/// τ's full score under `weights`, whose `simulated_steps` count every step of the
+/// descent.
+pub fn energy_descent(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    weights: &EvaluationConfig,
+    start: [f64; 4],
+) -> Result<Option<([f64; 4], ControllerScore)>, ExperimentError> {
+    let Some(term) = weights.energy.filter(|t| t.descent_iterations > 0) else {
+        return Ok(None);
+    };
+    if clamp_box(start) != start {
+        return Ok(None);
+    }
+    // The descent needs no spectral radius: its objective does not use it.
+    let probe = EvaluationConfig {
+        radius_weight: 0.0,
+        ..*weights
+    };
+    let mut simulated = 0u64;
+    let mut f = |x: [f64; 4]| -> Result<f64, ExperimentError> {
+        let tau = ControlVector::from_array(clamp_box(x))?;
+        let s = score_controller_with(model, env, &probe, tau, None)?;
+        simulated += s.simulated_steps;
+        Ok(descent_cost(&s, &term))
+    };
+    let step: [f64; 4] =
+        std::array::from_fn(|i| DESCENT_STEP * (SEARCH_BOX[i][1] - SEARCH_BOX[i][0]));
+    let (x, _) = nelder_mead(&mut f, start, step, term.descent_iterations)?;
+    let tau = clamp_box(x);
+    let mut score =
+        score_controller_with(model, env, weights, ControlVector::from_array(tau)?, None)?;
+    score.simulated_steps += simulated;
+    Ok(Some((tau, score)))
+}
