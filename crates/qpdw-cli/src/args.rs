@@ -304,7 +304,8 @@ pub(crate) enum Command {
         /// Episodes per seed.
         #[arg(long, default_value_t = 1000)]
         episodes: usize,
-        /// Presets to compare (comma-separated; the last gives the learned gait).
+        /// Presets to compare (comma-separated; `stable` gives the learned gait, else the
+        /// last).
         #[arg(long, value_delimiter = ',')]
         presets: Option<Vec<String>>,
     },

@@ -161,26 +161,11 @@ pub fn run(params: &ModelParams, config: &FrontConfig) -> Result<EnergyFront, Ex
     let mut optima = Vec::new();
     for &slope in &config.slopes {
         let p = ModelParams { slope, ..*params };
-        let env = stage1::learning_env(&p)?;
+        let first = runs.len();
         for &weight in &config.weights {
-            runs.push(front_run(&p, &env, weight, config)?);
+            runs.push(front_run(&p, weight, &config.seeds, config.episodes)?);
         }
-        let starts = cheapest_stable(
-            runs.iter().filter(|r| r.slope == slope),
-            config.optimum_starts,
-        );
-        let floor = EnergyTerm::default().speed_floor;
-        optima.push(if starts.is_empty() {
-            None
-        } else {
-            Some(constrained_optimum(
-                &p,
-                &env,
-                &starts,
-                config.optimum_iterations,
-                floor,
-            )?)
-        });
+        optima.push(optimum_of(&p, &runs[first..], config)?);
     }
     Ok(EnergyFront {
         config: config.clone(),
@@ -189,12 +174,38 @@ pub fn run(params: &ModelParams, config: &FrontConfig) -> Result<EnergyFront, Ex
     })
 }
 
-fn front_run(
+/// The constrained optimum of the walker `params` started from the cheapest
+/// `config.optimum_starts` stable gaits of `runs` (its runs; `None` if they have none).
+pub fn optimum_of(
     params: &ModelParams,
-    env: &WalkerEnvConfig,
-    weight: f64,
+    runs: &[FrontRun],
     config: &FrontConfig,
+) -> Result<Option<ConstrainedOptimum>, ExperimentError> {
+    let starts = cheapest_stable(runs.iter(), config.optimum_starts);
+    if starts.is_empty() {
+        return Ok(None);
+    }
+    let env = stage1::learning_env(params)?;
+    let floor = EnergyTerm::default().speed_floor;
+    Ok(Some(constrained_optimum(
+        params,
+        &env,
+        &starts,
+        config.optimum_iterations,
+        floor,
+    )?))
+}
+
+/// One (slope, weight) of the front: the learner of `weight` ([`spec_of_weight`]) on
+/// every seed of `seeds` on the walker `params`, from its learning start
+/// ([`stage1::learning_env`]), judged.
+pub fn front_run(
+    params: &ModelParams,
+    weight: f64,
+    seeds: &[u64],
+    episodes: usize,
 ) -> Result<FrontRun, ExperimentError> {
+    let env = stage1::learning_env(params)?;
     let spec = spec_of_weight(weight);
     let tc = TrainConfig {
         preset: if weight == 0.0 {
@@ -202,17 +213,17 @@ fn front_run(
         } else {
             Preset::Efficient
         },
-        episodes: config.episodes,
-        env: *env,
+        episodes,
+        env,
         checkpoint_every: 0,
     };
     let model = params.check(Variant::KneeFree)?;
-    let seeds = learning::train_spec_many(&model, &spec, &tc, &config.seeds)?;
+    let runs = learning::train_spec_many(&model, &spec, &tc, seeds)?;
     Ok(FrontRun {
         slope: params.slope,
         weight,
         start: [env.theta0, env.omega0],
-        study: stability::study_runs_with(params, &tc, &seeds, None)?,
+        study: stability::study_runs_with(params, &tc, &runs, None)?,
     })
 }
 

@@ -533,6 +533,15 @@ pub struct TrainSeed {
     pub recovery: Option<f64>,
     /// Walker steps simulated by the training run, by purpose.
     pub simulated_steps: SimulatedSteps,
+    /// The start θˢ of the learning episodes and of this judgement \[rad\].
+    pub theta0: f64,
+    /// The start ωˢ \[rad/s\] (stage 1's; on level ground or uphill, stage 1's on
+    /// the card's slope: docs/model.md §8).
+    pub omega0: f64,
+    /// c_mt of `tau`'s undisturbed walk (`None`: it went nowhere).
+    pub c_mt: Option<f64>,
+    /// Its speed, distance / time \[m/s\].
+    pub speed: Option<f64>,
 }
 
 /// Episodes at the end of a training run whose walking rate is reported.
@@ -595,6 +604,11 @@ pub fn train_report(
                 spectral_radius: walked.spectral_radius(),
                 recovery,
                 simulated_steps: r.simulated_steps,
+                theta0: config.env.theta0,
+                omega0: config.env.omega0,
+                c_mt: walked.summary.c_mt,
+                speed: (walked.summary.end_time > 0.0)
+                    .then(|| walked.summary.distance / walked.summary.end_time),
             })
         })
         .collect::<Result<_, ExperimentError>>()?;

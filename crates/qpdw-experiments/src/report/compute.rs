@@ -6,11 +6,17 @@ use std::time::Instant;
 use biped_dynamics::ModelParams;
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 
-use super::{CycleRow, GaitChoice, ReportConfig, ReportResults, ReturnedStudy, Table3Row, Timings};
+use super::{
+    CycleRow, EnergyReport, GaitChoice, ReportConfig, ReportResults, ReturnedStudy, Table3Row,
+    Timings,
+};
 use crate::ExperimentError;
 use crate::compute::analysis::{BasinReport, ContinuationReport};
+use crate::compute::energy_front::{self, EnergyFront, FrontConfig, FrontRun};
+use crate::compute::evaluation::EnergyTerm;
 use crate::compute::learning::{self, Preset, SeedRun, TrainConfig};
 use crate::compute::reward_landscape::{Axis, RewardGrid};
+use crate::compute::stability::PresetStudy;
 use crate::compute::walks;
 use crate::render::animate::{self, Animation, AnimationSpec};
 
@@ -77,6 +83,8 @@ pub fn compute(
     laps.lap("learning summaries and returned controllers judged (concurrently)");
     let (learning, summaries, studies) = judged;
     let black_box = first.black_box_report(config)?;
+    let energy = energy_section(params, &env, config, &studies)?;
+    laps.lap("energy-efficient walking (level ground trained, constrained optima)");
     let choice = choose_gait(&learning, &studies, seeds.len())?;
     let run = &learning[learning.len() - 1].1[choice.index];
     let gait = walks::learned_gait(params, &env, choice.tau)?;
@@ -113,6 +121,7 @@ pub fn compute(
         summaries,
         studies,
         black_box,
+        energy,
         choice,
         gait,
         learned_animation,
@@ -127,6 +136,65 @@ pub fn compute(
     Ok((results, laps.timings))
 }
 
+/// The energy section ([`EnergyReport`]): the card's slope read off the study of the
+/// `stable` and `efficient` presets, level ground trained here on both seed sets, and
+/// each walker's constrained optimum from its cheapest learned stable gaits (`None`
+/// without both presets).
+fn energy_section(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    config: &ReportConfig,
+    studies: &[ReturnedStudy],
+) -> Result<Option<EnergyReport>, ExperimentError> {
+    let study = |p: Preset| studies.iter().find(|(q, _, _)| *q == p);
+    let (Some(stable), Some(efficient)) = (study(Preset::Stable), study(Preset::Efficient)) else {
+        return Ok(None);
+    };
+    let weight = EnergyTerm::default().weight;
+    let from_study = |weight: f64, study: &PresetStudy| FrontRun {
+        slope: params.slope,
+        weight,
+        start: [env.theta0, env.omega0],
+        study: study.clone(),
+    };
+    let seeds: Vec<u64> = (config.base_seed..config.base_seed + config.seeds as u64).collect();
+    let held: Vec<u64> =
+        (config.held_out_base..config.held_out_base + config.seeds as u64).collect();
+    let front_config = FrontConfig {
+        slopes: vec![params.slope, 0.0],
+        weights: vec![0.0, weight],
+        seeds: seeds.clone(),
+        episodes: config.study_episodes,
+        ..FrontConfig::default()
+    };
+    let level = ModelParams {
+        slope: 0.0,
+        ..*params
+    };
+    let slope_runs = vec![from_study(0.0, &stable.1), from_study(weight, &efficient.1)];
+    let level_runs = [0.0, weight]
+        .iter()
+        .map(|&w| energy_front::front_run(&level, w, &seeds, config.study_episodes))
+        .collect::<Result<Vec<_>, _>>()?;
+    let held_out = vec![
+        from_study(weight, &efficient.2),
+        energy_front::front_run(&level, weight, &held, config.study_episodes)?,
+    ];
+    let optima = vec![
+        energy_front::optimum_of(params, &slope_runs, &front_config)?,
+        energy_front::optimum_of(&level, &level_runs, &front_config)?,
+    ];
+    let runs = slope_runs.into_iter().chain(level_runs).collect();
+    Ok(Some(EnergyReport {
+        front: EnergyFront {
+            config: front_config,
+            runs,
+            optima,
+        },
+        held_out,
+    }))
+}
+
 /// Fig. 3: the reward landscape over θ_n, θ_{n+1} ∈ [−0.5, 1.5] (101 × 101).
 fn fig3_grid() -> RewardGrid {
     let axis = Axis {
@@ -137,7 +205,7 @@ fn fig3_grid() -> RewardGrid {
     RewardGrid::new(&axis, &axis)
 }
 
-/// The learned gait: the controller the last preset returns after the study's 500
+/// The learned gait: the controller the default preset (else the last) returns after the study's 500
 /// episodes, for the first tuning seed whose returned controller walks the cap (the
 /// first seed if none does; without a study row, τ̄ after 500 episodes of the report's
 /// run).
@@ -146,10 +214,16 @@ fn choose_gait(
     studies: &[ReturnedStudy],
     seeds: usize,
 ) -> Result<GaitChoice, ExperimentError> {
-    let (preset, runs) = all.last().ok_or(ExperimentError::Config {
-        field: "presets",
-        reason: "at least one preset is needed".into(),
-    })?;
+    // The default learner's gait when the report trains it (the `efficient` preset,
+    // after it in the report's order, has its own section); else the last preset's.
+    let (preset, runs) = all
+        .iter()
+        .find(|(p, _)| *p == Preset::default())
+        .or(all.last())
+        .ok_or(ExperimentError::Config {
+            field: "presets",
+            reason: "at least one preset is needed".into(),
+        })?;
     let last_study = studies
         .iter()
         .rev()

@@ -50,6 +50,9 @@ pub fn markdown(
         config.study_episodes,
     );
     section_energy(&mut md, params, &r.gait);
+    if let Some(e) = &r.energy {
+        section_energy_front(&mut md, e, &r.gait, params);
+    }
     section_slopes(&mut md, params, &r.slopes.main, &r.slopes.sweep);
     section_disturbance(&mut md, &r.disturbance, &r.table3, c.preset, c.seed);
     section_cycles(&mut md, &r.cycles);
@@ -678,6 +681,109 @@ fn section_energy(md: &mut String, params: &ModelParams, w: &walks::RecordedWalk
         e.distance,
         e.w_act,
         e.w_grav
+    );
+}
+
+/// One row of the energy table: a (slope, learner, seed set) of the front.
+fn energy_row(md: &mut String, run: &crate::compute::energy_front::FrontRun, seeds: &str) {
+    let Some(p) = &run.study.final_policy else {
+        return;
+    };
+    let n = p.rows.len();
+    let learner = if run.weight == 0.0 {
+        "stable"
+    } else {
+        "efficient"
+    };
+    let share = stats::median(
+        &p.rows
+            .iter()
+            .map(|r| r.evaluation_share)
+            .collect::<Vec<_>>(),
+    );
+    let _ = writeln!(
+        md,
+        "| {} | `{learner}` | {seeds} | {}/{n} | {}/{n} | {} | {} | {} | {} |",
+        run.slope,
+        p.stable_gaits,
+        p.policy_walks,
+        opt3(p.median_c_mt),
+        p.median_speed.map_or("–".into(), |v| format!("{v:.2}")),
+        opt3(p.mean_recovery),
+        share.map_or("–".into(), |v| format!("{:.0} %", 100.0 * v)),
+    );
+}
+
+fn section_energy_front(
+    md: &mut String,
+    e: &super::EnergyReport,
+    gait: &walks::RecordedWalk,
+    params: &ModelParams,
+) {
+    let front = &e.front;
+    let _ = writeln!(
+        md,
+        "## 5b. Energy-efficient walking (the paper's future work)\n\n\
+         The paper ends on two open problems: energy efficiency in the reward, and stable\n\
+         walking on level ground. The `efficient` preset scores the actuator cost of\n\
+         transport c_act = W_act/(m g d) of a stable gait at ≥ {floor} m/s in its evaluations and\n\
+         descends on it from a new walking best (docs/results-notes.md, issue 30). On level\n\
+         ground the learning episodes start from stage 1's (θˢ, ωˢ) on the card's slope\n\
+         (docs/model.md §8). Each row: the final τ̄ after {episodes} episodes (the learner's own\n\
+         policy), judged as in section 3 (stable gait: walks the cap on a periodic gait and\n\
+         recovers from the four pushes in ≤ {rec} steps); policy walks: `walking_rate_end` ≥ 0.5;\n\
+         median c_mt and speed (distance / time) of the final τ̄'s undisturbed 50-step walk;\n\
+         evaluation share: the median share of the walker steps spent on evaluations (and\n\
+         the descents).\n\n\
+         Command: `qpdw energy-front` (tuning seeds; `--seed 100` for the held-out set).\n\n\
+         ![energy front](figures/energy_front.svg)\n\n\
+         | slope ε | learner | seeds | final τ̄ stable gait | policy walks | median c_mt | median speed [m/s] | mean recovery | evaluation share |\n\
+         |---|---|---|---|---|---|---|---|---|",
+        floor = crate::compute::evaluation::EnergyTerm::default().speed_floor,
+        episodes = front.config.episodes,
+        rec = crate::compute::stability::STABLE_RECOVERY,
+    );
+    for run in &front.runs {
+        energy_row(md, run, "tuning 0..15");
+    }
+    for run in &e.held_out {
+        energy_row(md, run, "held-out 100..115");
+    }
+    let _ = writeln!(
+        md,
+        "\n| reference | c_mt | speed [m/s] | recovery |\n|---|---|---|---|"
+    );
+    for o in front.optima.iter().flatten() {
+        let _ = writeln!(
+            md,
+            "| ε = {}: model-based constrained optimum, τ = {} | {} | {} | {} |",
+            o.slope,
+            tau_str(&o.tau),
+            opt3(o.judged.c_mt),
+            o.judged.speed.map_or("–".into(), |v| format!("{v:.2}")),
+            opt3(o.judged.recovery_all),
+        );
+    }
+    let e5 = walks::energy(params, &gait.summary);
+    let _ = writeln!(
+        md,
+        "| section 5's learned gait (`stable`) | {} | – | – |",
+        opt3(e5.c_mt)
+    );
+    for (name, c) in crate::render::figures::energy::PUBLISHED_C_MT {
+        let _ = writeln!(md, "| {name} (paper, Table 2) | {c} | – | – |");
+    }
+    let _ = writeln!(
+        md,
+        "\nThe constrained optimum: Nelder–Mead on c_act among τ whose gait is a stable gait\n\
+         at ≥ {} m/s, from the {} cheapest learned stable gaits of the walker, {} iterations each.\n\
+         Targets (issue 30), on both seed sets: the final τ̄ a stable gait and the policy\n\
+         walking in ≥ 15 of 16 seeds; median c_mt ≤ 0.050 at ≥ 0.5 m/s on ε = 0.03 and\n\
+         ≤ 0.06 at ≥ 0.35 m/s on level ground. Per-seed rows: `data/energy_front.json`,\n\
+         `data/energy_held_out.json`.\n",
+        crate::compute::evaluation::EnergyTerm::default().speed_floor,
+        front.config.optimum_starts,
+        front.config.optimum_iterations,
     );
 }
 

@@ -144,10 +144,23 @@ pub struct BlackBoxReport {
     pub most_stable: crate::compute::baselines::MostStable,
 }
 
+/// Energy-efficient walking (issue 30, the paper's future work): the front on the tuning
+/// seeds (the card's slope from the study's `stable` and `efficient` runs, level ground
+/// trained for this section) with the constrained optima, and the `efficient` learner on
+/// the held-out seeds of both walkers.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct EnergyReport {
+    /// The front on the tuning seeds.
+    pub front: crate::compute::energy_front::EnergyFront,
+    /// The `efficient` learner on the held-out seeds: the card's slope, then level
+    /// ground.
+    pub held_out: Vec<crate::compute::energy_front::FrontRun>,
+}
+
 /// The learned gait of sections 4–8: which preset and seed it comes from, and its τ̄.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GaitChoice {
-    /// The last preset of the report.
+    /// The default preset (`stable`) if the report trains it, else its last preset.
     pub preset: Preset,
     /// Index of the chosen seed in the seed list.
     pub index: usize,
@@ -181,6 +194,9 @@ pub struct ReportResults {
     pub studies: Vec<ReturnedStudy>,
     /// The black-box learners and the most stable gait.
     pub black_box: BlackBoxReport,
+    /// Energy-efficient walking (`None` when the report trains neither `stable` nor
+    /// `efficient`).
+    pub energy: Option<EnergyReport>,
     /// The learned gait's origin and τ̄.
     pub choice: GaitChoice,
     /// The learned gait (section 4) walked for Fig. 9 and 10.
@@ -243,6 +259,10 @@ pub fn write_files(
     figures::write_fig8(&r.learning, out)?;
     io::write_json_atomic(out.data.join("returned_controllers.json"), &r.studies)?;
     io::write_json_atomic(out.data.join("black_box.json"), &r.black_box)?;
+    if let Some(e) = &r.energy {
+        figures::energy::write_energy_front(&e.front, out)?;
+        io::write_json_atomic(out.data.join("energy_held_out.json"), &e.held_out)?;
+    }
     figures::write_gait(&r.gait, params, out)?;
     write_animations(r, out)?;
     figures::write_slopes(&r.slopes, out)?;

@@ -22,7 +22,9 @@ mod presets;
 mod run;
 mod scorer;
 pub mod spec_limits;
-pub use presets::{LearnerSpec, PRESETS, Preset, PresetEntry, STABLE_SETTLE_SCORE};
+pub use presets::{
+    EFFICIENT_SETTLE_SCORE, LearnerSpec, PRESETS, Preset, PresetEntry, STABLE_SETTLE_SCORE,
+};
 pub use run::{EpisodeStat, SeedRun, SimulatedSteps, TrainConfig};
 
 use std::path::{Path, PathBuf};

@@ -11,8 +11,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::compute::evaluation::{EVALUATION_CAP, EvaluationConfig};
 
-/// The learner variants compared by the learning experiment (keys of [`PRESETS`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+/// The learner variants compared by the learning experiment (keys of [`PRESETS`]). The
+/// default is [`Preset::Stable`] (`qpdw train`'s, and the report's learned gait).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Preset {
     /// The paper's learner exactly (card §8).
@@ -30,6 +31,7 @@ pub enum Preset {
     Selecting,
     /// The default (issue 20): evaluations steer the policy, which settles on a stable
     /// gait.
+    #[default]
     Stable,
     /// Issue 30: stable whose evaluations also score the actuator work per metre, so
     /// that it settles on a cheap stable gait (the paper's future work).
@@ -104,7 +106,10 @@ pub const PRESETS: [PresetEntry; 8] = [
         name: "efficient",
         description: "stable whose evaluations also credit a stable gait (every push recovered, \
                       mean recovery ≤ 2.5 steps) at ≥ 0.35 m/s for a small actuator cost of \
-                      transport (weight 0.45, linear in c_act from 0.1 down to 0)",
+                      transport (weight 0.45, linear in c_act from 0.1 down to 0), with a \
+                      model-based energy descent (Nelder–Mead, 25 iterations) from a new \
+                      walking best not yet so credited; knee rates × 0.1, τ̄_HipAmp ≤ 3 N·m, \
+                      knee box and σ 0.05, annealing from score 50.6",
         spec: efficient,
     },
 ];
@@ -258,16 +263,26 @@ fn stable() -> LearnerSpec {
     s
 }
 
-/// Issue 30: the stable preset whose evaluations also score energy
-/// ([`EvaluationConfig::efficient`]): the trust region keeps a candidate that is cheaper
-/// at the same stability, so the search near the best walks downhill in c_act.
+/// Issue 30 (tuned on seeds 0..15, docs/results-notes.md): the stable preset whose
+/// evaluations also score energy ([`EvaluationConfig::efficient`]: c_act credited to a
+/// stable gait at ≥ 0.35 m/s, and a model-based energy descent from each new walking
+/// best that the term does not admit yet), with the knee rates × 0.1 (the cheap stable
+/// gaits are hip-driven: KneFlx and KneExt near 0), τ̄_HipAmp ≤ 3 N·m, a narrow knee
+/// search box and noise, and annealing (σ (0.05, 0.002, 0.05, 0.05)) from a best of
+/// [`EFFICIENT_SETTLE_SCORE`].
 fn efficient() -> LearnerSpec {
     let mut s = stable();
     s.evaluation = EvaluationConfig::efficient();
     s.learner.lr_scale = [3.0, 3.0, 0.1, 0.1];
     s.learner.policy.mean_bounds[0] = Bounds::new(0.0, 3.0);
     if let Some(t) = &mut s.trust_region {
+        // The knees hardly move (rates × 0.1): a narrow knee box and knee noise keep
+        // the stochastic policy on the cheap gait it searches near.
+        let search = [0.2, 0.004, 0.05, 0.05];
+        t.radius = search;
+        t.sigma = search;
         t.anneal_from = Some(EFFICIENT_SETTLE_SCORE);
+        t.anneal_sigma = Some([0.05, 0.002, 0.05, 0.05]);
     }
     s
 }

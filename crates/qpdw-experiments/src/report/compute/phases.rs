@@ -70,6 +70,7 @@ impl Job {
     /// steered presets evaluate often and learn longest, the search is one long job.
     fn rank(self, presets: &[Preset]) -> usize {
         let preset = |i: usize| match presets[i] {
+            Preset::Efficient => 7,
             Preset::Stable => 6,
             Preset::Selecting => 5,
             _ => 1,
