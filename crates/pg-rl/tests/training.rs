@@ -437,3 +437,66 @@ fn the_ask_tell_adapter_tells_each_candidate_its_return_and_keeps_the_best() {
     );
     assert_eq!(t.learner.mean_action(), [1.0]);
 }
+
+/// A scorer whose own search jumps from each new best to the bandit's peak (1.5): the
+/// bandit's score, and a refinement that reports the peak.
+struct Refining {
+    refined: usize,
+}
+
+impl pg_rl::training::Scorer<1> for Refining {
+    type Report = f64;
+    type Error = Infallible;
+    fn score(&mut self, m: [f64; 1], _: Option<f64>, _: u64) -> Result<(f64, f64), Infallible> {
+        SCORE(m, None, 0)
+    }
+    fn refine(
+        &mut self,
+        best: &pg_rl::Candidate<1>,
+        episodes: u64,
+    ) -> Result<Option<(pg_rl::Candidate<1>, f64)>, Infallible> {
+        self.refined += 1;
+        let peak = pg_rl::Candidate {
+            episode: episodes,
+            mean: [1.5],
+            score: 0.0,
+        };
+        assert!(best.score <= peak.score);
+        Ok(Some((peak, 1.5)))
+    }
+}
+
+/// After the first evaluation that improves, the refinement's candidate becomes the best
+/// and the learner's mean (recorded in the episode's record and reported); no later
+/// evaluation beats the peak, so no later refinement is asked for.
+#[test]
+fn a_refining_scorer_moves_the_learner_to_its_candidate() {
+    let mut seen: Vec<(Option<f64>, Option<f64>, [f64; 1])> = Vec::new();
+    let t = Trainer::new(bandit_learner(3), QuadraticBandit::new([1.5]))
+        .episodes(12)
+        .max_steps(Some(1))
+        .evaluation(Steering::new(selector(), None, Refining { refined: 0 }))
+        .observer(
+            |o: &EpisodeOutcome<1, f64>, _: &ActorCritic<1>, _: &QuadraticBandit<1>| {
+                seen.push((o.evaluation, o.refined, o.record.mean));
+                Ok::<(), Infallible>(())
+            },
+        )
+        .run()
+        .unwrap();
+    let best = t.evaluation.selector().best().copied().unwrap();
+    drop(t);
+    let first = seen
+        .iter()
+        .position(|s| s.1.is_some())
+        .expect("a refinement");
+    assert_eq!(first, 2, "the first evaluation (after 3 episodes) improves");
+    assert_eq!(seen[first].1, Some(1.5));
+    assert_eq!(
+        seen[first].2,
+        [1.5],
+        "the mean moved to the refined candidate"
+    );
+    assert_eq!(best.mean, [1.5]);
+    assert_eq!(seen.iter().filter(|s| s.1.is_some()).count(), 1);
+}

@@ -874,3 +874,58 @@ fn negative_numbers_in_any_notation_are_values() {
         );
     }
 }
+
+/// `qpdw energy-front --json`: one run per (slope, weight), each judged with its start,
+/// c_mt and speed per seed, level ground from the card slope's start; its figure and
+/// data written. An invalid weight is refused naming the field, before any file.
+#[test]
+fn energy_front_runs_each_slope_and_weight() {
+    let dir = scratch("energy-front");
+    let out = qpdw(&[
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "energy-front",
+        "--seeds",
+        "1",
+        "--episodes",
+        "20",
+        "--optimum-iterations",
+        "1",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let runs = v["runs"].as_array().unwrap();
+    let keys: Vec<(f64, f64)> = runs
+        .iter()
+        .map(|r| (r["slope"].as_f64().unwrap(), r["weight"].as_f64().unwrap()))
+        .collect();
+    assert_eq!(keys, [(0.03, 0.0), (0.03, 0.45), (0.0, 0.0), (0.0, 0.45)]);
+    assert_eq!(
+        runs[0]["start"], runs[2]["start"],
+        "level ground starts as the card slope"
+    );
+    let row = &runs[1]["study"]["final_policy"]["rows"][0];
+    assert!(
+        row.get("c_mt").is_some() && row.get("speed").is_some(),
+        "{row}"
+    );
+    assert!(dir.join("figures/energy_front.svg").is_file());
+    assert!(dir.join("data/energy_front.json").is_file());
+    let bad = scratch("energy-front-bad");
+    let out = qpdw(&[
+        "--out",
+        bad.to_str().unwrap(),
+        "energy-front",
+        "--weights",
+        "0.9",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("weight"));
+    assert!(!bad.join("data").exists());
+}

@@ -368,6 +368,63 @@ mod tests {
     /// A walking controller of the default walker (docs/results.md's learned τ̄).
     const TAU: [f64; 4] = [2.1681, 0.1262, 0.9002, 0.1583];
 
+    /// λ = 0 is eq. (8) bit for bit; λ > 0 subtracts λ times the step's cost of
+    /// transport W/(m g Δx); a step that does not advance costs the cap.
+    #[test]
+    fn the_energy_reward_charges_the_step_cost_of_transport() {
+        let r = regular_reward(0.5, 0.55, 1.0);
+        assert_eq!(
+            energy_reward(r, 2.0, 100.0, 0.4, 0.0).to_bits(),
+            r.to_bits()
+        );
+        approx::assert_relative_eq!(
+            energy_reward(r, 2.0, 100.0, 0.4, 3.0),
+            r - 3.0 * 2.0 / 40.0,
+            epsilon = 1e-15
+        );
+        assert_eq!(
+            energy_reward(r, 2.0, 100.0, 0.0, 3.0),
+            r - 3.0 * STEP_COST_CAP
+        );
+        assert_eq!(energy_reward(r, 1e9, 1.0, 0.1, 1.0), r - STEP_COST_CAP);
+    }
+
+    /// The learning environment's reward charges the step's own actuator work: with
+    /// λ > 0 a walking step earns less than with λ = 0, by λ·W_act,n/(m g Δx_n).
+    #[test]
+    fn the_environment_reward_sees_the_actuator_work() {
+        let tau = ControlVector::from_array(TAU).unwrap();
+        let plain = WalkerEnvConfig::default();
+        let costly = WalkerEnvConfig {
+            energy_cost: 2.0,
+            ..plain
+        };
+        let mut a = WalkingEpisode::new(model(), plain.theta0, plain.omega0).unwrap();
+        let mut b = a.clone();
+        let before = a.current();
+        let ra = plain.rules().transition(&mut a, tau).unwrap();
+        let rb = costly.rules().transition(&mut b, tau).unwrap();
+        let StepEnd::Walked(s) = &ra.end else {
+            panic!("the learned τ̄ walks its first step: {:?}", ra.end);
+        };
+        let m = model();
+        let mg = m.total_mass() * m.params().gravity;
+        let cost = s.record.work.actuator / (mg * (s.record.x_hip - before.x_hip));
+        assert!(cost > 0.0);
+        approx::assert_relative_eq!(rb.reward, ra.reward - 2.0 * cost, epsilon = 1e-12);
+        let bad = WalkerEnvConfig {
+            energy_cost: -1.0,
+            ..plain
+        };
+        assert!(matches!(
+            bad.rules().validate(),
+            Err(ControlError::InvalidConfig {
+                field: "energy_cost",
+                ..
+            })
+        ));
+    }
+
     /// Options under which the second discrete event of a step is "chattering".
     fn chattering_episode() -> WalkingEpisode {
         let options = SimOptions {

@@ -153,3 +153,28 @@ pub fn start_params(params: &ModelParams) -> ModelParams {
 pub fn learning_env(params: &ModelParams) -> Result<WalkerEnvConfig, ExperimentError> {
     Ok(run(&start_params(params), &Stage1Config::default())?.learning_env())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A downhill walker scans on its own slope; level ground and uphill scan on the
+    /// card's slope with their other parameters, so their learning start is the card
+    /// slope's.
+    #[test]
+    fn level_ground_starts_from_the_card_slopes_scan() {
+        let card = ModelParams::default();
+        assert_eq!(start_params(&card), card);
+        let steeper = ModelParams {
+            slope: 0.05,
+            ..card
+        };
+        assert_eq!(start_params(&steeper), steeper);
+        for slope in [0.0, -0.01] {
+            let p = ModelParams { slope, ..card };
+            assert_eq!(start_params(&p).slope, PASSIVE_REFERENCE_SLOPE);
+        }
+        let level = ModelParams { slope: 0.0, ..card };
+        assert_eq!(learning_env(&level).unwrap(), learning_env(&card).unwrap());
+    }
+}

@@ -84,3 +84,49 @@ pub fn energy_descent(
     score.simulated_steps += simulated;
     Ok(Some((tau, score)))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compute::evaluation::EnergyMeasure;
+
+    fn score(steps: usize, cost: Option<f64>, energy: Option<EnergyMeasure>) -> ControllerScore {
+        ControllerScore {
+            episode: 0,
+            steps,
+            pushed_steps: None,
+            recovery_cost: cost,
+            spectral_radius: None,
+            score: 0.0,
+            simulated_steps: 0,
+            recovery_deviation: None,
+            attractor: None,
+            energy,
+        }
+    }
+
+    /// Every admitted gait costs less than every slow stable one, which costs less than
+    /// every walk that is not a stable gait, which costs less than every fall; within
+    /// each class the grading points the search back (fewer steps missing, a faster or
+    /// a better-recovering walk).
+    #[test]
+    fn the_descent_cost_orders_falls_unstable_slow_and_admitted_gaits() {
+        let t = EnergyTerm::default();
+        let m = |c_act, speed, admitted| {
+            Some(EnergyMeasure {
+                c_act,
+                speed,
+                admitted,
+            })
+        };
+        let admitted = descent_cost(&score(50, Some(2.0), m(0.9, 0.5, true)), &t);
+        let slow = descent_cost(&score(50, Some(2.0), m(0.01, 0.3, false)), &t);
+        let slower = descent_cost(&score(50, Some(2.0), m(0.01, 0.2, false)), &t);
+        let unstable = descent_cost(&score(50, Some(4.0), m(0.01, 0.5, false)), &t);
+        let fall = descent_cost(&score(49, None, None), &t);
+        let worse_fall = descent_cost(&score(10, None, None), &t);
+        assert_eq!(admitted, 0.9);
+        assert!(admitted < slow && slow < slower && slower < unstable);
+        assert!(unstable < fall && fall < worse_fall);
+    }
+}
