@@ -42,14 +42,16 @@ fn is_zero(n: &usize) -> bool {
 }
 
 impl Default for EnergyTerm {
-    /// The `efficient` preset's term: weight 0.45, scale c_act = 0.1 (about twice the
-    /// stable preset's gaits on the card's slope), speed floor 0.35 m/s (the constrained
-    /// search's floor on level ground), recovery gate 2.5 steps (the stable-gait test).
+    /// The `efficient` preset's term: weight 0.45, scale c_act = 0.1 (about the stable
+    /// preset's gaits on the card's slope), speed floor 0.38 m/s (on level ground the
+    /// final τ̄ walks a little slower than the best the floor admits: with a floor of
+    /// 0.35 the median speed was 0.35 m/s, at the target; 0.38 keeps it above),
+    /// recovery gate 2.5 steps (the stable-gait test).
     fn default() -> Self {
         EnergyTerm {
             weight: 0.45,
             scale: 0.1,
-            speed_floor: 0.35,
+            speed_floor: 0.38,
             recovery_gate: 2.5,
             descent_iterations: 0,
         }

@@ -105,11 +105,11 @@ pub const PRESETS: [PresetEntry; 8] = [
         preset: Preset::Efficient,
         name: "efficient",
         description: "stable whose evaluations also credit a stable gait (every push recovered, \
-                      mean recovery ≤ 2.5 steps) at ≥ 0.35 m/s for a small actuator cost of \
+                      mean recovery ≤ 2.5 steps) at ≥ 0.38 m/s for a small actuator cost of \
                       transport (weight 0.45, linear in c_act from 0.1 down to 0), with a \
                       model-based energy descent (Nelder–Mead, 25 iterations) from a new \
                       walking best not yet so credited; knee rates × 0.1, τ̄_HipAmp ≤ 3 N·m, \
-                      knee box and σ 0.05, annealing from score 50.6",
+                      search box and σ (0.1, 0.004, 0.05, 0.05), annealing from score 50.6",
         spec: efficient,
     },
 ];
@@ -265,10 +265,10 @@ fn stable() -> LearnerSpec {
 
 /// Issue 30 (tuned on seeds 0..15, docs/results-notes.md): the stable preset whose
 /// evaluations also score energy ([`EvaluationConfig::efficient`]: c_act credited to a
-/// stable gait at ≥ 0.35 m/s, and a model-based energy descent from each new walking
+/// stable gait at ≥ 0.38 m/s, and a model-based energy descent from each new walking
 /// best that the term does not admit yet), with the knee rates × 0.1 (the cheap stable
-/// gaits are hip-driven: KneFlx and KneExt near 0), τ̄_HipAmp ≤ 3 N·m, a narrow knee
-/// search box and noise, and annealing (σ (0.05, 0.002, 0.05, 0.05)) from a best of
+/// gaits are hip-driven: KneFlx and KneExt near 0), τ̄_HipAmp ≤ 3 N·m, a narrow search
+/// box and noise (0.1, 0.004, 0.05, 0.05), and annealing (σ (0.05, 0.002, 0.05, 0.05)) from a best of
 /// [`EFFICIENT_SETTLE_SCORE`].
 fn efficient() -> LearnerSpec {
     let mut s = stable();
@@ -276,9 +276,11 @@ fn efficient() -> LearnerSpec {
     s.learner.lr_scale = [3.0, 3.0, 0.1, 0.1];
     s.learner.policy.mean_bounds[0] = Bounds::new(0.0, 3.0);
     if let Some(t) = &mut s.trust_region {
-        // The knees hardly move (rates × 0.1): a narrow knee box and knee noise keep
-        // the stochastic policy on the cheap gait it searches near.
-        let search = [0.2, 0.004, 0.05, 0.05];
+        // The knees hardly move (rates × 0.1) and the cheap gaits have small hip
+        // pulses: a narrower box and noise than stable's (0.2, 0.004, 0.2, 0.2) keep the
+        // stochastic policy on the gait it searches near (policy walks 15/16 seeds
+        // with 0.1 on the hip amplitude, 11/16 with 0.2).
+        let search = [0.1, 0.004, 0.05, 0.05];
         t.radius = search;
         t.sigma = search;
         t.anneal_from = Some(EFFICIENT_SETTLE_SCORE);
