@@ -147,6 +147,7 @@ fn spec() -> LearnerSpec<EsConfig> {
             step: [0.3, 0.03, 0.3, 0.3],
         },
         regularity: 1.0,
+        energy_cost: 0.0,
         selection: Some(SelectionConfig {
             every: 10,
             patience: None,
