@@ -109,7 +109,7 @@ pub const PRESETS: [PresetEntry; 8] = [
                       transport (weight 0.45, linear in c_act from 0.1 down to 0), with a \
                       model-based energy descent (Nelder–Mead, 25 iterations) from a new \
                       walking best not yet so credited; knee rates × 0.1, τ̄_HipAmp ≤ 3 N·m, \
-                      search box and σ (0.1, 0.004, 0.05, 0.05), annealing from score 50.6",
+                      search box and σ (0.2, 0.004, 0.05, 0.05), annealing from score 50.6",
         spec: efficient,
     },
 ];
@@ -267,8 +267,8 @@ fn stable() -> LearnerSpec {
 /// evaluations also score energy ([`EvaluationConfig::efficient`]: c_act credited to a
 /// stable gait at ≥ 0.38 m/s, and a model-based energy descent from each new walking
 /// best that the term does not admit yet), with the knee rates × 0.1 (the cheap stable
-/// gaits are hip-driven: KneFlx and KneExt near 0), τ̄_HipAmp ≤ 3 N·m, a narrow search
-/// box and noise (0.1, 0.004, 0.05, 0.05), and annealing (σ (0.05, 0.002, 0.05, 0.05)) from a best of
+/// gaits are hip-driven: KneFlx and KneExt near 0), τ̄_HipAmp ≤ 3 N·m, a narrow knee
+/// search box and noise (0.2, 0.004, 0.05, 0.05), and annealing (σ (0.05, 0.002, 0.05, 0.05)) from a best of
 /// [`EFFICIENT_SETTLE_SCORE`].
 fn efficient() -> LearnerSpec {
     let mut s = stable();
@@ -276,11 +276,12 @@ fn efficient() -> LearnerSpec {
     s.learner.lr_scale = [3.0, 3.0, 0.1, 0.1];
     s.learner.policy.mean_bounds[0] = Bounds::new(0.0, 3.0);
     if let Some(t) = &mut s.trust_region {
-        // The knees hardly move (rates × 0.1) and the cheap gaits have small hip
-        // pulses: a narrower box and noise than stable's (0.2, 0.004, 0.2, 0.2) keep the
-        // stochastic policy on the gait it searches near (policy walks 15/16 seeds
-        // with 0.1 on the hip amplitude, 11/16 with 0.2).
-        let search = [0.1, 0.004, 0.05, 0.05];
+        // The knees hardly move (rates × 0.1): a narrow knee box and knee noise keep
+        // the stochastic policy on the gait it searches near. (0.1 on the hip amplitude
+        // too: on the card's slope the policy walks in 15/16 seeds instead of 11/16,
+        // but the final τ̄ is a stable gait in 8/16 instead of 10/16, and on level
+        // ground in 12/16 instead of 16/16: docs/results-notes.md.)
+        let search = [0.2, 0.004, 0.05, 0.05];
         t.radius = search;
         t.sigma = search;
         t.anneal_from = Some(EFFICIENT_SETTLE_SCORE);
