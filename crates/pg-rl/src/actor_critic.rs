@@ -112,6 +112,51 @@ impl<const N: usize> ActorCritic<N> {
         Ok(Self::new(config.check()?, seed))
     }
 
+    /// A warm start: a fresh learner of `config`, its generator seeded from `seed` (a new
+    /// run draws its own numbers), no episodes or steps counted, that carries what `from`
+    /// has learned: τ̄ (clamped into `config`'s mean bounds), the critic's V table and the
+    /// episode-length average behind an adaptive σ, and σ clamped into what `config`'s σ
+    /// schedule gives (\[floor, σ₀\]; σ₀ itself under a constant schedule). `from`'s
+    /// settled state ([`settle`](Self::settle)) is its run's steering and is not carried:
+    /// the new run's own steering decides when to settle, and until then σ follows the
+    /// new schedule from the carried length average.
+    ///
+    /// # Errors
+    /// As [`ActorCriticConfig::check`]; [`ConfigError::BadCount`] on
+    /// `critic.discretizer` when `from`'s critic has other axes than `config`'s (its V
+    /// table would mean other states).
+    pub fn warm_start(
+        config: ActorCriticConfig<N>,
+        seed: u64,
+        from: &ActorCritic<N>,
+    ) -> Result<Self, ConfigError> {
+        let mut learner = Self::from_config(config, seed)?;
+        if learner.critic.discretizer != from.critic.discretizer {
+            return Err(ConfigError::BadCount {
+                field: "critic.discretizer".into(),
+                value: from.critic.values.len() as u64,
+                expected: "a critic of the new run's axes and cells (its V table is carried over)",
+            });
+        }
+        learner.critic.values.clone_from(&from.critic.values);
+        learner.length_average = from.length_average;
+        learner.set_mean(from.policy.mean)?;
+        let cfg = learner.config.get();
+        let sigma0 = cfg.policy.sigma;
+        let floor = match &cfg.sigma_schedule {
+            SigmaSchedule::Constant => sigma0,
+            SigmaSchedule::Geometric { floor, .. } | SigmaSchedule::Adaptive { floor, .. } => {
+                *floor
+            }
+        };
+        let mut sigma = sigma0;
+        for i in 0..N {
+            sigma[i] = from.policy.sigma[i].clamp(floor[i], sigma0[i]);
+        }
+        learner.policy.set_sigma(sigma)?;
+        Ok(learner)
+    }
+
     fn parts(config: &ValidConfig<N>) -> (GaussianPolicy<N>, TabularCritic) {
         // `check` already built both from this config, so they are assembled directly.
         let policy = GaussianPolicy {

@@ -437,3 +437,121 @@ fn the_ask_tell_adapter_tells_each_candidate_its_return_and_keeps_the_best() {
     );
     assert_eq!(t.learner.mean_action(), [1.0]);
 }
+
+/// 90 steered bandit episodes whose optimum moves from 1.5 to −0.5 at episode `change`
+/// (the schedule), saving after episode `at`, from the checkpoint `load` if given; the
+/// episode indices the schedule was called with come back too.
+fn scheduled(change: u64, load: Option<String>, at: u64) -> (Parts, Option<String>, Vec<u64>) {
+    let mut calls = Vec::new();
+    let schedule = |env: &mut QuadraticBandit<1>, episode: u64| {
+        calls.push(episode);
+        env.optimum = if episode >= change { [-0.5] } else { [1.5] };
+        Ok::<(), Infallible>(())
+    };
+    let t = Trainer::new(bandit_learner(5), QuadraticBandit::new([1.5]))
+        .episodes(90)
+        .max_steps(Some(1))
+        .evaluation(Steering::new(selector(), Some(region()), SCORE))
+        .checkpointer(Saver {
+            at,
+            saved: None,
+            load,
+        })
+        .observer(Log::default())
+        .schedule(schedule)
+        .run()
+        .unwrap();
+    let sel = t.evaluation.into_selector();
+    let parts = (t.learner, Some(sel), t.observer);
+    (parts, t.checkpointer.saved, calls)
+}
+
+#[test]
+fn the_schedule_sees_every_episode_index_and_changes_the_episodes_from_its_change_on() {
+    let ((_, _, plain), _) = steered(5, None, 0);
+    let ((_, _, log), _, calls) = scheduled(40, None, 0);
+    assert_eq!(calls, (0..90).collect::<Vec<_>>());
+    assert_eq!(
+        log.records[..40],
+        plain.records[..40],
+        "the same before the change"
+    );
+    let returns = |l: &Log<f64>| l.records.iter().map(|r| r.total_reward).collect::<Vec<_>>();
+    assert_ne!(
+        returns(&log)[40],
+        returns(&plain)[40],
+        "another bandit from episode 40"
+    );
+}
+
+#[test]
+fn a_scheduled_run_resumes_bit_for_bit_on_either_side_of_the_change() {
+    let ((learner, sel, log), _, _) = scheduled(40, None, 0);
+    for at in [25, 55] {
+        let (_, saved, _) = scheduled(40, None, at);
+        let ((l2, s2, log2), _, calls) = scheduled(40, saved, 0);
+        assert_eq!(calls, (at..90).collect::<Vec<_>>(), "resumed after {at}");
+        assert_eq!(l2, learner, "resumed after {at}");
+        assert_eq!(s2, sel);
+        assert_eq!(log2.records, log.records);
+    }
+}
+
+#[test]
+fn a_schedule_error_stops_the_run_before_its_episode() {
+    let mut seen = 0;
+    let err = Trainer::new(bandit_learner(1), QuadraticBandit::new([1.5]))
+        .episodes(10)
+        .max_steps(Some(1))
+        .observer(
+            |_: &EpisodeOutcome<1, ()>, _: &ActorCritic<1>, _: &QuadraticBandit<1>| {
+                seen += 1;
+                Ok::<(), Infallible>(())
+            },
+        )
+        .schedule(|_: &mut QuadraticBandit<1>, e: u64| if e == 4 { Err("phase") } else { Ok(()) })
+        .run()
+        .err()
+        .unwrap();
+    assert!(matches!(err, TrainError::Schedule("phase")), "{err:?}");
+    assert_eq!(seen, 4, "episodes 0..4 ran, episode 4 did not");
+}
+
+#[test]
+fn a_warm_start_carries_the_learned_state_and_draws_its_own_numbers() {
+    let ((source, _, _), _) = steered(5, None, 0);
+    let config = source.config().get().clone();
+    let warm = ActorCritic::warm_start(config.clone(), 9, &source).unwrap();
+    assert_eq!(warm.mean_action(), source.mean_action());
+    assert_eq!(warm.critic(), source.critic());
+    assert_eq!(warm.length_average(), source.length_average());
+    assert_eq!((warm.episodes(), warm.total_steps()), (0, 0));
+    assert!(
+        warm.settled().is_none(),
+        "the source settled; its steering is not carried"
+    );
+    assert!(source.settled().is_some());
+    let fresh = ActorCritic::from_config(config.clone(), 9).unwrap();
+    let mut a = warm.clone();
+    let mut b = fresh.clone();
+    use rand::RngExt;
+    assert_eq!(
+        a.rng_mut().random::<u64>(),
+        b.rng_mut().random::<u64>(),
+        "the generator is the new seed's"
+    );
+    // A critic of other axes is refused, naming it.
+    let chain_source = chain_learner(1);
+    let err = ActorCritic::<2>::warm_start(
+        ActorCriticConfig::new([0.3, 0.05], chain().discretizer(-2.0, 4).unwrap()),
+        1,
+        &chain_source,
+    )
+    .unwrap_err();
+    assert_eq!(err.field(), "critic.discretizer");
+    // σ is clamped into the new schedule's range: a constant schedule gives σ₀.
+    let mut wide = config;
+    wide.policy.sigma = [0.7];
+    let w = ActorCritic::warm_start(wide, 9, &source).unwrap();
+    assert_eq!(w.sigma(), [0.7]);
+}

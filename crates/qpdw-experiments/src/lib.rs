@@ -136,15 +136,17 @@ pub enum LearnerError {
 }
 
 /// pg-rl's training loop on the walker: the loop's own errors become [`LearnerError`]s,
-/// a hook's error (the walker's scoring, a checkpoint, the history) is passed on as it is
+/// a hook's error (the walker's scoring, a checkpoint, the history, the walker schedule)
+/// is passed on as it is
 /// (a hook that cannot fail has `Infallible`).
-impl<V, C, O> From<pg_rl::training::TrainError<ControlError, V, C, O>> for ExperimentError
+impl<V, C, O, S> From<pg_rl::training::TrainError<ControlError, V, C, O, S>> for ExperimentError
 where
     V: Into<ExperimentError>,
     C: Into<ExperimentError>,
     O: Into<ExperimentError>,
+    S: Into<ExperimentError>,
 {
-    fn from(e: pg_rl::training::TrainError<ControlError, V, C, O>) -> Self {
+    fn from(e: pg_rl::training::TrainError<ControlError, V, C, O, S>) -> Self {
         use pg_rl::training::TrainError;
         match e {
             TrainError::Episode(e) => ExperimentError::Learner(LearnerError::Episode(e)),
@@ -152,6 +154,7 @@ where
             TrainError::Evaluation(e) => e.into(),
             TrainError::Checkpoint(e) => e.into(),
             TrainError::Observer(e) => e.into(),
+            TrainError::Schedule(e) => e.into(),
         }
     }
 }

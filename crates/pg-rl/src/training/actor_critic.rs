@@ -74,6 +74,15 @@ impl<const N: usize> Checkpointable<N> for ActorCritic<N> {
         ActorCritic::episodes(self)
     }
 
+    /// [`ActorCritic::warm_start`].
+    fn warm_start(
+        config: &ActorCriticConfig<N>,
+        seed: u64,
+        from: &Self,
+    ) -> Result<Option<Self>, ConfigError> {
+        ActorCritic::warm_start(config.clone(), seed, from).map(Some)
+    }
+
     /// The generator is not all zero (xoshiro256++ would then draw zeros for ever, and
     /// the normal sampler waiting for a non-zero draw would spin); σ is one the run can
     /// reach: the configured σ under a constant schedule, between the schedule's floor

@@ -51,6 +51,23 @@ pub trait Checkpointable<const N: usize>:
         let _ = trust_region;
         Ok(())
     }
+
+    /// A warm start: a fresh learner of `config`, its generator seeded with `seed`, that
+    /// carries what `from` (another run's learner, e.g. a finished run's) has learned, and
+    /// nothing of that run's course (its episode count, its steering). `Ok(None)`: this
+    /// learner carries nothing across runs (the default).
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the field of an invalid configuration, or of a learned part
+    /// of `from` that `config` cannot hold.
+    fn warm_start(
+        config: &Self::Config,
+        seed: u64,
+        from: &Self,
+    ) -> Result<Option<Self>, ConfigError> {
+        let _ = (config, seed, from);
+        Ok(None)
+    }
 }
 
 /// What a [`Checkpointer`] saves: everything a resumed loop is built from.

@@ -23,12 +23,17 @@
 //!   whose state a checkpoint can hold, tagged by its kind;
 //! * an [`EpisodeObserver`]: per step and per episode, as often as its [`ObserverMode`]
 //!   says, for progress, logging and whatever the caller keeps (e.g. a walker's episode
-//!   statistics).
+//!   statistics);
+//! * an [`EnvSchedule`]: before every episode, with the environment and the episode's
+//!   index, to change the environment from that episode on (a slope that steepens, a
+//!   heavier leg); keyed by the index alone, so a resumed run sees the same
+//!   environments.
 //!
 //! Every hook is optional (`()` and [`NoEvaluation`] do nothing) and has its own error
 //! type, which [`TrainError`] carries in its own variant
 //! ([`Evaluation`](TrainError::Evaluation), [`Checkpoint`](TrainError::Checkpoint),
-//! [`Observer`](TrainError::Observer)), so every type of a run is inferred.
+//! [`Observer`](TrainError::Observer), [`Schedule`](TrainError::Schedule)), so every
+//! type of a run is inferred.
 //!
 //! Black-box searches implement [`AskTell`] (ask for an episode's candidate, tell it its
 //! return) and run as learners through the one adapter [`AskTellLearner`];
@@ -83,6 +88,7 @@ pub(crate) mod episode;
 mod error;
 mod evaluation;
 mod observer;
+mod schedule;
 mod trainer;
 
 pub use ask_tell::{AskTell, AskTellLearner, BestReturn};
@@ -92,6 +98,7 @@ pub use episode::LearningStep;
 pub use error::TrainError;
 pub use evaluation::{Evaluated, Evaluation, EvaluationError, NoEvaluation, Scorer, Steering};
 pub use observer::{EpisodeObserver, EpisodeOutcome, ObserverMode};
+pub use schedule::EnvSchedule;
 pub use trainer::{Trained, Trainer};
 
 use crate::actor_critic::{Settled, Transition};

@@ -11,6 +11,7 @@ use super::episode::{DriveError, LearningStep, StepHooks, drive};
 use super::error::TrainError;
 use super::evaluation::{Evaluation, EvaluationError, NoEvaluation};
 use super::observer::{EpisodeObserver, EpisodeOutcome, ObserverMode};
+use super::schedule::EnvSchedule;
 
 /// A finished run: the parts the loop was built from, as the run left them.
 #[derive(Debug)]
@@ -32,12 +33,13 @@ pub struct Trained<L, E, V, C, O> {
 /// The training loop (see the [module docs](super)): built with [`new`](Self::new) and
 /// the builder methods, run with [`run`](Self::run).
 #[derive(Debug)]
-pub struct Trainer<const N: usize, L, E, V = NoEvaluation, C = (), O = ()> {
+pub struct Trainer<const N: usize, L, E, V = NoEvaluation, C = (), O = (), S = ()> {
     learner: L,
     env: E,
     evaluation: V,
     checkpointer: C,
     observer: O,
+    schedule: S,
     mode: ObserverMode,
     total: u64,
     max_steps: Option<usize>,
@@ -53,6 +55,7 @@ impl<const N: usize, L: Learner<N>, E: Environment<N>> Trainer<N, L, E> {
             evaluation: NoEvaluation,
             checkpointer: (),
             observer: (),
+            schedule: (),
             mode: ObserverMode::Always,
             total: 0,
             max_steps: None,
@@ -60,7 +63,7 @@ impl<const N: usize, L: Learner<N>, E: Environment<N>> Trainer<N, L, E> {
     }
 }
 
-impl<const N: usize, L, E, V, C, O> Trainer<N, L, E, V, C, O> {
+impl<const N: usize, L, E, V, C, O, S> Trainer<N, L, E, V, C, O, S> {
     /// Run until `total` episodes are completed (counting those a restored checkpoint
     /// had completed).
     #[must_use]
@@ -85,13 +88,14 @@ impl<const N: usize, L, E, V, C, O> Trainer<N, L, E, V, C, O> {
     }
 
     /// With this evaluation (e.g. [`Steering`](super::Steering)).
-    pub fn evaluation<W>(self, evaluation: W) -> Trainer<N, L, E, W, C, O> {
+    pub fn evaluation<W>(self, evaluation: W) -> Trainer<N, L, E, W, C, O, S> {
         Trainer {
             learner: self.learner,
             env: self.env,
             evaluation,
             checkpointer: self.checkpointer,
             observer: self.observer,
+            schedule: self.schedule,
             mode: self.mode,
             total: self.total,
             max_steps: self.max_steps,
@@ -100,13 +104,14 @@ impl<const N: usize, L, E, V, C, O> Trainer<N, L, E, V, C, O> {
 
     /// With this checkpointer (which may also restore a saved run before the first
     /// episode: [`Checkpointer::restore`]).
-    pub fn checkpointer<D>(self, checkpointer: D) -> Trainer<N, L, E, V, D, O> {
+    pub fn checkpointer<D>(self, checkpointer: D) -> Trainer<N, L, E, V, D, O, S> {
         Trainer {
             learner: self.learner,
             env: self.env,
             evaluation: self.evaluation,
             checkpointer,
             observer: self.observer,
+            schedule: self.schedule,
             mode: self.mode,
             total: self.total,
             max_steps: self.max_steps,
@@ -114,13 +119,30 @@ impl<const N: usize, L, E, V, C, O> Trainer<N, L, E, V, C, O> {
     }
 
     /// With this observer.
-    pub fn observer<P>(self, observer: P) -> Trainer<N, L, E, V, C, P> {
+    pub fn observer<P>(self, observer: P) -> Trainer<N, L, E, V, C, P, S> {
         Trainer {
             learner: self.learner,
             env: self.env,
             evaluation: self.evaluation,
             checkpointer: self.checkpointer,
             observer,
+            schedule: self.schedule,
+            mode: self.mode,
+            total: self.total,
+            max_steps: self.max_steps,
+        }
+    }
+
+    /// With this environment schedule ([`EnvSchedule`]: called with the environment and
+    /// the episode's index before every episode).
+    pub fn schedule<T>(self, schedule: T) -> Trainer<N, L, E, V, C, O, T> {
+        Trainer {
+            learner: self.learner,
+            env: self.env,
+            evaluation: self.evaluation,
+            checkpointer: self.checkpointer,
+            observer: self.observer,
+            schedule,
             mode: self.mode,
             total: self.total,
             max_steps: self.max_steps,
@@ -128,25 +150,27 @@ impl<const N: usize, L, E, V, C, O> Trainer<N, L, E, V, C, O> {
     }
 }
 
-impl<const N: usize, L: Learner<N>, E: Environment<N>, V, C, O> Trainer<N, L, E, V, C, O> {
+impl<const N: usize, L: Learner<N>, E: Environment<N>, V, C, O, S> Trainer<N, L, E, V, C, O, S> {
     /// Runs episodes until the total is completed: first the checkpointer may restore a
     /// saved run ([`Checkpointer::restore`]: the learner, the selection state, the
-    /// observer and the episodes done), then per episode the episode itself (the
+    /// observer and the episodes done), then per episode the schedule
+    /// ([`EnvSchedule::before_episode`] with the episode's index), the episode itself (the
     /// observer sees every step), the evaluation if due, the observer, a checkpoint if
     /// due. Every error type is inferred from the parts.
     ///
     /// # Errors
     /// [`TrainError`]: an episode that failed, a steering that was refused, or a hook's
     /// own error. The parts are dropped then (a checkpoint holds what was saved).
-    // The type names the five parts the run hands back and all four error types.
+    // The type names the five parts the run hands back and all five error types.
     #[allow(clippy::type_complexity)]
     pub fn run(
         mut self,
-    ) -> Result<Trained<L, E, V, C, O>, TrainError<E::Error, V::Error, C::Error, O::Error>>
+    ) -> Result<Trained<L, E, V, C, O>, TrainError<E::Error, V::Error, C::Error, O::Error, S::Error>>
     where
         V: Evaluation<L, N>,
         C: Checkpointer<L, O, N>,
         O: EpisodeObserver<L, E, V::Report, N>,
+        S: EnvSchedule<E>,
     {
         let mut completed = self
             .checkpointer
@@ -158,6 +182,9 @@ impl<const N: usize, L: Learner<N>, E: Environment<N>, V, C, O> Trainer<N, L, E,
             .map_err(TrainError::Checkpoint)?
             .unwrap_or(0);
         while completed < self.total {
+            self.schedule
+                .before_episode(&mut self.env, completed)
+                .map_err(TrainError::Schedule)?;
             let mut record = drive(
                 &mut self.learner,
                 &mut self.env,
