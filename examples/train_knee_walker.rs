@@ -52,6 +52,7 @@ fn main() -> AnyResult<()> {
         episodes: 500,
         env,
         checkpoint_every: 0,
+        ..TrainConfig::default()
     };
     let (run, judged) = train(&params, &config, seed)?;
     write_outputs(&params, &config, &run, seed, &out)?;

@@ -187,6 +187,7 @@ fn main() -> AnyResult<()> {
                 episodes,
                 env,
                 checkpoint_every: 0,
+                ..TrainConfig::default()
             };
             let start = Instant::now();
             let runs = one.install(|| learning::train_spec_many(&model, &spec, &config, seeds))?;

@@ -131,6 +131,7 @@ fn main() -> AnyResult<()> {
         episodes: args.episodes,
         env,
         checkpoint_every: 0,
+        ..TrainConfig::default()
     };
     let start = Instant::now();
     let runs = learning::train_spec_many(&model, &spec, &config, &args.seeds)?;

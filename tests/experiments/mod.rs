@@ -25,6 +25,7 @@ fn config(episodes: usize, checkpoint_every: usize) -> TrainConfig {
         episodes,
         env: env(),
         checkpoint_every,
+        ..TrainConfig::default()
     }
 }
 

@@ -142,6 +142,17 @@ pub(crate) struct TrainArgs {
     /// Simulator accuracy of the learning episodes (evaluations of τ̄ keep the default).
     #[arg(long, value_enum, default_value = "default")]
     pub(crate) accuracy: AccuracyArg,
+    /// The walker by episode: a JSON file `{"phases": [{"from_episode": 500, "params":
+    /// {"slope": 0.06}}, ...]}` (0-based episodes; each phase's params, in the --params
+    /// shape, laid over --params from that episode on; `{"ramp": {...}}` entries change
+    /// it linearly). Part of the run's identity: --resume needs the same file.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) schedule: Option<PathBuf>,
+    /// Start every seed's learner from this checkpoint (τ̄, σ, critic; not its history,
+    /// selection or episode count; the generator seeded from the new seed), under this
+    /// run's parameters and preset. Recorded in the output and in the run's identity.
+    #[arg(long, value_name = "CHECKPOINT")]
+    pub(crate) init_from: Option<PathBuf>,
 }
 
 #[derive(Subcommand, Debug)]

@@ -248,6 +248,25 @@ impl WalkerEnv {
         &self.config
     }
 
+    /// The walker the next episode starts on.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Replaces the walker from the next reset on (a schedule's change of slope or
+    /// masses); the configuration (start, step cap, reward, noise) stays, and an episode
+    /// under way keeps its walker.
+    ///
+    /// # Errors
+    /// [`ControlError`] if the start (θˢ, ωˢ) is not a valid state of `model`; the
+    /// walker is then unchanged.
+    pub fn set_model(&mut self, model: Model) -> Result<(), ControlError> {
+        let c = &self.config;
+        WalkingEpisode::with_options(model.clone(), self.options, c.theta0, c.omega0)?;
+        self.model = model;
+        Ok(())
+    }
+
     /// The current (or last) episode.
     pub fn episode(&self) -> Option<&WalkingEpisode> {
         self.episode.as_ref()

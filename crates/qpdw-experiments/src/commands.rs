@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::ExperimentError;
 use crate::compute::analysis::{self, BasinReport, BasinRunSettings, ContinuationReport};
 use crate::compute::learning::checkpoint;
-use crate::compute::learning::{self, LearnerSpec, Preset, TrainConfig};
+use crate::compute::learning::{self, InitFrom, LearnerSpec, Preset, Schedule, TrainConfig};
 use crate::compute::reward_landscape::RewardGrid;
 use crate::compute::stability::TrainReport;
 use crate::compute::stage1::{self, Stage1Config, Stage1Result};
@@ -62,6 +62,7 @@ pub fn learned_tau(
         episodes: LEARNED_TAU_EPISODES,
         env: *env,
         checkpoint_every: 0,
+        ..TrainConfig::default()
     };
     let run = learning::train_seed(&model, &tc, seed, None, &|| {})?;
     Ok(ControlVector::from_array(run.returned)?)
@@ -250,6 +251,10 @@ pub struct TrainRequest {
     pub accuracy: Accuracy,
     /// Show a progress bar.
     pub progress: bool,
+    /// The walker by episode (`--schedule FILE`), laid over the parameters.
+    pub schedule: Option<Schedule>,
+    /// Start every seed's learner from this checkpoint (`--init-from FILE`).
+    pub init_from: Option<PathBuf>,
 }
 
 /// `qpdw train`: trains the seeds in parallel with checkpoints under `checkpoints`,
@@ -263,19 +268,21 @@ pub fn train(
 ) -> Result<TrainReport, ExperimentError> {
     let preset = request.preset;
     let seed_list = limits::seed_range(request.seed, request.seeds)?;
+    // The schedule and the warm start's source are checked before any checkpoint is
+    // touched (`--force` deletes).
+    let settings = RunSettings {
+        episodes: request.episodes,
+        accuracy: request.accuracy,
+        schedule: request.schedule.clone(),
+        init_from: request.init_from.clone(),
+    };
+    let (tc, judged) = train_config(params, preset, &settings, request.checkpoint_every)?;
     checkpoint::prepare(
         checkpoints,
         preset,
         &seed_list,
         request.resume,
         request.force,
-    )?;
-    let tc = train_config(
-        params,
-        preset,
-        request.episodes,
-        request.accuracy,
-        request.checkpoint_every,
     )?;
     let model = learning::knee_free(params)?;
     // No `ensure_dir(checkpoints)`: the first checkpoint written creates the directory,
@@ -287,31 +294,54 @@ pub fn train(
     );
     let runs = learning::train_many(&model, &tc, &seed_list, Some(checkpoints), &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let summary = crate::compute::learning_summary::summarize_learning(params, &tc, &runs)?;
+    let summary = crate::compute::learning_summary::summarize_learning(&judged, &tc, &runs)?;
     figures::write_learning(preset, &runs, &summary, out, true)?;
     figures::write_fig8(&[(preset, runs.clone())], out)?;
-    crate::compute::stability::train_report(params, &tc, &runs)
+    crate::compute::stability::train_report(&judged, &tc, &runs)
 }
 
-/// The settings of `qpdw train`'s runs: the learning episodes start at stage 1's
-/// (θˢ, ωˢ) on `params`, simulated at `accuracy`.
+/// A training run's settings besides its preset and seeds: episodes, accuracy, the walker
+/// schedule and the warm start (`qpdw train`'s and `qpdw.train`'s).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunSettings {
+    /// Episodes per seed.
+    pub episodes: usize,
+    /// Simulator accuracy of the learning episodes.
+    pub accuracy: Accuracy,
+    /// The walker by episode, laid over the parameters (`None`: the parameters' walker).
+    pub schedule: Option<Schedule>,
+    /// The checkpoint every seed's learner starts from (`None`: a fresh learner).
+    pub init_from: Option<PathBuf>,
+}
+
+/// The run's [`TrainConfig`] and the parameters its returned controllers are judged on
+/// (the last phase's walker): the schedule checked against the run, the warm start's
+/// source read and recorded ([`InitFrom::read`]).
 fn train_config(
     params: &ModelParams,
     preset: Preset,
-    episodes: usize,
-    accuracy: Accuracy,
+    settings: &RunSettings,
     checkpoint_every: usize,
-) -> Result<TrainConfig, ExperimentError> {
+) -> Result<(TrainConfig, ModelParams), ExperimentError> {
     let env = WalkerEnvConfig {
-        accuracy,
+        accuracy: settings.accuracy,
         ..stage1::learning_env(params)?
     };
-    Ok(TrainConfig {
+    let init_from = settings
+        .init_from
+        .as_deref()
+        .map(InitFrom::read::<pg_rl::ActorCritic<4>>)
+        .transpose()?;
+    let tc = TrainConfig {
         preset,
-        episodes,
+        episodes: settings.episodes,
         env,
         checkpoint_every,
-    })
+        schedule: settings.schedule.clone(),
+        init_from,
+    };
+    let judged = *tc.walkers(&learning::knee_free(params)?)?.last().params();
+    Ok((tc, judged))
 }
 
 /// What `qpdw train --json` prints, computed in memory: no checkpoints, no files, no
@@ -327,27 +357,32 @@ pub fn train_in_memory(
     episodes: usize,
     accuracy: Accuracy,
 ) -> Result<TrainReport, ExperimentError> {
-    train_in_memory_until(params, preset, spec, seeds, episodes, accuracy, &|| false)
+    let settings = RunSettings {
+        episodes,
+        accuracy,
+        ..RunSettings::default()
+    };
+    train_in_memory_until(params, preset, spec, seeds, &settings, &|| false)
 }
 
-/// [`train_in_memory`] that stops between episodes once `stop` returns true
-/// ([`learning::train_spec_many_until`]): `qpdw.train` passes a flag its caller's
-/// Ctrl-C sets. The spec is checked ([`learning::LearnerSpec::validate`]) before any
-/// episode.
+/// [`train_in_memory`] with every [`RunSettings`] (a schedule, a warm start), stopping
+/// between episodes once `stop` returns true ([`learning::train_spec_many_until`]):
+/// `qpdw.train` passes a flag its caller's Ctrl-C sets. The spec is checked
+/// ([`learning::LearnerSpec::validate`]) before any episode, and so are the schedule
+/// and the warm start's source.
 pub fn train_in_memory_until(
     params: &ModelParams,
     preset: Preset,
     spec: &LearnerSpec,
     seeds: &[u64],
-    episodes: usize,
-    accuracy: Accuracy,
+    settings: &RunSettings,
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<TrainReport, ExperimentError> {
     spec.validate()?;
-    let tc = train_config(params, preset, episodes, accuracy, 0)?;
+    let (tc, judged) = train_config(params, preset, settings, 0)?;
     let model = learning::knee_free(params)?;
     let runs = learning::train_spec_many_until(&model, spec, &tc, seeds, stop)?;
-    crate::compute::stability::train_report(params, &tc, &runs)
+    crate::compute::stability::train_report(&judged, &tc, &runs)
 }
 
 /// What `qpdw animate` was asked.

@@ -79,6 +79,9 @@ pub enum ExperimentError {
     /// A checkpoint could not be used (missing, damaged, or of another run).
     #[error(transparent)]
     Checkpoint(#[from] learning::checkpoint::CheckpointError),
+    /// A walker schedule is invalid ([`learning::schedule::Schedule::walkers`]).
+    #[error(transparent)]
+    Schedule(#[from] learning::schedule::ScheduleError),
     /// A learner option is out of its range ([`learning::LearnerSpec::validate`]).
     #[error(transparent)]
     Spec(#[from] learning::spec_limits::SpecError),

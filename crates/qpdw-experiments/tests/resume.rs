@@ -21,6 +21,7 @@ fn config(preset: Preset) -> TrainConfig {
             ..WalkerEnvConfig::default()
         },
         checkpoint_every: 2,
+        ..TrainConfig::default()
     }
 }
 

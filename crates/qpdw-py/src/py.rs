@@ -1047,10 +1047,11 @@ fn rust_step_timing(
 /// The `qpdw train --json` object as JSON text: `preset`'s learner, with the options
 /// of `options_json` (a JSON object) laid over its spec, trained on every seed of
 /// `seeds` for `episodes` episodes on a pool of `threads` threads (default: one per
-/// core; the numbers do not depend on it), with the GIL released. The arguments are
-/// checked as [`check_run`] does.
+/// core; the numbers do not depend on it), with the GIL released; on the walker
+/// schedule `schedule_json` (JSON text of a schedule, laid over `params`) and from the
+/// checkpoint `init_from` if given. The arguments are checked as [`check_run`] does.
 #[pyfunction]
-#[pyo3(signature = (preset, seeds, episodes, accuracy="default", threads=None, params=None, options_json="{}"))]
+#[pyo3(signature = (preset, seeds, episodes, accuracy="default", threads=None, params=None, options_json="{}", schedule_json=None, init_from=None))]
 #[allow(clippy::too_many_arguments)]
 fn train_json(
     py: Python<'_>,
@@ -1061,9 +1062,12 @@ fn train_json(
     threads: Option<&Bound<'_, PyAny>>,
     params: Option<&Bound<'_, PyAny>>,
     options_json: &str,
+    schedule_json: Option<&str>,
+    init_from: Option<std::path::PathBuf>,
 ) -> PyResult<String> {
     let (seeds, episodes, threads) = check_run(py, seeds, episodes, threads, 1)?;
     let options = options_of(options_json)?;
+    let schedule = schedule_json.map(crate::train::schedule_of).transpose()?;
     let args = crate::train::TrainRequest {
         params: match params {
             Some(p) if !p.is_none() => params_from_py(&ModelParams::default(), p)?,
@@ -1074,6 +1078,8 @@ fn train_json(
         episodes,
         accuracy: accuracy.to_string(),
         options,
+        schedule,
+        init_from,
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
@@ -1133,22 +1139,33 @@ fn train_until_interrupted(
 }
 
 /// Everything [`train_json`] checks before it trains, for `qpdw.sweep` to ask of every
-/// preset before a Ray task is submitted: the preset, the accuracy, the parameters and
-/// the options (as `options_json`), each error naming its argument.
+/// preset before a Ray task is submitted: the preset, the accuracy, the parameters,
+/// the options (as `options_json`), the schedule (as `schedule_json`, against a run of
+/// `episodes`) and the warm start's checkpoint `init_from`, each error naming its
+/// argument.
 #[pyfunction]
-#[pyo3(signature = (preset, accuracy="default", params=None, options_json="{}"))]
+#[pyo3(signature = (preset, accuracy="default", params=None, options_json="{}", schedule_json=None, episodes=1, init_from=None))]
 fn check_train(
     preset: &str,
     accuracy: &str,
     params: Option<&Bound<'_, PyAny>>,
     options_json: &str,
+    schedule_json: Option<&str>,
+    episodes: usize,
+    init_from: Option<std::path::PathBuf>,
 ) -> PyResult<()> {
     let options = options_of(options_json)?;
     let params = match params {
         Some(p) if !p.is_none() => params_from_py(&ModelParams::default(), p)?,
         _ => ModelParams::default(),
     };
-    crate::train::check_train(&params, preset, accuracy, &options)?;
+    let schedule = schedule_json.map(crate::train::schedule_of).transpose()?;
+    let changes = crate::train::Changes {
+        schedule: schedule.as_ref(),
+        episodes,
+        init_from: init_from.as_deref(),
+    };
+    crate::train::check_train(&params, preset, accuracy, &options, changes)?;
     Ok(())
 }
 

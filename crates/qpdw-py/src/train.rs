@@ -12,8 +12,9 @@
 use biped_dynamics::{Accuracy, ModelParams};
 use qpdw_experiments::ExperimentError;
 use qpdw_experiments::commands;
-use qpdw_experiments::learning::{LearnerSpec, Preset};
+use qpdw_experiments::learning::{InitFrom, LearnerSpec, Preset, Schedule};
 use serde_json::{Map, Value};
+use std::path::{Path, PathBuf};
 
 use crate::core::BindError;
 use qpdw_control::ControlError;
@@ -33,6 +34,10 @@ pub struct TrainRequest {
     pub accuracy: String,
     /// Learner options laid over the preset's spec, in the order given.
     pub options: Map<String, Value>,
+    /// The walker by episode (`schedule=`), laid over `params`.
+    pub schedule: Option<Schedule>,
+    /// The checkpoint every seed's learner starts from (`init_from=`).
+    pub init_from: Option<PathBuf>,
 }
 
 /// The preset named `name`.
@@ -188,6 +193,7 @@ pub fn is_input_error(e: &ExperimentError) -> bool {
     match e {
         ExperimentError::Params(_) | ExperimentError::Config { .. } => true,
         ExperimentError::Limit(_) | ExperimentError::Spec(_) => true,
+        ExperimentError::Schedule(_) | ExperimentError::Checkpoint(_) => true,
         ExperimentError::Learner(qpdw_experiments::LearnerError::Config(_)) => true,
         ExperimentError::Sim(s) => !s.is_numerical(),
         ExperimentError::Control(ControlError::Sim(s)) => !s.is_numerical(),
@@ -202,22 +208,54 @@ pub fn train_json(args: &TrainRequest) -> Result<String, BindError> {
     train_json_until(args, &|| false)
 }
 
+/// What `qpdw.train` adapts to besides its preset and options: the walker schedule (as
+/// JSON text) and the warm start's checkpoint.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Changes<'a> {
+    /// The schedule, checked against a run of `episodes` episodes.
+    pub schedule: Option<&'a Schedule>,
+    /// Episodes per seed (for the schedule's check).
+    pub episodes: usize,
+    /// The warm start's checkpoint.
+    pub init_from: Option<&'a Path>,
+}
+
+/// The schedule of the JSON text `text` (`schedule=` of `qpdw.train`), errors naming the
+/// field.
+pub fn schedule_of(text: &str) -> Result<Schedule, BindError> {
+    Schedule::from_json_str(text).map_err(|e| train_error(&e))
+}
+
+fn train_error(e: &ExperimentError) -> BindError {
+    BindError::Train {
+        input: is_input_error(e),
+        message: e.to_string(),
+    }
+}
+
 /// Everything `qpdw.train` checks before it trains, naming the argument: the preset,
-/// the accuracy, the parameters (as the model that trains would be built from them)
-/// and the options laid over the preset's spec. `qpdw.sweep` asks it of every preset
-/// before any Ray task is submitted.
+/// the accuracy, the parameters (as the model that trains would be built from them),
+/// the options laid over the preset's spec, the schedule against the run and the warm
+/// start's checkpoint. `qpdw.sweep` asks it of every preset before any Ray task is
+/// submitted.
 pub fn check_train(
     params: &ModelParams,
     preset: &str,
     accuracy: &str,
     options: &Map<String, Value>,
+    changes: Changes<'_>,
 ) -> Result<LearnerSpec, BindError> {
     let preset = preset_of(preset)?;
     accuracy_of(accuracy)?;
-    qpdw_experiments::learning::knee_free(params).map_err(|e| BindError::Train {
-        input: is_input_error(&e),
-        message: e.to_string(),
-    })?;
+    let model = qpdw_experiments::learning::knee_free(params).map_err(|e| train_error(&e))?;
+    if let Some(s) = changes.schedule {
+        s.walkers(model.params(), model.variant(), changes.episodes)
+            .map_err(|e| train_error(&e))?;
+    }
+    if let Some(path) = changes.init_from {
+        InitFrom::read::<pg_rl::ActorCritic<4>>(path)
+            .map_err(|e| train_error(&ExperimentError::from(e)))?;
+    }
     spec_with_options(preset, options)
 }
 
@@ -230,19 +268,15 @@ pub fn train_json_until(
     let preset = preset_of(&args.preset)?;
     let accuracy = accuracy_of(&args.accuracy)?;
     let spec = spec_with_options(preset, &args.options)?;
-    let report = commands::train_in_memory_until(
-        &args.params,
-        preset,
-        &spec,
-        &args.seeds,
-        args.episodes,
+    let settings = commands::RunSettings {
+        episodes: args.episodes,
         accuracy,
-        stop,
-    )
-    .map_err(|e| BindError::Train {
-        input: is_input_error(&e),
-        message: e.to_string(),
-    })?;
+        schedule: args.schedule.clone(),
+        init_from: args.init_from.clone(),
+    };
+    let report =
+        commands::train_in_memory_until(&args.params, preset, &spec, &args.seeds, &settings, stop)
+            .map_err(|e| train_error(&e))?;
     serde_json::to_string(&report).map_err(|e| BindError::Train {
         input: false,
         message: e.to_string(),
@@ -378,6 +412,8 @@ mod tests {
             episodes: 50,
             accuracy: "default".into(),
             options: Map::new(),
+            schedule: None,
+            init_from: None,
         };
         let asked = std::sync::atomic::AtomicUsize::new(0);
         let stop = || asked.fetch_add(1, std::sync::atomic::Ordering::SeqCst) >= 3;
@@ -423,6 +459,8 @@ mod tests {
             episodes: 5,
             accuracy: "default".into(),
             options: Map::new(),
+            schedule: None,
+            init_from: None,
         };
         let text = train_json(&args).unwrap();
         let report = commands::train_in_memory(

@@ -6,9 +6,18 @@ use anyhow::{Context, Result};
 use biped_dynamics::ModelParams;
 use qpdw_experiments::commands;
 use qpdw_experiments::figures::Outputs;
-use qpdw_experiments::learning::Preset;
+use qpdw_experiments::io;
+use qpdw_experiments::learning::{self, Preset};
 
 use crate::args::{Cli, TrainArgs};
+
+/// The schedule file (bounded read, no repeated key, errors naming the file and the
+/// field).
+fn load_schedule(path: &std::path::Path) -> Result<learning::Schedule> {
+    let text = io::read_json_text(path, learning::schedule::MAX_SCHEDULE_FILE_BYTES)?;
+    learning::Schedule::from_json_str(&text)
+        .with_context(|| format!("schedule file {}", path.display()))
+}
 
 /// `qpdw train`: trains the seeds (checkpointed), writes the learning data and Fig. 8,
 /// and prints what each seed's learner returns (text, or one JSON object).
@@ -36,6 +45,8 @@ pub(crate) fn train(
         force: a.force,
         accuracy: a.accuracy.accuracy(),
         progress: !cli.quiet && !a.json,
+        schedule: a.schedule.as_deref().map(load_schedule).transpose()?,
+        init_from: a.init_from.clone(),
     };
     let report = commands::train(params, &request, out, &cli.out.join("checkpoints"))?;
     if a.json {

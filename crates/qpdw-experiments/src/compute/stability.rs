@@ -533,6 +533,9 @@ pub struct TrainReport {
     pub preset: String,
     /// Episodes per seed.
     pub episodes: usize,
+    /// The checkpoint the learners were warm-started from (not written out when none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init_from: Option<crate::compute::learning::InitFrom>,
     /// One entry per seed, in seed order.
     pub seeds: Vec<TrainSeed>,
 }
@@ -574,6 +577,7 @@ pub fn train_report(
     Ok(TrainReport {
         preset: config.preset.name().to_string(),
         episodes: config.episodes,
+        init_from: config.init_from.clone(),
         seeds,
     })
 }

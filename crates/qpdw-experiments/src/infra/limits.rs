@@ -20,6 +20,10 @@ pub const MAX_EPISODES: usize = 100_000;
 /// Most learning episodes of one run in total (seeds × episodes × presets): about an
 /// hour on two cores and ~100 MB of history.
 pub const MAX_TOTAL_EPISODES: usize = 1_000_000;
+/// Most phases of a training run's walker schedule, ramps expanded (each phase holds one
+/// checked walker, well under a kilobyte; and a ramp changing every episode of a long
+/// run is already more than any experiment needs).
+pub const MAX_SCHEDULE_PHASES: usize = 10_000;
 /// Most heel strikes of one `simulate` run (a few seconds; about 130 bytes of JSON per
 /// step: 257 kB measured for 2000 steps of the card's closed loop).
 pub const MAX_SIM_STEPS: usize = 10_000;

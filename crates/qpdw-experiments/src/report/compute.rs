@@ -217,6 +217,7 @@ fn single_seed_seconds(
         episodes: SINGLE_SEED_EPISODES,
         env: *env,
         checkpoint_every: 0,
+        ..TrainConfig::default()
     };
     let _ = learning::train_seed(model, &tc, choice.seed, None, &|| {})?;
     Ok(single.elapsed().as_secs_f64())

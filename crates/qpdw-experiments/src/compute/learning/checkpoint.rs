@@ -274,6 +274,28 @@ pub enum CheckpointError {
         /// The link.
         path: PathBuf,
     },
+    /// A warm start's source checkpoint holds a learner that carries nothing across
+    /// runs ([`Checkpointable::warm_start`] is `None` for its kind).
+    #[error("checkpoint {path} holds a learner of kind `{kind}`, which cannot start another run")]
+    NoWarmStart {
+        /// The file.
+        path: PathBuf,
+        /// The learner's kind.
+        kind: &'static str,
+    },
+    /// A warm start's source checkpoint is not the one the run records (it changed
+    /// since the run started: resuming needs the same source file).
+    #[error(
+        "checkpoint {path} is not the warm start this run records: its checksum is {found}, the run's `train.init_from.checksum` is {recorded}"
+    )]
+    SourceChanged {
+        /// The file.
+        path: PathBuf,
+        /// Its checksum now.
+        found: String,
+        /// The checksum the run records.
+        recorded: String,
+    },
     /// Serializing a value to JSON failed.
     #[error("checkpoint: cannot serialize: {0}")]
     Serialize(#[source] serde_json::Error),
@@ -365,12 +387,32 @@ impl<L: Checkpointable<4>> Checkpoint<L> {
         path: &Path,
         expected: &RunIdentity<L::Config>,
     ) -> Result<Checkpoint<L>, CheckpointError> {
+        let cp = Self::read(path, read_limit(expected.train.episodes))?;
+        cp.verify(path, expected)?;
+        Ok(cp)
+    }
+
+    /// Reads and verifies the checkpoint at `path` of any run (a warm start's source):
+    /// everything [`load`](Self::load) checks, the identity held to itself instead of
+    /// to a run being resumed (its checksums, its learner and selector against its own
+    /// spec, its history, [`consistency`]). Read up to the limit of the longest run
+    /// ([`read_limit`] of [`MAX_EPISODES`](crate::limits::MAX_EPISODES)).
+    pub fn load_any(path: &Path) -> Result<Checkpoint<L>, CheckpointError> {
+        let cp = Self::read(path, read_limit(crate::limits::MAX_EPISODES))?;
+        let own = cp.identity.clone();
+        cp.verify(path, &own)?;
+        Ok(cp)
+    }
+
+    /// The checkpoint at `path` parsed (symbolic link, size, UTF-8, repeated keys,
+    /// format, learner kind), older formats upgraded; nothing verified yet.
+    fn read(path: &Path, limit: u64) -> Result<Checkpoint<L>, CheckpointError> {
         if is_symlink(path) {
             return Err(CheckpointError::Symlink {
                 path: path.to_path_buf(),
             });
         }
-        let bytes = io::read_bytes_limited(path, read_limit(expected.train.episodes))?;
+        let bytes = io::read_bytes_limited(path, limit)?;
         let corrupt = |source| CheckpointError::Corrupt {
             path: path.to_path_buf(),
             source,
@@ -400,7 +442,6 @@ impl<L: Checkpointable<4>> Checkpoint<L> {
             cp.checksum = String::new();
             cp.checksum = checksum_of(&cp)?;
         }
-        cp.verify(path, expected)?;
         Ok(cp)
     }
 

@@ -20,9 +20,13 @@ pub mod checkpoint;
 mod hooks;
 mod presets;
 mod run;
+pub mod schedule;
 pub mod spec_limits;
+mod warm_start;
 pub use presets::{LearnerSpec, PRESETS, Preset, PresetEntry, STABLE_SETTLE_SCORE};
 pub use run::{EpisodeStat, SeedRun, SimulatedSteps, TrainConfig};
+pub use schedule::{Schedule, WalkerPhases};
+pub use warm_start::InitFrom;
 
 use std::path::{Path, PathBuf};
 
@@ -118,10 +122,13 @@ pub fn train_spec(
     train::<ActorCritic<4>>(model, spec, config, seed, None, hooks)
 }
 
-/// One seed through pg-rl's training loop: the learner on the walker, steered by the
-/// walker's evaluation ([`score_controller_with`]) if the spec selects, the history kept
-/// by a [`SeedRecorder`], checkpoints written (and a saved run restored) by a
-/// [`CheckpointFile`]; then the returned controller ([`finish`]).
+/// One seed through pg-rl's training loop: the learner (fresh, or warm-started from
+/// `config.init_from`) on the walker of each episode's phase (`config.schedule`, through
+/// a [`schedule::WalkerSchedule`]), steered by the walker's evaluation
+/// ([`score_controller_with`], on the walker of the episodes that follow it) if the spec
+/// selects, the history kept by a [`SeedRecorder`], checkpoints written (and a saved run
+/// restored) by a [`CheckpointFile`]; then the returned controller ([`finish`], on the
+/// walker of the last phase).
 fn train<L: WalkerLearner>(
     model: &Model,
     spec: &LearnerSpec<L::Config>,
@@ -135,8 +142,12 @@ fn train<L: WalkerLearner>(
         ..config.env
     };
     spec.validate_steering()?;
+    let phases = config.walkers(model)?;
     let env = WalkerEnv::new(model.clone(), env_config)?;
-    let learner = L::from_config(&spec.learner, seed).map_err(learner_err)?;
+    let learner = match &config.init_from {
+        Some(init) => init.learner::<L>(&spec.learner, seed)?,
+        None => L::from_config(&spec.learner, seed).map_err(learner_err)?,
+    };
     let selector = spec
         .selection
         .map(Selector::new)
@@ -145,7 +156,8 @@ fn train<L: WalkerLearner>(
     let evaluation = spec.evaluation;
     let scorer = |mean, best, done: u64| -> Result<_, ExperimentError> {
         let tau = ControlVector::from_array(mean)?;
-        let mut score = score_controller_with(model, &config.env, &evaluation, tau, best)?;
+        let walker = phases.at(usize::try_from(done).unwrap_or(usize::MAX));
+        let mut score = score_controller_with(walker, &config.env, &evaluation, tau, best)?;
         score.episode = done as usize;
         Ok((score.score, score))
     };
@@ -155,17 +167,25 @@ fn train<L: WalkerLearner>(
         identity: checkpoint::RunIdentity::with_spec(model, config, spec.clone(), seed),
         every: config.checkpoint_every,
     });
-    let recorder = SeedRecorder::new(SeedRun::fresh(seed, config.preset, config.episodes), hooks);
+    let mut fresh = SeedRun::fresh(seed, config.preset, config.episodes);
+    if config.init_from.is_some() {
+        fresh.initial_mean = Some(learner.mean_action());
+    }
+    let recorder = SeedRecorder::new(fresh, hooks);
     let trained = Trainer::new(learner, env)
         .episodes(config.episodes as u64)
         .max_steps(Some(env_config.max_steps))
         .evaluation(steering)
         .checkpointer(checkpointer)
         .observer(recorder)
+        .schedule(schedule::WalkerSchedule {
+            phases: &phases,
+            current: 0,
+        })
         .run()?;
     let selector = trained.evaluation.map(Steering::into_selector);
     finish(
-        model,
+        phases.last(),
         &config.env,
         &evaluation,
         trained.observer.run,
@@ -188,6 +208,7 @@ impl SeedRun {
             restarts: 0,
             unpolished: None,
             simulated_steps: SimulatedSteps::default(),
+            initial_mean: None,
         }
     }
 }

@@ -7,6 +7,8 @@ use qpdw_control::WalkerEnvConfig;
 use serde::{Deserialize, Serialize};
 
 use super::presets::Preset;
+use super::schedule::Schedule;
+use super::warm_start::InitFrom;
 use crate::compute::evaluation::ControllerScore;
 
 /// Settings of a training run.
@@ -21,6 +23,15 @@ pub struct TrainConfig {
     pub env: WalkerEnvConfig,
     /// Write a checkpoint every this many episodes (0: never).
     pub checkpoint_every: usize,
+    /// The walker by episode ([`Schedule`], laid over the run's parameters); `None`: the
+    /// run's walker throughout (and then not written out, so an unscheduled run's
+    /// records and checkpoints are as before schedules existed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub schedule: Option<Schedule>,
+    /// The checkpoint whose learner this run starts from ([`InitFrom`]); `None`: a fresh
+    /// learner (and then not written out).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init_from: Option<InitFrom>,
 }
 
 impl Default for TrainConfig {
@@ -30,6 +41,22 @@ impl Default for TrainConfig {
             episodes: 1000,
             env: WalkerEnvConfig::default(),
             checkpoint_every: 0,
+            schedule: None,
+            init_from: None,
+        }
+    }
+}
+
+impl TrainConfig {
+    /// Every walker of the run on `model` (its parameters the base of the schedule),
+    /// checked ([`Schedule::walkers`]); without a schedule, `model` throughout.
+    pub fn walkers(
+        &self,
+        model: &biped_dynamics::Model,
+    ) -> Result<super::WalkerPhases, crate::ExperimentError> {
+        match &self.schedule {
+            Some(s) => s.walkers(model.params(), model.variant(), self.episodes),
+            None => Ok(super::WalkerPhases::constant(model.clone())),
         }
     }
 }
@@ -87,6 +114,10 @@ pub struct SeedRun {
     /// Every walker step simulated for this seed, by purpose.
     #[serde(default)]
     pub simulated_steps: SimulatedSteps,
+    /// τ̄ before the first episode when it is not τ̄ = 0: a warm start's (the source
+    /// learner's τ̄ within the new mean bounds). Not written out when `None`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_mean: Option<[f64; 4]>,
 }
 
 /// Walker steps simulated by a training run (one per heel strike, plus the step that
@@ -124,10 +155,11 @@ impl SeedRun {
         self.episodes.iter().position(|e| e.steps >= cap)
     }
 
-    /// τ̄ after `n` episodes (n ≥ 1), or the initial τ̄ = 0 for n = 0.
+    /// τ̄ after `n` episodes (n ≥ 1), or the initial τ̄ for n = 0 (τ̄ = 0, or a warm
+    /// start's [`initial_mean`](Self::initial_mean)).
     pub fn mean_after(&self, n: usize) -> Option<[f64; 4]> {
         if n == 0 {
-            return Some([0.0; 4]);
+            return Some(self.initial_mean.unwrap_or([0.0; 4]));
         }
         self.episodes.get(n - 1).map(|e| e.mean)
     }

@@ -112,6 +112,7 @@ mod tests {
             episodes,
             env: crate::compute::stage1::learning_env(&params).unwrap(),
             checkpoint_every: 0,
+            ..TrainConfig::default()
         };
         let run = learning::train_seed(&model, &config, seed, None, &|| {}).unwrap();
         (model, config, run)

@@ -155,6 +155,7 @@ fn train_config(preset: Preset, episodes: usize, env: &WalkerEnvConfig) -> Train
         episodes,
         env: *env,
         checkpoint_every: 0,
+        ..TrainConfig::default()
     }
 }
 
