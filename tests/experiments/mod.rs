@@ -8,6 +8,7 @@ use qpdw_experiments::learning::{self, Preset, SeedRun, TrainConfig};
 use qpdw_experiments::stage1::{Stage1Row, choose_best};
 use qpdw_experiments::walks::{RECOVERY_TOLERANCE, recovery_steps};
 
+mod adapt;
 mod animate;
 mod layers;
 mod own_learner;
