@@ -874,3 +874,66 @@ fn negative_numbers_in_any_notation_are_values() {
         );
     }
 }
+
+/// `qpdw train --schedule FILE --init-from CHECKPOINT`: the warm start is recorded in
+/// `--json` (file, checksum, episodes); an invalid schedule or a missing checkpoint
+/// stops the run before anything is written, naming the field or the file.
+#[test]
+fn train_takes_a_schedule_and_a_warm_start_and_records_the_source() {
+    let dir = scratch("adapt");
+    let train = |out: &str, extra: &str| {
+        let mut args: Vec<String> = format!("--quiet train --seeds 1 --episodes 6 {extra}")
+            .split_whitespace()
+            .map(String::from)
+            .collect();
+        args.extend(["--out".into(), dir.join(out).display().to_string()]);
+        qpdw_guarded(&dir, &args)
+    };
+    let first = train("source", "--checkpoint-every 6");
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let source = dir.join("source/checkpoints/checkpoint_stable_seed0.json");
+    std::fs::write(
+        dir.join("schedule.json"),
+        r#"{"phases": [{"from_episode": 3, "params": {"slope": 0.05}}]}"#,
+    )
+    .unwrap();
+    let extra = format!(
+        "--json --schedule schedule.json --init-from {}",
+        source.display()
+    );
+    let warm = train("warm", &extra);
+    assert!(
+        warm.status.success(),
+        "{}",
+        String::from_utf8_lossy(&warm.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&warm.stdout).unwrap();
+    assert_eq!(v["init_from"]["episodes"], 6);
+    assert_eq!(v["init_from"]["checkpoint"], source.display().to_string());
+    let file: serde_json::Value = serde_json::from_slice(&std::fs::read(&source).unwrap()).unwrap();
+    assert_eq!(v["init_from"]["checksum"], file["checksum"]);
+    // Without either, the report has no `init_from`.
+    let plain = train("plain", "--json");
+    let p: serde_json::Value = serde_json::from_slice(&plain.stdout).unwrap();
+    assert!(p.get("init_from").is_none(), "{p}");
+    std::fs::write(
+        dir.join("late.json"),
+        r#"{"phases": [{"from_episode": 6, "params": {"slope": 0.05}}]}"#,
+    )
+    .unwrap();
+    let late = train("late", "--schedule late.json");
+    assert_eq!(late.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&late.stderr);
+    assert!(err.contains("schedule.phases[0].from_episode"), "{err}");
+    assert!(!dir.join("late").exists(), "nothing written");
+    let missing = train("missing", "--init-from none.json");
+    assert_eq!(missing.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&missing.stderr);
+    assert!(err.contains("none.json"), "{err}");
+    assert!(!dir.join("missing").exists(), "nothing written");
+    let _ = std::fs::remove_dir_all(&dir);
+}
