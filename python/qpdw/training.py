@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import os
 import sys
 from collections.abc import Iterable
 from typing import Any
@@ -100,6 +101,28 @@ def _options_json(options: dict[str, Any]) -> str:
     return json.dumps(options, allow_nan=False, default=_json_value)
 
 
+def _schedule_json(schedule) -> str | None:
+    """A walker schedule (a dict ``{"phases": [...]}``, as ``qpdw train --schedule``'s
+    file holds) as JSON text, or ``None``."""
+    if schedule is None:
+        return None
+    if not isinstance(schedule, dict):
+        raise TypeError(f"invalid `schedule` = {schedule!r:.200}: expected a dict {{'phases': [...]}}")
+    try:
+        return json.dumps(schedule, allow_nan=False, default=_json_value)
+    except (TypeError, ValueError, RecursionError) as e:
+        raise ValueError(f"invalid `schedule` = {schedule!r:.200}: {e}") from None
+
+
+def _init_from(path) -> str | None:
+    """A warm start's checkpoint path (``str`` or path-like) as text, or ``None``."""
+    if path is None:
+        return None
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"invalid `init_from` = {path!r:.200}: expected a path to a checkpoint file")
+    return _text("init_from", os.fsdecode(os.fspath(path)))
+
+
 def learner_spec(preset: str = "stable", **options) -> dict:
     """The learner spec (the Rust ``LearnerSpec``) that :func:`train` would use for
     ``preset`` with these ``options``: the way to see every option's name and value."""
@@ -113,6 +136,8 @@ def train(
     accuracy: str = "default",
     threads: int | None = None,
     params: dict | None = None,
+    schedule: dict | None = None,
+    init_from: str | os.PathLike | None = None,
     **options,
 ) -> dict:
     """Trains ``preset``'s learner on every seed and returns the object that
@@ -136,18 +161,39 @@ def train(
     range raises ``ValueError`` naming it. Every option is checked before the first
     episode.
 
+    ``schedule`` changes the walker by episode, as ``qpdw train --schedule FILE``: a
+    dict ``{"phases": [{"from_episode": 500, "params": {"slope": 0.06}}, ...]}``
+    (0-based episodes; each phase's ``params`` a card-§10 dict laid over ``params``
+    from that episode on; a ``{"ramp": {"from_episode", "to_episode", "every",
+    "params_from", "params_to"}}`` entry changes it linearly). The evaluations that
+    steer use the walker of the episodes that follow them, and the returned τ is
+    judged on the walker of the last phase.
+
+    ``init_from`` (a checkpoint file written by ``qpdw train``) starts every seed's
+    learner from that checkpoint's learner, as ``qpdw train --init-from``: its τ̄, σ and
+    critic, not its history, selection or episode count, its generator seeded from the
+    seed. The result's ``init_from`` records the file, its checksum and its episodes.
+    An invalid schedule or checkpoint raises ``ValueError`` naming the field or the
+    file, before the first episode.
+
     Ctrl-C stops the run between episodes (within about one episode and an
     evaluation: the native call asks Python for signals every 50 ms) and raises
     ``KeyboardInterrupt``; nothing is returned or written.
     """
     preset, accuracy = _text("preset", preset), _text("accuracy", accuracy)
-    text = _qpdw.train_json(preset, seeds, episodes, accuracy, threads, params, _options_json(options))
+    text = _qpdw.train_json(
+        preset, seeds, episodes, accuracy, threads, params, _options_json(options),
+        _schedule_json(schedule), _init_from(init_from),
+    )
     return json.loads(text)
 
 
-def _cell(preset: str, seed: int, episodes: int, accuracy: str, params, options_json: str) -> dict:
+def _cell(preset: str, seed: int, episodes: int, accuracy: str, params, options_json: str,
+          schedule_json: str | None = None, init_from: str | None = None) -> dict:
     """One (preset, seed) of a sweep: its row, trained on one thread."""
-    report = json.loads(_qpdw.train_json(preset, [seed], episodes, accuracy, 1, params, options_json))
+    report = json.loads(
+        _qpdw.train_json(preset, [seed], episodes, accuracy, 1, params, options_json, schedule_json, init_from)
+    )
     return {"preset": preset, **report["seeds"][0]}
 
 
@@ -168,6 +214,8 @@ def sweep(
     accuracy: str = "default",
     threads: int | None = None,
     params: dict | None = None,
+    schedule: dict | None = None,
+    init_from: str | os.PathLike | None = None,
     **options,
 ) -> list[dict]:
     """Trains every (preset, seed) and returns one row per pair, presets in the order
@@ -177,9 +225,12 @@ def sweep(
     ``ray.init(address=...)`` on a cluster), each pair is one Ray task (one CPU, one
     thread); otherwise each preset trains in this process on ``threads`` threads. The
     rows are identical either way: every seed's run is deterministic and independent.
-    ``options`` are those of :func:`train`, applied to every preset. Every argument
-    (presets, seeds, episodes, accuracy, params, options against every preset) is
-    checked before anything trains or any Ray task is submitted. In-process, Ctrl-C
+    ``options``, ``schedule`` and ``init_from`` are those of :func:`train`, applied to
+    every preset (a warm start's checkpoint holds one learner configuration: presets
+    whose learner cannot hold its state are refused). Every argument (presets, seeds,
+    episodes, accuracy, params, the schedule against the run, the checkpoint, options
+    against every preset) is checked before anything trains or any Ray task is
+    submitted. In-process, Ctrl-C
     stops the sweep between episodes as it stops :func:`train`.
     """
     if isinstance(presets, (str, bytes)) or not isinstance(presets, Iterable):
@@ -191,17 +242,24 @@ def sweep(
     accuracy = _text("accuracy", accuracy)
     seeds, episodes, threads = _qpdw.check_run(seeds, episodes, threads, len(presets))
     options_json = _options_json(options)
+    schedule_json, init_from = _schedule_json(schedule), _init_from(init_from)
     for p in presets:
-        _qpdw.check_train(p, accuracy, params, options_json)
+        _qpdw.check_train(p, accuracy, params, options_json, schedule_json, episodes, init_from)
     ray = _ray()
     if ray is None:
         rows = []
         for p in presets:
-            report = json.loads(_qpdw.train_json(p, seeds, episodes, accuracy, threads, params, options_json))
+            report = json.loads(
+                _qpdw.train_json(p, seeds, episodes, accuracy, threads, params, options_json, schedule_json, init_from)
+            )
             rows.extend({"preset": p, **row} for row in report["seeds"])
         return rows
     global _remote_cell
     if _remote_cell is None:
         _remote_cell = ray.remote(num_cpus=1)(_cell)
-    refs = [_remote_cell.remote(p, s, episodes, accuracy, params, options_json) for p in presets for s in seeds]
+    refs = [
+        _remote_cell.remote(p, s, episodes, accuracy, params, options_json, schedule_json, init_from)
+        for p in presets
+        for s in seeds
+    ]
     return ray.get(refs)

@@ -316,3 +316,56 @@ def test_a_lone_surrogate_preset_is_a_value_error_naming_it(call):
 def test_a_lone_surrogate_accuracy_is_a_value_error_naming_it():
     with pytest.raises(ValueError, match="`accuracy`"):
         qpdw.train("paper", seeds=[0], episodes=2, accuracy="\udc00")
+
+
+SCHEDULE = {"phases": [{"from_episode": 20, "params": {"slope": 0.09}}]}
+
+
+def test_train_with_a_schedule_equals_the_cli_and_changes_the_run(qpdw_cli, tmp_path):
+    path = tmp_path / "schedule.json"
+    path.write_text(json.dumps(SCHEDULE))
+    ref = cli_train(qpdw_cli, tmp_path, "stable", 0, 2, EPISODES, ["--schedule", str(path)])
+    got = qpdw.train("stable", seeds=[0, 1], episodes=EPISODES, schedule=SCHEDULE)
+    assert got == ref
+    assert got != qpdw.train("stable", seeds=[0, 1], episodes=EPISODES)
+
+
+def test_init_from_equals_the_cli_and_is_recorded(qpdw_cli, tmp_path):
+    subprocess.run(
+        [str(qpdw_cli), "--quiet", "--out", str(tmp_path / "src"), "train", "--seeds", "1",
+         "--episodes", str(EPISODES), "--checkpoint-every", str(EPISODES)],
+        check=True, capture_output=True, text=True,
+    )
+    source = tmp_path / "src" / "checkpoints" / "checkpoint_stable_seed0.json"
+    ref = cli_train(qpdw_cli, tmp_path, "stable", 3, 1, 10, ["--init-from", str(source)])
+    got = qpdw.train("stable", seeds=[3], episodes=10, init_from=source)
+    assert got == ref
+    assert got["init_from"]["episodes"] == EPISODES
+    assert got["init_from"]["checksum"] == json.loads(source.read_text())["checksum"]
+    assert "init_from" not in qpdw.train("stable", seeds=[3], episodes=10)
+    # The sweep passes both on.
+    rows = qpdw.sweep(["stable"], seeds=[3], episodes=10, init_from=str(source), schedule=SCHEDULE_SHORT)
+    assert rows == [{"preset": "stable", **r} for r in
+                    qpdw.train("stable", seeds=[3], episodes=10, init_from=source, schedule=SCHEDULE_SHORT)["seeds"]]
+
+
+SCHEDULE_SHORT = {"phases": [{"ramp": {"from_episode": 2, "to_episode": 8, "every": 2,
+                                       "params_from": {"slope": 0.03}, "params_to": {"slope": 0.0}}}]}
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"schedule": {"phases": [{"from_episode": 2, "params": {}}]}}, ValueError, r"schedule\.phases\[0\]\.from_episode"),
+        ({"schedule": {"phases": [{"from_episode": 0, "params": {"slop": 1}}]}}, ValueError, r"schedule\.phases\[0\]\.params"),
+        ({"schedule": {"phases": [{"from_episode": 0, "params": {"slope": float("nan")}}]}}, ValueError, "schedule"),
+        ({"schedule": [1]}, TypeError, "schedule"),
+        ({"init_from": "no-such-checkpoint.json"}, ValueError, "no-such-checkpoint.json"),
+        ({"init_from": 3}, TypeError, "init_from"),
+    ],
+)
+def test_bad_schedules_and_warm_starts_are_refused_before_training(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        qpdw.train("stable", seeds=[0], episodes=2, **kwargs)
+    with pytest.raises(error, match=match):
+        qpdw.sweep(["stable"], seeds=[0], episodes=2, **kwargs)

@@ -94,7 +94,11 @@ fn a_scheduled_run_resumes_bit_for_bit_on_either_side_of_the_change() {
         let dir = scratch(name);
         kill(&cfg, 9, &dir, after);
         let resumed = run(&cfg, 9, Some(&dir)).unwrap();
-        assert_eq!(bits(&[resumed.clone()]), bits(&[fresh.clone()]), "{name}");
+        assert_eq!(
+            bits(std::slice::from_ref(&resumed)),
+            bits(std::slice::from_ref(&fresh)),
+            "{name}"
+        );
         assert_eq!(resumed, fresh, "{name}");
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -151,8 +155,8 @@ fn a_warm_start_begins_at_the_source_learners_mean_and_draws_its_own_numbers() {
     };
     let warm = run(&cfg, 5, None).unwrap();
     assert_eq!(
-        warm.initial_mean,
-        Some(end),
+        warm.initial_mean.as_deref(),
+        Some(&end),
         "the source's τ̄ (within the same bounds)"
     );
     assert_eq!(warm.mean_after(0), Some(end));

@@ -169,7 +169,7 @@ fn train<L: WalkerLearner>(
     });
     let mut fresh = SeedRun::fresh(seed, config.preset, config.episodes);
     if config.init_from.is_some() {
-        fresh.initial_mean = Some(learner.mean_action());
+        fresh.initial_mean = Some(Box::new(learner.mean_action()));
     }
     let recorder = SeedRecorder::new(fresh, hooks);
     let trained = Trainer::new(learner, env)

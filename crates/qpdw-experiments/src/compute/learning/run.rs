@@ -115,9 +115,10 @@ pub struct SeedRun {
     #[serde(default)]
     pub simulated_steps: SimulatedSteps,
     /// τ̄ before the first episode when it is not τ̄ = 0: a warm start's (the source
-    /// learner's τ̄ within the new mean bounds). Not written out when `None`.
+    /// learner's τ̄ within the new mean bounds). Not written out when `None`. (Boxed:
+    /// a run's records are moved by value through the report's job results.)
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub initial_mean: Option<[f64; 4]>,
+    pub initial_mean: Option<Box<[f64; 4]>>,
 }
 
 /// Walker steps simulated by a training run (one per heel strike, plus the step that
@@ -159,7 +160,7 @@ impl SeedRun {
     /// start's [`initial_mean`](Self::initial_mean)).
     pub fn mean_after(&self, n: usize) -> Option<[f64; 4]> {
         if n == 0 {
-            return Some(self.initial_mean.unwrap_or([0.0; 4]));
+            return Some(self.initial_mean.as_deref().copied().unwrap_or([0.0; 4]));
         }
         self.episodes.get(n - 1).map(|e| e.mean)
     }
