@@ -404,6 +404,30 @@ mod tests {
     }
 
     #[test]
+    fn a_new_walker_takes_over_at_the_next_reset() {
+        use rand::SeedableRng;
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(0);
+        let mut env = WalkerEnv::new(model(), WalkerEnvConfig::default()).unwrap();
+        let first_step = |env: &mut WalkerEnv, rng: &mut rand::rngs::Xoshiro256PlusPlus| {
+            env.reset(rng).unwrap();
+            env.step(&TAU).unwrap().state
+        };
+        let before = first_step(&mut env, &mut rng);
+        let steeper = ModelParams {
+            slope: 0.06,
+            ..ModelParams::default()
+        };
+        env.reset(&mut rng).unwrap();
+        env.set_model(steeper.check(Variant::KneeFree).unwrap())
+            .unwrap();
+        assert_eq!(env.model().params().slope, 0.06);
+        let under_way = env.step(&TAU).unwrap().state;
+        assert_eq!(under_way, before, "the episode under way keeps its walker");
+        let after = first_step(&mut env, &mut rng);
+        assert_ne!(after, before, "the next episode walks on the new slope");
+    }
+
+    #[test]
     fn heel_strikes_earn_the_weighted_reward_and_truncate_at_the_cap() {
         let rules = TransitionRules {
             max_steps: 3,

@@ -8,8 +8,10 @@
 
 use std::convert::Infallible;
 
-/// Changes the environment `E` by episode (see the [module docs](self)); `()` changes
-/// nothing.
+/// Changes the environment `E` by episode: called with the environment and the episode's
+/// index before every episode of a [`Trainer`](super::Trainer) run. It is keyed by the
+/// index only, so a resumed run, which calls it with the same indices, sees the same
+/// environments as the uninterrupted run. `()` changes nothing.
 pub trait EnvSchedule<E> {
     /// The schedule's own error ([`TrainError::Schedule`](super::TrainError::Schedule)).
     type Error;

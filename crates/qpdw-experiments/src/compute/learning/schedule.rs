@@ -9,7 +9,7 @@
 //! it. Before the first phase the run's walker is the base.
 //!
 //! [`Schedule::walkers`] checks a schedule against the run and builds every phase's
-//! walker once ([`WalkerPhases`]); [`WalkerSchedule`] is pg-rl's
+//! walker once ([`WalkerPhases`]); `WalkerSchedule` is pg-rl's
 //! [`EnvSchedule`](pg_rl::training::EnvSchedule) that puts the walker of each episode
 //! into the environment. The start (θˢ, ωˢ) and everything else of the environment stay
 //! the run's. The schedule is part of the run's [`TrainConfig`](super::TrainConfig), so
