@@ -165,6 +165,7 @@ fn spec() -> LearnerSpec<EsConfig> {
             settled_every: None,
             anneal_from: None,
             anneal_sigma: None,
+            reopen: false,
         }),
     }
 }

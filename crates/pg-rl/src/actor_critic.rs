@@ -269,6 +269,38 @@ impl<const N: usize> ActorCritic<N> {
         Ok(())
     }
 
+    /// Undoes [`settle`](Self::settle) (τ̄, the critic and the generator kept): α_p is the
+    /// configured one again and σ the schedule's from now on, starting from the σ it
+    /// gives now: σ₀ under a constant schedule, the current σ clamped into \[floor, σ₀\]
+    /// under a geometric one, the σ of the current episode-length average under the
+    /// adaptive one. Nothing if not settled.
+    pub fn unsettle(&mut self) {
+        if self.settled.take().is_none() {
+            return;
+        }
+        let sigma0 = self.config.policy.sigma;
+        match &self.config.sigma_schedule {
+            SigmaSchedule::Constant => self.policy.sigma = sigma0,
+            SigmaSchedule::Geometric { floor, .. } => {
+                for i in 0..N {
+                    self.policy.sigma[i] = self.policy.sigma[i].clamp(floor[i], sigma0[i]);
+                }
+            }
+            SigmaSchedule::Adaptive {
+                horizon,
+                onset,
+                floor,
+                ..
+            } => {
+                let excess = (self.length_average - onset).max(0.0);
+                let shrink = (1.0 - excess / (horizon - onset)).clamp(0.0, 1.0);
+                for i in 0..N {
+                    self.policy.sigma[i] = (sigma0[i] * shrink).max(floor[i]);
+                }
+            }
+        }
+    }
+
     /// The settled exploration, if [`settle`](Self::settle) was called (and no restart
     /// since).
     #[must_use]

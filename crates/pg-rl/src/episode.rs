@@ -80,6 +80,7 @@ impl<const N: usize> ActorCritic<N> {
             evaluation: None,
             improved: false,
             restarted: false,
+            extra_evaluations: Vec::new(),
         };
         let Ok(()) = observer.on_episode(&outcome, self, env);
         Ok(outcome.record)

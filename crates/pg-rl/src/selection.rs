@@ -155,6 +155,15 @@ impl<const N: usize> Selector<N> {
         self.best.as_ref()
     }
 
+    /// Gives the best candidate the score `score`, measured again (e.g. after the
+    /// environment changed: [`TrustRegion::reopen`]); it stays the best until a candidate
+    /// beats that score. Nothing without a best candidate.
+    pub fn remeasure(&mut self, score: f64) {
+        if let Some(b) = &mut self.best {
+            b.score = score;
+        }
+    }
+
     /// Whether exploration should restart after `episodes` completed episodes, and from
     /// where: `None` unless restarts are enabled and neither an improvement nor a restart
     /// happened in the last `patience` episodes; then, as [`RestartPoint`] says,
@@ -244,10 +253,27 @@ pub struct TrustRegion<const N: usize> {
     /// narrower one then lets the stochastic policy walk the gait found.
     #[serde(default, with = "opt_arr")]
     pub anneal_sigma: Option<[f64; N]>,
+    /// Re-opening (`false`: off, and then not written out): when an evaluation of a
+    /// settled learner's mean scores below what the best claims (below
+    /// [`anneal_from`](Self::anneal_from) when the best reached it, else below the
+    /// threshold), the best is scored again on the current environment and keeps that
+    /// score (the environment may have changed: a stale best would pull τ̄ back to a
+    /// controller that no longer does what it did). A best that no longer reaches the
+    /// threshold releases the learner ([`Steerable::unsettle`]: σ schedule and α_p
+    /// back) and no longer pulls; one below `anneal_from` stops the annealing (the
+    /// region's rate and the selection's schedule again). In an unchanged environment
+    /// the best scores as before and nothing changes but the cost of that evaluation.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub reopen: bool,
 }
 
 fn one() -> f64 {
     1.0
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's `skip_serializing_if` takes a reference
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 impl<const N: usize> TrustRegion<N> {
@@ -335,6 +361,29 @@ impl<const N: usize> TrustRegion<N> {
         }
     }
 
+    /// The threshold in effect after `episodes` completed episodes (the
+    /// [`deadline`](Self::deadline)'s once it applies).
+    #[must_use]
+    pub fn threshold_at(&self, episodes: u64) -> f64 {
+        match self.deadline {
+            Some((from, t)) if episodes >= from => t,
+            _ => self.threshold,
+        }
+    }
+
+    /// Whether an evaluation `score` of the mean puts the best's in doubt
+    /// ([`reopen`](Self::reopen)): below [`anneal_from`](Self::anneal_from) when the best
+    /// reached it, else below the threshold when the best reached that.
+    #[must_use]
+    pub fn doubts(&self, best: &Candidate<N>, score: f64) -> bool {
+        let claimed = match self.anneal_from {
+            Some(t) if best.score >= t => t,
+            _ if best.score >= self.threshold => self.threshold,
+            _ => return false,
+        };
+        self.reopen && score < claimed
+    }
+
     /// Whether a settled learner with this best anneals ([`anneal_from`](Self::anneal_from)).
     fn anneals(&self, best: Option<&Candidate<N>>) -> bool {
         self.anneal_from
@@ -357,10 +406,7 @@ impl<const N: usize> TrustRegion<N> {
         episodes: u64,
     ) -> Result<bool, ConfigError> {
         self.validate()?;
-        let threshold = match self.deadline {
-            Some((from, t)) if episodes >= from => t,
-            _ => self.threshold,
-        };
+        let threshold = self.threshold_at(episodes);
         let Some(best) = best.filter(|b| b.score >= threshold) else {
             return Ok(false);
         };

@@ -26,6 +26,7 @@ fn region() -> TrustRegion<2> {
         settled_every: None,
         anneal_from: None,
         anneal_sigma: None,
+        reopen: false,
     }
 }
 
@@ -275,4 +276,42 @@ fn invalid_regions_are_refused_naming_the_field() {
         ..region()
     };
     assert!(high_deadline.validate().is_err());
+}
+
+#[test]
+fn a_reopening_region_doubts_the_best_below_what_it_claims() {
+    let r = TrustRegion {
+        anneal_from: Some(50.7),
+        reopen: true,
+        ..region()
+    };
+    // A best that reached anneal_from is doubted by an evaluation below it, one that
+    // only walked the threshold by one below the threshold; a best below both never.
+    assert!(r.doubts(&best([0.0; 2], 51.0), 50.5));
+    assert!(!r.doubts(&best([0.0; 2], 51.0), 50.7));
+    assert!(!r.doubts(&best([0.0; 2], 50.5), 50.1));
+    assert!(r.doubts(&best([0.0; 2], 50.5), 49.0));
+    assert!(!r.doubts(&best([0.0; 2], 40.0), 10.0));
+    assert!(
+        !region().doubts(&best([0.0; 2], 51.0), 10.0),
+        "off by default"
+    );
+    // Off, it is not written out: specs and checkpoint identities stay as they were.
+    let text = serde_json::to_string(&region()).unwrap();
+    assert!(!text.contains("reopen"), "{text}");
+    let back: TrustRegion<2> = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
+    assert_eq!(back, r);
+}
+
+#[test]
+fn unsettling_gives_back_the_configured_rate_and_a_sigma_of_the_schedule() {
+    let mut l = learner([1.0, 0.2]);
+    let sigma0 = l.sigma();
+    let b = best([1.0, 0.2], 50.5);
+    region().apply(&mut l, Some(&b), true, 10).unwrap();
+    assert_eq!(l.sigma(), region().sigma);
+    l.unsettle();
+    assert!(l.settled().is_none());
+    assert_eq!(l.sigma(), sigma0, "a constant schedule's σ");
+    assert_eq!(l.mean_action(), [1.0, 0.2], "τ̄ kept");
 }

@@ -99,6 +99,7 @@ fn region() -> TrustRegion<1> {
         settled_every: Some(6),
         anneal_from: None,
         anneal_sigma: None,
+        reopen: false,
     }
 }
 
@@ -554,4 +555,61 @@ fn a_warm_start_carries_the_learned_state_and_draws_its_own_numbers() {
     wide.policy.sigma = [0.7];
     let w = ActorCritic::warm_start(wide, 9, &source).unwrap();
     assert_eq!(w.sigma(), [0.7]);
+}
+
+/// 300 steered bandit episodes whose optimum moves from 1.5 to 0.5 at episode 100, the
+/// scorer scoring on the current optimum, with the trust region re-opening or not: the
+/// final learner, selector and log.
+fn moved(reopen: bool) -> (ActorCritic<1>, Selector<1>, Log<f64>) {
+    let optimum = std::cell::Cell::new(1.5);
+    let schedule = |env: &mut QuadraticBandit<1>, episode: u64| {
+        optimum.set(if episode >= 100 { 0.5 } else { 1.5 });
+        env.optimum = [optimum.get()];
+        Ok::<(), Infallible>(())
+    };
+    let score = |m: [f64; 1], _: Option<f64>, _: u64| {
+        let d = m[0] - optimum.get();
+        Ok::<_, Infallible>((-d * d, m[0]))
+    };
+    let region = TrustRegion { reopen, ..region() };
+    let t = Trainer::new(bandit_learner(5), QuadraticBandit::new([1.5]))
+        .episodes(300)
+        .max_steps(Some(1))
+        .evaluation(Steering::new(selector(), Some(region), score))
+        .observer(Log::default())
+        .schedule(schedule)
+        .run()
+        .unwrap();
+    (t.learner, t.evaluation.into_selector(), t.observer)
+}
+
+#[test]
+fn a_reopening_region_remeasures_a_stale_best_and_lets_the_learner_move_on() {
+    let (_, stuck_sel, stuck_log) = moved(false);
+    let (moved_on, sel, log) = moved(true);
+    assert_eq!(
+        stuck_log.records[..100],
+        log.records[..100],
+        "the same until the change"
+    );
+    // Without re-opening the best of the old bandit keeps its old score: nothing on the
+    // new one beats it.
+    assert!(
+        stuck_sel.best().unwrap().episode < 100,
+        "{:?}",
+        stuck_sel.best()
+    );
+    // With it, the best was measured again, and the learner found the new optimum and
+    // settled near it.
+    let best = sel.best().unwrap();
+    assert!(
+        best.episode > 100 && (best.mean[0] - 0.5).abs() < 0.55,
+        "{best:?}"
+    );
+    assert!(moved_on.settled().is_some());
+    assert!(
+        (moved_on.mean_action()[0] - 0.5).abs() < 0.4,
+        "{:?}",
+        moved_on.mean_action()
+    );
 }

@@ -56,6 +56,9 @@ impl<const N: usize> Steerable<N> for ActorCritic<N> {
     fn settled(&self) -> Option<&Settled<N>> {
         ActorCritic::settled(self)
     }
+    fn unsettle(&mut self) {
+        ActorCritic::unsettle(self);
+    }
 }
 
 impl<const N: usize> Checkpointable<N> for ActorCritic<N> {

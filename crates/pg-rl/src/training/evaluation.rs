@@ -65,6 +65,9 @@ pub struct Evaluated<R> {
     pub improved: bool,
     /// Whether exploration restarted.
     pub restarted: bool,
+    /// The reports of the other evaluations the steering ran (see
+    /// [`EpisodeOutcome::extra_evaluations`](super::EpisodeOutcome::extra_evaluations)).
+    pub extra: Vec<R>,
 }
 
 impl<R> Evaluated<R> {
@@ -73,6 +76,7 @@ impl<R> Evaluated<R> {
             report: None,
             improved: false,
             restarted: false,
+            extra: Vec::new(),
         }
     }
 }
@@ -184,6 +188,39 @@ impl<S, const N: usize> Steering<S, N> {
     }
 }
 
+impl<S: Scorer<N>, const N: usize> Steering<S, N> {
+    /// [`TrustRegion::reopen`]: when a settled learner's mean scores below what the best
+    /// claims ([`TrustRegion::doubts`]), the best is scored again on the current
+    /// environment and keeps that score; if it no longer reaches the region's threshold,
+    /// the learner's settling is undone ([`Steerable::unsettle`]). Returns the new score
+    /// when it is lower than the old one (the environment changed); the re-measurement's
+    /// report goes to `extra`.
+    fn remeasure<L: Steerable<N>>(
+        &mut self,
+        learner: &mut L,
+        score: f64,
+        done: u64,
+        extra: &mut Vec<S::Report>,
+    ) -> Result<Option<f64>, EvaluationError<S::Error>> {
+        let (Some(region), Some(best)) = (&self.trust_region, self.selector.best().copied()) else {
+            return Ok(None);
+        };
+        if learner.settled().is_none() || !region.doubts(&best, score) {
+            return Ok(None);
+        }
+        let (again, report) = self
+            .scorer
+            .score(best.mean, None, done)
+            .map_err(EvaluationError::Scorer)?;
+        extra.push(report);
+        self.selector.remeasure(again);
+        if again < region.threshold_at(done) {
+            learner.unsettle();
+        }
+        Ok((again < best.score).then_some(again))
+    }
+}
+
 impl<L: Steerable<N>, S: Scorer<N>, const N: usize> Evaluation<L, N> for Steering<S, N> {
     type Report = S::Report;
     type Error = S::Error;
@@ -203,10 +240,21 @@ impl<L: Steerable<N>, S: Scorer<N>, const N: usize> Evaluation<L, N> for Steerin
         }
         let mean = learner.mean_action();
         let best = self.selector.best().map(|b| b.score);
-        let (score, report) = self
+        let (mut score, mut report) = self
             .scorer
             .score(mean, best, done)
             .map_err(EvaluationError::Scorer)?;
+        let mut extra = Vec::new();
+        if let Some(again) = self.remeasure(learner, score, done, &mut extra)? {
+            // The best's score fell: the mean's was scored against the higher one (a
+            // scorer may leave out what could not beat it), so it is scored again.
+            let (s, r) = self
+                .scorer
+                .score(mean, Some(again), done)
+                .map_err(EvaluationError::Scorer)?;
+            extra.push(std::mem::replace(&mut report, r));
+            score = s;
+        }
         let improved = self.selector.offer(Candidate {
             episode: done,
             mean,
@@ -231,6 +279,7 @@ impl<L: Steerable<N>, S: Scorer<N>, const N: usize> Evaluation<L, N> for Steerin
             report: Some(report),
             improved,
             restarted,
+            extra,
         })
     }
 

@@ -178,4 +178,10 @@ pub trait Steerable<const N: usize>: Learner<N> {
 
     /// The settled exploration, if any.
     fn settled(&self) -> Option<&Settled<N>>;
+
+    /// Undoes [`settle`](Self::settle): exploration and the learning rate as the
+    /// learner's own configuration gives them, τ̄ and what was learned kept (a trust
+    /// region that re-opens: [`TrustRegion::reopen`](crate::TrustRegion::reopen)). By
+    /// default nothing (a learner whose settling cannot be undone stays settled).
+    fn unsettle(&mut self) {}
 }

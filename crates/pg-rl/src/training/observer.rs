@@ -18,6 +18,11 @@ pub struct EpisodeOutcome<const N: usize, R> {
     pub improved: bool,
     /// Whether exploration restarted after this episode.
     pub restarted: bool,
+    /// The reports of the evaluations besides `evaluation` that this episode's steering
+    /// ran (a re-measurement of the best controller, [`TrustRegion::reopen`](crate::TrustRegion::reopen),
+    /// and a superseded score of the mean): for the caller's accounting of what they
+    /// cost. Empty for almost every episode.
+    pub extra_evaluations: Vec<R>,
 }
 
 /// Receives every step and every episode of a training run, or of the actor-critic's

@@ -213,6 +213,7 @@ impl<const N: usize, L: Learner<N>, E: Environment<N>, V, C, O, S> Trainer<N, L,
                 evaluation: evaluated.report,
                 improved: evaluated.improved,
                 restarted: evaluated.restarted,
+                extra_evaluations: evaluated.extra,
             };
             if self.mode.episode_due(completed, &outcome) {
                 self.observer

@@ -95,6 +95,10 @@ impl<L> EpisodeObserver<L, WalkerEnv, ControllerScore, 4> for SeedRecorder<'_> {
             run.simulated_steps.evaluation += score.simulated_steps;
             run.evaluations.push(*score);
         }
+        // Re-measurements of the best (a re-opening trust region) cost steps too.
+        for score in &outcome.extra_evaluations {
+            run.simulated_steps.evaluation += score.simulated_steps;
+        }
         if outcome.restarted {
             run.restarts += 1;
         }

@@ -241,6 +241,7 @@ fn stable() -> LearnerSpec {
         settled_every: Some(25),
         anneal_from: Some(STABLE_SETTLE_SCORE),
         anneal_sigma: None,
+        reopen: false,
     });
     s
 }
