@@ -8,8 +8,11 @@
 //!
 //! ```sh
 //! cargo run --release --example tune_policy -- [--preset stable] [--episodes 500] \
-//!     [--seeds 0..16] [--basin 0] [--detail] [--set key=value ...]
+//!     [--seeds 0..16] [--basin 0] [--detail] [--set key=value ...] [--schedule FILE]
 //! ```
+//!
+//! `--schedule FILE` trains on a walker schedule (the JSON of `qpdw train --schedule`)
+//! and judges the τ̄ on the walker of its last phase.
 //!
 //! `--set` takes any field of the preset's `LearnerSpec` as a dotted JSON path
 //! (`learner.alpha_p=0.2`, `selection.every=20`, `trust_region.rate=0.1`,
@@ -32,6 +35,7 @@ struct Args {
     basin: usize,
     detail: bool,
     sets: Vec<(String, Value)>,
+    schedule: Option<learning::Schedule>,
 }
 
 fn parse_args() -> AnyResult<Args> {
@@ -42,6 +46,7 @@ fn parse_args() -> AnyResult<Args> {
         basin: 0,
         detail: false,
         sets: Vec::new(),
+        schedule: None,
     };
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -54,6 +59,10 @@ fn parse_args() -> AnyResult<Args> {
             "--episodes" => a.episodes = value()?.parse()?,
             "--basin" => a.basin = value()?.parse()?,
             "--detail" => a.detail = true,
+            "--schedule" => {
+                let text = std::fs::read_to_string(value()?)?;
+                a.schedule = Some(learning::Schedule::from_json_str(&text)?);
+            }
             "--seeds" => {
                 let v = value()?;
                 let (lo, hi) = v.split_once("..").ok_or("--seeds takes a..b")?;
@@ -131,8 +140,11 @@ fn main() -> AnyResult<()> {
         episodes: args.episodes,
         env,
         checkpoint_every: 0,
+        schedule: args.schedule.clone(),
         ..TrainConfig::default()
     };
+    // A scheduled run is judged on the walker of its last phase.
+    let params = *config.walkers(&model)?.last().params();
     let start = Instant::now();
     let runs = learning::train_spec_many(&model, &spec, &config, &args.seeds)?;
     let seconds = start.elapsed().as_secs_f64();
