@@ -262,7 +262,9 @@ pub struct TrustRegion<const N: usize> {
     /// threshold releases the learner ([`Steerable::unsettle`]: σ schedule and α_p
     /// back) and no longer pulls; one below `anneal_from` stops the annealing (the
     /// region's rate and the selection's schedule again). In an unchanged environment
-    /// the best scores as before and nothing changes but the cost of that evaluation.
+    /// the best scores as before and nothing changes but the cost of that evaluation
+    /// (measured on the walker's `stable` preset: docs/results-notes.md, "Re-opening
+    /// after a change").
     #[serde(default, skip_serializing_if = "is_false")]
     pub reopen: bool,
 }
