@@ -561,6 +561,16 @@ fn a_warm_start_carries_the_learned_state_and_draws_its_own_numbers() {
 /// scorer scoring on the current optimum, with the trust region re-opening or not: the
 /// final learner, selector and log.
 fn moved(reopen: bool) -> (ActorCritic<1>, Selector<1>, Log<f64>) {
+    let (parts, _) = moved_saving(reopen, None, 0);
+    parts
+}
+
+/// [`moved`] saving after episode `at`, from the checkpoint `load` if given.
+fn moved_saving(
+    reopen: bool,
+    load: Option<String>,
+    at: u64,
+) -> ((ActorCritic<1>, Selector<1>, Log<f64>), Option<String>) {
     let optimum = std::cell::Cell::new(1.5);
     let schedule = |env: &mut QuadraticBandit<1>, episode: u64| {
         optimum.set(if episode >= 100 { 0.5 } else { 1.5 });
@@ -576,11 +586,17 @@ fn moved(reopen: bool) -> (ActorCritic<1>, Selector<1>, Log<f64>) {
         .episodes(300)
         .max_steps(Some(1))
         .evaluation(Steering::new(selector(), Some(region), score))
+        .checkpointer(Saver {
+            at,
+            saved: None,
+            load,
+        })
         .observer(Log::default())
         .schedule(schedule)
         .run()
         .unwrap();
-    (t.learner, t.evaluation.into_selector(), t.observer)
+    let saved = t.checkpointer.saved;
+    ((t.learner, t.evaluation.into_selector(), t.observer), saved)
 }
 
 #[test]
@@ -611,5 +627,12 @@ fn a_reopening_region_remeasures_a_stale_best_and_lets_the_learner_move_on() {
         (moved_on.mean_action()[0] - 0.5).abs() < 0.4,
         "{:?}",
         moved_on.mean_action()
-    );
+    ); // Resumed after the change (re-measured best, released learner): bit for bit.
+    for at in [110, 150] {
+        let (_, saved) = moved_saving(true, None, at);
+        let ((l2, s2, log2), _) = moved_saving(true, saved, 0);
+        assert_eq!(l2, moved_on, "resumed after {at}");
+        assert_eq!(s2, sel, "resumed after {at}");
+        assert_eq!(log2.records, log.records);
+    }
 }
