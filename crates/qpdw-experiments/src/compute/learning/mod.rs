@@ -24,9 +24,8 @@ pub mod schedule;
 pub mod spec_limits;
 mod warm_start;
 pub use presets::{LearnerSpec, PRESETS, Preset, PresetEntry, STABLE_SETTLE_SCORE};
-pub use run::{EpisodeStat, SeedRun, SimulatedSteps, TrainConfig};
+pub use run::{EpisodeStat, InitFrom, SeedRun, SimulatedSteps, TrainConfig};
 pub use schedule::{Schedule, WalkerPhases};
-pub use warm_start::InitFrom;
 
 use std::path::{Path, PathBuf};
 

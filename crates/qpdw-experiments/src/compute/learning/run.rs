@@ -3,12 +3,13 @@
 //! ([`SimulatedSteps`]). Plain data: the training run writes them, checkpoints store
 //! them, the studies read them.
 
+use std::path::PathBuf;
+
 use qpdw_control::WalkerEnvConfig;
 use serde::{Deserialize, Serialize};
 
 use super::presets::Preset;
 use super::schedule::Schedule;
-use super::warm_start::InitFrom;
 use crate::compute::evaluation::ControllerScore;
 
 /// Settings of a training run.
@@ -59,6 +60,19 @@ impl TrainConfig {
             None => Ok(super::WalkerPhases::constant(model.clone())),
         }
     }
+}
+
+/// The checkpoint a warm-started run's learner came from (read and applied by
+/// [`InitFrom::read`] and the training run: `learning::warm_start`).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitFrom {
+    /// The checkpoint file, as given.
+    pub checkpoint: PathBuf,
+    /// Its checksum (the checkpoint's own `checksum` field, over its whole content).
+    pub checksum: String,
+    /// Episodes the source run had completed.
+    pub episodes: usize,
 }
 
 /// Statistics of one learning episode.

@@ -6,30 +6,18 @@
 //! new σ schedule's range). What is not: the source's history, its selection state, its
 //! episode count and its steering (a settled learner starts unsettled), and its
 //! generator, which is seeded from the new run's seed (a new seed draws its own
-//! numbers). The source is recorded in the run's [`TrainConfig`](super::TrainConfig)
+//! numbers). The source is recorded ([`InitFrom`]) in the run's [`TrainConfig`](super::TrainConfig)
 //! (so in its checkpoints' identity and in `train --json`): its path, its checksum and
 //! the episodes it had. Every seed of the run reads the source again and holds it to the
 //! recorded checksum, so a resumed run needs the same file.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use pg_rl::training::Checkpointable;
-use serde::{Deserialize, Serialize};
 
 use super::checkpoint::{Checkpoint, CheckpointError};
+use super::run::InitFrom;
 use crate::ExperimentError;
-
-/// The checkpoint a warm-started run's learner came from.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct InitFrom {
-    /// The checkpoint file, as given.
-    pub checkpoint: PathBuf,
-    /// Its checksum (the checkpoint's own `checksum` field, over its whole content).
-    pub checksum: String,
-    /// Episodes the source run had completed.
-    pub episodes: usize,
-}
 
 impl InitFrom {
     /// Reads the checkpoint at `path` as a warm start of the learner `L` (all of a
