@@ -8,8 +8,12 @@
 //!
 //! ```sh
 //! cargo run --release --example tune_policy -- [--preset stable] [--episodes 500] \
-//!     [--seeds 0..16] [--slope 0.03] [--basin 0] [--detail] [--set key=value ...]
+//!     [--seeds 0..16] [--slope 0.03] [--basin 0] [--detail] [--set key=value ...] \
+//!     [--schedule FILE]
 //! ```
+//!
+//! `--schedule FILE` trains on a walker schedule (the JSON of `qpdw train --schedule`)
+//! and judges the τ̄ on the walker of its last phase.
 //!
 //! `--set` takes any field of the preset's `LearnerSpec` as a dotted JSON path
 //! (`learner.alpha_p=0.2`, `selection.every=20`, `trust_region.rate=0.1`,
@@ -33,6 +37,7 @@ struct Args {
     detail: bool,
     slope: Option<f64>,
     sets: Vec<(String, Value)>,
+    schedule: Option<learning::Schedule>,
 }
 
 fn parse_args() -> AnyResult<Args> {
@@ -44,6 +49,7 @@ fn parse_args() -> AnyResult<Args> {
         detail: false,
         slope: None,
         sets: Vec::new(),
+        schedule: None,
     };
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -57,6 +63,10 @@ fn parse_args() -> AnyResult<Args> {
             "--basin" => a.basin = value()?.parse()?,
             "--detail" => a.detail = true,
             "--slope" => a.slope = Some(value()?.parse()?),
+            "--schedule" => {
+                let text = std::fs::read_to_string(value()?)?;
+                a.schedule = Some(learning::Schedule::from_json_str(&text)?);
+            }
             "--seeds" => {
                 let v = value()?;
                 let (lo, hi) = v.split_once("..").ok_or("--seeds takes a..b")?;
@@ -137,7 +147,11 @@ fn main() -> AnyResult<()> {
         episodes: args.episodes,
         env,
         checkpoint_every: 0,
+        schedule: args.schedule.clone(),
+        ..TrainConfig::default()
     };
+    // A scheduled run is judged on the walker of its last phase.
+    let params = *config.walkers(&model)?.last().params();
     let start = Instant::now();
     let runs = learning::train_spec_many(&model, &spec, &config, &args.seeds)?;
     let seconds = start.elapsed().as_secs_f64();

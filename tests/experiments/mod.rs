@@ -8,6 +8,7 @@ use qpdw_experiments::learning::{self, Preset, SeedRun, TrainConfig};
 use qpdw_experiments::stage1::{Stage1Row, choose_best};
 use qpdw_experiments::walks::{RECOVERY_TOLERANCE, recovery_steps};
 
+mod adapt;
 mod animate;
 mod layers;
 mod own_learner;
@@ -25,6 +26,7 @@ fn config(episodes: usize, checkpoint_every: usize) -> TrainConfig {
         episodes,
         env: env(),
         checkpoint_every,
+        ..TrainConfig::default()
     }
 }
 

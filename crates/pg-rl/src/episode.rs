@@ -81,6 +81,7 @@ impl<const N: usize> ActorCritic<N> {
             improved: false,
             restarted: false,
             refined: None,
+            extra_evaluations: Vec::new(),
         };
         let Ok(()) = observer.on_episode(&outcome, self, env);
         Ok(outcome.record)

@@ -297,6 +297,25 @@ impl WalkerEnv {
         &self.config
     }
 
+    /// The walker the next episode starts on.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Replaces the walker from the next reset on (a schedule's change of slope or
+    /// masses); the configuration (start, step cap, reward, noise) stays, and an episode
+    /// under way keeps its walker.
+    ///
+    /// # Errors
+    /// [`ControlError`] if the start (θˢ, ωˢ) is not a valid state of `model`; the
+    /// walker is then unchanged.
+    pub fn set_model(&mut self, model: Model) -> Result<(), ControlError> {
+        let c = &self.config;
+        WalkingEpisode::with_options(model.clone(), self.options, c.theta0, c.omega0)?;
+        self.model = model;
+        Ok(())
+    }
+
     /// The current (or last) episode.
     pub fn episode(&self) -> Option<&WalkingEpisode> {
         self.episode.as_ref()
@@ -488,6 +507,30 @@ mod tests {
             matches!(e, ControlError::Sim(ref s) if s.is_numerical()),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_new_walker_takes_over_at_the_next_reset() {
+        use rand::SeedableRng;
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(0);
+        let mut env = WalkerEnv::new(model(), WalkerEnvConfig::default()).unwrap();
+        let first_step = |env: &mut WalkerEnv, rng: &mut rand::rngs::Xoshiro256PlusPlus| {
+            env.reset(rng).unwrap();
+            env.step(&TAU).unwrap().state
+        };
+        let before = first_step(&mut env, &mut rng);
+        let steeper = ModelParams {
+            slope: 0.06,
+            ..ModelParams::default()
+        };
+        env.reset(&mut rng).unwrap();
+        env.set_model(steeper.check(Variant::KneeFree).unwrap())
+            .unwrap();
+        assert_eq!(env.model().params().slope, 0.06);
+        let under_way = env.step(&TAU).unwrap().state;
+        assert_eq!(under_way, before, "the episode under way keeps its walker");
+        let after = first_step(&mut env, &mut rng);
+        assert_ne!(after, before, "the next episode walks on the new slope");
     }
 
     #[test]

@@ -56,6 +56,9 @@ impl<const N: usize> Steerable<N> for ActorCritic<N> {
     fn settled(&self) -> Option<&Settled<N>> {
         ActorCritic::settled(self)
     }
+    fn unsettle(&mut self) {
+        ActorCritic::unsettle(self);
+    }
 }
 
 impl<const N: usize> Checkpointable<N> for ActorCritic<N> {
@@ -72,6 +75,15 @@ impl<const N: usize> Checkpointable<N> for ActorCritic<N> {
 
     fn episodes(&self) -> u64 {
         ActorCritic::episodes(self)
+    }
+
+    /// [`ActorCritic::warm_start`].
+    fn warm_start(
+        config: &ActorCriticConfig<N>,
+        seed: u64,
+        from: &Self,
+    ) -> Result<Option<Self>, ConfigError> {
+        ActorCritic::warm_start(config.clone(), seed, from).map(Some)
     }
 
     /// The generator is not all zero (xoshiro256++ would then draw zeros for ever, and

@@ -215,7 +215,7 @@ pub fn front_run(
         },
         episodes,
         env,
-        checkpoint_every: 0,
+        ..TrainConfig::default()
     };
     let model = params.check(Variant::KneeFree)?;
     let runs = learning::train_spec_many(&model, &spec, &tc, seeds)?;
