@@ -8,8 +8,8 @@
 //! it ([`stability::study_runs_with`]), so every point carries its c_mt, speed and
 //! recovery. The reference is the model-based constrained optimum
 //! ([`constrained_optimum`]): Nelder–Mead on c_act among τ whose gait is a stable gait
-//! (periodic, every card push recovered, mean recovery ≤ 2.5 steps) at the speed floor,
-//! started from the cheapest learned stable gaits.
+//! (periodic, every card push recovered, mean recovery ≤ 2.5 steps) at
+//! [`REFERENCE_SPEED_FLOOR`], started from the cheapest learned stable gaits.
 
 use biped_dynamics::{ModelParams, Variant};
 use qpdw_control::{ControlVector, WalkerEnvConfig};
@@ -57,6 +57,11 @@ impl Default for FrontConfig {
         }
     }
 }
+
+/// Speed floor \[m/s\] of the constrained optimum: the constrained search's
+/// (the `efficient` learner's own floor, [`EnergyTerm::speed_floor`], is a little
+/// higher, so that its final τ̄ stays above this one).
+pub const REFERENCE_SPEED_FLOOR: f64 = 0.35;
 
 /// At most this many slopes, and this many weights, in one front.
 pub const MAX_FRONT_LIST: usize = 16;
@@ -186,13 +191,12 @@ pub fn optimum_of(
         return Ok(None);
     }
     let env = stage1::learning_env(params)?;
-    let floor = EnergyTerm::default().speed_floor;
     Ok(Some(constrained_optimum(
         params,
         &env,
         &starts,
         config.optimum_iterations,
-        floor,
+        REFERENCE_SPEED_FLOOR,
     )?))
 }
 

@@ -776,11 +776,13 @@ fn section_energy_front(
     let _ = writeln!(
         md,
         "\nThe constrained optimum: Nelder–Mead on c_act among τ whose gait is a stable gait\n\
-         at ≥ {} m/s, from the {} cheapest learned stable gaits of the walker, {} iterations each.\n\
+         at ≥ {} m/s (the issue's constrained search's floor; the learner's own is {} m/s), from\n\
+         the {} cheapest learned stable gaits of the walker, {} iterations each.\n\
          Targets (issue 30), on both seed sets: the final τ̄ a stable gait and the policy\n\
          walking in ≥ 15 of 16 seeds; median c_mt ≤ 0.050 at ≥ 0.5 m/s on ε = 0.03 and\n\
          ≤ 0.06 at ≥ 0.35 m/s on level ground. Per-seed rows: `data/energy_front.json`,\n\
          `data/energy_held_out.json`.\n",
+        crate::compute::energy_front::REFERENCE_SPEED_FLOOR,
         crate::compute::evaluation::EnergyTerm::default().speed_floor,
         front.config.optimum_starts,
         front.config.optimum_iterations,

@@ -54,14 +54,13 @@ pub fn run_label(r: &FrontRun) -> String {
 /// c_mt against speed of every final τ̄ (marker: the run; colour: its recovery class),
 /// the constrained optima (large diamonds) and the published c_mt as lines.
 pub fn energy_front_figure(front: &EnergyFront) -> ScatterPlot {
-    let mut plot = ScatterPlot::new(
-        "Energy-efficient walking: c_mt against speed of the learned gaits (ASIMO's 1.6 is off the scale)",
-    )
-    .no_identity()
-    .equal_ranges(false)
-    .legend(LegendPosition::UpperRight)
-    .x_label("speed [m/s] (undisturbed 50-step walk)")
-    .y_label("c_mt = (W_act + W_grav)/(m g d)");
+    let mut plot = ScatterPlot::new("Cost of transport against speed of the learned gaits")
+        .no_identity()
+        .size(1100, 750)
+        .equal_ranges(false)
+        .legend(LegendPosition::UpperRight)
+        .x_label("speed [m/s] (undisturbed 50-step walk)")
+        .y_label("c_mt = (W_act + W_grav)/(m g d)");
     for (i, run) in front.runs.iter().enumerate() {
         let Some(policy) = &run.study.final_policy else {
             continue;
@@ -98,6 +97,12 @@ pub fn energy_front_figure(front: &EnergyFront) -> ScatterPlot {
     for (name, c) in PUBLISHED_C_MT.iter().filter(|p| p.1 < 1.0) {
         plot = plot.reference(RefLine::horizontal(*c, format!("{name}: {c}")));
     }
+    // ASIMO's 1.6 would squash every other point to the axis: named, not drawn.
+    plot = plot.series(Series::new(
+        "ASIMO: 1.6 (off the scale)",
+        Vec::new(),
+        Vec::new(),
+    ));
     plot
 }
 
