@@ -28,7 +28,7 @@ use crate::ExperimentError;
 use crate::compute::cost::CostStudy;
 use crate::compute::evaluation::gait::{FirstStable, walked_gait};
 use crate::compute::evaluation::polish::{
-    SEARCH_BOX, SearchCost, clamp_box, nelder_mead, radius_objective,
+    SEARCH_BOX, SearchCost, box_step, clamp_box, nelder_mead, radius_objective,
 };
 use crate::compute::evaluation::{EVALUATION_CAP, steps_simulated};
 use crate::compute::stability::{self, ReturnedController};
@@ -335,7 +335,7 @@ pub fn most_stable(
     let model = params.check(Variant::KneeFree)?;
     let mut cost = SearchCost::default();
     let mut best: Option<(f64, [f64; 4])> = None;
-    let step: [f64; 4] = std::array::from_fn(|i| 0.1 * (SEARCH_BOX[i][1] - SEARCH_BOX[i][0]));
+    let step = box_step(0.1);
     for &start in starts {
         let mut f = |x: [f64; 4]| radius_objective(&model, env, x, &mut cost);
         let (x, v) = nelder_mead(&mut f, start, step, iterations)?;

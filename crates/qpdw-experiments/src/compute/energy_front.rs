@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ExperimentError;
 use crate::compute::evaluation::EnergyTerm;
-use crate::compute::evaluation::polish::{SEARCH_BOX, clamp_box, nelder_mead};
+use crate::compute::evaluation::polish::{box_step, clamp_box, nelder_mead};
 use crate::compute::learning::{self, LearnerSpec, Preset, TrainConfig};
 use crate::compute::stability::{self, PresetStudy, ReturnedController};
 use crate::compute::stage1;
@@ -264,7 +264,7 @@ pub fn constrained_cost(judged: &ReturnedController, speed_floor: f64) -> f64 {
 }
 
 /// The model-based constrained optimum: Nelder–Mead (initial simplex 5 % of the
-/// [`SEARCH_BOX`] width) on [`constrained_cost`] from each start, in parallel; the best
+/// [`SEARCH_BOX`](crate::compute::evaluation::polish::SEARCH_BOX) width) on [`constrained_cost`] from each start, in parallel; the best
 /// over the starts (ties to the earlier start).
 pub fn constrained_optimum(
     params: &ModelParams,
@@ -279,7 +279,7 @@ pub fn constrained_optimum(
         0,
         crate::infra::limits::MAX_POLISH_ITERATIONS,
     )?;
-    let step: [f64; 4] = std::array::from_fn(|i| 0.05 * (SEARCH_BOX[i][1] - SEARCH_BOX[i][0]));
+    let step = box_step(0.05);
     let results = starts
         .par_iter()
         .map(|&start| {

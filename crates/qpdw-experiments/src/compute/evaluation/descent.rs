@@ -18,11 +18,11 @@ use biped_dynamics::Model;
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 
 use super::energy::EnergyTerm;
-use super::polish::{SEARCH_BOX, clamp_box, nelder_mead};
+use super::polish::{box_step, clamp_box, nelder_mead};
 use super::{ControllerScore, EVALUATION_CAP, EvaluationConfig, score_controller_with};
 use crate::ExperimentError;
 
-/// Relative initial simplex size of the descent (of the [`SEARCH_BOX`] width per
+/// Relative initial simplex size of the descent (of the [`SEARCH_BOX`](super::polish::SEARCH_BOX) width per
 /// component).
 pub const DESCENT_STEP: f64 = 0.05;
 
@@ -47,7 +47,7 @@ pub fn descent_cost(score: &ControllerScore, term: &EnergyTerm) -> f64 {
     }
 }
 
-/// The descent from `start` (a τ̄ inside the [`SEARCH_BOX`]; `None` for one outside
+/// The descent from `start` (a τ̄ inside the [`SEARCH_BOX`](super::polish::SEARCH_BOX); `None` for one outside
 /// it, or for weights without an energy term or descent): the τ it ends on with that
 /// τ's full score under `weights`, whose `simulated_steps` count every step of the
 /// descent.
@@ -75,8 +75,7 @@ pub fn energy_descent(
         simulated += s.simulated_steps;
         Ok(descent_cost(&s, &term))
     };
-    let step: [f64; 4] =
-        std::array::from_fn(|i| DESCENT_STEP * (SEARCH_BOX[i][1] - SEARCH_BOX[i][0]));
+    let step = box_step(DESCENT_STEP);
     let (x, _) = nelder_mead(&mut f, start, step, term.descent_iterations)?;
     let tau = clamp_box(x);
     let mut score =

@@ -13,6 +13,12 @@ use crate::ExperimentError;
 /// The search box of τ = (HipAmp \[N·m\], HipDur \[s\], KneFlx \[N·m\], KneExt \[N·m\]).
 pub const SEARCH_BOX: [[f64; 2]; 4] = [[0.0, 3.0], [0.0, 0.3], [0.0, 1.5], [0.0, 1.5]];
 
+/// An initial Nelder–Mead simplex step of `fraction` of the [`SEARCH_BOX`] width per
+/// component (the polish, the descent and the model-based searches).
+pub fn box_step(fraction: f64) -> [f64; 4] {
+    std::array::from_fn(|i| fraction * (SEARCH_BOX[i][1] - SEARCH_BOX[i][0]))
+}
+
 /// τ clamped into [`SEARCH_BOX`].
 pub fn clamp_box(mut t: [f64; 4]) -> [f64; 4] {
     for (x, b) in t.iter_mut().zip(SEARCH_BOX) {
@@ -79,8 +85,7 @@ pub fn polish(
     if at_start >= 10.0 || clamp_box(tau) != tau {
         return Ok(tau);
     }
-    let step: [f64; 4] =
-        std::array::from_fn(|i| POLISH_STEP * (SEARCH_BOX[i][1] - SEARCH_BOX[i][0]));
+    let step = box_step(POLISH_STEP);
     let (x, v) = nelder_mead(&mut f, tau, step, iterations)?;
     Ok(if v < at_start { clamp_box(x) } else { tau })
 }

@@ -16,7 +16,8 @@
 //! * Rates: α_p ≤ [`MAX_ALPHA_P`], each `lr_scale` ≤ [`MAX_LR_SCALE`], |V₀| ≤
 //!   [`MAX_CRITIC_VALUE`] (the presets use α_p ≤ 0.3, `lr_scale` ≤ 3, V₀ = 0).
 //! * Work: `learner.policy.max_redraws` ≤ [`limits::MAX_POLICY_REDRAWS`],
-//!   `evaluation.polish_iterations` ≤ [`limits::MAX_POLISH_ITERATIONS`].
+//!   `evaluation.polish_iterations` and `evaluation.energy.descent_iterations` ≤
+//!   [`limits::MAX_POLISH_ITERATIONS`] (a descent runs from every new walking best).
 //! * The critic reads the walker's state, [`WALKER_STATE_COMPONENTS`] numbers: an axis
 //!   on another component is refused (it would fail at the first step).
 
@@ -141,6 +142,17 @@ impl<C> LearnerSpec<C> {
                 polish,
                 format!(
                     "0 ≤ evaluation.polish_iterations ≤ {}",
+                    limits::MAX_POLISH_ITERATIONS
+                ),
+            ));
+        }
+        let descent = self.evaluation.energy.map_or(0, |e| e.descent_iterations);
+        if descent > limits::MAX_POLISH_ITERATIONS {
+            return Err(bad(
+                "evaluation.energy.descent_iterations",
+                descent,
+                format!(
+                    "0 ≤ evaluation.energy.descent_iterations ≤ {}",
                     limits::MAX_POLISH_ITERATIONS
                 ),
             ));
@@ -348,6 +360,16 @@ mod tests {
             (
                 "evaluation.polish_iterations",
                 Box::new(|s| s.evaluation.polish_iterations = usize::MAX),
+            ),
+            (
+                "evaluation.energy.descent_iterations",
+                Box::new(|s| {
+                    s.evaluation.energy = Some(crate::compute::evaluation::EnergyTerm {
+                        weight: 0.0,
+                        descent_iterations: usize::MAX,
+                        ..Default::default()
+                    })
+                }),
             ),
         ];
         for (field, edit) in cases {
