@@ -109,7 +109,7 @@ impl LearnerSpec {
 }
 
 impl<C> LearnerSpec<C> {
-    /// Checks what every learner's spec holds beside its learner's configuration: κ,
+    /// Checks what every learner's spec holds beside its learner's configuration: κ, λ,
     /// the selection, the trust region (its σ within the `--tau` range) and the
     /// evaluation (a learner's own configuration is checked by the learner, or for the
     /// actor-critic by [`validate`](LearnerSpec::validate)).
@@ -122,6 +122,13 @@ impl<C> LearnerSpec<C> {
                 "regularity",
                 format!("{:?}", self.regularity),
                 "a finite κ ≥ 0",
+            ));
+        }
+        if !(self.energy_cost.is_finite() && self.energy_cost >= 0.0) {
+            return Err(bad(
+                "energy_cost",
+                format!("{:?}", self.energy_cost),
+                "a finite λ ≥ 0",
             ));
         }
         if let Some(sel) = &self.selection {
@@ -337,6 +344,7 @@ mod tests {
                 Box::new(|s| s.learner.critic.initial_value = -1e300),
             ),
             ("regularity", Box::new(|s| s.regularity = f64::INFINITY)),
+            ("energy_cost", Box::new(|s| s.energy_cost = -1.0)),
             (
                 "selection.every",
                 Box::new(|s| s.selection.as_mut().unwrap().every = 0),
