@@ -36,7 +36,8 @@ mod randomization;
 pub use control_vector::{COMPONENT_NAMES, ControlVector};
 pub use disturbance::{DisturbanceSchedule, HipPush};
 pub use env::{
-    StepEnd, TransitionRules, WalkerEnv, WalkerEnvConfig, WalkerStep, regular_reward, reward,
+    STEP_COST_CAP, StepEnd, TransitionRules, WalkerEnv, WalkerEnvConfig, WalkerStep, energy_reward,
+    regular_reward, reward,
 };
 pub use episode::{
     ControlledStep, StepPoint, StepResult, WalkOutcome, WalkSummary, WalkingEpisode, walk,

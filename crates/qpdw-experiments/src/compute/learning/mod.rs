@@ -4,7 +4,7 @@
 //!
 //! A seed runs through pg-rl's training loop ([`pg_rl::training::Trainer`]); this module
 //! supplies the walker's parts: the environment, the score of a τ̄
-//! ([`score_controller_with`]) for the loop's evaluation, the observer that keeps the
+//! ([`score_controller_with`](crate::compute::evaluation::score_controller_with)) for the loop's evaluation, the observer that keeps the
 //! [`SeedRun`] history, and the checkpointer that writes a [`checkpoint::Checkpoint`] and restores
 //! it when a run resumes (the loop asks it before the first episode).
 //!
@@ -128,7 +128,7 @@ pub fn train_spec(
 /// One seed through pg-rl's training loop: the learner (fresh, or warm-started from
 /// `config.init_from`) on the walker of each episode's phase (`config.schedule`, through
 /// a [`schedule::WalkerSchedule`]), steered by the walker's evaluation
-/// ([`score_controller_with`], on the walker of the episodes that follow it) if the spec
+/// ([`score_controller_with`](crate::compute::evaluation::score_controller_with), on the walker of the episodes that follow it) if the spec
 /// selects, the history kept by a [`SeedRecorder`], checkpoints written (and a saved run
 /// restored) by a [`CheckpointFile`]; then the returned controller ([`finish`], on the
 /// walker of the last phase).
