@@ -150,6 +150,24 @@ fn validate_spec(spec: &LearnerSpec) -> Result<(), BindError> {
     })
 }
 
+/// The fields a spec leaves out of its JSON while they are off (so that every preset's
+/// JSON, and its checkpoints, stay as they were before the fields existed), put back at
+/// their off value so that an option can set them: the reward's `energy_cost` (0), the
+/// evaluation's `energy` term (none: set it whole, `evaluation={"energy": {...}}`) and
+/// the trust region's `reopen` (false).
+fn show_unset_fields(spec: &mut Value) {
+    let Value::Object(map) = spec else {
+        return;
+    };
+    map.entry("energy_cost").or_insert(Value::from(0.0));
+    if let Some(Value::Object(e)) = map.get_mut("evaluation") {
+        e.entry("energy").or_insert(Value::Null);
+    }
+    if let Some(Value::Object(t)) = map.get_mut("trust_region") {
+        t.entry("reopen").or_insert(Value::Bool(false));
+    }
+}
+
 /// `preset`'s [`LearnerSpec`] with `options` laid over it, in order. Each option must
 /// name an existing field and leave a spec that deserializes (so a wrong type is named
 /// by the option that introduced it).
@@ -159,6 +177,7 @@ pub fn spec_with_options(
 ) -> Result<LearnerSpec, BindError> {
     let json = |e: serde_json::Error| BindError::input("options", "", e.to_string());
     let mut value = serde_json::to_value(preset.spec()).map_err(json)?;
+    show_unset_fields(&mut value);
     let mut spec = preset.spec();
     for (key, v) in options {
         set_option(&mut value, key, v.clone())?;
