@@ -610,8 +610,7 @@ pub fn train_report(
                 theta0: config.env.theta0,
                 omega0: config.env.omega0,
                 c_mt: walked.summary.c_mt,
-                speed: (walked.summary.end_time > 0.0)
-                    .then(|| walked.summary.distance / walked.summary.end_time),
+                speed: walks::speed(&walked.summary),
             })
         })
         .collect::<Result<_, ExperimentError>>()?;

@@ -103,14 +103,23 @@ pub fn learned_gait(
     )
 }
 
-/// Mean θ_n over the steady-state steps (n ≥ [`STEADY_FROM`]); `None` if too short.
-pub fn steady_theta(steps: &[StepPoint]) -> Option<f64> {
-    let tail: Vec<f64> = steps
+/// θ_n of the steady-state steps (n ≥ [`STEADY_FROM`]).
+fn steady_tail(steps: &[StepPoint]) -> Vec<f64> {
+    steps
         .iter()
         .filter(|p| p.n >= STEADY_FROM)
         .map(|p| p.theta)
-        .collect();
-    crate::infra::stats::mean(&tail)
+        .collect()
+}
+
+/// Mean θ_n over the steady-state steps (n ≥ [`STEADY_FROM`]); `None` if too short.
+pub fn steady_theta(steps: &[StepPoint]) -> Option<f64> {
+    crate::infra::stats::mean(&steady_tail(steps))
+}
+
+/// Speed of a walk: distance / time \[m/s\] (`None` for a walk that took no time).
+pub fn speed(walk: &WalkSummary) -> Option<f64> {
+    (walk.end_time > 0.0).then(|| walk.distance / walk.end_time)
 }
 
 /// Energy (model §6, paper Table 2).
@@ -393,10 +402,6 @@ pub fn recovery_deviation(
 /// Spread max − min of the steady-state θ_n (≈ 0 for a period-1 gait; the gap between
 /// the two branches of a period-2 gait).
 pub fn steady_spread(steps: &[StepPoint]) -> Option<f64> {
-    let tail: Vec<f64> = steps
-        .iter()
-        .filter(|p| p.n >= STEADY_FROM)
-        .map(|p| p.theta)
-        .collect();
+    let tail = steady_tail(steps);
     Some(crate::infra::stats::max(&tail)? - crate::infra::stats::min(&tail)?)
 }

@@ -127,9 +127,9 @@ pub fn measure(
     walk: &qpdw_control::WalkSummary,
 ) -> Option<EnergyMeasure> {
     let c_act = crate::compute::walks::energy(params, walk).c_act?;
-    (walk.end_time > 0.0).then(|| EnergyMeasure {
+    Some(EnergyMeasure {
         c_act,
-        speed: walk.distance / walk.end_time,
+        speed: crate::compute::walks::speed(walk)?,
         admitted: false,
     })
 }
