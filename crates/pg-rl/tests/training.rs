@@ -10,7 +10,7 @@ use pg_rl::training::{
     ObserverMode, RandomSearch, Restore, SepCmaEs, Snapshot, Steering, TrainError, Trainer,
 };
 use pg_rl::{
-    ActorCritic, ActorCriticConfig, Bounds, ConfigError, EpisodeRecord, RestartPoint,
+    ActorCritic, ActorCriticConfig, Bounds, Candidate, ConfigError, EpisodeRecord, RestartPoint,
     SelectionConfig, Selector, TrustRegion,
 };
 use proptest::prelude::*;
@@ -698,4 +698,67 @@ fn a_reopening_region_remeasures_a_stale_best_and_lets_the_learner_move_on() {
         assert_eq!(s2, sel, "resumed after {at}");
         assert_eq!(log2.records, log.records);
     }
+}
+
+/// A bandit scorer that, asked after a change ([`Scorer::relocate`]), reports the
+/// current optimum itself: a model-based search that knows where it went.
+struct Locating<'a> {
+    optimum: &'a std::cell::Cell<f64>,
+    relocations: Vec<u64>,
+}
+
+impl pg_rl::training::Scorer<1> for Locating<'_> {
+    type Report = f64;
+    type Error = Infallible;
+    fn score(&mut self, m: [f64; 1], _: Option<f64>, _: u64) -> Result<(f64, f64), Infallible> {
+        let d = m[0] - self.optimum.get();
+        Ok((-d * d, m[0]))
+    }
+    fn relocate(
+        &mut self,
+        _: &Candidate<1>,
+        episodes: u64,
+    ) -> Result<Option<(Candidate<1>, f64)>, Infallible> {
+        self.relocations.push(episodes);
+        let mean = [self.optimum.get()];
+        let candidate = Candidate {
+            episode: episodes,
+            mean,
+            score: 0.0,
+        };
+        Ok(Some((candidate, mean[0])))
+    }
+}
+
+#[test]
+fn a_relocating_scorer_is_asked_once_after_the_change_and_moves_the_learner_there() {
+    let optimum = std::cell::Cell::new(1.5);
+    let schedule = |env: &mut QuadraticBandit<1>, episode: u64| {
+        optimum.set(if episode >= 100 { 0.5 } else { 1.5 });
+        env.optimum = [optimum.get()];
+        Ok::<(), Infallible>(())
+    };
+    let scorer = Locating {
+        optimum: &optimum,
+        relocations: Vec::new(),
+    };
+    let region = TrustRegion {
+        reopen: true,
+        ..region()
+    };
+    let t = Trainer::new(bandit_learner(5), QuadraticBandit::new([1.5]))
+        .episodes(300)
+        .max_steps(Some(1))
+        .evaluation(Steering::new(selector(), Some(region), scorer))
+        .observer(Log::default())
+        .schedule(schedule)
+        .run()
+        .unwrap();
+    let scorer = t.evaluation.scorer();
+    // Asked only after a re-measurement found the best worse: once the walker changed.
+    assert_eq!(scorer.relocations.len(), 1, "{:?}", scorer.relocations);
+    assert!(scorer.relocations[0] > 100, "{:?}", scorer.relocations);
+    let best = t.evaluation.selector().best().unwrap();
+    assert_eq!(best.mean, [0.5], "the relocated optimum is the best");
+    assert!((t.learner.mean_action()[0] - 0.5).abs() < 0.25);
 }

@@ -60,6 +60,24 @@ pub trait Scorer<const N: usize> {
         let _ = (best, episodes);
         Ok(None)
     }
+
+    /// The scorer's own search after the environment changed: [`Steering`] asks it when
+    /// a re-measurement ([`TrustRegion::reopen`]) found the best scoring less than it
+    /// did, with the best at its new score (it may no longer reach anything a
+    /// [`refine`](Self::refine) starts from). As `refine`, it returns a candidate that
+    /// [`Steering`] offers to the selector and, if it is the new best, makes the
+    /// learner's mean. The default (and every closure): no search.
+    ///
+    /// # Errors
+    /// The scorer's own; the run stops with it.
+    fn relocate(
+        &mut self,
+        best: &Candidate<N>,
+        episodes: u64,
+    ) -> Result<Option<(Candidate<N>, Self::Report)>, Self::Error> {
+        let _ = (best, episodes);
+        Ok(None)
+    }
 }
 
 impl<H, R, const N: usize, F> Scorer<N> for F
@@ -203,17 +221,25 @@ impl<S, const N: usize> Steering<S, N> {
         &self.selector
     }
 
+    /// The scorer.
+    pub fn scorer(&self) -> &S {
+        &self.scorer
+    }
+
     /// The selection state, taken out.
     pub fn into_selector(self) -> Selector<N> {
         self.selector
     }
 
-    /// The scorer's search from the new best ([`Scorer::refine`]): a candidate it finds
-    /// that the selector takes as the new best becomes the learner's mean.
+    /// The scorer's search from the new best ([`Scorer::refine`]), or, with `changed`,
+    /// from the re-measured best after the environment changed ([`Scorer::relocate`]):
+    /// a candidate it finds that the selector takes as the new best becomes the
+    /// learner's mean.
     fn refine<L: Steerable<N>>(
         &mut self,
         learner: &mut L,
         done: u64,
+        changed: bool,
     ) -> Result<Option<S::Report>, EvaluationError<S::Error>>
     where
         S: Scorer<N>,
@@ -221,11 +247,12 @@ impl<S, const N: usize> Steering<S, N> {
         let Some(best) = self.selector.best().copied() else {
             return Ok(None);
         };
-        let Some((candidate, report)) = self
-            .scorer
-            .refine(&best, done)
-            .map_err(EvaluationError::Scorer)?
-        else {
+        let found = if changed {
+            self.scorer.relocate(&best, done)
+        } else {
+            self.scorer.refine(&best, done)
+        };
+        let Some((candidate, report)) = found.map_err(EvaluationError::Scorer)? else {
             return Ok(None);
         };
         if self.selector.offer(candidate) {
@@ -294,7 +321,8 @@ impl<L: Steerable<N>, S: Scorer<N>, const N: usize> Evaluation<L, N> for Steerin
             .score(mean, best, done)
             .map_err(EvaluationError::Scorer)?;
         let mut extra = Vec::new();
-        if let Some(again) = self.remeasure(learner, score, done, &mut extra)? {
+        let changed = self.remeasure(learner, score, done, &mut extra)?;
+        if let Some(again) = changed {
             // The best's score fell: the mean's was scored against the higher one (a
             // scorer may leave out what could not beat it), so it is scored again.
             let (s, r) = self
@@ -310,10 +338,15 @@ impl<L: Steerable<N>, S: Scorer<N>, const N: usize> Evaluation<L, N> for Steerin
             score,
         });
         let refined = if improved {
-            self.refine(learner, done)?
+            self.refine(learner, done, false)?
         } else {
             None
         };
+        if changed.is_some()
+            && let Some(report) = self.refine(learner, done, true)?
+        {
+            extra.push(report);
+        }
         if let Some(region) = &self.trust_region {
             region
                 .apply(learner, self.selector.best(), improved, done)

@@ -12,6 +12,7 @@ pub mod descent;
 pub mod energy;
 pub mod gait;
 pub mod polish;
+pub mod stability_descent;
 
 pub use energy::{EnergyMeasure, EnergyTerm};
 
@@ -64,6 +65,15 @@ pub struct EvaluationConfig {
     /// written out).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub energy: Option<EnergyTerm>,
+    /// Nelder–Mead iterations of the model-based stability descent from each new best
+    /// that walks the cap but is not yet a stable gait ([`stability_descent::stability_descent`]; 0: none,
+    /// and then not written out).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub stability_descent: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl Default for EvaluationConfig {
@@ -78,6 +88,7 @@ impl Default for EvaluationConfig {
             push_count: EVALUATION_PUSHES.len(),
             deviation_weight: 0.0,
             energy: None,
+            stability_descent: 0,
         }
     }
 }
@@ -96,6 +107,7 @@ impl EvaluationConfig {
             push_count: 4,
             deviation_weight: 0.0,
             energy: None,
+            stability_descent: 0,
         }
     }
 

@@ -36,6 +36,10 @@ pub enum Preset {
     /// Issue 30: stable whose evaluations also score the actuator work per metre, so
     /// that it settles on a cheap stable gait (the paper's future work).
     Efficient,
+    /// Issue 31: stable that notices a changed walker (its evaluations re-measure the
+    /// best) and searches for a stable gait of the new one (a model-based stability
+    /// descent).
+    Adaptive,
 }
 
 /// One named learner variant: the row of [`PRESETS`] for a [`Preset`].
@@ -52,7 +56,7 @@ pub struct PresetEntry {
 }
 
 /// Every preset, in report order.
-pub const PRESETS: [PresetEntry; 8] = [
+pub const PRESETS: [PresetEntry; 9] = [
     PresetEntry {
         preset: Preset::Paper,
         name: "paper",
@@ -112,11 +116,37 @@ pub const PRESETS: [PresetEntry; 8] = [
                       search box and σ (0.2, 0.004, 0.05, 0.05), annealing from score 50.6",
         spec: efficient,
     },
+    PresetEntry {
+        preset: Preset::Adaptive,
+        name: "adaptive",
+        description: "stable whose evaluations notice a changed walker: an evaluation below \
+                      what the best claims has the best re-measured on the current walker (a \
+                      best that no longer walks releases the learner, one that is no longer \
+                      a stable gait stops the annealing), and a model-based stability descent \
+                      (Nelder–Mead on the evaluation score, 25 iterations) runs from the \
+                      re-measured best and from each new walking best that is not a stable gait",
+        spec: adaptive,
+    },
 ];
 
 impl Preset {
     /// Every preset, in report order.
-    pub const ALL: [Preset; 8] = [
+    pub const ALL: [Preset; 9] = [
+        Preset::Paper,
+        Preset::Truncated,
+        Preset::Natural,
+        Preset::NaturalBounded,
+        Preset::Recommended,
+        Preset::Selecting,
+        Preset::Stable,
+        Preset::Efficient,
+        Preset::Adaptive,
+    ];
+
+    /// The presets the report's learning experiment compares on the card's walker: every
+    /// preset but [`Preset::Adaptive`], whose point is a changed walker (the report's
+    /// adaptation section runs it).
+    pub const COMPARED: [Preset; 8] = [
         Preset::Paper,
         Preset::Truncated,
         Preset::Natural,
@@ -287,6 +317,22 @@ fn efficient() -> LearnerSpec {
         t.sigma = search;
         t.anneal_from = Some(EFFICIENT_SETTLE_SCORE);
         t.anneal_sigma = Some([0.05, 0.002, 0.05, 0.05]);
+    }
+    s
+}
+
+/// Issue 31 (docs/results-notes.md, "Adaptation"): the stable preset with re-opening
+/// ([`TrustRegion::reopen`]: the evaluations notice a changed walker by the best scoring
+/// less than it claims when measured again) and the model-based stability descent
+/// ([`EvaluationConfig::stability_descent`], 25 iterations) from each new walking best
+/// that is not a stable gait and from the re-measured best after a change. What
+/// settles and what re-opens the learner is what its evaluations measure: no episode
+/// number enters either rule.
+fn adaptive() -> LearnerSpec {
+    let mut s = stable();
+    s.evaluation.stability_descent = 25;
+    if let Some(t) = &mut s.trust_region {
+        t.reopen = true;
     }
     s
 }

@@ -11,6 +11,7 @@ use qpdw_control::{ControlVector, WalkerEnvConfig};
 use super::schedule::WalkerPhases;
 use crate::ExperimentError;
 use crate::compute::evaluation::descent::energy_descent;
+use crate::compute::evaluation::stability_descent::{is_stable_score, stability_descent};
 use crate::compute::evaluation::{
     ControllerScore, EVALUATION_CAP, EvaluationConfig, score_controller_with,
 };
@@ -67,34 +68,69 @@ impl Scorer<4> for WalkerScorer<'_> {
         Ok((score.score, score))
     }
 
-    /// The energy descent from a best that walks the cap but is not yet a gait the
-    /// energy term admits (stable, at the speed floor): the descent finds one near it
-    /// and lowers its c_act; from an admitted best on, the energy term of the score
-    /// steers the learner by itself (nothing for a spec without a descent, or a best
-    /// that does not walk).
+    /// A model-based descent from a new best that walks the cap: the energy descent
+    /// from one the energy term does not admit yet (stable, at the speed floor), for a
+    /// spec with one (from an admitted best on, the energy term of the score steers the
+    /// learner by itself); else the stability descent from one that is not yet a stable
+    /// gait, for a spec with one. Nothing otherwise, or for a best that does not walk.
     fn refine(
         &mut self,
         best: &Candidate<4>,
         episodes: u64,
     ) -> Result<Option<(Candidate<4>, ControllerScore)>, ExperimentError> {
-        let admitted = self
+        let latest = self
             .latest
             .filter(|(mean, _)| *mean == best.mean)
-            .and_then(|(_, s)| s.energy)
-            .is_some_and(|m| m.admitted);
-        if best.score < EVALUATION_CAP as f64 || admitted {
+            .map(|(_, s)| s);
+        if best.score < EVALUATION_CAP as f64 {
             return Ok(None);
         }
         let walker = self.walker(episodes);
-        let found = energy_descent(walker, self.env, &self.evaluation, best.mean)?;
-        Ok(found.map(|(mean, mut score)| {
-            score.episode = episodes as usize;
-            let candidate = Candidate {
-                episode: episodes,
-                mean,
-                score: score.score,
-            };
-            (candidate, score)
-        }))
+        let found = if self
+            .evaluation
+            .energy
+            .is_some_and(|e| e.descent_iterations > 0)
+        {
+            let admitted = latest.and_then(|s| s.energy).is_some_and(|m| m.admitted);
+            if admitted {
+                return Ok(None);
+            }
+            energy_descent(walker, self.env, &self.evaluation, best.mean)?
+        } else {
+            if latest.is_some_and(|s| is_stable_score(&s)) {
+                return Ok(None);
+            }
+            stability_descent(walker, self.env, &self.evaluation, best.mean)?
+        };
+        Ok(found.map(|found| candidate(found, episodes)))
     }
+
+    /// The stability descent from the re-measured best after the walker changed
+    /// ([`TrustRegion::reopen`](pg_rl::TrustRegion::reopen)), for a spec with one: on
+    /// the new walker the old best may no longer walk the cap, and stable gaits there
+    /// are a thin set the learner's own search rarely hits (nothing for a spec without a
+    /// stability descent).
+    fn relocate(
+        &mut self,
+        best: &Candidate<4>,
+        episodes: u64,
+    ) -> Result<Option<(Candidate<4>, ControllerScore)>, ExperimentError> {
+        let walker = self.walker(episodes);
+        let found = stability_descent(walker, self.env, &self.evaluation, best.mean)?;
+        Ok(found.map(|found| candidate(found, episodes)))
+    }
+}
+
+/// A descent's result as the candidate of an evaluation after `episodes` episodes.
+fn candidate(
+    (mean, mut score): ([f64; 4], ControllerScore),
+    episodes: u64,
+) -> (Candidate<4>, ControllerScore) {
+    score.episode = episodes as usize;
+    let candidate = Candidate {
+        episode: episodes,
+        mean,
+        score: score.score,
+    };
+    (candidate, score)
 }

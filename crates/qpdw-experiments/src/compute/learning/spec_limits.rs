@@ -16,7 +16,8 @@
 //! * Rates: α_p ≤ [`MAX_ALPHA_P`], each `lr_scale` ≤ [`MAX_LR_SCALE`], |V₀| ≤
 //!   [`MAX_CRITIC_VALUE`] (the presets use α_p ≤ 0.3, `lr_scale` ≤ 3, V₀ = 0).
 //! * Work: `learner.policy.max_redraws` ≤ [`limits::MAX_POLICY_REDRAWS`],
-//!   `evaluation.polish_iterations` and `evaluation.energy.descent_iterations` ≤
+//!   `evaluation.polish_iterations`, `evaluation.stability_descent` and
+//!   `evaluation.energy.descent_iterations` ≤
 //!   [`limits::MAX_POLISH_ITERATIONS`] (a descent runs from every new walking best).
 //! * The critic reads the walker's state, [`WALKER_STATE_COMPONENTS`] numbers: an axis
 //!   on another component is refused (it would fail at the first step).
@@ -149,6 +150,17 @@ impl<C> LearnerSpec<C> {
                 polish,
                 format!(
                     "0 ≤ evaluation.polish_iterations ≤ {}",
+                    limits::MAX_POLISH_ITERATIONS
+                ),
+            ));
+        }
+        let stability = self.evaluation.stability_descent;
+        if stability > limits::MAX_POLISH_ITERATIONS {
+            return Err(bad(
+                "evaluation.stability_descent",
+                stability,
+                format!(
+                    "0 ≤ evaluation.stability_descent ≤ {}",
                     limits::MAX_POLISH_ITERATIONS
                 ),
             ));
@@ -368,6 +380,10 @@ mod tests {
             (
                 "evaluation.polish_iterations",
                 Box::new(|s| s.evaluation.polish_iterations = usize::MAX),
+            ),
+            (
+                "evaluation.stability_descent",
+                Box::new(|s| s.evaluation.stability_descent = usize::MAX),
             ),
             (
                 "evaluation.energy.descent_iterations",
