@@ -154,7 +154,7 @@ fn validate_spec(spec: &LearnerSpec) -> Result<(), BindError> {
 /// JSON, and its checkpoints, stay as they were before the fields existed), put back at
 /// their off value so that an option can set them: the reward's `energy_cost` (0), the
 /// evaluation's `energy` term (none: set it whole, `evaluation={"energy": {...}}`) and
-/// the trust region's `reopen` (false).
+/// `stability_descent` (0), and the trust region's `reopen` (false).
 fn show_unset_fields(spec: &mut Value) {
     let Value::Object(map) = spec else {
         return;
@@ -162,6 +162,7 @@ fn show_unset_fields(spec: &mut Value) {
     map.entry("energy_cost").or_insert(Value::from(0.0));
     if let Some(Value::Object(e)) = map.get_mut("evaluation") {
         e.entry("energy").or_insert(Value::Null);
+        e.entry("stability_descent").or_insert(Value::from(0));
     }
     if let Some(Value::Object(t)) = map.get_mut("trust_region") {
         t.entry("reopen").or_insert(Value::Bool(false));
