@@ -20,7 +20,7 @@ use crate::ExperimentError;
 use crate::compute::evaluation::EnergyTerm;
 use crate::compute::evaluation::polish::{box_step, clamp_box, nelder_mead};
 use crate::compute::learning::{self, LearnerSpec, Preset, TrainConfig};
-use crate::compute::stability::{self, PresetStudy, ReturnedController};
+use crate::compute::stability::{self, PresetStudy, ReturnedController, StableGaitTest};
 use crate::compute::stage1;
 
 /// Settings of the energy front.
@@ -249,18 +249,23 @@ fn cheapest_stable<'a>(runs: impl Iterator<Item = &'a FrontRun>, n: usize) -> Ve
 /// climbs back: 10 + steps missing for a walk short of the cap, 2 + recovery/10 for a
 /// walk that is not a stable gait, 1 + the speed shortfall for a slow one.
 pub fn constrained_cost(judged: &ReturnedController, speed_floor: f64) -> f64 {
+    constrained_cost_of(&StableGaitTest::of(judged), speed_floor)
+}
+
+/// [`constrained_cost`] of what it reads of a judgement.
+pub fn constrained_cost_of(test: &StableGaitTest, speed_floor: f64) -> f64 {
     let cap = crate::compute::evaluation::EVALUATION_CAP;
-    if judged.steps < cap {
-        return 10.0 + (cap - judged.steps) as f64;
+    if test.steps < cap {
+        return 10.0 + (cap - test.steps) as f64;
     }
-    if !judged.is_stable_gait() {
-        return 2.0 + judged.recovery_all.unwrap_or(10.0).min(10.0) / 10.0;
+    if !test.is_stable_gait() {
+        return 2.0 + test.recovery_all.unwrap_or(10.0).min(10.0) / 10.0;
     }
-    let speed = judged.speed.unwrap_or(0.0);
+    let speed = test.speed.unwrap_or(0.0);
     if speed < speed_floor {
         return 1.0 + (speed_floor - speed);
     }
-    judged.c_act.unwrap_or(1.0)
+    test.c_act.unwrap_or(1.0)
 }
 
 /// The model-based constrained optimum: Nelder–Mead (initial simplex 5 % of the
@@ -287,8 +292,10 @@ pub fn constrained_optimum(
             let mut f = |x: [f64; 4]| -> Result<f64, ExperimentError> {
                 evaluations += 1;
                 let tau = ControlVector::from_array(clamp_box(x))?;
-                let judged = stability::judge(params, env, tau, None, None)?;
-                Ok(constrained_cost(&judged, speed_floor))
+                // What the cost reads of the judgement, without its orbit's Newton
+                // solve (bit for bit the judgement's: `stable_gait_test`).
+                let test = stability::stable_gait_test(params, env, tau)?;
+                Ok(constrained_cost_of(&test, speed_floor))
             };
             let (x, v) = nelder_mead(&mut f, clamp_box(start), step, iterations)?;
             Ok((v, clamp_box(x), evaluations))

@@ -96,6 +96,81 @@ impl ReturnedController {
     }
 }
 
+/// What the stable-gait test ([`ReturnedController::is_stable_gait`]) and the energy
+/// front's constrained optimum read of a judgement: the steps walked, whether the walk
+/// is periodic, the mean recovery when every push recovers, c_act and speed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StableGaitTest {
+    /// Deterministic steps from (θˢ, ωˢ), cap 50.
+    pub steps: usize,
+    /// Whether the walk settled on a periodic orbit.
+    pub periodic: bool,
+    /// Mean recovery steps when every push of [`PUSH_STEPS`] recovers (`None`
+    /// otherwise, and for a walk that is not periodic).
+    pub recovery_all: Option<f64>,
+    /// c_act of the undisturbed walk.
+    pub c_act: Option<f64>,
+    /// Its speed \[m/s\].
+    pub speed: Option<f64>,
+}
+
+impl StableGaitTest {
+    /// The test's fields of a full judgement.
+    pub fn of(judged: &ReturnedController) -> StableGaitTest {
+        StableGaitTest {
+            steps: judged.steps,
+            periodic: judged.attractor.kind == gait_analysis::AttractorKind::Periodic,
+            recovery_all: judged.recovery_all,
+            c_act: judged.c_act,
+            speed: judged.speed,
+        }
+    }
+
+    /// [`ReturnedController::is_stable_gait`].
+    pub fn is_stable_gait(&self) -> bool {
+        self.steps >= EVALUATION_CAP
+            && self.periodic
+            && self.recovery_all.is_some_and(|r| r <= STABLE_RECOVERY)
+    }
+}
+
+/// [`StableGaitTest::of`] the judgement of `tau` ([`judge`]), bit for bit, walking only
+/// what the test reads: no Newton solve of the orbit, no pushed walk for a walk short of
+/// the cap or not periodic, and the pushed walk branched off the undisturbed one at the
+/// first push and stopped at the first push that does not recover
+/// ([`PushedStop::FirstUnrecovered`](crate::compute::evaluation::pushed::PushedStop)).
+pub fn stable_gait_test(
+    params: &ModelParams,
+    env: &WalkerEnvConfig,
+    tau: ControlVector,
+) -> Result<StableGaitTest, ExperimentError> {
+    use crate::compute::evaluation::pushed::{PushedStop, walk_pushed};
+    let model = params.check(Variant::KneeFree)?;
+    let mut episode = qpdw_control::WalkingEpisode::new(model, env.theta0, env.omega0)?;
+    episode.walk(tau, PUSH_STEPS[0])?;
+    let branch = episode.clone();
+    let walk = episode.walk(tau, EVALUATION_CAP)?;
+    let energy = crate::compute::evaluation::energy::measure(params, &walk);
+    let attractor = walks::attractor_of(&walk.steps)?;
+    let periodic = attractor.is_periodic();
+    let recovery_all = if walk.steps_walked < EVALUATION_CAP || !periodic {
+        None
+    } else {
+        let orbit = attractor.orbit_theta();
+        let stop = PushedStop::FirstUnrecovered;
+        let pushed = walk_pushed(branch, tau, &PUSH_STEPS, EVALUATION_CAP, &orbit, stop)?;
+        let all: Option<Vec<usize>> = pushed.recoveries(&PUSH_STEPS, &orbit).into_iter().collect();
+        all.map(|a| a.iter().sum::<usize>() as f64 / a.len().max(1) as f64)
+    };
+    Ok(StableGaitTest {
+        steps: walk.steps_walked,
+        periodic,
+        recovery_all,
+        c_act: energy.map(|e| e.c_act),
+        speed: energy.map(|e| e.speed),
+    })
+}
+
 /// A `count × count` basin grid over the report's (θ, ω) window (θ ∈ [0.1, 1] rad,
 /// ω ∈ [0, 3] rad/s, 20-step cap, tolerance 1e-3).
 pub fn basin_grid(count: usize) -> BasinSettings {
@@ -620,4 +695,69 @@ pub fn train_report(
         init_from: config.init_from.clone(),
         seeds,
     })
+}
+
+/// τ's across the search box for the tests of the shortened judgements: falls, walks
+/// that are not periodic, periodic walks with an unrecovered push, stable gaits.
+#[cfg(test)]
+pub(crate) const PROBE_TAUS: [[f64; 4]; 14] = [
+    [0.9, 0.2, 0.9, 0.5],
+    [1.0, 0.2, 0.9, 0.5],
+    [1.02, 0.227, 0.92, 0.48],
+    [0.7, 0.17, 0.93, 0.51],
+    [2.0, 0.1, 0.9, 0.1],
+    [1.4, 0.15, 0.5, 0.9],
+    [0.5, 0.3, 0.7, 0.3],
+    [
+        1.1033648265409175,
+        0.17148993905821552,
+        0.05053137619578002,
+        0.04067300848423211,
+    ],
+    [
+        1.085425021668105,
+        0.16325624591566423,
+        0.0,
+        0.26191531778851096,
+    ],
+    [2.1681, 0.1262, 0.9002, 0.1583],
+    [0.0, 0.0, 0.0, 0.0],
+    [1.6, 0.25, 0.3, 0.6],
+    [2.05488, 0.1353, 0.216, 0.3204],
+    [1.21568, 0.21032, 0.2716, 0.8911],
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stable-gait test without the Newton solve and with the pushed walk stopped is
+    /// the full judgement's, bit for bit, on every kind of walk.
+    #[test]
+    fn the_stable_gait_test_is_the_judgements() {
+        let params = ModelParams::default();
+        let env = crate::compute::stage1::learning_env(&params).unwrap();
+        let mut kinds = [0usize; 4];
+        for tau in PROBE_TAUS {
+            let tau = ControlVector::from_array(tau).unwrap();
+            let full = StableGaitTest::of(&judge(&params, &env, tau, None, None).unwrap());
+            let fast = stable_gait_test(&params, &env, tau).unwrap();
+            assert_eq!(fast, full, "{tau:?}");
+            let kind = match (
+                full.steps >= EVALUATION_CAP,
+                full.periodic,
+                full.recovery_all,
+            ) {
+                (false, ..) => 0,
+                (true, false, _) => 1,
+                (true, true, None) => 2,
+                (true, true, Some(_)) => 3,
+            };
+            kinds[kind] += 1;
+        }
+        assert!(
+            kinds.iter().all(|&k| k > 0),
+            "not every kind of walk: {kinds:?}"
+        );
+    }
 }

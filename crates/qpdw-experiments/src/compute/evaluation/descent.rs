@@ -19,8 +19,13 @@ use qpdw_control::{ControlVector, WalkerEnvConfig};
 
 use super::energy::EnergyTerm;
 use super::polish::{box_step, clamp_box, nelder_mead};
-use super::{ControllerScore, EVALUATION_CAP, EvaluationConfig, score_controller_with};
+use super::pushed::{PushedStop, walk_pushed};
+use super::{
+    ControllerScore, EVALUATION_CAP, EvaluationConfig, RECOVERY_CAP, energy_measure,
+    evaluation_pushes, recovery_costs, score_controller_with, undisturbed_walk,
+};
 use crate::ExperimentError;
+use crate::compute::walks;
 
 /// Relative initial simplex size of the descent (of the [`SEARCH_BOX`](super::polish::SEARCH_BOX) width per
 /// component).
@@ -47,6 +52,48 @@ pub fn descent_cost(score: &ControllerScore, term: &EnergyTerm) -> f64 {
     }
 }
 
+/// What [`descent_cost`] reads of τ's score under `weights` (steps, mean recovery
+/// cost, the energy measure), bit for bit those of [`score_controller_with`], walking
+/// only what they need: no spectral radius and no recovery deviation; no pushed walk for
+/// a walk that settles on no periodic orbit (every push then counts as not recovered);
+/// the pushed walk stopped once its last push's recovery is final
+/// ([`PushedStop::LastRecovered`]). Its `simulated_steps` count what it walked; the
+/// other fields are not the score's (`pushed_steps` and `score` are left out).
+pub fn descent_probe(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    weights: &EvaluationConfig,
+    term: &EnergyTerm,
+    tau: ControlVector,
+) -> Result<ControllerScore, ExperimentError> {
+    let (pushes, pushed_cap) = evaluation_pushes(weights);
+    let (_, branch, steady) = undisturbed_walk(model, env, tau, pushes[0])?;
+    let mut score = ControllerScore::of_walk(&steady);
+    if score.steps < EVALUATION_CAP {
+        return Ok(score);
+    }
+    let orbit = walks::attractor_of(&steady.steps)?.orbit_theta();
+    let recoveries = if orbit.is_empty() {
+        vec![None; pushes.len()]
+    } else {
+        let pushed = walk_pushed(
+            branch,
+            tau,
+            &pushes,
+            pushed_cap,
+            &orbit,
+            PushedStop::LastRecovered,
+        )?;
+        score.simulated_steps += pushed.simulated_steps;
+        pushed.recoveries(&pushes, &orbit)
+    };
+    let (costs, cost) = recovery_costs(&recoveries);
+    score.recovery_cost = Some(cost);
+    let all_recovered = costs.iter().all(|&c| c < RECOVERY_CAP);
+    score.energy = energy_measure(model, term, &steady, all_recovered, cost);
+    Ok(score)
+}
+
 /// The descent from `start` (a τ̄ inside the [`SEARCH_BOX`](super::polish::SEARCH_BOX); `None` for one outside
 /// it, or for weights without an energy term or descent): the τ it ends on with that
 /// τ's full score under `weights`, whose `simulated_steps` count every step of the
@@ -63,15 +110,11 @@ pub fn energy_descent(
     if clamp_box(start) != start {
         return Ok(None);
     }
-    // The descent needs no spectral radius: its objective does not use it.
-    let probe = EvaluationConfig {
-        radius_weight: 0.0,
-        ..*weights
-    };
+    weights.validate()?;
     let mut simulated = 0u64;
     let mut f = |x: [f64; 4]| -> Result<f64, ExperimentError> {
         let tau = ControlVector::from_array(clamp_box(x))?;
-        let s = score_controller_with(model, env, &probe, tau, None)?;
+        let s = descent_probe(model, env, weights, &term, tau)?;
         simulated += s.simulated_steps;
         Ok(descent_cost(&s, &term))
     };
@@ -127,5 +170,37 @@ mod tests {
         assert_eq!(admitted, 0.9);
         assert!(admitted < slow && slow < slower && slower < unstable);
         assert!(unstable < fall && fall < worse_fall);
+    }
+
+    /// The descent's probe gives the full score's descent cost bit for bit (no radius,
+    /// as the descent scored before), on every kind of walk, with fewer steps walked
+    /// wherever the pushed walk stops early or is not needed.
+    #[test]
+    fn the_probe_gives_the_scores_descent_cost() {
+        let model =
+            crate::compute::learning::knee_free(&biped_dynamics::ModelParams::default()).unwrap();
+        let env = crate::compute::stage1::learning_env(model.params()).unwrap();
+        let weights = EvaluationConfig::efficient();
+        let term = weights.energy.unwrap();
+        let full_weights = EvaluationConfig {
+            radius_weight: 0.0,
+            ..weights
+        };
+        let mut saved = 0;
+        for tau in crate::compute::stability::PROBE_TAUS {
+            let tau = ControlVector::from_array(tau).unwrap();
+            let full = score_controller_with(&model, &env, &full_weights, tau, None).unwrap();
+            let probe = descent_probe(&model, &env, &weights, &term, tau).unwrap();
+            let (a, b) = (descent_cost(&full, &term), descent_cost(&probe, &term));
+            assert_eq!(a.to_bits(), b.to_bits(), "{tau:?}");
+            assert_eq!(
+                (probe.steps, probe.recovery_cost),
+                (full.steps, full.recovery_cost)
+            );
+            assert_eq!(probe.energy, full.energy, "{tau:?}");
+            assert!(probe.simulated_steps <= full.simulated_steps);
+            saved += usize::from(probe.simulated_steps < full.simulated_steps);
+        }
+        assert!(saved > 0, "no probe walked less: the test shows nothing");
     }
 }

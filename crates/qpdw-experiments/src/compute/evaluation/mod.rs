@@ -12,6 +12,7 @@ pub mod descent;
 pub mod energy;
 pub mod gait;
 pub mod polish;
+pub mod pushed;
 
 pub use energy::{EnergyMeasure, EnergyTerm};
 
@@ -260,25 +261,10 @@ pub fn score_controller_with(
     // The pushed walk is the undisturbed one up to the first push: it continues from a
     // copy of the undisturbed episode at that step instead of walking it twice.
     weights.validate()?;
-    let pushes: Vec<usize> = (1..=weights.push_count).map(|i| 10 * i).collect();
-    let pushed_cap = 10 * weights.push_count + 10;
-    let mut undisturbed = WalkingEpisode::new(model.clone(), env.theta0, env.omega0)?;
-    undisturbed.walk(tau, pushes[0])?;
-    let branch = undisturbed.clone();
-    let steady = undisturbed.walk(tau, EVALUATION_CAP)?;
+    let (pushes, pushed_cap) = evaluation_pushes(weights);
+    let (undisturbed, branch, steady) = undisturbed_walk(model, env, tau, pushes[0])?;
     let steps = steady.steps_walked;
-    let mut score = ControllerScore {
-        episode: 0,
-        steps,
-        pushed_steps: None,
-        recovery_cost: None,
-        spectral_radius: None,
-        score: steps as f64,
-        simulated_steps: steps_simulated(&steady),
-        recovery_deviation: None,
-        attractor: None,
-        energy: None,
-    };
+    let mut score = ControllerScore::of_walk(&steady);
     if steps < EVALUATION_CAP {
         return Ok(score);
     }
@@ -291,16 +277,15 @@ pub fn score_controller_with(
     score.attractor = Some(gait_analysis::AttractorSummary::from(&attractor));
     // No recovery is defined against a walk that is not periodic (an empty orbit).
     let orbit = attractor.orbit_theta();
-    let costs: Vec<f64> = pushes
+    let recoveries: Vec<Option<usize>> = pushes
         .iter()
         .enumerate()
         .map(|(i, &k)| {
             let next = pushes.get(i + 1).copied().unwrap_or(usize::MAX);
             walks::recovery_steps(&pushed.steps, k, next, &orbit)
-                .map_or(RECOVERY_CAP, |m| (m as f64).min(RECOVERY_CAP))
         })
         .collect();
-    let cost = costs.iter().sum::<f64>() / costs.len() as f64;
+    let (costs, cost) = recovery_costs(&recoveries);
     score.pushed_steps = Some(pushed.steps_walked);
     score.recovery_cost = Some(cost);
     if weights.deviation_weight > 0.0 {
@@ -312,10 +297,7 @@ pub fn score_controller_with(
         + weights.recovery_weight * (RECOVERY_CAP - cost) / (RECOVERY_CAP - 1.0);
     if let Some(term) = &weights.energy {
         let all_recovered = costs.iter().all(|&c| c < RECOVERY_CAP);
-        score.energy = energy::measure(model.params(), &steady).map(|m| EnergyMeasure {
-            admitted: term.admits(m, all_recovered, cost),
-            ..m
-        });
+        score.energy = energy_measure(model, term, &steady, all_recovered, cost);
         score.score += score
             .energy
             .map_or(0.0, |m| term.credit(m, all_recovered, cost));
@@ -346,6 +328,74 @@ pub fn score_controller_with(
             ((1.0 - r) / (1.0 - weights.saturating_radius)).clamp(0.0, 1.0)
         });
     Ok(score)
+}
+
+impl ControllerScore {
+    /// The score of an undisturbed walk alone: its steps (the pushed walk, the gait and
+    /// the energy term not yet scored), with the steps it simulated.
+    fn of_walk(steady: &qpdw_control::WalkSummary) -> ControllerScore {
+        ControllerScore {
+            episode: 0,
+            steps: steady.steps_walked,
+            pushed_steps: None,
+            recovery_cost: None,
+            spectral_radius: None,
+            score: steady.steps_walked as f64,
+            simulated_steps: steps_simulated(steady),
+            recovery_deviation: None,
+            attractor: None,
+            energy: None,
+        }
+    }
+}
+
+/// The evaluation's pushes (steps 10, 20, …, 10·[`EvaluationConfig::push_count`]) and
+/// its pushed walk's cap (10 steps after the last).
+fn evaluation_pushes(weights: &EvaluationConfig) -> (Vec<usize>, usize) {
+    let pushes = (1..=weights.push_count).map(|i| 10 * i).collect();
+    (pushes, 10 * weights.push_count + 10)
+}
+
+/// The undisturbed walk of `tau` from `env`'s start to [`EVALUATION_CAP`]: the episode at
+/// its end, a copy of it at step `branch_at` (where the pushed walk branches off: it is
+/// the undisturbed one up to its first push), and the walk's summary.
+fn undisturbed_walk(
+    model: &Model,
+    env: &WalkerEnvConfig,
+    tau: ControlVector,
+    branch_at: usize,
+) -> Result<(WalkingEpisode, WalkingEpisode, qpdw_control::WalkSummary), ExperimentError> {
+    let mut undisturbed = WalkingEpisode::new(model.clone(), env.theta0, env.omega0)?;
+    undisturbed.walk(tau, branch_at)?;
+    let branch = undisturbed.clone();
+    let steady = undisturbed.walk(tau, EVALUATION_CAP)?;
+    Ok((undisturbed, branch, steady))
+}
+
+/// Each push's recovery cost (its recovery steps, at most [`RECOVERY_CAP`];
+/// [`RECOVERY_CAP`] when not recovered) and their mean.
+fn recovery_costs(recoveries: &[Option<usize>]) -> (Vec<f64>, f64) {
+    let costs: Vec<f64> = recoveries
+        .iter()
+        .map(|r| r.map_or(RECOVERY_CAP, |m| (m as f64).min(RECOVERY_CAP)))
+        .collect();
+    let cost = costs.iter().sum::<f64>() / costs.len() as f64;
+    (costs, cost)
+}
+
+/// What the energy term measures of the undisturbed walk `steady`, with whether it
+/// admits the gait (every push recovered, mean recovery cost `cost`).
+fn energy_measure(
+    model: &Model,
+    term: &EnergyTerm,
+    steady: &qpdw_control::WalkSummary,
+    all_recovered: bool,
+    cost: f64,
+) -> Option<EnergyMeasure> {
+    energy::measure(model.params(), steady).map(|m| EnergyMeasure {
+        admitted: term.admits(m, all_recovered, cost),
+        ..m
+    })
 }
 
 /// Mean over `pushes` of the recovery deviation, [`DEVIATION_CAP`] for a push whose
