@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::ExperimentError;
 use crate::compute::evaluation::EnergyTerm;
 use crate::compute::evaluation::polish::{box_step, clamp_box, nelder_mead};
-use crate::compute::learning::{self, LearnerSpec, Preset, TrainConfig};
+use crate::compute::learning::{self, LearnerSpec, Preset, SeedRun, TrainConfig};
 use crate::compute::stability::{self, PresetStudy, ReturnedController, StableGaitTest};
 use crate::compute::stage1;
 
@@ -158,20 +158,32 @@ pub fn spec_of_weight(w: f64) -> LearnerSpec {
     spec
 }
 
-/// Runs the front (each (slope, weight) trains its seeds in parallel; identical for any
-/// thread count).
+/// Runs the front: every (slope, weight, seed) one job of one parallel loop
+/// ([`front_runs`]), then every slope's constrained optimum at once; identical for any
+/// thread count.
 pub fn run(params: &ModelParams, config: &FrontConfig) -> Result<EnergyFront, ExperimentError> {
     config.validate()?;
-    let mut runs = Vec::new();
-    let mut optima = Vec::new();
-    for &slope in &config.slopes {
-        let p = ModelParams { slope, ..*params };
-        let first = runs.len();
-        for &weight in &config.weights {
-            runs.push(front_run(&p, weight, &config.seeds, config.episodes)?);
-        }
-        optima.push(optimum_of(&p, &runs[first..], config)?);
-    }
+    let walkers: Vec<ModelParams> = config
+        .slopes
+        .iter()
+        .map(|&slope| ModelParams { slope, ..*params })
+        .collect();
+    let plan: Vec<(ModelParams, f64, Vec<u64>)> = walkers
+        .iter()
+        .flat_map(|p| {
+            config
+                .weights
+                .iter()
+                .map(|&w| (*p, w, config.seeds.clone()))
+        })
+        .collect();
+    let runs = front_runs(&plan, config.episodes)?;
+    let per_slope = config.weights.len();
+    let optima = walkers
+        .par_iter()
+        .zip(runs.par_chunks(per_slope))
+        .map(|(p, slope_runs)| optimum_of(p, slope_runs, config))
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(EnergyFront {
         config: config.clone(),
         runs,
@@ -209,26 +221,90 @@ pub fn front_run(
     seeds: &[u64],
     episodes: usize,
 ) -> Result<FrontRun, ExperimentError> {
-    let env = stage1::learning_env(params)?;
-    let spec = spec_of_weight(weight);
-    let tc = TrainConfig {
-        preset: if weight == 0.0 {
-            Preset::Stable
-        } else {
-            Preset::Efficient
-        },
-        episodes,
-        env,
-        ..TrainConfig::default()
-    };
-    let model = params.check(Variant::KneeFree)?;
-    let runs = learning::train_spec_many(&model, &spec, &tc, seeds)?;
-    Ok(FrontRun {
-        slope: params.slope,
-        weight,
-        start: [env.theta0, env.omega0],
-        study: stability::study_runs_with(params, &tc, &runs, None)?,
+    let mut runs = front_runs(&[(*params, weight, seeds.to_vec())], episodes)?;
+    runs.pop().ok_or(ExperimentError::Config {
+        field: "runs",
+        reason: "one run was planned".into(),
     })
+}
+
+/// The learner and its settings of one (walker, weight) of the front.
+struct FrontSetup {
+    model: biped_dynamics::Model,
+    spec: LearnerSpec,
+    config: TrainConfig,
+}
+
+impl FrontSetup {
+    fn new(params: &ModelParams, weight: f64, episodes: usize) -> Result<Self, ExperimentError> {
+        let env = stage1::learning_env(params)?;
+        let config = TrainConfig {
+            preset: if weight == 0.0 {
+                Preset::Stable
+            } else {
+                Preset::Efficient
+            },
+            episodes,
+            env,
+            ..TrainConfig::default()
+        };
+        let spec = spec_of_weight(weight);
+        spec.validate()?;
+        Ok(FrontSetup {
+            model: params.check(Variant::KneeFree)?,
+            spec,
+            config,
+        })
+    }
+}
+
+/// [`front_run`] of each (walker, weight, seeds) of `plan`, with every (run, seed) one
+/// job of one parallel loop (the energy-scored runs first: they take longest), then
+/// every run's study at once: no core idles in one run's last seeds while another run
+/// waits. The same runs as [`front_run`] of each, for any thread count.
+pub fn front_runs(
+    plan: &[(ModelParams, f64, Vec<u64>)],
+    episodes: usize,
+) -> Result<Vec<FrontRun>, ExperimentError> {
+    let seeds = plan.iter().map(|r| r.2.len()).max().unwrap_or(1);
+    crate::infra::limits::train(seeds, episodes, 0, plan.len().max(1))?;
+    let setups = plan
+        .iter()
+        .map(|(p, w, _)| FrontSetup::new(p, *w, episodes))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut jobs: Vec<(usize, usize)> = plan
+        .iter()
+        .enumerate()
+        .flat_map(|(r, run)| (0..run.2.len()).map(move |i| (r, i)))
+        .collect();
+    // A stable sort: the energy-scored runs first, each in seed order.
+    jobs.sort_by_key(|&(r, _)| plan[r].1 == 0.0);
+    let trained = jobs
+        .par_iter()
+        .with_max_len(1)
+        .map(|&(r, i)| {
+            let s = &setups[r];
+            learning::train_spec_many(&s.model, &s.spec, &s.config, &plan[r].2[i..=i])
+        })
+        .collect::<Result<Vec<_>, ExperimentError>>()?;
+    let mut by_run: Vec<Vec<Option<SeedRun>>> =
+        plan.iter().map(|r| vec![None; r.2.len()]).collect();
+    for (&(r, i), mut one) in jobs.iter().zip(trained) {
+        by_run[r][i] = one.pop();
+    }
+    plan.par_iter()
+        .zip(&setups)
+        .zip(by_run)
+        .map(|(((params, weight, _), setup), runs)| {
+            let runs: Vec<SeedRun> = runs.into_iter().flatten().collect();
+            Ok(FrontRun {
+                slope: params.slope,
+                weight: *weight,
+                start: [setup.config.env.theta0, setup.config.env.omega0],
+                study: stability::study_runs_with(params, &setup.config, &runs, None)?,
+            })
+        })
+        .collect()
 }
 
 /// The final τ̄ of the cheapest `n` stable gaits among `runs` (by c_act).
@@ -317,4 +393,63 @@ pub fn constrained_optimum(
         judged,
         evaluations,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The runs of a plan in one loop are each run's own (`front_run`), on one thread
+    /// and on three.
+    #[test]
+    fn front_runs_are_each_runs_for_any_thread_count() {
+        let card = ModelParams::default();
+        let level = ModelParams { slope: 0.0, ..card };
+        let plan = [
+            (level, 0.0, vec![0, 1]),
+            (card, EnergyTerm::default().weight, vec![2]),
+            (level, EnergyTerm::default().weight, vec![3, 4]),
+        ];
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| front_runs(&plan, 40).unwrap())
+        };
+        let one = on(1);
+        assert_eq!(one, on(3));
+        for (run, (p, w, seeds)) in one.iter().zip(&plan) {
+            assert_eq!(run, &front_run(p, *w, seeds, 40).unwrap());
+        }
+    }
+
+    /// The constrained optimum with the shortened test is the Nelder–Mead of the full
+    /// judgement's cost: the same point, value and evaluations.
+    #[test]
+    fn the_optimum_is_the_judgements() {
+        let params = ModelParams::default();
+        let env = stage1::learning_env(&params).unwrap();
+        let start = [
+            1.085425021668105,
+            0.16325624591566423,
+            0.0,
+            0.26191531778851096,
+        ];
+        let mut evaluations = 0;
+        let mut f = |x: [f64; 4]| -> Result<f64, ExperimentError> {
+            evaluations += 1;
+            let tau = ControlVector::from_array(clamp_box(x))?;
+            let judged = stability::judge(&params, &env, tau, None, None)?;
+            Ok(constrained_cost(&judged, REFERENCE_SPEED_FLOOR))
+        };
+        let (x, v) = nelder_mead(&mut f, start, box_step(0.05), 6).unwrap();
+        let o = constrained_optimum(&params, &env, &[start], 6, REFERENCE_SPEED_FLOOR).unwrap();
+        assert_eq!(o.tau, clamp_box(x));
+        assert_eq!(o.evaluations, evaluations);
+        assert_eq!(
+            constrained_cost(&o.judged, REFERENCE_SPEED_FLOOR).to_bits(),
+            v.to_bits()
+        );
+    }
 }

@@ -172,16 +172,25 @@ fn energy_section(
         ..*params
     };
     let slope_runs = vec![from_study(0.0, &stable.1), from_study(weight, &efficient.1)];
-    let level_runs = [0.0, weight]
-        .iter()
-        .map(|&w| energy_front::front_run(&level, w, &seeds, config.study_episodes))
-        .collect::<Result<Vec<_>, _>>()?;
-    let held_out = vec![
-        from_study(weight, &efficient.2),
-        energy_front::front_run(&level, weight, &held, config.study_episodes)?,
+    // The level-ground runs in one parallel loop, beside the card slope's optimum (it
+    // needs only the studies above): no core waits for another's last seeds.
+    let plan = [
+        (level, 0.0, seeds.clone()),
+        (level, weight, seeds),
+        (level, weight, held),
     ];
+    let (slope_optimum, level_runs) = rayon::join(
+        || energy_front::optimum_of(params, &slope_runs, &front_config),
+        || energy_front::front_runs(&plan, config.study_episodes),
+    );
+    let mut level_runs = level_runs?;
+    let held_level = level_runs.pop().ok_or(ExperimentError::Config {
+        field: "runs",
+        reason: "three level-ground runs were planned".into(),
+    })?;
+    let held_out = vec![from_study(weight, &efficient.2), held_level];
     let optima = vec![
-        energy_front::optimum_of(params, &slope_runs, &front_config)?,
+        slope_optimum?,
         energy_front::optimum_of(&level, &level_runs, &front_config)?,
     ];
     let runs = slope_runs.into_iter().chain(level_runs).collect();
