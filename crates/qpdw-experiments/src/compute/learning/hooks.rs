@@ -56,7 +56,7 @@ impl<'a> SeedRecorder<'a> {
     }
 
     /// Goes on from a checkpoint's history.
-    fn resume(&mut self, run: SeedRun) {
+    pub(super) fn resume(&mut self, run: SeedRun) {
         self.failures_before = run.numerical_failures;
         self.run = run;
     }

@@ -16,6 +16,7 @@
 //! learn on the card's walker. [`crate::compute::evaluation`] scores a deterministic τ̄ (the
 //! evaluations that select and steer).
 
+pub mod branch;
 pub mod checkpoint;
 mod hooks;
 mod presets;
@@ -140,13 +141,53 @@ fn train<L: WalkerLearner>(
     checkpoint_dir: Option<&Path>,
     hooks: Hooks<'_>,
 ) -> Result<SeedRun, ExperimentError> {
+    spec.validate_steering()?;
+    let phases = config.walkers(model)?;
+    let checkpointer = checkpoint_dir.map(|dir| CheckpointFile {
+        path: checkpoint_path(dir, config.preset, seed),
+        identity: checkpoint::RunIdentity::with_spec(model, config, spec.clone(), seed),
+        every: config.checkpoint_every,
+    });
+    let looped = run_loop::<L, _>(model, spec, config, seed, &phases, checkpointer, hooks)?;
+    finish(
+        phases.last(),
+        &config.env,
+        &spec.evaluation,
+        looped.run,
+        looped.selector.as_ref(),
+        &looped.learner,
+    )
+}
+
+/// What pg-rl's training loop left of a seed's run: the learner, the selection state
+/// and the history (before [`finish`] picks the returned controller).
+struct Looped<L> {
+    learner: L,
+    selector: Option<Selector<4>>,
+    run: SeedRun,
+}
+
+/// The loop of [`train`] on the walkers `phases` (`config.walkers(model)`), with
+/// `checkpointer` (which may restore a saved state before the first episode: a
+/// checkpoint file, or a [`branch::Branch`] in memory).
+fn run_loop<'h, L, C>(
+    model: &Model,
+    spec: &LearnerSpec<L::Config>,
+    config: &TrainConfig,
+    seed: u64,
+    phases: &WalkerPhases,
+    checkpointer: C,
+    hooks: Hooks<'h>,
+) -> Result<Looped<L>, ExperimentError>
+where
+    L: WalkerLearner,
+    C: pg_rl::training::Checkpointer<L, SeedRecorder<'h>, 4, Error = ExperimentError>,
+{
     let env_config = WalkerEnvConfig {
         regularity: spec.regularity,
         energy_cost: spec.energy_cost,
         ..config.env
     };
-    spec.validate_steering()?;
-    let phases = config.walkers(model)?;
     let env = WalkerEnv::new(model.clone(), env_config)?;
     let learner = match &config.init_from {
         Some(init) => init.learner::<L>(&spec.learner, seed)?,
@@ -157,14 +198,8 @@ fn train<L: WalkerLearner>(
         .map(Selector::new)
         .transpose()
         .map_err(learner_err)?;
-    let evaluation = spec.evaluation;
-    let scorer = WalkerScorer::new(&phases, &config.env, evaluation);
+    let scorer = WalkerScorer::new(phases, &config.env, spec.evaluation);
     let steering = selector.map(|sel| Steering::new(sel, spec.trust_region, scorer));
-    let checkpointer = checkpoint_dir.map(|dir| CheckpointFile {
-        path: checkpoint_path(dir, config.preset, seed),
-        identity: checkpoint::RunIdentity::with_spec(model, config, spec.clone(), seed),
-        every: config.checkpoint_every,
-    });
     let mut fresh = SeedRun::fresh(seed, config.preset, config.episodes);
     if config.init_from.is_some() {
         fresh.initial_mean = Some(Box::new(learner.mean_action()));
@@ -176,20 +211,13 @@ fn train<L: WalkerLearner>(
         .evaluation(steering)
         .checkpointer(checkpointer)
         .observer(recorder)
-        .schedule(schedule::WalkerSchedule {
-            phases: &phases,
-            current: 0,
-        })
+        .schedule(schedule::WalkerSchedule { phases, current: 0 })
         .run()?;
-    let selector = trained.evaluation.map(Steering::into_selector);
-    finish(
-        phases.last(),
-        &config.env,
-        &evaluation,
-        trained.observer.run,
-        selector.as_ref(),
-        &trained.learner,
-    )
+    Ok(Looped {
+        learner: trained.learner,
+        selector: trained.evaluation.map(Steering::into_selector),
+        run: trained.observer.run,
+    })
 }
 
 impl SeedRun {
