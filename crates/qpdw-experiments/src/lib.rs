@@ -32,7 +32,7 @@ mod render;
 // The layers are folders (docs/architecture.md); their modules keep one public path each,
 // at the root.
 pub use compute::{
-    analysis, baselines, cost, energy_front, evaluation, learning, learning_summary,
+    adapt, analysis, baselines, cost, energy_front, evaluation, learning, learning_summary,
     reward_landscape, simulate, stability, stage1, walks,
 };
 pub use infra::{io, limits, message, progress, stats};

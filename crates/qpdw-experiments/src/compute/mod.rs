@@ -2,6 +2,7 @@
 //! write and draw nothing, and name no module of `render`, `commands` or `report`
 //! (tests/module_graph.rs holds them to it).
 
+pub mod adapt;
 pub mod analysis;
 pub mod baselines;
 pub mod cost;

@@ -19,6 +19,7 @@
 pub mod branch;
 pub mod checkpoint;
 mod hooks;
+pub mod overrides;
 mod presets;
 mod run;
 pub mod schedule;
