@@ -139,6 +139,44 @@ pub(crate) struct EnergyFrontArgs {
     pub(crate) json: bool,
 }
 
+/// `qpdw adapt`: the walker changes during learning (issue 31); or, with --slopes, the
+/// learner from scratch on other slopes.
+#[derive(clap::Args, Debug, Clone)]
+pub(crate) struct AdaptArgs {
+    /// Scenarios (default all: steeper, level, heavy-shanks, ramp-level).
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) scenarios: Option<Vec<String>>,
+    /// Number of seeds (seeds are --seed, --seed + 1, ...).
+    #[arg(long, default_value_t = 16)]
+    pub(crate) seeds: usize,
+    /// First episode (0-based) on the changed walker.
+    #[arg(long, default_value_t = 500)]
+    pub(crate) change_episode: usize,
+    /// Episodes on the new walker (after a ramp's end), and the fresh learner's budget.
+    #[arg(long, default_value_t = 300)]
+    pub(crate) after: usize,
+    /// Episodes of the ramp-level scenario's ramp.
+    #[arg(long, default_value_t = 500)]
+    pub(crate) ramp_episodes: usize,
+    /// Learner preset.
+    #[arg(long, default_value = "stable")]
+    pub(crate) preset: String,
+    /// A learner option laid over the preset's spec, `key=value` with a dotted path
+    /// (`learner.alpha_p=0.2`, `trust_region.reopen=true`); repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub(crate) sets: Vec<String>,
+    /// Instead of the scenarios: the learner from scratch on these slopes \[rad\]
+    /// (item 5: e.g. 0,0.015,0.045,0.06), --episodes each.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub(crate) slopes: Option<Vec<f64>>,
+    /// Episodes per seed of --slopes.
+    #[arg(long, default_value_t = 500)]
+    pub(crate) episodes: usize,
+    /// Print the result as one JSON object.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
 /// `qpdw train`: which learner, how many seeds and episodes, checkpoints, output.
 #[derive(clap::Args, Debug, Clone)]
 pub(crate) struct TrainArgs {
@@ -212,6 +250,11 @@ pub(crate) enum Command {
     /// (and `stable`, weight 0) on each slope, c_mt against speed of the final τ̄, and
     /// the model-based constrained optimum; energy_front.svg.
     EnergyFront(EnergyFrontArgs),
+    /// Adaptation (issue 31): the walker changes at an episode (steeper, level, heavier
+    /// shanks, a ramp to level); per scenario the seeds whose policy walks again on a
+    /// stable gait, and the episodes to walk again against a fresh learner; adapt.svg.
+    /// With --slopes: the learner from scratch on each slope.
+    Adapt(AdaptArgs),
     /// What the walk settles on (periodic of period p ≤ 16, aperiodic: chaotic or
     /// quasi-periodic, or unsettled) and, for a periodic walk, the period-p fixed point
     /// of the step-to-step map with its Floquet multipliers: the passive knee-locked

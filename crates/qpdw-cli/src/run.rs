@@ -8,7 +8,7 @@ use qpdw_experiments::figures::Outputs;
 use qpdw_experiments::{commands, io, limits};
 
 use crate::args::{Cli, Command};
-use crate::commands::{analysis, animate, energy, paper, report, simulate, train, walks};
+use crate::commands::{adapt, analysis, animate, energy, paper, report, simulate, train, walks};
 use crate::output::{RunFailure, say, write_stdout};
 use crate::validate::{load_params, validate_limits};
 
@@ -90,6 +90,7 @@ pub(crate) fn dispatch(
         }
         Command::Train(a) => train::train(cli, params, out, a, o)?,
         Command::EnergyFront(a) => energy::energy_front(cli, params, out, a, o)?,
+        Command::Adapt(a) => adapt::adapt(cli, params, out, a, o)?,
         Command::Gait(_)
         | Command::Energy(_)
         | Command::Slopes(_)

@@ -98,6 +98,30 @@ pub fn energy_front(
     Ok(front)
 }
 
+/// `qpdw adapt`: the adaptation experiment ([`crate::compute::adapt::run`]) and its
+/// files ([`figures::adapt::write_adapt`]: `adapt.json`, `adapt.svg`).
+pub fn adapt(
+    params: &ModelParams,
+    config: &crate::compute::adapt::AdaptConfig,
+    out: &Outputs,
+) -> Result<crate::compute::adapt::AdaptStudy, ExperimentError> {
+    let study = crate::compute::adapt::run(params, config)?;
+    figures::adapt::write_adapt(&study, out)?;
+    Ok(study)
+}
+
+/// `qpdw adapt --slopes`: the learner from scratch on other slopes
+/// ([`crate::compute::adapt::slopes::from_scratch`]) and `adapt_slopes.json`.
+pub fn adapt_slopes(
+    params: &ModelParams,
+    config: &crate::compute::adapt::slopes::SlopesConfig,
+    out: &Outputs,
+) -> Result<crate::compute::adapt::slopes::SlopeTable, ExperimentError> {
+    let table = crate::compute::adapt::slopes::from_scratch(params, config)?;
+    figures::adapt::write_slopes(&table, out)?;
+    Ok(table)
+}
+
 /// `qpdw stage1`: the scan, [`figures::write_stage1`].
 pub fn stage1(params: &ModelParams, out: &Outputs) -> Result<Stage1Result, ExperimentError> {
     let r = stage1::run(params, &Stage1Config::default())?;

@@ -1,6 +1,7 @@
 //! One module per command group: each runs its subcommands through the library
 //! (`qpdw_experiments::commands`, `simulate`, `report`) and appends what they print.
 
+pub(crate) mod adapt;
 pub(crate) mod analysis;
 pub(crate) mod animate;
 pub(crate) mod energy;

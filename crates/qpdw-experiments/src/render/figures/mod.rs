@@ -17,8 +17,10 @@
 //! | [`DisturbanceRun`] | [`write_disturbance`] | `disturbance.json` | `fig12_disturbance.svg`, `fig15_return_maps.svg` |
 //! | [`crate::compute::reward_landscape::RewardGrid`] | [`reward::write_fig3_with`] | `fig3_reward_landscape.csv` (beside the figure) | `fig3_reward_landscape.svg` |
 //! | [`crate::compute::energy_front::EnergyFront`] | [`energy::write_energy_front`] | `energy_front.json` | `energy_front.svg` |
+//! | [`crate::compute::adapt::AdaptStudy`], [`crate::compute::adapt::slopes::SlopeTable`] | [`adapt::write_adapt`], [`adapt::write_slopes`] | `adapt.json`, `adapt_slopes.json` | `adapt.svg` |
 //! | gait analysis | [`analysis`] | `limit_cycle.json`, `continuation.json`, `basin.json`, ... | `multipliers.svg`, `bifurcation.svg`, `basin.svg`, ... |
 
+pub mod adapt;
 pub mod analysis;
 pub mod energy;
 pub mod reward;
