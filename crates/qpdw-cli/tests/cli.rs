@@ -996,3 +996,103 @@ fn train_takes_a_schedule_and_a_warm_start_and_records_the_source() {
     assert!(!dir.join("missing").exists(), "nothing written");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `qpdw adapt --json` (2 seeds, a change at episode 30, 40 episodes after it): one
+/// result per scenario with both learners' per-seed fields, adapt.svg and adapt.json
+/// written; `--slopes` gives one row per slope; an unknown scenario, no seeds or a bad
+/// `--set` are refused naming the field, before any file.
+#[test]
+fn adapt_runs_each_scenario_against_a_fresh_learner() {
+    let dir = scratch("adapt-cmd");
+    let out = qpdw(&[
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "adapt",
+        "--seeds",
+        "2",
+        "--change-episode",
+        "30",
+        "--after",
+        "40",
+        "--ramp-episodes",
+        "20",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let scenarios = v["scenarios"].as_array().unwrap();
+    let names: Vec<&str> = scenarios
+        .iter()
+        .map(|s| s["scenario"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["steeper", "level", "heavy-shanks", "ramp-level"]);
+    for s in scenarios {
+        for learner in ["adapting", "fresh"] {
+            let l = &s[learner];
+            assert_eq!(l["seeds"].as_array().unwrap().len(), 2, "{learner}");
+            for key in ["policy_walks", "stable_gaits", "adapted", "walked_again"] {
+                assert!(l[key].as_u64().unwrap() <= 2, "{learner}.{key}");
+            }
+            assert!(l.get("median_episodes_to_walk").is_some());
+            let seed = &l["seeds"][0];
+            for key in [
+                "walking_rate_end",
+                "policy_walks",
+                "episodes_to_walk",
+                "final_policy",
+                "stable_gait",
+                "adapted",
+            ] {
+                assert!(seed.get(key).is_some(), "{learner}: {key} in {seed}");
+            }
+        }
+        let episodes = s["episodes"].as_u64().unwrap() as usize;
+        assert_eq!(s["steps"]["centre"].as_array().unwrap().len(), episodes);
+    }
+    assert_eq!(scenarios[3]["settled_from"], 50);
+    assert_eq!(scenarios[2]["new_walker"]["shank"]["mass"], 0.65);
+    assert!(dir.join("figures/adapt.svg").is_file());
+    assert!(dir.join("data/adapt.json").is_file());
+
+    let slopes = scratch("adapt-slopes");
+    let out = qpdw(&[
+        "--out",
+        slopes.to_str().unwrap(),
+        "--quiet",
+        "adapt",
+        "--slopes",
+        "0,0.06",
+        "--seeds",
+        "1",
+        "--episodes",
+        "20",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[1]["slope"], 0.06);
+    assert!(rows[0]["study"]["final_policy"]["stable_gaits"].is_u64());
+
+    for (args, field) in [
+        (vec!["--scenarios", "uphill"], "scenarios"),
+        (vec!["--seeds", "0"], "seeds"),
+        (vec!["--set", "learner.alpha=1"], "learner.alpha"),
+        (vec!["--after", "5"], "after"),
+    ] {
+        let bad = scratch("adapt-bad");
+        let mut all = vec!["--out", bad.to_str().unwrap(), "adapt"];
+        all.extend(args.iter().copied());
+        let out = qpdw(&all);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(field), "{args:?}: {err}");
+        assert!(!bad.join("data").exists(), "{args:?}");
+    }
+}

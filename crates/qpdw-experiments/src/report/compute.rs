@@ -20,6 +20,7 @@ use crate::compute::stability::PresetStudy;
 use crate::compute::walks;
 use crate::render::animate::{self, Animation, AnimationSpec};
 
+mod adaptation;
 mod phases;
 
 /// Wall-clock laps of the report's parts.
@@ -85,6 +86,10 @@ pub fn compute(
     let black_box = first.black_box_report(config)?;
     let energy = energy_section(params, &env, config, &studies)?;
     laps.lap("energy-efficient walking (level ground trained, constrained optima)");
+    let adaptation = adaptation::adaptation_section(params, config)?;
+    if adaptation.is_some() {
+        laps.lap("adaptation: changed walkers and other slopes (issue 31)");
+    }
     let choice = choose_gait(&learning, &studies, seeds.len())?;
     let run = &learning[learning.len() - 1].1[choice.index];
     let gait = walks::learned_gait(params, &env, choice.tau)?;
@@ -122,6 +127,7 @@ pub fn compute(
         studies,
         black_box,
         energy,
+        adaptation,
         choice,
         gait,
         learned_animation,

@@ -17,6 +17,8 @@ use crate::compute::learning_summary::{
 use crate::compute::walks;
 use crate::infra::stats;
 
+mod adaptation;
+
 /// The targets of issues 10, 20 and 28, quoted (not computed): a stable gait, a walking
 /// policy and a stable final τ̄ in at least this many of this many seeds.
 const TARGET_SEEDS: (usize, usize) = (15, 16);
@@ -52,6 +54,9 @@ pub fn markdown(
     section_energy(&mut md, params, &r.gait);
     if let Some(e) = &r.energy {
         section_energy_front(&mut md, e, &r.gait, params);
+    }
+    if let Some(a) = &r.adaptation {
+        adaptation::section_adaptation(&mut md, a);
     }
     section_slopes(&mut md, params, &r.slopes.main, &r.slopes.sweep);
     section_disturbance(&mut md, &r.disturbance, &r.table3, c.preset, c.seed);

@@ -25,7 +25,7 @@ use crate::compute::stage1::Stage1Result;
 use crate::compute::walks::{DisturbanceRun, RecordedWalk, SlopeStudy};
 use crate::infra::io;
 use crate::render::animate::{self, Animation, Format, RenderOptions};
-use crate::render::figures::{self, Outputs};
+use crate::render::figures::{self, Outputs, SaveSvg};
 
 pub use compute::compute;
 pub use markdown::markdown;
@@ -56,6 +56,17 @@ pub struct ReportConfig {
     pub study_episodes: usize,
     /// Basin grid points per axis of the study (presets with selection only; 0: none).
     pub study_basin: usize,
+    /// The adaptation section (issue 31: the walker changes during learning; the learner
+    /// from scratch on other slopes) on the tuning seeds.
+    #[serde(default = "yes")]
+    pub adaptation: bool,
+    /// The adaptation section on the held-out seeds too (doubles its cost).
+    #[serde(default)]
+    pub adaptation_held_out: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Default for ReportConfig {
@@ -72,6 +83,8 @@ impl Default for ReportConfig {
             held_out_base: 100,
             study_episodes: 500,
             study_basin: 60,
+            adaptation: true,
+            adaptation_held_out: false,
         }
     }
 }
@@ -157,6 +170,24 @@ pub struct EnergyReport {
     pub held_out: Vec<crate::compute::energy_front::FrontRun>,
 }
 
+/// The adaptation section (issue 31, items 4–5), one entry per seed set.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct AdaptationReport {
+    /// The tuning seeds, then (if asked) the held-out seeds.
+    pub sets: Vec<AdaptationSet>,
+}
+
+/// The adaptation experiment and the slopes from scratch on one seed set.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct AdaptationSet {
+    /// `tuning` or `held-out`.
+    pub label: String,
+    /// The four scenarios ([`crate::compute::adapt::run_with`]).
+    pub study: crate::compute::adapt::AdaptStudy,
+    /// The learner from scratch on the item-5 slopes.
+    pub slopes: crate::compute::adapt::slopes::SlopeTable,
+}
+
 /// The learned gait of sections 4–8: which preset and seed it comes from, and its τ̄.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GaitChoice {
@@ -197,6 +228,8 @@ pub struct ReportResults {
     /// Energy-efficient walking (`None` when the report trains neither `stable` nor
     /// `efficient`).
     pub energy: Option<EnergyReport>,
+    /// Adaptation (`None` when [`ReportConfig::adaptation`] is off).
+    pub adaptation: Option<AdaptationReport>,
     /// The learned gait's origin and τ̄.
     pub choice: GaitChoice,
     /// The learned gait (section 4) walked for Fig. 9 and 10.
@@ -262,6 +295,12 @@ pub fn write_files(
     if let Some(e) = &r.energy {
         figures::energy::write_energy_front(&e.front, out)?;
         io::write_json_atomic(out.data.join("energy_held_out.json"), &e.held_out)?;
+    }
+    if let Some(a) = &r.adaptation {
+        if let Some(first) = a.sets.first() {
+            figures::adapt::adapt_figure(&first.study).save(out.fig("adapt.svg"))?;
+        }
+        io::write_json_atomic(out.data.join("adaptation.json"), a)?;
     }
     figures::write_gait(&r.gait, params, out)?;
     write_animations(r, out)?;
