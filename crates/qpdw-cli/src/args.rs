@@ -143,7 +143,7 @@ pub(crate) struct EnergyFrontArgs {
 /// learner from scratch on other slopes.
 #[derive(clap::Args, Debug, Clone)]
 pub(crate) struct AdaptArgs {
-    /// Scenarios (default all: steeper, level, heavy-shanks, ramp-level).
+    /// Scenarios (default all: steeper, level, heavy-shanks, ramp-to-level).
     #[arg(long, value_delimiter = ',')]
     pub(crate) scenarios: Option<Vec<String>>,
     /// Number of seeds (seeds are --seed, --seed + 1, ...).
@@ -155,7 +155,7 @@ pub(crate) struct AdaptArgs {
     /// Episodes on the new walker (after a ramp's end), and the fresh learner's budget.
     #[arg(long, default_value_t = 300)]
     pub(crate) after: usize,
-    /// Episodes of the ramp-level scenario's ramp.
+    /// Episodes of the ramp-to-level scenario's ramp.
     #[arg(long, default_value_t = 500)]
     pub(crate) ramp_episodes: usize,
     /// Learner preset.

@@ -1030,7 +1030,7 @@ fn adapt_runs_each_scenario_against_a_fresh_learner() {
         .iter()
         .map(|s| s["scenario"].as_str().unwrap())
         .collect();
-    assert_eq!(names, ["steeper", "level", "heavy-shanks", "ramp-level"]);
+    assert_eq!(names, ["steeper", "level", "heavy-shanks", "ramp-to-level"]);
     for s in scenarios {
         for learner in ["adapting", "fresh"] {
             let l = &s[learner];
@@ -1073,22 +1073,39 @@ fn adapt_runs_each_scenario_against_a_fresh_learner() {
         "20",
         "--json",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 2);
     assert_eq!(rows[1]["slope"], 0.06);
     assert!(rows[0]["study"]["final_policy"]["stable_gaits"].is_u64());
 
+    // Each refusal on a small run, so that a setting wrongly accepted ends soon.
+    let small = |k: &str| match k {
+        "--scenarios" => "level",
+        "--seeds" => "1",
+        "--after" => "40",
+        _ => "2",
+    };
     for (args, field) in [
-        (vec!["--scenarios", "uphill"], "scenarios"),
-        (vec!["--seeds", "0"], "seeds"),
-        (vec!["--set", "learner.alpha=1"], "learner.alpha"),
-        (vec!["--after", "5"], "after"),
+        (["--scenarios", "uphill"], "scenarios"),
+        (["--seeds", "0"], "seeds"),
+        (["--set", "learner.no_such_option=1"], "learner.no_such_option"),
+        (["--set", "learner.alpha=\"fast\""], "learner.alpha"),
+        (["--after", "5"], "after"),
     ] {
         let bad = scratch("adapt-bad");
         let mut all = vec!["--out", bad.to_str().unwrap(), "adapt"];
-        all.extend(args.iter().copied());
+        all.extend(args);
+        for k in ["--scenarios", "--seeds", "--after", "--change-episode"] {
+            if args[0] != k {
+                all.extend([k, small(k)]);
+            }
+        }
         let out = qpdw(&all);
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         let err = String::from_utf8_lossy(&out.stderr);

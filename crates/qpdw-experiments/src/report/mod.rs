@@ -298,7 +298,7 @@ pub fn write_files(
     }
     if let Some(a) = &r.adaptation {
         if let Some(first) = a.sets.first() {
-            figures::adapt::adapt_figure(&first.study).save(out.fig("adapt.svg"))?;
+            figures::adapt::adapt_figure(&first.study).save(out.figures.join("adapt.svg"))?;
         }
         io::write_json_atomic(out.data.join("adaptation.json"), a)?;
     }

@@ -47,7 +47,7 @@ impl Scenario {
             Scenario::Steeper => "steeper",
             Scenario::Level => "level",
             Scenario::HeavyShanks => "heavy-shanks",
-            Scenario::RampToLevel => "ramp-level",
+            Scenario::RampToLevel => "ramp-to-level",
         }
     }
 

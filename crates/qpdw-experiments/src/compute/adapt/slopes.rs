@@ -90,6 +90,9 @@ pub struct SlopeTable {
     pub rows: Vec<SlopeRow>,
 }
 
+/// One slope's walker and its runs, in seed order.
+pub type SlopeRuns = (ModelParams, Vec<SeedRun>);
+
 /// The table ([`from_scratch_runs`] without the runs).
 pub fn from_scratch(
     params: &ModelParams,
@@ -104,7 +107,7 @@ pub fn from_scratch(
 pub fn from_scratch_runs(
     params: &ModelParams,
     config: &SlopesConfig,
-) -> Result<(SlopeTable, Vec<(ModelParams, Vec<SeedRun>)>), ExperimentError> {
+) -> Result<(SlopeTable, Vec<SlopeRuns>), ExperimentError> {
     let spec = config.validate()?;
     let walkers: Vec<ModelParams> = config
         .slopes

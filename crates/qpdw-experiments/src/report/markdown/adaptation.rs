@@ -56,7 +56,7 @@ fn rules(md: &mut String, study: &AdaptStudy) {
          the seeds, a seed that never walks again counting as +∞ (–: the median is +∞). The\n\
          adapting learner keeps the run's learning start and is judged from it.\n\n\
          Command: `qpdw adapt` (`--seed 100` for the held-out set; `--set key=value` lays a\n\
-         learner option over the preset, `--scenarios steeper,level,heavy-shanks,ramp-level`).\n\n\
+         learner option over the preset, `--scenarios steeper,level,heavy-shanks,ramp-to-level`).\n\n\
          ![adaptation](figures/adapt.svg)\n\n\
          The figure: steps per episode (moving average ±{smooth}, mean and 25–75 % band over the\n\
          seeds) of the adapting learner and of the fresh learner placed from the new walker on;\n\
