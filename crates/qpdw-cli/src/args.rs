@@ -362,6 +362,12 @@ pub(crate) enum Command {
         /// last).
         #[arg(long, value_delimiter = ',')]
         presets: Option<Vec<String>>,
+        /// Leave out the adaptation section (issue 31).
+        #[arg(long)]
+        no_adaptation: bool,
+        /// Run the adaptation section on the held-out seeds too (doubles its cost).
+        #[arg(long, conflicts_with = "no_adaptation")]
+        adaptation_held_out: bool,
     },
 }
 

@@ -1094,7 +1094,10 @@ fn adapt_runs_each_scenario_against_a_fresh_learner() {
     for (args, field) in [
         (["--scenarios", "uphill"], "scenarios"),
         (["--seeds", "0"], "seeds"),
-        (["--set", "learner.no_such_option=1"], "learner.no_such_option"),
+        (
+            ["--set", "learner.no_such_option=1"],
+            "learner.no_such_option",
+        ),
         (["--set", "learner.alpha=\"fast\""], "learner.alpha"),
         (["--after", "5"], "after"),
     ] {

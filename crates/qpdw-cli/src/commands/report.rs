@@ -16,6 +16,8 @@ pub(crate) fn report_cmd(cli: &Cli, params: &ModelParams, o: &mut String) -> Res
         seeds,
         episodes,
         presets,
+        no_adaptation,
+        adaptation_held_out,
     } = &cli.command
     else {
         return Ok(());
@@ -34,6 +36,8 @@ pub(crate) fn report_cmd(cli: &Cli, params: &ModelParams, o: &mut String) -> Res
         episodes: *episodes,
         presets,
         progress: !cli.quiet,
+        adaptation: !no_adaptation,
+        adaptation_held_out: *adaptation_held_out,
         ..ReportConfig::default()
     };
     let path = report::run(params, &config)?;
