@@ -142,3 +142,59 @@ pub(super) fn section_adaptation(md: &mut String, a: &AdaptationReport) {
     );
     slopes_table(md, a);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compute::adapt::slopes::{SlopesConfig, from_scratch};
+    use crate::compute::adapt::{AdaptConfig, run};
+    use biped_dynamics::ModelParams;
+
+    /// One row per (scenario, seed set) with both learners' counts, the figure, the
+    /// commands and one row per (slope, seed set).
+    #[test]
+    fn the_section_has_a_row_per_scenario_and_seed_set() {
+        let params = ModelParams::default();
+        let set = |label: &str, first: u64| AdaptationSet {
+            label: label.into(),
+            study: run(
+                &params,
+                &AdaptConfig {
+                    seeds: vec![first],
+                    change_episode: 20,
+                    after: WALKING_RATE_WINDOW,
+                    ramp_episodes: 10,
+                    ..AdaptConfig::default()
+                },
+            )
+            .unwrap(),
+            slopes: from_scratch(
+                &params,
+                &SlopesConfig {
+                    slopes: vec![0.0, 0.06],
+                    seeds: vec![first],
+                    episodes: 10,
+                    ..SlopesConfig::default()
+                },
+            )
+            .unwrap(),
+        };
+        let report = AdaptationReport {
+            sets: vec![set("tuning", 0), set("held-out", 100)],
+        };
+        let mut md = String::new();
+        section_adaptation(&mut md, &report);
+        assert!(md.contains("![adaptation](figures/adapt.svg)"));
+        assert!(md.contains("`qpdw adapt`") && md.contains("`qpdw adapt --slopes"));
+        let rows: Vec<&str> = md
+            .lines()
+            .filter(|l| l.starts_with("| ε 0.03 → 0 |"))
+            .collect();
+        assert_eq!(rows.len(), 2, "{md}");
+        assert!(rows[1].contains("held-out 100..100"), "{}", rows[1]);
+        assert_eq!(rows[0].matches("/1 |").count(), 6, "{}", rows[0]);
+        let slope_rows = md.lines().filter(|l| l.starts_with("| 0.06 |")).count();
+        assert_eq!(slope_rows, 2, "{md}");
+        println!("{md}");
+    }
+}
