@@ -51,9 +51,9 @@ fn rules(md: &mut String, study: &AdaptStudy) {
          *stable gait*: the final τ̄ walks the {cap}-step cap on a periodic gait and recovers\n\
          from the card's four pushes in ≤ {rec} steps on average (as section 3 judges it);\n\
          *adapts*: both. *Episodes to walk again*: the fewest episodes k on the new walker\n\
-         (≥ {window}) after which the trailing {window} episodes, all on the new walker, walk at\n\
-         the rate {walks}: the run stopped there would have a walking policy; the median is over\n\
-         the seeds, a seed that never walks again counting as +∞ (–: the median is +∞). The\n\
+         (≥ {window}) after which at least {walks} of the trailing {window} episodes, all on the\n\
+         new walker, reach the training step cap: the run stopped there would have a walking\n\
+         policy; the median is over the seeds, a seed that never walks again counting as +∞ (–: the median is +∞). The\n\
          adapting learner keeps the run's learning start and is judged from it.\n\n\
          Command: `qpdw adapt` (`--seed 100` for the held-out set; `--set key=value` lays a\n\
          learner option over the preset, `--scenarios steeper,level,heavy-shanks,ramp-to-level`).\n\n\
@@ -195,6 +195,5 @@ mod tests {
         assert_eq!(rows[0].matches("/1 |").count(), 6, "{}", rows[0]);
         let slope_rows = md.lines().filter(|l| l.starts_with("| 0.06 |")).count();
         assert_eq!(slope_rows, 2, "{md}");
-        println!("{md}");
     }
 }
