@@ -490,6 +490,38 @@ mod tests {
         assert_eq!(one.scenarios[1].fresh, one.scenarios[3].fresh);
     }
 
+    /// Every scenario's adapting runs (branched from one run per seed) are the scheduled
+    /// runs trained from scratch: the same outcome and the same curves.
+    #[test]
+    fn branched_scenarios_are_the_scheduled_runs_from_scratch() {
+        let params = ModelParams::default();
+        let config = small();
+        let study = run(&params, &config).unwrap();
+        let spec = config.validate().unwrap();
+        let model = learning::knee_free(&params).unwrap();
+        let env = stage1::learning_env(&params).unwrap();
+        for r in &study.scenarios {
+            let s = r.scenario;
+            let tc = TrainConfig {
+                schedule: Some(s.schedule(&params, config.change_episode, config.ramp_episodes)),
+                ..config.train_config(config.episodes(s), env)
+            };
+            let scratch: Vec<SeedRun> = config
+                .seeds
+                .iter()
+                .map(|&seed| learning::train_spec(&model, &spec, &tc, seed).unwrap())
+                .collect();
+            let judged = outcome::outcome(&r.new_walker, &env, &scratch, r.settled_from).unwrap();
+            assert_eq!(judged, r.adapting, "{s:?}");
+            assert_eq!(curves::steps_band(&scratch, 0).unwrap(), r.steps, "{s:?}");
+            assert_eq!(
+                curves::recovery_band(&scratch).unwrap(),
+                r.recovery,
+                "{s:?}"
+            );
+        }
+    }
+
     /// Fresh learners read off longer runs from scratch (item 5's) equal trained ones.
     #[test]
     fn fresh_learners_read_off_longer_runs_equal_trained_ones() {
