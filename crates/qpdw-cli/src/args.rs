@@ -158,8 +158,8 @@ pub(crate) struct AdaptArgs {
     /// Episodes of the ramp-to-level scenario's ramp.
     #[arg(long, default_value_t = 500)]
     pub(crate) ramp_episodes: usize,
-    /// Learner preset.
-    #[arg(long, default_value = "stable")]
+    /// Learner preset (default: the one that notices a changed walker).
+    #[arg(long, default_value = "adaptive")]
     pub(crate) preset: String,
     /// A learner option laid over the preset's spec, `key=value` with a dotted path
     /// (`learner.alpha_p=0.2`, `trust_region.reopen=true`); repeatable.

@@ -62,7 +62,7 @@ pub struct AdaptConfig {
 
 impl Default for AdaptConfig {
     /// The issue's: the four scenarios, seeds 0..16, the change at episode 500, 300
-    /// episodes after it, a 500-episode ramp, the default preset as it is.
+    /// episodes after it, a 500-episode ramp, the [`Preset::Adaptive`] learner.
     fn default() -> Self {
         AdaptConfig {
             scenarios: Scenario::ALL.to_vec(),
@@ -70,7 +70,7 @@ impl Default for AdaptConfig {
             change_episode: 500,
             after: 300,
             ramp_episodes: 500,
-            preset: Preset::default(),
+            preset: Preset::Adaptive,
             overrides: Vec::new(),
         }
     }

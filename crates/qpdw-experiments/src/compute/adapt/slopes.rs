@@ -35,13 +35,14 @@ pub struct SlopesConfig {
 
 impl Default for SlopesConfig {
     /// The slopes {0, 0.015, 0.045, 0.06}, seeds 0..16, the study's 500
-    /// episodes, the default preset.
+    /// episodes, the [`Preset::Adaptive`] learner (the scenarios' fresh learners are
+    /// read off these runs, so they are the same learner).
     fn default() -> Self {
         SlopesConfig {
             slopes: vec![0.0, 0.015, 0.045, 0.06],
             seeds: (0..16).collect(),
             episodes: 500,
-            preset: Preset::default(),
+            preset: Preset::Adaptive,
             overrides: Vec::new(),
         }
     }

@@ -55,6 +55,11 @@ fn rules(md: &mut String, study: &AdaptStudy) {
          new walker, reach the training step cap: the run stopped there would have a walking\n\
          policy; the median is over the seeds, a seed that never walks again counting as +∞ (–: the median is +∞). The\n\
          adapting learner keeps the run's learning start and is judged from it.\n\n\
+         The `adaptive` preset is `stable` whose evaluations notice a changed walker (the\n\
+         best re-measured when the mean scores below what it claims) and search for a stable\n\
+         gait of the new one (a model-based stability descent on the evaluation score); the\n\
+         default `stable` learner on the same scenarios is in docs/results-notes.md\n\
+         (\"Adaptation\").\n\n\
          Command: `qpdw adapt` (`--seed 100` for the held-out set; `--set key=value` lays a\n\
          learner option over the preset, `--scenarios steeper,level,heavy-shanks,ramp-to-level`).\n\n\
          ![adaptation](figures/adapt.svg)\n\n\
