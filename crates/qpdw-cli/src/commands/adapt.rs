@@ -52,13 +52,7 @@ pub(crate) fn adapt(
     a: &AdaptArgs,
     o: &mut String,
 ) -> Result<()> {
-    let preset = Preset::from_name(&a.preset).with_context(|| {
-        format!(
-            "unknown preset `{}` (one of: {})",
-            a.preset,
-            Preset::ALL.map(|p| p.name()).join(", ")
-        )
-    })?;
+    let preset = super::preset(&a.preset)?;
     let overrides = a
         .sets
         .iter()

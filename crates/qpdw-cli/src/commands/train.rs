@@ -28,13 +28,7 @@ pub(crate) fn train(
     a: &TrainArgs,
     o: &mut String,
 ) -> Result<()> {
-    let preset = Preset::from_name(&a.preset).with_context(|| {
-        format!(
-            "unknown preset `{}` (one of: {})",
-            a.preset,
-            Preset::ALL.map(|p| p.name()).join(", ")
-        )
-    })?;
+    let preset = super::preset(&a.preset)?;
     let request = commands::TrainRequest {
         preset,
         seed: cli.seed,

@@ -146,16 +146,16 @@ impl Preset {
     /// The presets the report's learning experiment compares on the card's walker: every
     /// preset but [`Preset::Adaptive`], whose point is a changed walker (the report's
     /// adaptation section runs it).
-    pub const COMPARED: [Preset; 8] = [
-        Preset::Paper,
-        Preset::Truncated,
-        Preset::Natural,
-        Preset::NaturalBounded,
-        Preset::Recommended,
-        Preset::Selecting,
-        Preset::Stable,
-        Preset::Efficient,
-    ];
+    pub const COMPARED: [Preset; 8] = {
+        // `ALL` but its last entry, `Adaptive`.
+        let mut compared = [Preset::Paper; 8];
+        let mut i = 0;
+        while i < compared.len() {
+            compared[i] = Preset::ALL[i];
+            i += 1;
+        }
+        compared
+    };
 
     /// The preset's row of [`PRESETS`].
     pub fn entry(self) -> &'static PresetEntry {
@@ -377,4 +377,32 @@ pub struct LearnerSpec<C = ActorCriticConfig<4>> {
     /// `None` leaves the learner alone.
     #[serde(default)]
     pub trust_region: Option<TrustRegion<4>>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The report compares every preset but the adaptive one, in `ALL`'s order; every
+    /// preset has its own name.
+    #[test]
+    fn the_compared_presets_are_all_but_adaptive() {
+        let expected: Vec<Preset> = Preset::ALL
+            .into_iter()
+            .filter(|&p| p != Preset::Adaptive)
+            .collect();
+        assert_eq!(Preset::COMPARED.to_vec(), expected);
+        for p in Preset::ALL {
+            assert_eq!(Preset::from_name(p.name()), Some(p));
+        }
+    }
+
+    /// `adaptive` is `stable` with re-opening and the stability descent, nothing else.
+    #[test]
+    fn adaptive_is_stable_that_reopens_and_descends() {
+        let mut s = Preset::Stable.spec();
+        s.evaluation.stability_descent = 25;
+        s.trust_region.as_mut().unwrap().reopen = true;
+        assert_eq!(Preset::Adaptive.spec(), s);
+    }
 }
