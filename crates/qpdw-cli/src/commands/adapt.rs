@@ -3,12 +3,11 @@
 
 use std::fmt::Write as _;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use biped_dynamics::ModelParams;
 use qpdw_experiments::adapt::slopes::SlopesConfig;
 use qpdw_experiments::adapt::{AdaptConfig, LearnerOutcome, Scenario};
 use qpdw_experiments::figures::Outputs;
-use qpdw_experiments::learning::Preset;
 use qpdw_experiments::learning::overrides::SpecOverride;
 use qpdw_experiments::{ExperimentError, commands, limits};
 

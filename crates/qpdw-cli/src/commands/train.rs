@@ -7,7 +7,7 @@ use biped_dynamics::ModelParams;
 use qpdw_experiments::commands;
 use qpdw_experiments::figures::Outputs;
 use qpdw_experiments::io;
-use qpdw_experiments::learning::{self, Preset};
+use qpdw_experiments::learning;
 
 use crate::args::{Cli, TrainArgs};
 
