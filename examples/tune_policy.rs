@@ -23,9 +23,9 @@
 use std::time::Instant;
 
 use qpdw::biped_dynamics::ModelParams;
-use qpdw::qpdw_experiments::learning::{self, LearnerSpec, Preset, SeedRun, TrainConfig};
+use qpdw::qpdw_experiments::learning::overrides::{SpecOverride, with_overrides};
+use qpdw::qpdw_experiments::learning::{self, Preset, SeedRun, TrainConfig};
 use qpdw::qpdw_experiments::{evaluation, stability, stage1};
-use serde_json::Value;
 
 type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -36,7 +36,7 @@ struct Args {
     basin: usize,
     detail: bool,
     slope: Option<f64>,
-    sets: Vec<(String, Value)>,
+    sets: Vec<SpecOverride>,
     schedule: Option<learning::Schedule>,
 }
 
@@ -73,35 +73,12 @@ fn parse_args() -> AnyResult<Args> {
                 a.seeds = (lo.parse()?..hi.parse()?).collect();
             }
             "--set" => {
-                let v = value()?;
-                let (k, x) = v.split_once('=').ok_or("--set takes key=value")?;
-                let x = serde_json::from_str(x).unwrap_or(Value::String(x.into()));
-                a.sets.push((k.to_string(), x));
+                a.sets.push(SpecOverride::parse(&value()?)?);
             }
             _ => return Err(format!("unknown argument {arg}").into()),
         }
     }
     Ok(a)
-}
-
-/// The preset's spec with the `--set` overrides applied through its JSON form.
-fn spec_of(preset: Preset, sets: &[(String, Value)]) -> AnyResult<LearnerSpec> {
-    let mut v = serde_json::to_value(preset.spec())?;
-    for (path, x) in sets {
-        let mut at = &mut v;
-        for key in path.split('.') {
-            if at.is_null() {
-                *at = Value::Object(Default::default());
-            }
-            at = at
-                .as_object_mut()
-                .ok_or(format!("{path}: not an object at {key}"))?
-                .entry(key)
-                .or_insert(Value::Null);
-        }
-        *at = x.clone();
-    }
-    Ok(serde_json::from_value(v)?)
 }
 
 /// The evaluations' cost: how many, how many with a pushed walk and a spectral radius,
@@ -141,7 +118,7 @@ fn main() -> AnyResult<()> {
     };
     let model = learning::knee_free(&params)?;
     let env = stage1::learning_env(&params)?;
-    let spec = spec_of(args.preset, &args.sets)?;
+    let spec = with_overrides(&args.preset.spec(), &args.sets)?;
     let config = TrainConfig {
         preset: args.preset,
         episodes: args.episodes,

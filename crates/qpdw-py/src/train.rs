@@ -12,6 +12,7 @@
 use biped_dynamics::{Accuracy, ModelParams};
 use qpdw_experiments::ExperimentError;
 use qpdw_experiments::commands;
+use qpdw_experiments::learning::overrides::show_unset_fields;
 use qpdw_experiments::learning::{InitFrom, LearnerSpec, Preset, Schedule};
 use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
@@ -148,25 +149,6 @@ fn validate_spec(spec: &LearnerSpec) -> Result<(), BindError> {
             format!("out of range: allowed {}", e.allowed),
         )
     })
-}
-
-/// The fields a spec leaves out of its JSON while they are off (so that every preset's
-/// JSON, and its checkpoints, stay as they were before the fields existed), put back at
-/// their off value so that an option can set them: the reward's `energy_cost` (0), the
-/// evaluation's `energy` term (none: set it whole, `evaluation={"energy": {...}}`) and
-/// `stability_descent` (0), and the trust region's `reopen` (false).
-fn show_unset_fields(spec: &mut Value) {
-    let Value::Object(map) = spec else {
-        return;
-    };
-    map.entry("energy_cost").or_insert(Value::from(0.0));
-    if let Some(Value::Object(e)) = map.get_mut("evaluation") {
-        e.entry("energy").or_insert(Value::Null);
-        e.entry("stability_descent").or_insert(Value::from(0));
-    }
-    if let Some(Value::Object(t)) = map.get_mut("trust_region") {
-        t.entry("reopen").or_insert(Value::Bool(false));
-    }
 }
 
 /// `preset`'s [`LearnerSpec`] with `options` laid over it, in order. Each option must

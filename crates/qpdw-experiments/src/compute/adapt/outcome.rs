@@ -158,8 +158,6 @@ mod tests {
 
     fn run_of(steps: &[usize]) -> SeedRun {
         SeedRun {
-            seed: 0,
-            preset: Preset::Stable,
             episodes: steps
                 .iter()
                 .enumerate()
@@ -174,14 +172,7 @@ mod tests {
                     sigma: [0.0; 4],
                 })
                 .collect(),
-            numerical_failures: 0,
-            returned: [0.0; 4],
-            returned_episode: None,
-            evaluations: Vec::new(),
-            restarts: 0,
-            unpolished: None,
-            simulated_steps: Default::default(),
-            initial_mean: None,
+            ..SeedRun::fresh(0, Preset::Stable, steps.len())
         }
     }
 

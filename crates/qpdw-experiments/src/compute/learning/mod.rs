@@ -223,7 +223,7 @@ where
 
 impl SeedRun {
     /// The empty history of a fresh run.
-    fn fresh(seed: u64, preset: Preset, episodes: usize) -> SeedRun {
+    pub(crate) fn fresh(seed: u64, preset: Preset, episodes: usize) -> SeedRun {
         SeedRun {
             seed,
             preset,

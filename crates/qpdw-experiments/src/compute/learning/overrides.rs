@@ -3,8 +3,8 @@
 //! spec's serde form (`learner.alpha_p=0.2`, `selection.every=20`,
 //! `trust_region.radius=[0.1,0.02,0.1,0.1]`), as `examples/tune_policy.rs --set` and
 //! `qpdw adapt --set` take them. A value that does not parse as JSON is taken as a
-//! string. Fields a spec leaves out of its JSON while they are off (`energy_cost`, the
-//! evaluation's `energy`, the trust region's `reopen`) can be set; a group that is off in
+//! string. Fields a spec leaves out of its JSON while they are off ([`show_unset_fields`])
+//! can be set; a group that is off in
 //! the preset (`trust_region`: null) is set whole or field by field from nothing.
 
 use serde::{Deserialize, Serialize};
@@ -73,14 +73,19 @@ pub fn with_overrides(
     Ok(out)
 }
 
-/// The fields a spec's JSON leaves out while they are off, at their off values.
-fn show_unset_fields(spec: &mut Value) {
+/// The fields a spec's JSON leaves out while they are off (so that every preset's JSON,
+/// and its checkpoints, stay as they were before the fields existed), put back at their
+/// off values so that an override can set them: the reward's `energy_cost` (0), the
+/// evaluation's `energy` term (none) and `stability_descent` (0), and the trust region's
+/// `reopen` (false). Python's options (`qpdw.train`) use it too.
+pub fn show_unset_fields(spec: &mut Value) {
     let Value::Object(map) = spec else {
         return;
     };
     map.entry("energy_cost").or_insert(Value::from(0.0));
     if let Some(Value::Object(e)) = map.get_mut("evaluation") {
         e.entry("energy").or_insert(Value::Null);
+        e.entry("stability_descent").or_insert(Value::from(0));
     }
     if let Some(Value::Object(t)) = map.get_mut("trust_region") {
         t.entry("reopen").or_insert(Value::Bool(false));
@@ -142,6 +147,8 @@ mod tests {
             base
         );
         assert_eq!(set("energy_cost=0.5").unwrap().energy_cost, 0.5);
+        let descent = set("evaluation.stability_descent=25").unwrap();
+        assert_eq!(descent.evaluation.stability_descent, 25);
         assert!(with_overrides(&base, &[]).unwrap() == base);
     }
 
