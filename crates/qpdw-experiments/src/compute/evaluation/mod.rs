@@ -71,10 +71,24 @@ pub struct EvaluationConfig {
     /// and then not written out).
     #[serde(skip_serializing_if = "is_zero")]
     pub stability_descent: usize,
+    /// Score credit of a stable gait (0: none, and then not written out): added in full
+    /// when the evaluation's own walks make τ̄ a stable gait
+    /// ([`stability_descent::is_stable_score`]: the cap walked on a periodic gait that
+    /// recovers from the pushes in ≤ 2.5 steps on average). With it, every stable gait
+    /// scores at least [`stable_gait_floor`](Self::stable_gait_floor) and, for a credit
+    /// larger than the other terms can add to a gait that is not one, every other
+    /// evaluation less: the score alone tells a settling rule whether the best is a
+    /// stable gait.
+    #[serde(skip_serializing_if = "is_zero_weight")]
+    pub stable_weight: f64,
 }
 
 fn is_zero(n: &usize) -> bool {
     *n == 0
+}
+
+fn is_zero_weight(w: &f64) -> bool {
+    *w == 0.0
 }
 
 impl Default for EvaluationConfig {
@@ -90,6 +104,7 @@ impl Default for EvaluationConfig {
             deviation_weight: 0.0,
             energy: None,
             stability_descent: 0,
+            stable_weight: 0.0,
         }
     }
 }
@@ -109,6 +124,7 @@ impl EvaluationConfig {
             deviation_weight: 0.0,
             energy: None,
             stability_descent: 0,
+            stable_weight: 0.0,
         }
     }
 
@@ -129,6 +145,37 @@ impl EvaluationConfig {
         }
     }
 
+    /// The lowest score of a stable gait: the cap, the stable-gait credit and the
+    /// recovery term at the stable-gait test's mean recovery
+    /// ([`STABLE_RECOVERY`](crate::compute::stability::STABLE_RECOVERY) steps); push
+    /// survival, the radius and energy may add to it.
+    pub fn stable_gait_floor(&self) -> f64 {
+        let recovery = crate::compute::stability::STABLE_RECOVERY;
+        EVALUATION_CAP as f64
+            + self.stable_weight
+            + self.recovery_weight * (RECOVERY_CAP - recovery) / (RECOVERY_CAP - 1.0)
+    }
+
+    /// The adaptive preset's evaluation: the stable one's tests at 0.6 of their weights
+    /// (push survival 0.054, recovery 0.39, radius 0.15) beside a stable-gait credit of
+    /// 0.4 ([`stable_weight`](Self::stable_weight)), and the stability descent (25
+    /// iterations). A gait that is not a stable gait scores at most 50.52, every stable
+    /// gait at least [`stable_gait_floor`](Self::stable_gait_floor), 50.725: a settling
+    /// rule on the score settles exactly on stable gaits, which the stable preset's
+    /// weights cannot promise (a gait recovering in 3 steps with ρ < 0.47 outscores one
+    /// recovering in 2.5 with ρ = 0.5).
+    pub fn adaptive() -> Self {
+        let stable = EvaluationConfig::stable();
+        EvaluationConfig {
+            pushed_weight: 0.6 * stable.pushed_weight,
+            recovery_weight: 0.6 * stable.recovery_weight,
+            radius_weight: 0.6 * stable.radius_weight,
+            stable_weight: 0.4,
+            stability_descent: 25,
+            ..stable
+        }
+    }
+
     /// The largest credit the energy term can give (0 without one).
     fn energy_weight(&self) -> f64 {
         self.energy.map_or(0.0, |e| e.weight)
@@ -143,6 +190,7 @@ impl EvaluationConfig {
             ("evaluation.radius_weight", self.radius_weight),
             ("evaluation.deviation_weight", self.deviation_weight),
             ("evaluation.energy.weight", self.energy_weight()),
+            ("evaluation.stable_weight", self.stable_weight),
         ];
         for (field, w) in weights {
             if !(w.is_finite() && w >= 0.0) {
@@ -313,6 +361,9 @@ pub fn score_controller_with(
         score.score += score
             .energy
             .map_or(0.0, |m| term.credit(m, all_recovered, cost));
+    }
+    if weights.stable_weight > 0.0 && stability_descent::is_stable_score(&score) {
+        score.score += weights.stable_weight;
     }
     // The spectral radius (a Newton solve: the expensive part) only when it can count:
     // a periodic walk, and a candidate that could still beat the best.

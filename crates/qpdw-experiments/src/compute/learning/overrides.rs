@@ -76,7 +76,7 @@ pub fn with_overrides(
 /// The fields a spec's JSON leaves out while they are off (so that every preset's JSON,
 /// and its checkpoints, stay as they were before the fields existed), put back at their
 /// off values so that an override can set them: the reward's `energy_cost` (0), the
-/// evaluation's `energy` term (none) and `stability_descent` (0), and the trust region's
+/// evaluation's `energy` term (none), `stability_descent` (0) and `stable_weight` (0), and the trust region's
 /// `reopen` (false). Python's options (`qpdw.train`) use it too.
 pub fn show_unset_fields(spec: &mut Value) {
     let Value::Object(map) = spec else {
@@ -86,6 +86,7 @@ pub fn show_unset_fields(spec: &mut Value) {
     if let Some(Value::Object(e)) = map.get_mut("evaluation") {
         e.entry("energy").or_insert(Value::Null);
         e.entry("stability_descent").or_insert(Value::from(0));
+        e.entry("stable_weight").or_insert(Value::from(0.0));
     }
     if let Some(Value::Object(t)) = map.get_mut("trust_region") {
         t.entry("reopen").or_insert(Value::Bool(false));

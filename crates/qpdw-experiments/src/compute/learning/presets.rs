@@ -330,9 +330,10 @@ fn efficient() -> LearnerSpec {
 /// number enters either rule.
 fn adaptive() -> LearnerSpec {
     let mut s = stable();
-    s.evaluation.stability_descent = 25;
+    s.evaluation = EvaluationConfig::adaptive();
     if let Some(t) = &mut s.trust_region {
         t.reopen = true;
+        t.anneal_from = Some(s.evaluation.stable_gait_floor());
     }
     s
 }
@@ -401,8 +402,10 @@ mod tests {
     #[test]
     fn adaptive_is_stable_that_reopens_and_descends() {
         let mut s = Preset::Stable.spec();
-        s.evaluation.stability_descent = 25;
-        s.trust_region.as_mut().unwrap().reopen = true;
+        s.evaluation = EvaluationConfig::adaptive();
+        let region = s.trust_region.as_mut().unwrap();
+        region.reopen = true;
+        region.anneal_from = Some(s.evaluation.stable_gait_floor());
         assert_eq!(Preset::Adaptive.spec(), s);
     }
 }
