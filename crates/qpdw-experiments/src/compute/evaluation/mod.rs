@@ -248,7 +248,8 @@ pub struct ControllerScore {
     /// w_rec·(cap_r − cost)/(cap_r − 1) with cap_r = [`RECOVERY_CAP`], +
     /// w_ρ·clamp((1 − ρ)/(1 − ρ_s), 0, 1) (no gait, or not computed: 0), with the weights
     /// and ρ_s of the [`EvaluationConfig`] ([`score_controller`]: its default, the
-    /// constants below). The three weights sum to less than 1, so walking one step further
+    /// constants below), + the energy credit and the stable-gait credit where the
+    /// config has them. The weights sum to less than 1, so walking one step further
     /// always outranks them.
     pub score: f64,
     /// Walker steps this evaluation simulated (walks, fixed-point search, Jacobians).

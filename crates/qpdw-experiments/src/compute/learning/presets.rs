@@ -325,9 +325,12 @@ fn efficient() -> LearnerSpec {
 /// ([`TrustRegion::reopen`]: the evaluations notice a changed walker by the best scoring
 /// less than it claims when measured again) and the model-based stability descent
 /// ([`EvaluationConfig::stability_descent`], 25 iterations) from each new walking best
-/// that is not a stable gait and from the re-measured best after a change. What
-/// settles and what re-opens the learner is what its evaluations measure: no episode
-/// number enters either rule.
+/// that is not a stable gait and from the re-measured best after a change, scored by
+/// [`EvaluationConfig::adaptive`]: a stable gait earns a credit that puts it above
+/// every other evaluation, and the learner anneals from the lowest score of a stable
+/// gait ([`EvaluationConfig::stable_gait_floor`]), so it settles on a stable gait and
+/// re-opens when its best is no longer one. What settles and what re-opens the learner
+/// is what its evaluations measure: no episode number enters either rule.
 fn adaptive() -> LearnerSpec {
     let mut s = stable();
     s.evaluation = EvaluationConfig::adaptive();

@@ -57,7 +57,8 @@ fn rules(md: &mut String, study: &AdaptStudy) {
          adapting learner keeps the run's learning start and is judged from it.\n\n\
          The `adaptive` preset is `stable` whose evaluations notice a changed walker (the\n\
          best re-measured when the mean scores below what it claims) and search for a stable\n\
-         gait of the new one (a model-based stability descent on the evaluation score); the\n\
+         gait of the new one (a model-based stability descent on the evaluation score), and\n\
+         whose score credits a stable gait so that it anneals exactly on one; the\n\
          default `stable` learner on the same scenarios is in docs/results-notes.md\n\
          (\"Adaptation\").\n\n\
          Command: `qpdw adapt` (`--seed 100` for the held-out set; `--set key=value` lays a\n\
