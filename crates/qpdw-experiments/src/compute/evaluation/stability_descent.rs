@@ -18,7 +18,7 @@
 use biped_dynamics::Model;
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 
-use super::polish::{box_step, clamp_box, nelder_mead};
+use super::polish::{box_step, nelder_mead};
 use super::{ControllerScore, EVALUATION_CAP, EvaluationConfig, score_controller_with};
 use crate::ExperimentError;
 use crate::compute::stability::STABLE_RECOVERY;
@@ -27,6 +27,27 @@ use crate::compute::stability::STABLE_RECOVERY;
 /// [`SEARCH_BOX`](super::polish::SEARCH_BOX) width per component): as the energy
 /// descent's.
 pub const STABILITY_DESCENT_STEP: f64 = 0.05;
+
+/// Where the descent searches: τ̄ ≥ 0 (the card's bounds) and the hip pulse at most
+/// 0.3 s (the [`SEARCH_BOX`](super::polish::SEARCH_BOX)'s, and the steered presets'
+/// own bound on τ̄_HipDur). The amplitudes are not capped at the search box's 3 and
+/// 1.5 N·m: a third of the stable learner's gaits use a larger hip or knee-flexion
+/// amplitude (up to 9 N·m), and a descent that refused to start there left those seeds
+/// without one after every change.
+pub const STABILITY_BOX: [[f64; 2]; 4] = [
+    [0.0, f64::INFINITY],
+    [0.0, 0.3],
+    [0.0, f64::INFINITY],
+    [0.0, f64::INFINITY],
+];
+
+/// τ clamped into [`STABILITY_BOX`].
+fn clamp_stability_box(mut t: [f64; 4]) -> [f64; 4] {
+    for (x, b) in t.iter_mut().zip(STABILITY_BOX) {
+        *x = x.clamp(b[0], b[1]);
+    }
+    t
+}
 
 /// Whether an evaluation found a stable gait: the cap walked on a periodic gait whose
 /// mean recovery from the evaluation's pushes is at most [`STABLE_RECOVERY`] steps (the
@@ -40,8 +61,8 @@ pub fn is_stable_score(score: &ControllerScore) -> bool {
         && score.recovery_cost.is_some_and(|c| c <= STABLE_RECOVERY)
 }
 
-/// The descent from `start` (a τ̄ inside the [`SEARCH_BOX`](super::polish::SEARCH_BOX);
-/// `None` for one outside it, or for weights without a stability descent): the τ it
+/// The descent from `start` (a τ̄ inside the [`STABILITY_BOX`]; `None` for one outside
+/// it, or for weights without a stability descent): the τ it
 /// ends on with that τ's full score under `weights`, whose `simulated_steps` count every
 /// step of the descent.
 pub fn stability_descent(
@@ -50,13 +71,13 @@ pub fn stability_descent(
     weights: &EvaluationConfig,
     start: [f64; 4],
 ) -> Result<Option<([f64; 4], ControllerScore)>, ExperimentError> {
-    if weights.stability_descent == 0 || clamp_box(start) != start {
+    if weights.stability_descent == 0 || clamp_stability_box(start) != start {
         return Ok(None);
     }
     let mut simulated = 0u64;
     let mut best: Option<([f64; 4], ControllerScore)> = None;
     let mut f = |x: [f64; 4]| -> Result<f64, ExperimentError> {
-        let tau = clamp_box(x);
+        let tau = clamp_stability_box(x);
         let s = score_controller_with(model, env, weights, ControlVector::from_array(tau)?, None)?;
         simulated += s.simulated_steps;
         if best.is_none_or(|(_, b)| s.score > b.score) {
@@ -91,7 +112,7 @@ mod tests {
 
     /// The descent never ends below where it started (its start is one of the points it
     /// scores), counts every step it simulated, and does nothing when switched off or
-    /// from outside the search box.
+    /// from outside its box (but does from a hip amplitude past the search box's).
     #[test]
     fn the_stability_descent_keeps_its_best_point_and_counts_its_steps() {
         let (model, env) = setting();
@@ -137,7 +158,16 @@ mod tests {
                 .unwrap()
                 .is_none()
         );
-        let outside = [500.0, 0.2, 0.9, 0.5];
+        let strong_hip = [4.5515, 0.0597, 1.2118, 0.2402];
+        let short = EvaluationConfig {
+            stability_descent: 1,
+            ..weights
+        };
+        let (tau, _) = stability_descent(&model, &env, &short, strong_hip)
+            .unwrap()
+            .expect("a descent from a hip amplitude of 4.6 N·m");
+        assert!(tau[0] > 3.0, "{tau:?}");
+        let outside = [0.9, 0.5, 0.9, 0.5];
         assert!(
             stability_descent(&model, &env, &weights, outside)
                 .unwrap()
