@@ -14,7 +14,7 @@
 //! ([`pg_rl::training::Trainer`]) like the actor-critic; this module supplies the walker,
 //! the box and the judging.
 
-use biped_dynamics::{Accuracy, Model, ModelParams, Variant};
+use biped_dynamics::{Model, ModelParams, Variant};
 use pg_rl::Bounds;
 use pg_rl::training::{
     AskTell, AskTellLearner, BestReturn, EpisodeObserver, EpisodeOutcome, LearningStep,
@@ -145,9 +145,9 @@ impl<L> EpisodeObserver<L, WalkerEnv, (), 4> for Tracker<'_> {
 /// Runs `learner` on one seed with `budget` episodes and judges the τ it returns.
 ///
 /// The episodes run through pg-rl's training loop on a [`WalkerEnv`] from (θˢ, ωˢ) with
-/// reward regularity κ = 1 (eq. 8), at the model's accuracy, and a numerical breakdown
-/// of the simulator stops the run with an error (the black boxes' episodes were measured
-/// so); the learners are pg-rl's [`RandomSearch`] and [`SepCmaEs`] (λ = [`SEP_CMA_LAMBDA`], μ = [`SEP_CMA_MU`]) over
+/// reward regularity κ = 1 (eq. 8), at `env`'s accuracy (the learning episodes'), and a
+/// numerical breakdown of the simulator stops the run with an error (the black boxes'
+/// episodes were measured so); the returned τ is judged at the model's accuracy; the learners are pg-rl's [`RandomSearch`] and [`SepCmaEs`] (λ = [`SEP_CMA_LAMBDA`], μ = [`SEP_CMA_MU`]) over
 /// [`SEARCH_BOX`].
 pub fn run_black_box(
     params: &ModelParams,
@@ -161,7 +161,6 @@ pub fn run_black_box(
     let walker_config = WalkerEnvConfig {
         regularity: 1.0,
         numerical_failure_is_terminal: false,
-        accuracy: Accuracy::Default,
         ..*env
     };
     let walker = WalkerEnv::new(model.clone(), walker_config)?;
