@@ -5,17 +5,23 @@
 //! ```sh
 //! # Two runs of the same seeds, one per accuracy:
 //! qpdw --threads 2 train --preset stable --seed 0 --seeds 16 --episodes 1000 \
-//!     --checkpoint-every 0 --json --accuracy model > model.json
+//!     --checkpoint-every 0 --json --accuracy default > model.json
 //! qpdw --threads 2 train --preset stable --seed 0 --seeds 16 --episodes 1000 \
 //!     --checkpoint-every 0 --json --accuracy training > training.json
 //! # Per seed and summed up: the policy's walking, the returned controller's and the final
 //! # τ̄'s judgement (the final τ̄ judged here, at the model's accuracy), the distance of
 //! # the two runs' τ, the steps simulated:
 //! target/release/examples/accuracy_study compare model.json training.json
+//! # (optionally two labels for the rows after the files, default `model training`)
 //! # The report's three black-box learners on N seeds from SEED, EPISODES episodes each,
-//! # at ACCURACY (model | training), as JSON (one study per learner):
+//! # at ACCURACY (default: the model's, or training), as JSON (one study per learner):
 //! target/release/examples/accuracy_study black-box SEED N EPISODES ACCURACY > bb.json
 //! target/release/examples/accuracy_study compare-black-box bb-model.json bb-training.json
+//! # Where the accuracies part: M fixed τ per seed drawn uniformly within ±H of the box
+//! # width around each run's final τ̄, each walked 20 steps (an episode's cap) from the
+//! # learning start at both accuracies; counts the τ whose step counts or outcomes differ
+//! # and the largest |Δθ_n| of those that agree:
+//! target/release/examples/accuracy_study diagnose training.json 200 0.05
 //! ```
 //!
 //! Judgements are at the model's accuracy whatever the episodes' accuracy, as in
@@ -23,10 +29,11 @@
 
 use std::error::Error;
 
-use qpdw::biped_dynamics::{Accuracy, ModelParams};
-use qpdw::qpdw_control::{ControlVector, WalkerEnvConfig};
+use qpdw::biped_dynamics::{Accuracy, ModelParams, SimOptions, Variant};
+use qpdw::qpdw_control::{ControlVector, WalkerEnvConfig, WalkingEpisode};
 use qpdw::qpdw_experiments::baselines::{self, BlackBox, BlackBoxStudy};
 use qpdw::qpdw_experiments::evaluation::EVALUATION_CAP;
+use qpdw::qpdw_experiments::evaluation::polish::{SEARCH_BOX, clamp_box};
 use qpdw::qpdw_experiments::stability::{self, STABLE_RECOVERY, TrainReport, TrainSeed};
 use qpdw::qpdw_experiments::{stage1, stats};
 
@@ -118,7 +125,7 @@ fn summary_row(label: &str, rows: &[Seed]) -> String {
     )
 }
 
-fn compare(model_path: &str, training_path: &str) -> Res<()> {
+fn compare(model_path: &str, training_path: &str, labels: [&str; 2]) -> Res<()> {
     let (a, b) = (read_report(model_path)?, read_report(training_path)?);
     if a.preset != b.preset || a.episodes != b.episodes || a.seeds.len() != b.seeds.len() {
         return Err("the two runs differ in preset, episodes or seeds".into());
@@ -130,11 +137,13 @@ fn compare(model_path: &str, training_path: &str) -> Res<()> {
     };
     let (ja, jb) = (judge(&a)?, judge(&b)?);
     println!(
-        "# `{}`, {} episodes, seeds {}..{} (model / training)\n",
+        "# `{}`, {} episodes, seeds {}..{} ({} / {})\n",
         a.preset,
         a.episodes,
         a.seeds[0].seed,
-        a.seeds[a.seeds.len() - 1].seed
+        a.seeds[a.seeds.len() - 1].seed,
+        labels[0],
+        labels[1],
     );
     println!(
         "| seed | walking_rate_end | returned stable | returned ρ | returned recovery | final τ̄ stable | final ρ | final recovery | ‖Δ final τ̄‖ | ‖Δ returned τ‖ | steps |"
@@ -175,8 +184,8 @@ fn compare(model_path: &str, training_path: &str) -> Res<()> {
         "\n| accuracy | policy walks | mean walking_rate_end | returned stable gait | median returned ρ | median returned recovery | final τ̄ walks 50 | final τ̄ stable gait | median final ρ | median final recovery | median steps | median evaluation steps |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
-    println!("{}", summary_row("model", &ja));
-    println!("{}", summary_row("training", &jb));
+    println!("{}", summary_row(labels[0], &ja));
+    println!("{}", summary_row(labels[1], &jb));
     let q = |v: &[f64]| {
         stats::quantiles(v, &[0.0, 0.25, 0.5, 0.75, 1.0])
             .map(|q| {
@@ -276,15 +285,92 @@ fn compare_black_box(model_path: &str, training_path: &str) -> Res<()> {
     Ok(())
 }
 
+/// SplitMix64 uniforms in [0, 1) from `seed`.
+fn uniforms(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn diagnose(path: &str, count: usize, half_width: f64) -> Res<()> {
+    let report = read_report(path)?;
+    let params = ModelParams::default();
+    let env = stage1::learning_env(&params)?;
+    let model = params.check(Variant::KneeFree)?;
+    let walk = |acc: Accuracy, tau: ControlVector| {
+        let mut e = WalkingEpisode::with_options(
+            model.clone(),
+            SimOptions::with_accuracy(acc),
+            env.theta0,
+            env.omega0,
+        )?;
+        e.walk(tau, env.max_steps)
+    };
+    let (mut differ, mut total, mut longer, mut shorter) = (0usize, 0usize, 0usize, 0usize);
+    let mut worst_per_tau: Vec<f64> = Vec::new();
+    for s in &report.seeds {
+        let mut u = uniforms(s.seed);
+        for _ in 0..count {
+            let mut t = s.final_tau;
+            for (x, b) in t.iter_mut().zip(SEARCH_BOX) {
+                *x += (2.0 * u() - 1.0) * half_width * (b[1] - b[0]);
+            }
+            let tau = ControlVector::from_array(clamp_box(t))?;
+            let (m, tr) = (
+                walk(Accuracy::Default, tau)?,
+                walk(Accuracy::Training, tau)?,
+            );
+            total += 1;
+            if m.steps_walked != tr.steps_walked || m.outcome != tr.outcome {
+                differ += 1;
+                if tr.steps_walked > m.steps_walked {
+                    longer += 1;
+                } else if tr.steps_walked < m.steps_walked {
+                    shorter += 1;
+                }
+            } else {
+                let w = m
+                    .steps
+                    .iter()
+                    .zip(&tr.steps)
+                    .map(|(a, b)| (a.theta - b.theta).abs())
+                    .fold(0.0, f64::max);
+                worst_per_tau.push(w);
+            }
+        }
+    }
+    let q = stats::quantiles(&worst_per_tau, &[0.5, 0.9, 0.99, 1.0]).unwrap_or_default();
+    let above = |x: f64| worst_per_tau.iter().filter(|&&w| w > x).count();
+    println!(
+        "{path}: {differ} of {total} τ end differently ({:.2} %; the training accuracy walks longer in {longer}, shorter in {shorter}); where they agree, max_n |Δθ_n| per τ: median {:.1e}, 90 % {:.1e}, 99 % {:.1e}, max {:.1e} rad; above 1e-6: {}, 1e-5: {}, 1e-4: {}",
+        100.0 * differ as f64 / total as f64,
+        q[0],
+        q[1],
+        q[2],
+        q[3],
+        above(1e-6),
+        above(1e-5),
+        above(1e-4),
+    );
+    Ok(())
+}
+
 fn main() -> Res<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let a: Vec<&str> = args.iter().map(String::as_str).collect();
     match a.as_slice() {
-        ["compare", m, t] => compare(m, t),
+        ["compare", m, t] => compare(m, t, ["model", "training"]),
+        ["compare", m, t, lm, lt] => compare(m, t, [lm, lt]),
         ["black-box", seed, n, episodes, accuracy] => {
             black_box(seed.parse()?, n.parse()?, episodes.parse()?, accuracy)
         }
         ["compare-black-box", m, t] => compare_black_box(m, t),
-        _ => Err("usage: accuracy_study compare M.json T.json | black-box SEED N EPISODES ACCURACY | compare-black-box M.json T.json".into()),
+        ["diagnose", t, count, half_width] => diagnose(t, count.parse()?, half_width.parse()?),
+        _ => Err("usage: accuracy_study compare M.json T.json [LABEL_M LABEL_T] | black-box SEED N EPISODES ACCURACY | compare-black-box M.json T.json | diagnose T.json COUNT HALF_WIDTH".into()),
     }
 }
