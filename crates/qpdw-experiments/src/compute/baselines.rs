@@ -14,7 +14,7 @@
 //! ([`pg_rl::training::Trainer`]) like the actor-critic; this module supplies the walker,
 //! the box and the judging.
 
-use biped_dynamics::{Model, ModelParams, Variant};
+use biped_dynamics::{Accuracy, Model, ModelParams, Variant};
 use pg_rl::Bounds;
 use pg_rl::training::{
     AskTell, AskTellLearner, BestReturn, EpisodeObserver, EpisodeOutcome, LearningStep,
@@ -33,6 +33,24 @@ use crate::compute::evaluation::polish::{
 use crate::compute::evaluation::{EVALUATION_CAP, steps_simulated};
 use crate::compute::stability::{self, ReturnedController};
 use crate::infra::stats;
+
+/// The simulator accuracy of the black boxes' episodes in the report
+/// ([`black_box_env`]): the training accuracy. Issue 33's study (docs/performance.md,
+/// round 4): on 96 runs (the three learners, seeds 0–15 and 100–115, 500 episodes) every
+/// returned τ, and so every judgement, first 50-step walker and first stable walker, is
+/// the same at both accuracies (the best returns agree to 6e-5 relative; 6 runs simulate
+/// up to 12 steps more or fewer), at a third of the CPU time. The returned τ is judged at
+/// the model's accuracy, as everywhere.
+pub const BLACK_BOX_ACCURACY: Accuracy = Accuracy::Training;
+
+/// `env` with the black boxes' episode accuracy, [`BLACK_BOX_ACCURACY`]: the walker the
+/// report's black-box runs learn on.
+pub fn black_box_env(env: &WalkerEnvConfig) -> WalkerEnvConfig {
+    WalkerEnvConfig {
+        accuracy: BLACK_BOX_ACCURACY,
+        ..*env
+    }
+}
 
 /// sep-CMA-ES's population λ (candidates per generation).
 pub const SEP_CMA_LAMBDA: usize = 8;
@@ -145,9 +163,10 @@ impl<L> EpisodeObserver<L, WalkerEnv, (), 4> for Tracker<'_> {
 /// Runs `learner` on one seed with `budget` episodes and judges the τ it returns.
 ///
 /// The episodes run through pg-rl's training loop on a [`WalkerEnv`] from (θˢ, ωˢ) with
-/// reward regularity κ = 1 (eq. 8), at `env`'s accuracy (the learning episodes'), and a
-/// numerical breakdown of the simulator stops the run with an error (the black boxes'
-/// episodes were measured so); the returned τ is judged at the model's accuracy; the learners are pg-rl's [`RandomSearch`] and [`SepCmaEs`] (λ = [`SEP_CMA_LAMBDA`], μ = [`SEP_CMA_MU`]) over
+/// reward regularity κ = 1 (eq. 8), at `env`'s accuracy (the report's runs pass
+/// [`black_box_env`]), and a numerical breakdown of the simulator stops the run with an
+/// error (the black boxes' episodes were measured so); the returned τ is judged at the
+/// model's accuracy; the learners are pg-rl's [`RandomSearch`] and [`SepCmaEs`] (λ = [`SEP_CMA_LAMBDA`], μ = [`SEP_CMA_MU`]) over
 /// [`SEARCH_BOX`].
 pub fn run_black_box(
     params: &ModelParams,

@@ -488,13 +488,16 @@ fn section_black_box(
     every.dedup();
     let every = list(&every);
     let lambda = crate::baselines::SEP_CMA_LAMBDA;
+    let acc = crate::baselines::BLACK_BOX_ACCURACY.name();
     let _ = writeln!(
         md,
         "### Beyond the paper: black-box learners and the most stable gait\n\n\
          The same budget — {budget} episodes of ≤ {cap} steps from (θˢ, ωˢ), one τ per episode,\n\
          return = Σ r (eq. 8) — given to random search (τ uniform in {b0} × {b1} ×\n\
          {b2} × {b3}) and to sep-CMA-ES (diagonal covariance, λ = {lambda}, from the box\n\
-         centre), each returning its best-return τ; tuning seeds. *First walk*: the first\n\
+         centre), each returning its best-return τ; tuning seeds. Their episodes run at the\n\
+         {acc} accuracy (on every seed of both sets it returns the τ the model's accuracy\n\
+         returns: docs/performance.md, round 4), and the τ is judged at the model's. *First walk*: the first\n\
          episode whose τ walks the {EVALUATION_CAP}-step cap deterministically (for the actor-critic: the\n\
          first evaluation of τ̄ that does, every {every} episodes).\n\n\
          | learner | returned τ walks {EVALUATION_CAP} | median first walk [episodes] | median ρ | mean recovery |\n|---|---|---|---|---|"

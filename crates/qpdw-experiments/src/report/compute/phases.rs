@@ -226,7 +226,7 @@ fn run_job(
         )?),
         Job::BlackBox(l, _, s) => Done::BlackBox(Box::new(baselines::run_black_box(
             params,
-            env,
+            &baselines::black_box_env(env),
             BlackBox::ALL[l],
             s,
             config.study_episodes,
@@ -402,11 +402,19 @@ mod tests {
             let trained_held = stability::study(&params, &tc, &[100, 101], plan.as_ref()).unwrap();
             assert_eq!(held, &trained_held, "{preset:?}");
         }
+        // The black boxes learn at their own accuracy: at the model's accuracy the runs
+        // differ (in their best returns at least).
+        let bb_env = baselines::black_box_env(&env);
+        assert_eq!(bb_env.accuracy, baselines::BLACK_BOX_ACCURACY);
         for (l, study) in BlackBox::ALL.iter().zip(&bb.learners) {
             let direct =
-                baselines::study_black_box(&params, &env, *l, &[0, 1], config.study_episodes)
+                baselines::study_black_box(&params, &bb_env, *l, &[0, 1], config.study_episodes)
                     .unwrap();
             assert_eq!(study, &direct);
+            let model =
+                baselines::study_black_box(&params, &env, *l, &[0, 1], config.study_episodes)
+                    .unwrap();
+            assert_ne!(study, &model, "{l:?}");
         }
         assert_eq!(bb.held_out[0].runs[0].seed, 100);
     }
