@@ -177,27 +177,23 @@ mod tests {
 
     /// With the adaptive weights the score alone separates stable gaits: each scores at
     /// least the floor, every other evaluation less (on τ of every kind: falls,
-    /// periodic gaits recovering in 2, 3 and 4 steps; both sides present).
+    /// aperiodic walks, periodic gaits with slow or unrecovered pushes, stable gaits;
+    /// both sides present).
     #[test]
     fn the_stable_gait_credit_puts_every_stable_gait_above_the_floor() {
         let (model, env) = setting();
         let w = EvaluationConfig::adaptive();
         let floor = w.stable_gait_floor();
-        // The stable preset's returned controllers of seeds 0..8 (report of the
-        // card's walker), a fall and a slow periodic gait.
-        let taus = [
-            [0.0, 0.0, 0.0, 0.0],
-            [0.9, 0.2, 0.9, 0.5],
-            [1.3625, 0.167, 1.5571, 0.0],
-            [2.2638, 0.1043, 1.1895, 0.2673],
-            [2.6123, 0.0948, 1.1223, 1.0767],
+        // The probes of the shortened judgements (every kind of walk) and two of the
+        // stable preset's strong-hip gaits (report of the card's walker).
+        let strong_hip = [
             [2.9322, 0.0875, 2.4205, 0.5807],
             [4.5515, 0.0597, 1.2118, 0.2402],
-            [2.1404, 0.11, 0.7523, 0.4733],
-            [0.8756, 0.2126, 0.287, 0.7681],
-            [1.6498, 0.1343, 0.8598, 0.0243],
-            [0.7697, 0.1935, 0.0021, 0.4214],
         ];
+        let taus = crate::compute::stability::PROBE_TAUS
+            .iter()
+            .chain(&strong_hip)
+            .copied();
         let (mut stable, mut other) = (0, 0);
         let mut seen = Vec::new();
         for tau in taus {
