@@ -28,9 +28,10 @@ pub enum Accuracy {
     /// A faster accuracy for learning (rtol 1e-7, atol 1e-9; the force guards — stance
     /// lift-off, knee unlock — are located exactly but not screened for dips inside an
     /// integrator step, and the kinematic guards are screened at ten fixed samples per
-    /// step, without the 1 ms resolution). **Not** held to the model's event accuracy: an episode's θ_n
-    /// agree with the default accuracy to about 1e-5 over 50 steps, and near-flip gaits
-    /// may end differently.
+    /// step, without the 1 ms resolution). **Not** held to the model's event accuracy: an
+    /// episode's θ_n agree with the default accuracy to about 2e-8 in the median over 20
+    /// steps, but by more than 1e-5 rad for about 1 τ in 130 near the learned gaits (an
+    /// event resolved differently), and near-flip gaits may end differently.
     Training,
 }
 

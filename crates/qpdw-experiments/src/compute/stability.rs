@@ -81,9 +81,7 @@ pub struct ReturnedController {
     pub evaluation_share: f64,
 }
 
-/// Mean recovery at and below which a periodic gait counts as recovering (issue 28's
-/// target: the paper's 1.2–2.3 steps).
-pub const STABLE_RECOVERY: f64 = 2.5;
+pub use crate::compute::evaluation::stability_descent::STABLE_RECOVERY;
 
 impl ReturnedController {
     /// Walks the 50-step cap on a periodic gait and recovers from every push of

@@ -147,10 +147,10 @@ impl EvaluationConfig {
 
     /// The lowest score of a stable gait: the cap, the stable-gait credit and the
     /// recovery term at the stable-gait test's mean recovery
-    /// ([`STABLE_RECOVERY`](crate::compute::stability::STABLE_RECOVERY) steps); push
+    /// ([`STABLE_RECOVERY`](stability_descent::STABLE_RECOVERY) steps); push
     /// survival, the radius and energy may add to it.
     pub fn stable_gait_floor(&self) -> f64 {
-        let recovery = crate::compute::stability::STABLE_RECOVERY;
+        let recovery = stability_descent::STABLE_RECOVERY;
         EVALUATION_CAP as f64
             + self.stable_weight
             + self.recovery_weight * (RECOVERY_CAP - recovery) / (RECOVERY_CAP - 1.0)

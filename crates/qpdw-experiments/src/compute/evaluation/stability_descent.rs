@@ -21,7 +21,11 @@ use qpdw_control::{ControlVector, WalkerEnvConfig};
 use super::polish::{box_step, nelder_mead};
 use super::{ControllerScore, EVALUATION_CAP, EvaluationConfig, score_controller_with};
 use crate::ExperimentError;
-use crate::compute::stability::STABLE_RECOVERY;
+
+/// Mean recovery at and below which a periodic gait counts as recovering (issue 28's
+/// target: the paper's 1.2–2.3 steps). Defined here, the lowest layer that tests it (the
+/// evaluations'), and re-exported by [`stability`](crate::compute::stability).
+pub const STABLE_RECOVERY: f64 = 2.5;
 
 /// Relative initial simplex size of the descent (of the
 /// [`SEARCH_BOX`](super::polish::SEARCH_BOX) width per component): as the energy
