@@ -49,14 +49,7 @@ fn main() -> AnyResult<()> {
             );
         }
     }
-    let known: Vec<KnownRuns<'_>> = runs
-        .iter()
-        .map(|(p, r)| KnownRuns {
-            params: p,
-            spec: &spec,
-            runs: r,
-        })
-        .collect();
+    let known = KnownRuns::of_slopes(&runs, &spec);
     let clock = Instant::now();
     let config = AdaptConfig {
         seeds,

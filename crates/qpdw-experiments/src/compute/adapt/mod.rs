@@ -189,6 +189,16 @@ pub struct KnownRuns<'a> {
     pub runs: &'a [SeedRun],
 }
 
+impl<'a> KnownRuns<'a> {
+    /// Every slope's runs from scratch ([`slopes::from_scratch_runs`]), all trained
+    /// with `spec`, as known runs.
+    pub fn of_slopes(runs: &'a [slopes::SlopeRuns], spec: &'a LearnerSpec) -> Vec<Self> {
+        runs.iter()
+            .map(|(params, runs)| KnownRuns { params, spec, runs })
+            .collect()
+    }
+}
+
 /// Runs the experiment ([`run_with`] with no known runs).
 pub fn run(params: &ModelParams, config: &AdaptConfig) -> Result<AdaptStudy, ExperimentError> {
     run_with(params, config, &[])

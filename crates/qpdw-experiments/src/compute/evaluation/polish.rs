@@ -20,8 +20,13 @@ pub fn box_step(fraction: f64) -> [f64; 4] {
 }
 
 /// τ clamped into [`SEARCH_BOX`].
-pub fn clamp_box(mut t: [f64; 4]) -> [f64; 4] {
-    for (x, b) in t.iter_mut().zip(SEARCH_BOX) {
+pub fn clamp_box(t: [f64; 4]) -> [f64; 4] {
+    clamp_into(t, &SEARCH_BOX)
+}
+
+/// τ clamped into `bounds` (per component `[lower, upper]`).
+pub fn clamp_into(mut t: [f64; 4], bounds: &[[f64; 2]; 4]) -> [f64; 4] {
+    for (x, b) in t.iter_mut().zip(bounds) {
         *x = x.clamp(b[0], b[1]);
     }
     t

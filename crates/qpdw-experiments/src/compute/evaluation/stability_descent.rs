@@ -18,7 +18,7 @@
 use biped_dynamics::Model;
 use qpdw_control::{ControlVector, WalkerEnvConfig};
 
-use super::polish::{box_step, nelder_mead};
+use super::polish::{box_step, clamp_into, nelder_mead};
 use super::{ControllerScore, EVALUATION_CAP, EvaluationConfig, score_controller_with};
 use crate::ExperimentError;
 
@@ -46,11 +46,8 @@ pub const STABILITY_BOX: [[f64; 2]; 4] = [
 ];
 
 /// τ clamped into [`STABILITY_BOX`].
-fn clamp_stability_box(mut t: [f64; 4]) -> [f64; 4] {
-    for (x, b) in t.iter_mut().zip(STABILITY_BOX) {
-        *x = x.clamp(b[0], b[1]);
-    }
-    t
+fn clamp_stability_box(t: [f64; 4]) -> [f64; 4] {
+    clamp_into(t, &STABILITY_BOX)
 }
 
 /// Whether an evaluation found a stable gait: the cap walked on a periodic gait whose

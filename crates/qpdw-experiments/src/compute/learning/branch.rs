@@ -25,7 +25,7 @@ use qpdw_control::WalkerEnvConfig;
 use super::hooks::{CheckpointFile, Hooks, SeedRecorder};
 use super::run::{InitFrom, SeedRun, TrainConfig};
 use super::schedule::WalkerPhases;
-use super::{LearnerSpec, Preset, WalkerLearner, finish, run_loop};
+use super::{LearnerSpec, Preset, WalkerLearner, run_loop, run_to_end};
 use crate::ExperimentError;
 
 /// What a run must share with the branch it continues.
@@ -145,15 +145,7 @@ pub fn train_from_branch<L: WalkerLearner>(
     }
     let hooks = Hooks::uninterrupted(&|| {});
     let restore = FromBranch { branch };
-    let looped = run_loop::<L, _>(model, spec, config, seed, &phases, restore, hooks)?;
-    finish(
-        phases.last(),
-        &config.env,
-        &spec.evaluation,
-        looped.run,
-        looped.selector.as_ref(),
-        &looped.learner,
-    )
+    run_to_end::<L, _>(model, spec, config, seed, &phases, restore, hooks)
 }
 
 fn refuse(reason: impl Into<String>) -> ExperimentError {

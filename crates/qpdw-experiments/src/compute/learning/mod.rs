@@ -149,7 +149,25 @@ fn train<L: WalkerLearner>(
         identity: checkpoint::RunIdentity::with_spec(model, config, spec.clone(), seed),
         every: config.checkpoint_every,
     });
-    let looped = run_loop::<L, _>(model, spec, config, seed, &phases, checkpointer, hooks)?;
+    run_to_end::<L, _>(model, spec, config, seed, &phases, checkpointer, hooks)
+}
+
+/// [`run_loop`] to the run's last episode, then [`finish`] on the last phase's walker:
+/// the seed's run with its returned controller (a trained run, and a branched one).
+fn run_to_end<'h, L, C>(
+    model: &Model,
+    spec: &LearnerSpec<L::Config>,
+    config: &TrainConfig,
+    seed: u64,
+    phases: &WalkerPhases,
+    checkpointer: C,
+    hooks: Hooks<'h>,
+) -> Result<SeedRun, ExperimentError>
+where
+    L: WalkerLearner,
+    C: pg_rl::training::Checkpointer<L, SeedRecorder<'h>, 4, Error = ExperimentError>,
+{
+    let looped = run_loop::<L, _>(model, spec, config, seed, phases, checkpointer, hooks)?;
     finish(
         phases.last(),
         &config.env,

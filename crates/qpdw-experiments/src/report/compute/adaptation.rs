@@ -46,14 +46,7 @@ fn adaptation_set(
     };
     let spec = slopes_config.validate()?;
     let (table, runs) = slopes::from_scratch_runs(params, &slopes_config)?;
-    let known: Vec<KnownRuns<'_>> = runs
-        .iter()
-        .map(|(p, r)| KnownRuns {
-            params: p,
-            spec: &spec,
-            runs: r,
-        })
-        .collect();
+    let known = KnownRuns::of_slopes(&runs, &spec);
     let adapt_config = AdaptConfig {
         seeds,
         ..AdaptConfig::default()
