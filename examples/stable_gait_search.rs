@@ -91,11 +91,7 @@ struct Found {
     judged: stability::ReturnedController,
 }
 
-fn search(
-    args: &Args,
-    env: &qpdw::qpdw_control::WalkerEnvConfig,
-    seed: u64,
-) -> AnyResult<Found> {
+fn search(args: &Args, env: &qpdw::qpdw_control::WalkerEnvConfig, seed: u64) -> AnyResult<Found> {
     let model = args.params.check(Variant::KneeFree)?;
     let weights = EvaluationConfig::adaptive();
     let bounds = BOX.map(|b| Bounds::new(b[0], b[1]));
@@ -103,8 +99,13 @@ fn search(
     let (mut tau, mut score, mut first_stable) = ([0.0; 4], f64::NEG_INFINITY, None);
     for i in 0..args.budget {
         let t = cma.ask()?;
-        let s =
-            evaluation::score_controller_with(&model, env, &weights, ControlVector::from_array(t)?, None)?;
+        let s = evaluation::score_controller_with(
+            &model,
+            env,
+            &weights,
+            ControlVector::from_array(t)?,
+            None,
+        )?;
         if s.score > score {
             (tau, score) = (t, s.score);
         }
@@ -113,7 +114,13 @@ fn search(
         }
         cma.tell(t, s.score)?;
     }
-    let judged = stability::judge(&args.params, env, ControlVector::from_array(tau)?, None, None)?;
+    let judged = stability::judge(
+        &args.params,
+        env,
+        ControlVector::from_array(tau)?,
+        None,
+        None,
+    )?;
     Ok(Found {
         seed,
         tau,

@@ -1,4 +1,5 @@
-//! Trains the knee walker with the stable learner for 500 episodes (one seed), then
+//! Trains the knee walker with the default learner (`adaptive`) for 500 episodes (one
+//! seed), then
 //! evaluates the controller it returns (walk, spectral radius, push recovery, c_mt) and
 //! writes its figures.
 //!
@@ -48,7 +49,7 @@ fn main() -> AnyResult<()> {
     );
     let env = s1.learning_env();
     let config = TrainConfig {
-        preset: Preset::Stable,
+        preset: Preset::default(),
         episodes: 500,
         env,
         checkpoint_every: 0,
@@ -71,7 +72,8 @@ fn train(
     config: &TrainConfig,
     seed: u64,
 ) -> AnyResult<(SeedRun, ReturnedController)> {
-    let bar = progress::bar(config.episodes as u64, "training (stable)", true);
+    let label = format!("training ({})", config.preset.name());
+    let bar = progress::bar(config.episodes as u64, &label, true);
     let t_train = Instant::now();
     let (run, judged) = stability::learn_tau(params, config, seed, None, &|| bar.inc(1))?;
     bar.finish_and_clear();
@@ -129,8 +131,8 @@ fn write_outputs(
     std::fs::create_dir_all(&out.figures)?;
     let runs = std::slice::from_ref(run);
     let summary = learning_summary::summarize_learning(params, config, runs)?;
-    figures::write_learning(Preset::Stable, runs, &summary, out, true)?;
-    figures::write_fig8(&[(Preset::Stable, vec![run.clone()])], out)?;
+    figures::write_learning(config.preset, runs, &summary, out, true)?;
+    figures::write_fig8(&[(config.preset, vec![run.clone()])], out)?;
     let tau = ControlVector::from_array(run.returned)?;
     let gait = walks::learned_gait(params, &config.env, tau)?;
     figures::write_gait(&gait, params, out)?;

@@ -7,7 +7,7 @@
 //! report's (`stability::study_runs` and its `final_policy`).
 //!
 //! ```sh
-//! cargo run --release --example tune_policy -- [--preset stable] [--episodes 500] \
+//! cargo run --release --example tune_policy -- [--preset adaptive] [--episodes 500] \
 //!     [--seeds 0..16] [--slope 0.03] [--basin 0] [--detail] [--set key=value ...] \
 //!     [--schedule FILE]
 //! ```
@@ -42,7 +42,7 @@ struct Args {
 
 fn parse_args() -> AnyResult<Args> {
     let mut a = Args {
-        preset: Preset::Stable,
+        preset: Preset::default(),
         episodes: 500,
         seeds: (0..16).collect(),
         basin: 0,

@@ -123,14 +123,14 @@ def _init_from(path) -> str | None:
     return _text("init_from", os.fsdecode(os.fspath(path)))
 
 
-def learner_spec(preset: str = "stable", **options) -> dict:
+def learner_spec(preset: str = "adaptive", **options) -> dict:
     """The learner spec (the Rust ``LearnerSpec``) that :func:`train` would use for
     ``preset`` with these ``options``: the way to see every option's name and value."""
     return json.loads(_qpdw.learner_spec_json(_text("preset", preset), _options_json(options)))
 
 
 def train(
-    preset: str = "stable",
+    preset: str = "adaptive",
     seeds: Iterable[int] = range(16),
     episodes: int = 500,
     accuracy: str = "default",
@@ -208,7 +208,7 @@ def _ray():
 
 
 def sweep(
-    presets: Iterable[str] = ("stable",),
+    presets: Iterable[str] = ("adaptive",),
     seeds: Iterable[int] = range(16),
     episodes: int = 500,
     accuracy: str = "default",

@@ -336,7 +336,7 @@ def test_init_from_equals_the_cli_and_is_recorded(qpdw_cli, tmp_path):
          "--episodes", str(EPISODES), "--checkpoint-every", str(EPISODES)],
         check=True, capture_output=True, text=True,
     )
-    source = tmp_path / "src" / "checkpoints" / "checkpoint_stable_seed0.json"
+    source = tmp_path / "src" / "checkpoints" / "checkpoint_adaptive_seed0.json"
     ref = cli_train(qpdw_cli, tmp_path, "stable", 3, 1, 10, ["--init-from", str(source)])
     got = qpdw.train("stable", seeds=[3], episodes=10, init_from=source)
     assert got == ref

@@ -180,8 +180,8 @@ pub(crate) struct AdaptArgs {
 /// `qpdw train`: which learner, how many seeds and episodes, checkpoints, output.
 #[derive(clap::Args, Debug, Clone)]
 pub(crate) struct TrainArgs {
-    /// Learner preset.
-    #[arg(long, default_value = "stable")]
+    /// Learner preset (default: `adaptive`, the one that notices a changed walker).
+    #[arg(long, default_value = "adaptive")]
     pub(crate) preset: String,
     /// Number of seeds (seeds are --seed, --seed + 1, ...).
     #[arg(long, default_value_t = 16)]
@@ -358,8 +358,8 @@ pub(crate) enum Command {
         /// Episodes per seed.
         #[arg(long, default_value_t = 1000)]
         episodes: usize,
-        /// Presets to compare (comma-separated; `stable` gives the learned gait, else the
-        /// last).
+        /// Presets to compare (comma-separated; the default preset `adaptive` gives the
+        /// learned gait, else the last).
         #[arg(long, value_delimiter = ',')]
         presets: Option<Vec<String>>,
         /// Leave out the adaptation section (issue 31).

@@ -43,7 +43,7 @@ pub(crate) fn validate_limits(cli: &Cli) -> Result<()> {
             ..
         } => {
             limits::seed_range(cli.seed, *seeds)?;
-            let n = presets.as_ref().map_or(Preset::COMPARED.len(), Vec::len);
+            let n = presets.as_ref().map_or(Preset::ALL.len(), Vec::len);
             limits::train(*seeds, *episodes, 0, n)?;
         }
         Command::Simulate {

@@ -418,14 +418,14 @@ const CASES: &[Case] = &[
     Case {
         class: 5,
         args: "train --seeds 2 --episodes 10",
-        setup: &[("out/checkpoints/checkpoint_stable_seed1.json", "{}")],
+        setup: &[("out/checkpoints/checkpoint_adaptive_seed1.json", "{}")],
         names: "--force",
     },
     Case {
         class: 5,
         args: "train --seeds 1 --episodes 10 --resume",
         setup: &[(
-            "out/checkpoints/checkpoint_stable_seed0.json",
+            "out/checkpoints/checkpoint_adaptive_seed0.json",
             "{\"format\": 2, \"ident",
         )],
         names: "truncated",
@@ -434,7 +434,7 @@ const CASES: &[Case] = &[
         class: 5,
         args: "train --seeds 1 --episodes 10 --resume",
         setup: &[(
-            "out/checkpoints/checkpoint_stable_seed0.json",
+            "out/checkpoints/checkpoint_adaptive_seed0.json",
             "{\"config\": {}}",
         )],
         names: "format 1",
@@ -714,7 +714,7 @@ fn a_finished_training_keeps_its_checkpoints_and_needs_force_to_restart() {
     assert!(
         files
             .iter()
-            .any(|f| f.ends_with("checkpoint_stable_seed0.json")),
+            .any(|f| f.ends_with("checkpoint_adaptive_seed0.json")),
         "{files:?}"
     );
     assert!(files.iter().any(|f| f.starts_with("data")), "{files:?}");
@@ -774,7 +774,7 @@ fn train_json_has_the_documented_shape() {
     let text = String::from_utf8(out.stdout).unwrap();
     assert_eq!(text.trim().lines().count(), 1, "one line: {text}");
     let v: serde_json::Value = serde_json::from_str(&text).expect("one JSON object");
-    assert_eq!(v["preset"], "stable");
+    assert_eq!(v["preset"], "adaptive");
     assert_eq!(v["episodes"], 20);
     let seeds = v["seeds"].as_array().unwrap();
     assert_eq!(seeds.len(), 2);
@@ -954,7 +954,7 @@ fn train_takes_a_schedule_and_a_warm_start_and_records_the_source() {
         "{}",
         String::from_utf8_lossy(&first.stderr)
     );
-    let source = dir.join("source/checkpoints/checkpoint_stable_seed0.json");
+    let source = dir.join("source/checkpoints/checkpoint_adaptive_seed0.json");
     std::fs::write(
         dir.join("schedule.json"),
         r#"{"phases": [{"from_episode": 3, "params": {"slope": 0.05}}]}"#,

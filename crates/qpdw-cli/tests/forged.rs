@@ -21,7 +21,7 @@ fn train(dir: &Path, extra: &str) -> std::process::Output {
 }
 
 fn checkpoint_path(dir: &Path) -> PathBuf {
-    dir.join("out/checkpoints/checkpoint_stable_seed0.json")
+    dir.join("out/checkpoints/checkpoint_adaptive_seed0.json")
 }
 
 /// Saves at `path` the checkpoint `original` (its bytes) with its learner and its run
@@ -65,7 +65,10 @@ fn assert_refused(dir: &Path, names: &[&str]) {
     for n in names {
         assert!(stderr.contains(n), "should name `{n}`: {stderr}");
     }
-    assert!(stderr.contains("checkpoint_stable_seed0.json"), "{stderr}");
+    assert!(
+        stderr.contains("checkpoint_adaptive_seed0.json"),
+        "{stderr}"
+    );
     assert_eq!(files_under(&dir.join("out")), before, "nothing written");
     let _ = std::fs::remove_dir_all(dir);
 }

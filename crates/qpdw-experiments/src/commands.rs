@@ -49,7 +49,7 @@ pub struct ChosenTau {
 /// Episodes of the learner behind [`TauChoice::Learned`].
 pub const LEARNED_TAU_EPISODES: usize = 500;
 
-/// The controller the `stable` learner returns after [`LEARNED_TAU_EPISODES`] episodes on
+/// The controller the default learner ([`Preset::default`]) returns after [`LEARNED_TAU_EPISODES`] episodes on
 /// `seed` (no checkpoints): the default τ of the walking subcommands.
 pub fn learned_tau(
     params: &ModelParams,
@@ -58,7 +58,7 @@ pub fn learned_tau(
 ) -> Result<ControlVector, ExperimentError> {
     let model = learning::knee_free(params)?;
     let tc = TrainConfig {
-        preset: Preset::Stable,
+        preset: Preset::default(),
         episodes: LEARNED_TAU_EPISODES,
         env: *env,
         checkpoint_every: 0,

@@ -23,7 +23,7 @@ pub(crate) fn report_cmd(cli: &Cli, params: &ModelParams, o: &mut String) -> Res
         return Ok(());
     };
     let presets = match presets {
-        None => Preset::COMPARED.to_vec(),
+        None => Preset::ALL.to_vec(),
         Some(names) => names
             .iter()
             .map(|n| Preset::from_name(n).with_context(|| format!("unknown preset `{n}`")))

@@ -13,10 +13,10 @@ use super::{
 use crate::ExperimentError;
 use crate::compute::analysis::{BasinReport, ContinuationReport};
 use crate::compute::energy_front::{self, EnergyFront, FrontConfig, FrontRun};
-use crate::compute::evaluation::EnergyTerm;
+use crate::compute::evaluation::{EVALUATION_CAP, EnergyTerm};
 use crate::compute::learning::{self, Preset, SeedRun, TrainConfig};
 use crate::compute::reward_landscape::{Axis, RewardGrid};
-use crate::compute::stability::PresetStudy;
+use crate::compute::stability::{PresetStudy, ReturnedController};
 use crate::compute::walks;
 use crate::render::animate::{self, Animation, AnimationSpec};
 
@@ -75,6 +75,7 @@ pub fn compute(
         &seeds,
         config,
         phases::MOST_STABLE_ITERATIONS,
+        adaptation::learning_branch(config),
     )?;
     laps.lap("learning, held-out training, black boxes and the most stable gait (concurrently)");
     for (name, secs) in first.job_seconds() {
@@ -86,12 +87,21 @@ pub fn compute(
     let black_box = first.black_box_report(config)?;
     let energy = energy_section(params, &env, config, &studies)?;
     laps.lap("energy-efficient walking (level ground trained, constrained optima)");
-    let adaptation = adaptation::adaptation_section(params, config)?;
+    let branches = first.take_branches(seeds.len());
+    let adaptation = adaptation::adaptation_section(params, config, branches)?;
     if adaptation.is_some() {
         laps.lap("adaptation: changed walkers and other slopes (issue 31)");
     }
     let choice = choose_gait(&learning, &studies, seeds.len())?;
-    let run = &learning[learning.len() - 1].1[choice.index];
+    // Table 3 follows the chosen learner's own run (the learned gait's preset and seed).
+    let run = learning
+        .iter()
+        .find(|(p, _)| *p == choice.preset)
+        .map(|(_, runs)| &runs[choice.index])
+        .ok_or(ExperimentError::Config {
+            field: "presets",
+            reason: "the learned gait's preset was not trained".into(),
+        })?;
     let gait = walks::learned_gait(params, &env, choice.tau)?;
     laps.lap("learned gait");
     let (learned_animation, passive_animation) = animations(params, &env, &choice)?;
@@ -220,17 +230,16 @@ fn fig3_grid() -> RewardGrid {
     RewardGrid::new(&axis, &axis)
 }
 
-/// The learned gait: the controller the default preset (else the last) returns after the study's 500
-/// episodes, for the first tuning seed whose returned controller walks the cap (the
-/// first seed if none does; without a study row, τ̄ after 500 episodes of the report's
-/// run).
+/// The learned gait: the controller the default preset (else the last) returns after the
+/// study's 500 episodes, for the first tuning seed whose returned controller is a stable
+/// gait, else the first whose returned controller walks the cap (the first seed if none
+/// does; without a study row, τ̄ after 500 episodes of the report's run).
 fn choose_gait(
     all: &[(Preset, Vec<SeedRun>)],
     studies: &[ReturnedStudy],
     seeds: usize,
 ) -> Result<GaitChoice, ExperimentError> {
-    // The default learner's gait when the report trains it (the `efficient` preset,
-    // after it in the report's order, has its own section); else the last preset's.
+    // The default learner's gait when the report trains it; else the last preset's.
     let (preset, runs) = all
         .iter()
         .find(|(p, _)| *p == Preset::default())
@@ -245,7 +254,12 @@ fn choose_gait(
         .find(|(p, _, _)| p == preset)
         .map(|(_, tuning, _)| tuning);
     let chosen = last_study
-        .and_then(|st| st.rows.iter().position(|r| r.steps >= 50))
+        .and_then(|st| {
+            let rows = &st.rows;
+            rows.iter()
+                .position(ReturnedController::is_stable_gait)
+                .or_else(|| rows.iter().position(|r| r.steps >= EVALUATION_CAP))
+        })
         .unwrap_or(0);
     let run = &runs[chosen];
     let tau_bar = match last_study.and_then(|st| st.rows.get(chosen)) {

@@ -76,7 +76,7 @@ impl Default for ReportConfig {
             seeds: 16,
             base_seed: 0,
             episodes: 1000,
-            presets: Preset::COMPARED.to_vec(),
+            presets: Preset::ALL.to_vec(),
             push_steps: vec![10, 20, 30, 40],
             table3_episodes: vec![440, 480, 500, 700, 900],
             progress: true,

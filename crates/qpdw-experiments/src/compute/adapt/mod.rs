@@ -117,6 +117,13 @@ impl AdaptConfig {
         with_overrides(&self.preset.spec(), &self.overrides)
     }
 
+    /// Episodes every scenario shares before the change: a branch's length (one fewer
+    /// than `change_episode`: the evaluation after the change's first episode count
+    /// scores on the new walker).
+    pub fn shared_episodes(&self) -> usize {
+        self.change_episode.saturating_sub(1)
+    }
+
     /// Episodes of a scenario's run: to the change, the ramp if any, then `after`.
     pub fn episodes(&self, s: Scenario) -> usize {
         s.settled_from(self.change_episode, self.ramp_episodes)
@@ -199,9 +206,24 @@ impl<'a> KnownRuns<'a> {
     }
 }
 
+/// Every seed's run before the change, in the config's seed order: [`branch::branch_at`]
+/// of [`AdaptConfig::shared_episodes`] episodes of the config's learner on the base
+/// walker from its learning start ([`run_reusing`] takes them from a caller that trained
+/// those episodes anyway, e.g. the report's learning runs of the same learner).
+pub type Branches = Vec<Branch<ActorCritic<4>>>;
+
 /// Runs the experiment ([`run_with`] with no known runs).
 pub fn run(params: &ModelParams, config: &AdaptConfig) -> Result<AdaptStudy, ExperimentError> {
     run_with(params, config, &[])
+}
+
+/// [`run_reusing`] with the branches trained here.
+pub fn run_with(
+    params: &ModelParams,
+    config: &AdaptConfig,
+    known: &[KnownRuns<'_>],
+) -> Result<AdaptStudy, ExperimentError> {
+    run_reusing(params, config, known, None)
 }
 
 /// One job of the parallel loop.
@@ -216,17 +238,24 @@ enum Job {
 /// Runs the experiment on the base walker `params`; a fresh learner whose walker,
 /// spec and seeds match one of `known` is read off those runs' first `after` episodes
 /// (the runs of `after` episodes, since nothing in a run depends on its length) instead
-/// of trained. Every seed's branch, then every branched and fresh run, in parallel and
-/// collected in order: identical for any thread count.
-pub fn run_with(
+/// of trained; `given` branches (one per seed, [`Branches`]) replace the runs before the
+/// change (a branch of another run, seed count or length is refused, and
+/// [`branch::train_from_branch`] refuses one of another walker, learner or start).
+/// Every seed's branch, then every branched and fresh run, in parallel and collected in
+/// order: identical for any thread count, and to the run with its own branches.
+pub fn run_reusing(
     params: &ModelParams,
     config: &AdaptConfig,
     known: &[KnownRuns<'_>],
+    given: Option<Branches>,
 ) -> Result<AdaptStudy, ExperimentError> {
     let spec = config.validate()?;
     let model = learning::knee_free(params)?;
     let env = stage1::learning_env(params)?;
-    let branches = branches(&model, &spec, config, env)?;
+    let branches = match given {
+        Some(b) => Some(checked_branches(config, b)?),
+        None => branches(&model, &spec, config, env)?,
+    };
     // The new walkers, each once ((b) and (d) both end on level ground).
     let mut walkers: Vec<ModelParams> = Vec::new();
     for s in &config.scenarios {
@@ -323,7 +352,7 @@ fn branches(
     config: &AdaptConfig,
     env: qpdw_control::WalkerEnvConfig,
 ) -> Result<Option<Vec<Branch<ActorCritic<4>>>>, ExperimentError> {
-    let shared = config.change_episode - 1;
+    let shared = config.shared_episodes();
     if shared == 0 {
         return Ok(None);
     }
@@ -334,6 +363,32 @@ fn branches(
         .map(|&s| branch::branch_at::<ActorCritic<4>>(model, spec, &tc, s))
         .collect::<Result<Vec<_>, _>>()
         .map(Some)
+}
+
+/// `given` if it holds one branch per seed of the config, in order, each of
+/// [`AdaptConfig::shared_episodes`] episodes.
+fn checked_branches(config: &AdaptConfig, given: Branches) -> Result<Branches, ExperimentError> {
+    let seeds: Vec<u64> = given.iter().map(Branch::seed).collect();
+    if seeds != config.seeds {
+        return Err(config_error(
+            "branches",
+            format!(
+                "branches of seeds {seeds:?}, the config's are {:?}",
+                config.seeds
+            ),
+        ));
+    }
+    let shared = config.shared_episodes();
+    if let Some(b) = given.iter().find(|b| b.episodes() != shared || shared == 0) {
+        return Err(config_error(
+            "branches",
+            format!(
+                "a branch of {} episodes, the scenarios share {shared}",
+                b.episodes()
+            ),
+        ));
+    }
+    Ok(given)
 }
 
 fn scenario_result(
@@ -556,5 +611,47 @@ mod tests {
         };
         let read = run_with(&params, &config, &[known]).unwrap();
         assert_eq!(read, run(&params, &config).unwrap());
+    }
+
+    /// Branches trained elsewhere (as the report's learning runs keep them) give the
+    /// study with its own branches; branches of other seeds, another length or another
+    /// learner are refused, naming the branches.
+    #[test]
+    fn given_branches_give_the_study_and_foreign_ones_are_refused() {
+        let params = ModelParams::default();
+        let config = AdaptConfig {
+            scenarios: vec![Scenario::Level],
+            ..small()
+        };
+        let spec = config.validate().unwrap();
+        let model = learning::knee_free(&params).unwrap();
+        let env = stage1::learning_env(&params).unwrap();
+        let own = run(&params, &config).unwrap();
+        let train = |spec: &LearnerSpec, episodes: usize, seeds: &[u64]| -> Branches {
+            let tc = config.train_config(episodes, env);
+            seeds
+                .iter()
+                .map(|&s| branch::branch_at(&model, spec, &tc, s).unwrap())
+                .collect()
+        };
+        let shared = config.shared_episodes();
+        let given = train(&spec, shared, &config.seeds);
+        assert_eq!(
+            run_reusing(&params, &config, &[], Some(given)).unwrap(),
+            own
+        );
+        let foreign = [
+            train(&spec, shared, &[config.seeds[0]]),
+            train(&spec, shared - 1, &config.seeds),
+            train(&Preset::Stable.spec(), shared, &config.seeds),
+        ];
+        for b in foreign {
+            match run_reusing(&params, &config, &[], Some(b)) {
+                Err(ExperimentError::Config { field, .. }) => {
+                    assert!(["branches", "branch"].contains(&field), "{field}")
+                }
+                other => panic!("{other:?}"),
+            }
+        }
     }
 }

@@ -193,6 +193,7 @@ mod tests {
 
     fn config(episodes: usize, schedule: Option<&str>) -> TrainConfig {
         TrainConfig {
+            preset: Preset::Stable,
             episodes,
             schedule: schedule.map(|s| Schedule::from_json_str(s).unwrap()),
             ..TrainConfig::default()

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::compute::evaluation::{EVALUATION_CAP, EvaluationConfig};
 
 /// The learner variants compared by the learning experiment (keys of [`PRESETS`]). The
-/// default is [`Preset::Stable`] (`qpdw train`'s, and the report's learned gait).
+/// default is [`Preset::Adaptive`] (`qpdw train`'s, and the report's learned gait).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Preset {
@@ -26,19 +26,19 @@ pub enum Preset {
     NaturalBounded,
     /// Natural-bounded with adaptive exploration.
     Recommended,
-    /// The previous default (issue 10): evaluations select the returned controller, the
+    /// The default of issue 10: evaluations select the returned controller, the
     /// policy itself does not converge.
     Selecting,
-    /// The default (issue 20): evaluations steer the policy, which settles on a stable
-    /// gait.
-    #[default]
+    /// The default of issue 20: evaluations steer the policy, which settles on a
+    /// stable gait (and stays there when the walker changes).
     Stable,
     /// Issue 30: stable whose evaluations also score the actuator work per metre, so
     /// that it settles on a cheap stable gait (the paper's future work).
     Efficient,
-    /// Issue 31: stable that notices a changed walker (its evaluations re-measure the
-    /// best) and searches for a stable gait of the new one (a model-based stability
-    /// descent).
+    /// The default (issue 31): stable that notices a changed walker (its evaluations
+    /// re-measure the best) and searches for a stable gait of the new one (a model-based
+    /// stability descent).
+    #[default]
     Adaptive,
 }
 
@@ -92,7 +92,7 @@ pub const PRESETS: [PresetEntry; 9] = [
         name: "selecting",
         description: "recommended with α_p = 0.3, hip rates × 3, knee rates × 1 + evaluation every 10 \
                       episodes keeping the best τ̄ (steps, then recovery from 4 pushes, spectral \
-                      radius, survival); the policy itself is left alone (the previous default)",
+                      radius, survival); the policy itself is left alone (the default of issue 10)",
         spec: selecting,
     },
     PresetEntry {
@@ -102,7 +102,7 @@ pub const PRESETS: [PresetEntry; 9] = [
                       searches within a box around it (pulled back after an evaluation that \
                       does not improve, σ and α_p settled); once the best is a stable gait \
                       (periodic, recovering in about 2.5 steps), α_p anneals and evaluations \
-                      fall from every 10 to every 25 episodes (the default)",
+                      fall from every 10 to every 25 episodes (the default of issue 20)",
         spec: stable,
     },
     PresetEntry {
@@ -124,7 +124,8 @@ pub const PRESETS: [PresetEntry; 9] = [
                       best that no longer walks releases the learner, one that is no longer \
                       a stable gait stops the annealing), and a model-based stability descent \
                       (Nelder–Mead on the evaluation score, 25 iterations) runs from the \
-                      re-measured best and from each new walking best that is not a stable gait",
+                      re-measured best and from each new walking best that is not a stable gait \
+                      (the default)",
         spec: adaptive,
     },
 ];
@@ -142,20 +143,6 @@ impl Preset {
         Preset::Efficient,
         Preset::Adaptive,
     ];
-
-    /// The presets the report's learning experiment compares on the card's walker: every
-    /// preset but [`Preset::Adaptive`], whose point is a changed walker (the report's
-    /// adaptation section runs it).
-    pub const COMPARED: [Preset; 8] = {
-        // `ALL` but its last entry, `Adaptive`.
-        let mut compared = [Preset::Paper; 8];
-        let mut i = 0;
-        while i < compared.len() {
-            compared[i] = Preset::ALL[i];
-            i += 1;
-        }
-        compared
-    };
 
     /// The preset's row of [`PRESETS`].
     pub fn entry(self) -> &'static PresetEntry {
@@ -387,15 +374,13 @@ pub struct LearnerSpec<C = ActorCriticConfig<4>> {
 mod tests {
     use super::*;
 
-    /// The report compares every preset but the adaptive one, in `ALL`'s order; every
-    /// preset has its own name.
+    /// `ALL` is `PRESETS`' order, the default is the last preset (the report's learned
+    /// gait is the default's, drawn after the others), and every preset has its own name.
     #[test]
-    fn the_compared_presets_are_all_but_adaptive() {
-        let expected: Vec<Preset> = Preset::ALL
-            .into_iter()
-            .filter(|&p| p != Preset::Adaptive)
-            .collect();
-        assert_eq!(Preset::COMPARED.to_vec(), expected);
+    fn every_preset_is_listed_once_and_the_default_is_last() {
+        let listed: Vec<Preset> = PRESETS.iter().map(|e| e.preset).collect();
+        assert_eq!(Preset::ALL.to_vec(), listed);
+        assert_eq!(Preset::ALL.last(), Some(&Preset::default()));
         for p in Preset::ALL {
             assert_eq!(Preset::from_name(p.name()), Some(p));
         }

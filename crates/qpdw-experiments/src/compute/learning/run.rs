@@ -38,7 +38,7 @@ pub struct TrainConfig {
 impl Default for TrainConfig {
     fn default() -> Self {
         TrainConfig {
-            preset: Preset::Stable,
+            preset: Preset::default(),
             episodes: 1000,
             env: WalkerEnvConfig::default(),
             checkpoint_every: 0,

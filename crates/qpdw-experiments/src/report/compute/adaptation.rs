@@ -1,33 +1,54 @@
 //! The report's adaptation section (issue 31, items 4–5): per seed set, the default
 //! learner from scratch on the item-5 slopes (the study's episodes), then the four
 //! scenarios, whose fresh learners on level ground and on the steeper slope are read off
-//! those runs' first episodes ([`adapt::run_with`]) instead of trained again.
+//! those runs' first episodes ([`adapt::run_reusing`]) instead of trained again; on the
+//! tuning seeds the runs before the change are the branches the learning section's runs
+//! of the same learner kept ([`learning_branch`]).
 
 use biped_dynamics::ModelParams;
 
 use super::super::{AdaptationReport, AdaptationSet, ReportConfig};
+use super::phases::LearningBranch;
 use crate::ExperimentError;
 use crate::compute::adapt::slopes::{self, SlopesConfig};
-use crate::compute::adapt::{self, AdaptConfig, KnownRuns};
+use crate::compute::adapt::{self, AdaptConfig, Branches, KnownRuns};
 
-/// The section (`None` when the config switches it off): the tuning seeds, and the
-/// held-out seeds if asked.
+/// The branch the learning section's runs keep for the scenarios: the scenarios'
+/// learner after the episodes they share (`None` without the section, without that
+/// learner among the report's presets, or with nothing shared within the learning runs).
+pub(super) fn learning_branch(config: &ReportConfig) -> Option<LearningBranch> {
+    let scenarios = AdaptConfig::default();
+    let episodes = scenarios.shared_episodes();
+    (config.adaptation
+        && config.presets.contains(&scenarios.preset)
+        && scenarios.overrides.is_empty()
+        && (1..=config.episodes).contains(&episodes))
+    .then_some(LearningBranch {
+        preset: scenarios.preset,
+        episodes,
+    })
+}
+
+/// The section (`None` when the config switches it off): the tuning seeds (from
+/// `branches`, the learning runs' [`learning_branch`], if given), and the held-out seeds
+/// if asked.
 pub(in crate::report) fn adaptation_section(
     params: &ModelParams,
     config: &ReportConfig,
+    branches: Option<Branches>,
 ) -> Result<Option<AdaptationReport>, ExperimentError> {
     if !config.adaptation {
         return Ok(None);
     }
-    let mut firsts = vec![("tuning", config.base_seed)];
+    let mut firsts = vec![("tuning", config.base_seed, branches)];
     if config.adaptation_held_out {
-        firsts.push(("held-out", config.held_out_base));
+        firsts.push(("held-out", config.held_out_base, None));
     }
     let sets = firsts
         .into_iter()
-        .map(|(label, first)| {
+        .map(|(label, first, branches)| {
             let seeds: Vec<u64> = (first..first + config.seeds as u64).collect();
-            adaptation_set(params, config, label, seeds)
+            adaptation_set(params, config, label, seeds, branches)
         })
         .collect::<Result<_, _>>()?;
     Ok(Some(AdaptationReport { sets }))
@@ -38,6 +59,7 @@ fn adaptation_set(
     config: &ReportConfig,
     label: &str,
     seeds: Vec<u64>,
+    branches: Option<Branches>,
 ) -> Result<AdaptationSet, ExperimentError> {
     let slopes_config = SlopesConfig {
         seeds: seeds.clone(),
@@ -51,7 +73,7 @@ fn adaptation_set(
         seeds,
         ..AdaptConfig::default()
     };
-    let study = adapt::run_with(params, &adapt_config, &known)?;
+    let study = adapt::run_reusing(params, &adapt_config, &known, branches)?;
     Ok(AdaptationSet {
         label: label.to_string(),
         study,

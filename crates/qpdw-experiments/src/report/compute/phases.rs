@@ -14,6 +14,10 @@
 //! the learning run are the study's run ([`crate::compute::stability::prefix`]); a run whose
 //! history does not determine its prefix (restarts, numerical failures) is trained.
 //!
+//! The learning runs of the adaptation section's learner keep their state after the
+//! episodes the section's scenarios share ([`LearningBranch`]): the section branches
+//! from them instead of training those episodes again.
+//!
 //! Every job is deterministic and the results are collected in job order, so the report
 //! is the same for any thread count.
 
@@ -25,7 +29,9 @@ use rayon::prelude::*;
 
 use super::super::{BlackBoxReport, ReportConfig, ReturnedStudy};
 use crate::ExperimentError;
+use crate::compute::adapt::Branches;
 use crate::compute::baselines::{self, BlackBox, BlackBoxRun, MostStable};
+use crate::compute::learning::branch::{self, Branch};
 use crate::compute::learning::{self, Preset, SeedRun, TrainConfig};
 use crate::compute::learning_summary::{self, LearningSummary};
 use crate::compute::stability::{self, BasinPlan};
@@ -70,6 +76,7 @@ impl Job {
     /// steered presets evaluate often and learn longest, the search is one long job.
     fn rank(self, presets: &[Preset]) -> usize {
         let preset = |i: usize| match presets[i] {
+            Preset::Adaptive => 8,
             Preset::Efficient => 7,
             Preset::Stable => 6,
             Preset::Selecting => 5,
@@ -84,9 +91,20 @@ impl Job {
     }
 }
 
+/// The learning runs that keep a branch: those of `preset`, after `episodes` episodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct LearningBranch {
+    /// The preset.
+    pub(super) preset: Preset,
+    /// Episodes before the branch point.
+    pub(super) episodes: usize,
+}
+
 /// What a job returns.
 enum Done {
     Run(SeedRun),
+    /// A learning run and its branch.
+    Branched(SeedRun, Box<Branch<pg_rl::ActorCritic<4>>>),
     BlackBox(Box<BlackBoxRun>),
     MostStable(Box<MostStable>),
 }
@@ -98,6 +116,8 @@ pub(super) struct PhaseOne {
     learning: Vec<Vec<SeedRun>>,
     /// Per preset, its study runs on the held-out seeds.
     held_out: Vec<Vec<SeedRun>>,
+    /// The branches of the [`LearningBranch`] preset's learning runs, by tuning seed.
+    branches: Vec<Branch<pg_rl::ActorCritic<4>>>,
     /// Per black-box learner, its runs on the tuning then the held-out seeds.
     black_box: Vec<(Vec<BlackBoxRun>, Vec<BlackBoxRun>)>,
     most_stable: Option<MostStable>,
@@ -112,6 +132,13 @@ impl PhaseOne {
             .iter()
             .map(|(k, s)| (format!("  {k}: job-seconds, summed over the threads"), *s))
             .collect()
+    }
+
+    /// The branches of the [`LearningBranch`] preset's learning runs, one per tuning seed
+    /// in order (`None` without a branch plan, or once taken).
+    pub(super) fn take_branches(&mut self, n: usize) -> Option<Branches> {
+        let branches = std::mem::take(&mut self.branches);
+        (n > 0 && branches.len() == n).then_some(branches)
     }
 
     /// The black-box section's results.
@@ -161,7 +188,8 @@ fn train_config(preset: Preset, episodes: usize, env: &WalkerEnvConfig) -> Train
 }
 
 /// Phase 1 (module docs): every independent run, in one parallel loop; the most stable
-/// gait with `iterations` Nelder–Mead iterations per start.
+/// gait with `iterations` Nelder–Mead iterations per start; the learning runs of
+/// `branch`'s preset keep their branch.
 pub(super) fn run_phase_one(
     params: &ModelParams,
     model: &Model,
@@ -169,6 +197,7 @@ pub(super) fn run_phase_one(
     seeds: &[u64],
     config: &ReportConfig,
     iterations: usize,
+    branch: Option<LearningBranch>,
 ) -> Result<PhaseOne, ExperimentError> {
     crate::infra::limits::train(seeds.len(), config.study_episodes, 0, config.presets.len())?;
     let held = held_out_seeds(seeds, config);
@@ -191,7 +220,7 @@ pub(super) fn run_phase_one(
         .map(|&job| {
             let clock = Instant::now();
             let tick = || bar.inc(1);
-            let done = run_job(job, params, model, env, config, iterations, &tick)?;
+            let done = run_job(job, (params, model, env), config, iterations, branch, &tick)?;
             Ok((done, clock.elapsed().as_secs_f64()))
         })
         .collect::<Result<_, ExperimentError>>()?;
@@ -202,21 +231,20 @@ pub(super) fn run_phase_one(
 /// Runs one job of phase 1 (`tick` after every training episode).
 fn run_job(
     job: Job,
-    params: &ModelParams,
-    model: &Model,
-    env: &WalkerEnvConfig,
+    (params, model, env): (&ModelParams, &Model, &WalkerEnvConfig),
     config: &ReportConfig,
     iterations: usize,
+    branch: Option<LearningBranch>,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Done, ExperimentError> {
     Ok(match job {
-        Job::Learn(p, _, s) => Done::Run(learning::train_seed(
-            model,
-            &train_config(config.presets[p], config.episodes, env),
-            s,
-            None,
-            tick,
-        )?),
+        Job::Learn(p, _, s) => {
+            let tc = train_config(config.presets[p], config.episodes, env);
+            match branch.filter(|b| b.preset == tc.preset) {
+                Some(b) => branched_run(model, &tc, b.episodes, s, tick)?,
+                None => Done::Run(learning::train_seed(model, &tc, s, None, tick)?),
+            }
+        }
         Job::HeldOut(p, _, s) => Done::Run(learning::train_seed(
             model,
             &train_config(config.presets[p], config.study_episodes, env),
@@ -240,6 +268,28 @@ fn run_job(
     })
 }
 
+/// The learning run of `tc` on `seed` through its branch after `episodes` episodes
+/// (bit for bit the run trained straight through: `branch::train_from_branch`).
+fn branched_run(
+    model: &Model,
+    tc: &TrainConfig,
+    episodes: usize,
+    seed: u64,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Done, ExperimentError> {
+    let spec = tc.preset.spec();
+    spec.validate()?;
+    let short = TrainConfig {
+        episodes,
+        ..tc.clone()
+    };
+    let b = branch::branch_at::<pg_rl::ActorCritic<4>>(model, &spec, &short, seed)?;
+    let run = branch::train_from_branch(model, &spec, tc, &b)?;
+    // The branched loops take no progress hook: the run's episodes, counted at its end.
+    (0..tc.episodes).for_each(|_| tick());
+    Ok(Done::Branched(run, Box::new(b)))
+}
+
 /// Phase 1's results put back by job (jobs ran in cost order).
 fn sort_out(jobs: &[Job], done: Vec<(Done, f64)>, config: &ReportConfig, n: usize) -> PhaseOne {
     let presets = config.presets.clone();
@@ -247,6 +297,7 @@ fn sort_out(jobs: &[Job], done: Vec<(Done, f64)>, config: &ReportConfig, n: usiz
     let slot = |v: Vec<Option<SeedRun>>| v.into_iter().flatten().collect::<Vec<_>>();
     let mut learn: Vec<Vec<Option<SeedRun>>> = vec![vec![None; n]; np];
     let mut held: Vec<Vec<Option<SeedRun>>> = vec![vec![None; n]; np];
+    let mut branches: Vec<Option<Branch<pg_rl::ActorCritic<4>>>> = (0..n).map(|_| None).collect();
     let mut black: Vec<Vec<Option<BlackBoxRun>>> = vec![vec![None; 2 * n]; BlackBox::ALL.len()];
     let mut most_stable = None;
     let mut seconds: Vec<(&'static str, f64)> = Vec::new();
@@ -257,6 +308,10 @@ fn sort_out(jobs: &[Job], done: Vec<(Done, f64)>, config: &ReportConfig, n: usiz
         }
         match (job, result) {
             (Job::Learn(p, i, _), Done::Run(r)) => learn[p][i] = Some(r),
+            (Job::Learn(p, i, _), Done::Branched(r, b)) => {
+                learn[p][i] = Some(r);
+                branches[i] = Some(*b);
+            }
             (Job::HeldOut(p, i, _), Done::Run(r)) => held[p][i] = Some(r),
             (Job::BlackBox(l, i, _), Done::BlackBox(r)) => black[l][i] = Some(*r),
             (Job::MostStable, Done::MostStable(m)) => most_stable = Some(*m),
@@ -275,6 +330,7 @@ fn sort_out(jobs: &[Job], done: Vec<(Done, f64)>, config: &ReportConfig, n: usiz
         presets,
         learning: learn.into_iter().map(slot).collect(),
         held_out: held.into_iter().map(slot).collect(),
+        branches: branches.into_iter().flatten().collect(),
         black_box,
         most_stable,
         seconds,
@@ -371,11 +427,39 @@ mod tests {
             .build()
             .unwrap();
         pool.install(|| {
-            let mut first = run_phase_one(&params, &model, &env, &seeds, &config, 2).unwrap();
+            let mut first = run_phase_one(&params, &model, &env, &seeds, &config, 2, None).unwrap();
             let judged = judge_phase_two(&params, &model, &env, &mut first, &config).unwrap();
             let bb = first.black_box_report(&config).unwrap();
             (serde_json::to_string(&(judged, bb)).unwrap(), first)
         })
+    }
+
+    /// Learning runs that keep a branch are the runs trained straight through, and keep
+    /// one branch per tuning seed of the asked length.
+    #[test]
+    fn branched_learning_runs_are_the_runs_and_keep_their_branches() {
+        let params = ModelParams::default();
+        let model = learning::knee_free(&params).unwrap();
+        let env = crate::compute::stage1::learning_env(&params).unwrap();
+        let config = ReportConfig {
+            presets: vec![Preset::Stable],
+            ..small()
+        };
+        let branch = LearningBranch {
+            preset: Preset::Stable,
+            episodes: 15,
+        };
+        let phase = |b| run_phase_one(&params, &model, &env, &[0, 1], &config, 0, b).unwrap();
+        let (mut branched, plain) = (phase(Some(branch)), phase(None));
+        assert_eq!(branched.learning, plain.learning);
+        let kept = branched.take_branches(2).unwrap();
+        let seeds: Vec<(u64, usize)> = kept.iter().map(|b| (b.seed(), b.episodes())).collect();
+        assert_eq!(seeds, [(0, 15), (1, 15)]);
+        assert_eq!(
+            kept[1].run().episodes[..],
+            plain.learning[0][1].episodes[..15]
+        );
+        assert!(branched.take_branches(2).is_none(), "taken once");
     }
 
     /// The two phases give the same results on one thread and on three, and what they

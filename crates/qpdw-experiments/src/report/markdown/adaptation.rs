@@ -55,12 +55,12 @@ fn rules(md: &mut String, study: &AdaptStudy) {
          new walker, reach the training step cap: the run stopped there would have a walking\n\
          policy; the median is over the seeds, a seed that never walks again counting as +∞ (–: the median is +∞). The\n\
          adapting learner keeps the run's learning start and is judged from it.\n\n\
-         The `adaptive` preset is `stable` whose evaluations notice a changed walker (the\n\
-         best re-measured when the mean scores below what it claims) and search for a stable\n\
-         gait of the new one (a model-based stability descent on the evaluation score), and\n\
-         whose score credits a stable gait so that it anneals exactly on one; the\n\
-         default `stable` learner on the same scenarios is in docs/results-notes.md\n\
-         (\"Adaptation\").\n\n\
+         The `adaptive` preset (the default) is `stable` whose evaluations notice a changed\n\
+         walker (the best re-measured when the mean scores below what it claims) and search\n\
+         for a stable gait of the new one (a model-based stability descent on the evaluation\n\
+         score), and whose score credits a stable gait so that it anneals exactly on one;\n\
+         the `stable` learner (the default of issue 20) on the same scenarios is in\n\
+         docs/results-notes.md (\"Adaptation\").\n\n\
          Command: `qpdw adapt` (`--seed 100` for the held-out set; `--set key=value` lays a\n\
          learner option over the preset, `--scenarios steeper,level,heavy-shanks,ramp-to-level`).\n\n\
          ![adaptation](figures/adapt.svg)\n\n\
