@@ -643,8 +643,8 @@ fn section_gait(
         md,
         "## 4. The learned gait (paper §4.2)\n\n\
          Command: `qpdw gait --tau {:.4},{:.4},{:.4},{:.4}`. τ̄ after {episodes} episodes of preset\n\
-         `{}`, seed {} (the first seed, in seed order, whose τ̄ walks the {EVALUATION_CAP}-step cap;\n\
-         {} of {} seeds do).\n\n\
+         `{}`, seed {} (the first seed, in seed order, whose returned τ̄ is a stable gait, else\n\
+         the first whose τ̄ walks the {EVALUATION_CAP}-step cap; {} of {} seeds walk it).\n\n\
          | quantity | this model | paper |\n|---|---|---|\n\
          | τ̄ | {} | (0.70, 0.17, 0.93, 0.51) |\n\
          | steps (cap {cap}) | {} ({}) | > 20 (50 shown) |\n\

@@ -191,7 +191,7 @@ pub struct AdaptationSet {
 /// The learned gait of sections 4–8: which preset and seed it comes from, and its τ̄.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GaitChoice {
-    /// The default preset (`stable`) if the report trains it, else its last preset.
+    /// The default preset (`adaptive`) if the report trains it, else its last preset.
     pub preset: Preset,
     /// Index of the chosen seed in the seed list.
     pub index: usize,
