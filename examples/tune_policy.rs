@@ -25,7 +25,7 @@ use std::time::Instant;
 use qpdw::biped_dynamics::ModelParams;
 use qpdw::qpdw_experiments::learning::overrides::{SpecOverride, with_overrides};
 use qpdw::qpdw_experiments::learning::{self, Preset, SeedRun, TrainConfig};
-use qpdw::qpdw_experiments::{evaluation, stability, stage1};
+use qpdw::qpdw_experiments::{evaluation, stability, stage1, stats};
 
 type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -166,6 +166,22 @@ fn main() -> AnyResult<()> {
             );
         }
     }
+    // 95 % Wilson intervals of the two counts the issues' targets are stated in: a
+    // count of 16 seeds carries about ±5 of trajectory noise (docs/results-notes.md).
+    let interval = |k: usize| {
+        stats::wilson_interval(k, runs.len(), stats::Z95).map_or("—".into(), |(lo, hi)| {
+            format!("{:.0}–{:.0} %", 100.0 * lo, 100.0 * hi)
+        })
+    };
+    println!(
+        "95 % Wilson intervals: final τ̄ a stable gait {}/{} ({}), policy walks {}/{} ({})",
+        policy.stable_gaits,
+        runs.len(),
+        interval(policy.stable_gaits),
+        policy.policy_walks,
+        runs.len(),
+        interval(policy.policy_walks),
+    );
     let max_share = runs
         .iter()
         .map(|r| r.simulated_steps.evaluation_share())

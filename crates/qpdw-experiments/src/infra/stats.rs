@@ -312,9 +312,49 @@ pub fn median_with_infinity(xs: &[f64]) -> Option<f64> {
     (m < f64::MAX / 2.0).then_some(m)
 }
 
+/// z of a two-sided 95 % normal interval.
+pub const Z95: f64 = 1.959_963_984_540_054;
+
+/// The Wilson score interval of a success probability from `successes` of `n` trials
+/// at normal quantile `z` ([`Z95`] for 95 %), as (lower, upper) in \[0, 1\]; `None` for
+/// no trials or more successes than trials. Why Wilson: a count of seeds near 0 or n
+/// (15 of 16 stable gaits) is where the plain p̂ ± z·√(p̂(1 − p̂)/n) interval collapses
+/// or leaves \[0, 1\]; Wilson's keeps its coverage there.
+pub fn wilson_interval(successes: usize, n: usize, z: f64) -> Option<(f64, f64)> {
+    if n == 0 || successes > n {
+        return None;
+    }
+    let (k, n) = (successes as f64, n as f64);
+    let p = k / n;
+    let z2 = z * z;
+    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+    let half = z / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    Some(((centre - half).max(0.0), (centre + half).min(1.0)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Known values (Newcombe 1998, table I: 81/263 → 0.2553–0.3662; and 14/16 by the
+    /// closed form, 0.6398–0.9650), the ends 0/n and n/n touch 0 and 1, and bad counts
+    /// are refused.
+    #[test]
+    fn wilson_intervals_match_known_values() {
+        let (lo, hi) = wilson_interval(81, 263, Z95).unwrap();
+        approx::assert_abs_diff_eq!(lo, 0.2553, epsilon = 5e-5);
+        approx::assert_abs_diff_eq!(hi, 0.3662, epsilon = 5e-5);
+        let (lo, hi) = wilson_interval(14, 16, Z95).unwrap();
+        approx::assert_abs_diff_eq!(lo, 0.6398, epsilon = 5e-5);
+        approx::assert_abs_diff_eq!(hi, 0.9650, epsilon = 5e-5);
+        let (lo, hi) = wilson_interval(0, 16, Z95).unwrap();
+        assert_eq!(lo, 0.0);
+        assert!(hi > 0.15 && hi < 0.25, "{hi}");
+        let (lo, hi) = wilson_interval(16, 16, Z95).unwrap();
+        assert!((hi - 1.0).abs() < 1e-12 && lo > 0.75, "{lo} {hi}");
+        assert_eq!(wilson_interval(3, 0, Z95), None);
+        assert_eq!(wilson_interval(5, 4, Z95), None);
+    }
 
     #[test]
     fn moving_average_known_sequence() {
