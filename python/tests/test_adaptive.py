@@ -1,6 +1,6 @@
 """The adaptive learner from Python (issue 31, item 3): the `adaptive` preset is
-`stable` with re-opening, the stability descent and the stable-gait credit, all learner
-options."""
+`stable` with re-opening, the stability descent, the stable-gait credit and a narrower
+hip search, all learner options."""
 
 import pytest
 
@@ -8,6 +8,7 @@ import qpdw
 
 
 def test_adaptive_is_stable_with_reopening_the_stability_descent_and_the_credit():
+    search = [0.1, 0.004, 0.2, 0.2]
     stable = qpdw.learner_spec("stable")["evaluation"]
     recovery = 0.6 * stable["recovery_weight"]
     options = {
@@ -19,6 +20,9 @@ def test_adaptive_is_stable_with_reopening_the_stability_descent_and_the_credit(
         "evaluation.stable_weight": 0.4,
         # The lowest score of a stable gait: the cap, the credit, recovery in 2.5 steps.
         "trust_region.anneal_from": 50.0 + 0.4 + recovery * (10.0 - 2.5) / (10.0 - 1.0),
+        # The search near a walking best: `stable`'s with 0.1 on the hip amplitude.
+        "trust_region.radius": search,
+        "trust_region.sigma": search,
     }
     assert qpdw.learner_spec("stable", **options) == qpdw.learner_spec("adaptive")
     assert "adaptive" in qpdw.PRESETS

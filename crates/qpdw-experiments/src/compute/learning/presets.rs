@@ -124,8 +124,8 @@ pub const PRESETS: [PresetEntry; 9] = [
                       best that no longer walks releases the learner, one that is no longer \
                       a stable gait stops the annealing), and a model-based stability descent \
                       (Nelder–Mead on the evaluation score, 25 iterations) runs from the \
-                      re-measured best and from each new walking best that is not a stable gait \
-                      (the default)",
+                      re-measured best and from each new walking best that is not a stable gait; \
+                      search box and σ (0.1, 0.004, 0.2, 0.2) (the default)",
         spec: adaptive,
     },
 ];
@@ -317,16 +317,28 @@ fn efficient() -> LearnerSpec {
 /// every other evaluation, and the learner anneals from the lowest score of a stable
 /// gait ([`EvaluationConfig::stable_gait_floor`]), so it settles on a stable gait and
 /// re-opens when its best is no longer one. What settles and what re-opens the learner
-/// is what its evaluations measure: no episode number enters either rule.
+/// is what its evaluations measure: no episode number enters either rule. The search
+/// near a walking best is narrower on the hip amplitude than `stable`'s
+/// ([`ADAPTIVE_SEARCH`]).
 fn adaptive() -> LearnerSpec {
     let mut s = stable();
     s.evaluation = EvaluationConfig::adaptive();
     if let Some(t) = &mut s.trust_region {
         t.reopen = true;
         t.anneal_from = Some(s.evaluation.stable_gait_floor());
+        t.radius = ADAPTIVE_SEARCH;
+        t.sigma = ADAPTIVE_SEARCH;
     }
     s
 }
+
+/// The adaptive preset's search box and noise near a walking best: `stable`'s (0.2,
+/// 0.004, 0.2, 0.2) with 0.1 on τ̄_HipAmp. Why: 0.2 N·m is 30–40 % of the hip amplitude
+/// of the gaits some seeds find (0.5–0.7 N·m), so their stochastic policy falls in most
+/// episodes. Over 128 seeds (0..63 and 100..163, 500 episodes) the policy walks in
+/// 113 instead of 94 (p ≈ 0.003), and the final τ̄ is a stable gait in 112 instead of 110
+/// (docs/results-notes.md, "A narrower hip search over 128 seeds").
+pub const ADAPTIVE_SEARCH: [f64; 4] = [0.1, 0.004, 0.2, 0.2];
 
 /// The evaluation score from which the efficient preset anneals: 50 (walks the cap) +
 /// the pushed-walk and recovery terms of a stable gait (mean recovery ≤ 2.5 steps) + an
@@ -386,7 +398,8 @@ mod tests {
         }
     }
 
-    /// `adaptive` is `stable` with re-opening and the stability descent, nothing else.
+    /// `adaptive` is `stable` with re-opening, the stability descent and a narrower hip
+    /// search, nothing else.
     #[test]
     fn adaptive_is_stable_that_reopens_and_descends() {
         let mut s = Preset::Stable.spec();
@@ -394,6 +407,8 @@ mod tests {
         let region = s.trust_region.as_mut().unwrap();
         region.reopen = true;
         region.anneal_from = Some(s.evaluation.stable_gait_floor());
+        region.radius = ADAPTIVE_SEARCH;
+        region.sigma = ADAPTIVE_SEARCH;
         assert_eq!(Preset::Adaptive.spec(), s);
     }
 }
