@@ -53,7 +53,7 @@ pub fn markdown(
     );
     section_energy(&mut md, params, &r.gait);
     if let Some(e) = &r.energy {
-        section_energy_front(&mut md, e, &r.gait, params);
+        section_energy_front(&mut md, e, (&r.gait, c.preset), params);
     }
     if let Some(a) = &r.adaptation {
         adaptation::section_adaptation(&mut md, a);
@@ -725,7 +725,7 @@ fn energy_row(md: &mut String, run: &crate::compute::energy_front::FrontRun, see
 fn section_energy_front(
     md: &mut String,
     e: &super::EnergyReport,
-    gait: &walks::RecordedWalk,
+    (gait, gait_preset): (&walks::RecordedWalk, Preset),
     params: &ModelParams,
 ) {
     let front = &e.front;
@@ -775,7 +775,8 @@ fn section_energy_front(
     let e5 = walks::energy(params, &gait.summary);
     let _ = writeln!(
         md,
-        "| section 5's learned gait (`stable`) | {} | – | – |",
+        "| section 5's learned gait (`{}`) | {} | – | – |",
+        gait_preset.name(),
         opt3(e5.c_mt)
     );
     for (name, c) in crate::render::figures::energy::PUBLISHED_C_MT {
