@@ -256,25 +256,10 @@ pub fn run_reusing(
         Some(b) => Some(checked_branches(config, b)?),
         None => branches(&model, &spec, config, env)?,
     };
-    // The new walkers, each once ((b) and (d) both end on level ground).
-    let mut walkers: Vec<ModelParams> = Vec::new();
-    for s in &config.scenarios {
-        let w = s.new_walker(params);
-        if !walkers.contains(&w) {
-            walkers.push(w);
-        }
-    }
+    let walkers = new_walkers(params, config);
     let reuse: Vec<Option<&KnownRuns>> = walkers
         .iter()
-        .map(|w| {
-            known.iter().find(|k| {
-                k.params == w
-                    && *k.spec == spec
-                    && k.runs.len() == config.seeds.len()
-                    && k.runs.iter().zip(&config.seeds).all(|(r, &s)| r.seed == s)
-                    && k.runs.iter().all(|r| r.episodes.len() >= config.after)
-            })
-        })
+        .map(|w| known_runs_of(known, w, &spec, config))
         .collect();
     let fresh_envs = walkers
         .iter()
@@ -311,18 +296,7 @@ pub fn run_reusing(
         })
         .collect::<Result<Vec<SeedRun>, ExperimentError>>()?;
     let (adapt_runs, trained_fresh) = done.split_at(config.scenarios.len() * n);
-    let mut trained = trained_fresh.chunks(n.max(1));
-    let fresh_runs: Vec<Vec<SeedRun>> = reuse
-        .iter()
-        .map(|r| match r {
-            Some(k) => k
-                .runs
-                .iter()
-                .map(|r| outcome::first_episodes(r, config.after))
-                .collect(),
-            None => trained.next().map(<[SeedRun]>::to_vec).unwrap_or_default(),
-        })
-        .collect();
+    let fresh_runs = fresh_runs(&reuse, trained_fresh, config);
     let scenarios = config
         .scenarios
         .iter()
@@ -341,6 +315,57 @@ pub fn run_reusing(
         start: [env.theta0, env.omega0],
         scenarios,
     })
+}
+
+/// The new walkers of the config's scenarios, each once ((b) and (d) both end on level
+/// ground), in the scenarios' order.
+fn new_walkers(params: &ModelParams, config: &AdaptConfig) -> Vec<ModelParams> {
+    let mut walkers: Vec<ModelParams> = Vec::new();
+    for s in &config.scenarios {
+        let w = s.new_walker(params);
+        if !walkers.contains(&w) {
+            walkers.push(w);
+        }
+    }
+    walkers
+}
+
+/// The known runs the fresh learners on `walker` can be read off: the same walker and
+/// spec, the config's seeds in order, each at least `after` episodes long.
+fn known_runs_of<'k>(
+    known: &'k [KnownRuns<'k>],
+    walker: &ModelParams,
+    spec: &LearnerSpec,
+    config: &AdaptConfig,
+) -> Option<&'k KnownRuns<'k>> {
+    known.iter().find(|k| {
+        k.params == walker
+            && k.spec == spec
+            && k.runs.len() == config.seeds.len()
+            && k.runs.iter().zip(&config.seeds).all(|(r, &s)| r.seed == s)
+            && k.runs.iter().all(|r| r.episodes.len() >= config.after)
+    })
+}
+
+/// Per new walker, its fresh learners' runs: the first `after` episodes of its known
+/// runs, else the next `n` of the `trained` runs (in walker order).
+fn fresh_runs(
+    reuse: &[Option<&KnownRuns<'_>>],
+    trained: &[SeedRun],
+    config: &AdaptConfig,
+) -> Vec<Vec<SeedRun>> {
+    let mut trained = trained.chunks(config.seeds.len().max(1));
+    reuse
+        .iter()
+        .map(|r| match r {
+            Some(k) => k
+                .runs
+                .iter()
+                .map(|r| outcome::first_episodes(r, config.after))
+                .collect(),
+            None => trained.next().map(<[SeedRun]>::to_vec).unwrap_or_default(),
+        })
+        .collect()
 }
 
 /// Every seed's run before the change, trained once (`None` for a change at episode
