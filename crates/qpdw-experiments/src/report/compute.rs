@@ -93,15 +93,7 @@ pub fn compute(
         laps.lap("adaptation: changed walkers and other slopes (issue 31)");
     }
     let choice = choose_gait(&learning, &studies, seeds.len())?;
-    // Table 3 follows the chosen learner's own run (the learned gait's preset and seed).
-    let run = learning
-        .iter()
-        .find(|(p, _)| *p == choice.preset)
-        .map(|(_, runs)| &runs[choice.index])
-        .ok_or(ExperimentError::Config {
-            field: "presets",
-            reason: "the learned gait's preset was not trained".into(),
-        })?;
+    let run = chosen_run(&learning, &choice)?;
     let gait = walks::learned_gait(params, &env, choice.tau)?;
     laps.lap("learned gait");
     let (learned_animation, passive_animation) = animations(params, &env, &choice)?;
@@ -276,6 +268,21 @@ fn choose_gait(
         walking_returned: last_study.map_or(0, |st| st.walking),
         seeds,
     })
+}
+
+/// The learning run of the learned gait's preset and seed (Table 3 follows it).
+fn chosen_run<'a>(
+    learning: &'a [(Preset, Vec<SeedRun>)],
+    choice: &GaitChoice,
+) -> Result<&'a SeedRun, ExperimentError> {
+    learning
+        .iter()
+        .find(|(p, _)| *p == choice.preset)
+        .and_then(|(_, runs)| runs.get(choice.index))
+        .ok_or(ExperimentError::Config {
+            field: "presets",
+            reason: "the learned gait's preset was not trained".into(),
+        })
 }
 
 /// The learned gait and the passive knee walker (τ = 0) from the same start, recorded
