@@ -365,9 +365,10 @@ pub(crate) enum Command {
         /// Leave out the adaptation section (issue 31).
         #[arg(long)]
         no_adaptation: bool,
-        /// Run the adaptation section on the held-out seeds too (doubles its cost).
+        /// Run the adaptation section on the tuning seeds only (by default it runs on the
+        /// held-out seeds too, which doubles its cost).
         #[arg(long, conflicts_with = "no_adaptation")]
-        adaptation_held_out: bool,
+        no_adaptation_held_out: bool,
     },
 }
 

@@ -17,7 +17,7 @@ pub(crate) fn report_cmd(cli: &Cli, params: &ModelParams, o: &mut String) -> Res
         episodes,
         presets,
         no_adaptation,
-        adaptation_held_out,
+        no_adaptation_held_out,
     } = &cli.command
     else {
         return Ok(());
@@ -37,7 +37,7 @@ pub(crate) fn report_cmd(cli: &Cli, params: &ModelParams, o: &mut String) -> Res
         presets,
         progress: !cli.quiet,
         adaptation: !no_adaptation,
-        adaptation_held_out: *adaptation_held_out,
+        adaptation_held_out: !no_adaptation && !no_adaptation_held_out,
         ..ReportConfig::default()
     };
     let path = report::run(params, &config)?;

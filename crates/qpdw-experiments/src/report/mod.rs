@@ -60,8 +60,9 @@ pub struct ReportConfig {
     /// from scratch on other slopes) on the tuning seeds.
     #[serde(default = "yes")]
     pub adaptation: bool,
-    /// The adaptation section on the held-out seeds too (doubles its cost).
-    #[serde(default)]
+    /// The adaptation section on the held-out seeds too (doubles its cost; on by default:
+    /// learning claims are reported on both seed sets).
+    #[serde(default = "yes")]
     pub adaptation_held_out: bool,
 }
 
@@ -84,7 +85,7 @@ impl Default for ReportConfig {
             study_episodes: 500,
             study_basin: 60,
             adaptation: true,
-            adaptation_held_out: false,
+            adaptation_held_out: true,
         }
     }
 }
