@@ -1,9 +1,9 @@
 //! The report's adaptation section (issue 31, items 4–5): per seed set, the default
 //! learner from scratch on the item-5 slopes (the study's episodes), then the four
 //! scenarios, whose fresh learners on level ground and on the steeper slope are read off
-//! those runs' first episodes ([`adapt::run_reusing`]) instead of trained again; on the
-//! tuning seeds the runs before the change are the branches the learning section's runs
-//! of the same learner kept ([`learning_branch`]).
+//! those runs' first episodes ([`adapt::run_reusing`]) instead of trained again; on both
+//! seed sets the runs before the change are the branches the learning section's runs of
+//! the same learner kept ([`learning_branch`]).
 
 use biped_dynamics::ModelParams;
 
@@ -29,20 +29,21 @@ pub(super) fn learning_branch(config: &ReportConfig) -> Option<LearningBranch> {
     })
 }
 
-/// The section (`None` when the config switches it off): the tuning seeds (from
-/// `branches`, the learning runs' [`learning_branch`], if given), and the held-out seeds
-/// if asked.
+/// The section (`None` when the config switches it off): the tuning seeds, and the
+/// held-out seeds if asked, each from `branches` (the learning runs' [`learning_branch`]
+/// of that set, if given).
 pub(in crate::report) fn adaptation_section(
     params: &ModelParams,
     config: &ReportConfig,
-    branches: Option<Branches>,
+    branches: [Option<Branches>; 2],
 ) -> Result<Option<AdaptationReport>, ExperimentError> {
     if !config.adaptation {
         return Ok(None);
     }
-    let mut firsts = vec![("tuning", config.base_seed, branches)];
+    let [tuning, held_out] = branches;
+    let mut firsts = vec![("tuning", config.base_seed, tuning)];
     if config.adaptation_held_out {
-        firsts.push(("held-out", config.held_out_base, None));
+        firsts.push(("held-out", config.held_out_base, held_out));
     }
     let sets = firsts
         .into_iter()

@@ -14,9 +14,10 @@
 //! the learning run are the study's run ([`crate::compute::stability::prefix`]); a run whose
 //! history does not determine its prefix (restarts, numerical failures) is trained.
 //!
-//! The learning runs of the adaptation section's learner keep their state after the
-//! episodes the section's scenarios share ([`LearningBranch`]): the section branches
-//! from them instead of training those episodes again.
+//! The learning runs of the adaptation section's learner, on the tuning seeds and (when
+//! the section runs there) the held-out seeds, keep their state after the episodes the
+//! section's scenarios share ([`LearningBranch`]): the section branches from them
+//! instead of training those episodes again.
 //!
 //! Every job is deterministic and the results are collected in job order, so the report
 //! is the same for any thread count.
@@ -118,6 +119,9 @@ pub(super) struct PhaseOne {
     held_out: Vec<Vec<SeedRun>>,
     /// The branches of the [`LearningBranch`] preset's learning runs, by tuning seed.
     branches: Vec<Branch<pg_rl::ActorCritic<4>>>,
+    /// The same of its held-out study runs, by held-out seed (with the held-out
+    /// adaptation set only).
+    held_out_branches: Vec<Branch<pg_rl::ActorCritic<4>>>,
     /// Per black-box learner, its runs on the tuning then the held-out seeds.
     black_box: Vec<(Vec<BlackBoxRun>, Vec<BlackBoxRun>)>,
     most_stable: Option<MostStable>,
@@ -134,11 +138,14 @@ impl PhaseOne {
             .collect()
     }
 
-    /// The branches of the [`LearningBranch`] preset's learning runs, one per tuning seed
-    /// in order (`None` without a branch plan, or once taken).
-    pub(super) fn take_branches(&mut self, n: usize) -> Option<Branches> {
-        let branches = std::mem::take(&mut self.branches);
-        (n > 0 && branches.len() == n).then_some(branches)
+    /// The branches of the [`LearningBranch`] preset's runs, one per seed in order, of
+    /// the tuning seeds and of the held-out seeds (each `None` without a branch plan for
+    /// that set, or once taken).
+    pub(super) fn take_branches(&mut self, n: usize) -> [Option<Branches>; 2] {
+        [&mut self.branches, &mut self.held_out_branches].map(|b| {
+            let branches = std::mem::take(b);
+            (n > 0 && branches.len() == n).then_some(branches)
+        })
     }
 
     /// The black-box section's results.
@@ -240,18 +247,13 @@ fn run_job(
     Ok(match job {
         Job::Learn(p, _, s) => {
             let tc = train_config(config.presets[p], config.episodes, env);
-            match branch.filter(|b| b.preset == tc.preset) {
-                Some(b) => branched_run(model, &tc, b.episodes, s, tick)?,
-                None => Done::Run(learning::train_seed(model, &tc, s, None, tick)?),
-            }
+            learning_run(model, &tc, branch, s, tick)?
         }
-        Job::HeldOut(p, _, s) => Done::Run(learning::train_seed(
-            model,
-            &train_config(config.presets[p], config.study_episodes, env),
-            s,
-            None,
-            tick,
-        )?),
+        Job::HeldOut(p, _, s) => {
+            let tc = train_config(config.presets[p], config.study_episodes, env);
+            let branch = branch.filter(|_| config.adaptation_held_out);
+            learning_run(model, &tc, branch, s, tick)?
+        }
         Job::BlackBox(l, _, s) => Done::BlackBox(Box::new(baselines::run_black_box(
             params,
             &baselines::black_box_env(env),
@@ -266,6 +268,23 @@ fn run_job(
             iterations,
         )?)),
     })
+}
+
+/// The run of `tc` on `seed`: through its branch if `branch` names its preset and ends
+/// within the run, else trained straight through.
+fn learning_run(
+    model: &Model,
+    tc: &TrainConfig,
+    branch: Option<LearningBranch>,
+    seed: u64,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Done, ExperimentError> {
+    match branch.filter(|b| b.preset == tc.preset && b.episodes <= tc.episodes) {
+        Some(b) => branched_run(model, tc, b.episodes, seed, tick),
+        None => Ok(Done::Run(learning::train_seed(
+            model, tc, seed, None, tick,
+        )?)),
+    }
 }
 
 /// The learning run of `tc` on `seed` through its branch after `episodes` episodes
@@ -298,6 +317,8 @@ fn sort_out(jobs: &[Job], done: Vec<(Done, f64)>, config: &ReportConfig, n: usiz
     let mut learn: Vec<Vec<Option<SeedRun>>> = vec![vec![None; n]; np];
     let mut held: Vec<Vec<Option<SeedRun>>> = vec![vec![None; n]; np];
     let mut branches: Vec<Option<Branch<pg_rl::ActorCritic<4>>>> = (0..n).map(|_| None).collect();
+    let mut held_branches: Vec<Option<Branch<pg_rl::ActorCritic<4>>>> =
+        (0..n).map(|_| None).collect();
     let mut black: Vec<Vec<Option<BlackBoxRun>>> = vec![vec![None; 2 * n]; BlackBox::ALL.len()];
     let mut most_stable = None;
     let mut seconds: Vec<(&'static str, f64)> = Vec::new();
@@ -313,6 +334,10 @@ fn sort_out(jobs: &[Job], done: Vec<(Done, f64)>, config: &ReportConfig, n: usiz
                 branches[i] = Some(*b);
             }
             (Job::HeldOut(p, i, _), Done::Run(r)) => held[p][i] = Some(r),
+            (Job::HeldOut(p, i, _), Done::Branched(r, b)) => {
+                held[p][i] = Some(r);
+                held_branches[i] = Some(*b);
+            }
             (Job::BlackBox(l, i, _), Done::BlackBox(r)) => black[l][i] = Some(*r),
             (Job::MostStable, Done::MostStable(m)) => most_stable = Some(*m),
             _ => unreachable!("every job returns its own kind of result"),
@@ -331,6 +356,7 @@ fn sort_out(jobs: &[Job], done: Vec<(Done, f64)>, config: &ReportConfig, n: usiz
         learning: learn.into_iter().map(slot).collect(),
         held_out: held.into_iter().map(slot).collect(),
         branches: branches.into_iter().flatten().collect(),
+        held_out_branches: held_branches.into_iter().flatten().collect(),
         black_box,
         most_stable,
         seconds,
@@ -434,8 +460,8 @@ mod tests {
         })
     }
 
-    /// Learning runs that keep a branch are the runs trained straight through, and keep
-    /// one branch per tuning seed of the asked length.
+    /// Learning and held-out runs that keep a branch are the runs trained straight
+    /// through, and keep one branch per seed of the asked length.
     #[test]
     fn branched_learning_runs_are_the_runs_and_keep_their_branches() {
         let params = ModelParams::default();
@@ -452,14 +478,24 @@ mod tests {
         let phase = |b| run_phase_one(&params, &model, &env, &[0, 1], &config, 0, b).unwrap();
         let (mut branched, plain) = (phase(Some(branch)), phase(None));
         assert_eq!(branched.learning, plain.learning);
-        let kept = branched.take_branches(2).unwrap();
+        assert_eq!(branched.held_out, plain.held_out);
+        let [kept, held] = branched.take_branches(2).map(Option::unwrap);
         let seeds: Vec<(u64, usize)> = kept.iter().map(|b| (b.seed(), b.episodes())).collect();
         assert_eq!(seeds, [(0, 15), (1, 15)]);
+        let seeds: Vec<u64> = held.iter().map(|b| b.seed()).collect();
+        assert_eq!(seeds, [100, 101]);
         assert_eq!(
             kept[1].run().episodes[..],
             plain.learning[0][1].episodes[..15]
         );
-        assert!(branched.take_branches(2).is_none(), "taken once");
+        assert_eq!(
+            held[0].run().episodes[..],
+            plain.held_out[0][0].episodes[..15]
+        );
+        assert!(
+            branched.take_branches(2).iter().all(Option::is_none),
+            "taken once"
+        );
     }
 
     /// The two phases give the same results on one thread and on three, and what they
